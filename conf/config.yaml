@@ -1,0 +1,26 @@
+# sphpf run configuration. Compose with overrides, e.g.
+#   python -m sphpf.run kernel=rbf_ge gamma=0.01
+#   python -m sphpf.run scene=diffusion_1d kernel=mls_s4
+#   python -m sphpf.run -m kernel=rbf_ge,rbf_imq gamma=0.001,0.01,0.1
+defaults:
+  - base_config
+  - particles: lattice
+  - kernel: rbf_ge
+  - output: default
+  - scene: peaks
+  - _self_
+
+gamma: 0.01   # RBF shape parameter gamma (Eqs. 40-41), read by the rbf_* kernels
+seed: 0       # master random seed (particles.seed follows it)
+dt: null      # time step: a number, auto (0.9 x the operator's explicit bound) or null (scene default)
+steps: null   # number of time steps (null: until t_end)
+t_end: null   # end time (null: the scene's default)
+
+hydra:
+  run:
+    dir: outputs/${scene.name}/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: multirun/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}
+  job:
+    chdir: false

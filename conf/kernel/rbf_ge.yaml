@@ -1,0 +1,12 @@
+# RBF with Gaussian basis exp(-gamma (r/h)^2) (Eq. 40), polynomial augmentation (Eqs. 42-57).
+# Support radius 2.5 spacings (21 neighbours on a lattice). Small gamma is near the flat limit:
+# the local matrix is badly conditioned (condition numbers are checked, DESIGN note 7).
+defaults:
+  - base_kernel
+  - _self_
+family: rbf_ge
+h: 2.5              # support radius in particle spacings
+degree: 1          # polynomial augmentation degree: 1 (default, linear) or 2 (quadratic); 0 for none
+gamma: ${gamma}      # shape parameter, from the top-level key: kernel=rbf_ge gamma=0.01
+max_condition: 1.0e30          # refuse local systems with a larger condition estimate
+max_reproduction_error: 1.0e-6  # refuse weights that reproduce their polynomial degree worse

@@ -1,0 +1,238 @@
+"""Meshfree interpolant families, one module each, registered by name in ``FAMILIES``.
+
+Every family is a builder with one signature,
+
+    build(centers, points, volume, indptr, indices, h, *, gamma, degree) -> (N, dN, condition)
+
+over CSR neighbourhoods (``neighbors.radius_neighbors``) with support radius ``h``;
+:func:`build_interpolants` wraps it into an :class:`Interpolants` and checks it.
+Adding a family is one module plus one line in ``FAMILIES``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import partial
+from typing import Callable
+
+import numpy as np
+from numba import njit, prange
+
+from .. import NumericalError
+from ..neighbors import radius_neighbors
+from . import mls, rbf, sph
+
+
+@dataclass(frozen=True)
+class Family:
+    """A registered interpolant family.
+
+    Attributes
+    ----------
+    build : callable
+        The builder (see module docstring).
+    default_h : float
+        Default support radius in particle spacings.
+    default_degree : int
+        Polynomial degree of the basis (RBF augmentation, MLS basis); 0 for SPH.
+    uses_gamma : bool
+        Whether the shape parameter ``gamma`` enters.
+    label : str
+        Name as in the paper's figures.
+    """
+
+    build: Callable
+    default_h: float
+    default_degree: int
+    uses_gamma: bool
+    label: str
+
+
+FAMILIES: dict[str, Family] = {
+    "sph_gauss": Family(partial(sph.build, kernel=sph.GAUSS), 3.0, 0, False, "SPH-GE"),
+    "sph_cubic": Family(partial(sph.build, kernel=sph.CUBIC), 2.5, 0, False, "SPH-S3"),
+    "sph_wendland": Family(partial(sph.build, kernel=sph.WENDLAND), 2.5, 0, False, "SPH-W"),
+    "rbf_ge": Family(partial(rbf.build, kind=rbf.GAUSSIAN), 2.5, 1, True, "RBF-GE"),
+    "rbf_imq": Family(partial(rbf.build, kind=rbf.INVERSE_MULTIQUADRIC), 2.5, 1, True, "RBF-IMQ"),
+    "mls_s3": Family(partial(mls.build, kind=mls.CUBIC_SPLINE), 2.5, 2, False, "MLS-S3"),
+    "mls_s4": Family(partial(mls.build, kind=mls.QUARTIC_SPLINE), 2.5, 2, False, "MLS-S4"),
+}
+
+
+@dataclass(frozen=True)
+class Interpolants:
+    """Interpolants of one family at a set of centers, in CSR layout.
+
+    ``N[p]`` and ``dN[:, p]`` belong to the pair (center ``i``, point ``indices[p]``) for
+    ``indptr[i] <= p < indptr[i+1]``: ``f(x_i) ~ sum_p N[p] f[indices[p]]`` (Eq. 4) and
+    ``grad f(x_i) ~ sum_p dN[:, p] (f[indices[p]] - f_i)`` (Eq. 19).
+    """
+
+    family: str
+    h: float
+    indptr: np.ndarray
+    indices: np.ndarray
+    N: np.ndarray
+    dN: np.ndarray
+    condition: np.ndarray  # 1-norm condition estimate of each local system (1 for SPH)
+    reproduction_error: np.ndarray  # per center, see polynomial_reproduction_error
+
+    @property
+    def dNdx(self) -> np.ndarray:
+        return self.dN[0]
+
+    @property
+    def dNdy(self) -> np.ndarray:
+        return self.dN[1]
+
+    @property
+    def n_centers(self) -> int:
+        return self.indptr.shape[0] - 1
+
+
+@njit(cache=True, parallel=True)
+def polynomial_reproduction_error(centers, points, indptr, indices, N, dN, h, degree, out):
+    """Largest error of the weights in reproducing monomials of ``degree`` (<= 2).
+
+    In local coordinates ``s = (x - x_c)/h``: ``sum N_a p(s_a) = p(0)`` and
+    ``h sum dN_a p(s_a) = dp/ds(0)`` must hold exactly for a family consistent to that
+    degree. A large value means the local solve lost the accuracy the family promises.
+    For degree 0 it checks partition of unity and ``sum dN = 0`` is not required
+    (normalized SPH gradients are only used in difference form, Eq. 19).
+    """
+    n_centers, dim = centers.shape
+    for i in prange(n_centers):
+        worst = 0.0
+        s = np.empty(dim)
+        # monomial exponents handled explicitly: 1, s_k, s_k s_l
+        value = np.zeros(1 + dim + dim * dim)
+        grad = np.zeros((dim, 1 + dim + dim * dim))
+        for p in range(indptr[i], indptr[i + 1]):
+            j = indices[p]
+            for k in range(dim):
+                s[k] = (points[j, k] - centers[i, k]) / h
+            q = 0
+            mono = 1.0
+            value[q] += N[p] * mono
+            if degree >= 1:
+                for k in range(dim):
+                    q = 1 + k
+                    value[q] += N[p] * s[k]
+                    for c in range(dim):
+                        grad[c, q] += h * dN[c, p] * s[k]
+            if degree >= 2:
+                for k in range(dim):
+                    for l in range(dim):
+                        q = 1 + dim + k * dim + l
+                        value[q] += N[p] * s[k] * s[l]
+                        for c in range(dim):
+                            grad[c, q] += h * dN[c, p] * s[k] * s[l]
+        worst = abs(value[0] - 1.0)
+        if degree >= 1:
+            for k in range(dim):
+                worst = max(worst, abs(value[1 + k]))
+                for c in range(dim):
+                    expect = 1.0 if c == k else 0.0
+                    worst = max(worst, abs(grad[c, 1 + k] - expect))
+        if degree >= 2:
+            for k in range(dim):
+                for l in range(dim):
+                    q = 1 + dim + k * dim + l
+                    worst = max(worst, abs(value[q]))
+                    for c in range(dim):
+                        worst = max(worst, abs(grad[c, q]))
+        out[i] = worst
+
+
+def build_interpolants(
+    family: str,
+    centers: np.ndarray,
+    points: np.ndarray,
+    h: float,
+    *,
+    volume: np.ndarray | None = None,
+    gamma: float = 0.01,
+    degree: int | None = None,
+    max_condition: float = np.inf,
+    max_reproduction_error: float = 1e-6,
+) -> Interpolants:
+    """Neighbour search plus the family's builder, with checks on the result.
+
+    Parameters
+    ----------
+    family : str
+        A key of :data:`FAMILIES`.
+    centers, points : (n, d), (m, d) arrays
+        Evaluation points and support points (the same array for collocation).
+    h : float
+        Support radius in coordinate units.
+    volume : (m,) array, optional
+        Particle volumes (SPH families); defaults to ones.
+    gamma : float
+        RBF shape parameter (Eqs. 40-41).
+    degree : int, optional
+        Polynomial degree of the basis; the family's default when None.
+    max_condition : float
+        Refuse local systems whose condition estimate exceeds this.
+    max_reproduction_error : float
+        Refuse weights that reproduce their polynomial degree worse than this (scaled
+        units): a badly conditioned solve shows up here before it shows up as NaN.
+
+    Raises
+    ------
+    NumericalError
+        With the family, the worst condition number and where it occurred.
+    """
+    if family not in FAMILIES:
+        raise KeyError(f"unknown interpolant family {family!r}; registered: {sorted(FAMILIES)}")
+    spec = FAMILIES[family]
+    degree = spec.default_degree if degree is None else int(degree)
+    centers = np.ascontiguousarray(centers, dtype=np.float64)
+    points = np.ascontiguousarray(points, dtype=np.float64)
+    if volume is None:
+        volume = np.ones(points.shape[0])
+    indptr, indices = radius_neighbors(centers, points, h)
+    counts = np.diff(indptr)
+    if counts.size and counts.min() == 0:
+        i = int(np.argmin(counts))
+        raise NumericalError(
+            f"{family}: center {i} at {centers[i].tolist()} has no support points within "
+            f"h = {h:.4g}: increase kernel.h"
+        )
+    N, dN, condition = spec.build(
+        centers, points, np.ascontiguousarray(volume, dtype=np.float64), indptr, indices, h,
+        gamma=gamma, degree=degree,
+    )
+    reproduction = np.empty(centers.shape[0])
+    polynomial_reproduction_error(centers, points, indptr, indices, N, dN, float(h), degree,
+                                  reproduction)
+    interp = Interpolants(family, float(h), indptr, indices, N, dN, condition, reproduction)
+    _check(interp, centers, degree, max_condition, max_reproduction_error, gamma, spec)
+    return interp
+
+
+def _check(interp, centers, degree, max_condition, max_reproduction_error, gamma, spec):
+    # NaN checks live here, outside any fastmath kernel (DESIGN, Numba facts).
+    finite = np.isfinite(interp.N).all() and np.isfinite(interp.dN).all()
+    worst_cond = float(np.nanmax(interp.condition)) if interp.n_centers else 1.0
+    where = int(np.nanargmax(interp.condition)) if interp.n_centers else 0
+    what = f"{interp.family}" + (f" (gamma = {gamma:g})" if spec.uses_gamma else "")
+    if not finite or not np.isfinite(worst_cond):
+        raise NumericalError(
+            f"{what}: a local system is singular (condition number {worst_cond:.3g} at center "
+            f"{where}, x = {centers[where].tolist()}): change kernel.h, gamma or kernel.degree"
+        )
+    if worst_cond > max_condition:
+        raise NumericalError(
+            f"{what}: local matrix condition number {worst_cond:.3g} at center {where} exceeds "
+            f"kernel.max_condition = {max_condition:.3g}"
+        )
+    worst_rep = float(interp.reproduction_error.max()) if interp.n_centers else 0.0
+    if worst_rep > max_reproduction_error:
+        bad = int(np.argmax(interp.reproduction_error))
+        raise NumericalError(
+            f"{what}: weights reproduce degree-{degree} polynomials only to {worst_rep:.3g} "
+            f"(> {max_reproduction_error:g}) at center {bad}; the local system is too badly "
+            f"conditioned (condition number {interp.condition[bad]:.3g}): use a larger gamma, "
+            f"a larger kernel.h or another family"
+        )

@@ -1,0 +1,286 @@
+"""Small dense solves inside Numba kernels: LU with partial pivoting and a 1-norm
+condition estimate (Hager's method), used per center by the RBF and MLS builders.
+
+Everything works in caller-provided scratch arrays so the builders allocate nothing per
+center.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def lu_factor(a, piv):
+    """In-place LU factorization with partial pivoting of the square ``a``.
+
+    Returns False when a pivot is exactly zero (singular matrix).
+    """
+    n = a.shape[0]
+    for k in range(n):
+        p = k
+        big = abs(a[k, k])
+        for i in range(k + 1, n):
+            if abs(a[i, k]) > big:
+                big = abs(a[i, k])
+                p = i
+        piv[k] = p
+        if big == 0.0:
+            return False
+        if p != k:
+            for j in range(n):
+                a[k, j], a[p, j] = a[p, j], a[k, j]
+        inv = 1.0 / a[k, k]
+        for i in range(k + 1, n):
+            a[i, k] *= inv
+            lik = a[i, k]
+            if lik != 0.0:
+                for j in range(k + 1, n):
+                    a[i, j] -= lik * a[k, j]
+    return True
+
+
+@njit(cache=True)
+def lu_solve(lu, piv, b):
+    """Solve ``A x = b`` in place for the columns of ``b`` (n, k) from ``lu_factor``."""
+    n = lu.shape[0]
+    ncol = b.shape[1]
+    for k in range(n):
+        p = piv[k]
+        if p != k:
+            for c in range(ncol):
+                b[k, c], b[p, c] = b[p, c], b[k, c]
+    for c in range(ncol):
+        for i in range(1, n):
+            s = b[i, c]
+            for j in range(i):
+                s -= lu[i, j] * b[j, c]
+            b[i, c] = s
+        for i in range(n - 1, -1, -1):
+            s = b[i, c]
+            for j in range(i + 1, n):
+                s -= lu[i, j] * b[j, c]
+            b[i, c] = s / lu[i, i]
+
+
+@njit(cache=True)
+def lu_solve_transposed(lu, piv, b):
+    """Solve ``A^T x = b`` in place for a single column ``b`` (n,) from ``lu_factor``."""
+    n = lu.shape[0]
+    # A = P^T L U with the row swaps of piv, so A^T x = b is U^T L^T P x = b.
+    for i in range(n):
+        s = b[i]
+        for j in range(i):
+            s -= lu[j, i] * b[j]
+        b[i] = s / lu[i, i]
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for j in range(i + 1, n):
+            s -= lu[j, i] * b[j]
+        b[i] = s
+    for k in range(n - 1, -1, -1):
+        p = piv[k]
+        if p != k:
+            b[k], b[p] = b[p], b[k]
+
+
+@njit(cache=True)
+def norm1(a):
+    """Matrix 1-norm (largest absolute column sum)."""
+    n, m = a.shape
+    best = 0.0
+    for j in range(m):
+        s = 0.0
+        for i in range(n):
+            s += abs(a[i, j])
+        if s > best:
+            best = s
+    return best
+
+
+@njit(cache=True)
+def inverse_norm1_estimate(lu, piv, work):
+    """Hager's estimate of ``||A^-1||_1`` from an LU factorization (a lower bound that is
+    almost always within a small factor of the truth). ``work`` is (n, 2) scratch."""
+    n = lu.shape[0]
+    x = work[:, 0:1]
+    for i in range(n):
+        x[i, 0] = 1.0 / n
+    estimate = 0.0
+    for _ in range(5):
+        lu_solve(lu, piv, x)  # y = A^-1 x
+        new_estimate = 0.0
+        for i in range(n):
+            new_estimate += abs(x[i, 0])
+        z = work[:, 1]
+        for i in range(n):
+            z[i] = 1.0 if x[i, 0] >= 0.0 else -1.0
+        lu_solve_transposed(lu, piv, z)  # z = A^-T sign(y)
+        jmax = 0
+        zmax = abs(z[0])
+        for i in range(1, n):
+            if abs(z[i]) > zmax:
+                zmax = abs(z[i])
+                jmax = i
+        if new_estimate <= estimate:
+            break
+        estimate = new_estimate
+        for i in range(n):
+            x[i, 0] = 0.0
+        x[jmax, 0] = 1.0
+    return estimate
+
+
+@njit(cache=True)
+def poly_size(dim, degree):
+    """Number of monomials of total degree <= ``degree`` (<= 2) in ``dim`` variables."""
+    if degree == 0:
+        return 1
+    if degree == 1:
+        return 1 + dim
+    return 1 + dim + dim * (dim + 1) // 2
+
+
+@njit(cache=True)
+def poly_basis(s, degree, p):
+    """Monomials [1, s_k, s_k s_l (k <= l)] of the local coordinate ``s`` into ``p``."""
+    dim = s.shape[0]
+    p[0] = 1.0
+    if degree >= 1:
+        for k in range(dim):
+            p[1 + k] = s[k]
+    if degree >= 2:
+        q = 1 + dim
+        for k in range(dim):
+            for l in range(k, dim):
+                p[q] = s[k] * s[l]
+                q += 1
+
+
+@njit(cache=True)
+def poly_basis_gradient_at_origin(dim, degree, dp):
+    """d p_q / d s_k at s = 0 into ``dp`` (dim, m): only the linear monomials survive."""
+    dp[:, :] = 0.0
+    if degree >= 1:
+        for k in range(dim):
+            dp[k, 1 + k] = 1.0
+
+
+# --- double-double arithmetic (a value is hi + lo with |lo| <= ulp(hi)/2) -----------------
+# Used for local systems whose condition number exceeds what double precision resolves
+# (near-flat RBF-GE, DESIGN note 7): the matrix entries stay doubles, the elimination is
+# carried in ~106-bit arithmetic. Error-free transformations after Dekker and Knuth;
+# the split avoids relying on a hardware FMA.
+
+_SPLITTER = 134217729.0  # 2^27 + 1
+
+
+@njit(cache=True, inline="always")
+def _two_sum(a, b):
+    s = a + b
+    bb = s - a
+    return s, (a - (s - bb)) + (b - bb)
+
+
+@njit(cache=True, inline="always")
+def _quick_two_sum(a, b):
+    s = a + b
+    return s, b - (s - a)
+
+
+@njit(cache=True, inline="always")
+def _two_prod(a, b):
+    p = a * b
+    c = _SPLITTER * a
+    a_hi = c - (c - a)
+    a_lo = a - a_hi
+    c = _SPLITTER * b
+    b_hi = c - (c - b)
+    b_lo = b - b_hi
+    return p, ((a_hi * b_hi - p) + a_hi * b_lo + a_lo * b_hi) + a_lo * b_lo
+
+
+@njit(cache=True, inline="always")
+def dd_add(ah, al, bh, bl):
+    s, e = _two_sum(ah, bh)
+    t, f = _two_sum(al, bl)
+    e += t
+    s, e = _quick_two_sum(s, e)
+    e += f
+    return _quick_two_sum(s, e)
+
+
+@njit(cache=True, inline="always")
+def dd_mul(ah, al, bh, bl):
+    p, e = _two_prod(ah, bh)
+    e += ah * bl + al * bh
+    return _quick_two_sum(p, e)
+
+
+@njit(cache=True, inline="always")
+def dd_div(ah, al, bh, bl):
+    q1 = ah / bh
+    ph, pl = dd_mul(q1, 0.0, bh, bl)
+    rh, rl = dd_add(ah, al, -ph, -pl)
+    q2 = rh / bh
+    ph, pl = dd_mul(q2, 0.0, bh, bl)
+    rh, rl = dd_add(rh, rl, -ph, -pl)
+    q3 = rh / bh
+    q1, q2 = _quick_two_sum(q1, q2)
+    return dd_add(q1, q2, q3, 0.0)
+
+
+@njit(cache=True)
+def dd_lu_factor(ah, al, piv):
+    """In-place double-double LU with partial pivoting of ``ah + al``; False if singular."""
+    n = ah.shape[0]
+    for k in range(n):
+        p = k
+        big = abs(ah[k, k])
+        for i in range(k + 1, n):
+            if abs(ah[i, k]) > big:
+                big = abs(ah[i, k])
+                p = i
+        piv[k] = p
+        if big == 0.0:
+            return False
+        if p != k:
+            for j in range(n):
+                ah[k, j], ah[p, j] = ah[p, j], ah[k, j]
+                al[k, j], al[p, j] = al[p, j], al[k, j]
+        for i in range(k + 1, n):
+            lh, ll = dd_div(ah[i, k], al[i, k], ah[k, k], al[k, k])
+            ah[i, k] = lh
+            al[i, k] = ll
+            if lh != 0.0:
+                for j in range(k + 1, n):
+                    ph, pl = dd_mul(lh, ll, ah[k, j], al[k, j])
+                    ah[i, j], al[i, j] = dd_add(ah[i, j], al[i, j], -ph, -pl)
+    return True
+
+
+@njit(cache=True)
+def dd_lu_solve(ah, al, piv, bh, bl):
+    """Solve in place for the columns of ``bh + bl`` (n, k) from ``dd_lu_factor``."""
+    n = ah.shape[0]
+    ncol = bh.shape[1]
+    for k in range(n):
+        p = piv[k]
+        if p != k:
+            for c in range(ncol):
+                bh[k, c], bh[p, c] = bh[p, c], bh[k, c]
+                bl[k, c], bl[p, c] = bl[p, c], bl[k, c]
+    for c in range(ncol):
+        for i in range(1, n):
+            sh, sl = bh[i, c], bl[i, c]
+            for j in range(i):
+                ph, pl = dd_mul(ah[i, j], al[i, j], bh[j, c], bl[j, c])
+                sh, sl = dd_add(sh, sl, -ph, -pl)
+            bh[i, c], bl[i, c] = sh, sl
+        for i in range(n - 1, -1, -1):
+            sh, sl = bh[i, c], bl[i, c]
+            for j in range(i + 1, n):
+                ph, pl = dd_mul(ah[i, j], al[i, j], bh[j, c], bl[j, c])
+                sh, sl = dd_add(sh, sl, -ph, -pl)
+            bh[i, c], bl[i, c] = dd_div(sh, sl, ah[i, i], al[i, i])

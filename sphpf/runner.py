@@ -1,0 +1,47 @@
+"""Run one configuration: validate, run its scene, write ``result.nc``. No Hydra here."""
+
+from __future__ import annotations
+
+import logging
+import time
+from pathlib import Path
+
+from . import __version__
+from .config import Config, config_hash, to_yaml, validate
+from .io import save
+from .scenes import SCENES
+
+log = logging.getLogger(__name__)
+
+RESULT_NAME = "result.nc"
+
+
+def run(config: Config, out_dir: str | Path) -> Path:
+    """Run ``config`` and write its result file into ``out_dir``; return the file's path.
+
+    Raises :class:`sphpf.ConfigError` for bad input and :class:`sphpf.NumericalError`
+    when a numerical construction fails, both before any long computation where possible.
+    """
+    validate(config)
+    scene = SCENES[config.scene.name]
+    log.info("scene %s (builds: %s), kernel %s", config.scene.name, ", ".join(scene.needs),
+             config.kernel.family)
+    start = time.perf_counter()
+    dataset = scene.run(config)
+    wall = time.perf_counter() - start
+    dataset.attrs.update(
+        {
+            "title": f"sphpf {config.scene.name} run",
+            "Conventions": "CF-1.8",
+            "sphpf_version": __version__,
+            "scene": config.scene.name,
+            "scene_needs": ", ".join(scene.needs),
+            "kernel": config.kernel.family,
+            "wall_seconds": wall,
+            "config": to_yaml(config),
+            "config_hash": config_hash(config),
+        }
+    )
+    path = save(dataset, Path(out_dir) / RESULT_NAME)
+    log.info("wrote %s (%.2f s)", path, wall)
+    return path

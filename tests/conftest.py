@@ -1,0 +1,16 @@
+import numpy as np
+import pytest
+
+
+def jittered_lattice(n: int = 15, jitter: float = 0.3, seed: int = 0, dim: int = 2):
+    """n^dim particles on [0, 1]^dim, each moved by up to ``jitter`` spacings (fixed seed)."""
+    spacing = 1.0 / (n - 1)
+    axes = np.meshgrid(*[np.linspace(0.0, 1.0, n)] * dim, indexing="ij")
+    points = np.column_stack([a.ravel() for a in axes])
+    rng = np.random.default_rng(seed)
+    return points + rng.uniform(-jitter, jitter, points.shape) * spacing, spacing
+
+
+@pytest.fixture(scope="session")
+def jittered():
+    return jittered_lattice()

@@ -1,0 +1,71 @@
+"""Brookshaw Laplacian (Eq. 22), its variable-coefficient form (DESIGN note 2) and the
+sparse-matrix form, against exact solutions and convergence orders."""
+
+import numpy as np
+import pytest
+
+from sphpf.approx import FAMILIES, build_interpolants
+from sphpf.lattice import square_lattice
+from sphpf.operators import brookshaw_weights, laplacian, laplacian_matrix, laplacian_variable
+
+
+def lattice_operator(name, n, gamma=0.01):
+    points = square_lattice(0.0, 1.0, n)
+    spacing = 1.0 / (n - 1)
+    interp = build_interpolants(name, points, points, FAMILIES[name].default_h * spacing,
+                                volume=np.full(len(points), spacing**2), gamma=gamma)
+    weights = np.empty_like(interp.N)
+    brookshaw_weights(points, points, interp.indptr, interp.indices, interp.dN, weights)
+    # interior: the full support lies inside the lattice
+    margin = FAMILIES[name].default_h * spacing * 1.01
+    inner = np.all((points > margin) & (points < 1 - margin), axis=1)
+    return points, interp, weights, inner
+
+
+@pytest.mark.parametrize(
+    "name,gamma,tolerance",
+    [("rbf_ge", 1.0, 1e-8), ("rbf_imq", 1.0, 1e-8), ("mls_s3", None, 1e-8),
+     ("mls_s4", None, 1e-8),
+     # near-flat: condition ~1e14 after the basis reduction; the rounding of the lattice
+     # coordinates breaks the stencil symmetry Brookshaw's exactness rests on to ~1e-4
+     ("rbf_ge", 0.01, 1e-3)],
+)
+def test_laplacian_of_quadratic_exact_on_symmetric_stencils(name, gamma, tolerance):
+    """Linear reproduction plus the lattice's symmetry make Eq. 22 exact on quadratics."""
+    points, interp, weights, inner = lattice_operator(name, 21, gamma or 0.01)
+    x, y = points.T
+    f = 2.0 * x * x - 0.5 * y * y + 3.0 * x * y + x
+    out = np.empty(len(points))
+    laplacian(f, interp.indptr, interp.indices, weights, out)
+    np.testing.assert_allclose(out[inner], 3.0, atol=tolerance * 3.0)
+
+
+@pytest.mark.parametrize("name", ["rbf_ge", "mls_s4", "sph_cubic"])
+def test_variable_form_with_unit_coefficient_is_eq22(name):
+    points, interp, weights, _ = lattice_operator(name, 15)
+    f = np.sin(points[:, 0] * 3) * np.cos(points[:, 1] * 2)
+    plain = np.empty(len(points))
+    variable = np.empty(len(points))
+    laplacian(f, interp.indptr, interp.indices, weights, plain)
+    laplacian_variable(f, np.ones(len(points)), interp.indptr, interp.indices, weights, variable)
+    np.testing.assert_allclose(variable, plain, rtol=1e-13, atol=1e-10)
+    matrix = laplacian_matrix(interp.indptr, interp.indices, weights, len(points))
+    np.testing.assert_allclose(matrix @ f, plain, rtol=1e-12, atol=1e-9)
+
+
+def test_variable_coefficient_converges_at_second_order():
+    """div(c grad f) for c = 1 + x y / 2 and f = sin(2x) cos(y) on lattice interiors."""
+    errors, spacings = [], []
+    for n in (21, 41, 81):
+        points, interp, weights, inner = lattice_operator("mls_s4", n)
+        x, y = points.T
+        f = np.sin(2 * x) * np.cos(y)
+        c = 1.0 + 0.5 * x * y
+        fx, fy = 2 * np.cos(2 * x) * np.cos(y), -np.sin(2 * x) * np.sin(y)
+        exact = c * (-5.0 * f) + 0.5 * y * fx + 0.5 * x * fy
+        out = np.empty(len(points))
+        laplacian_variable(f, c, interp.indptr, interp.indices, weights, out)
+        errors.append(np.abs(out - exact)[inner].max())
+        spacings.append(1.0 / (n - 1))
+    order = np.polyfit(np.log(spacings), np.log(errors), 1)[0]
+    assert order == pytest.approx(2.0, abs=0.25)

@@ -1,0 +1,72 @@
+"""The entry point: Hydra composition, the result-file contract, one-line errors."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+from hydra import compose, initialize_config_dir
+
+import sphpf.run as entry
+from sphpf.io import load
+from sphpf.runner import run
+
+CONF = str(entry.CONF_DIR)
+
+
+def composed(*overrides):
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        return entry.to_config(compose(config_name="config", overrides=list(overrides)))
+
+
+def test_top_level_gamma_reaches_the_kernel():
+    config = composed("kernel=rbf_imq", "gamma=0.5")
+    assert config.kernel.family == "rbf_imq" and config.kernel.gamma == 0.5
+
+
+@pytest.mark.parametrize("overrides,needs", [
+    (["scene=peaks", "particles.n=21"], "interpolants"),
+    (["scene=diffusion_1d", "kernel=mls_s4"], "interpolants, heat"),
+])
+def test_result_file_contract(tmp_path, overrides, needs):
+    path = run(composed(*overrides), tmp_path)
+    ds = load(path)
+    for key in ("sphpf_version", "scene", "kernel", "wall_seconds", "config", "config_hash"):
+        assert key in ds.attrs
+    assert ds.attrs["scene_needs"] == needs
+    assert yaml.safe_load(ds.attrs["config"])["scene"]["name"] == ds.attrs["scene"]
+    if ds.attrs["scene"] == "peaks":
+        for name in ("rel_error_dfdx", "rel_error_dfdy", "build_seconds", "n_particles"):
+            assert ds[name].ndim == 0 and "long_name" in ds[name].attrs
+        assert "time" not in ds.dims  # no time loop for peaks
+    else:
+        assert ds.f.dims == ("time", "particle") and ds.f_exact.dims == ("time", "particle")
+        for name in ("f_fd", "x", "max_abs_error", "max_abs_error_fd"):
+            assert name in ds.variables and "units" in ds[name].attrs
+    assert not list(tmp_path.glob("*.tmp"))
+
+
+def cli(*args, cwd):
+    env = dict(os.environ, HYDRA_FULL_ERROR="0")
+    return subprocess.run([sys.executable, "-m", "sphpf.run", *args], cwd=cwd, env=env,
+                          capture_output=True, text=True, timeout=300)
+
+
+@pytest.mark.parametrize("override,key", [
+    ("gamma=-1", "gamma"), ("particles.n=2", "particles.n"), ("kernel.degree=7", "kernel.degree"),
+])
+def test_bad_value_fails_with_one_line_naming_the_key(tmp_path, override, key):
+    result = cli(override, "hydra.run.dir=" + str(tmp_path / "run"), cwd=tmp_path)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"sphpf: error: {key} = ")
+    assert "Traceback" not in result.stderr + result.stdout
+    assert (tmp_path / "run" / "error.txt").exists()
+
+
+def test_default_job_writes_result(tmp_path):
+    result = cli("hydra.run.dir=" + str(tmp_path / "run"), cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert load(Path(tmp_path / "run" / "result.nc")).attrs["kernel"] == "rbf_ge"
