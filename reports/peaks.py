@@ -65,10 +65,10 @@ def main(dirs: list[str]) -> None:
     for method, group in table.groupby("method", sort=False):
         style = "--" if method.startswith("SPH") else "-"
         marker = {"S": "s", "R": "o", "M": "^"}[method[0]]
-        for ax, column in zip(axes, ("rel_error_dfdx", "rel_error_dfdy")):
+        for ax, column in zip(axes, ("rel_error_dfdx", "rel_error_dfdy"), strict=True):
             ax.loglog(group["n_particles"], group[column], style, marker=marker,
                       color=colors[method], label=method)
-    for ax, title in zip(axes, ("df/dx (Fig. 10)", "df/dy (Fig. 11)")):
+    for ax, title in zip(axes, ("df/dx (Fig. 10)", "df/dy (Fig. 11)"), strict=True):
         ax.set_xlabel("number of particles")
         ax.set_title(title)
         ax.grid(True, which="both", alpha=0.3)

@@ -11,7 +11,7 @@ import dataclasses
 import hashlib
 import math
 from dataclasses import dataclass, field
-from typing import Any, Optional
+from typing import Any
 
 import yaml
 
@@ -37,7 +37,7 @@ class ParticlesConfig:
 
     distribution: str = "lattice"
     n: int = 81  # particles per side, for scenes on a structured square (peaks)
-    spacing: Optional[float] = None  # particle spacing; null: the scene's default
+    spacing: float | None = None  # particle spacing; null: the scene's default
     jitter: float = 0.0  # random displacement of lattice particles, fraction of spacing
     seed: int = 0  # random seed for jittered/random particles
 
@@ -61,8 +61,8 @@ class Config:
     gamma: float = 0.01  # RBF shape parameter, the top-level key of `kernel=rbf_ge gamma=0.01`
     seed: int = 0  # master random seed
     dt: Any = None  # time step: a number, "auto" (from the stability bound) or null (scene default)
-    steps: Optional[int] = None  # number of time steps (null: from t_end)
-    t_end: Optional[float] = None  # end time (null: the scene's default)
+    steps: int | None = None  # number of time steps (null: from t_end)
+    t_end: float | None = None  # end time (null: the scene's default)
 
 
 def _fail(key: str, value: Any, allowed: str) -> None:

@@ -2,8 +2,8 @@
 
 import numpy as np
 import pytest
-
 from conftest import jittered_lattice
+
 from sphpf.approx import FAMILIES, build_interpolants
 from sphpf.operators import gradient, interpolate
 
@@ -78,7 +78,10 @@ def test_interpolation_to_other_points_reproduces_the_basis(name, degree, jitter
     family = FAMILIES[name]
     interp = build_interpolants(name, targets, points, family.default_h * spacing,
                                 degree=degree)
-    f = lambda p: 1.0 + p[:, 0] - 2.0 * p[:, 1] + (p[:, 0] * p[:, 1] if degree == 2 else 0.0)
+
+    def f(p):
+        return 1.0 + p[:, 0] - 2.0 * p[:, 1] + (p[:, 0] * p[:, 1] if degree == 2 else 0.0)
+
     out = np.empty(len(targets))
     interpolate(f(points), interp.indptr, interp.indices, interp.N, out)
     np.testing.assert_allclose(out, f(targets), atol=1e-9)

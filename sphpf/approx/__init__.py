@@ -11,9 +11,9 @@ Adding a family is one module plus one line in ``FAMILIES``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
-from typing import Callable
 
 import numpy as np
 from numba import njit, prange

@@ -7,7 +7,6 @@ center.
 
 from __future__ import annotations
 
-import numpy as np
 from numba import njit
 
 

@@ -78,10 +78,9 @@ def _build(centers, points, volume, indptr, indices, smoothing, kernel, norm, N,
             N[p] = wv
             total += wv
             # grad_i W(x_i - x_j) = W'(R) / h * (x_i - x_j) / r; zero at r = 0 by symmetry.
+            factor = scale * dw / smoothing / r * volume[j] if r > 0.0 else 0.0
             for k in range(dim):
-                dN[k, p] = 0.0
-                if r > 0.0:
-                    dN[k, p] = scale * dw / smoothing * (centers[i, k] - points[j, k]) / r * volume[j]
+                dN[k, p] = factor * (centers[i, k] - points[j, k])
         if total > 0.0:
             inv = 1.0 / total
             for p in range(indptr[i], indptr[i + 1]):

@@ -6,8 +6,8 @@ one line here and one file in ``conf/scene/``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 from . import diffusion_1d, peaks
 
