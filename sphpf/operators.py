@@ -6,6 +6,11 @@ themselves, so that ``f_i`` is known at the center; interpolation works to any p
 - gradient in difference form, Eq. 19 (also 59, 82): ``sum_j (f_j - f_i) grad N_ij``
 - Brookshaw Laplacian, Eq. 22 (60, 83): ``sum_j B_ij (f_j - f_i)`` with
   ``B_ij = 2 r_ji . grad N_ij / |r_ji|^2``, ``r_ji = x_j - x_i``
+- the corrected Brookshaw weights (:func:`corrected_brookshaw_weights`): the smallest
+  change of ``B_ij`` that makes the operator exact for quadratics on the actual stencil.
+  Eq. 22 is exact for quadratics only where the stencil is symmetric; on one-sided
+  (wall) and irregular neighbourhoods it is not even consistent, and with near-flat RBF
+  weights its error is tens of percent. On symmetric stencils the correction is zero.
 - variable coefficient, DESIGN note 2 (the consistent form of Eqs. 37-38):
   ``sum_j (c_i + c_j) / 2 * B_ij (f_j - f_i)``, which is Eq. 22 for constant c = 1
 - interpolation, Eq. 34: ``sum_j N_ij f_j``
@@ -18,6 +23,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 from numba import njit, prange
+
+from .approx.linalg import lu_factor, lu_solve
 
 
 @njit(cache=True, parallel=True)
@@ -34,6 +41,97 @@ def brookshaw_weights(centers, points, indptr, indices, dN, out):
                 dot += rk * dN[k, p]
                 r2 += rk * rk
             out[p] = 2.0 * dot / r2 if r2 > 0.0 else 0.0
+
+
+@njit(cache=True, parallel=True)
+def corrected_brookshaw_weights(centers, points, indptr, indices, brookshaw, out):
+    """Second-order consistent Laplacian weights from Brookshaw's (written into ``out``).
+
+    With ``q = r_ji / s_i`` (``s_i`` the largest neighbour distance) and the monomials
+    ``m(q) = [q_k, q_k q_l (k <= l)]``, the weights ``L = B + M lambda`` satisfy
+    ``sum_j L_ij r_ji = 0`` and ``sum_j L_ij r_ji r_ji^T = 2 I`` (exactness for linear and
+    quadratic fields) with the least change ``|L - B|`` (``(M^T M) lambda = t - M^T B``).
+    A center whose stencil cannot carry the constraints (collinear or too few points)
+    keeps Brookshaw's weights.
+    """
+    n, dim = centers.shape
+    m = dim + dim * (dim + 1) // 2
+    for i in prange(n):
+        start, stop = indptr[i], indptr[i + 1]
+        scale = 0.0
+        for p in range(start, stop):
+            r2 = 0.0
+            for k in range(dim):
+                d = points[indices[p], k] - centers[i, k]
+                r2 += d * d
+            scale = max(scale, np.sqrt(r2))
+        for p in range(start, stop):
+            out[p] = brookshaw[p]
+        if stop - start < m + 1 or scale == 0.0:
+            continue
+        normal = np.zeros((m, m))
+        rhs = np.zeros((m, 1))
+        mono = np.empty(m)
+        # target: sum b q_k = 0, sum b q_k q_l = 2 delta_kl, in scaled weights b = L s^2
+        q = 0
+        for k in range(dim):
+            for l in range(k, dim):
+                rhs[dim + q, 0] = 2.0 if k == l else 0.0
+                q += 1
+        for p in range(start, stop):
+            j = indices[p]
+            q = 0
+            for k in range(dim):
+                mono[k] = (points[j, k] - centers[i, k]) / scale
+            for k in range(dim):
+                for l in range(k, dim):
+                    mono[dim + q] = mono[k] * mono[l]
+                    q += 1
+            b = brookshaw[p] * scale * scale
+            for a in range(m):
+                rhs[a, 0] -= mono[a] * b
+                for c in range(m):
+                    normal[a, c] += mono[a] * mono[c]
+        piv = np.empty(m, dtype=np.int64)
+        if not lu_factor(normal, piv):
+            continue
+        # a nearly singular normal matrix means a degenerate stencil: keep Brookshaw
+        smallest = np.inf
+        for a in range(m):
+            smallest = min(smallest, abs(normal[a, a]))
+        if smallest < 1e-10:
+            continue
+        lu_solve(normal, piv, rhs)
+        for p in range(start, stop):
+            j = indices[p]
+            q = 0
+            for k in range(dim):
+                mono[k] = (points[j, k] - centers[i, k]) / scale
+            for k in range(dim):
+                for l in range(k, dim):
+                    mono[dim + q] = mono[k] * mono[l]
+                    q += 1
+            correction = 0.0
+            for a in range(m):
+                correction += mono[a] * rhs[a, 0]
+            out[p] = brookshaw[p] + correction / (scale * scale)
+
+
+LAPLACIANS = ("corrected", "brookshaw")
+
+
+def laplacian_weights(centers, points, interp, kind: str = "corrected") -> np.ndarray:
+    """Laplacian weights of an interpolant set: Brookshaw's Eq. 22 or its correction."""
+    if kind not in LAPLACIANS:
+        raise ValueError(f"laplacian kind {kind!r}: one of {LAPLACIANS}")
+    weights = np.empty_like(interp.N)
+    brookshaw_weights(centers, points, interp.indptr, interp.indices, interp.dN, weights)
+    if kind == "brookshaw":
+        return weights
+    corrected = np.empty_like(weights)
+    corrected_brookshaw_weights(centers, points, interp.indptr, interp.indices, weights,
+                                corrected)
+    return corrected
 
 
 @njit(cache=True, parallel=True)

@@ -6,7 +6,13 @@ import pytest
 
 from sphpf.approx import FAMILIES, build_interpolants
 from sphpf.lattice import square_lattice
-from sphpf.operators import brookshaw_weights, laplacian, laplacian_matrix, laplacian_variable
+from sphpf.operators import (
+    brookshaw_weights,
+    laplacian,
+    laplacian_matrix,
+    laplacian_variable,
+    laplacian_weights,
+)
 
 
 def lattice_operator(name, n, gamma=0.01):
@@ -69,3 +75,55 @@ def test_variable_coefficient_converges_at_second_order():
         spacings.append(1.0 / (n - 1))
     order = np.polyfit(np.log(spacings), np.log(errors), 1)[0]
     assert order == pytest.approx(2.0, abs=0.25)
+
+
+@pytest.mark.parametrize("name", sorted(FAMILIES))
+def test_corrected_weights_are_exact_for_quadratics_on_jittered_particles(name, jittered):
+    """Including the one-sided stencils at the edges of the particle set, where Eq. 22 is
+    not even consistent."""
+    points, spacing = jittered
+    interp = build_interpolants(name, points, points, FAMILIES[name].default_h * spacing,
+                                volume=np.full(len(points), spacing**2))
+    x, y = points.T
+    f = 2.0 * x * x - 0.5 * y * y + 3.0 * x * y + x - 4.0 * y
+    out = np.empty(len(points))
+    plain = np.empty(len(points))
+    laplacian(f, interp.indptr, interp.indices,
+              laplacian_weights(points, points, interp, "corrected"), out)
+    laplacian(f, interp.indptr, interp.indices,
+              laplacian_weights(points, points, interp, "brookshaw"), plain)
+    np.testing.assert_allclose(out, 3.0, atol=1e-8)
+    assert np.abs(plain - 3.0).max() > 1.0  # the uncorrected operator is far off here
+
+
+@pytest.mark.parametrize("name", ["rbf_imq", "mls_s4", "sph_cubic"])
+def test_correction_vanishes_on_symmetric_stencils(name):
+    points, interp, weights, inner = lattice_operator(name, 15)
+    corrected = laplacian_weights(points, points, interp, "corrected")
+    rows = np.repeat(np.arange(len(points)), np.diff(interp.indptr))
+    inner_pairs = inner[rows]
+    scale = np.abs(weights[inner_pairs]).max()
+    if name.startswith("sph"):
+        # normalized SPH on a lattice misses the second moment by a constant factor: the
+        # correction rescales it, the same way at every interior particle
+        ratio = corrected[inner_pairs] / np.where(weights[inner_pairs] == 0, 1, weights[inner_pairs])
+        assert np.ptp(ratio[weights[inner_pairs] != 0]) < 0.05 * scale
+    else:
+        np.testing.assert_allclose(corrected[inner_pairs], weights[inner_pairs], atol=1e-9 * scale)
+
+
+def test_corrected_laplacian_converges_on_jittered_particles():
+    from conftest import jittered_lattice
+
+    errors, spacings = [], []
+    for n in (16, 31, 61):
+        points, spacing = jittered_lattice(n=n)
+        interp = build_interpolants("mls_s4", points, points, 2.5 * spacing)
+        weights = laplacian_weights(points, points, interp, "corrected")
+        x, y = points.T
+        out = np.empty(len(points))
+        laplacian(np.sin(2 * x) * np.cos(y), interp.indptr, interp.indices, weights, out)
+        errors.append(np.abs(out + 5.0 * np.sin(2 * x) * np.cos(y)).max())
+        spacings.append(spacing)
+    order = np.polyfit(np.log(spacings), np.log(errors), 1)[0]
+    assert order > 0.9  # quadratic exactness on irregular stencils: first order at least
