@@ -100,7 +100,8 @@ def register(name: str) -> Callable[[Callable[..., ParticleSet]], Callable[..., 
 def lattice(domain: Domain, spacing: float) -> ParticleSet:
     """A square lattice clipped to the domain, with boundary particles on the curve.
 
-    The lattice starts at the bounding box's lower corner. Volume is ``spacing ** d``.
+    The lattice starts at the bounding box's lower corner. Volumes add up to the domain's
+    area, boundary particles counting half (:func:`_area_weights`).
 
     Parameters
     ----------
@@ -111,8 +112,18 @@ def lattice(domain: Domain, spacing: float) -> ParticleSet:
     geometry.check_size(domain, spacing, "spacing")
     interior = _clear_of_boundary(domain, _lattice_points(domain, spacing), spacing)
     boundary = geometry.sample_boundary(domain, spacing)
-    volume = np.full(len(interior) + len(boundary), float(spacing) ** domain.dim)
-    return _domain_particles(domain, boundary, interior, volume, spacing)
+    return _domain_particles(domain, boundary, interior,
+                             _area_weights(domain, len(boundary), len(interior)), spacing)
+
+
+def _area_weights(domain: Domain, n_boundary: int, n_interior: int) -> np.ndarray:
+    """Volumes of boundary-then-interior particles that add up to the domain's area.
+
+    A particle on the boundary curve stands for about half a cell (the rest lies outside),
+    an interior one for a whole cell; the common cell size is the one that makes the total
+    exact, so volume-weighted means and solid fractions carry no bias from the boundary."""
+    weight = np.r_[np.full(n_boundary, 0.5), np.ones(n_interior)]
+    return weight * (domain.area / weight.sum())
 
 
 @register("mesh")
@@ -167,8 +178,8 @@ def random_points(
     would have (``round(area / spacing**d)`` in all, boundary particles included).
     ``jitter=a``: the lattice of :func:`lattice` with each coordinate moved by a uniform
     random amount in ``[-a, a] * spacing``. In both cases interior points closer than half a
-    spacing to the boundary are dropped, and the volume is ``domain.area / n`` (a
-    Voronoi-free estimate: every particle gets the mean area).
+    spacing to the boundary are dropped, and the volumes are those of :func:`lattice`
+    (a Voronoi-free estimate that adds up to the area).
 
     Parameters
     ----------
@@ -195,8 +206,8 @@ def random_points(
         candidates = _lattice_points(domain, spacing)
         candidates = candidates + jitter * spacing * rng.uniform(-1.0, 1.0, candidates.shape)
         interior = _clear_of_boundary(domain, candidates, spacing)
-    n = len(boundary) + len(interior)
-    return _domain_particles(domain, boundary, interior, np.full(n, domain.area / n), spacing)
+    return _domain_particles(domain, boundary, interior,
+                             _area_weights(domain, len(boundary), len(interior)), spacing)
 
 
 # --------------------------------------------------------------------------- mesh quantities

@@ -1,3 +1,8 @@
+import os
+
+# Multi-threaded OpenBLAS slows scipy's small dense work badly on a loaded 2-core machine.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import numpy as np
 import pytest
 

@@ -325,10 +325,12 @@ def test_distributions(name, distribution):
     # near the boundary)
     low, high = (1.0, 1.5) if distribution == "mesh" and domain.dim == 2 else (0.85, 1.2)
     assert low < n * spacing**domain.dim / domain.area < high
-    if distribution in ("mesh", "random", "jittered"):
-        assert p.volume.sum() == pytest.approx(domain.area, rel=1e-3)
-    else:
-        assert np.all(p.volume == spacing**domain.dim)
+    assert p.volume.sum() == pytest.approx(domain.area, rel=1e-3)
+    if distribution != "mesh":
+        # boundary particles on the curve count half a cell, interior ones a whole cell
+        inner = p.volume[~p.is_boundary]
+        assert np.allclose(p.volume[p.is_boundary], 0.5 * inner[0]) and np.ptp(inner) == 0
+        assert inner[0] == pytest.approx(spacing**domain.dim, rel=0.1)
     # Stored in Morton order: sorting again changes nothing.
     assert np.array_equal(particles.morton_order(p.x, domain.bbox), np.arange(n))
 

@@ -1,0 +1,286 @@
+"""Diagnostics of a phase field: solid fraction, tip distance, 0.5-isocontour, arm count.
+
+Inputs are generic so that the grid solver and the particle solver share them:
+
+- a field is sampled through a *sampler*, a callable ``sampler(points (n, 2)) -> values (n,)``:
+  :func:`grid_sampler` (bilinear on a rectilinear grid), :func:`scattered_sampler`
+  (piecewise-linear on the Delaunay triangulation of particles), or any callable such as a
+  ``scipy.interpolate.LinearNDInterpolator``;
+- shapes are described by points, e.g. the vertices of the psi = 0.5 isocontour.
+
+The preferred growth directions of Kobayashi's anisotropy (Eq. 26) are
+``theta0 + 2 pi k / mode``, k = 0 .. mode - 1.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+from scipy.interpolate import RegularGridInterpolator
+from scipy.signal import find_peaks
+
+Sampler = Callable[[np.ndarray], np.ndarray]
+
+
+def solid_fraction(psi: np.ndarray, volume: float | np.ndarray) -> float:
+    """Volume fraction of solid, ``sum(clip(psi, 0, 1) V) / sum(V)``.
+
+    Parameters
+    ----------
+    psi
+        Phase field (1 solid, 0 liquid) at cells or particles, any shape.
+    volume
+        The cell or particle volumes, a scalar (uniform) or an array shaped like ``psi``.
+        psi is clipped to [0, 1] because its small over- and undershoots are not solid.
+    """
+    psi = np.clip(np.asarray(psi, dtype=float), 0.0, 1.0)
+    volume = np.broadcast_to(np.asarray(volume, dtype=float), psi.shape)
+    return float(np.sum(psi * volume) / np.sum(volume))
+
+
+# --- samplers -------------------------------------------------------------------------------
+
+
+def grid_sampler(values: np.ndarray, x: np.ndarray, y: np.ndarray) -> Sampler:
+    """Bilinear sampler of ``values[j, i]`` at ``(x[i], y[j])`` (a rectilinear grid).
+
+    Points beyond the outermost cell centres are clamped onto them: with mirrored (zero-flux)
+    ghost cells the field is constant over that last half cell.
+    """
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    interpolator = RegularGridInterpolator((y, x), np.asarray(values, dtype=float))
+
+    def sample(points: np.ndarray) -> np.ndarray:
+        points = np.atleast_2d(points)
+        px = np.clip(points[:, 0], x[0], x[-1])
+        py = np.clip(points[:, 1], y[0], y[-1])
+        return interpolator(np.column_stack([py, px]))
+
+    return sample
+
+
+def scattered_sampler(points: np.ndarray, values: np.ndarray) -> Sampler:
+    """Piecewise-linear sampler of particle values on their Delaunay triangulation.
+
+    Values outside the particles' convex hull are nan. This is scipy's
+    ``LinearNDInterpolator(points, values)`` (which any function here also accepts as a
+    sampler), computed with matplotlib's triangulation: scipy's barycentric transforms make one
+    small LAPACK call per triangle, which a multi-threaded OpenBLAS on a loaded machine slowed
+    500-fold in our trial (6000 particles: 14 s instead of 0.03 s); matplotlib's needs none.
+    """
+    import matplotlib.tri as mtri
+
+    points = np.asarray(points, dtype=float)
+    triangulation = mtri.Triangulation(points[:, 0], points[:, 1])
+    interpolator = mtri.LinearTriInterpolator(triangulation, np.asarray(values, dtype=float))
+
+    def sample(query: np.ndarray) -> np.ndarray:
+        query = np.atleast_2d(query)
+        return np.ma.filled(interpolator(query[:, 0], query[:, 1]).astype(float), np.nan)
+
+    return sample
+
+
+def sample_on_grid(sampler: Sampler, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Values (len(y), len(x)) of a sampler on a grid, e.g. to contour a particle field."""
+    X, Y = np.meshgrid(x, y)
+    return sampler(np.column_stack([X.ravel(), Y.ravel()])).reshape(X.shape)
+
+
+# --- tip distance ---------------------------------------------------------------------------
+
+
+def growth_directions(theta0: float, mode: int) -> np.ndarray:
+    """Preferred growth angles ``theta0 + 2 pi k / mode`` [rad] of Eq. 26."""
+    return theta0 + 2.0 * np.pi * np.arange(mode) / mode
+
+
+def last_crossing(r: np.ndarray, values: np.ndarray, level: float = 0.5) -> float:
+    """Largest ``r`` where ``values`` falls through ``level``, linearly interpolated.
+
+    The ray is cut at its first nan (outside a particle cloud). Returns the ray's end when it
+    is solid (``>= level``) to the end, and nan when it never reaches ``level``.
+    """
+    values = np.asarray(values, dtype=float)
+    finite = np.isfinite(values)
+    if not finite.all():
+        n = int(np.argmin(finite))
+        r, values = r[:n], values[:n]
+    if len(values) == 0:
+        return math.nan
+    above = values >= level
+    falls = np.flatnonzero(above[:-1] & ~above[1:])
+    if len(falls) == 0:
+        return float(r[-1]) if above[-1] else math.nan
+    k = falls[-1]
+    s0 = values[k] - level
+    s1 = values[k + 1] - level
+    return float(r[k] + (r[k + 1] - r[k]) * s0 / (s0 - s1))
+
+
+def tip_distance(
+    sampler: Sampler,
+    centre: tuple[float, float],
+    theta0: float,
+    mode: int,
+    r_max: float | np.ndarray,
+    dr: float,
+    level: float = 0.5,
+) -> tuple[float, np.ndarray]:
+    """Tip distance along each preferred growth direction from ``centre``.
+
+    On each ray ``centre + r (cos phi, sin phi)``, ``phi = theta0 + 2 pi k / mode``, the field
+    is sampled every ``dr`` up to ``r_max`` and the tip is the largest r where it falls through
+    ``level`` (:func:`last_crossing`).
+
+    Parameters
+    ----------
+    sampler
+        Field sampler (:func:`grid_sampler`, :func:`scattered_sampler` or any callable).
+    centre
+        Seed centre.
+    theta0, mode
+        Orientation [rad] and mode of the anisotropy (Eq. 26).
+    r_max
+        Ray length, one for all rays or one per ray.
+    dr
+        Sampling step along the rays (a fraction of the grid or particle spacing).
+
+    Returns
+    -------
+    (float, ndarray)
+        The largest tip distance over the arms and every arm's distance (shape (mode,)).
+    """
+    angles = growth_directions(theta0, mode)
+    r_max = np.broadcast_to(np.asarray(r_max, dtype=float), angles.shape)
+    arms = np.empty(mode)
+    for k, (phi, length) in enumerate(zip(angles, r_max, strict=True)):
+        n = max(int(np.ceil(length / dr)), 1)
+        r = np.linspace(0.0, length, n + 1)
+        points = np.column_stack([centre[0] + r * np.cos(phi), centre[1] + r * np.sin(phi)])
+        arms[k] = last_crossing(r, sampler(points), level)
+    tip = float(np.nanmax(arms)) if np.any(np.isfinite(arms)) else math.nan
+    return tip, arms
+
+
+def ray_length_in_box(
+    centre: tuple[float, float], angles: np.ndarray, bounds: tuple[float, float, float, float]
+) -> np.ndarray:
+    """Distance from ``centre`` to the edge of the box ``(x_min, x_max, y_min, y_max)``."""
+    x_min, x_max, y_min, y_max = bounds
+    c = np.cos(angles)
+    s = np.sin(angles)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tx = np.where(c > 0, (x_max - centre[0]) / c, (x_min - centre[0]) / c)
+        ty = np.where(s > 0, (y_max - centre[1]) / s, (y_min - centre[1]) / s)
+    # a ray parallel to an axis never meets that axis's walls
+    tx = np.where(np.abs(c) < 1e-15, np.inf, tx)
+    ty = np.where(np.abs(s) < 1e-15, np.inf, ty)
+    return np.maximum(np.minimum(tx, ty), 0.0)
+
+
+def tip_distance_grid(
+    psi: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    centre: tuple[float, float],
+    theta0: float,
+    mode: int,
+    dr: float | None = None,
+    level: float = 0.5,
+) -> tuple[float, np.ndarray]:
+    """:func:`tip_distance` of a grid field, rays to the cell-centre hull, ``dr = dx / 4``."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if dr is None:
+        dr = 0.25 * min(np.min(np.diff(x)), np.min(np.diff(y)))
+    r_max = ray_length_in_box(centre, growth_directions(theta0, mode), (x[0], x[-1], y[0], y[-1]))
+    return tip_distance(grid_sampler(psi, x, y), centre, theta0, mode, r_max, dr, level)
+
+
+def tip_velocity(time: np.ndarray, tip: np.ndarray) -> np.ndarray:
+    """Tip speed ``d tip / dt`` by second-order differences of recorded tip distances."""
+    return np.gradient(np.asarray(tip, dtype=float), np.asarray(time, dtype=float))
+
+
+# --- isocontour and arms --------------------------------------------------------------------
+
+
+def isocontour(
+    values: np.ndarray, x: np.ndarray, y: np.ndarray, level: float = 0.5
+) -> list[np.ndarray]:
+    """Lines of ``values = level`` on a grid (marching squares, contourpy).
+
+    Parameters
+    ----------
+    values
+        Field ``values[j, i]`` at ``(x[i], y[j])``; a particle field goes through
+        :func:`sample_on_grid` first.
+
+    Returns
+    -------
+    list of ndarray
+        One (n, 2) array of (x, y) vertices per line; closed lines repeat their first vertex.
+    """
+    import contourpy  # matplotlib's contouring engine
+
+    generator = contourpy.contour_generator(
+        np.asarray(x, dtype=float),
+        np.asarray(y, dtype=float),
+        np.asarray(values, dtype=float),
+        line_type=contourpy.LineType.Separate,
+    )
+    return [np.asarray(line) for line in generator.lines(level)]
+
+
+def radius_profile(
+    points: np.ndarray, centre: tuple[float, float], bins: int = 180
+) -> tuple[np.ndarray, np.ndarray]:
+    """Outer envelope ``r(angle)`` of shape points about ``centre``.
+
+    The angle ``[-pi, pi)`` is cut into ``bins`` equal bins; each bin holds the largest radius
+    of its points (the envelope, so side branches folding back do not count twice); empty bins
+    are filled by periodic linear interpolation.
+    """
+    points = np.atleast_2d(np.asarray(points, dtype=float))
+    dx = points[:, 0] - centre[0]
+    dy = points[:, 1] - centre[1]
+    angle = np.arctan2(dy, dx)
+    radius = np.hypot(dx, dy)
+    index = np.minimum(((angle + np.pi) / (2 * np.pi) * bins).astype(int), bins - 1)
+    envelope = np.full(bins, -np.inf)
+    np.maximum.at(envelope, index, radius)
+    centres = -np.pi + (np.arange(bins) + 0.5) * 2 * np.pi / bins
+    filled = np.isfinite(envelope)
+    if not filled.all():
+        envelope = np.interp(centres, centres[filled], envelope[filled], period=2 * np.pi)
+    return centres, envelope
+
+
+def arm_count(
+    points: np.ndarray, centre: tuple[float, float], prominence: float = 0.3, bins: int = 180
+) -> int:
+    """Number of arms: peaks of the contour's radius against angle.
+
+    Parameters
+    ----------
+    points
+        Shape points, e.g. the vertices of the psi = 0.5 isocontour (:func:`isocontour`).
+    centre
+        Seed centre.
+    prominence
+        A peak counts when its prominence exceeds this fraction of the largest radius: a
+        4-armed dendrite gives ~0.5 or more, a square 0.29, a disc 0.
+    bins
+        Angular resolution of :func:`radius_profile`.
+    """
+    _, r = radius_profile(points, centre, bins)
+    # Rotate the periodic profile to start at its minimum and close it there, so that every
+    # peak is interior and its prominence is the periodic one.
+    start = int(np.argmin(r))
+    r = np.concatenate([np.roll(r, -start), r[start : start + 1]])
+    peaks, _ = find_peaks(r, prominence=prominence * float(r.max()))
+    return len(peaks)

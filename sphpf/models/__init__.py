@@ -1,0 +1,21 @@
+"""Phase-field models: one module per model, plain functions and a frozen parameter dataclass.
+
+A model module fills the same small contract, so that a solver (the finite-difference baseline
+in :mod:`sphpf.solvers.fd`, the particle solver) can use it without a class hierarchy:
+
+``FIELDS``
+    Names of the fields the model evolves, e.g. ``("psi", "T")``.
+``<Model>Params``
+    A frozen dataclass of the model's parameters, validated on construction
+    (:class:`sphpf.ConfigError`, a ``ValueError``, naming the field).
+pointwise right-hand-side pieces
+    Scalar ``@numba.njit(inline='always')`` functions that any solver's kernel calls once its
+    spatial operators are evaluated (for Kobayashi: ``driving_force``, ``anisotropy``,
+    ``reaction``, ``conductivity``, ``phase_field_increment``, ``temperature_increment``).
+``explicit_dt_limits(params, laplacian_radius, gradient_radius)``
+    The explicit-Euler stable time steps given the spectral radii of the solver's discrete
+    Laplacian and first derivative, so that each discretization supplies only its own radii.
+
+Models: :mod:`sphpf.models.kobayashi` (Kobayashi 1993, the paper's Eqs. 23-33). A second,
+quantitative model (Karma-Rappel) would be one more module with the same names.
+"""

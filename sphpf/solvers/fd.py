@@ -1,0 +1,638 @@
+"""Finite-difference baseline for Kobayashi's model on a uniform grid (paper section 4.3).
+
+Discretization (Figs. 19-20 of the paper use such a solver):
+
+- cell-centred grid on ``[x0, x0 + nx dx] x [y0, y0 + ny dx]``: ``x_i = x0 + (i + 1/2) dx``;
+  fields are stored as ``f[j, i]`` at ``(x_i, y_j)`` inside a one-cell ghost layer, so the
+  padded arrays are ``(ny + 2, nx + 2)``;
+- zero flux (Eqs. 30, 33) by mirrored cells: a ghost equals its interior neighbour, which puts
+  the zero-gradient condition exactly on the cell face;
+- explicit Euler for psi and T together, both from the old fields (Kobayashi's scheme);
+- Eq. 29 in Kobayashi's form ``tau dpsi/dt = div(eps^2 grad psi) - d/dx(eps eps' psi_y)
+  + d/dy(eps eps' psi_x) + psi (1 - psi) (psi - 1/2 + m)``: ``theta``, ``eps``, ``eps'`` from
+  central-difference gradients at cell centres; ``div(c grad f)`` in flux form
+  ``sum_n w_n (c_c + c_n) / 2 (f_n - f_c) / dx^2`` over the 5-point (``w = 1``) or the
+  isotropic 9-point stencil (``w = 2/3`` on axes, ``1/6`` on diagonals, whose truncation error
+  is ``dx^2 / 12 lap^2 f``, free of grid direction); the cross terms by central differences
+  of the cell products ``a = eps eps' psi_y`` and ``b = eps eps' psi_x``;
+- the cross fluxes vanish on the walls too (``a`` odd across x walls, ``b`` odd across
+  y walls), so the whole flux of Eq. 29 is zero there and the discrete phase field changes
+  only by the reaction term;
+- heat ``dT/dt = div(k grad T) + latent_heat dpsi/dt`` (DESIGN note 1, Eq. 32 for ``k``).
+
+Stability: forward Euler needs ``dt * rho(L) * D < 2``. The mirrored 5-point Laplacian has
+``rho <= 8 / dx^2`` (the heat limit ``dx^2 / (4 D)``), the 9-point one ``rho <= 16 / (3 dx^2)``
+(``3 dx^2 / (8 D)``), both reached by the checkerboard mode. The limit itself is refused: on it
+the checkerboard is undamped and the latent heat makes it grow (DESIGN note 7b).
+
+Hot loops are Numba kernels, parallel over rows, float64 only, writing into preallocated
+buffers; :func:`step` swaps them.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numba
+import numpy as np
+from numba import prange
+
+from sphpf import ConfigError, NumericalError
+from sphpf.diagnostics import arm_count, isocontour, solid_fraction, tip_distance_grid
+from sphpf.models.kobayashi import (
+    T_EQ,
+    KobayashiParams,
+    anisotropy,
+    conductivity,
+    explicit_dt_limits,
+    phase_field_increment,
+    temperature_increment,
+)
+
+#: Largest |eigenvalue| of each discrete Laplacian, times dx^2 (at the checkerboard mode).
+LAPLACIAN_RADIUS = {5: 8.0, 9: 16.0 / 3.0}
+#: Stencil weights (axis, diagonal) of each Laplacian.
+LAPLACIAN_WEIGHTS = {5: (1.0, 0.0), 9: (2.0 / 3.0, 1.0 / 6.0)}
+#: The heat limit of each Laplacian as a formula, for messages.
+HEAT_LIMIT_FORMULA = {5: "dx^2 / (4 k_max)", 9: "3 dx^2 / (8 k_max)"}
+
+#: The blow-up guard's admissible range of psi.
+PSI_RANGE = (-0.1, 1.1)
+
+
+class BlowUpError(NumericalError):
+    """The fields left the admissible range; ``result`` holds the records up to that step."""
+
+    def __init__(self, message: str, step: int, position: tuple[float, float], result):
+        super().__init__(message)
+        self.step = step
+        self.position = position
+        self.result = result
+
+
+# --- grid and state -------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Grid:
+    """Uniform cell-centred grid of ``nx x ny`` square cells of side ``dx``."""
+
+    nx: int
+    ny: int
+    dx: float
+    x0: float = 0.0
+    y0: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.nx < 3 or self.ny < 3:
+            raise ConfigError(f"grid needs nx, ny >= 3, got nx={self.nx}, ny={self.ny}")
+        if not self.dx > 0:
+            raise ConfigError(f"grid spacing dx must be > 0, got {self.dx}")
+
+    @property
+    def x(self) -> np.ndarray:
+        """Cell-centre x coordinates, shape (nx,)."""
+        return self.x0 + (np.arange(self.nx) + 0.5) * self.dx
+
+    @property
+    def y(self) -> np.ndarray:
+        """Cell-centre y coordinates, shape (ny,)."""
+        return self.y0 + (np.arange(self.ny) + 0.5) * self.dx
+
+    @property
+    def bounds(self) -> tuple[float, float, float, float]:
+        """Domain ``(x_min, x_max, y_min, y_max)``."""
+        return (self.x0, self.x0 + self.nx * self.dx, self.y0, self.y0 + self.ny * self.dx)
+
+    @property
+    def centre(self) -> tuple[float, float]:
+        """Centre of the domain."""
+        x_min, x_max, y_min, y_max = self.bounds
+        return (0.5 * (x_min + x_max), 0.5 * (y_min + y_max))
+
+
+@dataclass
+class State:
+    """Padded fields and the work buffers of one explicit step (no allocation per step)."""
+
+    psi: np.ndarray
+    T: np.ndarray
+    psi_new: np.ndarray
+    T_new: np.ndarray
+    eps2: np.ndarray
+    flux_a: np.ndarray
+    flux_b: np.ndarray
+    heat_coefficient: np.ndarray
+    step: int = 0
+    t: float = 0.0
+
+    @property
+    def psi_interior(self) -> np.ndarray:
+        """View of the interior phase field, shape (ny, nx)."""
+        return self.psi[1:-1, 1:-1]
+
+    @property
+    def T_interior(self) -> np.ndarray:
+        """View of the interior temperature, shape (ny, nx)."""
+        return self.T[1:-1, 1:-1]
+
+
+def new_state(psi0: np.ndarray, T0: np.ndarray) -> State:
+    """Pad initial fields of shape (ny, nx) with a mirrored ghost layer and allocate buffers."""
+    psi0 = np.asarray(psi0, dtype=np.float64)
+    T0 = np.asarray(T0, dtype=np.float64)
+    if psi0.shape != T0.shape or psi0.ndim != 2:
+        raise ConfigError(f"psi0 and T0 must be equal 2D shapes, got {psi0.shape}, {T0.shape}")
+    padded = (psi0.shape[0] + 2, psi0.shape[1] + 2)
+    psi = np.zeros(padded)
+    T = np.zeros(padded)
+    psi[1:-1, 1:-1] = psi0
+    T[1:-1, 1:-1] = T0
+    _fill_mirror_ghosts(psi)
+    _fill_mirror_ghosts(T)
+    return State(
+        psi=psi,
+        T=T,
+        psi_new=psi.copy(),
+        T_new=T.copy(),
+        eps2=np.zeros(padded),
+        flux_a=np.zeros(padded),
+        flux_b=np.zeros(padded),
+        heat_coefficient=np.zeros(padded),
+    )
+
+
+# --- stable time step -----------------------------------------------------------------------
+
+
+def stable_dt(params: KobayashiParams, dx: float, laplacian: int = 9) -> dict[str, float]:
+    """Explicit stable time steps of the FD scheme.
+
+    Parameters
+    ----------
+    params
+        Model parameters.
+    dx
+        Grid spacing.
+    laplacian
+        5 or 9 (stencil of ``div(c grad)``).
+
+    Returns
+    -------
+    dict
+        ``heat`` (``dx^2 / (4 k_max)`` or ``3 dx^2 / (8 k_max)``), ``phase_field`` (Eq. 29's
+        bound of :func:`sphpf.models.kobayashi.explicit_dt_limits` with central-difference
+        gradients, radius ``1 / dx``) and ``dt_max``, the smaller. A dt must stay below it.
+    """
+    _check_laplacian(laplacian)
+    limits = explicit_dt_limits(params, LAPLACIAN_RADIUS[laplacian] / dx**2, 1.0 / dx)
+    limits["dt_max"] = min(limits["heat"], limits["phase_field"])
+    return limits
+
+
+def check_dt(params: KobayashiParams, dx: float, dt: float, laplacian: int = 9) -> None:
+    """Refuse a dt on or above an explicit limit, naming the limit and its value.
+
+    Raises
+    ------
+    sphpf.ConfigError
+        (a ``ValueError``) when ``dt >= (1 - 1e-9) * limit`` for the heat or the phase-field
+        limit of :func:`stable_dt`; the limit itself is refused (its checkerboard is undamped).
+    """
+    if not dt > 0:
+        raise ConfigError(f"dt must be > 0, got {dt}")
+    limits = stable_dt(params, dx, laplacian)
+    heat_formula = HEAT_LIMIT_FORMULA[laplacian]
+    names = {
+        "heat": f"explicit heat-equation limit {heat_formula}",
+        "phase_field": "explicit phase-field limit 2 tau / (rho_L eps_max^2 "
+        "+ 2 eps_max eps'_max / dx^2 + (1 + alpha) / 2)",
+    }
+    for key in ("heat", "phase_field"):
+        if dt >= (1.0 - 1e-9) * limits[key]:
+            raise ConfigError(
+                f"dt = {dt:.6g} is not below the {names[key]} = {limits[key]:.6g} "
+                f"({laplacian}-point Laplacian, dx = {dx:.6g}, k_max = "
+                f"{params.conductivity_max:.6g}); take dt < {limits[key]:.6g}"
+                + (" or laplacian=9" if laplacian == 5 and key == "heat" else "")
+            )
+
+
+def _check_laplacian(laplacian: int) -> None:
+    if laplacian not in LAPLACIAN_RADIUS:
+        raise ConfigError(f"laplacian must be 5 or 9, got {laplacian!r}")
+
+
+# --- Numba kernels --------------------------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def _fill_mirror_ghosts(f):
+    """Zero-gradient ghosts: each ghost copies its interior neighbour (corners included)."""
+    ny = f.shape[0] - 2
+    nx = f.shape[1] - 2
+    for i in range(1, nx + 1):
+        f[0, i] = f[1, i]
+        f[ny + 1, i] = f[ny, i]
+    for j in range(0, ny + 2):
+        f[j, 0] = f[j, 1]
+        f[j, nx + 1] = f[j, nx]
+
+
+@numba.njit(cache=True, inline="always")
+def _div_flux(f, c, j, i, w_axis, w_diag):
+    """``dx^2 div(c grad f)`` at (j, i): ``sum_n w_n (c_c + c_n) / 2 (f_n - f_c)``.
+
+    Opposite neighbours are summed in pairs so that the result is bitwise invariant under the
+    grid's reflections and its transpose (an exactly symmetric seed stays symmetric).
+    """
+    fc = f[j, i]
+    cc = c[j, i]
+    east_west = (cc + c[j, i + 1]) * (f[j, i + 1] - fc) + (cc + c[j, i - 1]) * (f[j, i - 1] - fc)
+    north_south = (cc + c[j + 1, i]) * (f[j + 1, i] - fc) + (cc + c[j - 1, i]) * (f[j - 1, i] - fc)
+    total = w_axis * (east_west + north_south)
+    if w_diag != 0.0:
+        ne_sw = (cc + c[j + 1, i + 1]) * (f[j + 1, i + 1] - fc) + (cc + c[j - 1, i - 1]) * (
+            f[j - 1, i - 1] - fc
+        )
+        nw_se = (cc + c[j + 1, i - 1]) * (f[j + 1, i - 1] - fc) + (cc + c[j - 1, i + 1]) * (
+            f[j - 1, i + 1] - fc
+        )
+        total += w_diag * (ne_sw + nw_se)
+    return 0.5 * total
+
+
+@numba.njit(cache=True, parallel=True)
+def _coefficients(
+    psi, dx, eps_bar, delta, mode, theta0, conductivity_liquid, conductivity_solid,
+    eps2, flux_a, flux_b, heat_coefficient,
+):  # fmt: skip
+    """Cell coefficients of Eq. 29 (``eps^2``, ``a = eps eps' psi_y``, ``b = eps eps' psi_x``)
+    and of the heat equation (``k``, Eq. 32), with their ghosts."""
+    ny = psi.shape[0] - 2
+    nx = psi.shape[1] - 2
+    inv_2dx = 0.5 / dx
+    for j in prange(1, ny + 1):
+        for i in range(1, nx + 1):
+            psi_x = (psi[j, i + 1] - psi[j, i - 1]) * inv_2dx
+            psi_y = (psi[j + 1, i] - psi[j - 1, i]) * inv_2dx
+            theta = math.atan2(psi_y, psi_x)  # Eq. 27 with the quadrant (note 6)
+            eps, deps_dtheta = anisotropy(theta, eps_bar, delta, mode, theta0)
+            eps2[j, i] = eps * eps
+            flux_a[j, i] = eps * deps_dtheta * psi_y
+            flux_b[j, i] = eps * deps_dtheta * psi_x
+    for j in prange(0, ny + 2):
+        for i in range(0, nx + 2):
+            heat_coefficient[j, i] = conductivity(
+                psi[j, i], conductivity_liquid, conductivity_solid
+            )
+    # eps^2 only weighs face differences, which vanish across a mirrored face: copy it.
+    _fill_mirror_ghosts(eps2)
+    # The cross fluxes are averaged onto the wall face by the central difference; odd ghosts
+    # make that face value zero (zero flux through the wall).
+    for j in range(1, ny + 1):
+        flux_a[j, 0] = -flux_a[j, 1]
+        flux_a[j, nx + 1] = -flux_a[j, nx]
+    for i in range(1, nx + 1):
+        flux_b[0, i] = -flux_b[1, i]
+        flux_b[ny + 1, i] = -flux_b[ny, i]
+
+
+@numba.njit(cache=True, parallel=True)
+def _euler_update(
+    psi, T, eps2, flux_a, flux_b, heat_coefficient, dx, dt, tau, alpha, gamma0, T_eq,
+    latent_heat, w_axis, w_diag, psi_new, T_new,
+):  # fmt: skip
+    """One explicit Euler step of Eq. 29 and the heat equation into ``psi_new``, ``T_new``."""
+    ny = psi.shape[0] - 2
+    nx = psi.shape[1] - 2
+    inv_dx2 = 1.0 / (dx * dx)
+    inv_2dx = 0.5 / dx
+    for j in prange(1, ny + 1):
+        for i in range(1, nx + 1):
+            diffusion = _div_flux(psi, eps2, j, i, w_axis, w_diag) * inv_dx2
+            cross = (
+                -(flux_a[j, i + 1] - flux_a[j, i - 1]) + (flux_b[j + 1, i] - flux_b[j - 1, i])
+            ) * inv_2dx
+            dpsi = phase_field_increment(
+                diffusion, cross, psi[j, i], T[j, i], dt, tau, alpha, gamma0, T_eq
+            )
+            psi_new[j, i] = psi[j, i] + dpsi
+            heat_diffusion = _div_flux(T, heat_coefficient, j, i, w_axis, w_diag) * inv_dx2
+            T_new[j, i] = T[j, i] + temperature_increment(heat_diffusion, dpsi, dt, latent_heat)
+    _fill_mirror_ghosts(psi_new)
+    _fill_mirror_ghosts(T_new)
+
+
+# --- one step and the run loop --------------------------------------------------------------
+
+
+def step(state: State, params: KobayashiParams, dx: float, dt: float, laplacian: int) -> None:
+    """Advance ``state`` by one explicit Euler step (in place; swaps the field buffers).
+
+    No stability check here: :func:`run_fd` checks dt once with :func:`check_dt`.
+    """
+    _coefficients(
+        state.psi, float(dx), float(params.eps_bar), float(params.delta), float(params.mode),
+        float(params.theta0), float(params.conductivity_liquid), float(params.conductivity_solid),
+        state.eps2, state.flux_a, state.flux_b, state.heat_coefficient,
+    )  # fmt: skip
+    w_axis, w_diag = LAPLACIAN_WEIGHTS[laplacian]
+    _euler_update(
+        state.psi, state.T, state.eps2, state.flux_a, state.flux_b, state.heat_coefficient,
+        float(dx), float(dt), float(params.tau), float(params.alpha), float(params.gamma0),
+        T_EQ, float(params.latent_heat), w_axis, w_diag, state.psi_new, state.T_new,
+    )  # fmt: skip
+    state.psi, state.psi_new = state.psi_new, state.psi
+    state.T, state.T_new = state.T_new, state.T
+    state.step += 1
+    state.t = state.step * dt
+
+
+@dataclass
+class FDResult:
+    """Recorded diagnostics (one entry per record step) and the final fields.
+
+    ``tip_arms[k, a]`` is arm ``a``'s tip distance (direction ``theta0 + 2 pi a / mode``) at
+    record ``k``; ``tip_distance`` its max over arms; ``arm_count`` the arms counted on the
+    psi = 0.5 contour (-1 without a centre). ``wall_gap`` is the smallest distance of
+    the psi = 0.5 contour to a wall. ``psi``, ``T`` are the final interior fields (ny, nx) at
+    ``grid.x``, ``grid.y``; ``snapshots`` maps a step to a copy of psi at that step;
+    ``completed`` is False when the blow-up guard stopped the run.
+    """
+
+    grid: Grid
+    params: KobayashiParams
+    dt: float
+    laplacian: int
+    centre: tuple[float, float] | None
+    steps: np.ndarray
+    time: np.ndarray
+    solid_fraction: np.ndarray
+    tip_distance: np.ndarray
+    tip_arms: np.ndarray
+    arm_count: np.ndarray
+    wall_gap: np.ndarray
+    psi_min: np.ndarray
+    psi_max: np.ndarray
+    psi: np.ndarray
+    T: np.ndarray
+    wall_time_s: float
+    completed: bool = True
+    snapshots: dict[int, np.ndarray] = field(default_factory=dict)
+
+
+def run_fd(
+    params: KobayashiParams,
+    nx: int,
+    ny: int,
+    dx: float,
+    dt: float,
+    steps: int,
+    laplacian: int = 9,
+    record_every: int = 100,
+    *,
+    x0: float = 0.0,
+    y0: float = 0.0,
+    psi0: np.ndarray | None = None,
+    T0: np.ndarray | None = None,
+    centre: tuple[float, float] | None = None,
+    seed_radius: float = 0.1,
+    progress: Callable[[dict], None] | None = None,
+    snapshot_steps: tuple[int, ...] = (),
+    enforce_stable_dt: bool = True,
+) -> FDResult:
+    """Run the FD baseline and record diagnostics every ``record_every`` steps.
+
+    Parameters
+    ----------
+    params
+        Kobayashi parameters (Eqs. 25-32).
+    nx, ny, dx, x0, y0
+        The grid: ``nx x ny`` cells of side ``dx`` from ``(x0, y0)``.
+    dt, steps
+        Explicit time step and number of steps.
+    laplacian
+        5 or 9: stencil of ``div(eps^2 grad psi)`` and ``div(k grad T)``.
+    record_every
+        Record cadence in steps (step 0 and the last step are always recorded).
+    psi0, T0
+        Initial fields (ny, nx). Default: a sharp circular seed of ``seed_radius`` at
+        ``centre`` (default the domain centre) and ``T = T_EQ - undercooling`` everywhere.
+    centre
+        Centre of the tip rays; without it and with a given ``psi0`` no tip is recorded.
+    progress
+        Called with each record (a dict of the recorded scalars).
+    snapshot_steps
+        Steps at which a copy of the interior psi is kept (``FDResult.snapshots``).
+    enforce_stable_dt
+        Refuse a dt at or above the explicit limit (:func:`check_dt`). Switch off only to
+        demonstrate an instability; the blow-up guard still stops the run.
+
+    Returns
+    -------
+    FDResult
+
+    Raises
+    ------
+    sphpf.ConfigError
+        Unstable dt, bad grid or bad initial field shapes.
+    BlowUpError
+        At a record step with a NaN, psi outside ``PSI_RANGE`` or T more than
+        ``latent_heat + 1`` outside its initial range: names the step and position;
+        ``.result`` holds the records so far.
+    """
+    _check_laplacian(laplacian)
+    if steps < 0 or record_every < 1:
+        raise ConfigError(f"need steps >= 0 and record_every >= 1, got {steps}, {record_every}")
+    grid = Grid(nx, ny, float(dx), float(x0), float(y0))
+    if enforce_stable_dt:
+        check_dt(params, grid.dx, dt, laplacian)
+    if psi0 is None:
+        centre = grid.centre if centre is None else centre
+        psi0 = circular_seed(grid.x, grid.y, centre, seed_radius)
+    if T0 is None:
+        T0 = np.full((ny, nx), params.T_melt)
+    if np.shape(psi0) != (ny, nx):
+        raise ConfigError(f"psi0 must have shape (ny, nx) = {(ny, nx)}, got {np.shape(psi0)}")
+    state = new_state(psi0, T0)
+    # Latent heat moves T by at most latent_heat * |dpsi| <= latent_heat from its initial range
+    # (maximum principle of the enthalpy); one more unit is slack for explicit over-shoots.
+    T_range = (
+        float(np.min(T0)) - params.latent_heat - 1.0,
+        float(np.max(T0)) + params.latent_heat + 1.0,
+    )
+
+    records: list[dict] = []
+    snapshots: dict[int, np.ndarray] = {}
+    start = time.perf_counter()
+
+    def finish(completed: bool) -> FDResult:
+        result = _result(grid, params, dt, laplacian, centre, records, state, start, completed)
+        result.snapshots = snapshots
+        return result
+
+    for n in range(steps + 1):
+        if n in snapshot_steps:
+            snapshots[n] = state.psi_interior.copy()
+        if n % record_every == 0 or n == steps:
+            record = _record(state, grid, params, centre)
+            records.append(record)
+            if progress is not None:
+                progress(record)
+            bad = _blow_up_location(state.psi_interior, state.T_interior, T_range)
+            if bad is not None:
+                j, i, what = bad
+                position = (float(grid.x[i]), float(grid.y[j]))
+                raise BlowUpError(
+                    f"blow-up at step {state.step} (t = {state.t:.6g}): {what} at cell "
+                    f"(i={i}, j={j}), x = {position[0]:.6g}, y = {position[1]:.6g}",
+                    state.step,
+                    position,
+                    finish(False),
+                )
+        if n < steps:
+            step(state, params, grid.dx, dt, laplacian)
+    return finish(True)
+
+
+def _record(state: State, grid: Grid, params: KobayashiParams, centre) -> dict:
+    psi = state.psi_interior
+    finite = bool(np.all(np.isfinite(psi)))
+    lines = isocontour(psi, grid.x, grid.y, 0.5) if finite else []
+    points = np.concatenate(lines) if lines else np.empty((0, 2))
+    if centre is not None and finite:
+        tip, arms = tip_distance_grid(psi, grid.x, grid.y, centre, params.theta0, params.mode)
+        n_arms = arm_count(points, centre) if len(points) else 0
+    else:
+        tip, arms, n_arms = math.nan, np.full(params.mode, math.nan), -1
+    return {
+        "step": state.step,
+        "t": state.t,
+        "solid_fraction": solid_fraction(psi, grid.dx**2),
+        "tip_distance": tip,
+        "tip_arms": arms,
+        "arm_count": n_arms,
+        "wall_gap": _wall_gap(points, grid),
+        "psi_min": float(np.nanmin(psi)),
+        "psi_max": float(np.nanmax(psi)),
+    }
+
+
+def _wall_gap(contour_points: np.ndarray, grid: Grid) -> float:
+    """Smallest distance from the psi = 0.5 contour's vertices to a wall (nan without one)."""
+    if len(contour_points) == 0:
+        return math.nan
+    x_min, x_max, y_min, y_max = grid.bounds
+    x, y = contour_points[:, 0], contour_points[:, 1]
+    gaps = np.minimum(np.minimum(x - x_min, x_max - x), np.minimum(y - y_min, y_max - y))
+    return float(gaps.min())
+
+
+def _blow_up_location(
+    psi: np.ndarray, T: np.ndarray, T_range: tuple[float, float]
+) -> tuple[int, int, str] | None:
+    """The worst cell (a non-finite value first) outside PSI_RANGE or T_range, or None."""
+    with np.errstate(invalid="ignore"):
+        excess = np.maximum.reduce([
+            PSI_RANGE[0] - psi, psi - PSI_RANGE[1], T_range[0] - T, T - T_range[1],
+        ])  # fmt: skip
+    excess = np.where(np.isfinite(psi) & np.isfinite(T), excess, np.inf)
+    if not np.any(excess > 0):
+        return None
+    j, i = np.unravel_index(np.argmax(excess), excess.shape)
+    what = (
+        f"psi = {psi[j, i]:.6g}, T = {T[j, i]:.6g} (psi must stay in {PSI_RANGE}, "
+        f"T in [{T_range[0]:.6g}, {T_range[1]:.6g}])"
+    )
+    return int(j), int(i), what
+
+
+def _result(grid, params, dt, laplacian, centre, records, state, start, completed) -> FDResult:
+    def column(key):
+        return np.array([r[key] for r in records], dtype=float)
+
+    return FDResult(
+        grid=grid,
+        params=params,
+        dt=dt,
+        laplacian=laplacian,
+        centre=None if centre is None else (float(centre[0]), float(centre[1])),
+        steps=np.array([r["step"] for r in records], dtype=np.int64),
+        time=column("t"),
+        solid_fraction=column("solid_fraction"),
+        tip_distance=column("tip_distance"),
+        tip_arms=np.array([r["tip_arms"] for r in records], dtype=float).reshape(
+            len(records), params.mode
+        ),
+        arm_count=np.array([r["arm_count"] for r in records], dtype=np.int64),
+        wall_gap=column("wall_gap"),
+        psi_min=column("psi_min"),
+        psi_max=column("psi_max"),
+        psi=state.psi_interior.copy(),
+        T=state.T_interior.copy(),
+        wall_time_s=time.perf_counter() - start,
+        completed=completed,
+    )
+
+
+# --- initial conditions ---------------------------------------------------------------------
+
+
+def interface_profile(signed_distance: np.ndarray, width: float = 0.0) -> np.ndarray:
+    """Phase field of a signed distance (negative inside the solid).
+
+    ``width = 0`` gives a sharp 1/0 field (Kobayashi's seeds); ``width > 0`` the Allen-Cahn
+    profile ``(1 - tanh(d / (2 width))) / 2``, which is stationary at m = 0 for
+    ``width = sqrt(2) eps``.
+    """
+    d = np.asarray(signed_distance, dtype=float)
+    if width == 0.0:
+        return np.where(d < 0.0, 1.0, 0.0)
+    return 0.5 * (1.0 - np.tanh(d / (2.0 * width)))
+
+
+def circular_seed(
+    x: np.ndarray, y: np.ndarray, centre: tuple[float, float], radius: float, width: float = 0.0
+) -> np.ndarray:
+    """psi (len(y), len(x)) of one disc of ``radius`` at ``centre`` (1 inside)."""
+    X, Y = np.meshgrid(x, y)
+    return interface_profile(np.hypot(X - centre[0], Y - centre[1]) - radius, width)
+
+
+def multiple_seeds(
+    x: np.ndarray,
+    y: np.ndarray,
+    centres: np.ndarray,
+    radius: float | np.ndarray,
+    width: float = 0.0,
+) -> np.ndarray:
+    """psi of several discs (the union: max over seeds); ``radius`` one or one per seed."""
+    centres = np.atleast_2d(np.asarray(centres, dtype=float))
+    radii = np.broadcast_to(np.asarray(radius, dtype=float), (len(centres),))
+    X, Y = np.meshgrid(x, y)
+    distance = np.full(X.shape, np.inf)
+    for (cx, cy), r in zip(centres, radii, strict=True):
+        distance = np.minimum(distance, np.hypot(X - cx, Y - cy) - r)
+    return interface_profile(distance, width)
+
+
+def planar_front(
+    x: np.ndarray,
+    y: np.ndarray,
+    position: float,
+    amplitude: float,
+    seed: int,
+    width: float = 0.0,
+) -> np.ndarray:
+    """psi of a solid slab ``x < position + noise(y)``, the noise uniform in +-amplitude.
+
+    One random displacement per row, drawn from ``numpy.random.default_rng(seed)``.
+    """
+    rng = np.random.default_rng(seed)
+    front = position + amplitude * rng.uniform(-1.0, 1.0, size=len(y))
+    X = np.broadcast_to(np.asarray(x, dtype=float)[None, :], (len(y), len(x)))
+    return interface_profile(X - front[:, None], width)
