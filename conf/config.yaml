@@ -7,6 +7,9 @@ defaults:
   - particles: lattice
   - kernel: rbf_ge
   - output: default
+  - geometry: square
+  - model: kobayashi
+  - solver: sph_pfm
   - scene: peaks
   - _self_
 

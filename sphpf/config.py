@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import math
+import re
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -17,6 +18,9 @@ import yaml
 
 from . import ConfigError
 from .approx import FAMILIES
+from .geometry import DEFAULT_CAVITY, DEFAULT_OUTLINE, GEOMETRIES, Domain, check_size
+from .operators import LAPLACIANS
+from .particles import DISTRIBUTIONS
 
 
 @dataclass
@@ -29,17 +33,99 @@ class KernelConfig:
     degree: int = 1  # polynomial degree: RBF augmentation 0-2, MLS basis 1-2, SPH 0
     max_condition: float = 1e30  # refuse local systems worse conditioned than this
     max_reproduction_error: float = 1e-6  # refuse weights that lose polynomial consistency
+    # Laplacian weights: corrected (Eq. 22's weights made exact for quadratics on the actual
+    # stencil; equal to Eq. 22 on symmetric ones) | brookshaw (Eq. 22 as printed)
+    laplacian: str = "corrected"
 
 
 @dataclass
 class ParticlesConfig:
-    """Particle distribution (``particles=<name>``)."""
+    """Particle distribution (``particles=<name>``, a key of ``sphpf.particles.DISTRIBUTIONS``)."""
 
-    distribution: str = "lattice"
+    distribution: str = "lattice"  # lattice | mesh | random
     n: int = 81  # particles per side, for scenes on a structured square (peaks)
-    spacing: float | None = None  # particle spacing; null: the scene's default
-    jitter: float = 0.0  # random displacement of lattice particles, fraction of spacing
+    spacing: float | None = None  # particle spacing (mesh: target element size); null: scene's
+    # lattice: random displacement, fraction of the spacing; random: null = uniform random
+    # points, a number = a lattice jittered by that fraction
+    jitter: float | None = 0.0
     seed: int = 0  # random seed for jittered/random particles
+    structured: bool = False  # mesh: transfinite (structured) triangulation, square only
+
+
+@dataclass
+class BoundaryConfig:
+    """Zero-flux walls by ghost particles (paper section 2.2.3), for scenes on a geometry."""
+
+    # mirror: layers of ghosts out to the support radius, each valued by interpolation at its
+    # mirror point inside; parent: one ghost per boundary particle with its parent's value
+    # (Eqs. 89-90)
+    ghosts: str = "mirror"
+    signed: bool = True  # normals from the signed distance (Eqs. 86-88); false: unsigned (Fig. 5)
+    delta2: float | None = None  # parent ghosts' distance delta_2 in spacings; null: Eq. 89's
+    # mean neighbour distance
+    mirror_h: float = 2.5  # support radius of the mirror-point interpolation (mls_s4), spacings
+    corners: bool = True  # mirror: fill the quadrant outside each convex corner (point images)
+
+
+@dataclass
+class PlotConfig:
+    """Extra figures (``+plot=particles``)."""
+
+    particles: bool = False  # particles.png: domain particles, ghosts and normals (Figs. 5-6)
+
+
+# Geometry schemas (``geometry=<name>``): ``name`` plus the builder's keyword arguments of
+# ``sphpf.geometry.GEOMETRIES[name]``, and the mesh size for ``particles=mesh``.
+
+
+@dataclass
+class SquareGeometry:
+    name: str = "square"
+    length: float = 6.0  # side L
+    origin: list[float] = field(default_factory=lambda: [0.0, 0.0])  # lower-left corner
+    mesh_size: float | None = None  # particles=mesh element size; null: particles.spacing
+
+
+@dataclass
+class DiskGeometry:
+    name: str = "disk"
+    radius: float = 3.0  # R
+    centre: list[float] = field(default_factory=lambda: [3.0, 3.0])
+    mesh_size: float | None = None
+
+
+@dataclass
+class SquareWithHoleGeometry:
+    name: str = "square_with_hole"
+    length: float = 6.0
+    origin: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    hole_radius: float = 0.5
+    hole_centre: list[float] | None = None  # null: the square's centre
+    mesh_size: float | None = None
+
+
+@dataclass
+class SplineWithCavityGeometry:
+    name: str = "spline_with_cavity"
+    outline: list[Any] = field(default_factory=lambda: [list(p) for p in DEFAULT_OUTLINE])
+    cavity: list[Any] | None = field(default_factory=lambda: [list(p) for p in DEFAULT_CAVITY])
+    mesh_size: float | None = None
+
+
+@dataclass
+class BarGeometry:
+    name: str = "bar"
+    length: float = 50.0
+    mesh_size: float | None = None
+
+
+GEOMETRY_SCHEMAS: dict[str, type] = {
+    "square": SquareGeometry,
+    "disk": DiskGeometry,
+    "square_with_hole": SquareWithHoleGeometry,
+    "spline_with_cavity": SplineWithCavityGeometry,
+    "bar": BarGeometry,
+}
 
 
 @dataclass
@@ -47,7 +133,36 @@ class OutputConfig:
     """What a run writes beside ``result.nc``."""
 
     every: int = 100  # steps between recorded diagnostics in time loops
+    snapshots: int = 5  # psi/T fields kept, evenly spread over the records (the last included)
     plot: bool = True  # save a PNG figure beside result.nc where the scene has one
+
+
+@dataclass
+class ModelConfig:
+    """Kobayashi's phase-field model (``model=kobayashi``); symbols in conf/model/kobayashi.yaml
+    and sphpf.models.kobayashi. ``theta0`` is in degrees here."""
+
+    name: str = "kobayashi"
+    tau: float = 0.0003
+    eps_bar: float = 0.01
+    delta: float = 0.02
+    mode: int = 4
+    theta0: float = 0.0
+    alpha: float = 0.9
+    gamma0: float = 10.0
+    latent_heat: float = 1.8
+    conductivity_liquid: float = 1.0
+    conductivity_solid: float = 1.0
+    undercooling: float = 1.0
+    dt: Any = "auto"  # the model's default time step (a number or "auto"); top-level dt wins
+
+
+@dataclass
+class SolverConfig:
+    """``solver=sph_pfm`` (particles) or ``solver=fd`` (the finite-difference baseline)."""
+
+    name: str = "sph_pfm"
+    laplacian: int = 9  # fd: 9 (isotropic 9-point) or 5 (5-point)
 
 
 @dataclass
@@ -55,9 +170,14 @@ class Config:
     """A whole run. ``scene`` is the schema of the chosen scene (see ``sphpf.scenes``)."""
 
     scene: Any = None
+    geometry: Any = None  # one of GEOMETRY_SCHEMAS; null: SquareGeometry() (set by validate)
     kernel: KernelConfig = field(default_factory=KernelConfig)
     particles: ParticlesConfig = field(default_factory=ParticlesConfig)
+    boundary: BoundaryConfig = field(default_factory=BoundaryConfig)
     output: OutputConfig = field(default_factory=OutputConfig)
+    plot: PlotConfig = field(default_factory=PlotConfig)
+    model: ModelConfig = field(default_factory=ModelConfig)
+    solver: SolverConfig = field(default_factory=SolverConfig)
     gamma: float = 0.01  # RBF shape parameter, the top-level key of `kernel=rbf_ge gamma=0.01`
     seed: int = 0  # master random seed
     dt: Any = None  # time step: a number, "auto" (from the stability bound) or null (scene default)
@@ -95,26 +215,100 @@ def validate(config: Config) -> Config:
     if kernel.degree not in allowed_degrees:
         _fail("kernel.degree", kernel.degree, f"{kernel.family} takes one of {allowed_degrees}")
     _positive("kernel.max_condition", kernel.max_condition)
+    if kernel.laplacian not in LAPLACIANS:
+        _fail("kernel.laplacian", kernel.laplacian, f"one of {list(LAPLACIANS)}")
     _positive("kernel.max_reproduction_error", kernel.max_reproduction_error)
     particles = config.particles
-    if particles.distribution not in ("lattice",):
-        _fail("particles.distribution", particles.distribution, "one of ['lattice']")
+    on_geometry = "geometry" in SCENES[scene.name].needs
+    distributions = sorted(DISTRIBUTIONS) if on_geometry else ["lattice"]
+    if particles.distribution not in distributions:
+        _fail("particles.distribution", particles.distribution,
+              f"scene {scene.name} takes one of {distributions}")
     if not isinstance(particles.n, int) or particles.n < 5:
         _fail("particles.n", particles.n, "an integer >= 5 particles per side")
     if particles.spacing is not None:
         _positive("particles.spacing", particles.spacing)
-    if not 0.0 <= particles.jitter < 0.5:
-        _fail("particles.jitter", particles.jitter, "a fraction of the spacing in [0, 0.5)")
+    jitter = particles.jitter
+    if jitter is None:
+        if particles.distribution != "random":
+            _fail("particles.jitter", jitter, "null (uniform random points) needs "
+                  "particles=random; a fraction of the spacing in [0, 0.5) otherwise")
+    elif not (isinstance(jitter, (int, float)) and 0.0 <= jitter < 0.5):
+        _fail("particles.jitter", jitter, "a fraction of the spacing in [0, 0.5)")
+    elif particles.distribution == "mesh" and jitter != 0:
+        _fail("particles.jitter", jitter, "mesh vertices are not jittered: use particles=random")
+    if particles.structured and particles.distribution != "mesh":
+        _fail("particles.structured", particles.structured, "only particles=mesh is structured")
+    boundary = config.boundary
+    if boundary.ghosts not in GHOST_MODES:
+        _fail("boundary.ghosts", boundary.ghosts, f"one of {list(GHOST_MODES)}")
+    if boundary.delta2 is not None:
+        _positive("boundary.delta2", boundary.delta2)
+    _positive("boundary.mirror_h", boundary.mirror_h)
+    if config.geometry is None:
+        config.geometry = SquareGeometry()
+    if on_geometry:
+        domain = build_domain(config)
+        if particles.distribution == "mesh" and config.geometry.mesh_size is not None:
+            _check_size(domain, config.geometry.mesh_size, "geometry.mesh_size")
+        elif particles.spacing is not None:
+            _check_size(domain, particles.spacing, "particles.spacing")
     if not isinstance(config.output.every, int) or config.output.every < 1:
         _fail("output.every", config.output.every, "an integer >= 1")
+    if not isinstance(config.output.snapshots, int) or config.output.snapshots < 1:
+        _fail("output.snapshots", config.output.snapshots, "an integer >= 1")
     if config.dt is not None and config.dt != "auto":
         _positive("dt", config.dt)
+    if config.model.dt != "auto":
+        _positive("model.dt", config.model.dt)
+    if config.solver.laplacian not in (5, 9):
+        _fail("solver.laplacian", config.solver.laplacian, "5 or 9")
     if config.steps is not None and (not isinstance(config.steps, int) or config.steps < 0):
         _fail("steps", config.steps, "an integer >= 0")
     if config.t_end is not None:
         _positive("t_end", config.t_end)
     SCENES[scene.name].validate(config)
     return config
+
+
+GHOST_MODES = ("mirror", "image", "parent")
+
+
+def keyed(error: ConfigError, keys: dict[str, str]) -> ConfigError:
+    """``error`` with each builder parameter it names replaced by its config key.
+
+    The builders of ``sphpf.geometry`` and ``sphpf.particles`` name their parameters
+    (``hole_radius=0.5: ...``, ``spacing must be ...``); a run's message names the key
+    (``geometry.hole_radius``, ``particles.spacing``).
+    """
+    pattern = r"(?<![\w.])(" + "|".join(map(re.escape, keys)) + r")(?=\s*(?:=|<=|:|must\b))"
+    return ConfigError(re.sub(pattern, lambda m: keys[m.group(1)], str(error)))
+
+
+def geometry_kwargs(config: Config) -> dict:
+    """The geometry builder's keyword arguments (every schema key but ``name``, ``mesh_size``)."""
+    geometry = config.geometry
+    items = dataclasses.asdict(geometry) if dataclasses.is_dataclass(geometry) else dict(geometry)
+    return {k: v for k, v in items.items() if k not in ("name", "mesh_size")}
+
+
+def build_domain(config: Config) -> Domain:
+    """The run's :class:`sphpf.geometry.Domain`; a bad parameter fails naming its key."""
+    name = getattr(config.geometry, "name", None)
+    if name not in GEOMETRIES or name not in GEOMETRY_SCHEMAS:
+        _fail("geometry", name, f"one of {sorted(GEOMETRY_SCHEMAS)}")
+    kwargs = geometry_kwargs(config)
+    try:
+        return GEOMETRIES[name](**kwargs)
+    except ConfigError as err:
+        raise keyed(err, {k: f"geometry.{k}" for k in kwargs}) from err
+
+
+def _check_size(domain: Domain, size: float, key: str) -> None:
+    try:
+        check_size(domain, size, "size")
+    except ConfigError as err:
+        raise keyed(err, {"size": key}) from err
 
 
 def to_dict(config: Config) -> dict:

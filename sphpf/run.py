@@ -17,7 +17,16 @@ from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
 from . import ConfigError, NumericalError, SphpfError
-from .config import Config, KernelConfig, OutputConfig, ParticlesConfig
+from .config import (
+    GEOMETRY_SCHEMAS,
+    Config,
+    KernelConfig,
+    ModelConfig,
+    OutputConfig,
+    ParticlesConfig,
+    PlotConfig,
+    SolverConfig,
+)
 from .runner import run
 from .scenes import SCENES
 
@@ -31,6 +40,11 @@ def register_schemas() -> None:
     store.store(group="kernel", name="base_kernel", node=KernelConfig)
     store.store(group="particles", name="base_particles", node=ParticlesConfig)
     store.store(group="output", name="base_output", node=OutputConfig)
+    store.store(group="plot", name="base_plot", node=PlotConfig)
+    store.store(group="model", name="base_model", node=ModelConfig)
+    store.store(group="solver", name="base_solver", node=SolverConfig)
+    for name, schema in GEOMETRY_SCHEMAS.items():
+        store.store(group="geometry", name=f"base_{name}", node=schema)
     for name, scene in SCENES.items():
         store.store(group="scene", name=f"base_{name}", node=scene.schema)
 

@@ -44,4 +44,7 @@ def run(config: Config, out_dir: str | Path) -> Path:
     )
     path = save(dataset, Path(out_dir) / RESULT_NAME)
     log.info("wrote %s (%.2f s)", path, wall)
+    if scene.plot is not None:
+        for figure in scene.plot(config, path):
+            log.info("wrote %s", figure)
     return path

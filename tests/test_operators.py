@@ -106,7 +106,8 @@ def test_correction_vanishes_on_symmetric_stencils(name):
     if name.startswith("sph"):
         # normalized SPH on a lattice misses the second moment by a constant factor: the
         # correction rescales it, the same way at every interior particle
-        ratio = corrected[inner_pairs] / np.where(weights[inner_pairs] == 0, 1, weights[inner_pairs])
+        base = weights[inner_pairs]
+        ratio = corrected[inner_pairs] / np.where(base == 0, 1, base)
         assert np.ptp(ratio[weights[inner_pairs] != 0]) < 0.05 * scale
     else:
         np.testing.assert_allclose(corrected[inner_pairs], weights[inner_pairs], atol=1e-9 * scale)

@@ -1,5 +1,7 @@
 """The particle solver (Eqs. 37-38) against the finite-difference baseline on one box."""
 
+from functools import lru_cache
+
 import numpy as np
 import pytest
 import scipy.sparse as sp
@@ -16,6 +18,7 @@ SPACING = 0.02
 LENGTH = 1.2
 
 
+@lru_cache(maxsize=None)
 def lattice_operators(family):
     domain = geometry.square(length=LENGTH)
     ps = particles.lattice(domain, SPACING)
@@ -38,6 +41,11 @@ def lattice_operators(family):
     return ps, ops
 
 
+@lru_cache(maxsize=None)
+def bounds_of(family):
+    return step_bounds(lattice_operators(family)[1], KobayashiParams())
+
+
 @pytest.fixture(scope="module")
 def fd_reference():
     cells = int(round(LENGTH / SPACING))
@@ -50,7 +58,7 @@ def fd_reference():
 def test_solid_fraction_matches_finite_differences(family, fd_reference):
     ps, ops = lattice_operators(family)
     params = KobayashiParams()
-    dt = choose_dt("auto", step_bounds(ops, params))
+    dt = choose_dt("auto", bounds_of(family))
     centre = LENGTH / 2
     psi0 = (np.hypot(ps.x[:, 0] - centre, ps.x[:, 1] - centre) < 0.1).astype(float)
     stepper = Stepper(ops, params, psi0, np.zeros(len(ps)), dt)
@@ -62,16 +70,14 @@ def test_solid_fraction_matches_finite_differences(family, fd_reference):
 
 
 def test_dt_above_the_bound_is_refused_with_the_bound():
-    _, ops = lattice_operators("mls_s4")
-    bounds = step_bounds(ops, KobayashiParams())
+    bounds = bounds_of("mls_s4")
     assert choose_dt(0.9 * bounds.dt_max, bounds) == pytest.approx(0.9 * bounds.dt_max)
     with pytest.raises(ConfigError, match="above the stability bound"):
         choose_dt(1.1 * bounds.dt_max, bounds)
 
 
 def test_growing_modes_are_refused_before_a_step():
-    _, ops = lattice_operators("mls_s4")
-    bounds = step_bounds(ops, KobayashiParams())
+    bounds = bounds_of("mls_s4")
     growing = type(bounds)(bounds.laplacian_dt, True, 3.0, bounds.heat, bounds.phase_field,
                            bounds.dt_max)
     with pytest.raises(NumericalError, match="grow at any dt"):

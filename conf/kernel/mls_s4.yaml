@@ -8,3 +8,4 @@ h: 2.5              # support radius in particle spacings
 degree: 2          # polynomial basis degree: 2 (default, quadratic) or 1 (linear)
 max_condition: 1.0e30          # refuse local systems with a larger condition estimate
 max_reproduction_error: 1.0e-6  # refuse weights that reproduce their polynomial degree worse
+laplacian: corrected           # corrected (exact for quadratics on any stencil) | brookshaw (Eq. 22 as printed)

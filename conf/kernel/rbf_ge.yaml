@@ -10,3 +10,4 @@ degree: 1          # polynomial augmentation degree: 1 (default, linear) or 2 (q
 gamma: ${gamma}      # shape parameter, from the top-level key: kernel=rbf_ge gamma=0.01
 max_condition: 1.0e30          # refuse local systems with a larger condition estimate
 max_reproduction_error: 1.0e-6  # refuse weights that reproduce their polynomial degree worse
+laplacian: corrected           # corrected (exact for quadratics on any stencil) | brookshaw (Eq. 22 as printed)

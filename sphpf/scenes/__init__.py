@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from . import diffusion_1d, peaks
+from . import dendrite, diffusion_1d, heat, peaks
 
 
 @dataclass(frozen=True)
@@ -18,6 +18,7 @@ class Scene:
     run: Callable
     validate: Callable
     needs: tuple[str, ...]
+    plot: Callable | None = None  # plot(config, result_path): figures beside result.nc
 
 
 SCENES: dict[str, Scene] = {
@@ -26,4 +27,11 @@ SCENES: dict[str, Scene] = {
         diffusion_1d.Diffusion1DScene, diffusion_1d.run, diffusion_1d.validate,
         ("interpolants", "heat"),
     ),
+    "heat": Scene(heat.HeatScene, heat.run, heat.validate,
+                  ("geometry", "particles", "ghosts", "interpolants", "heat"), heat.plot),
 }
+# The dendrite scenes share one module: they differ only in the initial phase field.
+for _name, _schema in dendrite.SCHEMAS.items():
+    SCENES[_name] = Scene(_schema, dendrite.run, dendrite.validate,
+                          ("geometry", "particles", "ghosts", "interpolants", "heat",
+                           "phase field"), dendrite.plot)

@@ -14,7 +14,8 @@ parent particle's value, folded into the operator (so the time loop never touche
   them the particles next to the wall have one-sided stencils, on which Brookshaw's
   Laplacian is inconsistent (an O(f'/h) error, 40x the FD error here).
 
-The Laplacian is Brookshaw's (Eq. 22) from the chosen family's gradients. The paper steps with
+The Laplacian is Brookshaw's (Eq. 22) from the chosen family's gradients, corrected to be
+exact for quadratics where the stencil is not symmetric (``kernel.laplacian``). The paper steps with
 dt = 1 at dx = 0.5, which only backward Euler survives (D dt / dx^2 = 4): ``implicit`` is
 backward Euler, ``explicit`` is forward Euler at a dt below the operator's bound. The
 finite-difference reference uses the 3-point Laplacian with a mirrored node at L and the
@@ -34,7 +35,7 @@ from scipy.sparse.linalg import splu
 from .. import ConfigError
 from ..approx import build_interpolants
 from ..exact import bar_diffusion
-from ..operators import brookshaw_weights, laplacian_matrix
+from ..operators import laplacian_matrix, laplacian_weights
 from ..stability import forward_euler_report
 
 log = logging.getLogger(__name__)
@@ -102,8 +103,7 @@ def operators(config, x: np.ndarray, spacing: float):
         gamma=kernel.gamma, degree=kernel.degree, max_condition=kernel.max_condition,
         max_reproduction_error=kernel.max_reproduction_error,
     )
-    weights = np.empty_like(interp.N)
-    brookshaw_weights(x, points, interp.indptr, interp.indices, interp.dN, weights)
+    weights = laplacian_weights(x, points, interp, kernel.laplacian)
     full = laplacian_matrix(interp.indptr, interp.indices, weights, points.shape[0]).tocsc()
     # A ghost's column moves onto its parent's (times sign); its offset becomes a source.
     fold = sp.lil_matrix((points.shape[0], n))

@@ -93,15 +93,25 @@ def step_bounds(ops: ParticleOperators, params: KobayashiParams) -> StepBounds:
     """Stable explicit dt from the actual weights (DESIGN note 8).
 
     ``rho`` is the spectral bound of the folded unit Laplacian (``2 / dt_max`` of its
-    forward-Euler report). Heat: ``2 / (rho k_max)``. Phase field: the cross terms of Eq. 29
-    are second derivatives with coefficient ``eps eps'``, so they are bounded like a Laplacian
-    of that coefficient: ``2 tau / (rho (eps_max^2 + eps_max eps'_max) + (1 + alpha)/2)``.
-    (A Gershgorin bound through the first-derivative weights, as for FD, is far too
-    pessimistic for near-flat RBF weights, whose absolute row sums are large.)
+    forward-Euler report).
+
+    Heat: the latent heat feeds back on T through the driving force: at an interface
+    particle ``dT^{n+1}/dT^n = 1 - dt rho k - K (dt / tau) psi (1 - psi) |m'(T)|`` with
+    ``psi (1 - psi) <= 1/4`` and ``|m'| <= alpha gamma0 / pi`` (Eq. 25), so the checkerboard
+    stays damped for ``dt <= 2 / (rho k_max + K alpha gamma0 / (4 pi tau))``. The plain
+    heat limit ``2 / (rho k_max)`` is not enough: near it the pattern is barely damped at
+    the interface and the growth goes wrong without a blow-up (the seed stalls).
+
+    Phase field: the cross terms of Eq. 29 are second derivatives with coefficient
+    ``eps eps'``, so they are bounded like a Laplacian of that coefficient:
+    ``2 tau / (rho (eps_max^2 + eps_max eps'_max) + (1 + alpha)/2)``. (A Gershgorin bound
+    through the first-derivative weights, as for FD, is far too pessimistic for near-flat RBF
+    weights, whose absolute row sums are large.)
     """
     report = forward_euler_report(ops.folded_laplacian())
     rho = 2.0 / report.dt_max if np.isfinite(report.dt_max) else 0.0
-    heat = 2.0 / (rho * params.conductivity_max) if rho > 0 else np.inf
+    feedback = params.latent_heat * params.alpha * params.gamma0 / (4.0 * math.pi * params.tau)
+    heat = 2.0 / (rho * params.conductivity_max + feedback)
     rate = (rho * (params.eps_max**2 + params.eps_max * params.deps_max)
             + 0.5 * (1.0 + params.alpha))
     phase_field = 2.0 * params.tau / rate
@@ -136,7 +146,9 @@ def fill_ghosts(field, n_domain, ghost_indptr, ghost_indices, ghost_weights):
 @njit(cache=True, parallel=True)
 def _coefficients(psi, n_domain, indptr, indices, dNdx, dNdy, eps_bar, delta, mode, theta0,
                   eps2, a, b):
-    """eps^2 and the anisotropy products a = eps eps' psi_y, b = eps eps' psi_x."""
+    """eps^2 and the anisotropy products a = eps eps' psi_y, b = eps eps' psi_x.
+
+    ``theta0`` is per particle: several grains each keep their own orientation."""
     for i in prange(n_domain):
         gx = 0.0
         gy = 0.0
@@ -146,7 +158,7 @@ def _coefficients(psi, n_domain, indptr, indices, dNdx, dNdy, eps_bar, delta, mo
             gx += d * dNdx[p]
             gy += d * dNdy[p]
         theta = math.atan2(gy, gx)  # atan2(0, 0) = 0: no direction where psi is flat
-        eps, deps = anisotropy(theta, eps_bar, delta, mode, theta0)
+        eps, deps = anisotropy(theta, eps_bar, delta, mode, theta0[i])
         eps2[i] = eps * eps
         a[i] = eps * deps * gy
         b[i] = eps * deps * gx
@@ -184,12 +196,17 @@ def _first_bad(psi, T, n_domain, psi_low, psi_high):
 
 
 class Stepper:
-    """Explicit Euler for (psi, T) on particles; buffers allocated once."""
+    """Explicit Euler for (psi, T) on particles; buffers allocated once.
+
+    ``theta0`` (per domain particle, radians) overrides ``params.theta0``, e.g. for several
+    seeds with their own orientation."""
 
     def __init__(self, ops: ParticleOperators, params: KobayashiParams, psi0: np.ndarray,
-                 T0: np.ndarray, dt: float):
+                 T0: np.ndarray, dt: float, theta0: np.ndarray | None = None):
         n, total = ops.n_domain, ops.n_points
         self.ops, self.params, self.dt = ops, params, float(dt)
+        self.theta0 = np.full(n, params.theta0) if theta0 is None else \
+            np.ascontiguousarray(theta0, dtype=np.float64)
         self.psi = np.zeros(total)
         self.T = np.zeros(total)
         self.psi[:n] = psi0
@@ -211,7 +228,7 @@ class Stepper:
         ops, p = self.ops, self.params
         n = ops.n_domain
         _coefficients(self.psi, n, ops.indptr, ops.indices, ops.dNdx, ops.dNdy, p.eps_bar,
-                      p.delta, float(p.mode), p.theta0, self._eps2, self._a, self._b)
+                      p.delta, float(p.mode), self.theta0, self._eps2, self._a, self._b)
         for field in (self._eps2, self._a, self._b):
             self._fill(field)
         _advance(self.psi, self.T, n, ops.indptr, ops.indices, ops.dNdx, ops.dNdy,

@@ -1,0 +1,11 @@
+# Several seeds, each with its own orientation (random from `seed`), paper Figs. 26-30.
+defaults:
+  - base_multi_seed
+  - _self_
+name: multi_seed
+count: 5          # number of seeds
+radius: 0.1       # seed radius
+min_gap: 0.5      # smallest distance between seeds and from the walls
+seed: ${seed}
+width: 0.0
+dt_safety: 0.9

@@ -1,0 +1,9 @@
+# One circular seed in an undercooled melt (paper sections 4.2-4.3): a dendrite with `mode` arms.
+defaults:
+  - base_seed
+  - _self_
+name: seed
+radius: 0.1       # seed radius
+centre: null      # seed centre; null: the centre of the domain
+width: 0.0        # initial interface width: 0 sharp, > 0 a tanh profile
+dt_safety: 0.9    # dt=auto takes this fraction of the explicit bound

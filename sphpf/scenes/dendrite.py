@@ -1,0 +1,457 @@
+"""Scenes ``seed``, ``multi_seed`` and ``planar``: Kobayashi's dendritic solidification of a
+pure undercooled melt (paper sections 4.2-4.4), by the particle solver (``solver=sph_pfm``,
+Eqs. 37-38) or the finite-difference baseline (``solver=fd``, square domains only).
+
+The three scenes differ only in their initial phase field (melt at ``T = 1 - undercooling``
+everywhere): one circular seed, ``count`` seeds with their own orientation (random from
+``seed``; each particle takes the orientation of its nearest seed, paper Figs. 26-30), or a
+planar front with small random perturbations (Fig. 31).
+
+Recorded every ``output.every`` steps: ``t``, ``solid_fraction``, ``tip_distance`` (single
+seed: the largest distance from the centre at which psi = 0.5 along each preferred growth
+direction theta0 + 2 pi k / mode, by meshfree interpolation along rays, Eq. 34),
+``tip_distance_arm(time, arm)``, ``tip_velocity``, ``wall_gap``; ``output.snapshots`` copies
+of psi and T on the domain particles; and the final 0.5-isocontour. A blow-up (NaN, psi
+outside [-0.1, 1.1]) stops the run: the result keeps everything up to the last good record
+and names the step and the place.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import xarray as xr
+
+from .. import ConfigError
+from ..approx import build_interpolants
+from ..config import build_domain
+from ..diagnostics import (
+    arm_count,
+    isocontour,
+    last_crossing,
+    sample_on_grid,
+    scattered_sampler,
+    solid_fraction,
+)
+from ..discretization import discretize
+from ..models.kobayashi import T_EQ, KobayashiParams
+from ..solvers import fd
+from ..solvers.sph_pfm import PSI_RANGE, Stepper, choose_dt, step_bounds
+
+log = logging.getLogger(__name__)
+
+DEFAULT_T_END = 0.1
+DEFAULT_SPACING = 0.02  # the paper's section 4.3 spacing
+
+
+@dataclass
+class SeedScene:
+    name: str = "seed"
+    radius: float = 0.1  # seed radius
+    centre: list | None = None  # seed centre; null: the domain's centre
+    width: float = 0.0  # initial interface width (0: sharp; >0: tanh profile of that width)
+    dt_safety: float = 0.9  # dt=auto takes this fraction of the explicit bound
+
+
+@dataclass
+class MultiSeedScene:
+    name: str = "multi_seed"
+    count: int = 5  # number of seeds
+    radius: float = 0.1  # seed radius
+    min_gap: float = 0.5  # smallest distance between seed centres and from the walls
+    seed: int = 0  # random positions and orientations (conf: ${seed})
+    width: float = 0.0
+    dt_safety: float = 0.9
+
+
+@dataclass
+class PlanarScene:
+    name: str = "planar"
+    height: float = 0.3  # mean front position above the domain's bottom
+    amplitude: float = 0.02  # random perturbation amplitude of the front
+    modes: int = 12  # perturbation: random Fourier modes along the front
+    seed: int = 0
+    width: float = 0.0
+    dt_safety: float = 0.9
+
+
+SCHEMAS = {"seed": SeedScene, "multi_seed": MultiSeedScene, "planar": PlanarScene}
+
+
+def validate(config) -> None:
+    scene = config.scene
+    for key in ("radius",) if scene.name != "planar" else ("height", "amplitude"):
+        if not getattr(scene, key) >= 0 or (key == "radius" and not scene.radius > 0):
+            raise ConfigError(f"scene.{key} = {getattr(scene, key)!r} is not allowed: must be > 0")
+    if scene.name == "multi_seed" and scene.count < 1:
+        raise ConfigError(f"scene.count = {scene.count!r} is not allowed: at least 1 seed")
+    if not 0 < scene.dt_safety <= 1:
+        raise ConfigError(f"scene.dt_safety = {scene.dt_safety!r} is not allowed: in (0, 1]")
+    if config.solver.name not in ("sph_pfm", "fd"):
+        raise ConfigError(f"solver = {config.solver.name!r} is not allowed: one of "
+                          "['sph_pfm', 'fd']")
+    if config.solver.name == "fd" and config.geometry.name != "square":
+        raise ConfigError(f"solver=fd runs on geometry=square only, not {config.geometry.name!r}")
+
+
+def model_params(config) -> KobayashiParams:
+    model = config.model
+    try:
+        return KobayashiParams(
+            tau=model.tau, eps_bar=model.eps_bar, delta=model.delta, mode=model.mode,
+            theta0=math.radians(model.theta0), alpha=model.alpha, gamma0=model.gamma0,
+            latent_heat=model.latent_heat, conductivity_liquid=model.conductivity_liquid,
+            conductivity_solid=model.conductivity_solid, undercooling=model.undercooling)
+    except ConfigError as err:
+        raise ConfigError(str(err).replace("KobayashiParams.", "model.")) from err
+
+
+# --------------------------------------------------------------------------- initial fields
+
+
+def _profile(signed_distance: np.ndarray, width: float) -> np.ndarray:
+    """psi from the signed distance to the interface (< 0 inside the solid)."""
+    if width <= 0.0:
+        return (signed_distance < 0.0).astype(float)
+    return 0.5 * (1.0 - np.tanh(signed_distance / width))
+
+
+def seeds(config, domain) -> tuple[np.ndarray, np.ndarray]:
+    """Seed centres (k, 2) and their orientations theta0 [rad] (k,)."""
+    scene = config.scene
+    theta0 = math.radians(config.model.theta0)
+    if scene.name == "seed":
+        centre = np.asarray(scene.centre if scene.centre is not None
+                            else 0.5 * (domain.bbox[0] + domain.bbox[1]), dtype=float)
+        if not domain.contains(centre[None, :])[0]:
+            raise ConfigError(f"scene.centre = {centre.tolist()} is not allowed: outside the "
+                              f"domain {domain.name!r}")
+        return centre[None, :], np.array([theta0])
+    rng = np.random.default_rng(scene.seed)
+    centres = []
+    for _ in range(10_000):
+        if len(centres) == scene.count:
+            break
+        c = rng.uniform(domain.bbox[0], domain.bbox[1])
+        if not domain.contains(c[None, :])[0] or \
+                domain.distance_to_boundary(c[None, :])[0] < scene.min_gap:
+            continue
+        if all(np.hypot(*(c - other)) >= scene.min_gap for other in centres):
+            centres.append(c)
+    if len(centres) < scene.count:
+        raise ConfigError(f"scene.count = {scene.count} seeds do not fit {scene.min_gap} apart "
+                          f"(scene.min_gap) in the domain {domain.name!r}")
+    return np.array(centres), rng.uniform(0.0, 2.0 * np.pi / config.model.mode, scene.count)
+
+
+def initial_psi(config, domain, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Initial psi on the points ``x``, the seed centres and the per-point orientation."""
+    scene = config.scene
+    if scene.name == "planar":
+        rng = np.random.default_rng(scene.seed)
+        x0, width = domain.bbox[0, 0], float(domain.bbox[1, 0] - domain.bbox[0, 0])
+        front = np.full(len(x), domain.bbox[0, 1] + scene.height)
+        for k in range(1, scene.modes + 1):
+            front += scene.amplitude / math.sqrt(scene.modes) * rng.normal() * \
+                np.cos(k * np.pi * (x[:, 0] - x0) / width + rng.uniform(0, 2 * np.pi))
+        theta0 = np.full(len(x), math.radians(config.model.theta0))
+        return _profile(x[:, 1] - front, scene.width), np.empty((0, 2)), theta0
+    centres, orientations = seeds(config, domain)
+    distance = np.linalg.norm(x[:, None, :] - centres[None, :, :], axis=2)
+    nearest = np.argmin(distance, axis=1)
+    psi = _profile(distance.min(axis=1) - scene.radius, scene.width)
+    return psi, centres, orientations[nearest]
+
+
+# --------------------------------------------------------------------------- diagnostics
+
+
+class RayProbe:
+    """psi along the preferred growth directions of one seed, by meshfree interpolation
+    (Eq. 34) from the domain particles: interpolants built once, a sparse product per record."""
+
+    def __init__(self, domain, x: np.ndarray, spacing: float, centre, theta0: float, mode: int):
+        self.centre = np.asarray(centre, dtype=float)
+        self.directions = theta0 + 2.0 * np.pi * np.arange(mode) / mode
+        extent = float(np.max(domain.bbox[1] - domain.bbox[0]))
+        self.r = np.arange(0.0, 2.0 * extent, 0.25 * spacing)
+        rays, self.lengths = [], []
+        for phi in self.directions:
+            ray = self.centre + self.r[:, None] * np.array([math.cos(phi), math.sin(phi)])
+            inside = domain.contains(ray)
+            n_inside = int(np.argmin(inside)) if not inside.all() else len(ray)
+            self.lengths.append(n_inside)
+            rays.append(ray[:n_inside])
+        points = np.vstack(rays)
+        interp = build_interpolants("mls_s4", points, x, 2.5 * spacing)
+        self.matrix = sp.csr_matrix((interp.N, interp.indices, interp.indptr),
+                                    shape=(len(points), len(x)))
+        self.offsets = np.r_[0, np.cumsum(self.lengths)]
+
+    def tips(self, psi: np.ndarray) -> np.ndarray:
+        """Tip distance of every arm: the last psi = 0.5 crossing along its ray."""
+        values = self.matrix @ psi
+        return np.array([
+            last_crossing(self.r[:n], values[a:b]) if n > 1 else math.nan
+            for n, a, b in zip(self.lengths, self.offsets[:-1], self.offsets[1:], strict=True)
+        ])
+
+
+def final_contour(x: np.ndarray, psi: np.ndarray, domain, spacing: float) -> np.ndarray:
+    """Vertices of the psi = 0.5 isocontour, lines separated by NaN rows."""
+    grid_x = np.arange(domain.bbox[0, 0], domain.bbox[1, 0] + 1e-12, 0.5 * spacing)
+    grid_y = np.arange(domain.bbox[0, 1], domain.bbox[1, 1] + 1e-12, 0.5 * spacing)
+    values = sample_on_grid(scattered_sampler(x, psi), grid_x, grid_y)
+    lines = isocontour(np.nan_to_num(values, nan=0.0), grid_x, grid_y)
+    if not lines:
+        return np.empty((0, 2))
+    return np.vstack([np.vstack([line, [np.nan, np.nan]]) for line in lines])[:-1]
+
+
+class Progress:
+    """A tqdm bar on a terminal; log lines (step, t, tip, solid fraction, rate, ETA) else."""
+
+    def __init__(self, total: int):
+        self.total, self.start = total, time.perf_counter()
+        self.bar = None
+        if sys.stderr.isatty():
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, unit="step", dynamic_ncols=True)
+
+    def update(self, step: int, t: float, tip: float, fraction: float) -> None:
+        elapsed = time.perf_counter() - self.start
+        rate = step / elapsed if elapsed > 0 else 0.0
+        if self.bar is not None:
+            self.bar.n = step
+            self.bar.set_postfix(t=f"{t:.4g}", tip=f"{tip:.4g}", solid=f"{fraction:.4f}")
+            self.bar.refresh()
+        else:
+            eta = (self.total - step) / rate if rate > 0 else math.inf
+            log.info("step %d/%d t=%.5g tip=%.4g solid=%.4f %.1f steps/s ETA %.0f s", step,
+                     self.total, t, tip, fraction, rate, eta)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+# --------------------------------------------------------------------------- the run
+
+
+def time_step(config, bounds) -> float:
+    dt = config.dt if config.dt is not None else config.model.dt
+    return choose_dt(dt, bounds, config.scene.dt_safety)
+
+
+def step_count(config, dt: float) -> int:
+    if config.steps is not None:
+        return int(config.steps)
+    t_end = config.t_end if config.t_end is not None else DEFAULT_T_END
+    return max(1, int(math.ceil(t_end / dt - 1e-9)))
+
+
+def run(config) -> xr.Dataset:
+    if config.solver.name == "fd":
+        return run_fd(config, build_domain(config))
+    params = model_params(config)
+    disc = discretize(config)
+    x, n = disc.particles.x, len(disc.particles)
+    psi0, centres, theta0 = initial_psi(config, disc.domain, x)
+    bounds = step_bounds(disc.ops, params)
+    log.info("%d particles, %d ghosts; %s", n, disc.ops.n_points - n, bounds.describe())
+    dt = time_step(config, bounds)
+    steps = step_count(config, dt)
+    stepper = Stepper(disc.ops, params, psi0, np.full(n, T_EQ - params.undercooling), dt,
+                      theta0)
+    probe = RayProbe(disc.domain, x, disc.particles.spacing, centres[0], params.theta0,
+                     params.mode) if config.scene.name == "seed" else None
+    wall_distance = disc.domain.distance_to_boundary(x)
+    every = config.output.every
+    record_steps = sorted(set(range(0, steps + 1, every)) | {steps})
+    snapshot_steps = set(np.asarray(record_steps)[
+        np.unique(np.linspace(0, len(record_steps) - 1, config.output.snapshots).round()
+                  .astype(int))].tolist())
+
+    records = {"step": [], "t": [], "solid_fraction": [], "tip_arm": [], "wall_gap": [],
+               "psi_min": [], "psi_max": []}
+    snapshots = {"step": [], "psi": [], "T": []}
+    last_good = (stepper.psi[:n].copy(), stepper.T[:n].copy(), 0)
+    status = "completed"
+    progress = Progress(steps)
+    start = time.perf_counter()
+    for target in record_steps:
+        while stepper.steps < target:
+            stepper.step()
+        bad = stepper.first_bad_particle()
+        if bad >= 0:
+            status = (f"blow-up at step {stepper.steps} (t = {stepper.steps * dt:.5g}): "
+                      f"psi = {stepper.psi[bad]:.4g}, T = {stepper.T[bad]:.4g} at particle "
+                      f"{bad}, x = {x[bad].round(4).tolist()}; psi must stay in {PSI_RANGE}; "
+                      f"the last good state (step {last_good[2]}) is saved")
+            log.error(status)
+            break
+        psi, T = stepper.psi[:n], stepper.T[:n]
+        tips = probe.tips(psi) if probe is not None else np.full(0, math.nan)
+        solid = psi >= 0.5
+        records["step"].append(stepper.steps)
+        records["t"].append(stepper.steps * dt)
+        records["solid_fraction"].append(solid_fraction(psi, disc.particles.volume))
+        records["tip_arm"].append(tips)
+        records["wall_gap"].append(float(wall_distance[solid].min()) if solid.any() else math.nan)
+        records["psi_min"].append(float(psi.min()))
+        records["psi_max"].append(float(psi.max()))
+        last_good = (psi.copy(), T.copy(), stepper.steps)
+        if stepper.steps in snapshot_steps:
+            snapshots["step"].append(stepper.steps)
+            snapshots["psi"].append(psi.copy())
+            snapshots["T"].append(T.copy())
+        progress.update(stepper.steps, stepper.steps * dt,
+                        float(np.nanmax(tips)) if len(tips) and np.isfinite(tips).any()
+                        else math.nan, records["solid_fraction"][-1])
+    progress.close()
+    wall = time.perf_counter() - start
+    if not snapshots["step"] or snapshots["step"][-1] != last_good[2]:
+        snapshots["step"].append(last_good[2])
+        snapshots["psi"].append(last_good[0])
+        snapshots["T"].append(last_good[1])
+    contour = final_contour(x, last_good[0], disc.domain, disc.particles.spacing)
+    arms = arm_count(contour[np.isfinite(contour[:, 0])], tuple(centres[0])) \
+        if config.scene.name == "seed" and len(contour) else -1
+    ds = dataset(records, snapshots, contour, x, disc.particles.volume, dt, centres)
+    ds.attrs.update({"status": status, "arm_count": int(arms), "steps": int(last_good[2]),
+                     "steps_per_second": float(last_good[2] / wall) if wall > 0 else 0.0,
+                     "dt_bound": float(bounds.dt_max), "solver": "sph_pfm"})
+    return ds
+
+
+def dataset(records, snapshots, contour, x, volume, dt, centres) -> xr.Dataset:
+    """The result: per-record diagnostics, snapshots on the nodes, the final contour."""
+    t = np.asarray(records["t"])
+    tip_arm = np.array(records["tip_arm"]) if len(records["tip_arm"]) else np.zeros((0, 0))
+    tip = np.nanmax(tip_arm, axis=1) if tip_arm.size and np.isfinite(tip_arm).any() \
+        else np.full(len(t), np.nan)
+    velocity = np.gradient(tip, t) if len(t) > 1 and np.isfinite(tip).all() else \
+        np.full(len(t), np.nan)
+    unit = {"units": "1"}
+    return xr.Dataset(
+        {
+            "solid_fraction": ("time", np.asarray(records["solid_fraction"]),
+                               {"long_name": "volume fraction with psi clipped to [0, 1]", **unit}),
+            "tip_distance": ("time", tip, {"long_name": "largest tip distance from the seed "
+                                                         "centre over the arms", **unit}),
+            "tip_distance_arm": (("time", "arm"), tip_arm,
+                                 {"long_name": "tip distance along theta0 + 2 pi k / mode",
+                                  **unit}),
+            "tip_velocity": ("time", velocity, {"long_name": "d tip_distance / dt", **unit}),
+            "wall_gap": ("time", np.asarray(records["wall_gap"]),
+                         {"long_name": "smallest distance of psi >= 0.5 to a wall", **unit}),
+            "psi_min": ("time", np.asarray(records["psi_min"]), {"long_name": "min psi", **unit}),
+            "psi_max": ("time", np.asarray(records["psi_max"]), {"long_name": "max psi", **unit}),
+            "step": ("time", np.asarray(records["step"]), {"long_name": "time step index"}),
+            "psi": (("snapshot", "node"), np.array(snapshots["psi"]),
+                    {"long_name": "phase field (1 solid, 0 liquid)", **unit}),
+            "T": (("snapshot", "node"), np.array(snapshots["T"]),
+                  {"long_name": "temperature (T_eq = 1)", **unit}),
+            "t_snapshot": ("snapshot", np.asarray(snapshots["step"]) * dt,
+                           {"long_name": "time of each snapshot", **unit}),
+            "volume": ("node", volume, {"long_name": "particle area", **unit}),
+            "contour_x": ("contour_point", contour[:, 0],
+                          {"long_name": "final psi = 0.5 isocontour, x (NaN between lines)",
+                           **unit}),
+            "contour_y": ("contour_point", contour[:, 1],
+                          {"long_name": "final psi = 0.5 isocontour, y", **unit}),
+            "seed_x": ("seed", centres[:, 0] if len(centres) else np.empty(0), unit),
+            "seed_y": ("seed", centres[:, 1] if len(centres) else np.empty(0), unit),
+            "dt": ((), float(dt), {"long_name": "time step", **unit}),
+        },
+        coords={
+            "t": ("time", t, {"long_name": "time", **unit}),
+            "x": ("node", x[:, 0], {"long_name": "x", **unit}),
+            "y": ("node", x[:, 1], {"long_name": "y", **unit}),
+        },
+    )
+
+
+def run_fd(config, domain) -> xr.Dataset:
+    """``solver=fd``: the same scene on a cell-centred grid of spacing particles.spacing."""
+    params = model_params(config)
+    spacing = config.particles.spacing or DEFAULT_SPACING
+    (x0, y0), (x1, y1) = domain.bbox
+    nx, ny = int(round((x1 - x0) / spacing)), int(round((y1 - y0) / spacing))
+    grid = fd.Grid(nx, ny, spacing, x0, y0)
+    X, Y = np.meshgrid(grid.x, grid.y)
+    cells = np.column_stack([X.ravel(), Y.ravel()])
+    psi0, centres, theta0 = initial_psi(config, domain, cells)
+    if np.ptp(theta0) > 0:
+        raise ConfigError("solver=fd has one orientation (model.theta0): scene=multi_seed "
+                          "with its own orientation per seed needs solver=sph_pfm")
+    limits = fd.stable_dt(params, spacing, config.solver.laplacian)
+    dt = config.dt if config.dt is not None else config.model.dt
+    dt = config.scene.dt_safety * limits["dt_max"] if dt == "auto" else float(dt)
+    steps = step_count(config, dt)
+    centre = tuple(centres[0]) if config.scene.name == "seed" else None
+    try:
+        result = fd.run_fd(params, nx, ny, spacing, dt, steps, config.solver.laplacian,
+                           config.output.every, x0=x0, y0=y0, psi0=psi0.reshape(ny, nx),
+                           centre=centre)
+        status = "completed"
+    except fd.BlowUpError as err:
+        result, status = err.result, f"{err}; the last good state is saved"
+    except ConfigError as err:
+        raise ConfigError(str(err).replace("take dt <", "use dt=auto or dt <")) from err
+    records = {"step": result.steps, "t": result.time, "solid_fraction": result.solid_fraction,
+               "tip_arm": result.tip_arms, "wall_gap": result.wall_gap,
+               "psi_min": result.psi_min, "psi_max": result.psi_max}
+    snapshots = {"step": [int(result.steps[-1])], "psi": [result.psi.ravel()],
+                 "T": [result.T.ravel()]}
+    contour = final_contour(cells, result.psi.ravel(), domain, spacing)
+    arms = int(result.arm_count[-1]) if len(result.arm_count) else -1
+
+    ds = dataset(records, snapshots, contour, cells, np.full(len(cells), spacing**2), dt,
+                 centres)
+    ds.attrs.update({"status": status, "arm_count": arms, "steps": int(result.steps[-1]),
+                     "steps_per_second": float(result.steps[-1] / max(result.wall_time_s, 1e-9)),
+                     "dt_bound": float(limits["dt_max"]), "solver": "fd",
+                     "fd_laplacian": int(config.solver.laplacian)})
+    return ds
+
+
+def plot(config, path) -> list:
+    """``psi_T_final.png`` beside the result file: the last psi and T with the 0.5 contour,
+    drawn from the file alone."""
+    from pathlib import Path
+
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from ..io import load
+
+    if not config.output.plot:
+        return []
+    ds = load(path)
+    x, y = ds.x.values, ds.y.values
+    figure = Figure(figsize=(11, 4.8), dpi=120)
+    FigureCanvasAgg(figure)
+    for k, (name, cmap) in enumerate((("psi", "viridis"), ("T", "inferno"))):
+        axes = figure.add_subplot(1, 2, k + 1)
+        values = ds[name].values[-1]
+        # levels that cover the data: psi's round-off below 0 must not leave blank bands
+        levels = np.linspace(min(values.min(), 0.0), max(values.max(), 1.0 if name == "psi"
+                                                          else values.min() + 1e-9), 41)
+        image = axes.tricontourf(x, y, values, levels=levels, cmap=cmap)
+        axes.plot(ds.contour_x.values, ds.contour_y.values, color="white", lw=0.6)
+        figure.colorbar(image, ax=axes, label=name)
+        axes.set_aspect("equal")
+        axes.set_title(f"{name} at t = {float(ds.t_snapshot[-1]):.4g} ({ds.attrs['solver']}, "
+                       f"{ds.attrs['kernel']})")
+    figure.tight_layout()
+    out = Path(path).with_name("psi_T_final.png")
+    figure.savefig(out)
+    return [out]

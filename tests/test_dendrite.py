@@ -1,0 +1,68 @@
+"""Scenes seed, multi_seed, planar: the result contract, both solvers, the guards."""
+
+import numpy as np
+import pytest
+from hydra import compose, initialize_config_dir
+
+import sphpf.run as entry
+from sphpf import ConfigError
+from sphpf.io import load
+from sphpf.runner import run
+
+SMALL = ["geometry.length=1.2", "particles.spacing=0.04", "kernel=mls_s4", "t_end=0.02",
+         "output.every=20"]
+
+
+def composed(*overrides):
+    with initialize_config_dir(config_dir=str(entry.CONF_DIR), version_base="1.3"):
+        return entry.to_config(compose(config_name="config", overrides=list(overrides)))
+
+
+def test_seed_result_contract(tmp_path):
+    ds = load(run(composed("scene=seed", *SMALL), tmp_path))
+    assert ds.attrs["status"] == "completed"
+    for name in ("solid_fraction", "tip_distance", "tip_velocity", "wall_gap"):
+        assert ds[name].dims == ("time",) and "long_name" in ds[name].attrs
+    assert ds.tip_distance_arm.dims == ("time", "arm") and ds.sizes["arm"] == 4
+    assert ds.psi.dims == ("snapshot", "node") and ds.x.dims == ("node",)
+    # it grows: the tip moves out from the seed radius and the solid fraction rises
+    assert ds.tip_distance[-1] > 2 * ds.tip_distance[0]
+    assert np.all(np.diff(ds.solid_fraction.values) > 0)
+    assert ds.psi_min.min() > -0.1 and ds.psi_max.max() < 1.1
+    # theta0 = 0 on a lattice in a square: the four arms agree
+    arms = ds.tip_distance_arm.values[-1]
+    assert np.ptp(arms) < 0.02 * arms.mean()
+    assert (tmp_path / "psi_T_final.png").exists()
+
+
+def test_fd_solver_runs_the_same_scene(tmp_path):
+    # at the paper's spacing 0.02 (at 0.04 the interface is under-resolved and the two
+    # discretizations differ by 25 %)
+    fine = [*SMALL, "particles.spacing=0.02"]
+    particles = load(run(composed("scene=seed", *fine), tmp_path / "p"))
+    grid = load(run(composed("scene=seed", "solver=fd", *fine), tmp_path / "g"))
+    assert grid.attrs["solver"] == "fd" and grid.attrs["status"] == "completed"
+    # same model, same spacing: the two discretizations agree on the growth to 5 %
+    assert float(grid.solid_fraction[-1]) == pytest.approx(float(particles.solid_fraction[-1]),
+                                                           rel=0.05)
+    assert float(grid.tip_distance[-1]) == pytest.approx(float(particles.tip_distance[-1]),
+                                                         rel=0.05)
+
+
+@pytest.mark.parametrize("scene", ["multi_seed", "planar"])
+def test_other_scenes_grow(scene, tmp_path):
+    extra = ["scene.count=2", "scene.min_gap=0.4"] if scene == "multi_seed" else []
+    ds = load(run(composed(f"scene={scene}", *SMALL, *extra), tmp_path))
+    assert ds.attrs["status"] == "completed"
+    assert ds.solid_fraction[-1] > ds.solid_fraction[0]
+    assert ds.psi_min.min() > -0.1 and ds.psi_max.max() < 1.1
+
+
+def test_seed_outside_the_domain_names_the_key(tmp_path):
+    with pytest.raises(ConfigError, match=r"scene.centre"):
+        run(composed("scene=seed", *SMALL, "scene.centre=[5.0,5.0]"), tmp_path)
+
+
+def test_dt_above_the_bound_is_refused(tmp_path):
+    with pytest.raises(ConfigError, match="above the stability bound"):
+        run(composed("scene=seed", *SMALL, "dt=0.01"), tmp_path)
