@@ -43,6 +43,19 @@ def brookshaw_weights(centers, points, indptr, indices, dN, out):
             out[p] = 2.0 * dot / r2 if r2 > 0.0 else 0.0
 
 
+@njit(cache=True, inline="always")
+def _scaled_monomials(point, center, scale, mono):
+    """``mono = [q_k, q_k q_l (k <= l)]`` of ``q = (point - center) / scale``."""
+    dim = point.shape[0]
+    for k in range(dim):
+        mono[k] = (point[k] - center[k]) / scale
+    q = dim
+    for k in range(dim):
+        for l in range(k, dim):
+            mono[q] = mono[k] * mono[l]
+            q += 1
+
+
 @njit(cache=True, parallel=True)
 def corrected_brookshaw_weights(centers, points, indptr, indices, brookshaw, out):
     """Second-order consistent Laplacian weights from Brookshaw's (written into ``out``).
@@ -79,14 +92,7 @@ def corrected_brookshaw_weights(centers, points, indptr, indices, brookshaw, out
                 rhs[dim + q, 0] = 2.0 if k == l else 0.0
                 q += 1
         for p in range(start, stop):
-            j = indices[p]
-            q = 0
-            for k in range(dim):
-                mono[k] = (points[j, k] - centers[i, k]) / scale
-            for k in range(dim):
-                for l in range(k, dim):
-                    mono[dim + q] = mono[k] * mono[l]
-                    q += 1
+            _scaled_monomials(points[indices[p]], centers[i], scale, mono)
             b = brookshaw[p] * scale * scale
             for a in range(m):
                 rhs[a, 0] -= mono[a] * b
@@ -103,14 +109,7 @@ def corrected_brookshaw_weights(centers, points, indptr, indices, brookshaw, out
             continue
         lu_solve(normal, piv, rhs)
         for p in range(start, stop):
-            j = indices[p]
-            q = 0
-            for k in range(dim):
-                mono[k] = (points[j, k] - centers[i, k]) / scale
-            for k in range(dim):
-                for l in range(k, dim):
-                    mono[dim + q] = mono[k] * mono[l]
-                    q += 1
+            _scaled_monomials(points[indices[p]], centers[i], scale, mono)
             correction = 0.0
             for a in range(m):
                 correction += mono[a] * rhs[a, 0]
