@@ -66,3 +66,22 @@ def test_seed_outside_the_domain_names_the_key(tmp_path):
 def test_dt_above_the_bound_is_refused(tmp_path):
     with pytest.raises(ConfigError, match="above the stability bound"):
         run(composed("scene=seed", *SMALL, "dt=0.01"), tmp_path)
+
+
+def test_blow_up_stops_the_run_and_keeps_the_last_good_state(tmp_path, monkeypatch):
+    from sphpf import NumericalError
+    from sphpf.solvers import sph_pfm
+
+    checks = {"n": 0}
+
+    def bad_on_third_record(self):
+        checks["n"] += 1
+        return 7 if checks["n"] == 3 else -1
+
+    monkeypatch.setattr(sph_pfm.Stepper, "first_bad_particle", bad_on_third_record)
+    with pytest.raises(NumericalError, match=r"blow-up at step \d+ .* particle 7, x = "):
+        run(composed("scene=seed", *SMALL), tmp_path)
+    ds = load(tmp_path / "result.nc")
+    assert ds.attrs["status"].startswith("blow-up")
+    assert ds.sizes["time"] == 2  # the records before the bad one
+    assert int(ds.attrs["steps"]) == int(ds.step[-1])  # the saved state is the last good one

@@ -86,18 +86,26 @@ SCHEMAS = {"seed": SeedScene, "multi_seed": MultiSeedScene, "planar": PlanarScen
 
 def validate(config) -> None:
     scene = config.scene
-    for key in ("radius",) if scene.name != "planar" else ("height", "amplitude"):
-        if not getattr(scene, key) >= 0 or (key == "radius" and not scene.radius > 0):
+    positive = ("height",) if scene.name == "planar" else ("radius",)
+    for key in positive:
+        if not getattr(scene, key) > 0:
             raise ConfigError(f"scene.{key} = {getattr(scene, key)!r} is not allowed: must be > 0")
+    for key in ("width",) + (("amplitude",) if scene.name == "planar" else ()):
+        if not getattr(scene, key) >= 0:
+            raise ConfigError(f"scene.{key} = {getattr(scene, key)!r} is not allowed: must be "
+                              ">= 0")
     if scene.name == "multi_seed" and scene.count < 1:
         raise ConfigError(f"scene.count = {scene.count!r} is not allowed: at least 1 seed")
     if not 0 < scene.dt_safety <= 1:
         raise ConfigError(f"scene.dt_safety = {scene.dt_safety!r} is not allowed: in (0, 1]")
+    if config.geometry.name == "bar":
+        raise ConfigError(f"geometry = 'bar' is not allowed for scene={scene.name} (a 2D scene)")
     if config.solver.name not in ("sph_pfm", "fd"):
         raise ConfigError(f"solver = {config.solver.name!r} is not allowed: one of "
                           "['sph_pfm', 'fd']")
     if config.solver.name == "fd" and config.geometry.name != "square":
         raise ConfigError(f"solver=fd runs on geometry=square only, not {config.geometry.name!r}")
+    model_params(config)  # the model's ranges, named as model.<key>
 
 
 def model_params(config) -> KobayashiParams:
