@@ -10,7 +10,9 @@ from sphpf.io import load
 from sphpf.runner import run
 
 EXPERIMENTS = sorted(p.stem for p in (Path(entry.CONF_DIR).parent / "experiments").glob("*.yaml"))
-SMOKE = {"peaks": ["particles.n=11"]}  # per scene: the smallest size that still means something
+# per scene: the smallest size that still means something
+SMOKE = {"peaks": ["particles.n=11"],
+         "seed": ["geometry.length=1.2", "particles.spacing=0.04", "t_end=0.005"]}
 
 
 def test_experiments_are_found():
