@@ -85,3 +85,16 @@ def test_blow_up_stops_the_run_and_keeps_the_last_good_state(tmp_path, monkeypat
     assert ds.attrs["status"].startswith("blow-up")
     assert ds.sizes["time"] == 2  # the records before the bad one
     assert int(ds.attrs["steps"]) == int(ds.step[-1])  # the saved state is the last good one
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("family", ["sph_wendland", "rbf_ge", "rbf_imq", "mls_s3", "mls_s4",
+                                    "sph_cubic", "sph_gauss"])
+@pytest.mark.parametrize("mode", [4, 6])
+def test_arm_count_matches_the_anisotropy_mode(family, mode, tmp_path):
+    """experiments/arms.yaml, one job: the 0.5-isocontour has `mode` arms."""
+    ds = load(run(composed("scene=seed", "geometry.length=3.6", "particles.spacing=0.02",
+                           f"kernel={family}", f"model.mode={mode}", "t_end=0.12",
+                           "output.every=500", "output.plot=false"), tmp_path))
+    assert ds.attrs["status"] == "completed"
+    assert int(ds.attrs["arm_count"]) == mode
