@@ -14,7 +14,7 @@ from . import ConfigError, boundary
 from .approx import Interpolants, build_interpolants
 from .config import build_domain, keyed
 from .geometry import MIN_ELEMENTS_ACROSS, Domain
-from .operators import laplacian_matrix, laplacian_weights
+from .operators import laplacian_weights
 from .particles import DISTRIBUTIONS, ParticleSet
 from .solvers.sph_pfm import ParticleOperators
 
@@ -75,17 +75,6 @@ def interpolants(config, particles: ParticleSet, ghosts: boundary.GhostMap) -> I
         gamma=kernel.gamma, degree=kernel.degree, max_condition=kernel.max_condition,
         max_reproduction_error=kernel.max_reproduction_error,
     )
-
-
-def folded_laplacian(config, particles: ParticleSet, ghosts: boundary.GhostMap,
-                     interp: Interpolants) -> sp.csr_matrix:
-    """The Laplacian (``kernel.laplacian``: corrected or Brookshaw's Eq. 22) on the domain
-    particles with the ghosts folded in: ``L = L_dd + L_dg G`` (n x n, CSR)."""
-    n = len(particles)
-    points = np.vstack([particles.x, ghosts.x])
-    weights = laplacian_weights(particles.x, points, interp, config.kernel.laplacian)
-    full = laplacian_matrix(interp.indptr, interp.indices, weights, points.shape[0]).tocsc()
-    return sp.csr_matrix(full[:, :n] + full[:, n:] @ ghosts.matrix)
 
 
 @dataclass(frozen=True)

@@ -19,3 +19,27 @@ def jittered_lattice(n: int = 15, jitter: float = 0.3, seed: int = 0, dim: int =
 @pytest.fixture(scope="session")
 def jittered():
     return jittered_lattice()
+
+
+# Spacings and builder arguments of the geometry / boundary tests.
+SPACING = {
+    "square": 0.1,
+    "disk": 0.1,
+    "square_with_hole": 0.1,
+    "spline_with_cavity": 0.1,
+    "bar": 0.5,
+}
+DISTRIBUTION_ARGS = {
+    "lattice": {},
+    "mesh": {},
+    "random": {"seed": 3},
+    "jittered": {"seed": 3, "jitter": 0.3},
+}
+
+
+def build_distribution(distribution: str, domain, spacing: float):
+    """A particle set of one of DISTRIBUTION_ARGS' distributions ("jittered" is random)."""
+    from sphpf.particles import DISTRIBUTIONS
+
+    name = "random" if distribution == "jittered" else distribution
+    return DISTRIBUTIONS[name](domain, spacing, **DISTRIBUTION_ARGS[distribution])

@@ -2,30 +2,12 @@
 
 import numpy as np
 import pytest
+from conftest import DISTRIBUTION_ARGS, SPACING
+from conftest import build_distribution as build
 from scipy.spatial import cKDTree
 
 from sphpf import boundary, geometry, particles
 from sphpf.geometry import GEOMETRIES
-from sphpf.particles import DISTRIBUTIONS
-
-SPACING = {
-    "square": 0.1,
-    "disk": 0.1,
-    "square_with_hole": 0.1,
-    "spline_with_cavity": 0.1,
-    "bar": 0.5,
-}
-DISTRIBUTION_ARGS = {
-    "lattice": {},
-    "mesh": {},
-    "random": {"seed": 3},
-    "jittered": {"seed": 3, "jitter": 0.3},
-}
-
-
-def build(distribution: str, domain, spacing: float) -> particles.ParticleSet:
-    name = "random" if distribution == "jittered" else distribution
-    return DISTRIBUTIONS[name](domain, spacing, **DISTRIBUTION_ARGS[distribution])
 
 
 def angle_degrees(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -96,21 +96,32 @@ def test_corrected_weights_are_exact_for_quadratics_on_jittered_particles(name, 
     assert np.abs(plain - 3.0).max() > 1.0  # the uncorrected operator is far off here
 
 
-@pytest.mark.parametrize("name", ["rbf_imq", "mls_s4", "sph_cubic"])
+@pytest.mark.parametrize("name", ["rbf_imq", "mls_s4"])
 def test_correction_vanishes_on_symmetric_stencils(name):
     points, interp, weights, inner = lattice_operator(name, 15)
     corrected = laplacian_weights(points, points, interp, "corrected")
     rows = np.repeat(np.arange(len(points)), np.diff(interp.indptr))
     inner_pairs = inner[rows]
     scale = np.abs(weights[inner_pairs]).max()
-    if name.startswith("sph"):
-        # normalized SPH on a lattice misses the second moment by a constant factor: the
-        # correction rescales it, the same way at every interior particle
-        base = weights[inner_pairs]
-        ratio = corrected[inner_pairs] / np.where(base == 0, 1, base)
-        assert np.ptp(ratio[weights[inner_pairs] != 0]) < 0.05 * scale
-    else:
-        np.testing.assert_allclose(corrected[inner_pairs], weights[inner_pairs], atol=1e-9 * scale)
+    np.testing.assert_allclose(corrected[inner_pairs], weights[inner_pairs], atol=1e-9 * scale)
+
+
+def test_sph_correction_is_the_same_at_every_interior_particle():
+    """Normalized SPH on a lattice misses Eq. 22's second moment a little (the kernel's
+    discretization error, 2.5e-4 of the weights here): the correction is not zero, but the
+    same on every interior stencil, and it makes the interior operator exact for quadratics."""
+    points, interp, weights, inner = lattice_operator("sph_cubic", 15)
+    corrected = laplacian_weights(points, points, interp, "corrected")
+    interior_rows = np.flatnonzero(inner)
+    stencils = np.array([corrected[interp.indptr[i]:interp.indptr[i + 1]] for i in interior_rows])
+    plain = np.array([weights[interp.indptr[i]:interp.indptr[i + 1]] for i in interior_rows])
+    scale = np.abs(stencils).max()
+    assert np.ptp(stencils, axis=0).max() < 1e-9 * scale
+    assert np.abs(stencils - plain).max() > 1e-6 * scale  # far above rounding
+    x, y = points.T
+    out = np.empty(len(points))
+    laplacian(x * x + 2 * y * y, interp.indptr, interp.indices, corrected, out)
+    np.testing.assert_allclose(out[inner], 6.0, rtol=1e-9)
 
 
 def test_corrected_laplacian_converges_on_jittered_particles():

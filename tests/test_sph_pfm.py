@@ -1,6 +1,6 @@
 """The particle solver (Eqs. 37-38) against the finite-difference baseline on one box."""
 
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 import pytest
@@ -18,7 +18,7 @@ SPACING = 0.02
 LENGTH = 1.2
 
 
-@lru_cache(maxsize=None)
+@cache
 def lattice_operators(family):
     domain = geometry.square(length=LENGTH)
     ps = particles.lattice(domain, SPACING)
@@ -41,7 +41,7 @@ def lattice_operators(family):
     return ps, ops
 
 
-@lru_cache(maxsize=None)
+@cache
 def bounds_of(family):
     return step_bounds(lattice_operators(family)[1], KobayashiParams())
 

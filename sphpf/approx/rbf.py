@@ -129,7 +129,7 @@ CHUNK = 256  # centers per parallel task: scratch arrays are allocated once per 
 
 @njit(cache=True, parallel=True)
 def _build(centers, points, indptr, indices, h, kind, gamma, degree, reduction, max_n,
-           extended_above, N, dN, condition, extended):
+           extended_above, N, dN, condition):
     n_centers, dim = centers.shape
     m = poly_size(dim, degree)
     n_chunks = (n_centers + CHUNK - 1) // CHUNK
@@ -197,8 +197,7 @@ def _build(centers, points, indptr, indices, h, kind, gamma, degree, reduction, 
                         dN[k, start + a] = np.nan
                 continue
             condition[i] = g_norm * inverse_norm1_estimate(g, piv, work)
-            extended[i] = condition[i] > extended_above
-            if extended[i]:
+            if condition[i] > extended_above:
                 # Too ill-conditioned for double elimination: redo it in double-double.
                 g_lo = g_lo_full[:size, :size]
                 rhs_lo = rhs_lo_full[:size]
@@ -229,10 +228,8 @@ def build(centers, points, volume, indptr, indices, h, *, kind, gamma, degree=1,
     N = np.empty(nnz)
     dN = np.empty((dim, nnz))
     condition = np.empty(centers.shape[0])
-    extended = np.zeros(centers.shape[0], dtype=np.bool_)
     counts = np.diff(indptr)
     max_n = int(counts.max()) if counts.size else 0
     _build(centers, points, indptr, indices, float(h), kind, float(gamma), int(degree),
-           reduction_for(kind, gamma, degree), max_n, float(extended_above), N, dN, condition,
-           extended)
+           reduction_for(kind, gamma, degree), max_n, float(extended_above), N, dN, condition)
     return N, dN, condition

@@ -18,6 +18,7 @@ and names the step and the place.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import sys
@@ -39,7 +40,7 @@ from ..diagnostics import (
     scattered_sampler,
     solid_fraction,
 )
-from ..discretization import discretize
+from ..discretization import default_spacing, discretize
 from ..models.kobayashi import T_EQ, KobayashiParams
 from ..solvers import fd
 from ..solvers.sph_pfm import PSI_RANGE, Stepper, choose_dt, step_bounds
@@ -47,7 +48,6 @@ from ..solvers.sph_pfm import PSI_RANGE, Stepper, choose_dt, step_bounds
 log = logging.getLogger(__name__)
 
 DEFAULT_T_END = 0.1
-DEFAULT_SPACING = 0.02  # the paper's section 4.3 spacing
 
 
 @dataclass
@@ -109,13 +109,11 @@ def validate(config) -> None:
 
 
 def model_params(config) -> KobayashiParams:
-    model = config.model
+    """The model's parameters (``model.*``, theta0 in degrees) as KobayashiParams (radians)."""
+    values = {f.name: getattr(config.model, f.name) for f in dataclasses.fields(KobayashiParams)}
+    values["theta0"] = math.radians(values["theta0"])
     try:
-        return KobayashiParams(
-            tau=model.tau, eps_bar=model.eps_bar, delta=model.delta, mode=model.mode,
-            theta0=math.radians(model.theta0), alpha=model.alpha, gamma0=model.gamma0,
-            latent_heat=model.latent_heat, conductivity_liquid=model.conductivity_liquid,
-            conductivity_solid=model.conductivity_solid, undercooling=model.undercooling)
+        return KobayashiParams(**values)
     except ConfigError as err:
         raise ConfigError(str(err).replace("KobayashiParams.", "model.")) from err
 
@@ -390,7 +388,7 @@ def dataset(records, snapshots, contour, x, volume, dt, centres) -> xr.Dataset:
 def run_fd(config, domain) -> xr.Dataset:
     """``solver=fd``: the same scene on a cell-centred grid of spacing particles.spacing."""
     params = model_params(config)
-    spacing = config.particles.spacing or DEFAULT_SPACING
+    spacing = config.particles.spacing or default_spacing(domain)
     (x0, y0), (x1, y1) = domain.bbox
     nx, ny = int(round((x1 - x0) / spacing)), int(round((y1 - y0) / spacing))
     grid = fd.Grid(nx, ny, spacing, x0, y0)

@@ -41,8 +41,7 @@ import xarray as xr
 from scipy.special import j0, jn_zeros
 
 from .. import ConfigError, NumericalError, boundary
-from ..config import build_domain
-from ..discretization import folded_laplacian, ghost_map, interpolants, particle_set
+from ..discretization import discretize
 from ..geometry import Domain
 from ..particles import DOMAIN, GHOST, ParticleSet
 from ..stability import forward_euler_report
@@ -180,12 +179,10 @@ def march(matrix, T, dt: float, times: np.ndarray, every: int):
 
 def run(config) -> xr.Dataset:
     scene = config.scene
-    domain = build_domain(config)
-    particles = particle_set(config, domain)
+    disc = discretize(config)
+    domain, particles, ghosts, interp = disc.domain, disc.particles, disc.ghosts, disc.interp
     n = len(particles)
-    ghosts = ghost_map(config, particles)
-    interp = interpolants(config, particles, ghosts)
-    laplacian = folded_laplacian(config, particles, ghosts, interp)
+    laplacian = disc.ops.folded_laplacian()
     if scene.conservative:
         laplacian = conservative(laplacian, particles.volume)
     operator = scene.diffusivity * laplacian
