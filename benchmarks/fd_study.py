@@ -400,7 +400,8 @@ def main() -> None:
     emit()
     sizes = [n for n in (200, 300, 450, 600, 900) if n <= args.max_n]
     emit(f"dt scaled with dx^2 (steps = ceil({2000 // shorten} (n / 300)^2) for 9 points, "
-         f"ceil({2500 // shorten} (n / 300)^2) for 5 points, dt = t / steps); seed radius 0.1. "
+         f"ceil({2500 // shorten} (n / 300)^2) for 5 points, dt = t / steps, at most 0.9 x the "
+         "heat limit with the latent heat's feedback); seed radius 0.1. "
          "Richardson from the three finest grids: f = f0 + C dx^p.")  # fmt: skip
     emit()
     emit("| Laplacian | seed | theta0 | " + " | ".join(f"n = {n}" for n in sizes)
@@ -415,7 +416,11 @@ def main() -> None:
             params = KobayashiParams(theta0=math.radians(th))
             tips, hs = [], []
             for n in sizes:
-                steps = math.ceil(base_steps * (n / 300) ** 2 / shorten)
+                # dt scaled with dx^2, but never above 0.9 x the feedback-aware heat limit
+                # (at n = 200 the scaled dt 2.25e-4 is over it)
+                limit = fd.stable_dt(params, LENGTH / n, lap)["dt_max"]
+                steps = max(math.ceil(base_steps * (n / 300) ** 2 / shorten),
+                            math.ceil(t_ref / (0.9 * limit)))
                 dt = t_ref / steps
                 run = run_case(f"ref_l{lap}_{seed_name}_th{th}_n{n}", params, n, dt, steps, lap,
                                steps, cache, seed_width=width)  # fmt: skip

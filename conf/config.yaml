@@ -1,16 +1,19 @@
-# sphpf run configuration. Compose with overrides, e.g.
-#   python -m sphpf.run kernel=rbf_ge gamma=0.01
+# sphpf run configuration. The default job (no arguments): one seed in the disk of radius 3
+# (paper Figs. 21-22), mesh particles at the paper's spacing 0.02, RBF-GE with gamma = 0.01,
+# the paper's parameters, to t = 0.2. Compose with overrides, e.g.
+#   python -m sphpf.run kernel=mls_s4 model.theta0=45
+#   python -m sphpf.run scene=peaks particles=lattice kernel=rbf_ge gamma=0.01
 #   python -m sphpf.run scene=diffusion_1d kernel=mls_s4
 #   python -m sphpf.run -m kernel=rbf_ge,rbf_imq gamma=0.001,0.01,0.1
 defaults:
   - base_config
-  - particles: lattice
+  - particles: mesh
   - kernel: rbf_ge
   - output: default
-  - geometry: square
+  - geometry: disk
   - model: kobayashi
   - solver: sph_pfm
-  - scene: peaks
+  - scene: seed
   - _self_
 
 gamma: 0.01   # RBF shape parameter gamma (Eqs. 40-41), read by the rbf_* kernels

@@ -5,6 +5,8 @@
 #   python -m sphpf.run +experiment=arms hydra/launcher=joblib
 defaults:
   - override /scene: seed
+  - override /geometry: square
+  - override /particles: lattice
 
 geometry:
   length: 3.6

@@ -5,6 +5,7 @@
 #   python reports/build_scaling.py multirun/build_scaling/<date>
 defaults:
   - override /scene: peaks
+  - override /particles: lattice
   - override /kernel: mls_s4
 
 hydra:

@@ -5,6 +5,7 @@
 #   python reports/peaks.py multirun/peaks/<date>
 defaults:
   - override /scene: peaks
+  - override /particles: lattice
 
 hydra:
   mode: MULTIRUN

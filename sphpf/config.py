@@ -19,6 +19,7 @@ import yaml
 from . import ConfigError
 from .approx import FAMILIES
 from .geometry import DEFAULT_CAVITY, DEFAULT_OUTLINE, GEOMETRIES, Domain, check_size
+from .models.kobayashi import KobayashiParams
 from .operators import LAPLACIANS
 from .particles import DISTRIBUTIONS
 
@@ -36,6 +37,11 @@ class KernelConfig:
     # Laplacian weights: corrected (Eq. 22's weights made exact for quadratics on the actual
     # stencil; equal to Eq. 22 on symmetric ones) | brookshaw (Eq. 22 as printed)
     laplacian: str = "corrected"
+    # RBF only: a row of the (ghost-folded) Laplacian whose spread sum_j |L_ij| / |L_ii|
+    # (j != i; 1 for a positive stencil) exceeds max_spread is refitted with gamma moved
+    # 10x away from the flat limit, at most sharpen_steps times; null: never
+    max_spread: float | None = 2.0
+    sharpen_steps: int = 2
 
 
 @dataclass
@@ -137,24 +143,17 @@ class OutputConfig:
     plot: bool = True  # save a PNG figure beside result.nc where the scene has one
 
 
-@dataclass
-class ModelConfig:
-    """Kobayashi's phase-field model (``model=kobayashi``); symbols in conf/model/kobayashi.yaml
-    and sphpf.models.kobayashi. ``theta0`` is in degrees here."""
-
-    name: str = "kobayashi"
-    tau: float = 0.0003
-    eps_bar: float = 0.01
-    delta: float = 0.02
-    mode: int = 4
-    theta0: float = 0.0
-    alpha: float = 0.9
-    gamma0: float = 10.0
-    latent_heat: float = 1.8
-    conductivity_liquid: float = 1.0
-    conductivity_solid: float = 1.0
-    undercooling: float = 1.0
-    dt: Any = "auto"  # the model's default time step (a number or "auto"); top-level dt wins
+# Kobayashi's phase-field model (``model=kobayashi``): the fields of KobayashiParams with
+# their defaults (one place for the paper's values), theta0 in degrees here, plus the name
+# and the model's default time step (a number or "auto"; the top-level dt wins). Symbols in
+# conf/model/kobayashi.yaml and sphpf.models.kobayashi.
+ModelConfig = dataclasses.make_dataclass(
+    "ModelConfig",
+    [("name", str, field(default="kobayashi")),
+     *[(f.name, type(f.default), field(default=f.default))
+       for f in dataclasses.fields(KobayashiParams)],
+     ("dt", Any, field(default="auto"))],
+)
 
 
 @dataclass
@@ -218,12 +217,18 @@ def validate(config: Config) -> Config:
     if kernel.laplacian not in LAPLACIANS:
         _fail("kernel.laplacian", kernel.laplacian, f"one of {list(LAPLACIANS)}")
     _positive("kernel.max_reproduction_error", kernel.max_reproduction_error)
+    if kernel.max_spread is not None and not kernel.max_spread >= 1.0:
+        _fail("kernel.max_spread", kernel.max_spread, "null or a number >= 1 (a positive "
+              "stencil has spread 1)")
+    if not isinstance(kernel.sharpen_steps, int) or kernel.sharpen_steps < 0:
+        _fail("kernel.sharpen_steps", kernel.sharpen_steps, "an integer >= 0")
     particles = config.particles
     on_geometry = "geometry" in SCENES[scene.name].needs
     distributions = sorted(DISTRIBUTIONS) if on_geometry else ["lattice"]
     if particles.distribution not in distributions:
         _fail("particles.distribution", particles.distribution,
-              f"scene {scene.name} takes one of {distributions}")
+              f"scene {scene.name} takes one of {distributions}"
+              + ("" if on_geometry else " (its own structured particles): add particles=lattice"))
     if not isinstance(particles.n, int) or particles.n < 5:
         _fail("particles.n", particles.n, "an integer >= 5 particles per side")
     if particles.spacing is not None:

@@ -195,3 +195,17 @@ def laplacian_matrix(indptr, indices, brookshaw, n_points: int) -> sp.csr_matrix
     off = sp.csr_matrix((brookshaw, (rows, indices)), shape=(n, n_points))
     diag = np.asarray(off.sum(axis=1)).ravel()
     return (off - sp.diags(diag, shape=(n, n_points))).tocsr()
+
+
+def folded_laplacian(indptr, indices, weights, ghost_matrix, n_domain: int) -> sp.csr_matrix:
+    """Laplacian weights over domain and ghost points as a matrix on domain values (L G)."""
+    full = laplacian_matrix(indptr, indices, weights, n_domain + ghost_matrix.shape[0])
+    return (full[:, :n_domain] + full[:, n_domain:] @ ghost_matrix).tocsr()
+
+
+def row_spread(matrix: sp.csr_matrix) -> np.ndarray:
+    """``sum_{j != i} |M_ij| / |M_ii|`` per row: 1 for a positive (M-matrix) stencil."""
+    diagonal = np.abs(matrix.diagonal())
+    off = np.asarray(abs(matrix).sum(axis=1)).ravel() - diagonal
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(diagonal > 0, off / diagonal, np.inf)

@@ -43,3 +43,21 @@ def build_distribution(distribution: str, domain, spacing: float):
 
     name = "random" if distribution == "jittered" else distribution
     return DISTRIBUTIONS[name](domain, spacing, **DISTRIBUTION_ARGS[distribution])
+
+
+# The tests' base: the square and lattice particles (the default job is the disk with mesh
+# particles, which most tests do not want).
+SQUARE_LATTICE = ("geometry=square", "particles=lattice")
+
+
+def composed(*overrides, base=SQUARE_LATTICE):
+    """The validated-schema config of ``python -m sphpf.run <base> <overrides>``; a group of
+    ``base`` that the overrides set themselves is left out."""
+    from hydra import compose, initialize_config_dir
+
+    import sphpf.run as entry
+
+    named = {item.split("=", 1)[0] for item in overrides}
+    extra = [item for item in base if item.split("=", 1)[0] not in named]
+    with initialize_config_dir(config_dir=str(entry.CONF_DIR), version_base="1.3"):
+        return entry.to_config(compose(config_name="config", overrides=[*extra, *overrides]))

@@ -2,9 +2,8 @@
 
 import numpy as np
 import pytest
-from hydra import compose, initialize_config_dir
+from conftest import composed
 
-import sphpf.run as entry
 from sphpf import ConfigError
 from sphpf.io import load
 from sphpf.runner import run
@@ -12,10 +11,6 @@ from sphpf.runner import run
 SMALL = ["geometry.length=1.2", "particles.spacing=0.04", "kernel=mls_s4", "t_end=0.02",
          "output.every=20"]
 
-
-def composed(*overrides):
-    with initialize_config_dir(config_dir=str(entry.CONF_DIR), version_base="1.3"):
-        return entry.to_config(compose(config_name="config", overrides=list(overrides)))
 
 
 def test_seed_result_contract(tmp_path):

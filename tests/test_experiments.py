@@ -2,6 +2,7 @@
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hydra import compose, initialize_config_dir
 
@@ -12,7 +13,7 @@ from sphpf.runner import run
 EXPERIMENTS = sorted(p.stem for p in (Path(entry.CONF_DIR).parent / "experiments").glob("*.yaml"))
 # per scene: the smallest size that still means something
 SMOKE = {"peaks": ["particles.n=11"],
-         "seed": ["geometry.length=1.2", "particles.spacing=0.04", "t_end=0.005"]}
+         "seed": ["particles.spacing=0.1", "t_end=0.005"]}
 
 
 def test_experiments_are_found():
@@ -32,3 +33,33 @@ def test_experiment_composes_and_runs_at_smoke_size(name, tmp_path):
         cfg = compose(config_name="config", overrides=overrides)
     path = run(entry.to_config(cfg), tmp_path)
     assert load(path).attrs["scene"] == scene
+
+
+def _report_module(name):
+    import importlib.util
+
+    path = Path(entry.CONF_DIR).parent / "reports" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"report_{name}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_tips_report_tabulates_tips_and_the_orientation_difference(tmp_path):
+    from conftest import composed
+
+    tips = {}
+    for theta0 in (0, 45):
+        path = run(composed("scene=seed", "geometry.length=1.2", "particles.spacing=0.04",
+                            "kernel=mls_s4", "t_end=0.1", f"model.theta0={theta0}"),
+                   tmp_path / "sweep" / str(theta0))
+        with load(path) as ds:
+            tips[theta0] = float(np.interp(0.1, ds.t.values, ds.tip_distance.values))
+    report = _report_module("tips")
+    report.main([str(tmp_path / "sweep")], reference=1.0)
+    text = (tmp_path / "sweep" / "tips.md").read_text()
+    assert "## Orientation" in text and (tmp_path / "sweep" / "tips_distance.png").exists()
+    table, _ = report.read([str(tmp_path / "sweep")])
+    assert sorted(table["tip 0.1"]) == pytest.approx(sorted(tips.values()))
+    expected = 100 * (tips[45] - tips[0]) / tips[0]
+    assert f"{expected:+.2f} %" in text

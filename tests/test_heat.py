@@ -7,22 +7,16 @@ import sys
 
 import numpy as np
 import pytest
-from hydra import compose, initialize_config_dir
+from conftest import composed
 
-import sphpf.run as entry
 from sphpf import ConfigError, NumericalError
 from sphpf.config import validate
 from sphpf.io import load
 from sphpf.runner import run
 from sphpf.scenes import heat
 
-CONF = str(entry.CONF_DIR)
 MODE = {"square": "mode_square", "disk": "mode_disk"}
 
-
-def composed(*overrides):
-    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
-        return entry.to_config(compose(config_name="config", overrides=list(overrides)))
 
 
 def heat_run(*overrides):
@@ -97,11 +91,21 @@ def test_growing_modes_stop_the_run_before_any_step(monkeypatch):
         raise AssertionError("stepped an operator with growing modes")
 
     monkeypatch.setattr(heat, "march", no_steps)
-    # near-flat RBF-GE on mesh particles with the paper's one-ghost walls
     growing = r"grow at any dt: largest real part of its spectrum [0-9.]+ > 0"
     with pytest.raises(NumericalError, match=growing):
-        heat_run("kernel=rbf_ge", "gamma=0.01", "particles=mesh", "particles.spacing=0.3",
-                 "boundary.ghosts=parent", "kernel.laplacian=brookshaw")
+        heat_run(*NEAR_FLAT_DISK_LATTICE, "kernel.max_spread=null")
+
+
+# near-flat RBF-GE on lattice points cut by the disk's wall: with every row at gamma = 0.01
+# a mode grows (max Re(lambda) = 8.7); a few rows next to the wall have spread > 2
+NEAR_FLAT_DISK_LATTICE = ("geometry=disk", "particles=lattice", "particles.spacing=0.15",
+                          "kernel=rbf_ge", "gamma=0.01")
+
+
+def test_refitting_oscillating_rows_removes_the_growing_modes():
+    ds = heat_run(*NEAR_FLAT_DISK_LATTICE)
+    assert float(ds.max_real_eigenvalue) <= 1e-9 * float(ds.spectral_radius)
+    assert abs(float(ds.amplitude_error)) < 0.02  # J0 mode's decay, as for the other families
 
 
 def test_a_dt_above_the_bound_is_refused_with_the_bound():
@@ -113,7 +117,7 @@ def test_a_dt_above_the_bound_is_refused_with_the_bound():
     (["geometry=square_with_hole", "geometry.hole_radius=4"], "geometry.hole_radius"),
     (["particles.spacing=2.0"], "particles.spacing"),
     (["particles=random", "particles.jitter=0.7"], "particles.jitter"),
-    (["geometry=disk"], "scene.initial"),
+    (["geometry=square_with_hole"], "scene.initial"),
     (["particles.structured=true"], "particles.structured"),
     (["boundary.ghosts=none"], "boundary.ghosts"),
 ])
@@ -130,7 +134,7 @@ def cli(*args, cwd):
 
 @pytest.mark.parametrize("overrides,key", [
     (["geometry=square_with_hole", "geometry.hole_centre=[5.8,3.0]"], "geometry.hole_centre"),
-    (["particles=mesh", "geometry.mesh_size=2.0"], "geometry.mesh_size"),
+    (["geometry=square", "particles=mesh", "geometry.mesh_size=2.0"], "geometry.mesh_size"),
     (["geometry=spline_with_cavity", "geometry.outline=[[0,0],[1,1],[2,2]]",
       "geometry.cavity=null", "scene.initial=random"], "geometry.outline"),
 ])

@@ -78,7 +78,11 @@ def test_driving_force_and_reaction():
 def test_model_fills_the_model_contract():
     assert kobayashi.FIELDS == ("psi", "T")
     limits = kobayashi.explicit_dt_limits(KobayashiParams(), 8.0 / 0.02**2, 1.0 / 0.02)
-    assert limits["heat"] == pytest.approx(0.02**2 / 4)
+    feedback = 1.8 * 0.9 * 10.0 / (4 * math.pi * 0.0003)  # K alpha gamma0 / (4 pi tau)
+    assert limits["heat"] == pytest.approx(2.0 / (8.0 / 0.02**2 + feedback))
+    no_latent_heat = kobayashi.explicit_dt_limits(KobayashiParams(latent_heat=0.0),
+                                                  8.0 / 0.02**2, 1.0 / 0.02)
+    assert no_latent_heat["heat"] == pytest.approx(0.02**2 / 4)
     assert 0 < limits["phase_field"] < 0.3 * 0.02**2 / (4 * 0.0102**2)
 
 
@@ -130,13 +134,14 @@ def test_heat_limit_is_sharp(laplacian):
 
 def test_unstable_dt_is_refused_with_the_bound():
     params = KobayashiParams()
-    with pytest.raises(ValueError, match=r"dx\^2 / \(4 k_max\) = 0\.0001"):
+    # 2 / (rho + f), rho = 8 / dx^2 or 16 / (3 dx^2), f = 1.8 * 0.9 * 10 / (4 pi 3e-4) = 4297
+    with pytest.raises(ValueError, match=r"8 k_max / dx\^2 \+ f\) \(f = 4297.* = 8\.23141e-05"):
         fd.run_fd(params, 300, 300, 0.02, 1e-4, 10, laplacian=5)
-    with pytest.raises(ValueError, match=r"3 dx\^2 / \(8 k_max\) = 0\.00015"):
-        fd.check_dt(params, 0.02, 1.6e-4, laplacian=9)
+    with pytest.raises(ValueError, match=r"16 k_max / \(3 dx\^2\) \+ f\) .* = 0\.00011344\d*"):
+        fd.check_dt(params, 0.02, 1.2e-4, laplacian=9)
     fd.check_dt(params, 0.02, 1e-4, laplacian=9)  # the paper's case is stable with 9 points
     with pytest.raises(ValueError, match="phase-field limit"):
-        fd.check_dt(KobayashiParams(tau=1e-6), 0.02, 1e-5, laplacian=9)
+        fd.check_dt(KobayashiParams(tau=1e-6, latent_heat=0.0), 0.02, 1e-5, laplacian=9)
     with pytest.raises(ValueError, match="laplacian"):
         fd.stable_dt(params, 0.02, laplacian=7)
 

@@ -7,18 +7,10 @@ from pathlib import Path
 
 import pytest
 import yaml
-from hydra import compose, initialize_config_dir
+from conftest import composed
 
-import sphpf.run as entry
 from sphpf.io import load
 from sphpf.runner import run
-
-CONF = str(entry.CONF_DIR)
-
-
-def composed(*overrides):
-    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
-        return entry.to_config(compose(config_name="config", overrides=list(overrides)))
 
 
 def test_top_level_gamma_reaches_the_kernel():
@@ -66,7 +58,29 @@ def test_bad_value_fails_with_one_line_naming_the_key(tmp_path, override, key):
     assert (tmp_path / "run" / "error.txt").exists()
 
 
-def test_default_job_writes_result(tmp_path):
+def test_default_job_is_a_seed_in_the_disk_with_near_flat_rbf():
+    config = composed(base=())
+    assert (config.scene.name, config.geometry.name, config.particles.distribution) == \
+        ("seed", "disk", "mesh")
+    assert (config.kernel.family, config.kernel.gamma, config.solver.name) == \
+        ("rbf_ge", 0.01, "sph_pfm")
+
+
+def test_default_job_composition_runs_coarse(tmp_path):
+    # the default job's path end to end, coarser and shorter (the full job: the slow test)
+    result = cli("particles.spacing=0.08", "t_end=0.005", "hydra.run.dir=" + str(tmp_path / "run"),
+                 cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    ds = load(Path(tmp_path / "run" / "result.nc"))
+    assert (ds.attrs["scene"], ds.attrs["kernel"], ds.attrs["status"]) == \
+        ("seed", "rbf_ge", "completed")
+
+
+@pytest.mark.slow
+def test_default_job_grows_a_four_armed_dendrite_in_the_disk(tmp_path):
     result = cli("hydra.run.dir=" + str(tmp_path / "run"), cwd=tmp_path)
     assert result.returncode == 0, result.stderr
-    assert load(Path(tmp_path / "run" / "result.nc")).attrs["kernel"] == "rbf_ge"
+    ds = load(Path(tmp_path / "run" / "result.nc"))
+    assert ds.attrs["arm_count"] == 4 and float(ds.t[-1]) == pytest.approx(0.2, abs=1e-4)
+    # the project's converged reference at t = 0.2 is 2.106 (FD extrapolated, README)
+    assert float(ds.tip_distance[-1]) == pytest.approx(2.106, rel=0.03)

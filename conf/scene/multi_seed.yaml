@@ -7,5 +7,6 @@ count: 5          # number of seeds
 radius: 0.1       # seed radius
 min_gap: 0.5      # smallest distance between seeds and from the walls
 seed: ${seed}
+centres: null     # explicit centres [[x, y], ...]; null: count random ones min_gap apart
 width: 0.0
 dt_safety: 0.9

@@ -1,4 +1,6 @@
 # One circular seed in an undercooled melt (paper sections 4.2-4.3): a dendrite with `mode` arms.
+# Defaults: particles.spacing null = 2 x model.eps_bar (0.02, the paper's; also solver=fd's grid),
+# t_end null = 0.2.
 defaults:
   - base_seed
   - _self_

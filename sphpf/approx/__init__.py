@@ -39,6 +39,9 @@ class Family:
         Whether the shape parameter ``gamma`` enters.
     label : str
         Name as in the paper's figures.
+    sharper : float
+        Factor on ``gamma`` that moves the basis away from its flat limit (Gaussian: larger
+        gamma; IMQ: smaller); 1 for families without a shape parameter.
     """
 
     build: Callable
@@ -46,14 +49,16 @@ class Family:
     default_degree: int
     uses_gamma: bool
     label: str
+    sharper: float = 1.0
 
 
 FAMILIES: dict[str, Family] = {
     "sph_gauss": Family(partial(sph.build, kernel=sph.GAUSS), 3.0, 0, False, "SPH-GE"),
     "sph_cubic": Family(partial(sph.build, kernel=sph.CUBIC), 2.5, 0, False, "SPH-S3"),
     "sph_wendland": Family(partial(sph.build, kernel=sph.WENDLAND), 2.5, 0, False, "SPH-W"),
-    "rbf_ge": Family(partial(rbf.build, kind=rbf.GAUSSIAN), 2.5, 1, True, "RBF-GE"),
-    "rbf_imq": Family(partial(rbf.build, kind=rbf.INVERSE_MULTIQUADRIC), 2.5, 1, True, "RBF-IMQ"),
+    "rbf_ge": Family(partial(rbf.build, kind=rbf.GAUSSIAN), 2.5, 1, True, "RBF-GE", 10.0),
+    "rbf_imq": Family(partial(rbf.build, kind=rbf.INVERSE_MULTIQUADRIC), 2.5, 1, True, "RBF-IMQ",
+                      0.1),
     "mls_s3": Family(partial(mls.build, kind=mls.CUBIC_SPLINE), 2.5, 2, False, "MLS-S3"),
     "mls_s4": Family(partial(mls.build, kind=mls.QUARTIC_SPLINE), 2.5, 2, False, "MLS-S4"),
 }

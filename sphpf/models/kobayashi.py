@@ -200,6 +200,20 @@ def temperature_increment(heat_diffusion, dpsi, dt, latent_heat):
 # --- stable time step -------------------------------------------------------------------------
 
 
+def latent_heat_feedback(params: KobayashiParams) -> float:
+    """Largest rate at which the latent heat feeds a temperature error back on itself.
+
+    At an interface point one explicit step gives ``dT^{n+1}/dT^n = 1 - dt rho k
+    - K (dt / tau) psi (1 - psi) |m'(T)|`` with ``psi (1 - psi) <= 1/4`` and
+    ``|m'| <= alpha gamma0 / pi`` (Eq. 25): the rate ``K alpha gamma0 / (4 pi tau)`` adds to
+    the heat operator's spectral radius. Without it the heat step near its plain limit
+    ``2 / (rho k)`` leaves the checkerboard barely damped at the interface and the growth goes
+    wrong without a blow-up (at dx = 0.02 the 9-point FD tip at t = 0.2 is 2.30 at dt =
+    1.35e-4 against 1.96 at the paper's 1e-4).
+    """
+    return params.latent_heat * params.alpha * params.gamma0 / (4.0 * math.pi * params.tau)
+
+
 def explicit_dt_limits(
     params: KobayashiParams, laplacian_radius: float, gradient_radius: float
 ) -> dict[str, float]:
@@ -224,12 +238,13 @@ def explicit_dt_limits(
     Returns
     -------
     dict
-        ``heat``: ``2 / (laplacian_radius k_max)`` (exact for constant k);
+        ``heat``: ``2 / (laplacian_radius k_max + f)`` with ``f`` the latent heat's
+        feedback (:func:`latent_heat_feedback`; exact for constant k and no latent heat);
         ``phase_field``: ``2 tau / (laplacian_radius eps_max^2
         + 2 eps_max eps'_max gradient_radius^2 + (1 + alpha) / 2)``, a Gershgorin-style bound
         with the coefficients frozen (the reaction's decay rate is at most ``1/2 + |m|``).
     """
-    heat = 2.0 / (laplacian_radius * params.conductivity_max)
+    heat = 2.0 / (laplacian_radius * params.conductivity_max + latent_heat_feedback(params))
     rate = (
         laplacian_radius * params.eps_max**2
         + 2.0 * params.eps_max * params.deps_max * gradient_radius**2

@@ -40,14 +40,23 @@ from ..diagnostics import (
     scattered_sampler,
     solid_fraction,
 )
-from ..discretization import default_spacing, discretize
+from ..discretization import discretize
 from ..models.kobayashi import T_EQ, KobayashiParams
 from ..solvers import fd
 from ..solvers.sph_pfm import PSI_RANGE, Stepper, choose_dt, step_bounds
 
 log = logging.getLogger(__name__)
 
-DEFAULT_T_END = 0.1
+DEFAULT_T_END = 0.2  # the paper's section 4.3 comparison time
+# default particle (and FD grid) spacing: this many per eps_bar, 0.02 at the paper's
+# eps_bar = 0.01; coarser spacings under-resolve the interface (at 0.04 the two
+# discretizations' tips differ by 25 %)
+SPACING_PER_EPS_BAR = 2.0
+
+
+def scene_spacing(config) -> float:
+    """``particles.spacing``, or 2 eps_bar when it is null."""
+    return config.particles.spacing or SPACING_PER_EPS_BAR * config.model.eps_bar
 
 
 @dataclass
@@ -66,6 +75,7 @@ class MultiSeedScene:
     radius: float = 0.1  # seed radius
     min_gap: float = 0.5  # smallest distance between seed centres and from the walls
     seed: int = 0  # random positions and orientations (conf: ${seed})
+    centres: list | None = None  # explicit centres [[x, y], ...] (count, min_gap unused)
     width: float = 0.0
     dt_safety: float = 0.9
 
@@ -94,6 +104,14 @@ def validate(config) -> None:
         if not getattr(scene, key) >= 0:
             raise ConfigError(f"scene.{key} = {getattr(scene, key)!r} is not allowed: must be "
                               ">= 0")
+    if scene.name == "multi_seed" and scene.centres is not None:
+        try:
+            centres = np.asarray(scene.centres, dtype=float)
+        except (TypeError, ValueError):
+            centres = np.empty(0)
+        if centres.ndim != 2 or centres.shape[1] != 2 or len(centres) < 1:
+            raise ConfigError(f"scene.centres = {scene.centres!r} is not allowed: a list of "
+                              "[x, y] pairs")
     if scene.name == "multi_seed" and scene.count < 1:
         raise ConfigError(f"scene.count = {scene.count!r} is not allowed: at least 1 seed")
     if not 0 < scene.dt_safety <= 1:
@@ -140,6 +158,13 @@ def seeds(config, domain) -> tuple[np.ndarray, np.ndarray]:
                               f"domain {domain.name!r}")
         return centre[None, :], np.array([theta0])
     rng = np.random.default_rng(scene.seed)
+    if scene.centres is not None:
+        centres = np.asarray(scene.centres, dtype=float).reshape(-1, 2)
+        outside = ~domain.contains(centres)
+        if outside.any():
+            raise ConfigError(f"scene.centres = {centres[outside].tolist()} is not allowed: "
+                              f"outside the domain {domain.name!r}")
+        return centres, rng.uniform(0.0, 2.0 * np.pi / config.model.mode, len(centres))
     centres = []
     for _ in range(10_000):
         if len(centres) == scene.count:
@@ -267,7 +292,7 @@ def run(config) -> xr.Dataset:
     if config.solver.name == "fd":
         return run_fd(config, build_domain(config))
     params = model_params(config)
-    disc = discretize(config)
+    disc = discretize(config, scene_spacing(config))
     x, n = disc.particles.x, len(disc.particles)
     psi0, centres, theta0 = initial_psi(config, disc.domain, x)
     bounds = step_bounds(disc.ops, params)
@@ -333,7 +358,8 @@ def run(config) -> xr.Dataset:
     ds = dataset(records, snapshots, contour, x, disc.particles.volume, dt, centres)
     ds.attrs.update({"status": status, "arm_count": int(arms), "steps": int(last_good[2]),
                      "steps_per_second": float(last_good[2] / wall) if wall > 0 else 0.0,
-                     "dt_bound": float(bounds.dt_max), "solver": "sph_pfm"})
+                     "dt_bound": float(bounds.dt_max), "solver": "sph_pfm",
+                     **disc.refit_attrs(config.kernel.gamma)})
     return ds
 
 
@@ -388,7 +414,7 @@ def dataset(records, snapshots, contour, x, volume, dt, centres) -> xr.Dataset:
 def run_fd(config, domain) -> xr.Dataset:
     """``solver=fd``: the same scene on a cell-centred grid of spacing particles.spacing."""
     params = model_params(config)
-    spacing = config.particles.spacing or default_spacing(domain)
+    spacing = scene_spacing(config)
     (x0, y0), (x1, y1) = domain.bbox
     nx, ny = int(round((x1 - x0) / spacing)), int(round((y1 - y0) / spacing))
     grid = fd.Grid(nx, ny, spacing, x0, y0)

@@ -17,6 +17,7 @@ at a given dt under it.
 
 Initial fields (``scene.initial``), with their exact decay where there is one:
 
+- ``mode`` (default): the geometry's exact mode below (square or disk);
 - ``mode_square``: ``cos(pi x'/L) cos(pi y'/L)`` on the square ``[x0, x0 + L]^2``
   (``x' = x - x0``), decaying as ``exp(-2 pi^2 D t / L^2)``;
 - ``mode_disk``: ``J0(k r)`` on the disk of radius R, ``k R = j'_{0,1} = 3.8317`` (the first
@@ -48,7 +49,8 @@ from ..stability import forward_euler_report
 
 log = logging.getLogger(__name__)
 
-INITIAL = ("mode_square", "mode_disk", "random")
+INITIAL = ("mode", "mode_square", "mode_disk", "random")
+MODES = {"square": "mode_square", "disk": "mode_disk"}  # scene.initial=mode per geometry
 J1_ZERO = float(jn_zeros(1, 1)[0])  # k R for J0(k r) with zero flux at r = R: 3.8317
 
 
@@ -56,7 +58,7 @@ J1_ZERO = float(jn_zeros(1, 1)[0])  # k R for J0(k r) with zero flux at r = R: 3
 class HeatScene:
     name: str = "heat"
     diffusivity: float = 1.0  # D in dT/dt = D lap T
-    initial: str = "mode_square"  # mode_square | mode_disk | random
+    initial: str = "mode"  # mode (the geometry's) | mode_square | mode_disk | random
     seed: int = 0  # random initial field's seed (conf: ${seed})
     modes: int = 3  # random initial field: Fourier modes per axis
     snapshots: int = 11  # recorded fields, equally spaced in [0, t_end]
@@ -72,6 +74,10 @@ def validate(config) -> None:
     if scene.initial not in INITIAL:
         raise ConfigError(f"scene.initial = {scene.initial!r} is not allowed: one of "
                           f"{list(INITIAL)}")
+    if scene.initial == "mode" and config.geometry.name not in MODES:
+        raise ConfigError(f"scene.initial = 'mode' is not allowed on geometry="
+                          f"{config.geometry.name}: exact modes exist for {sorted(MODES)}; "
+                          "use scene.initial=random")
     needs = {"mode_square": "square", "mode_disk": "disk"}.get(scene.initial)
     if needs is not None and config.geometry.name != needs:
         raise ConfigError(f"scene.initial = {scene.initial!r} is not allowed on geometry="
@@ -112,15 +118,22 @@ def conservative(matrix: sp.csr_matrix, volume: np.ndarray) -> sp.csr_matrix:
     return sp.csr_matrix(off - sp.diags(np.asarray(off.sum(axis=1)).ravel()))
 
 
+def initial_field(config) -> str:
+    """``scene.initial`` with ``mode`` resolved to the geometry's exact mode."""
+    initial = config.scene.initial
+    return MODES.get(config.geometry.name, initial) if initial == "mode" else initial
+
+
 def exact_mode(config, domain: Domain, x: np.ndarray):
     """``(phi(x), decay rate)`` of the initial mode, or ``(None, None)`` for ``random``."""
     scene = config.scene
-    if scene.initial == "mode_square":
+    initial = initial_field(config)
+    if initial == "mode_square":
         x0, y0 = domain.bbox[0]
         length = float(domain.bbox[1, 0] - x0)
         phi = np.cos(np.pi * (x[:, 0] - x0) / length) * np.cos(np.pi * (x[:, 1] - y0) / length)
         return phi, 2.0 * np.pi**2 * scene.diffusivity / length**2
-    if scene.initial == "mode_disk":
+    if initial == "mode_disk":
         centre = 0.5 * (domain.bbox[0] + domain.bbox[1])
         radius = 0.5 * float(domain.bbox[1, 0] - domain.bbox[0, 0])
         k = J1_ZERO / radius
@@ -212,8 +225,10 @@ def run(config) -> xr.Dataset:
                                                           scene.seed)
     T, steps = march(operator, T0, dt, times, config.output.every)
     log.info("%d steps of dt = %.4g to t = %.4g", steps, dt, t_end)
-    return dataset(config, particles, ghosts, T, times, dt, steps, report, interp, phi, rate,
-                   laplacian)
+    ds = dataset(config, particles, ghosts, T, times, dt, steps, report, interp, phi, rate,
+                 laplacian)
+    ds.attrs.update(disc.refit_attrs(config.kernel.gamma))
+    return ds
 
 
 # --------------------------------------------------------------------------- recording
@@ -290,7 +305,7 @@ def dataset(config, particles, ghosts, T, times, dt, steps, report, interp, phi,
     )
     ds.attrs.update({"geometry": config.geometry.name, "distribution":
                      config.particles.distribution, "ghosts": config.boundary.ghosts,
-                     "initial": config.scene.initial, "steps": steps})
+                     "initial": initial_field(config), "steps": steps})
     return ds
 
 

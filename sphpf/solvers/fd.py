@@ -22,8 +22,11 @@ Discretization (Figs. 19-20 of the paper use such a solver):
 
 Stability: forward Euler needs ``dt * rho(L) * D < 2``. The mirrored 5-point Laplacian has
 ``rho <= 8 / dx^2`` (the heat limit ``dx^2 / (4 D)``), the 9-point one ``rho <= 16 / (3 dx^2)``
-(``3 dx^2 / (8 D)``), both reached by the checkerboard mode. The limit itself is refused: on it
-the checkerboard is undamped and the latent heat makes it grow (DESIGN note 7b).
+(``3 dx^2 / (8 D)``), both reached by the checkerboard mode. At the interface the latent heat
+feeds a temperature error back at a rate up to ``f = K alpha gamma0 / (4 pi tau)``
+(:func:`sphpf.models.kobayashi.latent_heat_feedback`), so the heat limit is
+``2 / (rho D + f)``: at dx = 0.02 that is 8.23e-5 (5 points: the paper's dt = 1e-4 is refused,
+DESIGN note 7b) and 1.134e-4 (9 points: 1e-4 passes). The limit itself is refused.
 
 Hot loops are Numba kernels, parallel over rows, float64 only, writing into preallocated
 buffers; :func:`step` swaps them.
@@ -48,6 +51,7 @@ from sphpf.models.kobayashi import (
     anisotropy,
     conductivity,
     explicit_dt_limits,
+    latent_heat_feedback,
     phase_field_increment,
     temperature_increment,
 )
@@ -57,7 +61,7 @@ LAPLACIAN_RADIUS = {5: 8.0, 9: 16.0 / 3.0}
 #: Stencil weights (axis, diagonal) of each Laplacian.
 LAPLACIAN_WEIGHTS = {5: (1.0, 0.0), 9: (2.0 / 3.0, 1.0 / 6.0)}
 #: The heat limit of each Laplacian as a formula, for messages.
-HEAT_LIMIT_FORMULA = {5: "dx^2 / (4 k_max)", 9: "3 dx^2 / (8 k_max)"}
+HEAT_LIMIT_FORMULA = {5: "2 / (8 k_max / dx^2 + f)", 9: "2 / (16 k_max / (3 dx^2) + f)"}
 
 #: The blow-up guard's admissible range of psi.
 PSI_RANGE = (-0.1, 1.1)
@@ -183,7 +187,8 @@ def stable_dt(params: KobayashiParams, dx: float, laplacian: int = 9) -> dict[st
     Returns
     -------
     dict
-        ``heat`` (``dx^2 / (4 k_max)`` or ``3 dx^2 / (8 k_max)``), ``phase_field`` (Eq. 29's
+        ``heat`` (``2 / (8 k_max / dx^2 + f)`` or ``2 / (16 k_max / (3 dx^2) + f)``, ``f``
+        the latent heat's feedback), ``phase_field`` (Eq. 29's
         bound of :func:`sphpf.models.kobayashi.explicit_dt_limits` with central-difference
         gradients, radius ``1 / dx``) and ``dt_max``, the smaller. A dt must stay below it.
     """
@@ -207,7 +212,9 @@ def check_dt(params: KobayashiParams, dx: float, dt: float, laplacian: int = 9) 
     limits = stable_dt(params, dx, laplacian)
     heat_formula = HEAT_LIMIT_FORMULA[laplacian]
     names = {
-        "heat": f"explicit heat-equation limit {heat_formula}",
+        "heat": f"explicit heat-equation limit {heat_formula} (f = "
+        f"{latent_heat_feedback(params):.4g}, the latent heat's feedback K alpha gamma0 / "
+        "(4 pi tau))",
         "phase_field": "explicit phase-field limit 2 tau / (rho_L eps_max^2 "
         "+ 2 eps_max eps'_max / dx^2 + (1 + alpha) / 2)",
     }

@@ -33,9 +33,10 @@ from ..models.kobayashi import (
     KobayashiParams,
     anisotropy,
     conductivity,
+    latent_heat_feedback,
     phase_field_increment,
 )
-from ..operators import laplacian_matrix
+from ..operators import folded_laplacian
 from ..stability import forward_euler_report
 
 PSI_RANGE = (-0.1, 1.1)
@@ -71,8 +72,8 @@ class ParticleOperators:
 
     def folded_laplacian(self) -> sp.csr_matrix:
         """The unit-coefficient Laplacian on domain values with ghosts folded in."""
-        full = laplacian_matrix(self.indptr, self.indices, self.laplacian, self.n_points)
-        return (full[:, : self.n_domain] + full[:, self.n_domain:] @ self.ghost_map()).tocsr()
+        return folded_laplacian(self.indptr, self.indices, self.laplacian, self.ghost_map(),
+                                self.n_domain)
 
 
 @dataclass(frozen=True)
@@ -110,8 +111,7 @@ def step_bounds(ops: ParticleOperators, params: KobayashiParams) -> StepBounds:
     """
     report = forward_euler_report(ops.folded_laplacian())
     rho = 2.0 / report.dt_max if np.isfinite(report.dt_max) else 0.0
-    feedback = params.latent_heat * params.alpha * params.gamma0 / (4.0 * math.pi * params.tau)
-    heat = 2.0 / (rho * params.conductivity_max + feedback)
+    heat = 2.0 / (rho * params.conductivity_max + latent_heat_feedback(params))
     rate = (rho * (params.eps_max**2 + params.eps_max * params.deps_max)
             + 0.5 * (1.0 + params.alpha))
     phase_field = 2.0 * params.tau / rate
