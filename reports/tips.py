@@ -3,11 +3,12 @@ against a converged reference, the theta0 = 0 / 45 degree difference of every me
 ran both, and speed against error.
 
     python reports/tips.py multirun/tips_lattice/<date> [multirun/disk_orientation/<date> ...]
-        [--reference 2.1062]
+        [--reference 2.1062] [--out DIR]
 
 The default reference is the project's converged FD tip distance at t = 0.2 (Richardson limit
 of 9-point FD on 200-600 cells per side with the tanh seed, benchmarks/results/fd_study.md).
-Writes tips.md, tips_distance.png and tips_speed_error.png into the first directory.
+Writes tips.md, tips_distance.png and tips_speed_error.png into DIR (default: the first
+directory).
 """
 
 from __future__ import annotations
@@ -88,7 +89,7 @@ def orientation_table(table: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def main(dirs: list[str], reference: float) -> None:
+def main(dirs: list[str], reference: float, out: str | None = None) -> None:
     table, curves = read(dirs)
     table = table.sort_values(["geometry", "particles", "method", "theta0"])
     table["vs reference"] = 100 * (table["tip 0.2"] - reference) / reference
@@ -98,7 +99,8 @@ def main(dirs: list[str], reference: float) -> None:
             shown[column] = shown[column].map(lambda v: f"{v:.4f}")
     shown["vs reference"] = table["vs reference"].map(lambda v: f"{v:+.2f} %")
     shown["wall_s"] = table["wall_s"].map(lambda v: f"{v:.0f}")
-    out = Path(dirs[0])
+    out = Path(out or dirs[0])
+    out.mkdir(parents=True, exist_ok=True)
     text = ["# Dendrite tips (scene seed)", "",
             f"Tip distance = largest psi = 0.5 crossing from the seed centre along the growth "
             f"directions; `vs reference` is the tip at t = 0.2 against {reference:g} (the "
@@ -142,5 +144,6 @@ if __name__ == "__main__":
     parser.add_argument("dirs", nargs="+", help="sweep or run directories")
     parser.add_argument("--reference", type=float, default=REFERENCE_TIP,
                         help="converged tip distance at t = 0.2")
+    parser.add_argument("--out", help="directory for the report (default: the first dir)")
     arguments = parser.parse_args()
-    main(arguments.dirs, arguments.reference)
+    main(arguments.dirs, arguments.reference, arguments.out)

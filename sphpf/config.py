@@ -39,9 +39,9 @@ class KernelConfig:
     laplacian: str = "corrected"
     # RBF only: a row of the (ghost-folded) Laplacian whose spread sum_j |L_ij| / |L_ii|
     # (j != i; 1 for a positive stencil) exceeds max_spread is refitted with gamma moved
-    # 10x away from the flat limit, at most sharpen_steps times; null: never
+    # 10x away from the flat limit, at most refit_steps times; null: never
     max_spread: float | None = 2.0
-    sharpen_steps: int = 2
+    refit_steps: int = 2
 
 
 @dataclass
@@ -220,8 +220,8 @@ def validate(config: Config) -> Config:
     if kernel.max_spread is not None and not kernel.max_spread >= 1.0:
         _fail("kernel.max_spread", kernel.max_spread, "null or a number >= 1 (a positive "
               "stencil has spread 1)")
-    if not isinstance(kernel.sharpen_steps, int) or kernel.sharpen_steps < 0:
-        _fail("kernel.sharpen_steps", kernel.sharpen_steps, "an integer >= 0")
+    if not isinstance(kernel.refit_steps, int) or kernel.refit_steps < 0:
+        _fail("kernel.refit_steps", kernel.refit_steps, "an integer >= 0")
     particles = config.particles
     on_geometry = "geometry" in SCENES[scene.name].needs
     distributions = sorted(DISTRIBUTIONS) if on_geometry else ["lattice"]

@@ -8,7 +8,7 @@ is ill-posed and the weights oscillate: Laplacian rows with |weights| far above 
 diagonal. A handful of such rows next to each other carry a mode that grows at any dt (on
 the disk mesh at spacing 0.04, max Re(lambda) = 496 from ten particles). Those rows are
 refitted with gamma moved 10x away from the flat limit (``kernel.max_spread``,
-``kernel.sharpen_steps``): a local shape parameter, as in variable-shape RBF methods. The
+``kernel.refit_steps``): a local shape parameter, as in variable-shape RBF methods. The
 rest keep the configured gamma; ``Discretization.gamma`` records each row's.
 """
 
@@ -103,8 +103,9 @@ def _positions(indptr: np.ndarray, rows: np.ndarray) -> np.ndarray:
     return starts + np.arange(counts.sum())
 
 
-def sharpen(config, particles: ParticleSet, ghosts: boundary.GhostMap, interp: Interpolants,
-            weights: np.ndarray, ghost_matrix: sp.csr_matrix):
+def refit_oscillating_rows(config, particles: ParticleSet, ghosts: boundary.GhostMap,
+                           interp: Interpolants, weights: np.ndarray,
+                           ghost_matrix: sp.csr_matrix):
     """Refit the rows whose Laplacian spread exceeds ``kernel.max_spread`` (module docstring).
 
     Returns the interpolants, the Laplacian weights and each row's gamma (None for families
@@ -120,7 +121,7 @@ def sharpen(config, particles: ParticleSet, ghosts: boundary.GhostMap, interp: I
     points = np.vstack([particles.x, ghosts.x])
     N, dN, weights = interp.N.copy(), interp.dN.copy(), weights.copy()
     condition, reproduction = interp.condition.copy(), interp.reproduction_error.copy()
-    for _ in range(kernel.sharpen_steps):
+    for _ in range(kernel.refit_steps):
         spread = row_spread(folded_laplacian(interp.indptr, interp.indices, weights,
                                              ghost_matrix, n))
         rows = np.flatnonzero(spread > kernel.max_spread)
@@ -138,8 +139,7 @@ def sharpen(config, particles: ParticleSet, ghosts: boundary.GhostMap, interp: I
             condition[group], reproduction[group] = refit.condition, refit.reproduction_error
             weights[positions] = laplacian_weights(particles.x[group], points, refit,
                                                    kernel.laplacian)
-    interp = replace(interp, N=N, dN=dN, condition=condition,
-                                 reproduction_error=reproduction)
+    interp = replace(interp, N=N, dN=dN, condition=condition, reproduction_error=reproduction)
     return interp, weights, gamma
 
 
@@ -150,7 +150,7 @@ class Discretization:
     ghosts: boundary.GhostMap
     interp: Interpolants
     ops: ParticleOperators
-    gamma: np.ndarray | None  # each row's RBF shape parameter (see sharpen); None: no gamma
+    gamma: np.ndarray | None  # each row's RBF gamma (refit_oscillating_rows); None: no gamma
 
     def refit_attrs(self, configured_gamma: float) -> dict:
         """Result attributes: how many rows were refitted (and at which gamma)."""
@@ -172,7 +172,7 @@ def discretize(config, spacing: float | None = None) -> Discretization:
     points = np.vstack([particles.x, ghosts.x])
     weights = laplacian_weights(particles.x, points, interp, config.kernel.laplacian)
     g = sp.csr_matrix(ghosts.matrix)
-    interp, weights, gamma = sharpen(config, particles, ghosts, interp, weights, g)
+    interp, weights, gamma = refit_oscillating_rows(config, particles, ghosts, interp, weights, g)
     ops = ParticleOperators(
         len(particles), interp.indptr, interp.indices, np.ascontiguousarray(interp.dN[0]),
         np.ascontiguousarray(interp.dN[1]), weights, g.indptr.astype(np.int64),

@@ -120,6 +120,8 @@ def test_a_dt_above_the_bound_is_refused_with_the_bound():
     (["geometry=square_with_hole"], "scene.initial"),
     (["particles.structured=true"], "particles.structured"),
     (["boundary.ghosts=none"], "boundary.ghosts"),
+    (["kernel.max_spread=0.5"], "kernel.max_spread"),
+    (["kernel.refit_steps=-1"], "kernel.refit_steps"),
 ])
 def test_bad_values_name_their_key(overrides, key):
     with pytest.raises(ConfigError, match=key.replace(".", r"\.")):

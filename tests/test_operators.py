@@ -3,15 +3,18 @@ sparse-matrix form, against exact solutions and convergence orders."""
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 
 from sphpf.approx import FAMILIES, build_interpolants
 from sphpf.lattice import square_lattice
 from sphpf.operators import (
     brookshaw_weights,
+    folded_laplacian,
     laplacian,
     laplacian_matrix,
     laplacian_variable,
     laplacian_weights,
+    row_spread,
 )
 
 
@@ -139,3 +142,29 @@ def test_corrected_laplacian_converges_on_jittered_particles():
         spacings.append(spacing)
     order = np.polyfit(np.log(spacings), np.log(errors), 1)[0]
     assert order > 0.9  # quadratic exactness on irregular stencils: first order at least
+
+
+def test_row_spread_is_one_for_a_positive_stencil_and_counts_negative_weights():
+    # the 1D three-point Laplacian: positive off-diagonal weights, spread 1
+    n = 6
+    lap = sp.diags([np.ones(n - 1), -2 * np.ones(n), np.ones(n - 1)], [-1, 0, 1]).tocsr()
+    lap[0, 0] = lap[n - 1, n - 1] = -1.0  # zero-flux ends
+    np.testing.assert_allclose(row_spread(lap), 1.0)
+    # the fourth-order five-point stencil (-1, 16, -30, 16, -1) / 12: spread 34 / 30
+    wide = sp.diags([-np.ones(n - 2), 16 * np.ones(n - 1), -30 * np.ones(n), 16 * np.ones(n - 1),
+                     -np.ones(n - 2)], [-2, -1, 0, 1, 2]).tocsr() / 12.0
+    assert row_spread(wide)[2] == pytest.approx(34.0 / 30.0)
+
+
+def test_folded_laplacian_maps_ghost_weights_onto_their_sources():
+    # two domain points and one ghost valued 2 x (point 1) - (point 0)
+    indptr, indices = np.array([0, 2, 4]), np.array([1, 2, 0, 2])
+    weights = np.array([1.0, 3.0, 2.0, 5.0])
+    ghosts = sp.csr_matrix(np.array([[-1.0, 2.0]]))
+    folded = folded_laplacian(indptr, indices, weights, ghosts, 2).toarray()
+    values = np.array([0.3, -1.1])
+    everything = np.r_[values, ghosts @ values]
+    direct = [sum(w * (everything[j] - values[i]) for w, j in
+                  zip(weights[indptr[i]:indptr[i + 1]], indices[indptr[i]:indptr[i + 1]],
+                      strict=True)) for i in range(2)]
+    np.testing.assert_allclose(folded @ values, direct)

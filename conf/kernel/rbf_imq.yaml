@@ -10,3 +10,5 @@ gamma: ${gamma}      # shape parameter, from the top-level key: kernel=rbf_imq g
 max_condition: 1.0e30          # refuse local systems with a larger condition estimate
 max_reproduction_error: 1.0e-6  # refuse weights that reproduce their polynomial degree worse
 laplacian: corrected           # corrected (exact for quadratics on any stencil) | brookshaw (Eq. 22 as printed)
+max_spread: 2.0                # refit Laplacian rows with sum|L_ij|/|L_ii| above this at a 10x less flat gamma (null: off)
+refit_steps: 2                 # at most this many 10x steps
