@@ -114,15 +114,26 @@ def main(dirs: list[str], reference: float, out: str | None = None) -> None:
                  orientation.to_markdown(index=False), ""]
     (out / "tips.md").write_text("\n".join(text))
 
-    fig, ax = plt.subplots(figsize=(8, 4.8))
-    for (name, geometry, particles, theta0), (t, tip) in sorted(curves.items()):
-        ax.plot(t, tip, "--" if theta0 else "-",
-                label=f"{name}, {geometry}/{particles}, {theta0:g} deg")
+    fig, (ax, bars) = plt.subplots(1, 2, figsize=(14, 5.2), gridspec_kw={"width_ratios": [3, 2]})
+    names = []
+    for k, ((name, geometry, particles, theta0), (t, tip)) in enumerate(sorted(curves.items())):
+        names.append(f"{name}, {geometry}/{particles}, {theta0:g} deg")
+        ax.plot(t, tip, "--" if theta0 else "-", color=plt.cm.tab20(k % 20), label=names[-1])
     ax.axhline(reference, color="k", lw=0.8, ls=":", label=f"reference {reference:g} at t = 0.2")
     ax.set_xlabel("t")
     ax.set_ylabel("tip distance")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7)
+    ordered = table.sort_values("vs reference")
+    labels = [f"{r['method']}, {r['geometry']}/{r['particles']}, {r['theta0']:g} deg"
+              for _, r in ordered.iterrows()]
+    bars.barh(labels, ordered["vs reference"],
+              color=[plt.cm.tab20(names.index(label) % 20) if label in names else "grey"
+                     for label in labels])
+    bars.axvline(0.0, color="k", lw=0.8)
+    bars.set_xlabel("tip at t = 0.2 vs reference [%]")
+    bars.tick_params(axis="y", labelsize=7)
+    bars.grid(True, axis="x", alpha=0.3)
     fig.tight_layout()
     fig.savefig(out / "tips_distance.png", dpi=130)
 
