@@ -26,3 +26,13 @@ class ConfigError(SphpfError, ValueError):
 
 class NumericalError(SphpfError, RuntimeError):
     """A numerical construction failed (ill-conditioned system, unstable step, blow-up)."""
+
+
+class RunInterrupted(SphpfError):
+    """The user stopped a run (Ctrl-C); its result file holds the last good record.
+
+    ``result`` carries the solver's partial result where one exists."""
+
+    def __init__(self, message: str, result=None):
+        super().__init__(message)
+        self.result = result

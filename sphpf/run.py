@@ -16,7 +16,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
-from . import ConfigError, NumericalError, SphpfError
+from . import ConfigError, NumericalError, RunInterrupted, SphpfError
 from .config import (
     GEOMETRY_SCHEMAS,
     Config,
@@ -49,6 +49,14 @@ def register_schemas() -> None:
         store.store(group="scene", name=f"base_{name}", node=scene.schema)
 
 
+def exit_code(err: SphpfError) -> int:
+    """2: bad input; 3: a numerical failure (the result file keeps the last good state);
+    130: interrupted by the user (likewise), as a shell reports Ctrl-C."""
+    if isinstance(err, RunInterrupted):
+        return 130
+    return 3 if isinstance(err, NumericalError) else 2
+
+
 def to_config(cfg: DictConfig) -> Config:
     """Hydra's composed config as the library's dataclasses."""
     try:
@@ -74,9 +82,11 @@ def main(cfg: DictConfig) -> None:
     except SphpfError as err:
         (out_dir / "error.txt").write_text(f"{type(err).__name__}: {err}\n")
         if HydraConfig.get().mode == RunMode.MULTIRUN:
+            if isinstance(err, RunInterrupted):  # Ctrl-C stops the whole sweep
+                raise KeyboardInterrupt from err
             raise
         print(f"sphpf: error: {err}", file=sys.stderr)
-        sys.exit(3 if isinstance(err, NumericalError) else 2)
+        sys.exit(exit_code(err))
 
 
 if __name__ == "__main__":

@@ -6,7 +6,7 @@ import logging
 import time
 from pathlib import Path
 
-from . import NumericalError, __version__
+from . import NumericalError, RunInterrupted, __version__
 from .config import Config, config_hash, to_yaml, validate
 from .io import save
 from .scenes import SCENES
@@ -48,6 +48,8 @@ def run(config: Config, out_dir: str | Path) -> Path:
         for figure in scene.plot(config, path):
             log.info("wrote %s", figure)
     status = dataset.attrs.get("status", "completed")
+    if status.startswith("interrupted"):
+        raise RunInterrupted(f"{status} ({path})")
     if status != "completed":  # e.g. a blow-up: the file holds the last good state
         raise NumericalError(f"{status} ({path})")
     return path

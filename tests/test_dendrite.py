@@ -82,6 +82,40 @@ def test_blow_up_stops_the_run_and_keeps_the_last_good_state(tmp_path, monkeypat
     assert int(ds.attrs["steps"]) == int(ds.step[-1])  # the saved state is the last good one
 
 
+def _interrupt_on_call(count):
+    calls = {"n": 0}
+
+    def interrupt(original):
+        def step(*args, **kwargs):
+            calls["n"] += 1
+            if calls["n"] == count:
+                raise KeyboardInterrupt
+            return original(*args, **kwargs)
+        return step
+    return interrupt
+
+
+@pytest.mark.parametrize("solver", ["sph_pfm", "fd"])
+def test_ctrl_c_keeps_the_records_so_far_and_exits_130(solver, tmp_path, monkeypatch):
+    from sphpf import RunInterrupted
+    from sphpf.run import exit_code
+    from sphpf.solvers import fd, sph_pfm
+
+    interrupt = _interrupt_on_call(50)
+    if solver == "fd":
+        monkeypatch.setattr(fd, "step", interrupt(fd.step))
+    else:
+        monkeypatch.setattr(sph_pfm.Stepper, "step", interrupt(sph_pfm.Stepper.step))
+    with pytest.raises(RunInterrupted, match=r"interrupted at step 49 ") as caught:
+        run(composed("scene=seed", *SMALL, f"solver={solver}"), tmp_path)
+    assert exit_code(caught.value) == 130
+    ds = load(tmp_path / "result.nc")
+    assert ds.attrs["status"].startswith("interrupted")
+    # records every 20 steps: steps 0, 20 and 40 were recorded before the interrupt
+    np.testing.assert_array_equal(ds.step.values, [0, 20, 40])
+    assert np.isfinite(ds.psi.values).all()
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("family", ["sph_wendland", "rbf_ge", "rbf_imq", "mls_s3", "mls_s4",
                                     "sph_cubic", "sph_gauss"])

@@ -5,7 +5,8 @@ Eqs. 37-38) or the finite-difference baseline (``solver=fd``, square domains onl
 The three scenes differ only in their initial phase field (melt at ``T = 1 - undercooling``
 everywhere): one circular seed, ``count`` seeds with their own orientation (random from
 ``seed``; each particle takes the orientation of its nearest seed, paper Figs. 26-30), or a
-planar front with small random perturbations (Fig. 31).
+planar front with small random perturbations (Fig. 31). Defaults: particle (and FD grid)
+spacing 2 eps_bar (0.02, the paper's) when ``particles.spacing`` is null, ``t_end`` 0.2.
 
 Recorded every ``output.every`` steps: ``t``, ``solid_fraction``, ``tip_distance`` (single
 seed: the largest distance from the centre at which psi = 0.5 along each preferred growth
@@ -29,7 +30,7 @@ import numpy as np
 import scipy.sparse as sp
 import xarray as xr
 
-from .. import ConfigError
+from .. import ConfigError, RunInterrupted
 from ..approx import build_interpolants
 from ..config import build_domain
 from ..diagnostics import (
@@ -318,8 +319,14 @@ def run(config) -> xr.Dataset:
     progress = Progress(steps)
     start = time.perf_counter()
     for target in record_steps:
-        while stepper.steps < target:
-            stepper.step()
+        try:
+            while stepper.steps < target:
+                stepper.step()
+        except KeyboardInterrupt:  # Ctrl-C: keep what was recorded (the runner exits 130)
+            status = (f"interrupted at step {stepper.steps} (t = {stepper.steps * dt:.5g}); "
+                      f"the last good state (step {last_good[2]}) is saved")
+            log.warning(status)
+            break
         bad = stepper.first_bad_particle()
         if bad >= 0:
             status = (f"blow-up at step {stepper.steps} (t = {stepper.steps * dt:.5g}): "
@@ -434,7 +441,7 @@ def run_fd(config, domain) -> xr.Dataset:
                            config.output.every, x0=x0, y0=y0, psi0=psi0.reshape(ny, nx),
                            centre=centre)
         status = "completed"
-    except fd.BlowUpError as err:
+    except (fd.BlowUpError, RunInterrupted) as err:
         result, status = err.result, f"{err}; the last good state is saved"
     except ConfigError as err:
         raise ConfigError(str(err).replace("take dt <", "use dt=auto or dt <")) from err

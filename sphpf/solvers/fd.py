@@ -43,7 +43,7 @@ import numba
 import numpy as np
 from numba import prange
 
-from sphpf import ConfigError, NumericalError
+from sphpf import ConfigError, NumericalError, RunInterrupted
 from sphpf.diagnostics import arm_count, isocontour, solid_fraction, tip_distance_grid
 from sphpf.models.kobayashi import (
     T_EQ,
@@ -502,7 +502,11 @@ def run_fd(
                     finish(False),
                 )
         if n < steps:
-            step(state, params, grid.dx, dt, laplacian)
+            try:
+                step(state, params, grid.dx, dt, laplacian)
+            except KeyboardInterrupt:  # Ctrl-C: the records so far are the result
+                raise RunInterrupted(f"interrupted at step {state.step} (t = {state.t:.6g})",
+                                     finish(False)) from None
     return finish(True)
 
 
