@@ -226,14 +226,16 @@ def main() -> None:
     emit()
 
     # -- 2. the section 4.3 case --------------------------------------------------------------
+    def both_orientations(laplacian, dt, steps, record_every):
+        """The section 4.3 case at theta0 = 0 and 45 degrees (cache names kob<L>_th<deg>_n300)."""
+        return {theta_deg: run_case(
+            f"kob{laplacian}_th{theta_deg}_n{n300}",
+            KobayashiParams(theta0=math.radians(theta_deg)), n300, dt, steps, laplacian,
+            record_every, cache, snapshot_steps=(steps * 2 // 5,),
+        ) for theta_deg in (0, 45)}  # fmt: skip
+
     record9 = 50 // shorten
-    runs9 = {}
-    for theta_deg in (0, 45):
-        params = KobayashiParams(theta0=math.radians(theta_deg))
-        runs9[theta_deg] = run_case(
-            f"kob9_th{theta_deg}_n{n300}", params, n300, dt300, steps300, 9, record9, cache,
-            snapshot_steps=(steps300 * 2 // 5,),
-        )  # fmt: skip
+    runs9 = both_orientations(9, dt300, steps300, record9)
     dt5 = 0.625 * dt300  # D dt / dx^2 = 0.156 < 0.25; 8 of its steps are 5 of the paper's
     steps5 = round(t_end / dt5)
     record5 = round(record9 * dt300 / dt5)
@@ -242,13 +244,7 @@ def main() -> None:
         fd.check_dt(KobayashiParams(), LENGTH / n300, dt300, laplacian=5)
     except ValueError as error:
         refusal5 = str(error)
-    runs5 = {}
-    for theta_deg in (0, 45):
-        params = KobayashiParams(theta0=math.radians(theta_deg))
-        runs5[theta_deg] = run_case(
-            f"kob5_th{theta_deg}_n{n300}", params, n300, dt5, steps5, 5, record5, cache,
-            snapshot_steps=(steps5 * 2 // 5,),
-        )  # fmt: skip
+    runs5 = both_orientations(5, dt5, steps5, record5)
     forced5 = run_case(f"kob5_forced_th0_n{n300}", KobayashiParams(), n300, dt300, steps300, 5,
                        record9, cache, enforce=False)  # fmt: skip
 

@@ -17,17 +17,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from sphpf.report import observed_order, scalar_table  # noqa: E402
-
-LABELS = {"sph_gauss": "SPH-GE", "sph_cubic": "SPH-S3", "sph_wendland": "SPH-W",
-          "rbf_ge": "RBF-GE", "rbf_imq": "RBF-IMQ", "mls_s3": "MLS-S3", "mls_s4": "MLS-S4"}
+from sphpf.report import method_label, observed_order, scalar_table  # noqa: E402
 
 
 def label(row) -> str:
-    name = LABELS.get(row["kernel.family"], row["kernel.family"])
-    if row["kernel.family"].startswith("rbf"):
-        name += f" (gamma={row['kernel.gamma']:g})"
-    return name
+    return method_label(row["kernel.family"], row["kernel.gamma"])
 
 
 def main(dirs: list[str]) -> None:

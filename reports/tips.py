@@ -25,20 +25,16 @@ import pandas as pd  # noqa: E402
 import xarray as xr  # noqa: E402
 import yaml  # noqa: E402
 
-from sphpf.report import result_files  # noqa: E402
+from sphpf.report import method_label, result_files  # noqa: E402
 
 REFERENCE_TIP = 2.1062  # FD Richardson limit at t = 0.2, theta0 = 0 (fd_study.md)
 TIMES = (0.1, 0.2)
-LABELS = {"sph_gauss": "SPH-GE", "sph_cubic": "SPH-S3", "sph_wendland": "SPH-W",
-          "rbf_ge": "RBF-GE", "rbf_imq": "RBF-IMQ", "mls_s3": "MLS-S3", "mls_s4": "MLS-S4"}
 
 
 def method(config: dict) -> str:
     if config["solver"]["name"] == "fd":
         return f"FD {config['solver']['laplacian']}-point"
-    family = config["kernel"]["family"]
-    name = LABELS.get(family, family)
-    return name + (f" (gamma={config['kernel']['gamma']:g})" if family.startswith("rbf") else "")
+    return method_label(config["kernel"]["family"], config["kernel"]["gamma"])
 
 
 def at(ds: xr.Dataset, name: str, t: float) -> float:

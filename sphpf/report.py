@@ -1,6 +1,7 @@
 """Helpers for report scripts: read a sweep directory's result files into a table.
 
-Reads files only (xarray, pandas, YAML); never imports the solver.
+Reads files only (xarray, pandas, YAML); never imports the solver (only the family
+registry, for the families' names).
 """
 
 from __future__ import annotations
@@ -12,6 +13,8 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 import yaml
+
+from .approx import FAMILIES
 
 
 def result_files(sweep_dir: str | Path) -> list[Path]:
@@ -43,3 +46,11 @@ def observed_order(spacing, error) -> float:
     if len(spacing) < 2 or np.any(error <= 0):
         return float("nan")
     return float(np.polyfit(np.log(spacing), np.log(error), 1)[0])
+
+
+def method_label(family: str, gamma: float) -> str:
+    """The paper's name of a kernel family, with its shape parameter where it has one."""
+    spec = FAMILIES.get(family)
+    if spec is None:
+        return family
+    return spec.label + (f" (gamma={gamma:g})" if spec.uses_gamma else "")

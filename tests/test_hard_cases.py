@@ -15,7 +15,8 @@ from sphpf.io import load
 from sphpf.runner import run
 from sphpf.solvers import sph_pfm
 
-SMALL = ["geometry.length=1.2", "particles.spacing=0.04", "t_end=0.03", "output.every=20"]
+SPACING = 0.04
+SMALL = ["geometry.length=1.2", f"particles.spacing={SPACING}", "t_end=0.03", "output.every=20"]
 
 
 def seed_run(tmp_path, *overrides, scene="seed"):
@@ -32,7 +33,7 @@ def assert_sane(ds):
 def solid_components(ds, snapshot: int) -> int:
     """Connected pieces of psi >= 0.5 on the particles (neighbours within 1.5 spacings)."""
     x = np.column_stack([ds.x.values, ds.y.values])[ds.psi.values[snapshot] >= 0.5]
-    pairs = cKDTree(x).query_pairs(1.5 * 0.04, output_type="ndarray")
+    pairs = cKDTree(x).query_pairs(1.5 * SPACING, output_type="ndarray")
     graph = sp.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])),
                           shape=(len(x), len(x)))
     return csgraph.connected_components(graph, directed=False)[0]
@@ -81,7 +82,7 @@ def test_a_seed_touching_a_wall_grows_mirror_symmetric(family, tmp_path):
     assert_sane(ds)
     up, down = ds.tip_distance_arm.values[-1, [1, 3]]  # theta0 = 0: arms at 90 and 270 deg
     assert up == pytest.approx(down, rel=0.02)
-    assert float(ds.wall_gap[-1]) < 0.04  # the solid stays attached to the wall
+    assert float(ds.wall_gap[-1]) < SPACING  # the solid stays attached to the wall
 
 
 @pytest.mark.parametrize("family", ["mls_s4", "rbf_ge"])

@@ -96,12 +96,9 @@ def step_bounds(ops: ParticleOperators, params: KobayashiParams) -> StepBounds:
     ``rho`` is the spectral bound of the folded unit Laplacian (``2 / dt_max`` of its
     forward-Euler report).
 
-    Heat: the latent heat feeds back on T through the driving force: at an interface
-    particle ``dT^{n+1}/dT^n = 1 - dt rho k - K (dt / tau) psi (1 - psi) |m'(T)|`` with
-    ``psi (1 - psi) <= 1/4`` and ``|m'| <= alpha gamma0 / pi`` (Eq. 25), so the checkerboard
-    stays damped for ``dt <= 2 / (rho k_max + K alpha gamma0 / (4 pi tau))``. The plain
-    heat limit ``2 / (rho k_max)`` is not enough: near it the pattern is barely damped at
-    the interface and the growth goes wrong without a blow-up (the seed stalls).
+    Heat: ``2 / (rho k_max + f)`` with ``f`` the latent heat's feedback on T through the
+    driving force (:func:`sphpf.models.kobayashi.latent_heat_feedback`, shared with FD); the
+    plain limit ``2 / (rho k_max)`` lets the interface growth go wrong without a blow-up.
 
     Phase field: the cross terms of Eq. 29 are second derivatives with coefficient
     ``eps eps'``, so they are bounded like a Laplacian of that coefficient:
