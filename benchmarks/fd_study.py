@@ -35,7 +35,7 @@ from scipy.optimize import brentq  # noqa: E402
 
 from sphpf import diagnostics as dg  # noqa: E402
 from sphpf.models.kobayashi import KobayashiParams, literal_heat_reading  # noqa: E402
-from sphpf.solvers import fd  # noqa: E402
+from sphpf.solvers import fd, fd_loop  # noqa: E402
 
 RESULTS = Path(__file__).parent / "results"
 LENGTH = 6.0
@@ -57,7 +57,7 @@ def run_case(name, params, n, dt, steps, laplacian, record_every, cache, snapsho
     x = (np.arange(n) + 0.5) * LENGTH / n
     psi0 = fd.circular_seed(x, x, (LENGTH / 2, LENGTH / 2), SEED_RADIUS, seed_width)
     try:
-        result = fd.run_fd(
+        result = fd_loop.run_fd(
             params, n, n, LENGTH / n, dt, steps, laplacian, record_every, psi0=psi0,
             centre=(LENGTH / 2, LENGTH / 2), snapshot_steps=snapshot_steps,
             enforce_stable_dt=enforce,

@@ -1,8 +1,10 @@
 """Configuration schemas and validation.
 
 Plain dataclasses: Hydra registers them in its ConfigStore at the entry point
-(``sphpf.run``), and the library takes them without Hydra. Every range check lives in
-:func:`validate`, whose messages name the key, the value and what is allowed.
+(``sphpf.run``), and the library takes them without Hydra. The generic range checks live in
+:func:`validate_generic`, whose messages name the key, the value and what is allowed; each scene
+checks its own keys (``sphpf.scenes``), and :func:`sphpf.runner.validate` runs both. This
+module knows the variants' registries (their names) but no scene, solver or builder.
 """
 
 from __future__ import annotations
@@ -16,12 +18,13 @@ from typing import Any
 
 import yaml
 
-from . import ConfigError
-from .approx import FAMILIES
-from .geometry import DEFAULT_CAVITY, DEFAULT_OUTLINE, GEOMETRIES, Domain, check_size
-from .models.kobayashi import KobayashiParams
-from .operators import LAPLACIANS
-from .particles import DISTRIBUTIONS
+from sphpf import ConfigError
+from sphpf.approx import FAMILIES
+from sphpf.boundary import GHOST_MODES
+from sphpf.geometry.shapes import DEFAULT_CAVITY, DEFAULT_OUTLINE
+from sphpf.models import MODELS
+from sphpf.operators import LAPLACIANS
+from sphpf.particles import DISTRIBUTIONS
 
 
 @dataclass
@@ -62,10 +65,7 @@ class ParticlesConfig:
 class BoundaryConfig:
     """Zero-flux walls by ghost particles (paper section 2.2.3), for scenes on a geometry."""
 
-    # mirror: layers of ghosts out to the support radius, each valued by interpolation at its
-    # mirror point inside; parent: one ghost per boundary particle with its parent's value
-    # (Eqs. 89-90)
-    ghosts: str = "mirror"
+    ghosts: str = "mirror"  # one of sphpf.boundary.GHOST_MODES (mirror | image | parent)
     signed: bool = True  # normals from the signed distance (Eqs. 86-88); false: unsigned (Fig. 5)
     delta2: float | None = None  # parent ghosts' distance delta_2 in spacings; null: Eq. 89's
     # mean neighbour distance
@@ -143,17 +143,22 @@ class OutputConfig:
     plot: bool = True  # save a PNG figure beside result.nc where the scene has one
 
 
-# Kobayashi's phase-field model (``model=kobayashi``): the fields of KobayashiParams with
-# their defaults (one place for the paper's values), theta0 in degrees here, plus the name
-# and the model's default time step (a number or "auto"; the top-level dt wins). Symbols in
-# conf/model/kobayashi.yaml and sphpf.models.kobayashi.
-ModelConfig = dataclasses.make_dataclass(
-    "ModelConfig",
-    [("name", str, field(default="kobayashi")),
-     *[(f.name, type(f.default), field(default=f.default))
-       for f in dataclasses.fields(KobayashiParams)],
-     ("dt", Any, field(default="auto"))],
-)
+def model_schema(name: str, params: type) -> type:
+    """The ``model=<name>`` schema: the fields of the model's parameter dataclass with their
+    defaults (one place for the paper's values; angles in degrees here), plus the name and the
+    model's default time step (a number or "auto"; the top-level dt wins)."""
+    return dataclasses.make_dataclass(
+        f"{name.title().replace('_', '')}Model",
+        [("name", str, field(default=name)),
+         *[(f.name, type(f.default), field(default=f.default))
+           for f in dataclasses.fields(params)],
+         ("dt", Any, field(default="auto"))],
+    )
+
+
+# One schema per registered model (sphpf.models.MODELS); symbols in conf/model/<name>.yaml.
+MODEL_SCHEMAS: dict[str, type] = {name: model_schema(name, params)
+                                  for name, params in MODELS.items()}
 
 
 @dataclass
@@ -175,7 +180,7 @@ class Config:
     boundary: BoundaryConfig = field(default_factory=BoundaryConfig)
     output: OutputConfig = field(default_factory=OutputConfig)
     plot: PlotConfig = field(default_factory=PlotConfig)
-    model: ModelConfig = field(default_factory=ModelConfig)
+    model: Any = field(default_factory=MODEL_SCHEMAS["kobayashi"])  # one of MODEL_SCHEMAS
     solver: SolverConfig = field(default_factory=SolverConfig)
     gamma: float = 0.01  # RBF shape parameter, the top-level key of `kernel=rbf_ge gamma=0.01`
     seed: int = 0  # master random seed
@@ -184,99 +189,90 @@ class Config:
     t_end: float | None = None  # end time (null: the scene's default)
 
 
-def _fail(key: str, value: Any, allowed: str) -> None:
+def fail(key: str, value: Any, allowed: str) -> None:
     raise ConfigError(f"{key} = {value!r} is not allowed: {allowed}")
 
 
 def _positive(key: str, value: Any) -> None:
     if not isinstance(value, (int, float)) or isinstance(value, bool) or not value > 0 \
             or not math.isfinite(value):
-        _fail(key, value, "must be a finite number > 0")
+        fail(key, value, "must be a finite number > 0")
 
 
-def validate(config: Config) -> Config:
-    """Check every range; raise :class:`ConfigError` naming the first bad key."""
-    from .scenes import SCENES  # late: scenes import the library
-
+def validate_generic(config: Config, needs: tuple[str, ...]) -> Config:
+    """Check every generic range (``needs``: what the run's scene builds); raise
+    :class:`ConfigError` naming the first bad key."""
     scene = config.scene
-    if scene is None or getattr(scene, "name", None) not in SCENES:
-        _fail("scene", getattr(scene, "name", scene), f"one of {sorted(SCENES)}")
     kernel = config.kernel
     if kernel.family not in FAMILIES:
-        _fail("kernel.family", kernel.family, f"one of {sorted(FAMILIES)}")
+        fail("kernel.family", kernel.family, f"one of {sorted(FAMILIES)}")
     _positive("kernel.h", kernel.h)
     if kernel.h < 1.0:
-        _fail("kernel.h", kernel.h, "the support radius must cover at least 1 particle spacing")
+        fail("kernel.h", kernel.h, "the support radius must cover at least 1 particle spacing")
     family = FAMILIES[kernel.family]
     if family.uses_gamma:
         _positive("gamma", kernel.gamma)
     allowed_degrees = {"sph": (0,), "rbf": (0, 1, 2), "mls": (1, 2)}[kernel.family[:3]]
     if kernel.degree not in allowed_degrees:
-        _fail("kernel.degree", kernel.degree, f"{kernel.family} takes one of {allowed_degrees}")
+        fail("kernel.degree", kernel.degree, f"{kernel.family} takes one of {allowed_degrees}")
     _positive("kernel.max_condition", kernel.max_condition)
     if kernel.laplacian not in LAPLACIANS:
-        _fail("kernel.laplacian", kernel.laplacian, f"one of {list(LAPLACIANS)}")
+        fail("kernel.laplacian", kernel.laplacian, f"one of {list(LAPLACIANS)}")
     _positive("kernel.max_reproduction_error", kernel.max_reproduction_error)
     if kernel.max_spread is not None and not kernel.max_spread >= 1.0:
-        _fail("kernel.max_spread", kernel.max_spread, "null or a number >= 1 (a positive "
+        fail("kernel.max_spread", kernel.max_spread, "null or a number >= 1 (a positive "
               "stencil has spread 1)")
     if not isinstance(kernel.refit_steps, int) or kernel.refit_steps < 0:
-        _fail("kernel.refit_steps", kernel.refit_steps, "an integer >= 0")
+        fail("kernel.refit_steps", kernel.refit_steps, "an integer >= 0")
     particles = config.particles
-    on_geometry = "geometry" in SCENES[scene.name].needs
+    on_geometry = "geometry" in needs
     distributions = sorted(DISTRIBUTIONS) if on_geometry else ["lattice"]
     if particles.distribution not in distributions:
-        _fail("particles.distribution", particles.distribution,
+        fail("particles.distribution", particles.distribution,
               f"scene {scene.name} takes one of {distributions}"
               + ("" if on_geometry else " (its own structured particles): add particles=lattice"))
     if not isinstance(particles.n, int) or particles.n < 5:
-        _fail("particles.n", particles.n, "an integer >= 5 particles per side")
+        fail("particles.n", particles.n, "an integer >= 5 particles per side")
     if particles.spacing is not None:
         _positive("particles.spacing", particles.spacing)
     jitter = particles.jitter
     if jitter is None:
         if particles.distribution != "random":
-            _fail("particles.jitter", jitter, "null (uniform random points) needs "
+            fail("particles.jitter", jitter, "null (uniform random points) needs "
                   "particles=random; a fraction of the spacing in [0, 0.5) otherwise")
     elif not (isinstance(jitter, (int, float)) and 0.0 <= jitter < 0.5):
-        _fail("particles.jitter", jitter, "a fraction of the spacing in [0, 0.5)")
+        fail("particles.jitter", jitter, "a fraction of the spacing in [0, 0.5)")
     elif particles.distribution == "mesh" and jitter != 0:
-        _fail("particles.jitter", jitter, "mesh vertices are not jittered: use particles=random")
+        fail("particles.jitter", jitter, "mesh vertices are not jittered: use particles=random")
     if particles.structured and particles.distribution != "mesh":
-        _fail("particles.structured", particles.structured, "only particles=mesh is structured")
+        fail("particles.structured", particles.structured, "only particles=mesh is structured")
     boundary = config.boundary
     if boundary.ghosts not in GHOST_MODES:
-        _fail("boundary.ghosts", boundary.ghosts, f"one of {list(GHOST_MODES)}")
+        fail("boundary.ghosts", boundary.ghosts, f"one of {list(GHOST_MODES)}")
     if boundary.delta2 is not None:
         _positive("boundary.delta2", boundary.delta2)
     _positive("boundary.mirror_h", boundary.mirror_h)
     if config.geometry is None:
         config.geometry = SquareGeometry()
-    if on_geometry:
-        domain = build_domain(config)
-        if particles.distribution == "mesh" and config.geometry.mesh_size is not None:
-            _check_size(domain, config.geometry.mesh_size, "geometry.mesh_size")
-        elif particles.spacing is not None:
-            _check_size(domain, particles.spacing, "particles.spacing")
+    for key, schemas in (("geometry", GEOMETRY_SCHEMAS), ("model", MODEL_SCHEMAS)):
+        name = getattr(getattr(config, key), "name", None)
+        if name not in schemas:
+            fail(key, name, f"one of {sorted(schemas)}")
     if not isinstance(config.output.every, int) or config.output.every < 1:
-        _fail("output.every", config.output.every, "an integer >= 1")
+        fail("output.every", config.output.every, "an integer >= 1")
     if not isinstance(config.output.snapshots, int) or config.output.snapshots < 1:
-        _fail("output.snapshots", config.output.snapshots, "an integer >= 1")
+        fail("output.snapshots", config.output.snapshots, "an integer >= 1")
     if config.dt is not None and config.dt != "auto":
         _positive("dt", config.dt)
     if config.model.dt != "auto":
         _positive("model.dt", config.model.dt)
     if config.solver.laplacian not in (5, 9):
-        _fail("solver.laplacian", config.solver.laplacian, "5 or 9")
+        fail("solver.laplacian", config.solver.laplacian, "5 or 9")
     if config.steps is not None and (not isinstance(config.steps, int) or config.steps < 0):
-        _fail("steps", config.steps, "an integer >= 0")
+        fail("steps", config.steps, "an integer >= 0")
     if config.t_end is not None:
         _positive("t_end", config.t_end)
-    SCENES[scene.name].validate(config)
     return config
-
-
-GHOST_MODES = ("mirror", "image", "parent")
 
 
 def keyed(error: ConfigError, keys: dict[str, str]) -> ConfigError:
@@ -288,32 +284,6 @@ def keyed(error: ConfigError, keys: dict[str, str]) -> ConfigError:
     """
     pattern = r"(?<![\w.])(" + "|".join(map(re.escape, keys)) + r")(?=\s*(?:=|<=|:|must\b))"
     return ConfigError(re.sub(pattern, lambda m: keys[m.group(1)], str(error)))
-
-
-def geometry_kwargs(config: Config) -> dict:
-    """The geometry builder's keyword arguments (every schema key but ``name``, ``mesh_size``)."""
-    geometry = config.geometry
-    items = dataclasses.asdict(geometry) if dataclasses.is_dataclass(geometry) else dict(geometry)
-    return {k: v for k, v in items.items() if k not in ("name", "mesh_size")}
-
-
-def build_domain(config: Config) -> Domain:
-    """The run's :class:`sphpf.geometry.Domain`; a bad parameter fails naming its key."""
-    name = getattr(config.geometry, "name", None)
-    if name not in GEOMETRIES or name not in GEOMETRY_SCHEMAS:
-        _fail("geometry", name, f"one of {sorted(GEOMETRY_SCHEMAS)}")
-    kwargs = geometry_kwargs(config)
-    try:
-        return GEOMETRIES[name](**kwargs)
-    except ConfigError as err:
-        raise keyed(err, {k: f"geometry.{k}" for k in kwargs}) from err
-
-
-def _check_size(domain: Domain, size: float, key: str) -> None:
-    try:
-        check_size(domain, size, "size")
-    except ConfigError as err:
-        raise keyed(err, {"size": key}) from err
 
 
 def to_dict(config: Config) -> dict:

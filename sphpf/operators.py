@@ -14,17 +14,20 @@ themselves, so that ``f_i`` is known at the center; interpolation works to any p
 - variable coefficient, DESIGN note 2 (the consistent form of Eqs. 37-38):
   ``sum_j (c_i + c_j) / 2 * B_ij (f_j - f_i)``, which is Eq. 22 for constant c = 1
 - interpolation, Eq. 34: ``sum_j N_ij f_j``
+- :class:`ParticleOperators`: the flat arrays of one discretization that the solvers step on
 
 All kernels write into ``out`` so the time loops allocate nothing per step.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import scipy.sparse as sp
 from numba import njit, prange
 
-from .approx.linalg import lu_factor, lu_solve
+from sphpf.approx.linalg import lu_factor, lu_solve
 
 
 @njit(cache=True, parallel=True)
@@ -209,3 +212,37 @@ def row_spread(matrix: sp.csr_matrix) -> np.ndarray:
     off = np.asarray(abs(matrix).sum(axis=1)).ravel() - diagonal
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(diagonal > 0, off / diagonal, np.inf)
+
+
+@dataclass(frozen=True)
+class ParticleOperators:
+    """Flat arrays of one particle discretization.
+
+    Rows ``indptr`` run over the ``n_domain`` domain particles; ``indices`` address all
+    points (domain then ghosts). ``ghost_*`` is the CSR map G (n_ghost x n_domain) giving
+    each ghost's value from domain values.
+    """
+
+    n_domain: int
+    indptr: np.ndarray
+    indices: np.ndarray
+    dNdx: np.ndarray
+    dNdy: np.ndarray
+    laplacian: np.ndarray
+    ghost_indptr: np.ndarray
+    ghost_indices: np.ndarray
+    ghost_weights: np.ndarray
+
+    @property
+    def n_points(self) -> int:
+        return self.n_domain + self.ghost_indptr.shape[0] - 1
+
+    def ghost_map(self) -> sp.csr_matrix:
+        n_ghost = self.ghost_indptr.shape[0] - 1
+        return sp.csr_matrix((self.ghost_weights, self.ghost_indices, self.ghost_indptr),
+                             shape=(n_ghost, self.n_domain))
+
+    def folded_laplacian(self) -> sp.csr_matrix:
+        """The unit-coefficient Laplacian on domain values with ghosts folded in."""
+        return folded_laplacian(self.indptr, self.indices, self.laplacian, self.ghost_map(),
+                                self.n_domain)

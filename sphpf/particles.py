@@ -25,8 +25,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sphpf import ConfigError, geometry
-from sphpf.geometry import Domain, Mesh
+from sphpf import ConfigError
+from sphpf.geometry import meshing
+from sphpf.geometry.domain import Domain, Mesh, check_size, sample_boundary
 
 # Kind tags of ``ParticleSet.kind``.
 DOMAIN = 0
@@ -109,9 +110,9 @@ def lattice(domain: Domain, spacing: float) -> ParticleSet:
     spacing : float
         Lattice spacing (> 0, at most ``domain.feature_size / 4``).
     """
-    geometry.check_size(domain, spacing, "spacing")
+    check_size(domain, spacing, "spacing")
     interior = _clear_of_boundary(domain, _lattice_points(domain, spacing), spacing)
-    boundary = geometry.sample_boundary(domain, spacing)
+    boundary = sample_boundary(domain, spacing)
     return _domain_particles(domain, boundary, interior,
                              _area_weights(domain, len(boundary), len(interior)), spacing)
 
@@ -140,10 +141,10 @@ def mesh_vertices(domain: Domain, spacing: float, structured: bool = False) -> P
     spacing : float
         Mesh size (> 0, at most ``domain.feature_size / 4``).
     structured : bool
-        A transfinite mesh (square only), see :func:`sphpf.geometry.mesh`.
+        A transfinite mesh (square only), see :func:`sphpf.geometry.meshing.mesh`.
     """
-    geometry.check_size(domain, spacing, "spacing")
-    triangulation = geometry.mesh(domain, spacing, structured)
+    check_size(domain, spacing, "spacing")
+    triangulation = meshing.mesh(domain, spacing, structured)
     order = morton_order(triangulation.nodes, domain.bbox)
     new_index = np.empty(len(order), dtype=np.int64)
     new_index[order] = np.arange(len(order))
@@ -192,9 +193,9 @@ def random_points(
         Jitter amplitude as a fraction of the spacing, in ``[0, 0.5)``; None for uniform
         random points.
     """
-    geometry.check_size(domain, spacing, "spacing")
+    check_size(domain, spacing, "spacing")
     rng = np.random.default_rng(seed)
-    boundary = geometry.sample_boundary(domain, spacing)
+    boundary = sample_boundary(domain, spacing)
     if jitter is None:
         wanted = max(int(round(domain.area / spacing**domain.dim)) - len(boundary), 1)
         interior = _uniform_points(domain, spacing, wanted, rng)
@@ -258,7 +259,7 @@ def gauss_points(mesh: Mesh, order: int) -> tuple[np.ndarray, np.ndarray, np.nda
     """
     if int(order) != order or order < 1:
         raise ConfigError(f"order must be an integer >= 1, got {order}")
-    gmsh = geometry._import_gmsh()
+    gmsh = meshing.import_gmsh()
     gmsh.initialize(readConfigFiles=False, interruptible=False)
     try:
         gmsh.option.setNumber("General.Terminal", 0)

@@ -14,7 +14,7 @@ import pandas as pd
 import xarray as xr
 import yaml
 
-from .approx import FAMILIES
+from sphpf.approx import FAMILIES
 
 
 def result_files(sweep_dir: str | Path) -> list[Path]:

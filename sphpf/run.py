@@ -16,19 +16,19 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
-from . import ConfigError, NumericalError, RunInterrupted, SphpfError
-from .config import (
+from sphpf import ConfigError, NumericalError, RunInterrupted, SphpfError
+from sphpf.config import (
     GEOMETRY_SCHEMAS,
+    MODEL_SCHEMAS,
     Config,
     KernelConfig,
-    ModelConfig,
     OutputConfig,
     ParticlesConfig,
     PlotConfig,
     SolverConfig,
 )
-from .runner import run
-from .scenes import SCENES
+from sphpf.runner import run
+from sphpf.scenes import SCENES
 
 CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
 
@@ -41,10 +41,11 @@ def register_schemas() -> None:
     store.store(group="particles", name="base_particles", node=ParticlesConfig)
     store.store(group="output", name="base_output", node=OutputConfig)
     store.store(group="plot", name="base_plot", node=PlotConfig)
-    store.store(group="model", name="base_model", node=ModelConfig)
     store.store(group="solver", name="base_solver", node=SolverConfig)
     for name, schema in GEOMETRY_SCHEMAS.items():
         store.store(group="geometry", name=f"base_{name}", node=schema)
+    for name, schema in MODEL_SCHEMAS.items():
+        store.store(group="model", name=f"base_{name}", node=schema)
     for name, scene in SCENES.items():
         store.store(group="scene", name=f"base_{name}", node=scene.schema)
 

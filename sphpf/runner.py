@@ -1,4 +1,5 @@
-"""Run one configuration: validate, run its scene, write ``result.nc``. No Hydra here."""
+"""Run one configuration: validate (generic keys, then the scene's), run its scene, write
+``result.nc``. No Hydra here."""
 
 from __future__ import annotations
 
@@ -6,14 +7,28 @@ import logging
 import time
 from pathlib import Path
 
-from . import NumericalError, RunInterrupted, __version__
-from .config import Config, config_hash, to_yaml, validate
-from .io import save
-from .scenes import SCENES
+from sphpf import NumericalError, RunInterrupted, __version__
+from sphpf.config import Config, config_hash, fail, to_yaml, validate_generic
+from sphpf.io import save
+from sphpf.scenes import SCENES
 
 log = logging.getLogger(__name__)
 
 RESULT_NAME = "result.nc"
+
+
+def validate(config: Config) -> Config:
+    """Every check a run makes before building anything: the generic keys
+    (:func:`sphpf.config.validate_generic`), then the scene's own (which builds the domain,
+    if it has one, to check the spacing against it). Raises :class:`sphpf.ConfigError`
+    naming the key."""
+    name = getattr(config.scene, "name", config.scene)
+    if name not in SCENES:
+        fail("scene", name, f"one of {sorted(SCENES)}")
+    scene = SCENES[name]
+    validate_generic(config, scene.needs)
+    scene.validate(config)
+    return config
 
 
 def run(config: Config, out_dir: str | Path) -> Path:

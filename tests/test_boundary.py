@@ -6,8 +6,17 @@ from conftest import DISTRIBUTION_ARGS, SPACING
 from conftest import build_distribution as build
 from scipy.spatial import cKDTree
 
-from sphpf import boundary, geometry, particles
-from sphpf.geometry import GEOMETRIES
+from sphpf import particles
+from sphpf.boundary.distance import normal_lines, orient_outward, signed_distance, unsigned_distance
+from sphpf.boundary.ghosts import (
+    append_ghosts,
+    copy_parents,
+    ghost_pairs,
+    ghost_particles,
+    mean_neighbour_distance,
+)
+from sphpf.geometry import GEOMETRIES, shapes
+from sphpf.plots.particles import plot_particles
 
 
 def angle_degrees(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -45,7 +54,7 @@ def test_ghosts_lie_outside_and_normals_point_out(name, distribution):
     domain = GEOMETRIES[name]()
     spacing = SPACING[name]
     p = build(distribution, domain, spacing)
-    ghosts = boundary.ghost_particles(p)
+    ghosts = ghost_particles(p)
     assert np.array_equal(ghosts.parent, np.flatnonzero(p.is_boundary))
     assert not domain.contains(ghosts.x).any()
     parent_x = p.x[ghosts.parent]
@@ -61,8 +70,8 @@ def test_ghosts_lie_outside_and_normals_point_out(name, distribution):
 
 @pytest.mark.parametrize("distribution", sorted(DISTRIBUTION_ARGS))
 def test_normals_on_the_disk_are_radial(distribution):
-    p = build(distribution, geometry.disk(), 0.1)
-    ghosts = boundary.ghost_particles(p)
+    p = build(distribution, shapes.disk(), 0.1)
+    ghosts = ghost_particles(p)
     exact = p.x[ghosts.parent] - 3.0
     error = angle_degrees(ghosts.normal, exact)
     assert error.max() < 3.0, f"max normal error {error.max():.3f} deg"
@@ -71,8 +80,8 @@ def test_normals_on_the_disk_are_radial(distribution):
 @pytest.mark.parametrize("distribution", sorted(DISTRIBUTION_ARGS))
 @pytest.mark.parametrize("spacing", [0.25, 0.1])
 def test_normals_at_the_hole_point_into_it_and_square_edges_are_exact(distribution, spacing):
-    p = build(distribution, geometry.square_with_hole(), spacing)
-    ghosts = boundary.ghost_particles(p)
+    p = build(distribution, shapes.square_with_hole(), spacing)
+    ghosts = ghost_particles(p)
     x = p.x[ghosts.parent]
     radial = x - 3.0
     on_hole = np.abs(np.linalg.norm(radial, axis=1) - 0.5) < 1e-4
@@ -91,18 +100,18 @@ def test_normals_at_the_hole_point_into_it_and_square_edges_are_exact(distributi
 
 
 def test_normals_on_the_spline_follow_the_curve():
-    domain = geometry.spline_with_cavity()
+    domain = shapes.spline_with_cavity()
     for distribution in ("lattice", "mesh"):
         p = build(distribution, domain, 0.05)
-        ghosts = boundary.ghost_particles(p)
+        ghosts = ghost_particles(p)
         error = angle_degrees(ghosts.normal, polyline_normals(domain, p.x[ghosts.parent]))
         assert error.max() < 2.0, f"{distribution}: max spline normal error {error.max():.3f} deg"
 
 
 @pytest.mark.parametrize("distribution", sorted(DISTRIBUTION_ARGS))
 def test_bar_ghosts_sit_one_spacing_beyond_the_ends(distribution):
-    p = build(distribution, geometry.bar(), 0.5)
-    ghosts = boundary.ghost_particles(p)
+    p = build(distribution, shapes.bar(), 0.5)
+    ghosts = ghost_particles(p)
     order = np.argsort(ghosts.x[:, 0])
     assert np.allclose(ghosts.x[order, 0], [-0.5, 50.5], atol=1e-12)
     assert np.allclose(ghosts.normal[order, 0], [-1.0, 1.0])
@@ -116,7 +125,7 @@ def test_unsigned_distance_puts_cavity_ghosts_inside_the_domain(name):
     """The paper's Fig. 5: right on the outer boundary, wrong at the cavity."""
     domain = GEOMETRIES[name]()
     p = particles.lattice(domain, 0.1)
-    unsigned = boundary.ghost_particles(p, signed=False)
+    unsigned = ghost_particles(p, signed=False)
     parent_x = p.x[unsigned.parent]
     outward = polyline_normals(domain, parent_x)
     cavity = cKDTree(domain.loops[1].polyline).query(parent_x)[0] < 1e-2  # loops[1]: the cavity
@@ -125,7 +134,7 @@ def test_unsigned_distance_puts_cavity_ghosts_inside_the_domain(name):
     assert inside[cavity].all() and not inside[~cavity].any()
     assert (np.sum(unsigned.normal[cavity] * outward[cavity], axis=1) < 0).all()
     # Signing fixes exactly those.
-    signed = boundary.ghost_particles(p, signed=True)
+    signed = ghost_particles(p, signed=True)
     assert not domain.contains(signed.x).any()
 
 
@@ -133,17 +142,17 @@ def test_unsigned_distance_puts_cavity_ghosts_inside_the_domain(name):
 def test_unsigned_distance_is_enough_without_a_cavity(name):
     domain = GEOMETRIES[name]()
     p = particles.lattice(domain, 0.1)
-    assert not domain.contains(boundary.ghost_particles(p, signed=False).x).any()
+    assert not domain.contains(ghost_particles(p, signed=False).x).any()
 
 
 def test_signed_distance_has_the_sign_and_size_of_the_exact_one():
-    domain = geometry.square_with_hole()
+    domain = shapes.square_with_hole()
     p = particles.mesh_vertices(domain, 0.1)
     boundary_x = p.x[p.is_boundary]
-    grid = boundary.unsigned_distance(boundary_x, 0.1, band=3)
-    lines = boundary.normal_lines(boundary_x, grid)
-    oriented = boundary.orient_outward(boundary_x, lines, p.x[~p.is_boundary])
-    signed = boundary.signed_distance(boundary_x, grid, oriented, delta1=0.05)
+    grid = unsigned_distance(boundary_x, 0.1, band=3)
+    lines = normal_lines(boundary_x, grid)
+    oriented = orient_outward(boundary_x, lines, p.x[~p.is_boundary])
+    signed = signed_distance(boundary_x, grid, oriented, delta1=0.05)
     exact = domain.distance_to_boundary(grid.vertices)
     exact_sign = np.where(domain.contains(grid.vertices), -1.0, 1.0)
     decided = exact > 1e-3
@@ -162,9 +171,9 @@ def test_signed_distance_has_the_sign_and_size_of_the_exact_one():
 
 
 def test_delta2_from_the_neighbours():
-    p = particles.lattice(geometry.square(), 0.1)
-    delta2 = boundary.mean_neighbour_distance(p, count=3)
-    ghosts = boundary.ghost_particles(p, delta2=delta2)
+    p = particles.lattice(shapes.square(), 0.1)
+    delta2 = mean_neighbour_distance(p, count=3)
+    ghosts = ghost_particles(p, delta2=delta2)
     assert np.allclose(np.linalg.norm(ghosts.x - p.x[ghosts.parent], axis=1), delta2)
     # On a lattice edge the 3 nearest are at one spacing; at a corner one is diagonal.
     assert np.isclose(delta2.min(), 0.1) and np.isclose(delta2.max(), (0.2 + 0.1 * np.sqrt(2)) / 3)
@@ -174,9 +183,9 @@ def test_delta2_from_the_neighbours():
 
 
 def test_append_ghosts_and_copy_parents():
-    p = particles.mesh_vertices(geometry.disk(), 0.25)
-    ghosts = boundary.ghost_particles(p)
-    with_ghosts = boundary.append_ghosts(p, ghosts)
+    p = particles.mesh_vertices(shapes.disk(), 0.25)
+    ghosts = ghost_particles(p)
+    with_ghosts = append_ghosts(p, ghosts)
     n, g = len(p.x), len(ghosts.x)
     assert len(with_ghosts.x) == n + g
     assert np.array_equal(with_ghosts.x[:n], p.x)
@@ -190,33 +199,33 @@ def test_append_ghosts_and_copy_parents():
     assert np.array_equal(with_ghosts.volume[n:], p.volume[ghosts.parent])
     assert not with_ghosts.is_boundary[n:].any()
 
-    ghost_index, parent_index = boundary.ghost_pairs(with_ghosts)
+    ghost_index, parent_index = ghost_pairs(with_ghosts)
     assert np.array_equal(ghost_index, np.arange(n, n + g))
     field = np.random.default_rng(0).random(n + g)
     before = field.copy()
-    boundary.copy_parents(field, ghost_index, parent_index)
+    copy_parents(field, ghost_index, parent_index)
     assert np.array_equal(field[n:], before[ghosts.parent])  # Eq. 90
     assert np.array_equal(field[:n], before[:n])
 
 
 def test_plot_particles_writes_a_png(tmp_path):
-    p = particles.lattice(geometry.square_with_hole(), 0.25)
-    ghosts = boundary.ghost_particles(p)
-    path = boundary.plot_particles(
-        boundary.append_ghosts(p, ghosts), ghosts.normal, tmp_path / "ghosts.png"
+    p = particles.lattice(shapes.square_with_hole(), 0.25)
+    ghosts = ghost_particles(p)
+    path = plot_particles(
+        append_ghosts(p, ghosts), ghosts.normal, tmp_path / "ghosts.png"
     )
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and path.stat().st_size > 10_000
     with pytest.raises(ValueError, match="normals"):
-        boundary.plot_particles(
-            boundary.append_ghosts(p, ghosts), ghosts.normal[:-1], tmp_path / "bad.png"
+        plot_particles(
+            append_ghosts(p, ghosts), ghosts.normal[:-1], tmp_path / "bad.png"
         )
 
 
 def test_bad_arguments_name_the_parameter():
-    p = particles.lattice(geometry.square(), 0.5)
+    p = particles.lattice(shapes.square(), 0.5)
     with pytest.raises(ValueError, match="band"):
-        boundary.ghost_particles(p, band=1)
+        ghost_particles(p, band=1)
     with pytest.raises(ValueError, match="delta1"):
-        boundary.ghost_particles(p, delta1=0.0)
+        ghost_particles(p, delta1=0.0)
     with pytest.raises(ValueError, match="delta2"):
-        boundary.ghost_particles(p, delta2=-1.0)
+        ghost_particles(p, delta2=-1.0)

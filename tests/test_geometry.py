@@ -6,8 +6,9 @@ from conftest import DISTRIBUTION_ARGS, SPACING
 from conftest import build_distribution as build
 from matplotlib.path import Path as MplPath
 
-from sphpf import geometry, particles
-from sphpf.geometry import GEOMETRIES
+from sphpf import particles
+from sphpf.geometry import GEOMETRIES, meshing, shapes
+from sphpf.geometry.domain import Mesh
 
 
 def circular_segment_area(chord: np.ndarray, radius: float) -> np.ndarray:
@@ -85,20 +86,20 @@ def test_distance_to_boundary_of_the_hole_domain_is_exact():
 @pytest.mark.parametrize(
     ("build_domain", "parameter"),
     [
-        (lambda: geometry.square_with_hole(hole_centre=(5.7, 3.0)), "hole_centre"),
-        (lambda: geometry.square_with_hole(hole_radius=3.0), "hole_radius"),
+        (lambda: shapes.square_with_hole(hole_centre=(5.7, 3.0)), "hole_centre"),
+        (lambda: shapes.square_with_hole(hole_radius=3.0), "hole_radius"),
         (
-            lambda: geometry.spline_with_cavity(cavity=[(5.0, 5.0), (7.0, 5.0), (6.0, 7.0)]),
+            lambda: shapes.spline_with_cavity(cavity=[(5.0, 5.0), (7.0, 5.0), (6.0, 7.0)]),
             "cavity",
         ),
         (
-            lambda: geometry.spline_with_cavity(outline=[(0, 0), (1, 1), (2, 2)], cavity=None),
+            lambda: shapes.spline_with_cavity(outline=[(0, 0), (1, 1), (2, 2)], cavity=None),
             "outline",
         ),
-        (lambda: geometry.spline_with_cavity(outline=[(0, 0), (1, 0)], cavity=None), "outline"),
-        (lambda: geometry.square(length=0.0), "length"),
-        (lambda: geometry.disk(radius=-1.0), "radius"),
-        (lambda: geometry.bar(length=0.0), "length"),
+        (lambda: shapes.spline_with_cavity(outline=[(0, 0), (1, 0)], cavity=None), "outline"),
+        (lambda: shapes.square(length=0.0), "length"),
+        (lambda: shapes.disk(radius=-1.0), "radius"),
+        (lambda: shapes.bar(length=0.0), "length"),
     ],
 )
 def test_bad_domains_name_the_parameter(build_domain, parameter):
@@ -109,20 +110,20 @@ def test_bad_domains_name_the_parameter(build_domain, parameter):
 def test_self_crossing_outline_is_refused():
     bow_tie = [(0, 0), (4, 4), (4, 0), (0, 4)]
     with pytest.raises(ValueError, match="outline"):
-        geometry.spline_with_cavity(outline=bow_tie, cavity=None)
+        shapes.spline_with_cavity(outline=bow_tie, cavity=None)
 
 
 @pytest.mark.parametrize(
     ("call", "parameter"),
     [
-        (lambda: geometry.mesh(geometry.disk(), 2.0), "mesh_size"),  # 3 elements across 6
-        (lambda: geometry.mesh(geometry.square_with_hole(), 0.3), "mesh_size"),  # hole: 1.0 across
-        (lambda: geometry.mesh(geometry.square(), 0.0), "mesh_size"),
-        (lambda: geometry.mesh(geometry.disk(), 0.5, structured=True), "structured"),
-        (lambda: particles.lattice(geometry.square_with_hole(), 0.3), "spacing"),
-        (lambda: particles.random_points(geometry.disk(), -0.1), "spacing"),
-        (lambda: particles.random_points(geometry.disk(), 0.1, jitter=0.7), "jitter"),
-        (lambda: particles.gauss_points(geometry.mesh(geometry.square(), 1.0), 0), "order"),
+        (lambda: meshing.mesh(shapes.disk(), 2.0), "mesh_size"),  # 3 elements across 6
+        (lambda: meshing.mesh(shapes.square_with_hole(), 0.3), "mesh_size"),  # hole: 1.0 across
+        (lambda: meshing.mesh(shapes.square(), 0.0), "mesh_size"),
+        (lambda: meshing.mesh(shapes.disk(), 0.5, structured=True), "structured"),
+        (lambda: particles.lattice(shapes.square_with_hole(), 0.3), "spacing"),
+        (lambda: particles.random_points(shapes.disk(), -0.1), "spacing"),
+        (lambda: particles.random_points(shapes.disk(), 0.1, jitter=0.7), "jitter"),
+        (lambda: particles.gauss_points(meshing.mesh(shapes.square(), 1.0), 0), "order"),
     ],
 )
 def test_bad_sizes_name_the_parameter(call, parameter):
@@ -136,11 +137,11 @@ def test_bad_sizes_name_the_parameter(call, parameter):
 @pytest.fixture(scope="module")
 def meshes():
     return {
-        "square": geometry.mesh(geometry.square(), 0.25),
-        "structured": geometry.mesh(geometry.square(), 0.25, structured=True),
-        "disk": geometry.mesh(geometry.disk(), 0.2),
-        "square_with_hole": geometry.mesh(geometry.square_with_hole(), 0.1),
-        "spline_with_cavity": geometry.mesh(geometry.spline_with_cavity(), 0.1),
+        "square": meshing.mesh(shapes.square(), 0.25),
+        "structured": meshing.mesh(shapes.square(), 0.25, structured=True),
+        "disk": meshing.mesh(shapes.disk(), 0.2),
+        "square_with_hole": meshing.mesh(shapes.square_with_hole(), 0.1),
+        "spline_with_cavity": meshing.mesh(shapes.spline_with_cavity(), 0.1),
     }
 
 
@@ -205,7 +206,7 @@ def test_lumped_volumes_sum_to_the_area(meshes):
 
 
 def test_bar_mesh_is_uniform():
-    mesh = geometry.mesh(geometry.bar(), 0.5)
+    mesh = meshing.mesh(shapes.bar(), 0.5)
     assert np.allclose(np.sort(mesh.nodes[:, 0]), np.linspace(0, 50, 101))
     assert np.array_equal(np.sort(mesh.nodes[mesh.boundary_nodes, 0]), [0.0, 50.0])
     assert particles.lumped_volume(mesh).sum() == pytest.approx(50.0, rel=1e-14)
@@ -241,7 +242,7 @@ def test_gauss_points_match_exact_triangle_integrals_on_the_disk(order, meshes):
     # One degree past the rule the match breaks: the check can tell.
     # One degree past the rule the match breaks (on one large triangle, where the error is
     # not hidden by h^(order+2)): the comparison can tell.
-    one = geometry.Mesh(
+    one = Mesh(
         nodes=np.array([[0.0, 0.0], [1.0, 0.0], [0.3, 1.0]]),
         triangles=np.array([[0, 1, 2]]),
         segments=np.zeros((0, 2), dtype=np.int64),
@@ -265,13 +266,13 @@ def test_gauss_points_match_exact_triangle_integrals_on_the_disk(order, meshes):
 
 
 def test_gauss_points_on_the_bar_and_refinement_particles():
-    mesh = geometry.mesh(geometry.bar(length=10.0), 0.5)
+    mesh = meshing.mesh(shapes.bar(length=10.0), 0.5)
     points, weights, _ = particles.gauss_points(mesh, 5)
     for k in range(6):
         assert np.sum(weights * points[:, 0] ** k) == pytest.approx(
             10.0 ** (k + 1) / (k + 1), rel=1e-12
         )
-    refinement = particles.refinement_particles(geometry.mesh(geometry.square(), 0.5), 2)
+    refinement = particles.refinement_particles(meshing.mesh(shapes.square(), 0.5), 2)
     assert (refinement.kind == particles.REFINEMENT).all() and (refinement.parent == -1).all()
     assert refinement.volume.sum() == pytest.approx(36.0, rel=1e-12)
 
@@ -318,7 +319,7 @@ def test_distributions(name, distribution):
 
 
 def test_lattice_on_the_square_is_the_full_lattice():
-    p = particles.lattice(geometry.square(), 0.2)
+    p = particles.lattice(shapes.square(), 0.2)
     assert len(p.x) == 31**2 and p.is_boundary.sum() == 4 * 30
     assert np.allclose(np.round(p.x / 0.2), p.x / 0.2, atol=1e-9)
 
@@ -332,7 +333,7 @@ def test_morton_order_is_z_order():
 
 @pytest.mark.parametrize("jitter", [None, 0.3])
 def test_random_particles_are_reproducible(jitter):
-    domain = geometry.square_with_hole()
+    domain = shapes.square_with_hole()
     first = particles.random_points(domain, 0.1, seed=7, jitter=jitter)
     again = particles.random_points(domain, 0.1, seed=7, jitter=jitter)
     other = particles.random_points(domain, 0.1, seed=8, jitter=jitter)
@@ -345,7 +346,7 @@ def test_random_particles_are_reproducible(jitter):
 
 
 def test_jitter_moves_lattice_points_by_at_most_the_amplitude():
-    domain = geometry.square()
+    domain = shapes.square()
     lattice = particles.lattice(domain, 0.1)
     jittered = particles.random_points(domain, 0.1, seed=0, jitter=0.3)
     from scipy.spatial import cKDTree
@@ -355,7 +356,7 @@ def test_jitter_moves_lattice_points_by_at_most_the_amplitude():
 
 
 def test_mesh_particles_carry_their_renumbered_mesh():
-    p = particles.mesh_vertices(geometry.disk(), 0.2)
+    p = particles.mesh_vertices(shapes.disk(), 0.2)
     assert np.array_equal(p.mesh.nodes, p.x)
     assert np.array_equal(np.flatnonzero(p.is_boundary), p.mesh.boundary_nodes)
     assert np.allclose(particles.lumped_volume(p.mesh), p.volume)
@@ -364,4 +365,4 @@ def test_mesh_particles_carry_their_renumbered_mesh():
 def test_missing_gmsh_names_the_system_packages(monkeypatch):
     monkeypatch.setitem(__import__("sys").modules, "gmsh", None)  # makes `import gmsh` fail
     with pytest.raises(ImportError, match="libglu1-mesa"):
-        geometry.mesh(geometry.square(), 1.0)
+        meshing.mesh(shapes.square(), 1.0)

@@ -10,9 +10,8 @@ import pytest
 from conftest import composed
 
 from sphpf import ConfigError, NumericalError
-from sphpf.config import validate
 from sphpf.io import load
-from sphpf.runner import run
+from sphpf.runner import run, validate
 from sphpf.scenes import heat
 
 MODE = {"square": "mode_square", "disk": "mode_disk"}

@@ -16,7 +16,7 @@ from sphpf.models.kobayashi import (
     literal_heat_reading,
     reaction,
 )
-from sphpf.solvers import fd
+from sphpf.solvers import fd, fd_loop
 
 # --- model --------------------------------------------------------------------------------
 
@@ -102,7 +102,7 @@ def _heat_mode_error(n: int, laplacian: int) -> float:
     # a slow tau keeps the phase-field limit out of the way on the coarse grids
     params = KobayashiParams(tau=1.0)
     psi0 = np.zeros((n, n))
-    result = fd.run_fd(params, n, n, dx, dt, steps, laplacian, steps, psi0=psi0, T0=T0)
+    result = fd_loop.run_fd(params, n, n, dx, dt, steps, laplacian, steps, psi0=psi0, T0=T0)
     assert np.all(result.psi == 0.0)
     exact = T0 * math.exp(-2 * np.pi**2 * t_end / L**2)
     return float(np.max(np.abs(result.T - exact)))
@@ -125,10 +125,10 @@ def test_heat_limit_is_sharp(laplacian):
     limit = fd.stable_dt(params, dx, laplacian)["heat"]
     T0 = np.random.default_rng(0).uniform(-1, 1, (n, n))
     psi0 = np.zeros((n, n))
-    below = fd.run_fd(params, n, n, dx, 0.99 * limit, 400, laplacian, 400, psi0=psi0, T0=T0)
+    below = fd_loop.run_fd(params, n, n, dx, 0.99 * limit, 400, laplacian, 400, psi0=psi0, T0=T0)
     assert np.abs(below.T).max() < 1.0
     with pytest.raises(fd.BlowUpError, match="step"):
-        fd.run_fd(params, n, n, dx, 1.05 * limit, 400, laplacian, 400, psi0=psi0, T0=T0,
+        fd_loop.run_fd(params, n, n, dx, 1.05 * limit, 400, laplacian, 400, psi0=psi0, T0=T0,
                   enforce_stable_dt=False)  # fmt: skip
 
 
@@ -136,7 +136,7 @@ def test_unstable_dt_is_refused_with_the_bound():
     params = KobayashiParams()
     # 2 / (rho + f), rho = 8 / dx^2 or 16 / (3 dx^2), f = 1.8 * 0.9 * 10 / (4 pi 3e-4) = 4297
     with pytest.raises(ValueError, match=r"8 k_max / dx\^2 \+ f\) \(f = 4297.* = 8\.23141e-05"):
-        fd.run_fd(params, 300, 300, 0.02, 1e-4, 10, laplacian=5)
+        fd_loop.run_fd(params, 300, 300, 0.02, 1e-4, 10, laplacian=5)
     with pytest.raises(ValueError, match=r"16 k_max / \(3 dx\^2\) \+ f\) .* = 0\.00011344\d*"):
         fd.check_dt(params, 0.02, 1.2e-4, laplacian=9)
     fd.check_dt(params, 0.02, 1e-4, laplacian=9)  # the paper's case is stable with 9 points
@@ -216,7 +216,7 @@ def test_walls_pass_no_flux_of_psi_or_enthalpy():
 
 def test_golden_seed_run_grows_and_stays_four_fold_symmetric():
     params = KobayashiParams()
-    result = fd.run_fd(params, 60, 60, 0.02, 1e-4, 300, laplacian=9, record_every=100)
+    result = fd_loop.run_fd(params, 60, 60, 0.02, 1e-4, 300, laplacian=9, record_every=100)
     assert result.completed and result.steps.tolist() == [0, 100, 200, 300]
     assert np.all(np.diff(result.solid_fraction) > 0)
     assert np.all(result.psi_min >= -0.1) and np.all(result.psi_max <= 1.1)
@@ -235,10 +235,10 @@ def test_blow_up_guard_names_step_and_position():
     grows, and the guard stops the run at a record step."""
     params = literal_heat_reading(KobayashiParams())
     with pytest.raises(ValueError, match="heat-equation limit"):
-        fd.run_fd(params, 60, 60, 0.02, 1e-4, 300)
+        fd_loop.run_fd(params, 60, 60, 0.02, 1e-4, 300)
     with pytest.raises(fd.BlowUpError, match=r"blow-up at step \d+ .* x = [\d.]+, y = [\d.]+"
                        ) as info:  # fmt: skip
-        fd.run_fd(params, 60, 60, 0.02, 1e-4, 300, record_every=25, enforce_stable_dt=False)
+        fd_loop.run_fd(params, 60, 60, 0.02, 1e-4, 300, record_every=25, enforce_stable_dt=False)
     assert info.value.step % 25 == 0 and not info.value.result.completed
 
 
@@ -262,7 +262,7 @@ def test_five_point_heat_step_on_its_limit_grows_a_checkerboard():
     """DESIGN note 7b: at dx = 0.02, dt = 1e-4 the 5-point heat step sits on its limit; forced
     past the refusal, the latent heat drives a checkerboard that the guard stops."""
     with pytest.raises(fd.BlowUpError, match="blow-up at step"):
-        fd.run_fd(KobayashiParams(), 300, 300, 0.02, 1e-4, 400, laplacian=5, record_every=50,
+        fd_loop.run_fd(KobayashiParams(), 300, 300, 0.02, 1e-4, 400, laplacian=5, record_every=50,
                   enforce_stable_dt=False)  # fmt: skip
 
 
@@ -271,7 +271,7 @@ def test_section_4_3_grows_a_four_armed_dendrite_for_both_orientations():
     tips = {}
     for theta_deg in (0, 45):
         params = KobayashiParams(theta0=math.radians(theta_deg))
-        result = fd.run_fd(params, 300, 300, 0.02, 1e-4, 2000, laplacian=9, record_every=1000)
+        result = fd_loop.run_fd(params, 300, 300, 0.02, 1e-4, 2000, laplacian=9, record_every=1000)
         assert result.completed and result.arm_count[-1] == 4
         tips[theta_deg] = result.tip_distance[-1]
     # tip at t = 0.2 (about 1.96) and the grid-orientation difference of the 9-point scheme

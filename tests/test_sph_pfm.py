@@ -6,13 +6,15 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from sphpf import ConfigError, NumericalError, boundary, geometry, particles
+from sphpf import ConfigError, NumericalError, particles
 from sphpf.approx import build_interpolants
+from sphpf.boundary.ghosts import ghost_particles
 from sphpf.diagnostics import solid_fraction
+from sphpf.geometry import shapes
 from sphpf.models.kobayashi import KobayashiParams
-from sphpf.operators import laplacian_weights
-from sphpf.solvers.fd import run_fd
-from sphpf.solvers.sph_pfm import ParticleOperators, Stepper, choose_dt, step_bounds
+from sphpf.operators import ParticleOperators, laplacian_weights
+from sphpf.solvers.fd_loop import run_fd
+from sphpf.solvers.sph_pfm import Stepper, choose_dt, step_bounds
 
 SPACING = 0.02
 LENGTH = 1.2
@@ -20,9 +22,9 @@ LENGTH = 1.2
 
 @cache
 def lattice_operators(family):
-    domain = geometry.square(length=LENGTH)
+    domain = shapes.square(length=LENGTH)
     ps = particles.lattice(domain, SPACING)
-    ghosts = boundary.ghost_particles(ps)
+    ghosts = ghost_particles(ps)
     n = len(ps)
     # mirror ghosts in two layers (the support is 2.5 spacings): each takes the value at its
     # mirror point inside, which on a straight wall of a lattice is a particle

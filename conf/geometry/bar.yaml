@@ -1,4 +1,4 @@
-# The 1D bar [0, length] of the paper's Eqs. 96-98 (sphpf.geometry.bar).
+# The 1D bar [0, length] of the paper's Eqs. 96-98 (sphpf.geometry.shapes.bar).
 defaults:
   - base_bar
   - _self_

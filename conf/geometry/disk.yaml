@@ -1,4 +1,4 @@
-# The disk |x - centre| <= radius (sphpf.geometry.disk), centred in the 6 x 6 box.
+# The disk |x - centre| <= radius (sphpf.geometry.shapes.disk), centred in the 6 x 6 box.
 defaults:
   - base_disk
   - _self_

@@ -1,5 +1,5 @@
 # A closed spline outline with an irregular spline cavity (paper Figs. 30-31;
-# sphpf.geometry.spline_with_cavity). Periodic cubic splines through the control points
+# sphpf.geometry.shapes.spline_with_cavity). Periodic cubic splines through the control points
 # (chord-length parameter), either orientation; the cavity must lie strictly inside.
 defaults:
   - base_spline_with_cavity

@@ -1,4 +1,4 @@
-# The square [x0, x0 + length] x [y0, y0 + length] (sphpf.geometry.square); [0, 6]^2 is the
+# The square [x0, x0 + length] x [y0, y0 + length] (sphpf.geometry.shapes.square); [0, 6]^2 is the
 # paper's dendrite box.
 defaults:
   - base_square

@@ -1,4 +1,4 @@
-# The 6 x 6 square with a circular obstacle (paper Fig. 26; sphpf.geometry.square_with_hole).
+# The 6 x 6 square with a circular obstacle (paper Fig. 26; sphpf.geometry.shapes.square_with_hole).
 defaults:
   - base_square_with_hole
   - _self_

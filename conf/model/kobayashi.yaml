@@ -2,7 +2,7 @@
 # with the paper's section 4.3 parameters. Heat equation in Kobayashi's reading (DESIGN note 1):
 # dT/dt = div(k grad T) + latent_heat dpsi/dt, k from Eq. 32; T_eq = 1, melt at 1 - undercooling.
 defaults:
-  - base_model
+  - base_kobayashi
   - _self_
 name: kobayashi
 tau: 0.0003             # tau, relaxation time (Eq. 29)

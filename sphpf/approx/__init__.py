@@ -18,9 +18,9 @@ from functools import partial
 import numpy as np
 from numba import njit, prange
 
-from .. import NumericalError
-from ..neighbors import radius_neighbors
-from . import mls, rbf, sph
+from sphpf import NumericalError
+from sphpf.approx import mls, rbf, sph
+from sphpf.neighbors import radius_neighbors
 
 
 @dataclass(frozen=True)

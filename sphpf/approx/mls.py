@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .linalg import (
+from sphpf.approx.linalg import (
     inverse_norm1_estimate,
     lu_factor,
     lu_solve,

@@ -31,7 +31,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .linalg import (
+from sphpf.approx.linalg import (
     dd_lu_factor,
     dd_lu_solve,
     inverse_norm1_estimate,

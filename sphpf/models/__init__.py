@@ -16,6 +16,18 @@ pointwise right-hand-side pieces
     The explicit-Euler stable time steps given the spectral radii of the solver's discrete
     Laplacian and first derivative, so that each discretization supplies only its own radii.
 
-Models: :mod:`sphpf.models.kobayashi` (Kobayashi 1993, the paper's Eqs. 23-33). A second,
-quantitative model (Karma-Rappel) would be one more module with the same names.
+Models register below by name (``model=<name>``), name -> parameter dataclass; the config
+schema ``model.*`` is generated from its fields (:data:`sphpf.config.MODEL_SCHEMAS`). Adding a
+model is one module with the names above, one line here and one file ``conf/model/<name>.yaml``
+(whose defaults list names the schema ``base_<name>``).
+
+Models: :mod:`sphpf.models.kobayashi` (Kobayashi 1993, the paper's Eqs. 23-33).
 """
+
+from __future__ import annotations
+
+from sphpf.models.kobayashi import KobayashiParams
+
+MODELS: dict[str, type] = {
+    "kobayashi": KobayashiParams,
+}

@@ -9,7 +9,9 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from . import dendrite, diffusion_1d, heat, peaks
+from sphpf.plots import dendrite as dendrite_plots
+from sphpf.plots import heat as heat_plots
+from sphpf.scenes import dendrite, diffusion_1d, heat, peaks
 
 
 @dataclass(frozen=True)
@@ -18,7 +20,8 @@ class Scene:
     run: Callable
     validate: Callable
     needs: tuple[str, ...]
-    plot: Callable | None = None  # plot(config, result_path): figures beside result.nc
+    plot: Callable | None = None  # plot(config, result_path): figures beside result.nc,
+    # from sphpf.plots (drawn from the result file alone)
 
 
 SCENES: dict[str, Scene] = {
@@ -28,10 +31,10 @@ SCENES: dict[str, Scene] = {
         ("interpolants", "heat"),
     ),
     "heat": Scene(heat.HeatScene, heat.run, heat.validate,
-                  ("geometry", "particles", "ghosts", "interpolants", "heat"), heat.plot),
+                  ("geometry", "particles", "ghosts", "interpolants", "heat"), heat_plots.plot),
 }
 # The dendrite scenes share one module: they differ only in the initial phase field.
 for _name, _schema in dendrite.SCHEMAS.items():
     SCENES[_name] = Scene(_schema, dendrite.run, dendrite.validate,
                           ("geometry", "particles", "ghosts", "interpolants", "heat",
-                           "phase field"), dendrite.plot)
+                           "phase field"), dendrite_plots.plot)

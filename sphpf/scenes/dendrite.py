@@ -22,29 +22,21 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
-import sys
 import time
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 import xarray as xr
 
-from .. import ConfigError, RunInterrupted
-from ..approx import build_interpolants
-from ..config import build_domain
-from ..diagnostics import (
-    arm_count,
-    isocontour,
-    last_crossing,
-    sample_on_grid,
-    scattered_sampler,
-    solid_fraction,
-)
-from ..discretization import discretize
-from ..models.kobayashi import T_EQ, KobayashiParams
-from ..solvers import fd
-from ..solvers.sph_pfm import PSI_RANGE, Stepper, choose_dt, step_bounds
+from sphpf import ConfigError, RunInterrupted
+from sphpf.diagnostics import arm_count, solid_fraction
+from sphpf.discretization.build import discretize
+from sphpf.discretization.components import build_domain, check_domain
+from sphpf.models.kobayashi import T_EQ, KobayashiParams
+from sphpf.probes import RayProbe, final_contour
+from sphpf.progress import Progress
+from sphpf.solvers import fd, fd_loop
+from sphpf.solvers.sph_pfm import PSI_RANGE, Stepper, choose_dt, step_bounds
 
 log = logging.getLogger(__name__)
 
@@ -96,6 +88,7 @@ SCHEMAS = {"seed": SeedScene, "multi_seed": MultiSeedScene, "planar": PlanarScen
 
 
 def validate(config) -> None:
+    check_domain(config)  # the geometry's own parameters first, named geometry.<key>
     scene = config.scene
     positive = ("height",) if scene.name == "planar" else ("radius",)
     for key in positive:
@@ -124,6 +117,9 @@ def validate(config) -> None:
                           "['sph_pfm', 'fd']")
     if config.solver.name == "fd" and config.geometry.name != "square":
         raise ConfigError(f"solver=fd runs on geometry=square only, not {config.geometry.name!r}")
+    if config.model.name != "kobayashi":
+        raise ConfigError(f"model = {config.model.name!r} is not allowed for scene="
+                          f"{scene.name}: its solvers step Kobayashi's model (model=kobayashi)")
     model_params(config)  # the model's ranges, named as model.<key>
 
 
@@ -199,79 +195,6 @@ def initial_psi(config, domain, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, 
     nearest = np.argmin(distance, axis=1)
     psi = _profile(distance.min(axis=1) - scene.radius, scene.width)
     return psi, centres, orientations[nearest]
-
-
-# --------------------------------------------------------------------------- diagnostics
-
-
-class RayProbe:
-    """psi along the preferred growth directions of one seed, by meshfree interpolation
-    (Eq. 34) from the domain particles: interpolants built once, a sparse product per record."""
-
-    def __init__(self, domain, x: np.ndarray, spacing: float, centre, theta0: float, mode: int):
-        self.centre = np.asarray(centre, dtype=float)
-        self.directions = theta0 + 2.0 * np.pi * np.arange(mode) / mode
-        extent = float(np.max(domain.bbox[1] - domain.bbox[0]))
-        self.r = np.arange(0.0, 2.0 * extent, 0.25 * spacing)
-        rays, self.lengths = [], []
-        for phi in self.directions:
-            ray = self.centre + self.r[:, None] * np.array([math.cos(phi), math.sin(phi)])
-            inside = domain.contains(ray)
-            n_inside = int(np.argmin(inside)) if not inside.all() else len(ray)
-            self.lengths.append(n_inside)
-            rays.append(ray[:n_inside])
-        points = np.vstack(rays)
-        interp = build_interpolants("mls_s4", points, x, 2.5 * spacing)
-        self.matrix = sp.csr_matrix((interp.N, interp.indices, interp.indptr),
-                                    shape=(len(points), len(x)))
-        self.offsets = np.r_[0, np.cumsum(self.lengths)]
-
-    def tips(self, psi: np.ndarray) -> np.ndarray:
-        """Tip distance of every arm: the last psi = 0.5 crossing along its ray."""
-        values = self.matrix @ psi
-        return np.array([
-            last_crossing(self.r[:n], values[a:b]) if n > 1 else math.nan
-            for n, a, b in zip(self.lengths, self.offsets[:-1], self.offsets[1:], strict=True)
-        ])
-
-
-def final_contour(x: np.ndarray, psi: np.ndarray, domain, spacing: float) -> np.ndarray:
-    """Vertices of the psi = 0.5 isocontour, lines separated by NaN rows."""
-    grid_x = np.arange(domain.bbox[0, 0], domain.bbox[1, 0] + 1e-12, 0.5 * spacing)
-    grid_y = np.arange(domain.bbox[0, 1], domain.bbox[1, 1] + 1e-12, 0.5 * spacing)
-    values = sample_on_grid(scattered_sampler(x, psi), grid_x, grid_y)
-    lines = isocontour(np.nan_to_num(values, nan=0.0), grid_x, grid_y)
-    if not lines:
-        return np.empty((0, 2))
-    return np.vstack([np.vstack([line, [np.nan, np.nan]]) for line in lines])[:-1]
-
-
-class Progress:
-    """A tqdm bar on a terminal; log lines (step, t, tip, solid fraction, rate, ETA) else."""
-
-    def __init__(self, total: int):
-        self.total, self.start = total, time.perf_counter()
-        self.bar = None
-        if sys.stderr.isatty():
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=total, unit="step", dynamic_ncols=True)
-
-    def update(self, step: int, t: float, tip: float, fraction: float) -> None:
-        elapsed = time.perf_counter() - self.start
-        rate = step / elapsed if elapsed > 0 else 0.0
-        if self.bar is not None:
-            self.bar.n = step
-            self.bar.set_postfix(t=f"{t:.4g}", tip=f"{tip:.4g}", solid=f"{fraction:.4f}")
-            self.bar.refresh()
-        else:
-            eta = (self.total - step) / rate if rate > 0 else math.inf
-            log.info("step %d/%d t=%.5g tip=%.4g solid=%.4f %.1f steps/s ETA %.0f s", step,
-                     self.total, t, tip, fraction, rate, eta)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
 
 
 # --------------------------------------------------------------------------- the run
@@ -437,7 +360,7 @@ def run_fd(config, domain) -> xr.Dataset:
     steps = step_count(config, dt)
     centre = tuple(centres[0]) if config.scene.name == "seed" else None
     try:
-        result = fd.run_fd(params, nx, ny, spacing, dt, steps, config.solver.laplacian,
+        result = fd_loop.run_fd(params, nx, ny, spacing, dt, steps, config.solver.laplacian,
                            config.output.every, x0=x0, y0=y0, psi0=psi0.reshape(ny, nx),
                            centre=centre)
         status = "completed"
@@ -460,37 +383,3 @@ def run_fd(config, domain) -> xr.Dataset:
                      "dt_bound": float(limits["dt_max"]), "solver": "fd",
                      "fd_laplacian": int(config.solver.laplacian)})
     return ds
-
-
-def plot(config, path) -> list:
-    """``psi_T_final.png`` beside the result file: the last psi and T with the 0.5 contour,
-    drawn from the file alone."""
-    from pathlib import Path
-
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    from ..io import load
-
-    if not config.output.plot:
-        return []
-    ds = load(path)
-    x, y = ds.x.values, ds.y.values
-    figure = Figure(figsize=(11, 4.8), dpi=120)
-    FigureCanvasAgg(figure)
-    for k, (name, cmap) in enumerate((("psi", "viridis"), ("T", "inferno"))):
-        axes = figure.add_subplot(1, 2, k + 1)
-        values = ds[name].values[-1]
-        # levels that cover the data: psi's round-off below 0 must not leave blank bands
-        levels = np.linspace(min(values.min(), 0.0), max(values.max(), 1.0 if name == "psi"
-                                                          else values.min() + 1e-9), 41)
-        image = axes.tricontourf(x, y, values, levels=levels, cmap=cmap)
-        axes.plot(ds.contour_x.values, ds.contour_y.values, color="white", lw=0.6)
-        figure.colorbar(image, ax=axes, label=name)
-        axes.set_aspect("equal")
-        axes.set_title(f"{name} at t = {float(ds.t_snapshot[-1]):.4g} ({ds.attrs['solver']}, "
-                       f"{ds.attrs['kernel']})")
-    figure.tight_layout()
-    out = Path(path).with_name("psi_T_final.png")
-    figure.savefig(out)
-    return [out]

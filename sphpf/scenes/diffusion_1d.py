@@ -32,11 +32,11 @@ import scipy.sparse as sp
 import xarray as xr
 from scipy.sparse.linalg import splu
 
-from .. import ConfigError
-from ..approx import build_interpolants
-from ..exact import bar_diffusion
-from ..operators import laplacian_matrix, laplacian_weights
-from ..stability import forward_euler_report
+from sphpf import ConfigError
+from sphpf.approx import build_interpolants
+from sphpf.exact import bar_diffusion
+from sphpf.operators import laplacian_matrix, laplacian_weights
+from sphpf.stability import forward_euler_report
 
 log = logging.getLogger(__name__)
 

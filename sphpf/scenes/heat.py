@@ -5,7 +5,7 @@ distribution, to test the boundaries (paper section 2.2.3) before the phase fiel
 
 The Laplacian is Brookshaw's (Eq. 22) from the chosen family's gradients, over the domain
 particles and the ghosts. Ghost values are linear in the domain values, ``T_g = G T_d``
-(``sphpf.boundary.GhostMap``), and are folded into the operator once:
+(``sphpf.boundary.maps.GhostMap``), and are folded into the operator once:
 ``L = L_dd + L_dg G``. ``boundary.ghosts = mirror`` (default): layers of ghosts out to the
 support radius, each valued by interpolation at its mirror point; ``parent``: the paper's one
 ghost per boundary particle with its parent's value (Eqs. 89-90).
@@ -34,18 +34,18 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
 import xarray as xr
 from scipy.special import j0, jn_zeros
 
-from .. import ConfigError, NumericalError, boundary
-from ..discretization import discretize
-from ..geometry import Domain
-from ..particles import DOMAIN, GHOST, ParticleSet
-from ..stability import forward_euler_report
+from sphpf import ConfigError, NumericalError
+from sphpf.discretization.build import discretize
+from sphpf.discretization.components import check_domain
+from sphpf.geometry.domain import Domain
+from sphpf.particles import DOMAIN, GHOST
+from sphpf.stability import forward_euler_report
 
 log = logging.getLogger(__name__)
 
@@ -68,6 +68,7 @@ class HeatScene:
 
 
 def validate(config) -> None:
+    check_domain(config)  # the geometry's own parameters first, named geometry.<key>
     scene = config.scene
     if not scene.diffusivity > 0:
         raise ConfigError(f"scene.diffusivity = {scene.diffusivity!r} is not allowed: must be > 0")
@@ -312,64 +313,3 @@ def dataset(config, particles, ghosts, T, times, dt, steps, report, interp, phi,
 def decay_rate(ratio: float, t: float) -> float:
     """``-log(ratio) / t``; NaN when the amplitude changed sign (a blown-up run)."""
     return float(-np.log(ratio) / t) if ratio > 0 and t > 0 else float("nan")
-
-
-# --------------------------------------------------------------------------- figures
-
-
-def plot(config, path: str | Path) -> list[Path]:
-    """Figures beside the result file ``path``, from the file alone.
-
-    ``+plot=particles``: ``particles.png`` (domain particles, ghosts, normals: paper
-    Figs. 5-6); ``output.plot``: ``T_final.png`` (the last recorded field).
-    """
-    from ..io import load
-
-    ds = load(path)
-    out = []
-    if config.plot.particles:
-        out.append(plot_particles(ds, Path(path).with_name("particles.png")))
-    if config.output.plot:
-        out.append(plot_field(ds, Path(path).with_name("T_final.png")))
-    return out
-
-
-def _particle_set(ds: xr.Dataset) -> tuple[ParticleSet, np.ndarray]:
-    kind = ds.kind.values
-    ghost = kind == GHOST
-    particles = ParticleSet(
-        x=np.column_stack([ds.x.values, ds.y.values]),
-        volume=ds.volume.values,
-        kind=kind,
-        parent=ds.parent.values.astype(np.int64),
-        is_boundary=ds.is_boundary.values.astype(bool),
-        spacing=float(ds.spacing),
-    )
-    return particles, np.column_stack([ds.normal_x.values[ghost], ds.normal_y.values[ghost]])
-
-
-def plot_particles(ds: xr.Dataset, path: Path) -> Path:
-    particles, normals = _particle_set(ds)
-    title = (f"{ds.attrs['geometry']}, {ds.attrs['distribution']} particles: "
-             f"{int(ds.n_particles)} domain, {int(ds.n_ghosts)} {ds.attrs['ghosts']} ghosts")
-    return boundary.plot_particles(particles, normals, path, title=title)
-
-
-def plot_field(ds: xr.Dataset, path: Path) -> Path:
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    domain = ds.kind.values == DOMAIN
-    x, y = ds.x.values[domain], ds.y.values[domain]
-    T = ds.T.values[-1, domain]
-    figure = Figure(figsize=(6, 5), dpi=120)
-    FigureCanvasAgg(figure)
-    axes = figure.add_subplot()
-    dot = max(2.0, 20000.0 / max(len(x), 1))
-    image = axes.scatter(x, y, c=T, s=dot, cmap="inferno", linewidths=0)
-    figure.colorbar(image, ax=axes, label="T")
-    axes.set_aspect("equal")
-    axes.set_title(f"T at t = {float(ds.t_snapshot[-1]):.4g} ({ds.attrs['geometry']}, "
-                   f"{ds.attrs['initial']})")
-    figure.savefig(path, bbox_inches="tight")
-    return path

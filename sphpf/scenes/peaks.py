@@ -14,11 +14,11 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from .. import ConfigError
-from ..approx import FAMILIES, build_interpolants
-from ..exact import peaks, peaks_gradient
-from ..lattice import square_lattice
-from ..operators import gradient, interpolate
+from sphpf import ConfigError
+from sphpf.approx import FAMILIES, build_interpolants
+from sphpf.exact import peaks, peaks_gradient
+from sphpf.lattice import square_lattice
+from sphpf.operators import gradient, interpolate
 
 log = logging.getLogger(__name__)
 

@@ -1,4 +1,6 @@
-"""Solvers: time loops that step a model on a discretization.
+"""Solvers: time loops that step a model on a discretization, over plain arrays.
 
-- :mod:`sphpf.solvers.fd`: finite-difference baseline on a uniform grid (paper section 4.3).
+- :mod:`sphpf.solvers.sph_pfm`: the SPH-PFM particle stepper (paper Eqs. 37-38).
+- :mod:`sphpf.solvers.fd`: the finite-difference baseline's grid, fields and step (section 4.3);
+  :mod:`sphpf.solvers.fd_loop` its time loop with records.
 """

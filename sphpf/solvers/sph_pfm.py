@@ -24,11 +24,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 from numba import njit, prange
 
-from .. import ConfigError, NumericalError
-from ..models.kobayashi import (
+from sphpf import ConfigError, NumericalError
+from sphpf.models.kobayashi import (
     T_EQ,
     KobayashiParams,
     anisotropy,
@@ -36,44 +35,10 @@ from ..models.kobayashi import (
     latent_heat_feedback,
     phase_field_increment,
 )
-from ..operators import folded_laplacian
-from ..stability import forward_euler_report
+from sphpf.operators import ParticleOperators
+from sphpf.stability import forward_euler_report
 
 PSI_RANGE = (-0.1, 1.1)
-
-
-@dataclass(frozen=True)
-class ParticleOperators:
-    """Flat arrays of one particle discretization.
-
-    Rows ``indptr`` run over the ``n_domain`` domain particles; ``indices`` address all
-    points (domain then ghosts). ``ghost_*`` is the CSR map G (n_ghost x n_domain) giving
-    each ghost's value from domain values.
-    """
-
-    n_domain: int
-    indptr: np.ndarray
-    indices: np.ndarray
-    dNdx: np.ndarray
-    dNdy: np.ndarray
-    laplacian: np.ndarray
-    ghost_indptr: np.ndarray
-    ghost_indices: np.ndarray
-    ghost_weights: np.ndarray
-
-    @property
-    def n_points(self) -> int:
-        return self.n_domain + self.ghost_indptr.shape[0] - 1
-
-    def ghost_map(self) -> sp.csr_matrix:
-        n_ghost = self.ghost_indptr.shape[0] - 1
-        return sp.csr_matrix((self.ghost_weights, self.ghost_indices, self.ghost_indptr),
-                             shape=(n_ghost, self.n_domain))
-
-    def folded_laplacian(self) -> sp.csr_matrix:
-        """The unit-coefficient Laplacian on domain values with ghosts folded in."""
-        return folded_laplacian(self.indptr, self.indices, self.laplacian, self.ghost_map(),
-                                self.n_domain)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,125 @@
+"""Each component of a particle discretization from its config keys: the domain
+(``geometry.*``), the domain particles (``particles.*``), the zero-flux ghosts with their value
+map (``boundary.*``) and the kernel family's interpolants (``kernel.*``). A bad parameter fails
+naming its config key.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from sphpf import ConfigError
+from sphpf.approx import Interpolants, build_interpolants
+from sphpf.boundary import ghosts as ghost_placement
+from sphpf.boundary import maps
+from sphpf.config import GEOMETRY_SCHEMAS, Config, fail, keyed
+from sphpf.geometry import GEOMETRIES
+from sphpf.geometry.domain import MIN_ELEMENTS_ACROSS, Domain, check_size
+from sphpf.particles import DISTRIBUTIONS, ParticleSet
+
+
+def geometry_kwargs(config: Config) -> dict:
+    """The geometry builder's keyword arguments (every schema key but ``name``, ``mesh_size``)."""
+    geometry = config.geometry
+    items = dataclasses.asdict(geometry) if dataclasses.is_dataclass(geometry) else dict(geometry)
+    return {k: v for k, v in items.items() if k not in ("name", "mesh_size")}
+
+
+def build_domain(config: Config) -> Domain:
+    """The run's :class:`sphpf.geometry.domain.Domain`; a bad parameter fails naming its key."""
+    name = getattr(config.geometry, "name", None)
+    if name not in GEOMETRIES or name not in GEOMETRY_SCHEMAS:
+        fail("geometry", name, f"one of {sorted(GEOMETRY_SCHEMAS)}")
+    kwargs = geometry_kwargs(config)
+    try:
+        return GEOMETRIES[name](**kwargs)
+    except ConfigError as err:
+        raise keyed(err, {k: f"geometry.{k}" for k in kwargs}) from err
+
+
+def _check_size(domain: Domain, size: float, key: str) -> None:
+    try:
+        check_size(domain, size, "size")
+    except ConfigError as err:
+        raise keyed(err, {"size": key}) from err
+
+
+
+def check_domain(config) -> Domain:
+    """Build the domain and refuse a spacing too coarse for it (before any particle exists)."""
+    domain = build_domain(config)
+    if config.particles.distribution == "mesh" and config.geometry.mesh_size is not None:
+        _check_size(domain, config.geometry.mesh_size, "geometry.mesh_size")
+    elif config.particles.spacing is not None:
+        _check_size(domain, config.particles.spacing, "particles.spacing")
+    return domain
+
+
+DEFAULT_SPACINGS_ACROSS = 30  # default spacing: the bounding box's largest side / 30
+
+
+def default_spacing(domain: Domain) -> float:
+    """The bounding box's largest side / 30, finer where the domain's features need it."""
+    extent = float(np.max(domain.bbox[1] - domain.bbox[0]))
+    return min(extent / DEFAULT_SPACINGS_ACROSS, domain.feature_size / (MIN_ELEMENTS_ACROSS + 1))
+
+
+def particle_set(config, domain: Domain, spacing: float | None = None) -> ParticleSet:
+    """The run's domain particles (``particles=``); a bad parameter fails naming its key.
+
+    ``spacing`` is the scene's default for a null ``particles.spacing`` (else
+    :func:`default_spacing`).
+    """
+    particles = config.particles
+    spacing = particles.spacing or spacing or default_spacing(domain)
+    name, kwargs, keys = particles.distribution, {}, {"spacing": "particles.spacing"}
+    if name == "mesh":
+        if config.geometry.mesh_size is not None:
+            spacing = config.geometry.mesh_size
+            keys = {"spacing": "geometry.mesh_size"}
+        keys["mesh_size"] = keys["spacing"]
+        keys["structured"] = "particles.structured"
+        kwargs = {"structured": particles.structured}
+    elif name == "random" or particles.jitter:  # a jittered lattice is a random distribution
+        name = "random"
+        kwargs = {"seed": particles.seed, "jitter": particles.jitter}
+        keys.update(seed="particles.seed", jitter="particles.jitter")
+    try:
+        return DISTRIBUTIONS[name](domain, spacing, **kwargs)
+    except ConfigError as err:
+        raise keyed(err, keys) from err
+
+
+def ghost_map(config, particles: ParticleSet) -> maps.GhostMap:
+    """The zero-flux ghosts of ``boundary.ghosts`` with their value map G."""
+    options = config.boundary
+    if options.ghosts == "parent":
+        delta2 = ghost_placement.mean_neighbour_distance(particles) if options.delta2 is None \
+            else options.delta2 * particles.spacing
+        ghosts = ghost_placement.ghost_particles(particles, signed=options.signed, delta2=delta2)
+        return maps.parent_map(particles, ghosts)
+    ghosts = ghost_placement.ghost_particles(particles, signed=options.signed)
+    if options.ghosts == "image":
+        return maps.image_map(particles, ghosts, config.kernel.h * particles.spacing,
+                                  corners=options.corners)
+    return maps.mirror_map(particles, ghosts, config.kernel.h * particles.spacing,
+                               h=options.mirror_h, corners=options.corners)
+
+
+def interpolants(config, particles: ParticleSet, ghosts: maps.GhostMap,
+                 rows: np.ndarray | None = None, gamma: float | None = None) -> Interpolants:
+    """The kernel family's interpolants at the domain particles (or those of ``rows``) over
+    domain and ghosts, with the configured gamma or ``gamma``."""
+    kernel = config.kernel
+    points = np.vstack([particles.x, ghosts.x])
+    volume = np.concatenate([particles.volume, particles.volume[ghosts.parent]])
+    centers = particles.x if rows is None else particles.x[rows]
+    return build_interpolants(
+        kernel.family, centers, points, kernel.h * particles.spacing, volume=volume,
+        gamma=kernel.gamma if gamma is None else gamma, degree=kernel.degree,
+        max_condition=kernel.max_condition, max_reproduction_error=kernel.max_reproduction_error,
+    )
+
+
