@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import math
+import os
 import re
 from dataclasses import dataclass, field
 from typing import Any
@@ -141,6 +142,9 @@ class OutputConfig:
     every: int = 100  # steps between recorded diagnostics in time loops
     snapshots: int = 5  # psi/T fields kept, evenly spread over the records (the last included)
     plot: bool = True  # save a PNG figure beside result.nc where the scene has one
+    # steps between checkpoints of a time loop's state (the last two kept; also written on
+    # SIGINT/SIGTERM/SIGHUP); null: none. 500 costs under 1 % of the default job's loop.
+    checkpoint_every: int | None = 500
 
 
 def model_schema(name: str, params: type) -> type:
@@ -187,6 +191,18 @@ class Config:
     dt: Any = None  # time step: a number, "auto" (from the stability bound) or null (scene default)
     steps: int | None = None  # number of time steps (null: from t_end)
     t_end: float | None = None  # end time (null: the scene's default)
+    resume: bool = False  # continue from the last checkpoint of this same config
+
+
+# Keys that change how a run is carried out, not what it computes: left out of the hash, so
+# a resumed run (resume=true) or one checkpointing at another cadence is the same run.
+UNHASHED = ("resume", "output.checkpoint_every")
+
+# What one particle costs in memory through the build and the loop: neighbour lists, the
+# weights N, dN/dx, dN/dy and the Laplacian (~20-30 neighbours at h = 2.5 spacings), the local
+# systems of the build and the fields. Measured: the default job's peak resident memory over
+# its 82,538 particles (with ghosts) is about 20 kB per particle; this rounds it up.
+BYTES_PER_PARTICLE = 32_000
 
 
 def fail(key: str, value: Any, allowed: str) -> None:
@@ -199,9 +215,85 @@ def _positive(key: str, value: Any) -> None:
         fail(key, value, "must be a finite number > 0")
 
 
+def flatten(tree: Any, prefix: str = "") -> dict[str, Any]:
+    """Nested dicts and lists as ``{"a.b": leaf, "a.c.0": leaf}``."""
+    if dataclasses.is_dataclass(tree) and not isinstance(tree, type):
+        tree = dataclasses.asdict(tree)
+    items = tree.items() if isinstance(tree, dict) else \
+        enumerate(tree) if isinstance(tree, (list, tuple)) else None
+    if items is None:
+        return {prefix: tree}
+    flat = {}
+    for key, value in items:
+        flat.update(flatten(value, f"{prefix}.{key}" if prefix else str(key)))
+    return flat
+
+
+def check_finite(config: Config) -> None:
+    """No nan or inf anywhere in the config (a nan passes every ``>`` check silently)."""
+    for key, value in flatten(config).items():
+        if isinstance(value, float) and not math.isfinite(value):
+            fail(key, value, "must be a finite number (no nan or inf)")
+
+
+def memory_limit() -> int:
+    """Bytes a run may plan to use: the memory available now (Linux), else the physical."""
+    try:
+        with open("/proc/meminfo") as handle:
+            for line in handle:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+
+
+def check_particle_count(count: float, key: str, value: Any) -> None:
+    """Refuse a run that would make more particles than memory holds, before any is made."""
+    need, limit = count * BYTES_PER_PARTICLE, memory_limit()
+    if need > limit:
+        fail(key, value, f"it makes about {count:.3g} particles, about {need / 2**30:.3g} GiB "
+             f"at {BYTES_PER_PARTICLE // 1000} kB each, over the {limit / 2**30:.3g} GiB of "
+             "memory available")
+
+
+def basis_terms(family: str, degree: int, dim: int) -> int:
+    """Points a center's stencil needs: the polynomial basis (RBF augmentation, MLS basis),
+    and at least dim + 1 (a gradient) for every family."""
+    return max(math.comb(degree + dim, dim), dim + 1)
+
+
+def lattice_neighbours(h: float, dim: int) -> int:
+    """Lattice points (unit spacing, the centre included) strictly inside radius ``h``: a
+    kernel vanishes at h, so a point at exactly h carries no weight."""
+    r = int(math.floor(h))
+    axis = range(-r, r + 1)
+    if dim == 1:
+        return sum(1 for i in axis if i * i < h * h)
+    return sum(1 for i in axis for j in axis if i * i + j * j < h * h)
+
+
+def check_support(config: Config, dim: int) -> None:
+    """Refuse a support radius that holds fewer neighbours than the basis has terms (the
+    local systems would be singular), before any is built."""
+    kernel = config.kernel
+    have, need = lattice_neighbours(kernel.h, dim), basis_terms(kernel.family, kernel.degree,
+                                                                dim)
+    if have < need:
+        fail("kernel.h", kernel.h, f"{kernel.family} (degree {kernel.degree}) needs {need} "
+             f"points per stencil in {dim}D; a radius of {kernel.h:g} spacings holds {have}")
+
+
 def validate_generic(config: Config, needs: tuple[str, ...]) -> Config:
     """Check every generic range (``needs``: what the run's scene builds); raise
     :class:`ConfigError` naming the first bad key."""
+    check_finite(config)
+    if not isinstance(config.resume, bool):
+        fail("resume", config.resume, "true or false")
+    every = config.output.checkpoint_every
+    if every is not None and (not isinstance(every, int) or isinstance(every, bool)
+                              or every < 1):
+        fail("output.checkpoint_every", every, "null (none) or an integer >= 1 of steps")
     scene = config.scene
     kernel = config.kernel
     if kernel.family not in FAMILIES:
@@ -233,6 +325,8 @@ def validate_generic(config: Config, needs: tuple[str, ...]) -> Config:
               + ("" if on_geometry else " (its own structured particles): add particles=lattice"))
     if not isinstance(particles.n, int) or particles.n < 5:
         fail("particles.n", particles.n, "an integer >= 5 particles per side")
+    if not on_geometry:  # the scene's own structured particles: n per side
+        check_particle_count(float(particles.n) ** 2, "particles.n", particles.n)
     if particles.spacing is not None:
         _positive("particles.spacing", particles.spacing)
     jitter = particles.jitter
@@ -262,6 +356,8 @@ def validate_generic(config: Config, needs: tuple[str, ...]) -> Config:
         fail("output.every", config.output.every, "an integer >= 1")
     if not isinstance(config.output.snapshots, int) or config.output.snapshots < 1:
         fail("output.snapshots", config.output.snapshots, "an integer >= 1")
+    if on_geometry:
+        check_support(config, 1 if config.geometry.name == "bar" else 2)
     if config.dt is not None and config.dt != "auto":
         _positive("dt", config.dt)
     if config.model.dt != "auto":
@@ -295,7 +391,28 @@ def to_yaml(config: Config) -> str:
     return yaml.safe_dump(to_dict(config), sort_keys=False)
 
 
+def hashed_dict(config: Config) -> dict:
+    """The config's keys that decide what a run computes (all but :data:`UNHASHED`)."""
+    tree = to_dict(config)
+    for key in UNHASHED:
+        *parents, leaf = key.split(".")
+        node = tree
+        for parent in parents:
+            node = node.get(parent, {})
+        node.pop(leaf, None)
+    return tree
+
+
 def config_hash(config: Config) -> str:
-    """Short stable hash of the resolved config: keys a run for resuming sweeps."""
-    text = yaml.safe_dump(to_dict(config), sort_keys=True)
+    """Short stable hash of the resolved config (less :data:`UNHASHED`): keys a run for
+    resuming and for skipping complete sweep members."""
+    text = yaml.safe_dump(hashed_dict(config), sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def differing_keys(config: Config, other: dict) -> list[str]:
+    """The dotted keys whose values differ between ``config`` and another run's config
+    (``other``: its :func:`to_dict`, e.g. read back from YAML), :data:`UNHASHED` aside."""
+    mine, theirs = flatten(hashed_dict(config)), flatten(other)
+    return sorted(key for key in set(mine) | set(theirs)
+                  if key not in UNHASHED and mine.get(key) != theirs.get(key))

@@ -1,11 +1,13 @@
 """Progress of a time loop: a tqdm bar on a terminal, periodic log lines otherwise (so
-sweep logs stay readable)."""
+sweep logs stay readable); and the stop requests (catchable signals) it polls between steps."""
 
 from __future__ import annotations
 
 import logging
 import math
+import signal
 import sys
+import threading
 import time
 
 log = logging.getLogger(__name__)
@@ -37,3 +39,45 @@ class Progress:
     def close(self) -> None:
         if self.bar is not None:
             self.bar.close()
+
+
+class StopRequests:
+    """SIGINT, SIGTERM and SIGHUP as a flag a time loop polls between steps, so it stops on
+    a whole step, checkpoints that state and keeps its records.
+
+    A signal raised as an exception could land between the swap of psi and that of T and
+    leave a torn state; a flag cannot. A second SIGINT raises KeyboardInterrupt at once (a
+    user who insists). Outside the main thread (where Python cannot install handlers) the
+    loop runs without them. ``signum`` is the first signal received, or None.
+    """
+
+    SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP")
+                    if hasattr(signal, name))
+
+    def __init__(self):
+        self.signum: int | None = None
+        self._previous: dict = {}
+
+    def _handle(self, signum, frame) -> None:
+        if self.signum == signal.SIGINT and signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        self.signum = signum if self.signum is None else self.signum
+
+    @property
+    def requested(self) -> bool:
+        return self.signum is not None
+
+    @property
+    def name(self) -> str:
+        return signal.Signals(self.signum).name if self.signum is not None else ""
+
+    def __enter__(self) -> StopRequests:
+        if threading.current_thread() is threading.main_thread():
+            for signum in self.SIGNALS:
+                self._previous[signum] = signal.signal(signum, self._handle)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for signum, handler in self._previous.items():
+            signal.signal(signum, handler)
+        self._previous.clear()

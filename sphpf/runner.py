@@ -1,15 +1,26 @@
-"""Run one configuration: validate (generic keys, then the scene's), run its scene, write
-``result.nc``. No Hydra here."""
+"""Run one configuration: validate (generic keys, then the scene's), skip it if its result is
+complete already, resume it from a checkpoint if asked, run its scene, write ``result.nc``.
+No Hydra here."""
 
 from __future__ import annotations
 
 import logging
+import platform
 import time
 from pathlib import Path
 
-from sphpf import NumericalError, RunInterrupted, __version__
-from sphpf.config import Config, config_hash, fail, to_yaml, validate_generic
-from sphpf.io import save
+import yaml
+
+from sphpf import ConfigError, NumericalError, RunInterrupted, __version__
+from sphpf.config import (
+    Config,
+    config_hash,
+    differing_keys,
+    fail,
+    to_yaml,
+    validate_generic,
+)
+from sphpf.io import Checkpoints, checkpoint_attrs, checkpoints, load_checkpoint, read_attrs, save
 from sphpf.scenes import SCENES
 
 log = logging.getLogger(__name__)
@@ -31,18 +42,94 @@ def validate(config: Config) -> Config:
     return config
 
 
+def complete(path: Path, digest: str) -> bool:
+    """Whether ``path`` is a finished result of the config hashed ``digest``."""
+    attrs = read_attrs(path) if path.exists() else None
+    return bool(attrs) and attrs.get("status") == "completed" and \
+        attrs.get("config_hash") == digest
+
+
+def resume_state(config: Config, out_dir: Path, digest: str) -> tuple[dict, dict] | None:
+    """The newest checkpoint of this config: in ``out_dir`` (whose checkpoints of another
+    config are refused, naming the differing keys), else in its sibling run directories (a
+    rerun of the default dated ``outputs/<scene>/<date>`` lands in a new one)."""
+    own = checkpoints(out_dir)[::-1]
+    for path in own:
+        attrs = checkpoint_attrs(path)
+        if attrs and attrs.get("config_hash") == digest:
+            return load_checkpoint(path)
+    if own:
+        attrs = checkpoint_attrs(own[0]) or {}
+        keys = differing_keys(config, yaml.safe_load(attrs.get("config", "{}")) or {})
+        raise ConfigError(f"resume = True is not allowed: the checkpoint {own[0]} is of "
+                          f"another config (differing keys: {', '.join(keys) or 'unknown'})")
+    found = []
+    if out_dir.parent.is_dir():
+        for sibling in out_dir.parent.iterdir():
+            for path in checkpoints(sibling) if sibling.is_dir() else ():
+                attrs = checkpoint_attrs(path)
+                if attrs and attrs.get("config_hash") == digest:
+                    found.append((attrs["step"], path.stat().st_mtime, path))
+    if found:
+        return load_checkpoint(max(found)[2])
+    log.info("resume = true: no checkpoint of this config; starting at step 0")
+    return None
+
+
+def environment() -> dict:
+    """What a bit-identical rerun needs to match: package versions, threads, CPU."""
+    import netCDF4
+    import numba
+    import numpy
+    import scipy
+    import xarray
+
+    cpu = platform.processor()
+    try:
+        with open("/proc/cpuinfo") as handle:
+            cpu = next((line.split(":", 1)[1].strip() for line in handle
+                        if line.startswith("model name")), cpu)
+    except OSError:
+        pass
+    return {"python_version": platform.python_version(), "numpy_version": numpy.__version__,
+            "numba_version": numba.__version__, "scipy_version": scipy.__version__,
+            "xarray_version": xarray.__version__, "netcdf4_version": netCDF4.__version__,
+            "numba_threads": int(numba.get_num_threads()), "cpu_model": cpu or "unknown",
+            "platform": platform.platform()}
+
+
 def run(config: Config, out_dir: str | Path) -> Path:
     """Run ``config`` and write its result file into ``out_dir``; return the file's path.
+
+    A ``result.nc`` already complete for the same config hash is kept and the run skipped
+    (this is what lets a rerun sweep skip its finished members). A scene with a time loop
+    checkpoints it into ``out_dir``; ``config.resume`` continues from the newest checkpoint
+    of the same config (:func:`resume_state`).
 
     Raises :class:`sphpf.ConfigError` for bad input and :class:`sphpf.NumericalError`
     when a numerical construction fails, both before any long computation where possible.
     """
     validate(config)
+    out_dir = Path(out_dir)
     scene = SCENES[config.scene.name]
+    digest = config_hash(config)
+    result_path = out_dir / RESULT_NAME
+    if complete(result_path, digest):
+        log.info("%s is complete for this config (hash %s): skipped", result_path, digest)
+        return result_path
+    kwargs = {}
+    if scene.resumable:
+        resume = resume_state(config, out_dir, digest) if config.resume else None
+        if resume is None:
+            for stale in checkpoints(out_dir):  # a fresh start: older states are not ours
+                stale.unlink()
+        kwargs["checkpoints"] = Checkpoints(
+            out_dir, config.output.checkpoint_every,
+            {"config_hash": digest, "config": to_yaml(config)}, resume)
     log.info("scene %s (builds: %s), kernel %s", config.scene.name, ", ".join(scene.needs),
              config.kernel.family)
     start = time.perf_counter()
-    dataset = scene.run(config)
+    dataset = scene.run(config, **kwargs)
     wall = time.perf_counter() - start
     dataset.attrs.update(
         {
@@ -54,15 +141,23 @@ def run(config: Config, out_dir: str | Path) -> Path:
             "kernel": config.kernel.family,
             "wall_seconds": wall,
             "config": to_yaml(config),
-            "config_hash": config_hash(config),
+            "config_hash": digest,
+            **environment(),
         }
     )
-    path = save(dataset, Path(out_dir) / RESULT_NAME)
+    if "checkpoints" in kwargs:
+        state = kwargs["checkpoints"]
+        dataset.attrs.update({
+            "checkpoint_seconds": state.seconds, "checkpoints_written": state.written,
+            "resumed_from_step": int(state.resume[1]["step"]) if state.resume else -1})
+    path = save(dataset, result_path)
     log.info("wrote %s (%.2f s)", path, wall)
     if scene.plot is not None:
         for figure in scene.plot(config, path):
             log.info("wrote %s", figure)
     status = dataset.attrs.get("status", "completed")
+    if status == "completed" and "checkpoints" in kwargs:
+        kwargs["checkpoints"].clear()  # the result holds everything they held
     if status.startswith("interrupted"):
         raise RunInterrupted(f"{status} ({path})")
     if status != "completed":  # e.g. a blow-up: the file holds the last good state

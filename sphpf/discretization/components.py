@@ -14,7 +14,7 @@ from sphpf import ConfigError
 from sphpf.approx import Interpolants, build_interpolants
 from sphpf.boundary import ghosts as ghost_placement
 from sphpf.boundary import maps
-from sphpf.config import GEOMETRY_SCHEMAS, Config, fail, keyed
+from sphpf.config import GEOMETRY_SCHEMAS, Config, check_particle_count, fail, keyed
 from sphpf.geometry import GEOMETRIES
 from sphpf.geometry.domain import MIN_ELEMENTS_ACROSS, Domain, check_size
 from sphpf.particles import DISTRIBUTIONS, ParticleSet
@@ -47,13 +47,26 @@ def _check_size(domain: Domain, size: float, key: str) -> None:
 
 
 
-def check_domain(config) -> Domain:
-    """Build the domain and refuse a spacing too coarse for it (before any particle exists)."""
+# Particles per spacing^2 of area: a lattice has 1, a mesh of equilateral triangles 2/sqrt(3);
+# this rounds up and covers the ghosts' layers along the boundary.
+PARTICLES_PER_CELL = 1.25
+
+
+def check_domain(config, spacing: float | None = None) -> Domain:
+    """Build the domain (an exact description, no mesh) and refuse a spacing too coarse for
+    it or so fine that its particles would not fit in memory, before any particle exists
+    (``spacing``: the scene's default for a null ``particles.spacing``)."""
     domain = build_domain(config)
     if config.particles.distribution == "mesh" and config.geometry.mesh_size is not None:
-        _check_size(domain, config.geometry.mesh_size, "geometry.mesh_size")
-    elif config.particles.spacing is not None:
-        _check_size(domain, config.particles.spacing, "particles.spacing")
+        key, size = "geometry.mesh_size", config.geometry.mesh_size
+    else:
+        key, size = "particles.spacing", config.particles.spacing
+    if size is not None:
+        _check_size(domain, size, key)
+    size = size or spacing or default_spacing(domain)
+    count = PARTICLES_PER_CELL * domain.area / size**domain.dim
+    check_particle_count(count, key if config.particles.spacing or key != "particles.spacing"
+                         else "particles.spacing (null: the scene's default)", size)
     return domain
 
 

@@ -22,6 +22,7 @@ class Scene:
     needs: tuple[str, ...]
     plot: Callable | None = None  # plot(config, result_path): figures beside result.nc,
     # from sphpf.plots (drawn from the result file alone)
+    resumable: bool = False  # run(config, checkpoints) checkpoints its loop and resumes
 
 
 SCENES: dict[str, Scene] = {
@@ -37,4 +38,4 @@ SCENES: dict[str, Scene] = {
 for _name, _schema in dendrite.SCHEMAS.items():
     SCENES[_name] = Scene(_schema, dendrite.run, dendrite.validate,
                           ("geometry", "particles", "ghosts", "interpolants", "heat",
-                           "phase field"), dendrite_plots.plot)
+                           "phase field"), dendrite_plots.plot, resumable=True)

@@ -32,9 +32,11 @@ from sphpf import ConfigError, RunInterrupted
 from sphpf.diagnostics import arm_count, solid_fraction
 from sphpf.discretization.build import discretize
 from sphpf.discretization.components import build_domain, check_domain
+from sphpf.io import Checkpoints, pack, unpack
 from sphpf.models.kobayashi import T_EQ, KobayashiParams
 from sphpf.probes import RayProbe, final_contour
-from sphpf.progress import Progress
+from sphpf.progress import Progress, StopRequests
+from sphpf.scenes.seeding import check_initial_solid, initial_psi
 from sphpf.solvers import fd, fd_loop
 from sphpf.solvers.sph_pfm import PSI_RANGE, Stepper, choose_dt, step_bounds
 
@@ -88,7 +90,8 @@ SCHEMAS = {"seed": SeedScene, "multi_seed": MultiSeedScene, "planar": PlanarScen
 
 
 def validate(config) -> None:
-    check_domain(config)  # the geometry's own parameters first, named geometry.<key>
+    # the geometry's own parameters first, named geometry.<key>, and the particle count
+    domain = check_domain(config, scene_spacing(config))
     scene = config.scene
     positive = ("height",) if scene.name == "planar" else ("radius",)
     for key in positive:
@@ -121,6 +124,7 @@ def validate(config) -> None:
         raise ConfigError(f"model = {config.model.name!r} is not allowed for scene="
                           f"{scene.name}: its solvers step Kobayashi's model (model=kobayashi)")
     model_params(config)  # the model's ranges, named as model.<key>
+    check_initial_solid(config, domain)
 
 
 def model_params(config) -> KobayashiParams:
@@ -131,70 +135,6 @@ def model_params(config) -> KobayashiParams:
         return KobayashiParams(**values)
     except ConfigError as err:
         raise ConfigError(str(err).replace("KobayashiParams.", "model.")) from err
-
-
-# --------------------------------------------------------------------------- initial fields
-
-
-def _profile(signed_distance: np.ndarray, width: float) -> np.ndarray:
-    """psi from the signed distance to the interface (< 0 inside the solid)."""
-    if width <= 0.0:
-        return (signed_distance < 0.0).astype(float)
-    return 0.5 * (1.0 - np.tanh(signed_distance / width))
-
-
-def seeds(config, domain) -> tuple[np.ndarray, np.ndarray]:
-    """Seed centres (k, 2) and their orientations theta0 [rad] (k,)."""
-    scene = config.scene
-    theta0 = math.radians(config.model.theta0)
-    if scene.name == "seed":
-        centre = np.asarray(scene.centre if scene.centre is not None
-                            else 0.5 * (domain.bbox[0] + domain.bbox[1]), dtype=float)
-        if not domain.contains(centre[None, :])[0]:
-            raise ConfigError(f"scene.centre = {centre.tolist()} is not allowed: outside the "
-                              f"domain {domain.name!r}")
-        return centre[None, :], np.array([theta0])
-    rng = np.random.default_rng(scene.seed)
-    if scene.centres is not None:
-        centres = np.asarray(scene.centres, dtype=float).reshape(-1, 2)
-        outside = ~domain.contains(centres)
-        if outside.any():
-            raise ConfigError(f"scene.centres = {centres[outside].tolist()} is not allowed: "
-                              f"outside the domain {domain.name!r}")
-        return centres, rng.uniform(0.0, 2.0 * np.pi / config.model.mode, len(centres))
-    centres = []
-    for _ in range(10_000):
-        if len(centres) == scene.count:
-            break
-        c = rng.uniform(domain.bbox[0], domain.bbox[1])
-        if not domain.contains(c[None, :])[0] or \
-                domain.distance_to_boundary(c[None, :])[0] < scene.min_gap:
-            continue
-        if all(np.hypot(*(c - other)) >= scene.min_gap for other in centres):
-            centres.append(c)
-    if len(centres) < scene.count:
-        raise ConfigError(f"scene.count = {scene.count} seeds do not fit {scene.min_gap} apart "
-                          f"(scene.min_gap) in the domain {domain.name!r}")
-    return np.array(centres), rng.uniform(0.0, 2.0 * np.pi / config.model.mode, scene.count)
-
-
-def initial_psi(config, domain, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Initial psi on the points ``x``, the seed centres and the per-point orientation."""
-    scene = config.scene
-    if scene.name == "planar":
-        rng = np.random.default_rng(scene.seed)
-        x0, width = domain.bbox[0, 0], float(domain.bbox[1, 0] - domain.bbox[0, 0])
-        front = np.full(len(x), domain.bbox[0, 1] + scene.height)
-        for k in range(1, scene.modes + 1):
-            front += scene.amplitude / math.sqrt(scene.modes) * rng.normal() * \
-                np.cos(k * np.pi * (x[:, 0] - x0) / width + rng.uniform(0, 2 * np.pi))
-        theta0 = np.full(len(x), math.radians(config.model.theta0))
-        return _profile(x[:, 1] - front, scene.width), np.empty((0, 2)), theta0
-    centres, orientations = seeds(config, domain)
-    distance = np.linalg.norm(x[:, None, :] - centres[None, :, :], axis=2)
-    nearest = np.argmin(distance, axis=1)
-    psi = _profile(distance.min(axis=1) - scene.radius, scene.width)
-    return psi, centres, orientations[nearest]
 
 
 # --------------------------------------------------------------------------- the run
@@ -212,16 +152,20 @@ def step_count(config, dt: float) -> int:
     return max(1, int(math.ceil(t_end / dt - 1e-9)))
 
 
-def run(config) -> xr.Dataset:
+def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
+    """The scene's result; ``checkpoints`` (optional) saves the loop's state every
+    ``output.checkpoint_every`` steps and on a stop request, and holds the state to resume
+    from (whose dt is taken as it was: the spectrum check may differ in its last bits)."""
     if config.solver.name == "fd":
-        return run_fd(config, build_domain(config))
+        return run_fd(config, build_domain(config), checkpoints)
     params = model_params(config)
     disc = discretize(config, scene_spacing(config))
     x, n = disc.particles.x, len(disc.particles)
     psi0, centres, theta0 = initial_psi(config, disc.domain, x)
     bounds = step_bounds(disc.ops, params)
     log.info("%d particles, %d ghosts; %s", n, disc.ops.n_points - n, bounds.describe())
-    dt = time_step(config, bounds)
+    resume = checkpoints.resume if checkpoints is not None else None
+    dt = float(resume[0]["dt"]) if resume is not None else time_step(config, bounds)
     steps = step_count(config, dt)
     stepper = Stepper(disc.ops, params, psi0, np.full(n, T_EQ - params.undercooling), dt,
                       theta0)
@@ -238,44 +182,74 @@ def run(config) -> xr.Dataset:
                "psi_min": [], "psi_max": []}
     snapshots = {"step": [], "psi": [], "T": []}
     last_good = (stepper.psi[:n].copy(), stepper.T[:n].copy(), 0)
+    if resume is not None:
+        arrays = resume[0]
+        stepper.restore(arrays)
+        records.update(unpack("record", arrays))
+        snapshots.update(unpack("snapshot", arrays))
+        last_good = (arrays["last_psi"], arrays["last_T"], int(arrays["last_step"]))
+        log.info("resumed at step %d of %d", stepper.steps, steps)
+
+    def save_state() -> None:
+        checkpoints.save(stepper.steps, {
+            **stepper.state(), **pack("record", records), **pack("snapshot", snapshots),
+            "last_psi": last_good[0], "last_T": last_good[1], "last_step": np.array(last_good[2]),
+        })
+
     status = "completed"
     progress = Progress(steps)
     start = time.perf_counter()
-    for target in record_steps:
-        try:
-            while stepper.steps < target:
-                stepper.step()
-        except KeyboardInterrupt:  # Ctrl-C: keep what was recorded (the runner exits 130)
-            status = (f"interrupted at step {stepper.steps} (t = {stepper.steps * dt:.5g}); "
-                      f"the last good state (step {last_good[2]}) is saved")
-            log.warning(status)
-            break
-        bad = stepper.first_bad_particle()
-        if bad >= 0:
-            status = (f"blow-up at step {stepper.steps} (t = {stepper.steps * dt:.5g}): "
-                      f"psi = {stepper.psi[bad]:.4g}, T = {stepper.T[bad]:.4g} at particle "
-                      f"{bad}, x = {x[bad].round(4).tolist()}; psi must stay in {PSI_RANGE}; "
-                      f"the last good state (step {last_good[2]}) is saved")
-            log.error(status)
-            break
-        psi, T = stepper.psi[:n], stepper.T[:n]
-        tips = probe.tips(psi) if probe is not None else np.full(0, math.nan)
-        solid = psi >= 0.5
-        records["step"].append(stepper.steps)
-        records["t"].append(stepper.steps * dt)
-        records["solid_fraction"].append(solid_fraction(psi, disc.particles.volume))
-        records["tip_arm"].append(tips)
-        records["wall_gap"].append(float(wall_distance[solid].min()) if solid.any() else math.nan)
-        records["psi_min"].append(float(psi.min()))
-        records["psi_max"].append(float(psi.max()))
-        last_good = (psi.copy(), T.copy(), stepper.steps)
-        if stepper.steps in snapshot_steps:
-            snapshots["step"].append(stepper.steps)
-            snapshots["psi"].append(psi.copy())
-            snapshots["T"].append(T.copy())
-        progress.update(stepper.steps, stepper.steps * dt,
-                        float(np.nanmax(tips)) if len(tips) and np.isfinite(tips).any()
-                        else math.nan, records["solid_fraction"][-1])
+    saved = stepper.steps  # a resumed state is on disk already
+    with StopRequests() as stop:
+        for target in [s for s in record_steps if not records["step"] or s > records["step"][-1]]:
+            try:
+                while stepper.steps < target and not stop.requested:
+                    if checkpoints is not None and checkpoints.due(stepper.steps) and \
+                            stepper.steps != saved:
+                        save_state()
+                        saved = stepper.steps
+                    stepper.step()
+            except KeyboardInterrupt:  # a second Ctrl-C (or one raised in a step): the state
+                # may be torn, so no checkpoint; the records are kept (the runner exits 130)
+                status = (f"interrupted at step {stepper.steps} (t = {stepper.steps * dt:.5g});"
+                          f" the last good state (step {last_good[2]}) is saved")
+                log.warning(status)
+                break
+            if stop.requested:  # a whole step: checkpoint it, keep the records
+                if checkpoints is not None:
+                    save_state()
+                status = (f"interrupted at step {stepper.steps} (t = {stepper.steps * dt:.5g}) "
+                          f"by {stop.name}; the last good state (step {last_good[2]}) is saved"
+                          + ("; resume=true continues" if checkpoints is not None else ""))
+                log.warning(status)
+                break
+            bad = stepper.first_bad_particle()
+            if bad >= 0:
+                status = (f"blow-up at step {stepper.steps} (t = {stepper.steps * dt:.5g}): "
+                          f"psi = {stepper.psi[bad]:.4g}, T = {stepper.T[bad]:.4g} at particle "
+                          f"{bad}, x = {x[bad].round(4).tolist()}; psi must stay in "
+                          f"{PSI_RANGE}; the last good state (step {last_good[2]}) is saved")
+                log.error(status)
+                break
+            psi, T = stepper.psi[:n], stepper.T[:n]
+            tips = probe.tips(psi) if probe is not None else np.full(0, math.nan)
+            solid = psi >= 0.5
+            records["step"].append(stepper.steps)
+            records["t"].append(stepper.steps * dt)
+            records["solid_fraction"].append(solid_fraction(psi, disc.particles.volume))
+            records["tip_arm"].append(tips)
+            records["wall_gap"].append(float(wall_distance[solid].min()) if solid.any()
+                                       else math.nan)
+            records["psi_min"].append(float(psi.min()))
+            records["psi_max"].append(float(psi.max()))
+            last_good = (psi.copy(), T.copy(), stepper.steps)
+            if stepper.steps in snapshot_steps:
+                snapshots["step"].append(stepper.steps)
+                snapshots["psi"].append(psi.copy())
+                snapshots["T"].append(T.copy())
+            progress.update(stepper.steps, stepper.steps * dt,
+                            float(np.nanmax(tips)) if len(tips) and np.isfinite(tips).any()
+                            else math.nan, records["solid_fraction"][-1])
     progress.close()
     wall = time.perf_counter() - start
     if not snapshots["step"] or snapshots["step"][-1] != last_good[2]:
@@ -289,7 +263,7 @@ def run(config) -> xr.Dataset:
     ds.attrs.update({"status": status, "arm_count": int(arms), "steps": int(last_good[2]),
                      "steps_per_second": float(last_good[2] / wall) if wall > 0 else 0.0,
                      "dt_bound": float(bounds.dt_max), "solver": "sph_pfm",
-                     **disc.refit_attrs(config.kernel.gamma)})
+                     "loop_seconds": wall, **disc.refit_attrs(config.kernel.gamma)})
     return ds
 
 
@@ -341,7 +315,7 @@ def dataset(records, snapshots, contour, x, volume, dt, centres) -> xr.Dataset:
     )
 
 
-def run_fd(config, domain) -> xr.Dataset:
+def run_fd(config, domain, checkpoints: Checkpoints | None = None) -> xr.Dataset:
     """``solver=fd``: the same scene on a cell-centred grid of spacing particles.spacing."""
     params = model_params(config)
     spacing = scene_spacing(config)
@@ -357,12 +331,14 @@ def run_fd(config, domain) -> xr.Dataset:
     limits = fd.stable_dt(params, spacing, config.solver.laplacian)
     dt = config.dt if config.dt is not None else config.model.dt
     dt = config.scene.dt_safety * limits["dt_max"] if dt == "auto" else float(dt)
+    if checkpoints is not None and checkpoints.resume is not None:
+        dt = float(checkpoints.resume[0]["dt"])
     steps = step_count(config, dt)
     centre = tuple(centres[0]) if config.scene.name == "seed" else None
     try:
         result = fd_loop.run_fd(params, nx, ny, spacing, dt, steps, config.solver.laplacian,
                            config.output.every, x0=x0, y0=y0, psi0=psi0.reshape(ny, nx),
-                           centre=centre)
+                           centre=centre, checkpoints=checkpoints)
         status = "completed"
     except (fd.BlowUpError, RunInterrupted) as err:
         result, status = err.result, f"{err}; the last good state is saved"
@@ -381,5 +357,6 @@ def run_fd(config, domain) -> xr.Dataset:
     ds.attrs.update({"status": status, "arm_count": arms, "steps": int(result.steps[-1]),
                      "steps_per_second": float(result.steps[-1] / max(result.wall_time_s, 1e-9)),
                      "dt_bound": float(limits["dt_max"]), "solver": "fd",
+                     "loop_seconds": float(result.wall_time_s),
                      "fd_laplacian": int(config.solver.laplacian)})
     return ds

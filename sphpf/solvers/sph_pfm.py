@@ -203,6 +203,21 @@ class Stepper:
         self._fill(self.T)
         self.steps += 1
 
+    def state(self) -> dict[str, np.ndarray]:
+        """The arrays that determine every later step (domain and ghost values, the step
+        count and dt): what a checkpoint holds."""
+        return {"psi": self.psi, "T": self.T, "steps": np.array(self.steps),
+                "dt": np.array(self.dt)}
+
+    def restore(self, state: dict[str, np.ndarray]) -> None:
+        """Continue from :meth:`state` (of a stepper on the same operators)."""
+        if state["psi"].shape != self.psi.shape:
+            raise ValueError(f"a state of {state['psi'].shape[0]} points does not fit "
+                             f"{self.psi.shape[0]} points")
+        self.psi[:] = state["psi"]
+        self.T[:] = state["T"]
+        self.steps, self.dt = int(state["steps"]), float(state["dt"])
+
     def first_bad_particle(self) -> int:
         """Index of a particle outside the admissible range (-1 if none)."""
         return int(_first_bad(self.psi, self.T, self.ops.n_domain, *PSI_RANGE))
