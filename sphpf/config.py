@@ -200,9 +200,10 @@ UNHASHED = ("resume", "output.checkpoint_every")
 
 # What one particle costs in memory through the build and the loop: neighbour lists, the
 # weights N, dN/dx, dN/dy and the Laplacian (~20-30 neighbours at h = 2.5 spacings), the local
-# systems of the build and the fields. Measured: the default job's peak resident memory over
-# its 82,538 particles (with ghosts) is about 20 kB per particle; this rounds it up.
-BYTES_PER_PARTICLE = 32_000
+# systems of the build and the fields. Measured on the default job (disk, mesh, RBF-GE):
+# peak resident memory 399 MB at 21,749 points and 463 MB at 43,836, a slope of 2.9 kB per
+# point over a ~330 MB base; 8 kB leaves room for the build's transients at larger counts.
+BYTES_PER_PARTICLE = 8_000
 
 
 def fail(key: str, value: Any, allowed: str) -> None:

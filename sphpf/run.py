@@ -1,12 +1,20 @@
 """Hydra entry point: ``python -m sphpf.run [overrides]``. Nothing numerical here.
 
-Bad input ends the run with one line on stderr naming the key and exit code 2; a failed
-numerical construction (ill-conditioned interpolants, unstable step) with exit code 3.
-In a multirun the error is re-raised so Hydra records the job as failed and goes on.
+Bad input ends the run with one line on stderr naming the key and exit code 2 (Hydra's own
+composition errors too: unknown keys and options list the choices); a failed numerical
+construction (ill-conditioned interpolants, unstable step) with exit code 3; a stop request
+with 128 + the signal (130 for Ctrl-C). In a multirun a job's error is re-raised so Hydra
+records the job as failed and goes on; the sweep then ends with the first one's line.
+Overrides that would make Hydra instantiate a Python object (``_target_``) are refused:
+configs name registered variants, never import paths.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import os
+import re
+import signal
 import sys
 from pathlib import Path
 
@@ -52,9 +60,10 @@ def register_schemas() -> None:
 
 def exit_code(err: SphpfError) -> int:
     """2: bad input; 3: a numerical failure (the result file keeps the last good state);
-    130: interrupted by the user (likewise), as a shell reports Ctrl-C."""
+    128 + the signal when stopped (likewise; 130 for Ctrl-C), as a shell reports it."""
     if isinstance(err, RunInterrupted):
-        return 130
+        name = re.search(r"\bby (SIG[A-Z]+)", str(err))
+        return 128 + (getattr(signal, name.group(1)) if name else signal.SIGINT)
     return 3 if isinstance(err, NumericalError) else 2
 
 
@@ -78,6 +87,7 @@ if not CONF_DIR.is_dir():
 @hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="config")
 def main(cfg: DictConfig) -> None:
     out_dir = Path(HydraConfig.get().runtime.output_dir)
+    (out_dir / "error.txt").unlink(missing_ok=True)  # a rerun's own outcome, not an old one
     try:
         run(to_config(cfg), out_dir)
     except SphpfError as err:
@@ -90,5 +100,77 @@ def main(cfg: DictConfig) -> None:
         sys.exit(exit_code(err))
 
 
+# Hydra keys that instantiate a Python object from the text they hold.
+INSTANTIATING = ("_target_", "_partial_", "_args_", "_recursive_", "_convert_")
+
+
+def refuse_instantiation(args: list[str]) -> None:
+    for arg in args:
+        key = arg.split("=", 1)[0].lstrip("+~")
+        if any(part in INSTANTIATING for part in key.split(".")):
+            raise ConfigError(f"{key} is not allowed: sphpf instantiates nothing from user "
+                              "input; configs name registered variants (kernel=mls_s4, ...)")
+
+
+def _schema_keys(object_type) -> list[str] | None:
+    if isinstance(object_type, type) and dataclasses.is_dataclass(object_type):
+        return [f.name for f in dataclasses.fields(object_type)]
+    return None
+
+
+def hydra_error_line(err: BaseException) -> str:
+    """One line naming the key for an error of Hydra's composition (or OmegaConf's)."""
+    from hydra.errors import MissingConfigException, OverrideParseException
+    from omegaconf.errors import ConfigAttributeError, ConfigKeyError, OmegaConfBaseException
+
+    cause = err.__cause__ if isinstance(err.__cause__, OmegaConfBaseException) else err
+    if isinstance(err, MissingConfigException):
+        text = str(err)
+        missing = re.search(r"Could not find '([^']+)'", text)
+        group, _, option = (missing.group(1) if missing else "?").rpartition("/")
+        options = re.findall(r"^\t(\S+)$", text.split("Config search path")[0], re.M)
+        options = [o for o in options if not o.startswith("base_")]
+        return (f"{group or 'config'} = {option!r} is not allowed: one of {options}"
+                if group else f"{text.splitlines()[0]}")
+    if isinstance(err, OverrideParseException):
+        override = re.search(r"override '([^']*)'", str(err))
+        key = override.group(1).split("=", 1)[0] if override else "?"
+        return f"{key}: the override does not parse ({str(err).splitlines()[-1].strip()})"
+    key = getattr(cause, "full_key", None)
+    message = (getattr(cause, "msg", None) or str(cause)).splitlines()[0]
+    if isinstance(cause, (ConfigAttributeError, ConfigKeyError)) and key:
+        known = _schema_keys(getattr(cause, "object_type", None))
+        parent = key.rpartition(".")[0] or "the config"
+        return (f"{key} is not a key: {parent} takes one of {known}" if known
+                else f"{key} is not a key ({message})")
+    return f"{key} is not allowed: {message}" if key else message
+
+
+def cli() -> None:
+    """``python -m sphpf.run``: Hydra's main with sphpf's one-line errors."""
+    try:
+        refuse_instantiation(sys.argv[1:])
+    except ConfigError as err:
+        print(f"sphpf: error: {err}", file=sys.stderr)
+        sys.exit(2)
+    # Hydra would print its own multi-line report with a partial traceback and exit 1;
+    # with HYDRA_FULL_ERROR it re-raises instead and the lines below report (one line).
+    os.environ["HYDRA_FULL_ERROR"] = "1"
+    try:
+        main()
+    except SphpfError as err:  # a multirun's failed job, re-raised at the sweep's end
+        print(f"sphpf: error: {err}", file=sys.stderr)
+        sys.exit(exit_code(err))
+    except Exception as err:
+        from hydra.errors import HydraException
+        from omegaconf.errors import OmegaConfBaseException
+
+        if not isinstance(err, (HydraException, OmegaConfBaseException)) or \
+                os.environ.get("SPHPF_TRACEBACK") == "1":
+            raise
+        print(f"sphpf: error: {hydra_error_line(err)}", file=sys.stderr)
+        sys.exit(2)
+
+
 if __name__ == "__main__":
-    main()
+    cli()
