@@ -133,9 +133,8 @@ def hydra_error_line(err: BaseException) -> str:
         return (f"{group or 'config'} = {option!r} is not allowed: one of {options}"
                 if group else f"{text.splitlines()[0]}")
     if isinstance(err, OverrideParseException):
-        override = re.search(r"override '([^']*)'", str(err))
-        key = override.group(1).split("=", 1)[0] if override else "?"
-        return f"{key}: the override does not parse ({str(err).splitlines()[-1].strip()})"
+        key = (getattr(err, "override", None) or "?=").split("=", 1)[0].lstrip("+~")
+        return f"{key}: the override does not parse ({str(err).splitlines()[0].strip()})"
     key = getattr(cause, "full_key", None)
     message = (getattr(cause, "msg", None) or str(cause)).splitlines()[0]
     if isinstance(cause, (ConfigAttributeError, ConfigKeyError)) and key:

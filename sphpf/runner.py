@@ -131,6 +131,7 @@ def run(config: Config, out_dir: str | Path) -> Path:
     start = time.perf_counter()
     dataset = scene.run(config, **kwargs)
     wall = time.perf_counter() - start
+    dataset.attrs.setdefault("status", "completed")  # scenes without a loop finish or raise
     dataset.attrs.update(
         {
             "title": f"sphpf {config.scene.name} run",

@@ -1,0 +1,111 @@
+"""A campaign of hostile inputs through the real CLI (``python -m sphpf.run``), across every
+config group: each must exit 2 with exactly one line ``sphpf: error: ...`` naming the key, no
+traceback, no result file, and nothing written outside the run directory.
+
+The first row of each group runs in the default suite; the rest are ``slow`` (each row
+starts a Python process, about 5 s)."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROWS = [
+    # (group, overrides, the key the message must name)
+    ("kernel", ["kernel=nope"], "kernel"),
+    ("kernel", ["kernel.bogus=1"], "kernel.bogus"),
+    ("kernel", ["kernel.h=abc"], "kernel.h"),
+    ("kernel", ["kernel.h=0.5"], "kernel.h"),
+    ("kernel", ["kernel=mls_s4", "kernel.h=1.2"], "kernel.h"),
+    ("kernel", ["kernel.degree=7"], "kernel.degree"),
+    ("kernel", ["kernel.laplacian=fancy"], "kernel.laplacian"),
+    ("kernel", ["kernel.max_spread=0.5"], "kernel.max_spread"),
+    ("kernel", ["kernel.max_condition=nan"], "kernel.max_condition"),
+    ("top", ["gamma=-1"], "gamma"),
+    ("top", ["gamma=inf"], "gamma"),
+    ("top", ["gamma=[1,2]"], "gamma"),
+    ("top", ["dt=-0.001"], "dt"),
+    ("top", ["dt=fast"], "dt"),
+    ("top", ["steps=1.5"], "steps"),
+    ("top", ["steps=-3"], "steps"),
+    ("top", ["t_end=0"], "t_end"),
+    ("top", ["resume=maybe"], "resume"),
+    ("top", ["foo=1"], "foo"),
+    ("top", ["gamma=[1,"], "gamma"),
+    ("particles", ["particles.spacing=1e-6"], "particles.spacing"),
+    ("particles", ["particles.spacing=-0.1"], "particles.spacing"),
+    ("particles", ["particles.spacing=abc"], "particles.spacing"),
+    ("particles", ["particles=lattice", "particles.jitter=0.7"], "particles.jitter"),
+    ("particles", ["particles.jitter=null"], "particles.jitter"),
+    ("particles", ["particles=hexagonal"], "particles"),
+    ("particles", ["particles=lattice", "particles.structured=true"], "particles.structured"),
+    ("particles", ["scene=peaks", "particles=lattice", "particles.n=1000000"], "particles.n"),
+    ("geometry", ["geometry=triangle"], "geometry"),
+    ("geometry", ["geometry.radius=-1"], "geometry.radius"),
+    ("geometry", ["geometry=square_with_hole", "geometry.hole_radius=4"],
+     "geometry.hole_radius"),
+    ("geometry", ["geometry.centre=[nan,3]"], "geometry.centre"),
+    ("geometry", ["geometry.centre=[[1,2],[3,4]]"], "geometry.centre"),
+    ("geometry", ["geometry=square", "particles=lattice", "geometry.length=0.1"],
+     "scene.radius"),  # each valid alone: the default seed fills the small square
+    ("model", ["model=karma"], "model"),
+    ("model", ["model.tau=0"], "model.tau"),
+    ("model", ["model.delta=nan"], "model.delta"),
+    ("model", ["model.mode=four"], "model.mode"),
+    ("scene", ["scene=volcano"], "scene"),
+    ("scene", ["scene.radius=100"], "scene.radius"),
+    ("scene", ["scene.centre=[50,50]"], "scene.centre"),
+    ("scene", ["scene.radius=-0.1"], "scene.radius"),
+    ("scene", ["scene.dt_safety=2"], "scene.dt_safety"),
+    ("scene", ["scene=multi_seed", "scene.count=0"], "scene.count"),
+    ("scene", ["scene=multi_seed", "scene.centres=[[1,2,3]]"], "scene.centres"),
+    ("scene", ["scene=planar", "geometry=square", "particles=lattice", "scene.height=7"],
+     "scene.height"),
+    ("solver", ["solver=fd"], "solver"),
+    ("solver", ["solver=fd", "geometry=square", "particles=lattice", "solver.laplacian=7"],
+     "solver.laplacian"),
+    ("solver", ["solver=spectral"], "solver"),
+    ("output", ["output.every=0"], "output.every"),
+    ("output", ["output.checkpoint_every=-5"], "output.checkpoint_every"),
+    ("output", ["output.snapshots=abc"], "output.snapshots"),
+    ("boundary", ["boundary.ghosts=teleport"], "boundary.ghosts"),
+    ("boundary", ["boundary.mirror_h=-1"], "boundary.mirror_h"),
+    ("plot", ["+plot=nothing"], "plot"),
+    ("instantiate", ["+kernel._target_=os.system"], "kernel._target_"),
+    ("instantiate", ["+hydra.callbacks.x._target_=os.system"], "hydra.callbacks.x._target_"),
+]
+FIRST = {}
+for _index, (_group, _, _) in enumerate(ROWS):
+    FIRST.setdefault(_group, _index)
+
+
+def rows():
+    for index, (group, overrides, key) in enumerate(ROWS):
+        marks = () if FIRST[group] == index else (pytest.mark.slow,)
+        yield pytest.param(overrides, key, marks=marks, id=" ".join(overrides))
+
+
+def test_the_campaign_has_at_least_40_distinct_inputs_across_every_group():
+    assert len({tuple(o) for _, o, _ in ROWS}) == len(ROWS) >= 40
+    assert {g for g, _, _ in ROWS} >= {"kernel", "particles", "geometry", "model", "scene",
+                                       "solver", "output", "boundary", "plot", "top"}
+
+
+@pytest.mark.parametrize("overrides,key", rows())
+def test_hostile_input_exits_2_with_one_line_naming_the_key(overrides, key, tmp_path):
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1]))
+    env.pop("HYDRA_FULL_ERROR", None)
+    result = subprocess.run([sys.executable, "-m", "sphpf.run", *overrides,
+                             "hydra.run.dir=" + str(tmp_path / "run")], cwd=tmp_path, env=env,
+                            capture_output=True, text=True, timeout=120)
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode == 2, result.stderr
+    assert len(lines) == 1 and lines[0].startswith("sphpf: error: "), result.stderr
+    assert key in lines[0]
+    assert "Traceback" not in result.stderr + result.stdout
+    assert not list(tmp_path.rglob("result.nc")) and not list(tmp_path.rglob("*.png"))
+    outside = [p for p in tmp_path.iterdir() if p.name != "run"]
+    assert not outside, f"written outside the run directory: {outside}"
+    print(f"| `{' '.join(overrides)}` | {result.returncode} | {lines[0]} |")

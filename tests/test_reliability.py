@@ -1,0 +1,216 @@
+"""Nothing half-written, checkpoints and resume (a real process killed with SIGKILL at a
+random step), skipping complete results, reproducibility, validation before allocation."""
+
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from conftest import composed
+
+from sphpf import ConfigError
+from sphpf.config import config_hash, to_yaml
+from sphpf.io import Checkpoints, atomic_path, checkpoint_attrs, checkpoints, load
+from sphpf.runner import run, validate
+
+DIAGNOSTICS = ("solid_fraction", "tip_distance", "tip_distance_arm", "wall_gap", "psi_min",
+               "psi_max", "step", "t", "psi", "T")
+# Long enough to be killed mid-loop, small enough to stay a few seconds (mls_s4 on a 1.2 box).
+KILLABLE = {
+    "sph_pfm": ["geometry=square", "particles=lattice", "solver=sph_pfm", "geometry.length=1.2", "particles.spacing=0.04", "kernel=mls_s4",
+                "steps=6000", "output.every=500", "output.checkpoint_every=50",
+                "output.plot=false"],
+    "fd": ["geometry=square", "particles=lattice", "solver=fd", "geometry.length=1.2", "particles.spacing=0.02", "steps=8000",
+           "output.every=500", "output.checkpoint_every=50", "output.plot=false"],
+}
+
+
+def test_atomic_path_leaves_the_old_file_or_the_whole_new_one(tmp_path):
+    target = tmp_path / "report.md"
+    target.write_text("old")
+    with pytest.raises(RuntimeError), atomic_path(target) as tmp:
+        tmp.write_text("half")
+        raise RuntimeError("crash while writing")
+    assert target.read_text() == "old" and sorted(os.listdir(tmp_path)) == ["report.md"]
+    with atomic_path(target) as tmp:
+        tmp.write_text("new")
+    assert target.read_text() == "new" and sorted(os.listdir(tmp_path)) == ["report.md"]
+
+
+def test_checkpoints_keep_the_last_two(tmp_path):
+    store = Checkpoints(tmp_path, 10, {"config_hash": "abc"})
+    assert [store.due(s) for s in (0, 5, 10, 20)] == [False, False, True, True]
+    for step in (10, 20, 30, 40):
+        store.save(step, {"psi": np.full(3, float(step))})
+    kept = checkpoints(tmp_path)
+    assert [checkpoint_attrs(p)["step"] for p in kept] == [30, 40]
+    assert checkpoint_attrs(kept[-1])["config_hash"] == "abc"
+
+
+def cli(*args, cwd, **kwargs):
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1]))
+    return subprocess.Popen([sys.executable, "-m", "sphpf.run", *args], cwd=cwd, env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            **kwargs)
+
+
+def diagnostics_difference(a, b) -> float:
+    worst = 0.0
+    for name in DIAGNOSTICS:
+        x, y = np.asarray(a[name].values, float), np.asarray(b[name].values, float)
+        assert x.shape == y.shape, name
+        assert np.array_equal(np.isnan(x), np.isnan(y)), name
+        finite = np.isfinite(x)
+        worst = max(worst, float(np.abs(x[finite] - y[finite]).max(initial=0.0)))
+    return worst
+
+
+def kill_at_a_random_step(solver, tmp_path, signum):
+    """Start the CLI, kill it with ``signum`` once its checkpoints pass a random step, and
+    return (the run directory, the seed of the draw, the step the kill followed)."""
+    seed = random.randrange(2**32)
+    steps = int(next(a for a in KILLABLE[solver] if a.startswith("steps=")).split("=")[1])
+    every = 50
+    target = random.Random(seed).randrange(every, steps // 2, every)
+    run_dir = tmp_path / "run"
+    process = cli(*KILLABLE[solver], f"hydra.run.dir={run_dir}",
+                  cwd=tmp_path)
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and process.poll() is None:
+        done = [checkpoint_attrs(p) for p in checkpoints(run_dir)]
+        if any(a and a["step"] >= target for a in done):
+            time.sleep(random.Random(seed).uniform(0, 0.05))  # land between checkpoints
+            process.send_signal(signum)
+            break
+        time.sleep(0.002)
+    _, stderr = process.communicate(timeout=120)
+    assert process.returncode != 0, f"the run ended before the kill (seed {seed}): make it longer"
+    return run_dir, seed, target, process.returncode, stderr
+
+
+@pytest.mark.parametrize("solver", ["sph_pfm", "fd"])
+def test_sigkill_then_resume_equals_an_uninterrupted_run(solver, tmp_path):
+    reference = load(run(composed(*KILLABLE[solver], f"solver={solver}"), tmp_path / "ref"))
+    run_dir, seed, target, code, _ = kill_at_a_random_step(solver, tmp_path, signal.SIGKILL)
+    assert code == -signal.SIGKILL
+    assert not (run_dir / "result.nc").exists()  # nothing that looks finished
+    assert checkpoints(run_dir), "no checkpoint survived the kill"
+    resumed = cli(*KILLABLE[solver], "resume=true",
+                  f"hydra.run.dir={run_dir}", cwd=tmp_path)
+    _, stderr = resumed.communicate(timeout=240)
+    assert resumed.returncode == 0, stderr
+    ds = load(run_dir / "result.nc")
+    assert ds.attrs["status"] == "completed"
+    assert ds.attrs["resumed_from_step"] >= target, (seed, ds.attrs["resumed_from_step"])
+    difference = diagnostics_difference(ds, reference)
+    print(f"{solver}: killed after step {target} (seed {seed}), resumed from step "
+          f"{ds.attrs['resumed_from_step']}: max diagnostics difference {difference:.3g}")
+    assert difference <= 1e-12
+    assert not checkpoints(run_dir)  # the complete result holds everything
+
+
+@pytest.mark.slow
+def test_sigterm_checkpoints_exits_143_and_resumes(tmp_path):
+    run_dir, seed, target, code, stderr = kill_at_a_random_step("fd", tmp_path,
+                                                                 signal.SIGTERM)
+    assert code == 128 + signal.SIGTERM, stderr
+    assert stderr.strip().startswith("sphpf: error: ") and "SIGTERM" in stderr
+    assert load(run_dir / "result.nc").attrs["status"].startswith("interrupted")
+    resumed = cli(*KILLABLE["fd"], "resume=true", f"hydra.run.dir={run_dir}",
+                  cwd=tmp_path)
+    assert resumed.wait(timeout=240) == 0
+    reference = load(run(composed(*KILLABLE["fd"]), tmp_path / "ref"))
+    assert diagnostics_difference(load(run_dir / "result.nc"), reference) <= 1e-12
+
+
+SHORT = ["geometry.length=1.2", "particles.spacing=0.08", "kernel=mls_s4", "steps=40",
+         "output.every=10", "output.checkpoint_every=10", "output.plot=false"]
+
+
+def test_resume_refuses_a_checkpoint_of_another_config_naming_the_keys(tmp_path):
+    other = composed(*SHORT, "model.delta=0.03", "t_end=0.01")
+    Checkpoints(tmp_path, 10, {"config_hash": config_hash(other), "config": to_yaml(other)}) \
+        .save(10, {"psi": np.zeros(1)})
+    with pytest.raises(ConfigError, match=r"differing keys: model\.delta, t_end"):
+        run(composed(*SHORT, "resume=true"), tmp_path)
+
+
+def test_resume_and_checkpoint_cadence_do_not_change_the_hash():
+    assert config_hash(composed(*SHORT)) == config_hash(
+        composed(*SHORT, "resume=true", "output.checkpoint_every=7"))
+    assert config_hash(composed(*SHORT)) != config_hash(composed(*SHORT, "seed=1"))
+
+
+def test_a_complete_result_is_skipped_and_others_rerun(tmp_path):
+    config = composed("scene=peaks", "particles.n=21")
+    path = run(config, tmp_path)
+    stamp = path.stat().st_mtime_ns
+    assert run(composed("scene=peaks", "particles.n=21"), tmp_path).stat().st_mtime_ns == stamp
+    run(composed("scene=peaks", "particles.n=23"), tmp_path)  # another config: rerun
+    assert load(path).attrs["config_hash"] == config_hash(composed("scene=peaks",
+                                                                   "particles.n=23"))
+    # an interrupted result of the same config reruns too
+    ds = load(path)
+    ds.attrs["status"] = "interrupted at step 3"
+    from sphpf.io import save
+
+    save(ds, path)
+    stamp = path.stat().st_mtime_ns
+    run(composed("scene=peaks", "particles.n=23"), tmp_path)
+    assert path.stat().st_mtime_ns != stamp and load(path).attrs["status"] == "completed"
+
+
+@pytest.mark.parametrize("scene,overrides", [
+    ("seed", ["particles=random", "particles.jitter=0.3", "particles.seed=4"]),
+    ("multi_seed", ["particles=random", "particles.jitter=0.3", "scene.count=3",
+                    "scene.min_gap=0.3", "seed=5"]),
+])
+def test_same_config_gives_bit_identical_diagnostics(scene, overrides, tmp_path):
+    # <= 4000 particles: the spectrum check takes its dense (deterministic) path
+    args = [f"scene={scene}", *SHORT, "steps=60", *overrides]
+    a, b = (load(run(composed(*args), tmp_path / name)) for name in "ab")
+    for name in ("tip_distance", "solid_fraction", "psi", "T", "dt"):
+        assert np.array_equal(a[name].values, b[name].values, equal_nan=True), name
+    assert float(a.solid_fraction[-1]) > float(a.solid_fraction[0])  # it did grow
+    for key in ("numpy_version", "numba_version", "numba_threads", "cpu_model"):
+        assert a.attrs[key] == b.attrs[key]
+    # and the randomness is the configured seed's: another seed moves the particles
+    other = load(run(composed(*args, "particles.seed=9"), tmp_path / "c"))
+    assert not np.array_equal(a.x.values, other.x.values)
+
+
+def test_a_spacing_of_1e_6_on_the_disk_is_refused_in_under_2_s(monkeypatch):
+    from sphpf import particles
+
+    def no_mesh(*args, **kwargs):
+        raise AssertionError("meshed before refusing")
+
+    monkeypatch.setattr(particles, "mesh_vertices", no_mesh)
+    config = composed("particles.spacing=1e-6", base=())
+    start = time.perf_counter()
+    with pytest.raises(ConfigError, match=r"particles.spacing = 1e-06 .* particles, about "
+                                          r".* GiB .* memory available"):
+        validate(config)
+    assert time.perf_counter() - start < 2.0
+
+
+def test_resume_finds_the_checkpoint_of_a_previous_dated_run(tmp_path):
+    """`python -m sphpf.run resume=true` lands in a new dated directory beside the old."""
+    old = composed(*SHORT)
+    arrays_run = tmp_path / "2026-01-01_00-00-00"
+    Checkpoints(arrays_run, 10, {"config_hash": config_hash(old), "config": to_yaml(old)})
+    from sphpf.runner import resume_state
+
+    assert resume_state(old, tmp_path / "2026-01-02_00-00-00", config_hash(old)) is None
+    store = Checkpoints(arrays_run, 10, {"config_hash": config_hash(old),
+                                         "config": to_yaml(old)})
+    store.save(20, {"psi": np.ones(2)})
+    found = resume_state(old, tmp_path / "2026-01-02_00-00-00", config_hash(old))
+    assert found is not None and found[1]["step"] == 20
+    assert yaml.safe_load(found[1]["config"])["kernel"]["family"] == "mls_s4"
