@@ -16,6 +16,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from sphpf.io import save_figure, write_text  # noqa: E402
 from sphpf.report import scalar_table  # noqa: E402
 
 
@@ -30,7 +31,7 @@ def main(sweep_dir: str) -> None:
             f"Per-center time varies by {ratio:.2f}x across the sweep "
             f"(1.0 = perfectly linear cost).", ""]
     out = Path(sweep_dir)
-    (out / "build_scaling.md").write_text("\n".join(text))
+    write_text(out / "build_scaling.md", "\n".join(text))
     fig, ax = plt.subplots(figsize=(5.5, 4))
     ax.semilogx(table["n_particles"], table["us_per_center"], marker="o")
     ax.set_xlabel("number of centers")
@@ -38,7 +39,7 @@ def main(sweep_dir: str) -> None:
     ax.set_ylim(0, table["us_per_center"].max() * 1.3)
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
-    fig.savefig(out / "build_scaling.png", dpi=130)
+    save_figure(fig, out / "build_scaling.png", dpi=130)
     print("\n".join(text))
 
 

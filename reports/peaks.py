@@ -17,6 +17,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from sphpf.io import save_figure, write_text  # noqa: E402
 from sphpf.report import method_label, observed_order, scalar_table  # noqa: E402
 
 
@@ -51,7 +52,7 @@ def main(dirs: list[str]) -> None:
             "lattice over [-3, 3]^2; the order is the slope of log(error) against",
             "log(spacing) over the sweep; build time covers neighbour search and weights.", "",
             pd.DataFrame(rows).to_markdown(index=False), ""]
-    (out / "peaks.md").write_text("\n".join(text))
+    write_text(out / "peaks.md", "\n".join(text))
 
     methods = list(dict.fromkeys(table["method"]))
     colors = {m: plt.cm.tab20(i % 20) for i, m in enumerate(methods)}
@@ -69,7 +70,7 @@ def main(dirs: list[str]) -> None:
     axes[0].set_ylabel("relative error (Eq. 95)")
     axes[1].legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
     fig.tight_layout()
-    fig.savefig(out / "peaks_errors.png", dpi=130)
+    save_figure(fig, out / "peaks_errors.png", dpi=130)
 
     fig, ax = plt.subplots(figsize=(7.5, 4.2))
     for method, group in table.groupby("method", sort=False):
@@ -81,7 +82,7 @@ def main(dirs: list[str]) -> None:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
     fig.tight_layout()
-    fig.savefig(out / "peaks_build_time.png", dpi=130)
+    save_figure(fig, out / "peaks_build_time.png", dpi=130)
     print("\n".join(text))
     print(f"wrote {out / 'peaks.md'}, peaks_errors.png, peaks_build_time.png")
 

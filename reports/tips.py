@@ -25,6 +25,7 @@ import pandas as pd  # noqa: E402
 import xarray as xr  # noqa: E402
 import yaml  # noqa: E402
 
+from sphpf.io import save_figure, write_text  # noqa: E402
 from sphpf.report import method_label, result_files  # noqa: E402
 
 REFERENCE_TIP = 2.1062  # FD Richardson limit at t = 0.2, theta0 = 0 (fd_study.md)
@@ -108,7 +109,7 @@ def main(dirs: list[str], reference: float, out: str | None = None) -> None:
     if len(orientation):
         text += ["## Orientation: theta0 = 45 against 0 degrees", "",
                  orientation.to_markdown(index=False), ""]
-    (out / "tips.md").write_text("\n".join(text))
+    write_text(out / "tips.md", "\n".join(text))
 
     fig, (ax, bars) = plt.subplots(1, 2, figsize=(14, 5.2), gridspec_kw={"width_ratios": [3, 2]})
     names = []
@@ -131,7 +132,7 @@ def main(dirs: list[str], reference: float, out: str | None = None) -> None:
     bars.tick_params(axis="y", labelsize=7)
     bars.grid(True, axis="x", alpha=0.3)
     fig.tight_layout()
-    fig.savefig(out / "tips_distance.png", dpi=130)
+    save_figure(fig, out / "tips_distance.png", dpi=130)
 
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for _, run in table.iterrows():
@@ -142,7 +143,7 @@ def main(dirs: list[str], reference: float, out: str | None = None) -> None:
     ax.set_ylabel("|tip(0.2) - reference| / reference [%]")
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
-    fig.savefig(out / "tips_speed_error.png", dpi=130)
+    save_figure(fig, out / "tips_speed_error.png", dpi=130)
     print(out / "tips.md")
 
 

@@ -232,7 +232,8 @@ def flatten(tree: Any, prefix: str = "") -> dict[str, Any]:
 
 def check_finite(config: Config) -> None:
     """No nan or inf anywhere in the config (a nan passes every ``>`` check silently)."""
-    for key, value in flatten(config).items():
+    # top-level keys first: `gamma=inf` is named as given, not as its copy kernel.gamma
+    for key, value in sorted(flatten(config).items(), key=lambda kv: kv[0].count(".")):
         if isinstance(value, float) and not math.isfinite(value):
             fail(key, value, "must be a finite number (no nan or inf)")
 

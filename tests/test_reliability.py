@@ -22,12 +22,11 @@ from sphpf.runner import run, validate
 DIAGNOSTICS = ("solid_fraction", "tip_distance", "tip_distance_arm", "wall_gap", "psi_min",
                "psi_max", "step", "t", "psi", "T")
 # Long enough to be killed mid-loop, small enough to stay a few seconds (mls_s4 on a 1.2 box).
+BASE = ["geometry=square", "particles=lattice", "geometry.length=1.2", "output.every=500",
+        "output.checkpoint_every=50", "output.plot=false"]
 KILLABLE = {
-    "sph_pfm": ["geometry=square", "particles=lattice", "solver=sph_pfm", "geometry.length=1.2", "particles.spacing=0.04", "kernel=mls_s4",
-                "steps=6000", "output.every=500", "output.checkpoint_every=50",
-                "output.plot=false"],
-    "fd": ["geometry=square", "particles=lattice", "solver=fd", "geometry.length=1.2", "particles.spacing=0.02", "steps=8000",
-           "output.every=500", "output.checkpoint_every=50", "output.plot=false"],
+    "sph_pfm": [*BASE, "solver=sph_pfm", "particles.spacing=0.04", "kernel=mls_s4", "steps=6000"],
+    "fd": [*BASE, "solver=fd", "particles.spacing=0.02", "steps=8000"],
 }
 
 
@@ -94,6 +93,7 @@ def kill_at_a_random_step(solver, tmp_path, signum):
     return run_dir, seed, target, process.returncode, stderr
 
 
+@pytest.mark.slow  # ~20-35 s each on 2 loaded cores: two CLI starts and two loops
 @pytest.mark.parametrize("solver", ["sph_pfm", "fd"])
 def test_sigkill_then_resume_equals_an_uninterrupted_run(solver, tmp_path):
     reference = load(run(composed(*KILLABLE[solver], f"solver={solver}"), tmp_path / "ref"))

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sphpf.io import load
+from sphpf.io import load, save_figure
 
 
 def plot(config, path) -> list:
@@ -36,5 +36,5 @@ def plot(config, path) -> list:
                        f"{ds.attrs['kernel']})")
     figure.tight_layout()
     out = Path(path).with_name("psi_T_final.png")
-    figure.savefig(out)
+    save_figure(figure, out)
     return [out]

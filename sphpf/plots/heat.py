@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from sphpf.io import load
+from sphpf.io import load, save_figure
 from sphpf.particles import DOMAIN, GHOST, ParticleSet
 from sphpf.plots.particles import plot_particles as draw_particles
 
@@ -65,5 +65,5 @@ def plot_field(ds: xr.Dataset, path: Path) -> Path:
     axes.set_aspect("equal")
     axes.set_title(f"T at t = {float(ds.t_snapshot[-1]):.4g} ({ds.attrs['geometry']}, "
                    f"{ds.attrs['initial']})")
-    figure.savefig(path, bbox_inches="tight")
+    save_figure(figure, path, bbox_inches="tight")
     return path

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from sphpf.boundary.ghosts import ghost_pairs
+from sphpf.io import save_figure
 from sphpf.particles import DOMAIN, ParticleSet
 
 
@@ -63,5 +64,5 @@ def plot_particles(
     axes.legend(loc="upper center", bbox_to_anchor=(0.5, -0.06), ncol=4, fontsize=8, markerscale=3)
     axes.set_title(title or f"{len(ghost_index)} ghosts, spacing {particles.spacing:g}")
     path = Path(path)
-    figure.savefig(path, bbox_inches="tight")
+    save_figure(figure, path, bbox_inches="tight")
     return path
