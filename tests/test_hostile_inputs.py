@@ -93,7 +93,7 @@ def test_the_campaign_has_at_least_40_distinct_inputs_across_every_group():
                                        "solver", "output", "boundary", "plot", "top"}
 
 
-@pytest.mark.parametrize("overrides,key", rows())
+@pytest.mark.parametrize("overrides,key", list(rows()))
 def test_hostile_input_exits_2_with_one_line_naming_the_key(overrides, key, tmp_path):
     env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1]))
     env.pop("HYDRA_FULL_ERROR", None)
