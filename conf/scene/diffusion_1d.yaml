@@ -3,6 +3,7 @@
 # implicit scheme (the paper's), dt=auto for the explicit one; t_end = last snapshot.
 defaults:
   - base_diffusion_1d
+  - override /particles@_global_.particles: lattice  # the scene builds its own structured particles
   - _self_
 name: diffusion_1d
 length: 50.0

@@ -1,13 +1,47 @@
 """Figure of the dendrite scenes, drawn from the result file alone: ``psi_T_final.png``, the
-last psi and T with the 0.5 contour."""
+last psi and T with the 0.5 contour, on the domain as it is (holes and cavities blank, walls
+drawn)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import numpy as np
+import xarray as xr
 
 from sphpf.io import load
+
+
+def wall_loops(ds: xr.Dataset) -> list[np.ndarray]:
+    """The closed boundary loops recorded in ``wall_x``, ``wall_y`` (NaN between loops)."""
+    if "wall_x" not in ds:
+        return []
+    points = np.column_stack([ds.wall_x.values, ds.wall_y.values])
+    pieces = np.split(points, np.flatnonzero(np.isnan(points[:, 0])))
+    loops = [piece[~np.isnan(piece[:, 0])] for piece in pieces]
+    return [loop for loop in loops if len(loop) >= 3]
+
+
+def domain_triangulation(x: np.ndarray, y: np.ndarray, loops: list[np.ndarray]):
+    """The Delaunay triangulation of the nodes without the triangles whose centroid is outside
+    the domain: a hole or cavity (inside an even number of loops) is not painted as melt."""
+    from matplotlib.path import Path as Polygon
+    from matplotlib.tri import Triangulation
+
+    triangulation = Triangulation(x, y)
+    if loops:
+        centroids = np.column_stack([x[triangulation.triangles].mean(axis=1),
+                                     y[triangulation.triangles].mean(axis=1)])
+        crossings = sum(Polygon(loop).contains_points(centroids).astype(int) for loop in loops)
+        triangulation.set_mask(crossings % 2 == 0)
+    return triangulation
+
+
+def method(ds: xr.Dataset) -> str:
+    """What computed the run, for a title: the kernel on particles, the stencil on a grid."""
+    if ds.attrs.get("solver") == "fd":
+        return f"FD, {ds.attrs.get('fd_laplacian', '?')}-point"
+    return f"{ds.attrs['solver']}, {ds.attrs['kernel']}"
 
 
 def plot(config, path) -> list:
@@ -19,7 +53,8 @@ def plot(config, path) -> list:
     if not config.output.plot:
         return []
     ds = load(path)
-    x, y = ds.x.values, ds.y.values
+    loops = wall_loops(ds)
+    triangulation = domain_triangulation(ds.x.values, ds.y.values, loops)
     figure = Figure(figsize=(11, 4.8), dpi=120)
     FigureCanvasAgg(figure)
     for k, (name, cmap) in enumerate((("psi", "viridis"), ("T", "inferno"))):
@@ -28,12 +63,14 @@ def plot(config, path) -> list:
         # levels that cover the data: psi's round-off below 0 must not leave blank bands
         levels = np.linspace(min(values.min(), 0.0), max(values.max(), 1.0 if name == "psi"
                                                           else values.min() + 1e-9), 41)
-        image = axes.tricontourf(x, y, values, levels=levels, cmap=cmap)
+        image = axes.tricontourf(triangulation, values, levels=levels, cmap=cmap)
         axes.plot(ds.contour_x.values, ds.contour_y.values, color="white", lw=0.6)
+        for loop in loops:
+            closed = np.vstack([loop, loop[:1]])
+            axes.plot(closed[:, 0], closed[:, 1], color="0.2", lw=1.0)
         figure.colorbar(image, ax=axes, label=name)
         axes.set_aspect("equal")
-        axes.set_title(f"{name} at t = {float(ds.t_snapshot[-1]):.4g} ({ds.attrs['solver']}, "
-                       f"{ds.attrs['kernel']})")
+        axes.set_title(f"{name} at t = {float(ds.t_snapshot[-1]):.4g} ({method(ds)})")
     figure.tight_layout()
     out = Path(path).with_name("psi_T_final.png")
     figure.savefig(out)

@@ -286,6 +286,7 @@ def run(config) -> xr.Dataset:
     arms = arm_count(contour[np.isfinite(contour[:, 0])], tuple(centres[0])) \
         if config.scene.name == "seed" and len(contour) else -1
     ds = dataset(records, snapshots, contour, x, disc.particles.volume, dt, centres)
+    ds = ds.assign(walls(disc.domain))
     ds.attrs.update({"status": status, "arm_count": int(arms), "steps": int(last_good[2]),
                      "steps_per_second": float(last_good[2] / wall) if wall > 0 else 0.0,
                      "dt_bound": float(bounds.dt_max), "solver": "sph_pfm",
@@ -341,6 +342,17 @@ def dataset(records, snapshots, contour, x, volume, dt, centres) -> xr.Dataset:
     )
 
 
+def walls(domain) -> dict:
+    """The domain's boundary loops as ``wall_x``, ``wall_y`` (NaN between loops), so that
+    figures and readers of the file alone can draw the walls and blank holes and cavities."""
+    loops = [np.vstack([loop, [np.nan, np.nan]]) for loop in domain.boundary]
+    points = np.vstack(loops)[:-1] if loops else np.empty((0, 2))
+    unit = {"units": "1"}
+    return {"wall_x": ("wall_point", points[:, 0], {"long_name": "boundary loops, x (NaN "
+                                                                "between loops)", **unit}),
+            "wall_y": ("wall_point", points[:, 1], {"long_name": "boundary loops, y", **unit})}
+
+
 def run_fd(config, domain) -> xr.Dataset:
     """``solver=fd``: the same scene on a cell-centred grid of spacing particles.spacing."""
     params = model_params(config)
@@ -378,6 +390,7 @@ def run_fd(config, domain) -> xr.Dataset:
 
     ds = dataset(records, snapshots, contour, cells, np.full(len(cells), spacing**2), dt,
                  centres)
+    ds = ds.assign(walls(domain))
     ds.attrs.update({"status": status, "arm_count": arms, "steps": int(result.steps[-1]),
                      "steps_per_second": float(result.steps[-1] / max(result.wall_time_s, 1e-9)),
                      "dt_bound": float(limits["dt_max"]), "solver": "fd",
