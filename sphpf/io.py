@@ -43,3 +43,14 @@ def load(path: str | os.PathLike) -> xr.Dataset:
     """Read a result file fully into memory (the file is closed on return)."""
     with xr.open_dataset(path, engine="netcdf4") as ds:
         return ds.load()
+
+
+def wall_loops(ds: xr.Dataset) -> list[np.ndarray]:
+    """The closed boundary loops a result file records in ``wall_x``, ``wall_y`` (NaN between
+    loops); empty when it records none."""
+    if "wall_x" not in ds:
+        return []
+    points = np.column_stack([ds.wall_x.values, ds.wall_y.values])
+    pieces = np.split(points, np.flatnonzero(np.isnan(points[:, 0])))
+    loops = [piece[~np.isnan(piece[:, 0])] for piece in pieces]
+    return [loop for loop in loops if len(loop) >= 3]

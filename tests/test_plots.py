@@ -3,9 +3,12 @@ result file."""
 
 import numpy as np
 import xarray as xr
+from scipy.spatial import Delaunay
 
 from sphpf.geometry import shapes
-from sphpf.plots.dendrite import domain_triangulation, method, wall_loops
+from sphpf.geometry.curves import triangles_inside
+from sphpf.io import wall_loops
+from sphpf.plots.dendrite import method
 from sphpf.scenes.dendrite import walls
 
 
@@ -18,13 +21,17 @@ def test_triangles_of_a_hole_are_masked_and_the_rest_kept():
     ds = xr.Dataset(walls(domain))
     loops = wall_loops(ds)
     assert len(loops) == 2  # the outer square and the hole, read back from the variables
-    triangulation = domain_triangulation(nodes[:, 0], nodes[:, 1], loops)
-    centroids = nodes[triangulation.triangles].mean(axis=1)
-    inside = domain.contains(centroids)
-    # a masked triangle lies in the hole; a kept one in the domain
-    assert inside[~triangulation.mask].all()
-    assert not inside[triangulation.mask].any()
-    assert triangulation.mask.sum() >= 8  # the Delaunay triangulation did span the hole
+    kept = triangles_inside(nodes, loops)
+    every = Delaunay(nodes).simplices
+    # the kept triangles lie in the domain, the dropped ones in the hole
+    assert domain.contains(nodes[kept].mean(axis=1)).all()
+    assert len(every) - len(kept) >= 8  # Delaunay did bridge the hole
+    a, b, c = (nodes[kept[:, k]] for k in range(3))
+    area = 0.5 * ((b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0])
+    assert (area > 0).all()  # counter-clockwise
+    # the triangles tile the domain: their area is the square's less the hole's polygon
+    hole = np.pi * 0.4**2
+    assert abs(area.sum() - (4.0 - hole)) < 0.02
 
 
 def test_fd_figures_name_the_stencil_not_a_kernel():

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 from scipy.interpolate import CubicSpline
-from scipy.spatial import cKDTree
+from scipy.spatial import Delaunay, cKDTree
 
 from sphpf import ConfigError
 
@@ -192,6 +192,19 @@ def points_in_polylines(points: np.ndarray, polylines: Sequence[np.ndarray]) -> 
     starts = np.vstack([p for p in polylines])
     ends = np.vstack([np.roll(p, -1, axis=0) for p in polylines])
     return _crossing_parity(np.ascontiguousarray(points, dtype=np.float64), starts, ends)
+
+
+def triangles_inside(points: np.ndarray, polylines: Sequence[np.ndarray]) -> np.ndarray:
+    """The Delaunay triangles of ``points`` (n, 2) whose centroid lies inside the closed
+    ``polylines`` (even-odd rule): a triangulation of the nodes of a domain that does not
+    bridge its holes and cavities. Returns (m, 3) int64 vertex indices, counter-clockwise."""
+    triangles = Delaunay(points).simplices.astype(np.int64)
+    if len(polylines):
+        triangles = triangles[points_in_polylines(points[triangles].mean(axis=1), polylines)]
+    a, b, c = (points[triangles[:, k]] for k in range(3))
+    clockwise = cross2(b - a, c - a) < 0
+    triangles[clockwise] = triangles[clockwise][:, [0, 2, 1]]
+    return triangles
 
 
 @numba.njit(cache=True)

@@ -9,32 +9,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from sphpf.io import load
-
-
-def wall_loops(ds: xr.Dataset) -> list[np.ndarray]:
-    """The closed boundary loops recorded in ``wall_x``, ``wall_y`` (NaN between loops)."""
-    if "wall_x" not in ds:
-        return []
-    points = np.column_stack([ds.wall_x.values, ds.wall_y.values])
-    pieces = np.split(points, np.flatnonzero(np.isnan(points[:, 0])))
-    loops = [piece[~np.isnan(piece[:, 0])] for piece in pieces]
-    return [loop for loop in loops if len(loop) >= 3]
-
-
-def domain_triangulation(x: np.ndarray, y: np.ndarray, loops: list[np.ndarray]):
-    """The Delaunay triangulation of the nodes without the triangles whose centroid is outside
-    the domain: a hole or cavity (inside an even number of loops) is not painted as melt."""
-    from matplotlib.path import Path as Polygon
-    from matplotlib.tri import Triangulation
-
-    triangulation = Triangulation(x, y)
-    if loops:
-        centroids = np.column_stack([x[triangulation.triangles].mean(axis=1),
-                                     y[triangulation.triangles].mean(axis=1)])
-        crossings = sum(Polygon(loop).contains_points(centroids).astype(int) for loop in loops)
-        triangulation.set_mask(crossings % 2 == 0)
-    return triangulation
+from sphpf.geometry.curves import triangles_inside
+from sphpf.io import load, wall_loops
 
 
 def method(ds: xr.Dataset) -> str:
@@ -53,8 +29,11 @@ def plot(config, path) -> list:
     if not config.output.plot:
         return []
     ds = load(path)
+    from matplotlib.tri import Triangulation
+
     loops = wall_loops(ds)
-    triangulation = domain_triangulation(ds.x.values, ds.y.values, loops)
+    x, y = ds.x.values, ds.y.values
+    triangulation = Triangulation(x, y, triangles_inside(np.column_stack([x, y]), loops))
     figure = Figure(figsize=(11, 4.8), dpi=120)
     FigureCanvasAgg(figure)
     for k, (name, cmap) in enumerate((("psi", "viridis"), ("T", "inferno"))):
