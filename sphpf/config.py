@@ -58,6 +58,7 @@ class ParticlesConfig:
     # points, a number = a lattice jittered by that fraction
     jitter: float | None = 0.0
     seed: int = 0  # random seed for jittered/random particles
+    relax: int = 0  # random: iterations of pair repulsion (sphpf.relaxation); 0: as drawn
     structured: bool = False  # mesh: transfinite (structured) triangulation, square only
 
 
@@ -244,6 +245,11 @@ def validate_generic(config: Config, needs: tuple[str, ...]) -> Config:
         fail("particles.jitter", jitter, "a fraction of the spacing in [0, 0.5)")
     elif particles.distribution == "mesh" and jitter != 0:
         fail("particles.jitter", jitter, "mesh vertices are not jittered: use particles=random")
+    if not isinstance(particles.relax, int) or isinstance(particles.relax, bool) \
+            or particles.relax < 0:
+        fail("particles.relax", particles.relax, "an integer >= 0 (iterations)")
+    if particles.relax and particles.distribution != "random":
+        fail("particles.relax", particles.relax, "relaxation is for particles=random")
     if particles.structured and particles.distribution != "mesh":
         fail("particles.structured", particles.structured, "only particles=mesh is structured")
     boundary = config.boundary

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sphpf import ConfigError
+from sphpf import ConfigError, relaxation
 from sphpf.geometry import meshing
 from sphpf.geometry.domain import Domain, Mesh, check_size, sample_boundary
 
@@ -171,7 +171,7 @@ def mesh_vertices(domain: Domain, spacing: float, structured: bool = False) -> P
 
 @register("random")
 def random_points(
-    domain: Domain, spacing: float, seed: int = 0, jitter: float | None = None
+    domain: Domain, spacing: float, seed: int = 0, jitter: float | None = None, relax: int = 0
 ) -> ParticleSet:
     """Random interior points with boundary particles on the curve.
 
@@ -192,6 +192,9 @@ def random_points(
     jitter : float or None
         Jitter amplitude as a fraction of the spacing, in ``[0, 0.5)``; None for uniform
         random points.
+    relax : int
+        Iterations of pair repulsion on the interior points (:mod:`sphpf.relaxation`); 0
+        keeps them as drawn.
     """
     check_size(domain, spacing, "spacing")
     rng = np.random.default_rng(seed)
@@ -207,6 +210,13 @@ def random_points(
         candidates = _lattice_points(domain, spacing)
         candidates = candidates + jitter * spacing * rng.uniform(-1.0, 1.0, candidates.shape)
         interior = _clear_of_boundary(domain, candidates, spacing)
+    if not (isinstance(relax, int) and relax >= 0):
+        raise ConfigError(f"relax must be an integer >= 0 (iterations), got {relax}")
+    if relax:
+        points = relaxation.relax(np.vstack([boundary, interior]),
+                                  np.arange(len(boundary) + len(interior)) >= len(boundary),
+                                  domain, spacing, relax, BOUNDARY_CLEARANCE)
+        interior = points[len(boundary):]
     return _domain_particles(domain, boundary, interior,
                              _area_weights(domain, len(boundary), len(interior)), spacing)
 

@@ -7,6 +7,7 @@ In a multirun the error is re-raised so Hydra records the job as failed and goes
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -75,9 +76,24 @@ if not CONF_DIR.is_dir():
              "source tree with `pip install -e .`")
 
 
+def limit_threads_per_job(hydra_config) -> None:
+    """In a parallel sweep on one machine (a launcher with ``n_jobs``, e.g.
+    ``hydra/launcher=local``) give each job at most cores / jobs Numba threads, so that jobs x
+    threads never exceeds the cores, whatever NUMBA_NUM_THREADS the parent set."""
+    import numba
+
+    n_jobs = hydra_config.launcher.get("n_jobs") if "launcher" in hydra_config else None
+    if hydra_config.mode != RunMode.MULTIRUN or not isinstance(n_jobs, int):
+        return
+    cores = os.cpu_count() or 1
+    jobs = cores if n_jobs < 0 else min(n_jobs, cores)  # joblib: -1 is one job per core
+    numba.set_num_threads(max(1, min(numba.get_num_threads(), cores // max(jobs, 1))))
+
+
 @hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="config")
 def main(cfg: DictConfig) -> None:
     out_dir = Path(HydraConfig.get().runtime.output_dir)
+    limit_threads_per_job(HydraConfig.get())
     try:
         run(to_config(cfg), out_dir)
     except SphpfError as err:

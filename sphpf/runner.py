@@ -7,6 +7,8 @@ import logging
 import time
 from pathlib import Path
 
+import numba
+
 from sphpf import NumericalError, RunInterrupted, __version__
 from sphpf.config import Config, config_hash, fail, to_yaml, validate_generic
 from sphpf.io import save
@@ -53,6 +55,7 @@ def run(config: Config, out_dir: str | Path) -> Path:
             "scene_needs": ", ".join(scene.needs),
             "kernel": config.kernel.family,
             "wall_seconds": wall,
+            "numba_threads": numba.get_num_threads(),
             "config": to_yaml(config),
             "config_hash": config_hash(config),
         }

@@ -84,8 +84,8 @@ def particle_set(config, domain: Domain, spacing: float | None = None) -> Partic
         kwargs = {"structured": particles.structured}
     elif name == "random" or particles.jitter:  # a jittered lattice is a random distribution
         name = "random"
-        kwargs = {"seed": particles.seed, "jitter": particles.jitter}
-        keys.update(seed="particles.seed", jitter="particles.jitter")
+        kwargs = {"seed": particles.seed, "jitter": particles.jitter, "relax": particles.relax}
+        keys.update(seed="particles.seed", jitter="particles.jitter", relax="particles.relax")
     try:
         return DISTRIBUTIONS[name](domain, spacing, **kwargs)
     except ConfigError as err:

@@ -208,7 +208,8 @@ def run(config) -> xr.Dataset:
             f"the heat operator ({config.kernel.family} on {config.particles.distribution} "
             f"particles, {config.boundary.ghosts} ghosts) has modes that grow at any dt: largest "
             f"real part of its spectrum {report.max_real:.4g} > 0 (spectral radius "
-            f"{report.spectral_radius:.4g}); set scene.allow_growing=true to run anyway"
+            f"{report.spectral_radius:.4g}); set scene.allow_growing=true to run anyway (uniform "
+            "random particles: relax them, e.g. particles.relax=10)"
         )
     dt = time_step(config, report)
     phi, rate = exact_mode(config, domain, particles.x)

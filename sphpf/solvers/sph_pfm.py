@@ -86,7 +86,8 @@ def choose_dt(dt, bounds: StepBounds, safety: float = 0.9) -> float:
     if bounds.growing:
         raise NumericalError(
             f"the Laplacian operator has modes that grow at any dt (max Re(lambda) = "
-            f"{bounds.max_real:.3g}): choose another kernel, kernel.h or kernel.laplacian")
+            f"{bounds.max_real:.3g}): choose another kernel, kernel.h or kernel.laplacian "
+            "(uniform random particles: relax them, e.g. particles.relax=10)")
     if dt == "auto":
         return safety * bounds.dt_max
     if dt >= bounds.dt_max:
