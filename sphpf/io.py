@@ -180,3 +180,13 @@ class Checkpoints:
         """Remove this run's checkpoints (its result file now holds everything)."""
         for path in checkpoints(self.directory):
             path.unlink(missing_ok=True)
+
+def wall_loops(ds: xr.Dataset) -> list[np.ndarray]:
+    """The closed boundary loops a result file records in ``wall_x``, ``wall_y`` (NaN between
+    loops); empty when it records none."""
+    if "wall_x" not in ds:
+        return []
+    points = np.column_stack([ds.wall_x.values, ds.wall_y.values])
+    pieces = np.split(points, np.flatnonzero(np.isnan(points[:, 0])))
+    loops = [piece[~np.isnan(piece[:, 0])] for piece in pieces]
+    return [loop for loop in loops if len(loop) >= 3]
