@@ -10,7 +10,7 @@ import numpy as np
 import xarray as xr
 
 from sphpf.geometry.curves import triangles_inside
-from sphpf.io import load, wall_loops
+from sphpf.io import load, save_figure, wall_loops
 
 
 def method(ds: xr.Dataset) -> str:
@@ -52,5 +52,5 @@ def plot(config, path) -> list:
         axes.set_title(f"{name} at t = {float(ds.t_snapshot[-1]):.4g} ({method(ds)})")
     figure.tight_layout()
     out = Path(path).with_name("psi_T_final.png")
-    figure.savefig(out)
+    save_figure(figure, out)
     return [out]
