@@ -93,7 +93,8 @@ def kill_at_a_random_step(solver, tmp_path, signum):
     return run_dir, seed, target, process.returncode, stderr
 
 
-@pytest.mark.slow  # ~20-35 s each on 2 loaded cores: two CLI starts and two loops
+# ~20-35 s each on 2 loaded cores (two CLI starts and two loops): in the default suite,
+# because CI must show that a killed run resumes to the same numbers
 @pytest.mark.parametrize("solver", ["sph_pfm", "fd"])
 def test_sigkill_then_resume_equals_an_uninterrupted_run(solver, tmp_path):
     reference = load(run(composed(*KILLABLE[solver], f"solver={solver}"), tmp_path / "ref"))
