@@ -12,12 +12,19 @@ from sphpf.runner import run
 
 EXPERIMENTS = sorted(p.stem for p in (Path(entry.CONF_DIR).parent / "experiments").glob("*.yaml"))
 # per scene: the smallest size that still means something
-SMOKE = {"peaks": ["particles.n=11"],
-         "seed": ["particles.spacing=0.1", "t_end=0.005"]}
+SMALL_DENDRITE = ["particles.spacing=0.1", "t_end=0.005"]
+SMOKE = {"peaks": ["particles.n=11"], "diffusion_1d": ["t_end=10"],
+         "seed": SMALL_DENDRITE, "multi_seed": SMALL_DENDRITE, "planar": SMALL_DENDRITE}
+STUDIES = {"approximation", "diffusion_1d", "shape_parameter", "kernels", "grid_anisotropy",
+           "particle_distribution", "pf_parameters", "multi_seed", "irregular_domain",
+           "speed_vs_error"}
 
 
 def test_experiments_are_found():
-    assert {"peaks", "peaks_gamma", "build_scaling"} <= set(EXPERIMENTS)
+    """Every study of the paper's section 4 is an experiment with a report script."""
+    assert STUDIES | {"build_scaling"} <= set(EXPERIMENTS)
+    reports = Path(entry.CONF_DIR).parent / "reports"
+    assert all((reports / f"{name}.py").is_file() for name in STUDIES | {"build_scaling"})
 
 
 @pytest.mark.parametrize("name", EXPERIMENTS)

@@ -3,7 +3,7 @@ defaults:
   - base_multi_seed
   - _self_
 name: multi_seed
-count: 5          # number of seeds
+count: 7          # number of seeds (the paper's Fig. 30)
 radius: 0.1       # seed radius
 min_gap: 0.5      # smallest distance between seeds and from the walls
 seed: ${seed}

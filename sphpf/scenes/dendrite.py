@@ -64,7 +64,7 @@ class SeedScene:
 @dataclass
 class MultiSeedScene:
     name: str = "multi_seed"
-    count: int = 5  # number of seeds
+    count: int = 7  # number of seeds (the paper's Fig. 30)
     radius: float = 0.1  # seed radius
     min_gap: float = 0.5  # smallest distance between seed centres and from the walls
     seed: int = 0  # random positions and orientations (conf: ${seed})
@@ -216,10 +216,13 @@ def run(config) -> xr.Dataset:
     if config.solver.name == "fd":
         return run_fd(config, build_domain(config))
     params = model_params(config)
+    clock = time.perf_counter()
     disc = discretize(config, scene_spacing(config))
+    build_seconds = time.perf_counter() - clock
     x, n = disc.particles.x, len(disc.particles)
     psi0, centres, theta0 = initial_psi(config, disc.domain, x)
     bounds = step_bounds(disc.ops, params)
+    spectrum_seconds = time.perf_counter() - clock - build_seconds
     log.info("%d particles, %d ghosts; %s", n, disc.ops.n_points - n, bounds.describe())
     dt = time_step(config, bounds)
     steps = step_count(config, dt)
@@ -290,6 +293,8 @@ def run(config) -> xr.Dataset:
     ds.attrs.update({"status": status, "arm_count": int(arms), "steps": int(last_good[2]),
                      "steps_per_second": float(last_good[2] / wall) if wall > 0 else 0.0,
                      "dt_bound": float(bounds.dt_max), "solver": "sph_pfm",
+                     "build_seconds": build_seconds, "spectrum_seconds": spectrum_seconds,
+                     "loop_seconds": wall,
                      **disc.refit_attrs(config.kernel.gamma)})
     return ds
 
@@ -394,5 +399,6 @@ def run_fd(config, domain) -> xr.Dataset:
     ds.attrs.update({"status": status, "arm_count": arms, "steps": int(result.steps[-1]),
                      "steps_per_second": float(result.steps[-1] / max(result.wall_time_s, 1e-9)),
                      "dt_bound": float(limits["dt_max"]), "solver": "fd",
+                     "loop_seconds": float(result.wall_time_s),
                      "fd_laplacian": int(config.solver.laplacian)})
     return ds

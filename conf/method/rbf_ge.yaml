@@ -1,0 +1,7 @@
+# @package _global_
+# Method rbf_ge: the particle solver (Eqs. 37-38) with the rbf_ge interpolants; for sweeps that
+# compare particles with the FD grid (+method=fd5,fd9,rbf_ge), where kernel= and solver= alone
+# would run every kernel once more on the grid.
+defaults:
+  - override /solver: sph_pfm
+  - override /kernel: rbf_ge

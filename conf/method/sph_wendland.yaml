@@ -1,0 +1,7 @@
+# @package _global_
+# Method sph_wendland: the particle solver (Eqs. 37-38) with the sph_wendland interpolants; for sweeps that
+# compare particles with the FD grid (+method=fd5,fd9,sph_wendland), where kernel= and solver= alone
+# would run every kernel once more on the grid.
+defaults:
+  - override /solver: sph_pfm
+  - override /kernel: sph_wendland
