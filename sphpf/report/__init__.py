@@ -11,6 +11,7 @@ from sphpf.report.tables import (
     DENDRITE_COLUMNS,
     REFERENCE_TIP,
     at,
+    latest,
     method_label,
     observed_order,
     pareto_front,
@@ -23,6 +24,6 @@ from sphpf.report.tables import (
     swept_keys,
 )
 
-__all__ = ["DENDRITE_COLUMNS", "REFERENCE_TIP", "Report", "agrees", "at", "contour_overlay", "curves", "fields", "method_label",
+__all__ = ["DENDRITE_COLUMNS", "REFERENCE_TIP", "Report", "agrees", "at", "latest", "contour_overlay", "curves", "fields", "method_label",
            "observed_order", "pareto_front", "percent", "read_runs", "result_files", "run_dirs",
            "scalar_table", "series", "shown", "spread", "subplots", "swept_keys"]

@@ -23,6 +23,7 @@ from sphpf.approx import FAMILIES
 DENDRITE_SCENES = ("seed", "multi_seed", "planar")
 # the columns a dendrite study's table shows (those its runs have)
 DENDRITE_COLUMNS = ["tip 0.1", "tip 0.2", "velocity 0.2", "solid 0.1", "solid 0.2", "error",
+                    "t final", "tip final", "solid final",
                     "arms", "arm spread", "nodes", "steps", "dt", "build_s", "spectrum_s",
                     "loop_s", "wall_s"]
 REFERENCE_TIP = 2.1062  # converged FD tip at t = 0.2, theta0 = 0, mode 4 (fd_study.md)
@@ -104,6 +105,9 @@ def dendrite_numbers(ds: xr.Dataset, times, reference: float | None, ref_time: f
         row[f"tip {t:g}"] = at(ds, "tip_distance", t)
         row[f"velocity {t:g}"] = at(ds, "tip_velocity", t)
         row[f"solid {t:g}"] = at(ds, "solid_fraction", t)
+    row["t final"] = float(ds.t.values[-1]) if len(ds.t) else np.nan
+    row["tip final"] = float(ds.tip_distance.values[-1]) if len(ds.t) else np.nan
+    row["solid final"] = float(ds.solid_fraction.values[-1]) if len(ds.t) else np.nan
     arms = ds.tip_distance_arm.values[-1] if ds.tip_distance_arm.size else np.empty(0)
     row["arm spread"] = float(np.ptp(arms) / np.mean(arms)) if len(arms) and \
         np.isfinite(arms).all() else np.nan
@@ -177,7 +181,7 @@ def read_runs(*sweep_dirs: str | Path, times=(0.1, 0.2), reference: float | None
             failed = failed_row(run)
             config, row = failed.pop("config"), failed
         flat = pd.json_normalize(config).iloc[0].to_dict() if config else {}
-        config_columns |= set(flat)
+        config_columns |= set(flat) - set(row)  # dt, steps: the run's own numbers win
         rows.append({"run": run.name, "path": str(run), "method": method(config), **flat,
                      **row})
     table = pd.DataFrame(rows)
@@ -199,10 +203,19 @@ def swept_keys(table: pd.DataFrame) -> list[str]:
 
 
 def shown(table: pd.DataFrame, columns: list[str]) -> pd.DataFrame:
-    """``method``, the swept keys and ``columns`` (those present), for ``report.md``."""
+    """``method``, the swept keys and ``columns`` (those present and not all NaN: a short
+    sweep has no t = 0.2), for ``report.md``."""
     keep = ["method", *swept_keys(table), *columns, "status"]
-    keep = [c for c in dict.fromkeys(keep) if c in table.columns]
+    keep = [c for c in dict.fromkeys(keep) if c in table.columns and table[c].notna().any()]
     return table[keep]
+
+
+def latest(table: pd.DataFrame, name: str = "tip", t: float = 0.2) -> str:
+    """``'<name> <t>'`` where every completed run reached ``t``, else ``'<name> final'``
+    (the last record: short sweeps)."""
+    column = f"{name} {t:g}"
+    done = table[table["status"] == "completed"]
+    return column if column in done and done[column].notna().all() else f"{name} final"
 
 
 def spread(values) -> float:
