@@ -87,7 +87,8 @@ def main(dirs: list[str]) -> None:
     report.figure(figure, "build_time",
                   f"At N = {n:.0f} {cheapest} builds fastest ({last['build_seconds'].min():.3g} "
                   f"s) and {dearest} slowest ({last['build_seconds'].max():.3g} s), "
-                  f"{agrees(cheapest.startswith('SPH') and dearest.startswith('MLS'), 'Fig. 9 (SPH cheapest, MLS dearest)')}"
+                  + agrees(cheapest.startswith("SPH") and dearest.startswith("MLS"),
+                           "Fig. 9 (SPH cheapest, MLS dearest)") +
                   f"; the Pareto front of build time against error is "
                   f"{', '.join(on_front)}.")
     report.write()

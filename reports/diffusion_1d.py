@@ -47,7 +47,8 @@ def main(dirs: list[str]) -> None:
     report.figure(figure, "profiles",
                   f"{run['method']} with {run.get('scene.boundary', 'mirror')} ghosts stays "
                   f"within {run['vs FD']:.2g} of FD at every time (max error against the exact "
-                  f"solution {run[last]:.2g} at t = {TIMES[-1]:g}, FD's {run[f'error FD {TIMES[-1]:g}']:.2g}), "
+                  f"solution {run[last]:.2g} at t = {TIMES[-1]:g}, FD's "
+                  f"{run[f'error FD {TIMES[-1]:g}']:.2g}), "
                   f"{agrees(run['vs FD'] < 0.01, 'Fig. 12 (excellent agreement with FD)')}.")
 
     figure, axes = subplots(size=(7.0, 4.4))

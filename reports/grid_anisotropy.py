@@ -12,8 +12,19 @@ import sys
 
 import pandas as pd
 
-from sphpf.report import (DENDRITE_COLUMNS, REFERENCE_TIP, Report, agrees, contour_overlay,
-                          fields, latest, percent, read_runs, shown, subplots)
+from sphpf.report import (
+    DENDRITE_COLUMNS,
+    REFERENCE_TIP,
+    Report,
+    agrees,
+    contour_overlay,
+    fields,
+    latest,
+    percent,
+    read_runs,
+    shown,
+    subplots,
+)
 
 
 def main(dirs: list[str]) -> None:
@@ -50,9 +61,9 @@ def main(dirs: list[str]) -> None:
                   "the tip by " + ", ".join(f"{percent(v)} ({m})" for m, v in
                                             shifts.set_index("method")["45 vs 0"].items()) +
                   f"; the 5-point grid's shift is {ratio:.3g}x the particles' largest, "
-                  f"{agrees(ratio > 3, 'Figs. 20 and 22 (the grid moves the tips, particles do not)')}.")
-    pick = [done[done["method"] == m].iloc[0] for m in shifts["method"]] if len(shifts) else []
-    zero = [r for r in pick]
+                  + agrees(ratio > 3, "Figs. 20 and 22 (the grid moves the tips, particles "
+                           "do not)") + ".")
+    zero = [done[done["method"] == m].iloc[0] for m in shifts["method"]]
     report.figure(fields([f"{r['path']}/result.nc" for r in zero],
                          [f"{r['method']}, {r['model.theta0']:g} deg" for r in zero]), "fields",
                   f"psi and T at the end (Figs. 19 and 21); {int((done['arms'] == 4).sum())} of "

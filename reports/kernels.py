@@ -12,8 +12,18 @@ import sys
 
 import numpy as np
 
-from sphpf.report import (DENDRITE_COLUMNS, REFERENCE_TIP, Report, agrees, contour_overlay,
-                          fields, latest, read_runs, shown, subplots)
+from sphpf.report import (
+    DENDRITE_COLUMNS,
+    REFERENCE_TIP,
+    Report,
+    agrees,
+    contour_overlay,
+    fields,
+    latest,
+    read_runs,
+    shown,
+    subplots,
+)
 
 
 def gap(by_method, name, base="RBF-GE (gamma=0.01)", column="tip 0.2"):

@@ -10,8 +10,16 @@ from __future__ import annotations
 
 import sys
 
-from sphpf.report import (DENDRITE_COLUMNS, Report, agrees, fields, read_runs, series, shown,
-                          subplots)
+from sphpf.report import (
+    DENDRITE_COLUMNS,
+    Report,
+    agrees,
+    fields,
+    read_runs,
+    series,
+    shown,
+    subplots,
+)
 
 
 def main(dirs: list[str]) -> None:

@@ -10,8 +10,16 @@ from __future__ import annotations
 
 import sys
 
-from sphpf.report import (DENDRITE_COLUMNS, Report, agrees, contour_overlay, fields,
-                          read_runs, shown, subplots)
+from sphpf.report import (
+    DENDRITE_COLUMNS,
+    Report,
+    agrees,
+    contour_overlay,
+    fields,
+    read_runs,
+    shown,
+    subplots,
+)
 
 
 def main(dirs: list[str]) -> None:

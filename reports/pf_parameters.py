@@ -10,8 +10,16 @@ from __future__ import annotations
 
 import sys
 
-from sphpf.report import (DENDRITE_COLUMNS, Report, agrees, contour_overlay, latest,
-                          read_runs, shown, subplots)
+from sphpf.report import (
+    DENDRITE_COLUMNS,
+    Report,
+    agrees,
+    contour_overlay,
+    latest,
+    read_runs,
+    shown,
+    subplots,
+)
 
 KEYS = ["model.mode", "model.gamma0", "model.latent_heat", "model.undercooling"]
 

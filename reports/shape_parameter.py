@@ -10,8 +10,18 @@ from __future__ import annotations
 
 import sys
 
-from sphpf.report import (DENDRITE_COLUMNS, Report, agrees, contour_overlay, fields, latest,
-                          read_runs, shown, spread, subplots)
+from sphpf.report import (
+    DENDRITE_COLUMNS,
+    Report,
+    agrees,
+    contour_overlay,
+    fields,
+    latest,
+    read_runs,
+    shown,
+    spread,
+    subplots,
+)
 
 
 def main(dirs: list[str]) -> None:
@@ -37,7 +47,8 @@ def main(dirs: list[str]) -> None:
     report.figure(fields([f"{p}/result.nc" for p in done["path"][:2]],
                          list(done["method"][:2])), "fields",
                   f"psi and T at the end; {int((done['arms'] == done['model.mode']).sum())} of "
-                  f"{len(done)} runs grow as many arms as their mode ({done['model.mode'].iloc[0]:g}).")
+                  f"{len(done)} runs grow as many arms as their mode "
+                  f"({done['model.mode'].iloc[0]:g}).")
     report.write()
 
 

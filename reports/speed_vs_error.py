@@ -14,8 +14,17 @@ import argparse
 
 import numpy as np
 
-from sphpf.report import (DENDRITE_COLUMNS, REFERENCE_TIP, Report, curves, pareto_front,
-                          percent, read_runs, shown, subplots)
+from sphpf.report import (
+    DENDRITE_COLUMNS,
+    REFERENCE_TIP,
+    Report,
+    curves,
+    pareto_front,
+    percent,
+    read_runs,
+    shown,
+    subplots,
+)
 
 
 def cost_at(group, error: float) -> tuple[float, float, str]:

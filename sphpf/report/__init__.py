@@ -5,8 +5,8 @@ Reads files only (xarray, pandas, YAML); never imports the solver. A report scri
 only this package (and :mod:`sphpf.io`), so everything it needs is re-exported here.
 """
 
+from sphpf.plots.studies import contour_overlay, curves, fields, series, subplots
 from sphpf.report.document import Report, agrees, percent
-from sphpf.report.figures import contour_overlay, curves, fields, series, subplots
 from sphpf.report.tables import (
     DENDRITE_COLUMNS,
     REFERENCE_TIP,
@@ -24,6 +24,7 @@ from sphpf.report.tables import (
     swept_keys,
 )
 
-__all__ = ["DENDRITE_COLUMNS", "REFERENCE_TIP", "Report", "agrees", "at", "latest", "contour_overlay", "curves", "fields", "method_label",
-           "observed_order", "pareto_front", "percent", "read_runs", "result_files", "run_dirs",
-           "scalar_table", "series", "shown", "spread", "subplots", "swept_keys"]
+__all__ = ["DENDRITE_COLUMNS", "REFERENCE_TIP", "Report", "agrees", "at", "contour_overlay",
+           "curves", "fields", "latest", "method_label", "observed_order", "pareto_front",
+           "percent", "read_runs", "result_files", "run_dirs", "scalar_table", "series", "shown",
+           "spread", "subplots", "swept_keys"]

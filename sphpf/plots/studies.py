@@ -1,4 +1,4 @@
-"""The paper's kinds of figures, drawn from result files alone: 0.5-isocontour overlays of
+"""Figures of the study reports (sphpf.report), drawn from result files alone: 0.5-isocontours of
 compared runs in one axes, psi / T fields on the domain as it is (holes and cavities blank,
 walls drawn), time series (solid fraction, tip distance), curves of a table's columns."""
 
