@@ -66,7 +66,7 @@ class SeedScene:
 @dataclass
 class MultiSeedScene:
     name: str = "multi_seed"
-    count: int = 5  # number of seeds
+    count: int = 7  # number of seeds (the paper's Fig. 30)
     radius: float = 0.1  # seed radius
     min_gap: float = 0.5  # smallest distance between seed centres and from the walls
     seed: int = 0  # random positions and orientations (conf: ${seed})
@@ -159,10 +159,13 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
     if config.solver.name == "fd":
         return run_fd(config, build_domain(config), checkpoints)
     params = model_params(config)
+    clock = time.perf_counter()
     disc = discretize(config, scene_spacing(config))
+    build_seconds = time.perf_counter() - clock
     x, n = disc.particles.x, len(disc.particles)
     psi0, centres, theta0 = initial_psi(config, disc.domain, x)
     bounds = step_bounds(disc.ops, params)
+    spectrum_seconds = time.perf_counter() - clock - build_seconds
     log.info("%d particles, %d ghosts; %s", n, disc.ops.n_points - n, bounds.describe())
     resume = checkpoints.resume if checkpoints is not None else None
     dt = float(resume[0]["dt"]) if resume is not None else time_step(config, bounds)
@@ -264,7 +267,9 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
     ds.attrs.update({"status": status, "arm_count": int(arms), "steps": int(last_good[2]),
                      "steps_per_second": float(last_good[2] / wall) if wall > 0 else 0.0,
                      "dt_bound": float(bounds.dt_max), "solver": "sph_pfm",
-                     "loop_seconds": wall, **disc.refit_attrs(config.kernel.gamma)})
+                     "build_seconds": build_seconds, "spectrum_seconds": spectrum_seconds,
+                     "loop_seconds": wall,
+                     **disc.refit_attrs(config.kernel.gamma)})
     return ds
 
 
