@@ -25,7 +25,7 @@ import pandas as pd
 import xarray as xr
 
 from sphpf.geometry.curves import triangles_inside
-from sphpf.io import load, wall_loops
+from sphpf.io import atomic_path, load, wall_loops
 from sphpf.particles import DOMAIN
 
 RESULT_NAME = "result.nc"
@@ -35,10 +35,10 @@ PFHUB_SERIES = {"solid_fraction": "solid_fraction", "tip_distance": "tip_positio
 
 
 def _replace_into(path: Path, write) -> Path:
-    """``write(tmp)`` then rename ``tmp`` to ``path`` (same directory, same suffix)."""
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    write(tmp)
-    os.replace(tmp, path)
+    """``write(tmp)`` on a temporary name, renamed to ``path`` when done
+    (:func:`sphpf.io.atomic_path`)."""
+    with atomic_path(path) as tmp:
+        write(tmp)
     return path
 
 
@@ -68,7 +68,8 @@ def write_vtu(ds: xr.Dataset, out_dir: Path) -> list[Path]:
         mesh = meshio.Mesh(points3, [("triangle", triangles)],
                            point_data={name: ds[name].values[k, nodes] for name in fields})
         path = out_dir / f"snapshot_{k:03d}.vtu"
-        written.append(_replace_into(path, lambda tmp, mesh=mesh: meshio.write(tmp, mesh)))
+        written.append(_replace_into(
+            path, lambda tmp, mesh=mesh: meshio.write(tmp, mesh, file_format="vtu")))
     entries = "\n".join(f'    <DataSet timestep={quoteattr(repr(float(t)))} file='
                         f'{quoteattr(p.name)}/>' for t, p in zip(times, written, strict=True))
     collection = ('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n'

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from sphpf.io import save_figure, write_text
+
 
 def percent(value: float) -> str:
     return f"{100 * value:+.2f} %"
@@ -35,12 +37,12 @@ class Report:
     def figure(self, figure, name: str, sentence: str) -> None:
         """Save ``figure`` as ``<name>.png`` and show it with its computed sentence."""
         figure.tight_layout()
-        figure.savefig(self.out / f"{name}.png")
+        save_figure(figure, self.out / f"{name}.png")
         self.parts += [f"![{name}]({name}.png)", "", sentence, ""]
 
     def write(self) -> Path:
         path = self.out / "report.md"
-        path.write_text("\n".join(self.parts))
+        write_text(path, "\n".join(self.parts))
         print("\n".join(self.parts))
         print(f"wrote {path}")
         return path
