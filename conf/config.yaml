@@ -14,6 +14,7 @@ defaults:
   - model: kobayashi
   - solver: sph_pfm
   - scene: seed
+  - narrow_band: "off"
   - _self_
 
 gamma: 0.01   # RBF shape parameter gamma (Eqs. 40-41), read by the rbf_* kernels

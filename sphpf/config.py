@@ -78,6 +78,24 @@ class PlotConfig:
     """Extra figures (``+plot=particles``)."""
 
     particles: bool = False  # particles.png: domain particles, ghosts and normals (Figs. 5-6)
+    band: bool = False  # band.png: the narrow band's nodes coloured by psi (Fig. 24)
+
+
+@dataclass
+class NarrowBandConfig:
+    """The narrow band of the dendrite scenes (paper section 3): psi on a band of refinement
+    particles around the interface, T on the domain particles (``narrow_band=on|off``)."""
+
+    enabled: bool = False
+    # active band: nodes within this many interface widths (the 10-90 % width of the
+    # equilibrium profile, 6.21 eps_bar) of psi in (tol, 1 - tol), each side
+    half_width: float = 1.5
+    spacing: float | None = None  # band node spacing; null: particles.spacing / 2
+    refinement: str = "lattice"  # band particles: lattice (a local lattice of `spacing`)
+    tol: float = 1e-3  # psi in (tol, 1 - tol) is the diffuse interface
+    # rebuild when psi in (tol, 1 - tol) comes within this many interface widths of the
+    # active set's edge
+    rebuild_margin: float = 0.5
 
 
 # Geometry schemas (``geometry=<name>``): ``name`` plus the builder's keyword arguments of
@@ -182,6 +200,7 @@ class Config:
     plot: PlotConfig = field(default_factory=PlotConfig)
     model: Any = field(default_factory=MODEL_SCHEMAS["kobayashi"])  # one of MODEL_SCHEMAS
     solver: SolverConfig = field(default_factory=SolverConfig)
+    narrow_band: NarrowBandConfig = field(default_factory=NarrowBandConfig)
     gamma: float = 0.01  # RBF shape parameter, the top-level key of `kernel=rbf_ge gamma=0.01`
     seed: int = 0  # master random seed
     dt: Any = None  # time step: a number, "auto" (from the stability bound) or null (scene default)

@@ -22,6 +22,7 @@ from sphpf.config import (
     MODEL_SCHEMAS,
     Config,
     KernelConfig,
+    NarrowBandConfig,
     OutputConfig,
     ParticlesConfig,
     PlotConfig,
@@ -42,6 +43,7 @@ def register_schemas() -> None:
     store.store(group="output", name="base_output", node=OutputConfig)
     store.store(group="plot", name="base_plot", node=PlotConfig)
     store.store(group="solver", name="base_solver", node=SolverConfig)
+    store.store(group="narrow_band", name="base_narrow_band", node=NarrowBandConfig)
     for name, schema in GEOMETRY_SCHEMAS.items():
         store.store(group="geometry", name=f"base_{name}", node=schema)
     for name, schema in MODEL_SCHEMAS.items():

@@ -9,9 +9,10 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from sphpf.plots import band as band_plots
 from sphpf.plots import dendrite as dendrite_plots
 from sphpf.plots import heat as heat_plots
-from sphpf.scenes import dendrite, diffusion_1d, heat, peaks
+from sphpf.scenes import dendrite, dendrite_band, diffusion_1d, heat, peaks
 
 
 @dataclass(frozen=True)
@@ -33,8 +34,24 @@ SCENES: dict[str, Scene] = {
     "heat": Scene(heat.HeatScene, heat.run, heat.validate,
                   ("geometry", "particles", "ghosts", "interpolants", "heat"), heat_plots.plot),
 }
+
+
+def _dendrite_run(config):
+    """The dendrite scenes: full domain, or psi on the narrow band (``narrow_band=on``)."""
+    return (dendrite_band.run if config.narrow_band.enabled else dendrite.run)(config)
+
+
+def _dendrite_validate(config) -> None:
+    dendrite.validate(config)
+    dendrite_band.validate(config)
+
+
+def _dendrite_plot(config, path) -> list:
+    return dendrite_plots.plot(config, path) + band_plots.plot(config, path)
+
+
 # The dendrite scenes share one module: they differ only in the initial phase field.
 for _name, _schema in dendrite.SCHEMAS.items():
-    SCENES[_name] = Scene(_schema, dendrite.run, dendrite.validate,
+    SCENES[_name] = Scene(_schema, _dendrite_run, _dendrite_validate,
                           ("geometry", "particles", "ghosts", "interpolants", "heat",
-                           "phase field"), dendrite_plots.plot)
+                           "phase field"), _dendrite_plot)

@@ -1,0 +1,13 @@
+# narrow_band=on (paper section 3, Figs. 7 and 24): the phase field on a lattice band of
+# spacing `spacing` around the interface, T on the domain particles everywhere (Eq. 34 to the
+# band, the latent heat back conservatively). Dendrite scenes, solver=sph_pfm.
+#   python -m sphpf.run narrow_band=on particles.spacing=0.04 narrow_band.spacing=0.02
+defaults:
+  - base_narrow_band
+  - _self_
+enabled: true
+half_width: 1.5      # interface widths (6.21 eps_bar each) beyond psi in (tol, 1 - tol), each side
+spacing: null        # band node spacing; null: particles.spacing / 2
+refinement: lattice  # band particles: a local lattice (Gauss points of the mesh: not yet)
+tol: 0.001           # psi in (tol, 1 - tol) is the diffuse interface
+rebuild_margin: 0.5  # rebuild when the diffuse interface comes this many widths near the edge

@@ -1,0 +1,330 @@
+"""The narrow band (paper section 3, Figs. 7 and 24): index sets on a local lattice plus a
+rebuild predicate, and the operators the band steps on.
+
+The band particles are the nodes of a lattice of spacing ``narrow_band.spacing``
+(independent of ``particles.spacing``), identified by their integer key ``(i, j)``: a dense
+key grid over the domain's bounding box (padded by two stencil radii) holds psi at every
+node, so a node keeps its value while it is outside the band (0 liquid, 1 solid, within
+``tol``) and identity survives rebuilds. The index sets are flat node ids:
+
+- ``interface``: psi in (tol, 1 - tol), or a 0.5 crossing to a neighbour (a sharp seed)
+- ``active``: nodes within ``half_width`` interface widths of the interface: psi is stepped
+  here (Eq. 37)
+- ``coefficient``: active plus a halo one stencil radius wide, where eps^2 and the
+  anisotropy products are evaluated (their neighbours' values enter Eq. 37)
+- ``watch``: active nodes within ``rebuild_margin`` interface widths of the active set's
+  edge. The rebuild predicate (the paper's): some watch node has psi in (tol, 1 - tol).
+
+On a uniform lattice a full stencil's interpolant weights are the same for every node, so
+the psi operators (gradient Eq. 19, Laplacian weights) are built once per (family, spacing)
+(:func:`lattice_stencil`) and a rebuild is index bookkeeping. The temperature reaches a node
+by Eq. 34 from the domain particles (with the ghosts folded in, rows normalized to sum 1):
+those rows depend on the node's position only, are built for new nodes only and cached by
+key (:class:`TransferRows`), and carry the latent heat back conservatively (transposed).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+from scipy import ndimage
+
+from sphpf import NumericalError
+from sphpf.approx import FAMILIES, build_interpolants
+from sphpf.operators import laplacian_weights
+from sphpf.stability import StabilityReport, forward_euler_report
+
+#: the 10-90 % width of Kobayashi's planar equilibrium profile
+#: psi = (1 - tanh(x / (2 sqrt 2 eps))) / 2, in units of eps_bar: 4 sqrt(2) atanh(0.8)
+WIDTH_PER_EPS_BAR = 4.0 * math.sqrt(2.0) * math.atanh(0.8)
+
+#: Eq. 34's family for T at band nodes: MLS-S4 (as the tip probes), whose rows at points
+#: between particles stay close to positive; near-flat RBF rows can oscillate there
+TRANSFER_FAMILY = "mls_s4"
+TRANSFER_H = 2.5  # its support radius, in domain particle spacings
+
+
+def interface_width(eps_bar: float) -> float:
+    """The interface width the band is measured in (0.062 at eps_bar = 0.01)."""
+    return WIDTH_PER_EPS_BAR * eps_bar
+
+
+# --------------------------------------------------------------------------- the lattice
+
+
+@dataclass(frozen=True)
+class Lattice:
+    """The dense key grid: node ``(i, j)`` at ``origin + (i, j) spacing``, flat id
+    ``j * nx + i``; ``inside`` marks nodes in the domain, ``near_wall`` those whose
+    coefficient halo reaches a node outside it."""
+
+    origin: np.ndarray
+    spacing: float
+    nx: int
+    ny: int
+    inside: np.ndarray  # (ny * nx,) bool
+    near_wall: np.ndarray  # (ny * nx,) bool
+    wall_distance: np.ndarray  # (ny * nx,) distance to the nearest outside node
+
+    @property
+    def size(self) -> int:
+        return self.nx * self.ny
+
+    def points(self, ids: np.ndarray | None = None) -> np.ndarray:
+        ids = np.arange(self.size) if ids is None else np.asarray(ids)
+        return self.origin + self.spacing * np.column_stack([ids % self.nx, ids // self.nx])
+
+
+def make_lattice(domain, spacing: float, reach_cells: int) -> Lattice:
+    """The key grid over the domain's bounding box padded by ``reach_cells + 2`` nodes; a node
+    of the bounding box's lower corner sits on the lattice."""
+    pad = reach_cells + 2
+    lower, upper = domain.bbox
+    n = np.ceil((upper - lower) / spacing - 1e-9).astype(int) + 1 + 2 * pad
+    origin = lower - pad * spacing
+    lattice = Lattice(origin, float(spacing), int(n[0]), int(n[1]), np.zeros(0, bool),
+                      np.zeros(0, bool), np.zeros(0))
+    inside = domain.contains(lattice.points())
+    distance = ndimage.distance_transform_edt(inside.reshape(n[1], n[0])).ravel()
+    return Lattice(origin, float(spacing), int(n[0]), int(n[1]), inside,
+                   distance <= reach_cells, distance * spacing)
+
+
+# --------------------------------------------------------------------------- the stencil
+
+
+@dataclass(frozen=True)
+class Stencil:
+    """A full lattice stencil's weights, shared by every band node (Eq. 19 and the
+    Laplacian weights of ``kernel.laplacian``): entry ``o`` couples node ``g`` to
+    ``g + offsets[o]``."""
+
+    di: np.ndarray
+    dj: np.ndarray
+    offsets: np.ndarray  # flat offsets dj * nx + di
+    dNdx: np.ndarray
+    dNdy: np.ndarray
+    laplacian: np.ndarray
+    radius_cells: int
+    gamma: float  # the shape parameter used (after a refit), nan without one
+    spread: float  # sum_j |L_ij| / |L_ii| of the row
+
+    @property
+    def points(self) -> np.ndarray:
+        return np.column_stack([self.di, self.dj]).astype(float)
+
+
+def lattice_stencil(kernel, spacing: float, nx: int) -> Stencil:
+    """The band's psi operators, built once: the kernel family's interpolants of the node at
+    the origin over the lattice nodes within ``kernel.h`` band spacings. A near-flat RBF row
+    whose spread exceeds ``kernel.max_spread`` is refitted with gamma moved away from the
+    flat limit, as on the domain particles (:mod:`sphpf.discretization.refit`)."""
+    family = FAMILIES[kernel.family]
+    r = int(math.floor(kernel.h * (1.0 + 1e-10)))
+    di, dj = np.meshgrid(np.arange(-r, r + 1), np.arange(-r, r + 1))
+    keep = di**2 + dj**2 <= (kernel.h * (1.0 + 1e-10)) ** 2
+    patch = np.column_stack([di[keep], dj[keep]]) * spacing
+    centre = np.zeros((1, 2))
+    gamma = float(kernel.gamma) if family.uses_gamma else math.nan
+    for attempt in range(kernel.refit_steps + 1):
+        interp = build_interpolants(
+            kernel.family, centre, patch, kernel.h * spacing, volume=np.full(len(patch),
+                                                                              spacing**2),
+            gamma=gamma if family.uses_gamma else 0.01, degree=kernel.degree,
+            max_condition=kernel.max_condition,
+            max_reproduction_error=kernel.max_reproduction_error)
+        lap = laplacian_weights(centre, patch, interp, kernel.laplacian)
+        pts = patch[interp.indices]
+        self_pair = np.all(pts == 0.0, axis=1)
+        diagonal = abs(lap[~self_pair].sum())
+        spread = float(np.abs(lap[~self_pair]).sum() / diagonal)
+        if not family.uses_gamma or kernel.max_spread is None or spread <= kernel.max_spread \
+                or attempt == kernel.refit_steps:
+            break
+        gamma *= family.sharper
+    ij = np.rint(pts / spacing).astype(np.int64)
+    return Stencil(ij[:, 0], ij[:, 1], ij[:, 1] * nx + ij[:, 0],
+                   np.ascontiguousarray(interp.dN[0]), np.ascontiguousarray(interp.dN[1]),
+                   np.ascontiguousarray(lap), r, gamma, spread)
+
+
+def stencil_report(stencil: Stencil, n: int = 32) -> StabilityReport:
+    """Forward-Euler stability of the band's unit Laplacian: its matrix on an ``n x n``
+    periodic lattice patch (the symbol of the lattice operator, sampled; an active set is a
+    principal submatrix of it, and the weights are symmetric on a lattice)."""
+    ids = np.arange(n * n)
+    i, j = ids % n, ids // n
+    rows, cols, vals = [], [], []
+    for di, dj, w in zip(stencil.di, stencil.dj, stencil.laplacian, strict=True):
+        if di == 0 and dj == 0:
+            continue
+        rows.append(ids)
+        cols.append(((j + dj) % n) * n + (i + di) % n)
+        vals.append(np.full(n * n, w))
+    off = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                        shape=(n * n, n * n))
+    matrix = off - sp.diags(np.asarray(off.sum(axis=1)).ravel())
+    return forward_euler_report(matrix)
+
+
+# --------------------------------------------------------------------------- index sets
+
+
+@dataclass(frozen=True)
+class BandSets:
+    """The index sets of one band (flat lattice ids, ascending) and the active set's
+    distance to its own edge (``edge_distance``, lattice units, on the crop ``window``)."""
+
+    active: np.ndarray
+    coefficient: np.ndarray
+    watch: np.ndarray
+    edge_distance: np.ndarray  # (ny * nx,) distance from each node to the nearest inactive
+    new: np.ndarray  # active ids that were not active in the previous band
+
+
+def interface_mask(psi2d: np.ndarray, tol: float) -> np.ndarray:
+    """psi in (tol, 1 - tol), or a 0.5 crossing to a 4-neighbour."""
+    mask = (psi2d > tol) & (psi2d < 1.0 - tol)
+    solid = psi2d >= 0.5
+    for axis in (0, 1):
+        change = np.diff(solid, axis=axis)
+        lo = [slice(None)] * 2
+        hi = [slice(None)] * 2
+        lo[axis], hi[axis] = slice(0, -1), slice(1, None)
+        mask[tuple(lo)] |= change
+        mask[tuple(hi)] |= change
+    return mask
+
+
+def band_sets(lattice: Lattice, psi: np.ndarray, tol: float, half_width_cells: float,
+              margin_cells: float, halo_cells: int,
+              previous: np.ndarray | None = None) -> BandSets:
+    """The band around psi's interface (module docstring); ``*_cells`` in lattice spacings."""
+    shape = (lattice.ny, lattice.nx)
+    interface = interface_mask(psi.reshape(shape), tol)
+    if not interface.any():
+        raise NumericalError("the narrow band found no interface: psi has no value in "
+                             f"(narrow_band.tol, 1 - narrow_band.tol) = ({tol:g}, {1 - tol:g})")
+    # work on the interface's bounding box grown by everything the sets reach
+    grow = int(math.ceil(half_width_cells + halo_cells)) + 2
+    rows, cols = np.nonzero(interface)
+    r0, r1 = max(rows.min() - grow, 0), min(rows.max() + grow + 1, shape[0])
+    c0, c1 = max(cols.min() - grow, 0), min(cols.max() + grow + 1, shape[1])
+    crop = interface[r0:r1, c0:c1]
+    distance = ndimage.distance_transform_edt(~crop)
+    active = distance <= half_width_cells
+    coefficient = distance <= half_width_cells + halo_cells
+    edge = ndimage.distance_transform_edt(active)
+    watch = active & (edge <= margin_cells)
+    full_edge = np.zeros(shape)
+    full_edge[r0:r1, c0:c1] = edge
+
+    def ids(mask):
+        r, c = np.nonzero(mask)
+        return np.sort((r + r0) * lattice.nx + (c + c0)).astype(np.int64)
+
+    active_ids = ids(active)
+    new = active_ids if previous is None else np.setdiff1d(active_ids, previous,
+                                                           assume_unique=True)
+    return BandSets(active_ids, ids(coefficient), ids(watch), full_edge.ravel(), new)
+
+
+def check_walls(lattice: Lattice, sets: BandSets) -> None:
+    """Refuse a band whose stencils reach outside the domain (no ghost values on the band
+    yet): the band must stay a coefficient halo away from every wall."""
+    hit = lattice.near_wall[sets.coefficient]
+    if hit.any():
+        gap = float(lattice.wall_distance[sets.active].min())
+        raise NumericalError(
+            f"the narrow band reached a wall: band_margin to the wall {gap:.4g} is within two "
+            "stencil radii of it, and band nodes have no wall ghosts yet: run with "
+            "narrow_band=off where the interface comes near a wall")
+
+
+def band_margin(lattice: Lattice, psi: np.ndarray, sets: BandSets) -> float:
+    """Smallest distance from the psi = 0.5 isocontour to the active set's edge: over the
+    nodes next to a 0.5 crossing, the distance to the nearest inactive node (0: the contour
+    left the band)."""
+    shape = (lattice.ny, lattice.nx)
+    crossing = interface_mask(psi.reshape(shape), 0.5)  # tol = 0.5: crossings only
+    edge = sets.edge_distance.reshape(shape)
+    if not crossing.any():
+        return math.nan
+    return float(edge[crossing].min() * lattice.spacing)
+
+
+# --------------------------------------------------------------------------- Eq. 34 rows
+
+
+@dataclass
+class TransferRows:
+    """Eq. 34 rows from the domain particles to band nodes, cached by lattice key:
+    ``row_of[g]`` is node g's row (-1: not built), ``index``/``weight`` are padded rows
+    (weights 0 in the padding) over domain particles, ghosts folded in, each summing to 1."""
+
+    row_of: np.ndarray
+    index: np.ndarray = field(default_factory=lambda: np.zeros((0, 1), np.int64))
+    weight: np.ndarray = field(default_factory=lambda: np.zeros((0, 1)))
+    count: int = 0
+    built_seconds: float = 0.0
+
+
+def new_transfer_rows(lattice: Lattice) -> TransferRows:
+    return TransferRows(np.full(lattice.size, -1, dtype=np.int64))
+
+
+def ensure_rows(rows: TransferRows, lattice: Lattice, ids: np.ndarray, domain_x: np.ndarray,
+                points: np.ndarray, ghost_matrix: sp.csr_matrix, volume: np.ndarray,
+                spacing: float) -> int:
+    """Build the rows of the nodes ``ids`` that have none yet; return how many were built."""
+    todo = ids[rows.row_of[ids] < 0]
+    if not todo.size:
+        return 0
+    start = time.perf_counter()
+    n = len(domain_x)
+    interp = build_interpolants(TRANSFER_FAMILY, lattice.points(todo), points,
+                                TRANSFER_H * spacing, volume=volume)
+    full = sp.csr_matrix((interp.N, interp.indices, interp.indptr),
+                         shape=(len(todo), points.shape[0]))
+    folded = (full[:, :n] + full[:, n:] @ ghost_matrix).tocsr()
+    folded.eliminate_zeros()
+    sums = np.asarray(folded.sum(axis=1)).ravel()
+    folded = sp.diags(1.0 / sums) @ folded  # rows sum to 1: exact latent-heat balance
+    folded = folded.tocsr()
+    width = int(np.diff(folded.indptr).max())
+    if width > rows.index.shape[1]:
+        rows.index = np.pad(rows.index, ((0, 0), (0, width - rows.index.shape[1])))
+        rows.weight = np.pad(rows.weight, ((0, 0), (0, width - rows.weight.shape[1])))
+    need = rows.count + len(todo)
+    if need > rows.index.shape[0]:
+        capacity = max(need, 2 * rows.index.shape[0], 1024)
+        rows.index = np.pad(rows.index, ((0, capacity - rows.index.shape[0]), (0, 0)))
+        rows.weight = np.pad(rows.weight, ((0, capacity - rows.weight.shape[0]), (0, 0)))
+    counts = np.diff(folded.indptr)
+    slot = np.repeat(np.arange(len(todo)), counts) + rows.count
+    column = np.arange(folded.nnz) - np.repeat(folded.indptr[:-1], counts)
+    rows.index[rows.count:need] = 0
+    rows.weight[rows.count:need] = 0.0
+    rows.index[slot, column] = folded.indices
+    rows.weight[slot, column] = folded.data
+    rows.row_of[todo] = np.arange(rows.count, need)
+    rows.count = need
+    rows.built_seconds += time.perf_counter() - start
+    return len(todo)
+
+
+def bilinear_rows(lattice: Lattice, x: np.ndarray) -> sp.csr_matrix:
+    """psi at points ``x`` from the key grid by bilinear interpolation (a sparse matrix)."""
+    s = (x - lattice.origin) / lattice.spacing
+    i0 = np.clip(np.floor(s[:, 0]).astype(np.int64), 0, lattice.nx - 2)
+    j0 = np.clip(np.floor(s[:, 1]).astype(np.int64), 0, lattice.ny - 2)
+    fx, fy = s[:, 0] - i0, s[:, 1] - j0
+    cols = np.column_stack([j0 * lattice.nx + i0, j0 * lattice.nx + i0 + 1,
+                            (j0 + 1) * lattice.nx + i0, (j0 + 1) * lattice.nx + i0 + 1])
+    vals = np.column_stack([(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy])
+    rows = np.repeat(np.arange(len(x)), 4)
+    return sp.csr_matrix((vals.ravel(), (rows, cols.ravel())), shape=(len(x), lattice.size))

@@ -1,0 +1,303 @@
+"""The dendrite scenes with ``narrow_band=on`` (paper section 3, Figs. 7 and 24): the heat
+equation on the domain particles everywhere, the phase field only on a band of lattice nodes
+of spacing ``narrow_band.spacing`` around the interface.
+
+The five steps of section 3, as the loop below runs them: (1) the band's index sets around
+psi's diffuse interface and (2) its active nodes (:mod:`sphpf.discretization.band`); (3) T
+at the active nodes by Eq. 34 from the domain particles; (4) psi stepped on the active nodes;
+(5) T stepped on the domain particles with the band's latent heat brought back
+conservatively (:mod:`sphpf.solvers.band`). The band is rebuilt only when psi in
+(tol, 1 - tol) comes within ``rebuild_margin`` of its edge; nodes keep their key (i, j), so a
+rebuild builds Eq. 34 rows for the new nodes only.
+
+Recorded beside the full run's records (:mod:`sphpf.scenes.dendrite`): ``band_particles``,
+``band_rebuilds`` (cumulative), ``band_margin`` (smallest distance from the 0.5 isocontour to
+the band's edge) per record, ``latent_heat_balance`` (the two sides of
+``sum_d V_d dT_d = K sum_b V_b dpsi_b``), and at the snapshot times the band's nodes with
+psi, in a ragged layout: ``band_x``, ``band_y``, ``band_psi`` over ``band_node``, and per
+``band_snapshot`` its ``band_start``, ``band_count``, ``band_t``. Solid fraction and tips are
+measured on the band's lattice (its finer resolution), psi and T snapshots on the domain
+particles (psi read from the lattice).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+
+import numpy as np
+import xarray as xr
+
+from sphpf import ConfigError, NumericalError
+from sphpf.config import fail
+from sphpf.diagnostics import arm_count, isocontour
+from sphpf.discretization import band
+from sphpf.discretization.build import discretize
+from sphpf.probes import RayProbe
+from sphpf.progress import Progress
+from sphpf.scenes.dendrite import dataset, initial_psi, model_params, scene_spacing, step_count
+from sphpf.solvers.band import BandStepper, band_bounds, psi_dt_bound
+from sphpf.solvers.sph_pfm import PSI_RANGE, step_bounds
+
+log = logging.getLogger(__name__)
+
+
+def band_spacing(config) -> float:
+    """``narrow_band.spacing``, or half the domain particles' spacing when it is null."""
+    return config.narrow_band.spacing or 0.5 * scene_spacing(config)
+
+
+def validate(config) -> None:
+    """The ``narrow_band.*`` keys; a band too narrow for its interface is refused here."""
+    nb = config.narrow_band
+    if not nb.enabled:
+        return
+    if config.solver.name != "sph_pfm":
+        fail("narrow_band.enabled", nb.enabled, "the narrow band runs with solver=sph_pfm")
+    if nb.refinement != "lattice":
+        fail("narrow_band.refinement", nb.refinement, "lattice (Gauss points of the mesh are "
+             "not implemented yet)")
+    for key in ("half_width", "rebuild_margin"):
+        value = getattr(nb, key)
+        if not isinstance(value, (int, float)) or not value > 0:
+            fail(f"narrow_band.{key}", value, "a number > 0 (interface widths)")
+    if nb.spacing is not None and not (isinstance(nb.spacing, (int, float)) and nb.spacing > 0):
+        fail("narrow_band.spacing", nb.spacing, "null or a number > 0")
+    if not 0 < nb.tol < 0.5:
+        fail("narrow_band.tol", nb.tol, "in (0, 0.5)")
+    width = band.interface_width(config.model.eps_bar)
+    spacing = band_spacing(config)
+    if spacing > 0.5 * width:
+        fail("narrow_band.spacing", spacing, f"at least 2 band nodes per interface width "
+             f"(width {width:.4g} = {band.WIDTH_PER_EPS_BAR:.3g} model.eps_bar): <= "
+             f"{0.5 * width:.4g}")
+    reach = config.kernel.h * spacing
+    needed = nb.rebuild_margin + reach / width
+    if nb.half_width <= needed:
+        fail("narrow_band.half_width", nb.half_width,
+             f"the band is too narrow for its interface: it must exceed the rebuild margin "
+             f"({nb.rebuild_margin:g}) plus one stencil radius ({reach:.4g} = "
+             f"{reach / width:.3g} interface widths of {width:.4g}), i.e. > {needed:.3g}")
+
+
+def run(config) -> xr.Dataset:
+    params = model_params(config)
+    nb = config.narrow_band
+    disc = discretize(config, scene_spacing(config))
+    x, n = disc.particles.x, len(disc.particles)
+    spacing = band_spacing(config)
+    width = band.interface_width(params.eps_bar)
+    radius = int(math.floor(config.kernel.h * (1.0 + 1e-10)))
+    lattice = band.make_lattice(disc.domain, spacing, 2 * radius + 1)
+    stencil = band.lattice_stencil(config.kernel, spacing, lattice.nx)
+    report = band.stencil_report(stencil)
+    if report.growing:
+        raise NumericalError(f"the band's lattice Laplacian has modes that grow at any dt "
+                             f"(max Re(lambda) = {report.max_real:.3g}): choose another "
+                             "kernel, kernel.h or kernel.laplacian")
+    bounds = step_bounds(disc.ops, params)
+    if bounds.growing:
+        raise NumericalError(f"the Laplacian operator has modes that grow at any dt (max "
+                             f"Re(lambda) = {bounds.max_real:.3g}): choose another kernel, "
+                             "kernel.h or kernel.laplacian")
+    dt_psi, dt, substeps = band_bounds(report.dt_max, bounds.heat, params,
+                                       config.scene.dt_safety)
+    user_dt = config.dt if config.dt is not None else config.model.dt
+    if user_dt != "auto":
+        psi_bound = psi_dt_bound(report.dt_max, params)
+        if user_dt >= psi_bound or user_dt >= bounds.heat:
+            raise ConfigError(f"dt = {user_dt:g} is not allowed: above the stability bound "
+                              f"(band psi dt < {psi_bound:.4g}, heat dt "
+                              f"< {bounds.heat:.4g}); use dt=auto")
+        dt_psi, dt, substeps = float(user_dt), float(user_dt), 1
+    steps = step_count(config, dt)
+    log.info("%d domain particles, %d ghosts, heat dt < %.4g; band spacing %g, stencil of %d "
+             "(spread %.3g), unit-Laplacian dt < %.4g; dt_psi = %.4g x %d substeps = dt %.4g",
+             n, disc.ops.n_points - n, bounds.heat, spacing, len(stencil.offsets),
+             stencil.spread, report.dt_max, dt_psi, substeps, dt)
+
+    lattice_x = lattice.points()
+    psi0, centres, theta0 = initial_psi(config, disc.domain, lattice_x)
+    cells = dict(half_width_cells=nb.half_width * width / spacing,
+                 margin_cells=nb.rebuild_margin * width / spacing, halo_cells=radius)
+    sets = band.band_sets(lattice, psi0, nb.tol, **cells)
+    band.check_walls(lattice, sets)
+    points = np.vstack([x, disc.ghosts.x])
+    point_volume = np.concatenate([disc.particles.volume,
+                                   disc.particles.volume[disc.ghosts.parent]])
+    ghost_matrix = disc.ops.ghost_map()
+    rows = band.new_transfer_rows(lattice)
+
+    def transfer(ids):
+        return band.ensure_rows(rows, lattice, ids, x, points, ghost_matrix, point_volume,
+                                disc.particles.spacing)
+
+    transfer(sets.active)
+    stepper = BandStepper(disc.ops, params, psi0, theta0, np.full(n, params.T_melt),
+                          disc.particles.volume, stencil, spacing**2, dt_psi, substeps,
+                          band.bilinear_rows(lattice, x), nb.tol)
+    stepper.set_band(sets.active, sets.coefficient, sets.watch, rows)
+
+    inside = np.flatnonzero(lattice.inside)
+    # over every key-grid node (those past a wall hold their psi): full stencils at the wall
+    probe = RayProbe(disc.domain, lattice_x, spacing, centres[0], params.theta0,
+                     params.mode) if config.scene.name == "seed" else None
+    wall_distance = disc.domain.distance_to_boundary(x)
+    every = config.output.every
+    record_steps = sorted(set(range(0, steps + 1, every)) | {steps})
+    snapshot_steps = set(np.asarray(record_steps)[
+        np.unique(np.linspace(0, len(record_steps) - 1, config.output.snapshots).round()
+                  .astype(int))].tolist())
+
+    records = {"step": [], "t": [], "solid_fraction": [], "tip_arm": [], "wall_gap": [],
+               "psi_min": [], "psi_max": [], "band_particles": [], "band_rebuilds": [],
+               "band_margin": [], "latent_released": [], "latent_received": []}
+    snapshots = {"step": [], "psi": [], "T": []}
+    band_snaps = {"step": [], "ids": [], "psi": []}
+    rebuild_log = []  # (step, nodes added, nodes in the band, seconds)
+    heat0 = float(disc.particles.volume @ stepper.T[:n])
+    last_good = None
+    status = "completed"
+    progress = Progress(steps)
+    start = time.perf_counter()
+    for target in record_steps:
+        try:
+            while stepper.steps < target:
+                stepper.step()
+                if stepper.needs_rebuild():
+                    began = time.perf_counter()
+                    sets = band.band_sets(lattice, stepper.psi, nb.tol, previous=sets.active,
+                                          **cells)
+                    band.check_walls(lattice, sets)
+                    added = transfer(sets.new)
+                    stepper.set_band(sets.active, sets.coefficient, sets.watch, rows)
+                    rebuild_log.append((stepper.steps, added, len(sets.active),
+                                        time.perf_counter() - began))
+        except KeyboardInterrupt:
+            status = (f"interrupted at step {stepper.steps} (t = {stepper.steps * dt:.5g})"
+                      "; the last good state is saved")
+            log.warning(status)
+            break
+        except NumericalError as err:  # the band reached a wall: keep what was recorded
+            status = f"stopped at step {stepper.steps}: {err}; the last good state is saved"
+            log.error(status)
+            break
+        bad = stepper.first_bad(PSI_RANGE)
+        if bad != -1:
+            where = (f"band node {bad}, x = {lattice_x[bad].round(4).tolist()}, psi = "
+                     f"{stepper.psi[bad]:.4g}" if bad >= 0 else
+                     f"particle {-2 - bad}, T = {stepper.T[-2 - bad]:.4g}")
+            status = (f"blow-up at step {stepper.steps} (t = {stepper.steps * dt:.5g}): "
+                      f"{where}; psi must stay in {PSI_RANGE}; the last good state is saved")
+            log.error(status)
+            break
+        psi_d = stepper.update_domain_psi().copy()
+        T = stepper.T[:n].copy()
+        psi_in = stepper.psi[inside]
+        tips = probe.tips(stepper.psi) if probe is not None else np.full(0, math.nan)
+        solid = psi_d >= 0.5
+        records["step"].append(stepper.steps)
+        records["t"].append(stepper.steps * dt)
+        records["solid_fraction"].append(float(np.clip(psi_in, 0.0, 1.0).mean()))
+        records["tip_arm"].append(tips)
+        records["wall_gap"].append(float(wall_distance[solid].min()) if solid.any() else math.nan)
+        active_psi = stepper.psi[sets.active]
+        records["psi_min"].append(float(active_psi.min()))
+        records["psi_max"].append(float(active_psi.max()))
+        records["band_particles"].append(len(sets.active))
+        records["band_rebuilds"].append(len(rebuild_log))
+        records["band_margin"].append(band.band_margin(lattice, stepper.psi, sets))
+        records["latent_released"].append(stepper.latent_released)
+        records["latent_received"].append(float(disc.particles.volume @ stepper.T[:n]) - heat0)
+        last_good = (psi_d, T, stepper.steps, stepper.psi.copy(), sets.active.copy())
+        if stepper.steps in snapshot_steps:
+            snapshots["step"].append(stepper.steps)
+            snapshots["psi"].append(psi_d)
+            snapshots["T"].append(T)
+            band_snaps["step"].append(stepper.steps)
+            band_snaps["ids"].append(sets.active.copy())
+            band_snaps["psi"].append(active_psi.copy())
+        progress.update(stepper.steps, stepper.steps * dt,
+                        float(np.nanmax(tips)) if len(tips) and np.isfinite(tips).any()
+                        else math.nan, records["solid_fraction"][-1])
+    progress.close()
+    wall = time.perf_counter() - start
+    if last_good is None:
+        raise NumericalError(status)
+    if not snapshots["step"] or snapshots["step"][-1] != last_good[2]:
+        snapshots["step"].append(last_good[2])
+        snapshots["psi"].append(last_good[0])
+        snapshots["T"].append(last_good[1])
+        band_snaps["step"].append(last_good[2])
+        band_snaps["ids"].append(last_good[4])
+        band_snaps["psi"].append(last_good[3][last_good[4]])
+    grid_x = lattice.origin[0] + spacing * np.arange(lattice.nx)
+    grid_y = lattice.origin[1] + spacing * np.arange(lattice.ny)
+    lines = isocontour(last_good[3].reshape(lattice.ny, lattice.nx), grid_x, grid_y)
+    contour = np.vstack([np.vstack([line, [np.nan, np.nan]]) for line in lines])[:-1] \
+        if lines else np.empty((0, 2))
+    arms = arm_count(contour[np.isfinite(contour[:, 0])], tuple(centres[0])) \
+        if config.scene.name == "seed" and len(contour) else -1
+    ds = dataset({k: records[k] for k in ("step", "t", "solid_fraction", "tip_arm",
+                                          "wall_gap", "psi_min", "psi_max")},
+                 snapshots, contour, x, disc.particles.volume, dt, centres)
+    ds = ds.assign(band_dataset(records, band_snaps, rebuild_log, lattice_x, dt))
+    rebuild_seconds = float(sum(r[3] for r in rebuild_log))
+    ds.attrs.update({"status": status, "arm_count": int(arms), "steps": int(last_good[2]),
+                     "steps_per_second": float(last_good[2] / wall) if wall > 0 else 0.0,
+                     "dt_bound": float(bounds.heat), "solver": "sph_pfm",
+                     "narrow_band": "on", "band_spacing": float(spacing),
+                     "band_dt_psi": float(dt_psi), "band_substeps": int(substeps),
+                     "band_psi_dt_bound": float(psi_dt_bound(report.dt_max, params)),
+                     "band_stencil_size": int(len(stencil.offsets)),
+                     "band_stencil_gamma": float(stencil.gamma),
+                     "band_stencil_spread": float(stencil.spread),
+                     "band_rebuild_seconds": rebuild_seconds,
+                     "band_rows_built": int(rows.count),
+                     "band_rows_seconds": float(rows.built_seconds),
+                     "loop_seconds": float(wall),
+                     **disc.refit_attrs(config.kernel.gamma)})
+    log.info("band: %d rebuilds (%.2f s), %d Eq. 34 rows built, %d steps in %.1f s",
+             len(rebuild_log), rebuild_seconds, rows.count, last_good[2], wall)
+    return ds
+
+
+def band_dataset(records, snaps, rebuild_log, lattice_x, dt) -> dict:
+    """The band's records and its ragged snapshots (module docstring)."""
+    unit = {"units": "1"}
+    counts = np.array([len(ids) for ids in snaps["ids"]], dtype=np.int64)
+    ids = np.concatenate(snaps["ids"]) if snaps["ids"] else np.zeros(0, np.int64)
+    log_array = np.asarray(rebuild_log, dtype=float).reshape(-1, 4)
+    return {
+        "band_particles": ("time", np.asarray(records["band_particles"]),
+                           {"long_name": "active narrow-band nodes"}),
+        "band_rebuilds": ("time", np.asarray(records["band_rebuilds"]),
+                          {"long_name": "band rebuilds so far (cumulative)"}),
+        "band_margin": ("time", np.asarray(records["band_margin"]),
+                        {"long_name": "smallest distance from the psi = 0.5 isocontour to the "
+                                      "band's edge", **unit}),
+        "latent_released": ("time", np.asarray(records["latent_released"]),
+                            {"long_name": "K sum_b V_b (psi_b - psi_b^0), latent heat released "
+                                          "on the band", **unit}),
+        "heat_gained": ("time", np.asarray(records["latent_received"]),
+                        {"long_name": "sum_d V_d (T_d - T_d^0) on the domain particles "
+                                      "(latent heat plus the heat operator's drift)", **unit}),
+        "band_start": ("band_snapshot", np.r_[0, np.cumsum(counts)[:-1]].astype(np.int64),
+                       {"long_name": "first band_node of each band snapshot"}),
+        "band_count": ("band_snapshot", counts, {"long_name": "band nodes of each snapshot"}),
+        "band_t": ("band_snapshot", np.asarray(snaps["step"]) * dt,
+                   {"long_name": "time of each band snapshot", **unit}),
+        "band_x": ("band_node", lattice_x[ids, 0], {"long_name": "band node x", **unit}),
+        "band_y": ("band_node", lattice_x[ids, 1], {"long_name": "band node y", **unit}),
+        "band_psi": ("band_node", np.concatenate(snaps["psi"]) if snaps["psi"] else
+                     np.zeros(0), {"long_name": "psi at the band nodes", **unit}),
+        "rebuild_step": ("rebuild", log_array[:, 0].astype(np.int64),
+                         {"long_name": "step of each band rebuild"}),
+        "rebuild_added": ("rebuild", log_array[:, 1].astype(np.int64),
+                          {"long_name": "nodes whose Eq. 34 rows were built"}),
+        "rebuild_size": ("rebuild", log_array[:, 2].astype(np.int64),
+                         {"long_name": "active nodes after the rebuild"}),
+        "rebuild_seconds": ("rebuild", log_array[:, 3], {"long_name": "rebuild wall time",
+                                                         "units": "s"}),
+    }

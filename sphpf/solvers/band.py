@@ -1,0 +1,260 @@
+"""The narrow-band stepper (paper section 3, steps 2-5): psi on the band's lattice nodes,
+T on the coarse domain particles everywhere.
+
+One step of the heat equation (``dt_heat``) carries ``substeps`` psi steps (``dt_psi``):
+
+2. ``T_b = sum_d W_bd T_d`` at each active node (Eq. 34; W: cached rows, ghosts folded in,
+   each row summing to 1)
+4. ``substeps`` explicit Euler steps of Eq. 37 on the active nodes, exactly as
+   :mod:`sphpf.solvers.sph_pfm` (the same pointwise functions of
+   :mod:`sphpf.models.kobayashi`), with one lattice stencil (``offsets``, ``dNdx``,
+   ``dNdy``, ``lap``) shared by every node; eps^2, a, b on the active nodes and their halo
+5. ``T_d += dt_heat sum_j (k_i + k_j)/2 L_ij (T_j - T_i) + K sum_b (V_b / V_d) W_bd dpsi_b``:
+   the latent heat of the band's psi change, returned through the transposed Eq. 34 rows,
+   so that ``sum_d V_d dT_d = K sum_b V_b dpsi_b`` to round-off.
+
+Nodes outside the active set keep their psi (0 or 1 within the band's tolerance). psi on
+the domain particles (``psi_d``) is read from the key grid by bilinear interpolation where
+the conductivity depends on it. The index sets and rows come from
+:mod:`sphpf.discretization.band`; the scene's loop rebuilds them when
+:meth:`BandStepper.needs_rebuild` says so.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.sparse as sp
+from numba import njit, prange
+
+from sphpf.models.kobayashi import (
+    T_EQ,
+    KobayashiParams,
+    anisotropy,
+    conductivity,
+    phase_field_increment,
+)
+from sphpf.operators import ParticleOperators
+from sphpf.solvers.sph_pfm import fill_ghosts
+
+
+def psi_dt_bound(band_laplacian_dt: float, params: KobayashiParams) -> float:
+    """Eq. 37's explicit bound on the band: the phase-field formula of
+    :func:`sphpf.solvers.sph_pfm.step_bounds` with the band Laplacian's spectral radius."""
+    rho = 2.0 / band_laplacian_dt if math.isfinite(band_laplacian_dt) else 0.0
+    rate = rho * (params.eps_max**2 + params.eps_max * params.deps_max) + \
+        0.5 * (1.0 + params.alpha)
+    return 2.0 * params.tau / rate
+
+
+def band_bounds(band_laplacian_dt: float, heat_dt: float, params: KobayashiParams,
+                safety: float) -> tuple[float, float, int]:
+    """``(dt_psi, dt_heat, substeps)``: psi at the band operator's bound (the phase-field
+    formula of :func:`sphpf.solvers.sph_pfm.step_bounds` with the band's spectral radius),
+    T at the domain's heat bound, the tighter one sub-cycled: ``dt_heat = substeps dt_psi``.
+    """
+    psi_dt = safety * psi_dt_bound(band_laplacian_dt, params)
+    heat = safety * heat_dt
+    substeps = max(1, int(math.floor(heat / psi_dt * (1.0 + 1e-12))))
+    if substeps == 1:
+        dt = min(psi_dt, heat)
+        return dt, dt, 1
+    return psi_dt, substeps * psi_dt, substeps
+
+
+@njit(cache=True, parallel=True)
+def interpolate_rows(T, nodes, row_of, index, weight, out):
+    """Eq. 34 at each node: ``out[k] = sum_m weight[r, m] T[index[r, m]]``, r = row_of[node]."""
+    for k in prange(nodes.shape[0]):
+        r = row_of[nodes[k]]
+        acc = 0.0
+        for m in range(index.shape[1]):
+            acc += weight[r, m] * T[index[r, m]]
+        out[k] = acc
+
+
+@njit(cache=True)
+def deposit_latent(dpsi, nodes, row_of, index, weight, scale, inverse_volume, T):
+    """``T[d] += scale dpsi_b W_bd / V_d``, the transpose of :func:`interpolate_rows`."""
+    for k in range(nodes.shape[0]):
+        r = row_of[nodes[k]]
+        s = scale * dpsi[k]
+        for m in range(index.shape[1]):
+            d = index[r, m]
+            T[d] += s * weight[r, m] * inverse_volume[d]
+
+
+@njit(cache=True, parallel=True)
+def band_coefficients(psi, nodes, offsets, dNdx, dNdy, eps_bar, delta, mode, theta0, eps2,
+                      a, b):
+    """eps^2, a = eps eps' psi_y, b = eps eps' psi_x at ``nodes`` (Eq. 19 on the lattice)."""
+    for k in prange(nodes.shape[0]):
+        g = nodes[k]
+        gx = 0.0
+        gy = 0.0
+        psi_g = psi[g]
+        for o in range(offsets.shape[0]):
+            d = psi[g + offsets[o]] - psi_g
+            gx += d * dNdx[o]
+            gy += d * dNdy[o]
+        theta = math.atan2(gy, gx)
+        eps, deps = anisotropy(theta, eps_bar, delta, mode, theta0[g])
+        eps2[g] = eps * eps
+        a[g] = eps * deps * gy
+        b[g] = eps * deps * gx
+
+
+@njit(cache=True, parallel=True)
+def band_advance(psi, T_band, nodes, offsets, dNdx, dNdy, lap, eps2, a, b, dt, tau, alpha,
+                 gamma0, psi_out, dpsi):
+    """One Euler step of Eq. 37 at the active nodes: ``psi_out[k]``, ``dpsi[k] +=``."""
+    for k in prange(nodes.shape[0]):
+        g = nodes[k]
+        psi_g = psi[g]
+        c_g = eps2[g]
+        diffusion = 0.0
+        cross = 0.0
+        for o in range(offsets.shape[0]):
+            j = g + offsets[o]
+            diffusion += 0.5 * (c_g + eps2[j]) * lap[o] * (psi[j] - psi_g)
+            cross += -(a[j] - a[g]) * dNdx[o] + (b[j] - b[g]) * dNdy[o]
+        increment = phase_field_increment(diffusion, cross, psi_g, T_band[k], dt, tau, alpha,
+                                          gamma0, T_EQ)
+        psi_out[k] = psi_g + increment
+        dpsi[k] += increment
+
+
+@njit(cache=True)
+def scatter(values, nodes, field):
+    for k in range(nodes.shape[0]):
+        field[nodes[k]] = values[k]
+
+
+@njit(cache=True, parallel=True)
+def heat_advance(T, psi, n_domain, indptr, indices, lap, dt, k_liquid, k_solid, T_new):
+    """``T_new = T + dt div(k grad T)`` on the domain particles (Eq. 38 without its source)."""
+    for i in prange(n_domain):
+        T_i = T[i]
+        k_i = conductivity(psi[i], k_liquid, k_solid)
+        heat = 0.0
+        for p in range(indptr[i], indptr[i + 1]):
+            j = indices[p]
+            heat += 0.5 * (k_i + conductivity(psi[j], k_liquid, k_solid)) * lap[p] * \
+                (T[j] - T_i)
+        T_new[i] = T_i + dt * heat
+
+
+@njit(cache=True)
+def any_diffuse(psi, nodes, tol):
+    """The rebuild predicate: some node has psi in (tol, 1 - tol)."""
+    for k in range(nodes.shape[0]):
+        p = psi[nodes[k]]
+        if tol < p < 1.0 - tol:
+            return True
+    return False
+
+
+@njit(cache=True)
+def first_bad(psi, nodes, T, n_domain, low, high):
+    for k in range(nodes.shape[0]):
+        if not (low <= psi[nodes[k]] <= high):
+            return nodes[k]
+    for i in range(n_domain):
+        if not math.isfinite(T[i]):
+            return -2 - i
+    return -1
+
+
+class BandStepper:
+    """psi on the key grid's active nodes, T on the domain particles (module docstring).
+
+    ``psi`` is the whole key grid (flat), ``theta0`` per node (radians), ``stencil`` one of
+    :class:`sphpf.discretization.band.Stencil`'s fields as arrays (offsets, dNdx, dNdy,
+    laplacian), ``band_volume`` the node area spacing^2.
+    """
+
+    def __init__(self, ops: ParticleOperators, params: KobayashiParams, psi: np.ndarray,
+                 theta0: np.ndarray, T0: np.ndarray, volume: np.ndarray, stencil,
+                 band_volume: float, dt_psi: float, substeps: int,
+                 psi_to_domain: sp.csr_matrix, tol: float):
+        self.ops, self.params = ops, params
+        self.psi = np.ascontiguousarray(psi, dtype=np.float64)
+        self.theta0 = np.ascontiguousarray(theta0, dtype=np.float64)
+        self.offsets = np.ascontiguousarray(stencil.offsets)
+        self.dNdx, self.dNdy = stencil.dNdx, stencil.dNdy
+        self.lap = stencil.laplacian
+        self.dt_psi, self.substeps = float(dt_psi), int(substeps)
+        self.dt = self.dt_psi * self.substeps  # the heat step, one call of step()
+        self.band_volume = float(band_volume)
+        self.inverse_volume = 1.0 / np.asarray(volume, dtype=np.float64)
+        self.psi_to_domain = psi_to_domain
+        self.tol = float(tol)
+        n, total = ops.n_domain, ops.n_points
+        self.T = np.zeros(total)
+        self.T[:n] = T0
+        self._T_new = np.zeros(total)
+        self.psi_d = np.zeros(total)
+        self._eps2 = np.zeros_like(self.psi)
+        self._a = np.zeros_like(self.psi)
+        self._b = np.zeros_like(self.psi)
+        self.constant_k = params.conductivity_liquid == params.conductivity_solid
+        self.latent_released = 0.0  # K sum_b V_b dpsi_b so far (the balance's left side)
+        self.steps = 0
+        self._fill(self.T)
+        self.update_domain_psi()
+
+    def _fill(self, field):
+        ops = self.ops
+        fill_ghosts(field, ops.n_domain, ops.ghost_indptr, ops.ghost_indices, ops.ghost_weights)
+
+    def update_domain_psi(self) -> np.ndarray:
+        """psi on the domain particles from the key grid (bilinear), ghosts filled."""
+        n = self.ops.n_domain
+        self.psi_d[:n] = self.psi_to_domain @ self.psi
+        self._fill(self.psi_d)
+        return self.psi_d[:n]
+
+    def set_band(self, active, coefficient, watch, rows) -> None:
+        """A new band: its index sets and the Eq. 34 rows (a TransferRows cache)."""
+        self.active = np.ascontiguousarray(active, dtype=np.int64)
+        self.coefficient = np.ascontiguousarray(coefficient, dtype=np.int64)
+        self.watch = np.ascontiguousarray(watch, dtype=np.int64)
+        self.row_of, self.row_index, self.row_weight = rows.row_of, rows.index, rows.weight
+        self.T_band = np.zeros(len(self.active))
+        self._psi_out = np.zeros(len(self.active))
+        self.dpsi = np.zeros(len(self.active))
+
+    def step(self) -> None:
+        ops, p = self.ops, self.params
+        n = ops.n_domain
+        interpolate_rows(self.T, self.active, self.row_of, self.row_index, self.row_weight,
+                         self.T_band)
+        self.dpsi[:] = 0.0
+        for _ in range(self.substeps):
+            band_coefficients(self.psi, self.coefficient, self.offsets, self.dNdx, self.dNdy,
+                              p.eps_bar, p.delta, float(p.mode), self.theta0, self._eps2,
+                              self._a, self._b)
+            band_advance(self.psi, self.T_band, self.active, self.offsets, self.dNdx,
+                         self.dNdy, self.lap, self._eps2, self._a, self._b, self.dt_psi, p.tau,
+                         p.alpha, p.gamma0, self._psi_out, self.dpsi)
+            scatter(self._psi_out, self.active, self.psi)
+        if not self.constant_k:
+            self.update_domain_psi()
+        heat_advance(self.T, self.psi_d, n, ops.indptr, ops.indices, ops.laplacian, self.dt,
+                     p.conductivity_liquid, p.conductivity_solid, self._T_new)
+        scale = p.latent_heat * self.band_volume
+        deposit_latent(self.dpsi, self.active, self.row_of, self.row_index, self.row_weight,
+                       scale, self.inverse_volume, self._T_new)
+        self.latent_released += scale * float(self.dpsi.sum())
+        self.T, self._T_new = self._T_new, self.T
+        self._fill(self.T)
+        self.steps += 1
+
+    def needs_rebuild(self) -> bool:
+        return bool(any_diffuse(self.psi, self.watch, self.tol))
+
+    def first_bad(self, psi_range) -> int:
+        """A band node with psi outside ``psi_range`` (its id), ``-2 - i`` for a domain
+        particle i with a non-finite T, -1 if none."""
+        return int(first_bad(self.psi, self.active, self.T, self.ops.n_domain, *psi_range))
