@@ -152,7 +152,7 @@ def run(config) -> xr.Dataset:
 
     records = {"step": [], "t": [], "solid_fraction": [], "tip_arm": [], "wall_gap": [],
                "psi_min": [], "psi_max": [], "band_particles": [], "band_rebuilds": [],
-               "band_margin": [], "latent_released": [], "latent_received": []}
+               "band_margin": [], "latent_released": [], "latent_received": [], "elapsed": []}
     snapshots = {"step": [], "psi": [], "T": []}
     band_snaps = {"step": [], "ids": [], "psi": []}
     rebuild_log = []  # (step, nodes added, nodes in the band, seconds)
@@ -208,6 +208,7 @@ def run(config) -> xr.Dataset:
         records["band_particles"].append(len(sets.active))
         records["band_rebuilds"].append(len(rebuild_log))
         records["band_margin"].append(band.band_margin(lattice, stepper.psi, sets))
+        records["elapsed"].append(time.perf_counter() - start)
         records["latent_released"].append(stepper.latent_released)
         records["latent_received"].append(float(disc.particles.volume @ stepper.T[:n]) - heat0)
         last_good = (psi_d, T, stepper.steps, stepper.psi.copy(), sets.active.copy())
@@ -283,6 +284,9 @@ def band_dataset(records, snaps, rebuild_log, lattice_x, dt) -> dict:
         "heat_gained": ("time", np.asarray(records["latent_received"]),
                         {"long_name": "sum_d V_d (T_d - T_d^0) on the domain particles "
                                       "(latent heat plus the heat operator's drift)", **unit}),
+        "elapsed": ("time", np.asarray(records["elapsed"]),
+                    {"long_name": "wall time of the time loop so far (records included)",
+                     "units": "s"}),
         "band_start": ("band_snapshot", np.r_[0, np.cumsum(counts)[:-1]].astype(np.int64),
                        {"long_name": "first band_node of each band snapshot"}),
         "band_count": ("band_snapshot", counts, {"long_name": "band nodes of each snapshot"}),
