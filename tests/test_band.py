@@ -38,10 +38,10 @@ def test_latent_heat_returns_to_the_domain_exactly():
     n = len(disc.particles)
     dpsi = np.random.default_rng(0).uniform(-0.2, 1.0, len(sets.active))
     dT = np.zeros(n)
-    K, V_b = 1.8, 0.02**2
-    deposit_latent(dpsi, sets.active, rows.row_of, rows.index, rows.weight, K * V_b,
-                   1.0 / disc.particles.volume, dT)
-    released = K * V_b * dpsi.sum()
+    K = 1.8
+    deposit_latent(dpsi, sets.active, rows.row_of, rows.index, rows.weight, K,
+                   lattice.volume, 1.0 / disc.particles.volume, dT)
+    released = K * lattice.volume[sets.active] @ dpsi
     assert abs(disc.particles.volume @ dT - released) < 1e-13 * abs(released)
     # and Eq. 34 with the same rows reproduces a linear temperature exactly
     T = disc.particles.x @ np.array([0.3, -0.7]) + 1.0
@@ -95,3 +95,95 @@ def test_a_band_too_narrow_or_too_coarse_is_refused(key, value):
     with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
         overrides = [item for item in BAND if not item.startswith(key + "=")]
         validate(composed(*SMALL, *overrides, f"{key}={value}"))
+
+
+# --------------------------------------------------------------------------- walls
+# Band nodes past a wall or inside a cavity are ghosts valued at their mirror points; each
+# case: box 1.2 (the spline's own 6 x 6 outline), domain particles 0.04, band 0.02.
+WALL = ["geometry.length=1.2", "particles.spacing=0.04", "kernel=mls_s4", "output.every=20",
+        "narrow_band=on", "narrow_band.spacing=0.02"]
+WALL_CASES = {
+    "seed_at_wall": ["scene=seed", "scene.centre=[0.05,0.6]", "t_end=0.03"],
+    "merging_seeds": ["scene=multi_seed", "scene.centres=[[0.42,0.6],[0.78,0.6]]",
+                      "t_end=0.04"],
+    "planar": ["scene=planar", "t_end=0.03"],
+    "square_with_hole": ["scene=multi_seed", "geometry=square_with_hole",
+                         "geometry.hole_radius=0.2", "scene.centres=[[0.6,0.33],[0.87,0.6]]",
+                         "t_end=0.03"],
+    "spline_with_cavity": ["scene=multi_seed", "geometry=spline_with_cavity",
+                           "particles.spacing=0.08", "scene.centres=[[3.0,2.02],[4.15,2.9]]",
+                           "t_end=0.02"],
+}
+
+
+def band_run(path, *overrides):
+    """A WALL run; an override replaces WALL's key (the spline has no geometry.length)."""
+    keys = {item.split("=", 1)[0] for item in overrides}
+    spline = "geometry=spline_with_cavity" in overrides
+    base = [item for item in WALL if item.split("=", 1)[0] not in keys
+            and not (spline and item.startswith("geometry.length="))]
+    return load(run(composed(*base, *overrides), path))
+
+
+def assert_band_sane(ds, latent_heat=1.8):
+    """Completed, psi bounded, margin open, and the latent heat balanced: released on the
+    band = K x the band's solid gained (to round-off); received by the domain particles the
+    same, up to the heat operator's drift of the mean (non-symmetric weights at the walls)."""
+    assert ds.attrs["status"] == "completed"
+    assert ds.psi_min.min() > -0.1 and ds.psi_max.max() < 1.1
+    assert np.all(ds.band_margin.values > 0)
+    released = ds.latent_released.values
+    gained = latent_heat * (ds.band_solid.values - ds.band_solid.values[0])
+    assert np.abs(released - gained).max() < 1e-10 * released[-1]
+    assert abs(ds.heat_gained.values[-1] - released[-1]) < 5e-3 * released[-1]
+    assert ds.solid_fraction[-1] > 1.5 * ds.solid_fraction[0]  # it grew
+
+
+@pytest.mark.parametrize("case", list(WALL_CASES))
+def test_band_runs_at_walls_and_cavities(case, tmp_path):
+    ds = band_run(tmp_path, *WALL_CASES[case])
+    assert_band_sane(ds)
+    # the solid reached the wall or the cavity (the merging grains: their band did)
+    assert float(ds.wall_gap[-1]) < (0.15 if case == "merging_seeds" else 0.04)
+    if case == "seed_at_wall":  # zero flux: arms along the wall mirror-symmetric
+        up, down = ds.tip_distance_arm.values[-1, [1, 3]]
+        assert up == pytest.approx(down, rel=0.02)
+    if case == "merging_seeds":  # two grains' bands merge into one solid
+        assert solid_pieces(ds, 0) == 2 and solid_pieces(ds, -1) == 1
+
+
+def solid_pieces(ds, snapshot):
+    """Connected pieces of psi >= 0.5 among one band snapshot's nodes (8-neighbours)."""
+    start, count = int(ds.band_start[snapshot]), int(ds.band_count[snapshot])
+    x = np.column_stack([ds.band_x, ds.band_y])[start:start + count]
+    solid = x[ds.band_psi.values[start:start + count] >= 0.5]
+    # the band is a ring around the solid: its solid nodes connect across the ring only
+    key = np.rint(solid / 0.02).astype(int)
+    index = {tuple(k): i for i, k in enumerate(key)}
+    parent = list(range(len(key)))
+
+    def root(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for i, (a, b) in enumerate(key):
+        for da, db in ((1, 0), (0, 1), (1, 1), (1, -1)):
+            j = index.get((a + da, b + db))
+            if j is not None:
+                parent[root(i)] = root(j)
+    return len({root(i) for i in range(len(key))})
+
+
+def test_a_seed_in_a_corner_is_a_quarter_of_a_seed_in_the_middle(tmp_path):
+    """Zero flux on both walls: the corner seed of a box 0.6 grows as the middle seed of a
+    box 1.2 (measured: tip 0.4508 against 0.4525, -0.4 %)."""
+    corner = band_run(tmp_path / "c", "scene=seed", "geometry.length=0.6",
+                      "scene.centre=[0.0,0.0]", "t_end=0.03")
+    middle = band_run(tmp_path / "m", "scene=seed", "t_end=0.03")
+    assert_band_sane(corner)
+    assert float(corner.tip_distance[-1]) == pytest.approx(float(middle.tip_distance[-1]),
+                                                           rel=0.01)
+    arms = corner.tip_distance_arm.values[-1, :2]  # along the two walls
+    assert arms[0] == pytest.approx(arms[1], rel=1e-6)

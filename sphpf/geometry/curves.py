@@ -211,6 +211,29 @@ def _crossing_parity(points, starts, ends):
     return inside
 
 
+def closest_on_polylines(points: np.ndarray, polylines: Sequence[np.ndarray]) -> np.ndarray:
+    """The nearest point of the closed polylines to each point (on the nearest vertex's two
+    segments, as :func:`distance_to_polylines`): a wall's foot point, whose reflection
+    ``2 p - x`` mirrors ``x`` across the wall's tangent (a corner's: the point reflection)."""
+    vertices = np.vstack(polylines)
+    offsets = np.cumsum([0] + [len(p) for p in polylines])
+    _, nearest = cKDTree(vertices).query(points)
+    loop = np.searchsorted(offsets, nearest, side="right") - 1
+    first, size = offsets[loop], offsets[loop + 1] - offsets[loop]
+    local = nearest - first
+    best = vertices[nearest].copy()
+    distance = np.linalg.norm(points - best, axis=1)
+    for neighbour in (first + (local - 1) % size, first + (local + 1) % size):
+        a, b = vertices[nearest], vertices[neighbour]
+        ab = b - a
+        t = np.clip(np.sum((points - a) * ab, axis=1) / np.sum(ab * ab, axis=1), 0.0, 1.0)
+        foot = a + t[:, None] * ab
+        d = np.linalg.norm(points - foot, axis=1)
+        closer = d < distance
+        best[closer], distance[closer] = foot[closer], d[closer]
+    return best
+
+
 def distance_to_polylines(points: np.ndarray, polylines: Sequence[np.ndarray]) -> np.ndarray:
     """Distance to the nearest of the closed polylines: the nearest vertex's two segments."""
     vertices = np.vstack(polylines)

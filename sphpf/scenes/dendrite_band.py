@@ -88,8 +88,8 @@ def run(config) -> xr.Dataset:
     x, n = disc.particles.x, len(disc.particles)
     spacing = band_spacing(config)
     width = band.interface_width(params.eps_bar)
-    radius = int(math.floor(config.kernel.h * (1.0 + 1e-10)))
-    lattice = band.make_lattice(disc.domain, spacing, 2 * radius + 1)
+    # wall ghosts two stencil radii deep: a coefficient node past a wall reads one more
+    lattice = band.make_lattice(disc.domain, spacing, 2.0 * config.kernel.h)
     stencil = band.lattice_stencil(config.kernel, spacing, lattice.nx)
     report = band.stencil_report(stencil)
     if report.growing:
@@ -120,9 +120,9 @@ def run(config) -> xr.Dataset:
     lattice_x = lattice.points()
     psi0, centres, theta0 = initial_psi(config, disc.domain, lattice_x)
     cells = dict(half_width_cells=nb.half_width * width / spacing,
-                 margin_cells=nb.rebuild_margin * width / spacing, halo_cells=radius)
+                 margin_cells=nb.rebuild_margin * width / spacing, halo_cells=config.kernel.h)
     sets = band.band_sets(lattice, psi0, nb.tol, **cells)
-    band.check_walls(lattice, sets)
+    band.check_reach(lattice, sets, stencil.offsets)
     points = np.vstack([x, disc.ghosts.x])
     point_volume = np.concatenate([disc.particles.volume,
                                    disc.particles.volume[disc.ghosts.parent]])
@@ -135,11 +135,15 @@ def run(config) -> xr.Dataset:
 
     transfer(sets.active)
     stepper = BandStepper(disc.ops, params, psi0, theta0, np.full(n, params.T_melt),
-                          disc.particles.volume, stencil, spacing**2, dt_psi, substeps,
+                          disc.particles.volume, stencil, lattice.volume, dt_psi, substeps,
                           band.bilinear_rows(lattice, x), nb.tol)
-    stepper.set_band(sets.active, sets.coefficient, sets.watch, rows)
+    stepper.fill_walls(lattice.ghost_ids, lattice.ghost_map)  # the seed's psi past a wall
+    stepper.set_band(sets.active, sets.coefficient, sets.watch, rows,
+                     band.ghost_rows(lattice, sets.active))
+    stepper.update_domain_psi()
 
     inside = np.flatnonzero(lattice.inside)
+    volume_in = lattice.volume[inside]  # solid fraction weighs nodes as the full run does
     # over every key-grid node (those past a wall hold their psi): full stencils at the wall
     probe = RayProbe(disc.domain, lattice_x, spacing, centres[0], params.theta0,
                      params.mode) if config.scene.name == "seed" else None
@@ -152,7 +156,8 @@ def run(config) -> xr.Dataset:
 
     records = {"step": [], "t": [], "solid_fraction": [], "tip_arm": [], "wall_gap": [],
                "psi_min": [], "psi_max": [], "band_particles": [], "band_rebuilds": [],
-               "band_margin": [], "latent_released": [], "latent_received": [], "elapsed": []}
+               "band_margin": [], "band_solid": [], "latent_released": [],
+               "latent_received": [], "elapsed": []}
     snapshots = {"step": [], "psi": [], "T": []}
     band_snaps = {"step": [], "ids": [], "psi": []}
     rebuild_log = []  # (step, nodes added, nodes in the band, seconds)
@@ -169,9 +174,10 @@ def run(config) -> xr.Dataset:
                     began = time.perf_counter()
                     sets = band.band_sets(lattice, stepper.psi, nb.tol, previous=sets.active,
                                           **cells)
-                    band.check_walls(lattice, sets)
+                    band.check_reach(lattice, sets, stencil.offsets)
                     added = transfer(sets.new)
-                    stepper.set_band(sets.active, sets.coefficient, sets.watch, rows)
+                    stepper.set_band(sets.active, sets.coefficient, sets.watch, rows,
+                                     band.ghost_rows(lattice, sets.active))
                     rebuild_log.append((stepper.steps, added, len(sets.active),
                                         time.perf_counter() - began))
         except KeyboardInterrupt:
@@ -179,7 +185,7 @@ def run(config) -> xr.Dataset:
                       "; the last good state is saved")
             log.warning(status)
             break
-        except NumericalError as err:  # the band reached a wall: keep what was recorded
+        except NumericalError as err:  # a band that cannot be rebuilt: keep what was recorded
             status = f"stopped at step {stepper.steps}: {err}; the last good state is saved"
             log.error(status)
             break
@@ -199,7 +205,8 @@ def run(config) -> xr.Dataset:
         solid = psi_d >= 0.5
         records["step"].append(stepper.steps)
         records["t"].append(stepper.steps * dt)
-        records["solid_fraction"].append(float(np.clip(psi_in, 0.0, 1.0).mean()))
+        records["solid_fraction"].append(float(np.clip(psi_in, 0.0, 1.0) @ volume_in /
+                                                volume_in.sum()))
         records["tip_arm"].append(tips)
         records["wall_gap"].append(float(wall_distance[solid].min()) if solid.any() else math.nan)
         active_psi = stepper.psi[sets.active]
@@ -209,6 +216,7 @@ def run(config) -> xr.Dataset:
         records["band_rebuilds"].append(len(rebuild_log))
         records["band_margin"].append(band.band_margin(lattice, stepper.psi, sets))
         records["elapsed"].append(time.perf_counter() - start)
+        records["band_solid"].append(float(volume_in @ psi_in))
         records["latent_released"].append(stepper.latent_released)
         records["latent_received"].append(float(disc.particles.volume @ stepper.T[:n]) - heat0)
         last_good = (psi_d, T, stepper.steps, stepper.psi.copy(), sets.active.copy())
@@ -278,6 +286,9 @@ def band_dataset(records, snaps, rebuild_log, lattice_x, dt) -> dict:
         "band_margin": ("time", np.asarray(records["band_margin"]),
                         {"long_name": "smallest distance from the psi = 0.5 isocontour to the "
                                       "band's edge", **unit}),
+        "band_solid": ("time", np.asarray(records["band_solid"]),
+                       {"long_name": "sum_b V_b psi_b over the lattice nodes in the domain "
+                                     "(unclipped: latent_released is K times its gain)", **unit}),
         "latent_released": ("time", np.asarray(records["latent_released"]),
                             {"long_name": "K sum_b V_b (psi_b - psi_b^0), latent heat released "
                                           "on the band", **unit}),

@@ -13,7 +13,8 @@ One step of the heat equation (``dt_heat``) carries ``substeps`` psi steps (``dt
    the latent heat of the band's psi change, returned through the transposed Eq. 34 rows,
    so that ``sum_d V_d dT_d = K sum_b V_b dpsi_b`` to round-off.
 
-Nodes outside the active set keep their psi (0 or 1 within the band's tolerance). psi on
+Nodes outside the active set keep their psi (0 or 1 within the band's tolerance); the wall
+ghosts that depend on active nodes are refreshed after each psi step (zero flux). psi on
 the domain particles (``psi_d``) is read from the key grid by bilinear interpolation where
 the conductivity depends on it. The index sets and rows come from
 :mod:`sphpf.discretization.band`; the scene's loop rebuilds them when
@@ -75,11 +76,11 @@ def interpolate_rows(T, nodes, row_of, index, weight, out):
 
 
 @njit(cache=True)
-def deposit_latent(dpsi, nodes, row_of, index, weight, scale, inverse_volume, T):
-    """``T[d] += scale dpsi_b W_bd / V_d``, the transpose of :func:`interpolate_rows`."""
+def deposit_latent(dpsi, nodes, row_of, index, weight, scale, node_volume, inverse_volume, T):
+    """``T[d] += scale V_b dpsi_b W_bd / V_d``, the transpose of :func:`interpolate_rows`."""
     for k in range(nodes.shape[0]):
         r = row_of[nodes[k]]
-        s = scale * dpsi[k]
+        s = scale * node_volume[nodes[k]] * dpsi[k]
         for m in range(index.shape[1]):
             d = index[r, m]
             T[d] += s * weight[r, m] * inverse_volume[d]
@@ -123,6 +124,16 @@ def band_advance(psi, T_band, nodes, offsets, dNdx, dNdy, lap, eps2, a, b, dt, t
                                           gamma0, T_EQ)
         psi_out[k] = psi_g + increment
         dpsi[k] += increment
+
+
+@njit(cache=True)
+def fill_wall_ghosts(psi, ghosts, indptr, indices, weights):
+    """``psi[ghosts[k]] = sum_m weights[m] psi[indices[m]]`` over row k (inside nodes only)."""
+    for k in range(ghosts.shape[0]):
+        acc = 0.0
+        for m in range(indptr[k], indptr[k + 1]):
+            acc += weights[m] * psi[indices[m]]
+        psi[ghosts[k]] = acc
 
 
 @njit(cache=True)
@@ -171,12 +182,14 @@ class BandStepper:
 
     ``psi`` is the whole key grid (flat), ``theta0`` per node (radians), ``stencil`` one of
     :class:`sphpf.discretization.band.Stencil`'s fields as arrays (offsets, dNdx, dNdy,
-    laplacian), ``band_volume`` the node area spacing^2.
+    laplacian), ``band_volume`` each node's area inside the domain (spacing^2 away from the
+walls; the wall nodes' half or quarter cells count as such, as the domain particles' volumes
+do, or the latent heat of a wall node would be counted twice).
     """
 
     def __init__(self, ops: ParticleOperators, params: KobayashiParams, psi: np.ndarray,
                  theta0: np.ndarray, T0: np.ndarray, volume: np.ndarray, stencil,
-                 band_volume: float, dt_psi: float, substeps: int,
+                 band_volume: np.ndarray, dt_psi: float, substeps: int,
                  psi_to_domain: sp.csr_matrix, tol: float):
         self.ops, self.params = ops, params
         self.psi = np.ascontiguousarray(psi, dtype=np.float64)
@@ -186,7 +199,7 @@ class BandStepper:
         self.lap = stencil.laplacian
         self.dt_psi, self.substeps = float(dt_psi), int(substeps)
         self.dt = self.dt_psi * self.substeps  # the heat step, one call of step()
-        self.band_volume = float(band_volume)
+        self.band_volume = np.ascontiguousarray(band_volume, dtype=np.float64)
         self.inverse_volume = 1.0 / np.asarray(volume, dtype=np.float64)
         self.psi_to_domain = psi_to_domain
         self.tol = float(tol)
@@ -215,8 +228,20 @@ class BandStepper:
         self._fill(self.psi_d)
         return self.psi_d[:n]
 
-    def set_band(self, active, coefficient, watch, rows) -> None:
-        """A new band: its index sets and the Eq. 34 rows (a TransferRows cache)."""
+    def fill_walls(self, ghosts: np.ndarray, matrix: sp.csr_matrix) -> None:
+        """Wall ghosts' psi from their mirror points (``psi[ghosts] = matrix @ psi``)."""
+        fill_wall_ghosts(self.psi, np.ascontiguousarray(ghosts, dtype=np.int64),
+                         matrix.indptr.astype(np.int64), matrix.indices.astype(np.int64),
+                         matrix.data.astype(np.float64))
+
+    def set_band(self, active, coefficient, watch, rows, ghosts) -> None:
+        """A new band: its index sets, the Eq. 34 rows (a TransferRows cache) and the wall
+        ghosts that depend on its active nodes (``(ids, matrix)``, refreshed each psi step)."""
+        ids, matrix = ghosts
+        self.ghosts = np.ascontiguousarray(ids, dtype=np.int64)
+        self.ghost_indptr = matrix.indptr.astype(np.int64)
+        self.ghost_indices = matrix.indices.astype(np.int64)
+        self.ghost_weights = matrix.data.astype(np.float64)
         self.active = np.ascontiguousarray(active, dtype=np.int64)
         self.coefficient = np.ascontiguousarray(coefficient, dtype=np.int64)
         self.watch = np.ascontiguousarray(watch, dtype=np.int64)
@@ -239,14 +264,15 @@ class BandStepper:
                          self.dNdy, self.lap, self._eps2, self._a, self._b, self.dt_psi, p.tau,
                          p.alpha, p.gamma0, self._psi_out, self.dpsi)
             scatter(self._psi_out, self.active, self.psi)
+            fill_wall_ghosts(self.psi, self.ghosts, self.ghost_indptr, self.ghost_indices,
+                             self.ghost_weights)
         if not self.constant_k:
             self.update_domain_psi()
         heat_advance(self.T, self.psi_d, n, ops.indptr, ops.indices, ops.laplacian, self.dt,
                      p.conductivity_liquid, p.conductivity_solid, self._T_new)
-        scale = p.latent_heat * self.band_volume
         deposit_latent(self.dpsi, self.active, self.row_of, self.row_index, self.row_weight,
-                       scale, self.inverse_volume, self._T_new)
-        self.latent_released += scale * float(self.dpsi.sum())
+                       p.latent_heat, self.band_volume, self.inverse_volume, self._T_new)
+        self.latent_released += p.latent_heat * float(self.band_volume[self.active] @ self.dpsi)
         self.T, self._T_new = self._T_new, self.T
         self._fill(self.T)
         self.steps += 1
