@@ -52,10 +52,17 @@ def test_latent_heat_returns_to_the_domain_exactly():
 
 
 @pytest.fixture(scope="module")
-def band_and_full(tmp_path_factory):
-    full = load(run(composed(*SMALL, "particles.spacing=0.02"), tmp_path_factory.mktemp("f")))
-    banded = load(run(composed(*SMALL, *BAND), tmp_path_factory.mktemp("b")))
+def runs(tmp_path_factory):
+    """A full run at 0.02 and a band run (``sweep/0``), their result paths."""
+    full = run(composed(*SMALL, "particles.spacing=0.02"), tmp_path_factory.mktemp("f"))
+    sweep = tmp_path_factory.mktemp("sweep")
+    banded = run(composed(*SMALL, *BAND), sweep / "0")
     return banded, full
+
+
+@pytest.fixture(scope="module")
+def band_and_full(runs):
+    return load(runs[0]), load(runs[1])
 
 
 def test_band_run_agrees_with_the_full_run(band_and_full):
@@ -187,3 +194,29 @@ def test_a_seed_in_a_corner_is_a_quarter_of_a_seed_in_the_middle(tmp_path):
                                                            rel=0.01)
     arms = corner.tip_distance_arm.values[-1, :2]  # along the two walls
     assert arms[0] == pytest.approx(arms[1], rel=1e-6)
+
+
+def test_report_compares_band_runs_with_the_full_run_and_draws_fig24(runs):
+    """reports/narrow_band.py from result files: the band's difference to the full run, the
+    0 / 45 degree difference and the Fig. 24 picture."""
+    import importlib.util
+    from pathlib import Path
+
+    band_path, full_path = runs
+    sweep = band_path.parent.parent
+    rotated = load(run(composed(*SMALL, *BAND, "model.theta0=45"), sweep / "1"))
+    spec = importlib.util.spec_from_file_location(
+        "narrow_band_report", Path(__file__).parents[1] / "reports" / "narrow_band.py")
+    report = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(report)
+    out = report.main(str(sweep), [str(full_path.parent)], reference=1.0, times=(0.02,))
+    text = out.read_text()
+    banded, full = load(band_path), load(full_path)
+
+    def tip(ds):
+        return np.interp(0.02, ds.t.values, ds.tip_distance.values)
+
+    assert f"{100 * (tip(banded) / tip(full) - 1):+.2f} %" in text
+    turned = 100 * (tip(rotated) / tip(banded) - 1)
+    assert "## Orientation" in text and f"{turned:+.2f} %" in text
+    assert (out.parent / "narrow_band_fig24.png").exists()

@@ -1,0 +1,215 @@
+"""Report of the narrow-band study (experiments/narrow_band.yaml): accuracy of band runs
+against full-domain runs at the band's spacing and the converged FD tip, the theta0 = 0 / 45
+degree difference, the band's own records, and the paper's Fig. 24 (band particles coloured
+by psi at several times, mode 6).
+
+    python reports/narrow_band.py SWEEP_DIR [--full DIR ...] [--reference 2.1062] [--out DIR]
+
+SWEEP_DIR holds the band runs (narrow_band=on); full runs (narrow_band=off, scene seed) are
+read from SWEEP_DIR and every --full directory. A band run is compared with the full run of
+the same kernel family, mode and theta0 whose particle spacing is the band's spacing. Writes
+narrow_band.md and narrow_band_fig24.png into DIR (default: SWEEP_DIR).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+import yaml  # noqa: E402
+
+from sphpf.io import load  # noqa: E402
+from sphpf.report import method_label, result_files  # noqa: E402
+
+REFERENCE_TIP = 2.1062  # FD Richardson limit at t = 0.2, mode 4, theta0 = 0 (fd_study.md)
+TIMES = (0.1, 0.2)
+KEYS = ["family", "particles", "mode", "theta0"]  # what a band run and its full run share
+
+
+def at(ds, name: str, t: float) -> float:
+    """``name`` linearly interpolated in time to ``t`` (NaN past the last record)."""
+    times = ds.t.values
+    if not len(times) or t > times[-1] + 1e-9:
+        return math.nan
+    return float(np.interp(t, times, ds[name].values))
+
+
+def row_of(path: Path, ds, times=TIMES) -> dict:
+    config = yaml.safe_load(ds.attrs["config"])
+    band = ds.attrs.get("narrow_band") == "on"
+    row = {"path": str(path), "band": band, "family": config["kernel"]["family"],
+           "method": method_label(config["kernel"]["family"], config["kernel"]["gamma"]),
+           "mode": int(config["model"]["mode"]), "theta0": float(config["model"]["theta0"]),
+           "particles": config["particles"]["distribution"],
+           "domain": float(config["particles"]["spacing"] or 0.02),
+           "band spacing": float(ds.attrs["band_spacing"]) if band else math.nan,
+           "status": ds.attrs["status"], "steps": int(ds.attrs["steps"]),
+           "wall_s": float(ds.attrs["wall_seconds"])}
+    for t in times:
+        row[f"tip {t:g}"] = at(ds, "tip_distance", t)
+        row[f"solid {t:g}"] = at(ds, "solid_fraction", t)
+    if band:
+        released = ds.latent_released.values
+        latent_heat = float(config["model"]["latent_heat"])
+        gained = latent_heat * (ds.band_solid.values - ds.band_solid.values[0])
+        row.update({
+            "band nodes (max)": int(ds.band_particles.max()),
+            "rebuilds / step": float(ds.band_rebuilds.values[-1] / max(row["steps"], 1)),
+            "margin (min)": float(np.nanmin(ds.band_margin.values)),
+            "psi range": f"[{float(ds.psi_min.min()):.2g}, {float(ds.psi_max.max()):.4g}]",
+            "latent balance": float(np.abs(released - gained).max() / max(released[-1], 1e-300)),
+            "loop_s": float(ds.attrs.get("loop_seconds", math.nan))})
+    return row
+
+
+def read(sweep: str, full_dirs: list[str], times=TIMES) -> tuple[pd.DataFrame, list[Path]]:
+    """All seed results: one row each, and the paths of the band runs."""
+    rows, seen = [], set()
+    for directory in [sweep, *full_dirs]:
+        for path in result_files(directory):
+            if path.resolve() in seen:
+                continue
+            seen.add(path.resolve())
+            ds = load(path)
+            if ds.attrs.get("scene") == "seed":
+                rows.append(row_of(path, ds, times))
+    if not rows:
+        raise SystemExit(f"no scene=seed results under {sweep}")
+    table = pd.DataFrame(rows)
+    return table, [Path(p) for p in table.loc[table["band"], "path"]]
+
+
+def compare(table: pd.DataFrame, reference: float, times=TIMES) -> pd.DataFrame:
+    """Each band run with its differences to the matching full run (the one that ran
+    longest) and the FD tip at t = 0.2."""
+    bands, fulls = table[table["band"]].copy(), table[~table["band"]]
+    for t in times:
+        for what in ("tip", "solid"):
+            bands[f"{what} {t:g} vs full"] = math.nan
+    for index, run in bands.iterrows():
+        match = fulls[(fulls[KEYS] == run[KEYS]).all(axis=1) &
+                      np.isclose(fulls["domain"], run["band spacing"])]
+        if not len(match):
+            continue
+        full = match.sort_values("steps").iloc[-1]
+        for t in times:
+            for what in ("tip", "solid"):
+                column = f"{what} {t:g}"
+                bands.loc[index, f"{column} vs full"] = 100 * (run[column] / full[column] - 1)
+    fd_case = (bands["mode"] == 4) & (bands["theta0"] == 0)
+    if "tip 0.2" in bands:
+        bands["tip 0.2 vs FD"] = np.where(fd_case, 100 * (bands["tip 0.2"] / reference - 1),
+                                          math.nan)
+    return bands.sort_values(["mode", "family", "domain", "theta0"])
+
+
+def orientation(bands: pd.DataFrame, times=TIMES) -> pd.DataFrame:
+    """(tip at 45 - tip at 0) / tip at 0 for every band setup run at both orientations."""
+    rows = []
+    for (method, mode, domain), group in bands.groupby(["method", "mode", "domain"]):
+        by_angle = group.set_index("theta0")
+        if not {0.0, 45.0} <= set(by_angle.index):
+            continue
+        row = {"method": method, "mode": mode, "domain": domain}
+        for t in times:
+            zero, rotated = by_angle.loc[0.0, f"tip {t:g}"], by_angle.loc[45.0, f"tip {t:g}"]
+            row[f"45 vs 0 at t={t:g}"] = f"{100 * (rotated - zero) / zero:+.2f} %"
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def percent(value: float) -> str:
+    return "" if not np.isfinite(value) else f"{value:+.2f} %"
+
+
+def figure24(bands: pd.DataFrame, out: Path) -> Path | None:
+    """Fig. 24: the band nodes of one mode-6 run (else any band run: RBF-GE, the finest
+    domain particles, theta0 = 0 first) coloured by psi at each band snapshot."""
+    if not len(bands):
+        return None
+    order = bands.assign(six=bands["mode"] != 6, other=bands["family"] != "rbf_ge")
+    chosen = order.sort_values(["six", "other", "domain", "theta0"]).iloc[0]
+    ds = load(chosen["path"])
+    count = ds.sizes["band_snapshot"]
+    cols = min(count, 3)
+    rows = math.ceil(count / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 4.0 * rows), squeeze=False)
+    extent = (float(ds.x.min()), float(ds.x.max()), float(ds.y.min()), float(ds.y.max()))
+    for k, axis in enumerate(axes.ravel()):
+        if k >= count:
+            axis.axis("off")
+            continue
+        start, n = int(ds.band_start[k]), int(ds.band_count[k])
+        part = slice(start, start + n)
+        image = axis.scatter(ds.band_x.values[part], ds.band_y.values[part],
+                             c=ds.band_psi.values[part], s=0.3, cmap="coolwarm", vmin=0.0,
+                             vmax=1.0, linewidths=0)
+        axis.set_xlim(extent[0], extent[1])
+        axis.set_ylim(extent[2], extent[3])
+        axis.set_aspect("equal")
+        axis.set_title(f"t = {float(ds.band_t[k]):.3g}: {n} band nodes", fontsize=9)
+    fig.suptitle(f"narrow band, mode {chosen['mode']}, {chosen['method']}, domain particles "
+                 f"{chosen['domain']:g}, band {chosen['band spacing']:g} (paper Fig. 24)")
+    fig.colorbar(image, ax=axes.ravel().tolist(), label="psi", shrink=0.8)
+    path = out / "narrow_band_fig24.png"
+    fig.savefig(path, dpi=130)
+    return path
+
+
+def main(sweep: str, full_dirs: list[str], reference: float, out: str | None = None,
+         times=TIMES) -> Path:
+    table, _ = read(sweep, full_dirs, times)
+    bands = compare(table, reference, times)
+    out = Path(out or sweep)
+    out.mkdir(parents=True, exist_ok=True)
+    shown = bands.drop(columns=["path", "band", "family"])
+    for column in shown.columns:
+        if column.endswith(("vs full", "vs FD")):
+            shown[column] = bands[column].map(percent)
+        elif column.startswith(("tip", "solid")):
+            shown[column] = bands[column].map(lambda v: f"{v:.4f}")
+    for column in ("wall_s", "loop_s"):
+        shown[column] = bands[column].map(lambda v: f"{v:.0f}")
+    shown["rebuilds / step"] = bands["rebuilds / step"].map(lambda v: f"{v:.3f}")
+    shown["latent balance"] = bands["latent balance"].map(lambda v: f"{v:.1e}")
+    fulls = table[~table["band"]].drop(columns=["path", "band", "family", "band spacing"])
+    fulls = fulls.dropna(axis=1, how="all")
+    text = ["# Narrow band (experiments/narrow_band.yaml)", "",
+            "Band runs (narrow_band=on: psi on lattice nodes of `band spacing`, T on the "
+            "domain particles at `domain`) against full runs at the band's spacing (`vs "
+            f"full`) and the converged FD tip {reference:g} at t = 0.2 (`vs FD`, mode 4, "
+            "theta0 = 0). `latent balance`: max |latent_released - K x band solid gained| / "
+            "released (round-off when conservative). `margin`: smallest distance of the 0.5 "
+            "isocontour to the band's edge. Times from the machine that ran the sweep.", "",
+            shown.to_markdown(index=False), ""]
+    turned = orientation(bands, times)
+    if len(turned):
+        text += ["## Orientation: theta0 = 45 against 0 degrees (band runs)", "",
+                 turned.to_markdown(index=False), ""]
+    if len(fulls):
+        text += ["## Full runs read", "", fulls.to_markdown(index=False), ""]
+    picture = figure24(bands, out)
+    if picture is not None:
+        text += ["## Fig. 24", "", f"![band nodes coloured by psi]({picture.name})", ""]
+    path = out / "narrow_band.md"
+    path.write_text("\n".join(text))
+    print(path)
+    return path
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("sweep", help="the narrow-band sweep directory")
+    parser.add_argument("--full", nargs="*", default=[], help="directories of full runs")
+    parser.add_argument("--reference", type=float, default=REFERENCE_TIP,
+                        help="converged tip distance at t = 0.2 (mode 4, theta0 = 0)")
+    parser.add_argument("--out", help="directory for the report (default: SWEEP_DIR)")
+    arguments = parser.parse_args()
+    main(arguments.sweep, arguments.full, arguments.reference, arguments.out)
