@@ -113,11 +113,12 @@ def compare(table: pd.DataFrame, reference: float, times=TIMES) -> pd.DataFrame:
 def orientation(bands: pd.DataFrame, times=TIMES) -> pd.DataFrame:
     """(tip at 45 - tip at 0) / tip at 0 for every band setup run at both orientations."""
     rows = []
-    for (method, mode, domain), group in bands.groupby(["method", "mode", "domain"]):
-        by_angle = group.set_index("theta0")
+    setup = ["method", "mode", "domain", "band spacing"]
+    for (method, mode, domain, spacing), group in bands.groupby(setup):
+        by_angle = group.drop_duplicates("theta0", keep="last").set_index("theta0")
         if not {0.0, 45.0} <= set(by_angle.index):
             continue
-        row = {"method": method, "mode": mode, "domain": domain}
+        row = {"method": method, "mode": mode, "domain": domain, "band spacing": spacing}
         for t in times:
             zero, rotated = by_angle.loc[0.0, f"tip {t:g}"], by_angle.loc[45.0, f"tip {t:g}"]
             row[f"45 vs 0 at t={t:g}"] = f"{100 * (rotated - zero) / zero:+.2f} %"
