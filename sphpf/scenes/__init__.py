@@ -9,9 +9,11 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from sphpf import ConfigError
+from sphpf.plots import band as band_plots
 from sphpf.plots import dendrite as dendrite_plots
 from sphpf.plots import heat as heat_plots
-from sphpf.scenes import dendrite, diffusion_1d, heat, peaks
+from sphpf.scenes import dendrite, dendrite_band, diffusion_1d, heat, peaks
 
 
 @dataclass(frozen=True)
@@ -34,8 +36,30 @@ SCENES: dict[str, Scene] = {
     "heat": Scene(heat.HeatScene, heat.run, heat.validate,
                   ("geometry", "particles", "ghosts", "interpolants", "heat"), heat_plots.plot),
 }
+
+
+def _dendrite_run(config, checkpoints=None):
+    """The dendrite scenes: full domain (checkpointed), or psi on the narrow band
+    (``narrow_band=on``, not checkpointed yet: refused with resume=true)."""
+    if config.narrow_band.enabled:
+        return dendrite_band.run(config)
+    return dendrite.run(config, checkpoints)
+
+
+def _dendrite_validate(config) -> None:
+    dendrite.validate(config)
+    dendrite_band.validate(config)
+    if config.narrow_band.enabled and config.resume:
+        raise ConfigError("resume = True is not allowed with narrow_band=on: band runs write "
+                          "no checkpoints yet")
+
+
+def _dendrite_plot(config, path) -> list:
+    return dendrite_plots.plot(config, path) + band_plots.plot(config, path)
+
+
 # The dendrite scenes share one module: they differ only in the initial phase field.
 for _name, _schema in dendrite.SCHEMAS.items():
-    SCENES[_name] = Scene(_schema, dendrite.run, dendrite.validate,
+    SCENES[_name] = Scene(_schema, _dendrite_run, _dendrite_validate,
                           ("geometry", "particles", "ghosts", "interpolants", "heat",
-                           "phase field"), dendrite_plots.plot, resumable=True)
+                           "phase field"), _dendrite_plot, resumable=True)
