@@ -22,6 +22,9 @@ seed: 0       # master random seed (particles.seed follows it)
 dt: null      # time step: a number, auto (0.9 x the operator's explicit bound) or null (scene default)
 steps: null   # number of time steps (null: until t_end)
 t_end: null   # end time (null: the scene's default)
+cache:        # the discretization cache (particles, ghosts, interpolants, spectrum)
+  enabled: true         # false: build afresh, store nothing
+  dir: outputs/.cache   # entries keyed by the geometry, particles, kernel and boundary keys
 
 hydra:
   run:

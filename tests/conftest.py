@@ -59,5 +59,8 @@ def composed(*overrides, base=SQUARE_LATTICE):
 
     named = {item.split("=", 1)[0] for item in overrides}
     extra = [item for item in base if item.split("=", 1)[0] not in named]
+    if not any(name.startswith("cache.") for name in named):
+        # tests build afresh and write nothing under outputs/ unless they test the cache
+        extra.append("cache.enabled=false")
     with initialize_config_dir(config_dir=str(entry.CONF_DIR), version_base="1.3"):
         return entry.to_config(compose(config_name="config", overrides=[*extra, *overrides]))

@@ -1,5 +1,6 @@
 """The particle solver (Eqs. 37-38) against the finite-difference baseline on one box."""
 
+import dataclasses
 from functools import cache
 
 import numpy as np
@@ -84,3 +85,56 @@ def test_growing_modes_are_refused_before_a_step():
                            bounds.dt_max)
     with pytest.raises(NumericalError, match="grow at any dt"):
         choose_dt("auto", growing)
+
+
+def _seed_run(family, substeps, t_end=0.02, ops=None, T0=None):
+    ps, lattice_ops = lattice_operators(family)
+    ops = lattice_ops if ops is None else ops
+    bounds = bounds_of(family)
+    # the same end time for every substep count: dt = t_end / steps under the bound
+    steps = int(np.ceil(t_end / choose_dt("auto", bounds, substeps=substeps)))
+    centre = LENGTH / 2
+    r = np.hypot(ps.x[:, 0] - centre, ps.x[:, 1] - centre)
+    psi0 = 0.5 * (1.0 - np.tanh((r - 0.1) / 0.02))
+    T0 = np.zeros(len(ps)) if T0 is None else T0
+    stepper = Stepper(ops, KobayashiParams(), psi0, T0, t_end / steps, substeps=substeps)
+    for _ in range(steps):
+        stepper.step()
+    return ps, psi0, stepper
+
+
+def test_sub_cycled_heat_keeps_the_total_latent_heat():
+    """Each of k substeps adds K dpsi / k (Eq. 38): without diffusion (zero Laplacian
+    weights) T - T0 = K (psi - psi0) at every particle, whatever k."""
+    _, ops = lattice_operators("mls_s4")
+    still = dataclasses.replace(ops, laplacian=np.zeros_like(ops.laplacian))
+    ps, psi0, stepper = _seed_run("mls_s4", 3, t_end=0.005, ops=still)
+    n = len(ps)
+    change = stepper.psi[:n] - psi0
+    assert np.abs(change).max() > 0.1  # the seed moved
+    np.testing.assert_allclose(stepper.T[:n], KobayashiParams().latent_heat * change,
+                               rtol=0, atol=1e-13)
+
+
+@pytest.mark.parametrize("substeps", [2, 3])
+def test_sub_cycled_heat_matches_the_plain_step(substeps):
+    """k heat substeps let psi step k times longer. Measured solid fraction at t = 0.02 on
+    this lattice (MLS-S4, plain dt 7.5e-5, a fast early growth): -0.84 % with 2 substeps
+    (dt 1.5e-4), -0.99 % with 3 (dt 1.7e-4, near the phase field's bound 1.9e-4), the
+    first-order time error of psi; the tolerance, 1.5 %, allows 1.5x that."""
+    ps, _, plain = _seed_run("mls_s4", 1)
+    _, _, cycled = _seed_run("mls_s4", substeps)
+    n = len(ps)
+    ratio = solid_fraction(cycled.psi[:n], ps.volume) / solid_fraction(plain.psi[:n], ps.volume)
+    assert cycled.first_bad_particle() == -1
+    assert abs(ratio - 1.0) < 0.015
+
+
+def test_auto_substeps_let_psi_step_at_its_own_bound():
+    bounds = bounds_of("mls_s4")
+    k = bounds.substeps_for("auto")
+    assert bounds.heat * (k - 1) < bounds.phase_field <= bounds.heat * k
+    assert bounds.limit(k) == pytest.approx(bounds.phase_field)
+    assert bounds.limit(1) == bounds.dt_max
+    with pytest.raises(ConfigError, match="above the stability bound"):
+        choose_dt(1.01 * bounds.phase_field, bounds, substeps=k)

@@ -4,3 +4,5 @@ defaults:
   - _self_
 name: sph_pfm
 laplacian: 9   # not used by sph_pfm (the kernel family's weights define its Laplacian)
+heat_substeps: 1      # heat substeps per phase-field step (1: none; auto: the fewest that let psi step at its own bound, README "Speed")
+weights: float64      # dtype of the streamed pair weights (float32: fewer bytes; sums stay float64)

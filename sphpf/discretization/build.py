@@ -8,17 +8,26 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
 
 from sphpf.approx import Interpolants
 from sphpf.boundary.maps import GhostMap
-from sphpf.discretization.components import build_domain, ghost_map, interpolants, particle_set
+from sphpf.discretization import cache
+from sphpf.discretization.components import (
+    build_domain,
+    ghost_map,
+    interpolants,
+    particle_set,
+    used_spacing,
+)
 from sphpf.discretization.refit import refit_oscillating_rows
 from sphpf.geometry.domain import Domain
 from sphpf.operators import ParticleOperators, laplacian_weights
 from sphpf.particles import ParticleSet
+from sphpf.stability import StabilityReport, forward_euler_report
 
 log = logging.getLogger(__name__)
 
@@ -31,33 +40,69 @@ class Discretization:
     interp: Interpolants
     ops: ParticleOperators
     gamma: np.ndarray | None  # each row's RBF gamma (refit_oscillating_rows); None: no gamma
+    cache_key: str = ""  # cache.cache_key of this discretization
+    cache_status: str = "off"  # "hit", "miss" or "off" (cache.enabled = false)
+    cache_path: Path | None = None
 
     def refit_attrs(self, configured_gamma: float) -> dict:
-        """Result attributes: how many rows were refitted (and at which gamma)."""
+        """Result attributes: how many rows were refitted (and at which gamma), and whether
+        the discretization came from the cache (``discretization_cache``: hit, miss, off)."""
+        attrs = {"discretization_cache": self.cache_status,
+                 "discretization_key": self.cache_key}
         if self.gamma is None:
-            return {}
+            return attrs
         refitted = self.gamma != configured_gamma
         levels = "; ".join(f"{int(np.sum(self.gamma == g))} at gamma {g:g}"
                            for g in np.unique(self.gamma[refitted]))
-        return {"refitted_rows": int(refitted.sum()), "refitted_gamma": levels or "none"}
+        return {**attrs, "refitted_rows": int(refitted.sum()),
+                "refitted_gamma": levels or "none"}
+
+    def spectrum(self) -> StabilityReport:
+        """The forward-Euler report of the folded unit Laplacian (the step bounds' input),
+        from the cache when this discretization has an entry there."""
+        report = cache.load_spectrum(self.cache_path) if self.cache_path else None
+        if report is None:
+            report = forward_euler_report(self.ops.folded_laplacian())
+            if self.cache_path is not None:
+                cache.store_spectrum(self.cache_path, report)
+        else:
+            log.info("spectrum from the discretization cache (%s)", self.cache_key)
+        return report
 
 
 def discretize(config, spacing: float | None = None) -> Discretization:
     """Everything the particle solver needs, from the config's geometry, particles,
-    boundary and kernel (``spacing``: the scene's default particle spacing)."""
+    boundary and kernel (``spacing``: the scene's default particle spacing).
+
+    With ``cache.enabled`` the result is looked up under ``cache.dir`` by
+    :func:`sphpf.discretization.cache.cache_key` and stored there after a build."""
     domain = build_domain(config)
-    particles = particle_set(config, domain, spacing)
-    ghosts = ghost_map(config, particles)
-    interp = interpolants(config, particles, ghosts)
-    points = np.vstack([particles.x, ghosts.x])
-    weights = laplacian_weights(particles.x, points, interp, config.kernel.laplacian)
+    options = getattr(config, "cache", None)
+    path, key, stored = None, "", None
+    if options is not None and options.enabled:
+        key = cache.cache_key(config, used_spacing(config, domain, spacing))
+        path = Path(options.dir) / f"{key}.npz"
+        stored = cache.load(path, key)
+    if stored is not None:
+        particles, ghosts, interp, weights, gamma = stored
+        log.info("discretization from the cache: %s", path)
+    else:
+        particles = particle_set(config, domain, spacing)
+        ghosts = ghost_map(config, particles)
+        interp = interpolants(config, particles, ghosts)
+        points = np.vstack([particles.x, ghosts.x])
+        weights = laplacian_weights(particles.x, points, interp, config.kernel.laplacian)
+        interp, weights, gamma = refit_oscillating_rows(config, particles, ghosts, interp,
+                                                        weights, sp.csr_matrix(ghosts.matrix))
+        if path is not None:
+            cache.store(path, key, particles, ghosts, interp, weights, gamma)
     g = sp.csr_matrix(ghosts.matrix)
-    interp, weights, gamma = refit_oscillating_rows(config, particles, ghosts, interp, weights, g)
     ops = ParticleOperators(
         len(particles), interp.indptr, interp.indices, np.ascontiguousarray(interp.dN[0]),
         np.ascontiguousarray(interp.dN[1]), weights, g.indptr.astype(np.int64),
         g.indices.astype(np.int64), np.ascontiguousarray(g.data, dtype=np.float64))
-    disc = Discretization(domain, particles, ghosts, interp, ops, gamma)
+    status = "off" if path is None else ("hit" if stored is not None else "miss")
+    disc = Discretization(domain, particles, ghosts, interp, ops, gamma, key, status, path)
     refits = disc.refit_attrs(config.kernel.gamma)
     if refits.get("refitted_rows"):
         log.info("kernel.max_spread = %g: %d of %d rows refitted (%s)",

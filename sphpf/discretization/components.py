@@ -79,6 +79,14 @@ def default_spacing(domain: Domain) -> float:
     return min(extent / DEFAULT_SPACINGS_ACROSS, domain.feature_size / (MIN_ELEMENTS_ACROSS + 1))
 
 
+def used_spacing(config, domain: Domain, spacing: float | None = None) -> float:
+    """The spacing :func:`particle_set` builds with: ``geometry.mesh_size`` for mesh
+    particles when set, else ``particles.spacing``, else ``spacing``, else the default."""
+    if config.particles.distribution == "mesh" and config.geometry.mesh_size is not None:
+        return config.geometry.mesh_size
+    return config.particles.spacing or spacing or default_spacing(domain)
+
+
 def particle_set(config, domain: Domain, spacing: float | None = None) -> ParticleSet:
     """The run's domain particles (``particles=``); a bad parameter fails naming its key.
 
@@ -86,11 +94,10 @@ def particle_set(config, domain: Domain, spacing: float | None = None) -> Partic
     :func:`default_spacing`).
     """
     particles = config.particles
-    spacing = particles.spacing or spacing or default_spacing(domain)
+    spacing = used_spacing(config, domain, spacing)
     name, kwargs, keys = particles.distribution, {}, {"spacing": "particles.spacing"}
     if name == "mesh":
         if config.geometry.mesh_size is not None:
-            spacing = config.geometry.mesh_size
             keys = {"spacing": "geometry.mesh_size"}
         keys["mesh_size"] = keys["spacing"]
         keys["structured"] = "particles.structured"

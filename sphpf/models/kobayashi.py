@@ -161,6 +161,29 @@ def anisotropy(theta, eps_bar, delta, mode, theta0):
 
 
 @numba.njit(cache=True, inline="always")
+def anisotropy_of_gradient(gx, gy, eps_bar, delta, mode, cos0, sin0):
+    """Eq. 26 at ``theta = atan2(gy, gx)`` (Eq. 27) without a transcendental function.
+
+    ``cos(mode (theta - theta0))`` and its sine are the real and imaginary parts of
+    ``(u e^{-i theta0})^mode = u^mode e^{-i mode theta0}`` with ``u = (gx + i gy) / |g|``:
+    ``mode`` complex products and ``(cos0, sin0) = (cos, sin)(mode theta0)``, computed once
+    per particle (atan2, cos and sin cost a quarter of the particle step). ``mode`` is an
+    int; a zero gradient takes ``theta = 0`` as ``atan2(0, 0)`` does. Same returns as
+    :func:`anisotropy`.
+    """
+    norm = math.sqrt(gx * gx + gy * gy)
+    c, s = (gx / norm, gy / norm) if norm > 0.0 else (1.0, 0.0)
+    cm, sm = 1.0, 0.0
+    for _ in range(mode):
+        cm, sm = cm * c - sm * s, cm * s + sm * c
+    cos_phase = cm * cos0 + sm * sin0
+    sin_phase = sm * cos0 - cm * sin0
+    eps = eps_bar * (1.0 + delta * cos_phase)
+    deps_dtheta = -eps_bar * delta * mode * sin_phase
+    return eps, deps_dtheta
+
+
+@numba.njit(cache=True, inline="always")
 def reaction(psi, m):
     """Double-well term of Eq. 29, ``psi (1 - psi) (psi - 1/2 + m)`` (= -df/dpsi of Eq. 24)."""
     return psi * (1.0 - psi) * (psi - 0.5 + m)

@@ -140,9 +140,13 @@ def model_params(config) -> KobayashiParams:
 # --------------------------------------------------------------------------- the run
 
 
-def time_step(config, bounds) -> float:
+def time_step(config, bounds) -> tuple[float, int]:
+    """The phase-field step and the heat substeps inside it (``solver.heat_substeps``)."""
     dt = config.dt if config.dt is not None else config.model.dt
-    return choose_dt(dt, bounds, config.scene.dt_safety)
+    substeps = config.solver.heat_substeps
+    if substeps == "auto":
+        substeps = bounds.substeps_for(dt)
+    return choose_dt(dt, bounds, config.scene.dt_safety, substeps), substeps
 
 
 def step_count(config, dt: float) -> int:
@@ -164,14 +168,17 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
     build_seconds = time.perf_counter() - clock
     x, n = disc.particles.x, len(disc.particles)
     psi0, centres, theta0 = initial_psi(config, disc.domain, x)
-    bounds = step_bounds(disc.ops, params)
+    bounds = step_bounds(disc.ops, params, disc.spectrum())
     spectrum_seconds = time.perf_counter() - clock - build_seconds
     log.info("%d particles, %d ghosts; %s", n, disc.ops.n_points - n, bounds.describe())
     resume = checkpoints.resume if checkpoints is not None else None
-    dt = float(resume[0]["dt"]) if resume is not None else time_step(config, bounds)
+    dt, substeps = time_step(config, bounds)
+    if resume is not None:  # the checkpoint's dt (the same config: the same substeps)
+        dt = float(resume[0]["dt"])
+    log.info("dt = %.4g with %d heat substeps of %.4g", dt, substeps, dt / substeps)
     steps = step_count(config, dt)
     stepper = Stepper(disc.ops, params, psi0, np.full(n, T_EQ - params.undercooling), dt,
-                      theta0)
+                      theta0, substeps, config.solver.weights)
     probe = RayProbe(disc.domain, x, disc.particles.spacing, centres[0], params.theta0,
                      params.mode) if config.scene.name == "seed" else None
     wall_distance = disc.domain.distance_to_boundary(x)
@@ -266,7 +273,8 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
     ds = ds.assign(walls(disc.domain))
     ds.attrs.update({"status": status, "arm_count": int(arms), "steps": int(last_good[2]),
                      "steps_per_second": float(last_good[2] / wall) if wall > 0 else 0.0,
-                     "dt_bound": float(bounds.dt_max), "solver": "sph_pfm",
+                     "dt_bound": float(bounds.limit(substeps)), "solver": "sph_pfm",
+                     "heat_substeps": int(substeps), "weights": config.solver.weights,
                      "build_seconds": build_seconds, "spectrum_seconds": spectrum_seconds,
                      "loop_seconds": wall,
                      **disc.refit_attrs(config.kernel.gamma)})

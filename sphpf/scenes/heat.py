@@ -32,6 +32,7 @@ that of the bounding box's slowest mode, ``E^2 / (pi^2 D)``, E its largest side)
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from dataclasses import dataclass
 
@@ -200,7 +201,13 @@ def run(config) -> xr.Dataset:
     if scene.conservative:
         laplacian = conservative(laplacian, particles.volume)
     operator = scene.diffusivity * laplacian
-    report = forward_euler_report(operator)
+    if scene.conservative:
+        report = forward_euler_report(operator)
+    else:  # D times the unit Laplacian's report (kept with the discretization in its cache)
+        unit, d = disc.spectrum(), scene.diffusivity
+        report = dataclasses.replace(unit, dt_max=unit.dt_max / d, max_real=unit.max_real * d,
+                                     spectral_radius=unit.spectral_radius * d,
+                                     gershgorin_dt=unit.gershgorin_dt / d)
     log.info("%d particles, %d ghosts (%s); %s", n, len(ghosts.x), config.boundary.ghosts,
              report.describe())
     if report.growing and not scene.allow_growing:

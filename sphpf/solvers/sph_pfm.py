@@ -15,7 +15,8 @@ with ``L_ij`` the Laplacian weights (Brookshaw's Eq. 22 or their corrected form)
 ``k`` Eq. 32's conductivity. Domain particles are rows ``0..n-1`` of every point array;
 ghost particles follow, their values a sparse map of domain values (``G``: parent copy,
 Eq. 90, or mirror interpolation), refreshed after every update. The kernels are Numba,
-parallel over particles, and allocate nothing per step.
+parallel over particles, and allocate nothing per step. With ``substeps`` the heat
+equation is sub-cycled inside each phase-field step (its bound is the tighter one).
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from sphpf import ConfigError, NumericalError
 from sphpf.models.kobayashi import (
     T_EQ,
     KobayashiParams,
-    anisotropy,
+    anisotropy_of_gradient,
     conductivity,
     latent_heat_feedback,
     phase_field_increment,
@@ -46,20 +47,34 @@ class StepBounds:
     laplacian_dt: float  # forward-Euler bound of the unit Laplacian with ghosts
     growing: bool  # the Laplacian has modes that grow at any dt
     max_real: float
-    heat: float  # heat-equation limit
+    heat: float  # heat-equation limit (of one heat substep)
     phase_field: float  # Eq. 29 limit
-    dt_max: float
+    dt_max: float  # the step's limit without sub-cycling, min(heat, phase_field)
+    feedback: float = math.inf  # 2 / f: the latent heat's coupling alone, per phase-field step
+
+    def limit(self, substeps: int = 1) -> float:
+        """The phase-field step's limit with ``substeps`` heat substeps inside it."""
+        if substeps == 1:
+            return self.dt_max
+        return min(self.phase_field, self.feedback, substeps * self.heat)
+
+    def substeps_for(self, dt) -> int:
+        """The fewest heat substeps that let ``dt`` (``'auto'``: the phase field's own
+        limit) hold the heat equation's bound."""
+        target = min(self.phase_field, self.feedback) if dt == "auto" else float(dt)
+        return max(1, math.ceil(target / self.heat - 1e-9))
 
     def describe(self) -> str:
         return (f"explicit limits: heat dt < {self.heat:.4g}, phase field dt < "
                 f"{self.phase_field:.4g} (from the operator's spectrum)")
 
 
-def step_bounds(ops: ParticleOperators, params: KobayashiParams) -> StepBounds:
+def step_bounds(ops: ParticleOperators, params: KobayashiParams, report=None) -> StepBounds:
     """Stable explicit dt from the actual weights (DESIGN note 8).
 
     ``rho`` is the spectral bound of the folded unit Laplacian (``2 / dt_max`` of its
-    forward-Euler report).
+    forward-Euler report; ``report``: one computed before, e.g. from the discretization
+    cache).
 
     Heat: ``2 / (rho k_max + f)`` with ``f`` the latent heat's feedback on T through the
     driving force (:func:`sphpf.models.kobayashi.latent_heat_feedback`, shared with FD); the
@@ -70,29 +85,41 @@ def step_bounds(ops: ParticleOperators, params: KobayashiParams) -> StepBounds:
     ``2 tau / (rho (eps_max^2 + eps_max eps'_max) + (1 + alpha)/2)``. (A Gershgorin bound
     through the first-derivative weights, as for FD, is far too pessimistic for near-flat RBF
     weights, whose absolute row sums are large.)
+
+    Sub-cycled heat (:class:`Stepper` ``substeps``): the feedback acts once per phase-field
+    step, ``dT^{n+1}/dT^n = (1 - dt_s rho k)^k - dt f`` for ``k`` substeps of ``dt_s``. With
+    each substep under the heat limit above (``1 - dt_s rho k >= -1 + dt_s f``) the product
+    stays above ``-(1 - dt f)`` to first order, so the sum stays above -1; the smooth modes
+    need ``dt < 2 / f`` (``feedback``).
     """
-    report = forward_euler_report(ops.folded_laplacian())
+    if report is None:
+        report = forward_euler_report(ops.folded_laplacian())
     rho = 2.0 / report.dt_max if np.isfinite(report.dt_max) else 0.0
-    heat = 2.0 / (rho * params.conductivity_max + latent_heat_feedback(params))
+    feedback = latent_heat_feedback(params)
+    heat = 2.0 / (rho * params.conductivity_max + feedback)
     rate = (rho * (params.eps_max**2 + params.eps_max * params.deps_max)
             + 0.5 * (1.0 + params.alpha))
     phase_field = 2.0 * params.tau / rate
     return StepBounds(report.dt_max, report.growing, report.max_real, heat, phase_field,
-                      min(heat, phase_field))
+                      min(heat, phase_field), 2.0 / feedback if feedback > 0 else math.inf)
 
 
-def choose_dt(dt, bounds: StepBounds, safety: float = 0.9) -> float:
-    """``dt = 'auto'`` takes ``safety`` x the bound; a number above the bound is refused."""
+def choose_dt(dt, bounds: StepBounds, safety: float = 0.9, substeps: int = 1) -> float:
+    """``dt = 'auto'`` takes ``safety`` x the bound; a number above the bound is refused.
+
+    ``substeps``: heat substeps per phase-field step (:meth:`StepBounds.limit`)."""
     if bounds.growing:
         raise NumericalError(
             f"the Laplacian operator has modes that grow at any dt (max Re(lambda) = "
             f"{bounds.max_real:.3g}): choose another kernel, kernel.h or kernel.laplacian "
             "(uniform random particles: relax them, e.g. particles.relax=10)")
+    limit = bounds.limit(substeps)
     if dt == "auto":
-        return safety * bounds.dt_max
-    if dt >= bounds.dt_max:
+        return safety * limit
+    if dt >= limit:
         raise ConfigError(f"dt = {dt:g} is not allowed: above the stability bound "
-                          f"dt < {bounds.dt_max:.4g} ({bounds.describe()}); use dt=auto")
+                          f"dt < {limit:.4g} ({bounds.describe()}; {substeps} heat substeps "
+                          "per step, solver.heat_substeps); use dt=auto")
     return float(dt)
 
 
@@ -107,11 +134,24 @@ def fill_ghosts(field, n_domain, ghost_indptr, ghost_indices, ghost_weights):
 
 
 @njit(cache=True, parallel=True)
-def _coefficients(psi, n_domain, indptr, indices, dNdx, dNdy, eps_bar, delta, mode, theta0,
-                  eps2, a, b):
-    """eps^2 and the anisotropy products a = eps eps' psi_y, b = eps eps' psi_x.
+def _fill_ghost_rows(field, n_domain, ghost_indptr, ghost_indices, ghost_weights):
+    """:func:`fill_ghosts` for a row of values per point (each column mapped alike)."""
+    for g in prange(ghost_indptr.shape[0] - 1):
+        for c in range(field.shape[1]):
+            acc = 0.0
+            for p in range(ghost_indptr[g], ghost_indptr[g + 1]):
+                acc += ghost_weights[p] * field[ghost_indices[p], c]
+            field[n_domain + g, c] = acc
 
-    ``theta0`` is per particle: several grains each keep their own orientation."""
+
+@njit(cache=True, parallel=True)
+def _coefficients(psi, n_domain, indptr, indices, dNdx, dNdy, eps_bar, delta, mode, rotation,
+                  coef):
+    """``coef[i] = (eps^2, a, b)`` with the anisotropy products a = eps eps' psi_y,
+    b = eps eps' psi_x (Eqs. 19, 26-27), interleaved so that the next pass gathers one row.
+
+    ``rotation[i] = (cos, sin)(mode theta0_i)``: several grains each keep their own
+    orientation."""
     for i in prange(n_domain):
         gx = 0.0
         gy = 0.0
@@ -120,34 +160,61 @@ def _coefficients(psi, n_domain, indptr, indices, dNdx, dNdy, eps_bar, delta, mo
             d = psi[indices[p]] - psi_i
             gx += d * dNdx[p]
             gy += d * dNdy[p]
-        theta = math.atan2(gy, gx)  # atan2(0, 0) = 0: no direction where psi is flat
-        eps, deps = anisotropy(theta, eps_bar, delta, mode, theta0[i])
-        eps2[i] = eps * eps
-        a[i] = eps * deps * gy
-        b[i] = eps * deps * gx
+        eps, deps = anisotropy_of_gradient(gx, gy, eps_bar, delta, mode, rotation[i, 0],
+                                           rotation[i, 1])
+        coef[i, 0] = eps * eps
+        coef[i, 1] = eps * deps * gy
+        coef[i, 2] = eps * deps * gx
 
 
 @njit(cache=True, parallel=True)
-def _advance(psi, T, n_domain, indptr, indices, dNdx, dNdy, lap, eps2, a, b, dt, tau, alpha,
-             gamma0, latent_heat, k_liquid, k_solid, psi_new, T_new):
+def _advance(psi, T, n_domain, indptr, indices, dNdx, dNdy, lap, coef, dt, dt_heat, tau,
+             alpha, gamma0, latent_heat, k_liquid, k_solid, psi_new, T_new, dpsi):
+    """Eq. 37 for psi over ``dt`` and, fused in the same pass over the pairs, the first heat
+    substep of Eq. 38 over ``dt_heat`` with the latent source ``latent_heat dpsi``."""
     for i in prange(n_domain):
         psi_i = psi[i]
         T_i = T[i]
-        c_i = eps2[i]
+        c_i = coef[i, 0]
+        a_i = coef[i, 1]
+        b_i = coef[i, 2]
         k_i = conductivity(psi_i, k_liquid, k_solid)
         diffusion = 0.0
         cross = 0.0
         heat = 0.0
         for p in range(indptr[i], indptr[i + 1]):
             j = indices[p]
-            diffusion += 0.5 * (c_i + eps2[j]) * lap[p] * (psi[j] - psi_i)
-            cross += -(a[j] - a[i]) * dNdx[p] + (b[j] - b[i]) * dNdy[p]
+            diffusion += 0.5 * (c_i + coef[j, 0]) * lap[p] * (psi[j] - psi_i)
+            cross += -(coef[j, 1] - a_i) * dNdx[p] + (coef[j, 2] - b_i) * dNdy[p]
             k_j = conductivity(psi[j], k_liquid, k_solid)
             heat += 0.5 * (k_i + k_j) * lap[p] * (T[j] - T_i)
         increment = phase_field_increment(diffusion, cross, psi_i, T_i, dt, tau, alpha,
                                           gamma0, T_EQ)
         psi_new[i] = psi_i + increment
-        T_new[i] = T_i + dt * heat + latent_heat * increment
+        dpsi[i] = increment
+        T_new[i] = T_i + dt_heat * heat + latent_heat * increment
+
+
+@njit(cache=True, parallel=True)
+def _heat_substep(T, psi, n_domain, indptr, indices, lap, dt_heat, latent_heat, dpsi,
+                  k_liquid, k_solid, T_new):
+    """One more heat substep of Eq. 38 (conductivity of Eq. 32 from ``psi``, the step's
+    start) with its share ``latent_heat dpsi`` of the latent heat."""
+    uniform = k_liquid == k_solid  # Eq. 32 with k_l = k_s: no psi to gather
+    for i in prange(n_domain):
+        T_i = T[i]
+        heat = 0.0
+        if uniform:
+            for p in range(indptr[i], indptr[i + 1]):
+                heat += lap[p] * (T[indices[p]] - T_i)
+            heat *= k_liquid
+        else:
+            k_i = conductivity(psi[i], k_liquid, k_solid)
+            for p in range(indptr[i], indptr[i + 1]):
+                j = indices[p]
+                heat += 0.5 * (k_i + conductivity(psi[j], k_liquid, k_solid)) * lap[p] * \
+                    (T[j] - T_i)
+        T_new[i] = T_i + dt_heat * heat + latent_heat * dpsi[i]
 
 
 @njit(cache=True)
@@ -158,50 +225,77 @@ def _first_bad(psi, T, n_domain, psi_low, psi_high):
     return -1
 
 
+WEIGHT_DTYPES = {"float64": np.float64, "float32": np.float32}
+
+
 class Stepper:
     """Explicit Euler for (psi, T) on particles; buffers allocated once.
 
     ``theta0`` (per domain particle, radians) overrides ``params.theta0``, e.g. for several
-    seeds with their own orientation."""
+    seeds with their own orientation. ``substeps``: the heat equation takes that many
+    substeps of ``dt / substeps`` inside each phase-field step, each with ``1 / substeps`` of
+    the step's latent heat ``K (psi^{n+1} - psi^n)`` (Eq. 38), so the total latent heat is
+    unchanged. ``weights``: the dtype the pair weights are streamed in (sums stay float64).
+    """
 
     def __init__(self, ops: ParticleOperators, params: KobayashiParams, psi0: np.ndarray,
-                 T0: np.ndarray, dt: float, theta0: np.ndarray | None = None):
+                 T0: np.ndarray, dt: float, theta0: np.ndarray | None = None,
+                 substeps: int = 1, weights: str = "float64"):
         n, total = ops.n_domain, ops.n_points
         self.ops, self.params, self.dt = ops, params, float(dt)
-        self.theta0 = np.full(n, params.theta0) if theta0 is None else \
+        self.substeps = int(substeps)
+        if self.substeps < 1:
+            raise ConfigError(f"heat substeps = {substeps!r} is not allowed: an integer >= 1")
+        theta0 = np.full(n, params.theta0) if theta0 is None else \
             np.ascontiguousarray(theta0, dtype=np.float64)
+        self.theta0 = theta0
+        self._rotation = np.column_stack([np.cos(params.mode * theta0),
+                                          np.sin(params.mode * theta0)])
+        # the pair arrays are read twice a step: int32 indices (points < 2^31) and, on
+        # request, float32 weights cut the bytes streamed
+        index_type = np.int32 if total < 2**31 else np.int64
+        self._indices = ops.indices.astype(index_type)
+        dtype = WEIGHT_DTYPES[weights]
+        self._dNdx, self._dNdy, self._lap = (np.ascontiguousarray(w, dtype=dtype) for w in
+                                             (ops.dNdx, ops.dNdy, ops.laplacian))
         self.psi = np.zeros(total)
         self.T = np.zeros(total)
         self.psi[:n] = psi0
         self.T[:n] = T0
         self._psi_new = np.zeros(total)
         self._T_new = np.zeros(total)
-        self._eps2 = np.zeros(total)
-        self._a = np.zeros(total)
-        self._b = np.zeros(total)
+        self._dpsi = np.zeros(n)
+        self._coef = np.zeros((total, 3))
         self.steps = 0
         for field in (self.psi, self.T):
             self._fill(field)
 
     def _fill(self, field):
         ops = self.ops
-        fill_ghosts(field, ops.n_domain, ops.ghost_indptr, ops.ghost_indices, ops.ghost_weights)
+        fill = _fill_ghost_rows if field.ndim == 2 else fill_ghosts
+        fill(field, ops.n_domain, ops.ghost_indptr, ops.ghost_indices, ops.ghost_weights)
 
     def step(self) -> None:
         ops, p = self.ops, self.params
-        n = ops.n_domain
-        _coefficients(self.psi, n, ops.indptr, ops.indices, ops.dNdx, ops.dNdy, p.eps_bar,
-                      p.delta, float(p.mode), self.theta0, self._eps2, self._a, self._b)
-        for field in (self._eps2, self._a, self._b):
-            self._fill(field)
-        _advance(self.psi, self.T, n, ops.indptr, ops.indices, ops.dNdx, ops.dNdy,
-                 ops.laplacian, self._eps2, self._a, self._b, self.dt, p.tau, p.alpha,
-                 p.gamma0, p.latent_heat, p.conductivity_liquid, p.conductivity_solid,
-                 self._psi_new, self._T_new)
-        self.psi, self._psi_new = self._psi_new, self.psi
+        n, k = ops.n_domain, self.substeps
+        dt_heat, latent = self.dt / k, p.latent_heat / k
+        _coefficients(self.psi, n, ops.indptr, self._indices, self._dNdx, self._dNdy,
+                      p.eps_bar, p.delta, int(p.mode), self._rotation, self._coef)
+        self._fill(self._coef)
+        _advance(self.psi, self.T, n, ops.indptr, self._indices, self._dNdx, self._dNdy,
+                 self._lap, self._coef, self.dt, dt_heat, p.tau, p.alpha, p.gamma0, latent,
+                 p.conductivity_liquid, p.conductivity_solid, self._psi_new, self._T_new,
+                 self._dpsi)
+        self.psi, self._psi_new = self._psi_new, self.psi  # _psi_new: psi^n, for Eq. 32
         self.T, self._T_new = self._T_new, self.T
         self._fill(self.psi)
         self._fill(self.T)
+        for _ in range(k - 1):
+            _heat_substep(self.T, self._psi_new, n, ops.indptr, self._indices, self._lap,
+                          dt_heat, latent, self._dpsi, p.conductivity_liquid,
+                          p.conductivity_solid, self._T_new)
+            self.T, self._T_new = self._T_new, self.T
+            self._fill(self.T)
         self.steps += 1
 
     def state(self) -> dict[str, np.ndarray]:
@@ -218,6 +312,17 @@ class Stepper:
         self.psi[:] = state["psi"]
         self.T[:] = state["T"]
         self.steps, self.dt = int(state["steps"]), float(state["dt"])
+
+    def heat_step(self) -> None:
+        """One step of the heat equation alone over ``dt`` (psi frozen, no latent heat): the
+        work far from the interface, where only heat is stepped (and ``sphpf.bench``'s
+        ``heat`` kind)."""
+        ops, p = self.ops, self.params
+        _heat_substep(self.T, self.psi, ops.n_domain, ops.indptr, self._indices, self._lap,
+                      self.dt, 0.0, self._dpsi, p.conductivity_liquid, p.conductivity_solid,
+                      self._T_new)
+        self.T, self._T_new = self._T_new, self.T
+        self._fill(self.T)
 
     def first_bad_particle(self) -> int:
         """Index of a particle outside the admissible range (-1 if none)."""

@@ -1,0 +1,21 @@
+"""``python -m sphpf.bench`` at a smoke size: the files and keys it promises (no timing is
+asserted: speed is what the benchmark shows, not what a test checks)."""
+
+import json
+
+from sphpf import bench
+
+
+def test_bench_writes_every_key_per_kind_and_size(tmp_path):
+    assert bench.main(["--sizes", "400", "--kinds", "pf,heat,fd", "--repeats", "1",
+                       "--no-spectrum", "--no-compile", "--triad-doubles", str(1 << 20),
+                       "--out", str(tmp_path)]) == 0
+    report = json.loads((tmp_path / "benchmark.json").read_text())
+    size = report["sizes"]["400"]
+    for kind in bench.KINDS:
+        assert set(size[kind]) >= {"seconds_per_step", "pair_updates_per_second",
+                                   "bytes_per_step", "triad_bytes_per_second",
+                                   "bandwidth_fraction"}
+        assert size[kind]["bytes_per_step"] > 0
+    assert size["peak_bytes_per_particle"] > 0
+    assert "| pf |" in (tmp_path / "benchmark.md").read_text()
