@@ -266,7 +266,9 @@ def main(argv=None) -> int:
         command = [sys.executable, "-m", "sphpf.bench", "--worker", label, "--kinds",
                    ",".join(kinds), "--kernel", args.kernel, "--repeats", str(args.repeats)]
         command += ["--no-spectrum"] if args.no_spectrum else []
-        done = subprocess.run(command, capture_output=True, text=True, check=True)
+        done = subprocess.run(command, capture_output=True, text=True)
+        if done.returncode != 0:
+            sys.exit(f"sphpf.bench: size {label} failed:\n{done.stderr}")
         sizes[label] = json.loads(done.stdout.strip().splitlines()[-1])
         print(f"size {label}: done", file=sys.stderr)
     report = {"machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} "
