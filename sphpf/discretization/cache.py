@@ -42,7 +42,7 @@ FORMAT = 1  # bump when the stored layout changes
 # the code whose output an entry holds: an edit to any of these misses every old entry
 SOURCES = ("discretization", "approx", "boundary", "geometry", "particles.py", "operators.py",
            "neighbors.py", "lattice.py", "stability.py")
-PARTICLE_KEYS = ("distribution", "spacing", "jitter", "seed", "structured")  # not n: peaks
+UNUSED_PARTICLE_KEYS = ("n",)  # particles per side of the peaks scene's own lattice
 
 
 @cache
@@ -69,7 +69,7 @@ def cache_key(config, spacing: float) -> str:
         "format": FORMAT,
         "code": code_digest(),
         "geometry": _plain(config.geometry),
-        "particles": {k: particles[k] for k in PARTICLE_KEYS},
+        "particles": {k: v for k, v in particles.items() if k not in UNUSED_PARTICLE_KEYS},
         "kernel": _plain(config.kernel),
         "boundary": _plain(config.boundary),
         "spacing": float(spacing),
