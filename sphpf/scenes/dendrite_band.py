@@ -96,7 +96,7 @@ def run(config) -> xr.Dataset:
         raise NumericalError(f"the band's lattice Laplacian has modes that grow at any dt "
                              f"(max Re(lambda) = {report.max_real:.3g}): choose another "
                              "kernel, kernel.h or kernel.laplacian")
-    bounds = step_bounds(disc.ops, params)
+    bounds = step_bounds(disc.ops, params, disc.spectrum())
     if bounds.growing:
         raise NumericalError(f"the Laplacian operator has modes that grow at any dt (max "
                              f"Re(lambda) = {bounds.max_real:.3g}): choose another kernel, "
