@@ -190,20 +190,13 @@ class SolverConfig:
 
     name: str = "sph_pfm"
     laplacian: int = 9  # fd: 9 (isotropic 9-point) or 5 (5-point)
-    # sph_pfm: heat substeps per phase-field step (Eq. 38 sub-cycled, the latent heat spread
-    # evenly over them); auto: the fewest that let psi step at its own bound. Default 1 (no
-    # sub-cycling): on the default job auto (3, dt 8.9e-5) needs 1.6x less loop time but
-    # moves tip(0.2) by -0.69 % (2, dt 7.2e-5: 1.55x, -0.50 %): psi's own time error
-    heat_substeps: Any = 1
-    # sph_pfm: dtype the pair weights are streamed in (float32: fewer bytes per step; the
-    # sums stay float64)
-    weights: str = "float64"
+    heat_substeps: Any = 1  # sph_pfm: heat substeps per psi step (auto: psi at its bound)
+    weights: str = "float64"  # sph_pfm: the pair weights' dtype (float32: fewer bytes a step)
 
 
 @dataclass
 class CacheConfig:
-    """The discretization cache (``sphpf.discretization.cache``): particles, ghosts,
-    interpolants and the spectrum, keyed by the geometry, particles, kernel and boundary keys."""
+    """The discretization cache (``sphpf.discretization.cache``)."""
 
     enabled: bool = True  # false: build every discretization afresh, store nothing
     dir: str = "outputs/.cache"  # where entries live (relative to the working directory)
@@ -234,7 +227,7 @@ class Config:
 
 # Keys that change how a run is carried out, not what it computes: left out of the hash, so
 # a resumed run (resume=true) or one checkpointing at another cadence is the same run.
-UNHASHED = ("resume", "output.checkpoint_every")
+UNHASHED = ("resume", "output.checkpoint_every", "cache.enabled", "cache.dir")  # a hit == a miss
 
 # What one particle costs in memory through the build and the loop: neighbour lists, the
 # weights N, dN/dx, dN/dy and the Laplacian (~20-30 neighbours at h = 2.5 spacings), the local
@@ -409,20 +402,10 @@ def validate_generic(config: Config, needs: tuple[str, ...]) -> Config:
         _positive("model.dt", config.model.dt)
     if config.solver.laplacian not in (5, 9):
         fail("solver.laplacian", config.solver.laplacian, "5 or 9")
-    substeps = config.solver.heat_substeps
-    if substeps != "auto" and (isinstance(substeps, bool) or not isinstance(substeps, int)
-                               or substeps < 1):
-        fail("solver.heat_substeps", substeps, "auto or an integer >= 1")
-    if config.solver.weights not in ("float64", "float32"):
-        fail("solver.weights", config.solver.weights, "float64 or float32")
     if config.steps is not None and (not isinstance(config.steps, int) or config.steps < 0):
         fail("steps", config.steps, "an integer >= 0")
     if config.t_end is not None:
         _positive("t_end", config.t_end)
-    if not isinstance(config.cache.enabled, bool):
-        fail("cache.enabled", config.cache.enabled, "true or false")
-    if not isinstance(config.cache.dir, str) or not config.cache.dir:
-        fail("cache.dir", config.cache.dir, "a directory path")
     return config
 
 

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sp
 
+from sphpf import ConfigError
 from sphpf.approx import Interpolants
 from sphpf.boundary.maps import GhostMap
 from sphpf.discretization import cache
@@ -80,6 +81,8 @@ def discretize(config, spacing: float | None = None) -> Discretization:
     options = getattr(config, "cache", None)
     path, key, stored = None, "", None
     if options is not None and options.enabled:
+        if not isinstance(options.dir, str) or not options.dir:
+            raise ConfigError(f"cache.dir = {options.dir!r} is not allowed: a directory path")
         key = cache.cache_key(config, used_spacing(config, domain, spacing))
         path = Path(options.dir) / f"{key}.npz"
         stored = cache.load(path, key)
