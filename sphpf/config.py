@@ -190,6 +190,16 @@ class SolverConfig:
 
     name: str = "sph_pfm"
     laplacian: int = 9  # fd: 9 (isotropic 9-point) or 5 (5-point)
+    heat_substeps: Any = 1  # sph_pfm: heat substeps per psi step (auto: psi at its bound)
+    weights: str = "float64"  # sph_pfm: the pair weights' dtype (float32: fewer bytes a step)
+
+
+@dataclass
+class CacheConfig:
+    """The discretization cache (``sphpf.discretization.cache``)."""
+
+    enabled: bool = True  # false: build every discretization afresh, store nothing
+    dir: str = "outputs/.cache"  # where entries live (relative to the working directory)
 
 
 @dataclass
@@ -206,6 +216,7 @@ class Config:
     model: Any = field(default_factory=MODEL_SCHEMAS["kobayashi"])  # one of MODEL_SCHEMAS
     solver: SolverConfig = field(default_factory=SolverConfig)
     narrow_band: NarrowBandConfig = field(default_factory=NarrowBandConfig)
+    cache: CacheConfig = field(default_factory=CacheConfig)
     gamma: float = 0.01  # RBF shape parameter, the top-level key of `kernel=rbf_ge gamma=0.01`
     seed: int = 0  # master random seed
     dt: Any = None  # time step: a number, "auto" (from the stability bound) or null (scene default)
@@ -216,7 +227,7 @@ class Config:
 
 # Keys that change how a run is carried out, not what it computes: left out of the hash, so
 # a resumed run (resume=true) or one checkpointing at another cadence is the same run.
-UNHASHED = ("resume", "output.checkpoint_every")
+UNHASHED = ("resume", "output.checkpoint_every", "cache.enabled", "cache.dir")  # a hit == a miss
 
 # What one particle costs in memory through the build and the loop: neighbour lists, the
 # weights N, dN/dx, dN/dy and the Laplacian (~20-30 neighbours at h = 2.5 spacings), the local
