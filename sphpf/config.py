@@ -12,7 +12,6 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import math
-import os
 import re
 from dataclasses import dataclass, field
 from typing import Any
@@ -22,6 +21,7 @@ import yaml
 from sphpf import ConfigError
 from sphpf.approx import FAMILIES
 from sphpf.boundary import GHOST_MODES
+from sphpf.budget import BYTES_PER_PARTICLE, basis_terms, lattice_neighbours, memory_limit
 from sphpf.geometry.shapes import DEFAULT_CAVITY, DEFAULT_OUTLINE
 from sphpf.models import MODELS
 from sphpf.operators import LAPLACIANS
@@ -229,12 +229,6 @@ class Config:
 # a resumed run (resume=true) or one checkpointing at another cadence is the same run.
 UNHASHED = ("resume", "output.checkpoint_every", "cache.enabled", "cache.dir")  # a hit == a miss
 
-# What one particle costs in memory through the build and the loop: neighbour lists, the
-# weights N, dN/dx, dN/dy and the Laplacian (~20-30 neighbours at h = 2.5 spacings), the local
-# systems of the build and the fields. Measured on the default job (disk, mesh, RBF-GE):
-# peak resident memory 399 MB at 21,749 points and 463 MB at 43,836, a slope of 2.9 kB per
-# point over a ~330 MB base; 8 kB leaves room for the build's transients at larger counts.
-BYTES_PER_PARTICLE = 8_000
 
 
 def fail(key: str, value: Any, allowed: str) -> None:
@@ -269,18 +263,6 @@ def check_finite(config: Config) -> None:
             fail(key, value, "must be a finite number (no nan or inf)")
 
 
-def memory_limit() -> int:
-    """Bytes a run may plan to use: the memory available now (Linux), else the physical."""
-    try:
-        with open("/proc/meminfo") as handle:
-            for line in handle:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except OSError:
-        pass
-    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-
-
 def check_particle_count(count: float, key: str, value: Any) -> None:
     """Refuse a run that would make more particles than memory holds, before any is made."""
     need, limit = count * BYTES_PER_PARTICLE, memory_limit()
@@ -288,22 +270,6 @@ def check_particle_count(count: float, key: str, value: Any) -> None:
         fail(key, value, f"it makes about {count:.3g} particles, about {need / 2**30:.3g} GiB "
              f"at {BYTES_PER_PARTICLE // 1000} kB each, over the {limit / 2**30:.3g} GiB of "
              "memory available")
-
-
-def basis_terms(family: str, degree: int, dim: int) -> int:
-    """Points a center's stencil needs: the polynomial basis (RBF augmentation, MLS basis),
-    and at least dim + 1 (a gradient) for every family."""
-    return max(math.comb(degree + dim, dim), dim + 1)
-
-
-def lattice_neighbours(h: float, dim: int) -> int:
-    """Lattice points (unit spacing, the centre included) strictly inside radius ``h``: a
-    kernel vanishes at h, so a point at exactly h carries no weight."""
-    r = int(math.floor(h))
-    axis = range(-r, r + 1)
-    if dim == 1:
-        return sum(1 for i in axis if i * i < h * h)
-    return sum(1 for i in axis for j in axis if i * i + j * j < h * h)
 
 
 def check_support(config: Config, dim: int) -> None:
