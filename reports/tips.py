@@ -2,7 +2,7 @@
 against a converged reference, the theta0 = 0 / 45 degree difference of every method that
 ran both, and speed against error.
 
-    python reports/tips.py multirun/tips_lattice/<date> [multirun/disk_orientation/<date> ...]
+    python reports/tips.py multirun/kernels/<date> [multirun/grid_anisotropy/<date> ...]
         [--reference 2.1062] [--out DIR]
 
 The default reference is the project's converged FD tip distance at t = 0.2 (Richardson limit

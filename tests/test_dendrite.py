@@ -121,7 +121,8 @@ def test_ctrl_c_keeps_the_records_so_far_and_exits_130(solver, tmp_path, monkeyp
                                     "sph_cubic", "sph_gauss"])
 @pytest.mark.parametrize("mode", [4, 6])
 def test_arm_count_matches_the_anisotropy_mode(family, mode, tmp_path):
-    """experiments/arms.yaml, one job: the 0.5-isocontour has `mode` arms."""
+    """One job of experiments/kernels.yaml (every family, modes 4 and 6): the 0.5-isocontour
+    has `mode` arms."""
     ds = load(run(composed("scene=seed", "geometry.length=3.6", "particles.spacing=0.02",
                            f"kernel={family}", f"model.mode={mode}", "t_end=0.12",
                            "output.every=500", "output.plot=false"), tmp_path))

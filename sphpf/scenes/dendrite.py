@@ -157,6 +157,16 @@ def time_step(config, bounds) -> tuple[float, int]:
     return choose_dt(dt, bounds, config.scene.dt_safety, substeps), substeps
 
 
+def record_schedule(steps: int, output) -> tuple[list[int], set[int]]:
+    """The steps at which diagnostics are recorded (every ``output.every`` and the last) and
+    the ``output.snapshots`` of them, evenly spread, at which the fields are kept."""
+    record_steps = sorted(set(range(0, steps + 1, output.every)) | {steps})
+    snapshot_steps = set(np.asarray(record_steps)[
+        np.unique(np.linspace(0, len(record_steps) - 1, output.snapshots).round()
+                  .astype(int))].tolist())
+    return record_steps, snapshot_steps
+
+
 def step_count(config, dt: float) -> int:
     if config.steps is not None:
         return int(config.steps)
@@ -190,11 +200,7 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
     probe = RayProbe(disc.domain, x, disc.particles.spacing, centres[0], params.theta0,
                      params.mode) if config.scene.name == "seed" else None
     wall_distance = disc.domain.distance_to_boundary(x)
-    every = config.output.every
-    record_steps = sorted(set(range(0, steps + 1, every)) | {steps})
-    snapshot_steps = set(np.asarray(record_steps)[
-        np.unique(np.linspace(0, len(record_steps) - 1, config.output.snapshots).round()
-                  .astype(int))].tolist())
+    record_steps, snapshot_steps = record_schedule(steps, config.output)
 
     records = {"step": [], "t": [], "solid_fraction": [], "tip_arm": [], "wall_gap": [],
                "psi_min": [], "psi_max": []}

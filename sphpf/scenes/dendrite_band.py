@@ -36,7 +36,14 @@ from sphpf.discretization import band
 from sphpf.discretization.build import discretize
 from sphpf.probes import RayProbe
 from sphpf.progress import Progress
-from sphpf.scenes.dendrite import dataset, initial_psi, model_params, scene_spacing, step_count
+from sphpf.scenes.dendrite import (
+    dataset,
+    initial_psi,
+    model_params,
+    record_schedule,
+    scene_spacing,
+    step_count,
+)
 from sphpf.solvers.band import BandStepper, band_bounds, psi_dt_bound
 from sphpf.solvers.sph_pfm import PSI_RANGE, step_bounds
 
@@ -148,11 +155,7 @@ def run(config) -> xr.Dataset:
     probe = RayProbe(disc.domain, lattice_x, spacing, centres[0], params.theta0,
                      params.mode) if config.scene.name == "seed" else None
     wall_distance = disc.domain.distance_to_boundary(x)
-    every = config.output.every
-    record_steps = sorted(set(range(0, steps + 1, every)) | {steps})
-    snapshot_steps = set(np.asarray(record_steps)[
-        np.unique(np.linspace(0, len(record_steps) - 1, config.output.snapshots).round()
-                  .astype(int))].tolist())
+    record_steps, snapshot_steps = record_schedule(steps, config.output)
 
     records = {"step": [], "t": [], "solid_fraction": [], "tip_arm": [], "wall_gap": [],
                "psi_min": [], "psi_max": [], "band_particles": [], "band_rebuilds": [],
