@@ -4,6 +4,36 @@ For ``df/dt = M f`` forward Euler multiplies each eigenmode by ``1 + dt lambda``
 stable when ``|1 + dt lambda| <= 1`` for every eigenvalue, i.e.
 ``dt <= -2 Re(lambda) / |lambda|^2``. An eigenvalue with a positive real part grows at
 any dt: such an operator is reported before a run starts, not after it blows up.
+
+Large operators (above ``DENSE_LIMIT`` unknowns) are checked with ARPACK in three parts,
+each sized by what it must deliver rather than by full convergence (timings:
+``benchmarks/results/stability_check.md``):
+
+1. dt_max from the largest-magnitude eigenvalues (for a Laplacian nearly real and negative):
+   ``LARGEST_K`` Ritz values at ``tol = 1e-2`` lie within ~0.05 % of the converged ones. On
+   a lattice the top of the spectrum is a dense, degenerate cluster that ARPACK converges to
+   1e-8 only in minutes; these Ritz values approach it from inside, so dt_max errs high by
+   that much (the callers keep a 0.9 safety factor).
+2. A screen for growing modes: the ``RIGHTMOST_K`` rightmost eigenvalues of ``M + rho I``
+   (rho the spectral radius) at ``tol = RESOLUTION``. The shift changes only ARPACK's
+   stopping test, ``residual <= tol |theta|``: for ``M`` itself the rightmost theta are ~0
+   (the constant and smooth modes, clustered within 1e-5 rho of 0), and converging them
+   relative to their own size was the slow part of the old check. After the shift the test
+   asks for an absolute ``RESOLUTION * rho``, which resolves that cluster as a whole.
+3. Only when the screen sees a positive real part, the growing ones are converged to
+   ``REFINE_TOL`` on ``M`` from the screen's vector: fast, since a growing mode is an
+   outlier. Ritz values of a non-normal M can overshoot, so this also rules on the screen.
+
+Rejected: shift-invert or Cayley ARPACK (SuperLU of ``M - sigma I`` alone takes 3-5 s at
+82k unknowns, then ~50 ms a solve); forward-Euler steps on random data (a mode growing at
+``a`` needs ~ln(sqrt(n)) rho / a steps to stand out of the noise: thousands of products for
+the rates met in practice, where a Krylov search over the same products needs a few hundred).
+
+Resolution: a mode with ``Re(lambda) < ~RESOLUTION * rho`` may go unseen (the tests plant a
+smooth one at 1.3e-4 rho behind decaying ones: found for 20 of 20 seeds). At dt <= dt_max
+~ 2 / rho such a mode gains at most ``exp(2 RESOLUTION N)`` over N steps (e over 5,000).
+The growing modes met in practice (near-flat RBF rows, uniform random particles) have
+``Re(lambda) / rho`` of 6e-3 to 5e-2, and are found and converged in well under a second.
 """
 
 from __future__ import annotations
@@ -15,7 +45,11 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 DENSE_LIMIT = 4000  # up to this many unknowns the full spectrum is computed
-RIGHTMOST_KRYLOV = 60  # Krylov basis size of the rightmost-eigenvalue search
+LARGEST_K, LARGEST_TOL = 4, 1e-2  # Ritz values for dt_max (module docstring, part 1)
+RESOLUTION = 1e-4  # growth-screen accuracy relative to the spectral radius (part 2)
+REFINE_TOL = 1e-8  # a growing mode's real part is converged to this (part 3)
+RIGHTMOST_K = 4  # rightmost eigenvalues the screen converges (3 let a mode hide, see tests)
+KRYLOV = 20  # Krylov basis size of each search (larger: fewer products, more orthogonalizing)
 
 
 @dataclass(frozen=True)
@@ -26,6 +60,7 @@ class StabilityReport:
     growing: bool  # True when some mode grows at any dt
     gershgorin_dt: float  # 2 / max_i (sum_j w_ij + sum_j |w_ij|), a cheap reference
     method: str  # "dense" or "arpack"
+    resolution: float = 0.0  # growth rates below this may go unseen (0: full spectrum)
 
     def describe(self) -> str:
         text = (f"forward-Euler bound dt <= {self.dt_max:.4g} ({self.method} spectrum, "
@@ -45,28 +80,71 @@ def gershgorin_dt(matrix: sp.spmatrix) -> float:
     return 2.0 / worst if worst > 0 else np.inf
 
 
+def _arpack(op, which: str, tol: float, v0: np.ndarray, k: int = 1, vectors: bool = False):
+    """``eigs`` with a fixed start vector (deterministic); the converged part if it stops."""
+    n = op.shape[0]
+    try:
+        return spla.eigs(op, k=k, which=which, tol=tol, v0=v0, ncv=min(n - 1, KRYLOV),
+                         maxiter=20 * n, return_eigenvectors=vectors)
+    except spla.ArpackNoConvergence as err:
+        return (err.eigenvalues, err.eigenvectors) if vectors else err.eigenvalues
+
+
+def _sparse_spectrum(m: sp.csr_matrix, growth_tolerance: float):
+    """Eigenvalues that decide the report (module docstring, parts 1-3), and the radius."""
+    n = m.shape[0]
+    v0 = np.random.default_rng(0).standard_normal(n)
+    largest = _arpack(m, "LM", LARGEST_TOL, v0, k=LARGEST_K)
+    radius = float(np.max(np.abs(largest)))
+    shifted = m + radius * sp.identity(n, format="csr")
+    theta, vector = _arpack(shifted, "LR", RESOLUTION, v0, k=RIGHTMOST_K, vectors=True)
+    rightmost = theta - radius
+    threshold = growth_tolerance * radius
+    growing = int(np.sum(rightmost.real > threshold))
+    if growing:
+        # converge only the growing ones: converging modes near 0 to REFINE_TOL is the slow
+        # part. If that loses the growth (a screen value overshot, or ARPACK settled on
+        # another eigenvalue), converge one more to decide: the slow search, rarely needed.
+        start = vector[:, np.argmax(rightmost.real)]
+        start = start.real + start.imag
+        refined = _arpack(m, "LR", REFINE_TOL, start, k=growing)
+        if not refined.size or refined.real.max() <= threshold:
+            refined = _arpack(m, "LR", REFINE_TOL, start, k=growing + 1)
+        rightmost = refined if refined.size else rightmost
+    # a zero-flux Laplacian holds the constants exactly: its lambda (~0) is the right end of
+    # a stable spectrum, which the screen only sees to within RESOLUTION * radius
+    ones = np.ones(n)
+    image = m @ ones
+    if np.linalg.norm(image) <= growth_tolerance * radius * np.sqrt(n):
+        rightmost = np.append(rightmost, image.mean())
+    return np.concatenate([largest, rightmost]), radius
+
+
 def forward_euler_report(matrix: sp.spmatrix, growth_tolerance: float = 1e-9) -> StabilityReport:
     """Stability of forward Euler for ``df/dt = matrix @ f``.
 
-    Real parts below ``growth_tolerance * spectral_radius`` count as neutral (a conserved
-    mode such as the constant under zero flux has lambda = 0 up to rounding).
+    Parameters
+    ----------
+    matrix : sparse or dense (n, n) array
+        The operator ``M``. Up to ``DENSE_LIMIT`` unknowns its full spectrum is computed;
+        above, the extreme eigenvalues by ARPACK (module docstring).
+    growth_tolerance : float
+        Real parts below ``growth_tolerance * spectral_radius`` count as neutral (a conserved
+        mode such as the constant under zero flux has lambda = 0 up to rounding).
+
+    Returns
+    -------
+    StabilityReport
+        ``dt_max = min -2 Re(lambda) / |lambda|^2`` over the decaying eigenvalues found,
+        the largest real part, the spectral radius and whether a mode grows.
     """
     n = matrix.shape[0]
     if n <= DENSE_LIMIT:
         eig = np.linalg.eigvals(matrix.toarray() if sp.issparse(matrix) else matrix)
-        method = "dense"
+        method, resolution = "dense", 0.0
     else:
-        m = sp.csr_matrix(matrix)
-        k = min(12, n - 2)
-        largest = spla.eigs(m, k=k, which="LM", return_eigenvectors=False, tol=1e-8)
-        # the rightmost eigenvalues of a Laplacian cluster near 0 relative to its spectral
-        # radius: a wider Krylov basis than ARPACK's 2k + 1 converges 2-3x faster there
-        # (82,538 particles: 65 s -> 23-29 s)
-        rightmost = spla.eigs(m, k=k, which="LR", return_eigenvectors=False, tol=1e-8,
-                              ncv=min(n - 1, max(2 * k + 1, RIGHTMOST_KRYLOV)),
-                              maxiter=20 * n)
-        eig = np.concatenate([largest, rightmost])
-        method = "arpack"
+        eig, radius = _sparse_spectrum(sp.csr_matrix(matrix, dtype=float), growth_tolerance)
+        method, resolution = "arpack", RESOLUTION * radius
     radius = float(np.max(np.abs(eig))) if eig.size else 0.0
     max_real = float(np.max(eig.real)) if eig.size else 0.0
     decaying = eig[eig.real < -growth_tolerance * radius]
@@ -74,4 +152,4 @@ def forward_euler_report(matrix: sp.spmatrix, growth_tolerance: float = 1e-9) ->
         else np.inf
     growing = max_real > growth_tolerance * radius
     return StabilityReport(dt_max, max_real, radius, growing,
-                           gershgorin_dt(matrix), method)
+                           gershgorin_dt(matrix), method, resolution)
