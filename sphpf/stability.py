@@ -17,7 +17,7 @@ each sized by what it must deliver rather than by full convergence (timings:
 2. A screen for growing modes: the ``RIGHTMOST_K`` rightmost eigenvalues of ``M + rho I``
    (rho the spectral radius) at ``tol = RESOLUTION``. The shift changes only ARPACK's
    stopping test, ``residual <= tol |theta|``: for ``M`` itself the rightmost theta are ~0
-   (the constant and smooth modes, clustered within 1e-5 rho of 0), and converging them
+   (the constant and smooth modes, ~1e-5 rho apart), and converging each of them
    relative to their own size was the slow part of the old check. After the shift the test
    asks for an absolute ``RESOLUTION * rho``, which resolves that cluster as a whole.
 3. Only when the screen sees a positive real part, the growing ones are converged to
@@ -29,11 +29,12 @@ Rejected: shift-invert or Cayley ARPACK (SuperLU of ``M - sigma I`` alone takes 
 ``a`` needs ~ln(sqrt(n)) rho / a steps to stand out of the noise: thousands of products for
 the rates met in practice, where a Krylov search over the same products needs a few hundred).
 
-Resolution: a mode with ``Re(lambda) < ~RESOLUTION * rho`` may go unseen (the tests plant a
-smooth one at 1.3e-4 rho behind decaying ones: found for 20 of 20 seeds). At dt <= dt_max
-~ 2 / rho such a mode gains at most ``exp(2 RESOLUTION N)`` over N steps (e over 5,000).
+Resolution: a mode with ``Re(lambda) < ~RESOLUTION * rho`` may go unseen (a smooth one at
+1.3e-4 rho behind decaying ones, as planted in the tests, was found in 20 of 20 draws). At
+dt <= dt_max ~ 2 / rho such a mode gains at most ``exp(2 RESOLUTION N)`` over N steps (e
+over 5,000).
 The growing modes met in practice (near-flat RBF rows, uniform random particles) have
-``Re(lambda) / rho`` of 6e-3 to 5e-2, and are found and converged in well under a second.
+``Re(lambda) / rho`` of 6e-3 to 5e-2 (found and converged in < 1 s at 20-30k unknowns).
 """
 
 from __future__ import annotations
