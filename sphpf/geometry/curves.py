@@ -249,16 +249,4 @@ def closest_on_polylines(points: np.ndarray, polylines: Sequence[np.ndarray]) ->
 
 def distance_to_polylines(points: np.ndarray, polylines: Sequence[np.ndarray]) -> np.ndarray:
     """Distance to the nearest of the closed polylines: the nearest vertex's two segments."""
-    vertices = np.vstack(polylines)
-    offsets = np.cumsum([0] + [len(p) for p in polylines])
-    _, nearest = cKDTree(vertices).query(points)
-    loop = np.searchsorted(offsets, nearest, side="right") - 1
-    first, size = offsets[loop], offsets[loop + 1] - offsets[loop]
-    local = nearest - first
-    distance = np.full(len(points), np.inf)
-    for neighbour in (first + (local - 1) % size, first + (local + 1) % size):
-        a, b = vertices[nearest], vertices[neighbour]
-        ab = b - a
-        t = np.clip(np.sum((points - a) * ab, axis=1) / np.sum(ab * ab, axis=1), 0.0, 1.0)
-        distance = np.minimum(distance, np.linalg.norm(points - (a + t[:, None] * ab), axis=1))
-    return distance
+    return np.linalg.norm(points - closest_on_polylines(points, polylines), axis=1)
