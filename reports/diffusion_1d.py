@@ -34,7 +34,7 @@ def main(dirs: list[str]) -> None:
     mirror = table[table["scene.boundary"] == "mirror"] if "scene.boundary" in table else table
     pick = mirror[mirror["method"] == PAPER]
     run = (pick if len(pick) else mirror).iloc[0]
-    ds = load(f"{run['path']}/result.nc")
+    ds = load(run["result"])
     figure, axes = subplots(size=(7.0, 4.4))
     ax = axes[0, 0]
     for k, t in enumerate(ds.time.values):

@@ -49,7 +49,7 @@ def main(dirs: list[str]) -> None:
     figure, axes = subplots(1, len(shifts), size=(4.8, 4.6))
     for ax, name in zip(axes[0], shifts["method"], strict=True):
         runs = done[done["method"] == name]
-        contour_overlay(ax, [f"{p}/result.nc" for p in runs["path"]],
+        contour_overlay(ax, list(runs["result"]),
                         [f"theta0 = {t:g}" for t in runs["model.theta0"]], name,
                         rotate=list(-runs["model.theta0"]))
     by = shifts.set_index("method")["45 vs 0"].abs()
@@ -64,7 +64,7 @@ def main(dirs: list[str]) -> None:
                   + agrees(ratio > 3, "Figs. 20 and 22 (the grid moves the tips, particles "
                            "do not)") + ".")
     zero = [done[done["method"] == m].iloc[0] for m in shifts["method"]]
-    report.figure(fields([f"{r['path']}/result.nc" for r in zero],
+    report.figure(fields([r["result"] for r in zero],
                          [f"{r['method']}, {r['model.theta0']:g} deg" for r in zero]), "fields",
                   f"psi and T at the end (Figs. 19 and 21); {int((done['arms'] == 4).sum())} of "
                   f"{len(done)} runs have 4 arms.")

@@ -19,7 +19,7 @@ def main(dirs: list[str]) -> None:
                     "Solid fraction = the volume fraction with psi >= 0.5. One row per run.")
     report.table(shown(table, DENDRITE_COLUMNS))
     done = table[table["status"] == "completed"]
-    paths = [f"{p}/result.nc" for p in done["path"]]
+    paths = list(done["result"])
     labels = list(done["scene.name"])
     report.figure(fields(paths, labels), "fields",
                   "psi and T at the end (Figs. 30 and 31), the cavity blank and the walls drawn; "

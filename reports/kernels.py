@@ -47,7 +47,7 @@ def main(dirs: list[str]) -> None:
     figure, axes = subplots(1, len(modes), size=(6.5, 5.0))
     for ax, mode in zip(axes[0], modes, strict=True):
         runs = done[done["model.mode"] == mode]
-        contour_overlay(ax, [f"{p}/result.nc" for p in runs["path"]], list(runs["method"]),
+        contour_overlay(ax, list(runs["result"]), list(runs["method"]),
                         f"mode {mode:g}")
     mode = modes[-1]
     by_method = done[done["model.mode"] == mode].set_index("method")
@@ -59,7 +59,7 @@ def main(dirs: list[str]) -> None:
                   f"{agrees(mls < sph, 'Figs. 16-18 (RBF and MLS agree, SPH-W varies more)')}.")
     first = [done[done["model.mode"] == m].iloc[0] for m in modes]
     right = int((done["arms"] == done["model.mode"]).sum())
-    report.figure(fields([f"{r['path']}/result.nc" for r in first],
+    report.figure(fields([r["result"] for r in first],
                          [f"{r['method']}, mode {r['model.mode']:g}" for r in first]), "fields",
                   f"{right} of {len(done)} runs grow as many arms as their mode, "
                   f"{agrees(right == len(done), 'finding that every family grows the dendrite')}.")

@@ -28,7 +28,7 @@ def main(dirs: list[str]) -> None:
                     "Solid fraction = the volume fraction with psi >= 0.5. One row per run.")
     report.table(shown(table, ["solid 0.3", "solid 0.4", *DENDRITE_COLUMNS]))
     done = table[table["status"] == "completed"]
-    paths = [f"{p}/result.nc" for p in done["path"]]
+    paths = list(done["result"])
     labels = [f"K = {k:g}" for k in done["model.latent_heat"]]
     figure, axes = subplots(size=(6.5, 4.5))
     series(axes[0, 0], paths, labels, "solid_fraction")

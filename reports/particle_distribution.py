@@ -36,7 +36,7 @@ def main(dirs: list[str]) -> None:
     figure, axes = subplots(1, len(modes), size=(6.0, 5.0))
     for ax, mode in zip(axes[0], modes, strict=True):
         runs = done[done["model.mode"] == mode]
-        contour_overlay(ax, [f"{p}/result.nc" for p in runs["path"]], list(runs["particles"]),
+        contour_overlay(ax, list(runs["result"]), list(runs["particles"]),
                         f"mode {mode:g}")
     by = done.groupby("particles")["arm spread"].mean()
     structured = by.drop("random, relaxed", errors="ignore")
@@ -48,7 +48,7 @@ def main(dirs: list[str]) -> None:
                   + agrees(random > structured.max(),
                            "Fig. 23 (random particles lose the symmetry)") + ".")
     first = done.drop_duplicates("particles")
-    report.figure(fields([f"{p}/result.nc" for p in first["path"]],
+    report.figure(fields(list(first["result"]),
                          [f"{d}, mode {m:g}" for d, m in zip(first["particles"],
                                                              first["model.mode"], strict=True)]),
                   "fields", f"psi and T at the end on each distribution; "

@@ -38,7 +38,7 @@ def main(dirs: list[str]) -> None:
     solid = latest(done, "solid")
     figure, axes = subplots(size=(6.5, 5.5))
     base = done.drop_duplicates("model.mode")
-    contour_overlay(axes[0, 0], [f"{p}/result.nc" for p in base["path"]],
+    contour_overlay(axes[0, 0], list(base["result"]),
                     [f"mode {m:g}, gamma0 {g:g}, K {k:g}" for m, g, k in
                      base[KEYS[:3]].to_numpy()], "one run per mode")
     right = int((done["arms"] == done["model.mode"]).sum())

@@ -36,7 +36,7 @@ def main(dirs: list[str]) -> None:
     spreads = {}
     for ax, family in zip(axes[0], families, strict=True):
         runs = done[done["kernel.family"] == family]
-        contour_overlay(ax, [f"{p}/result.nc" for p in runs["path"]],
+        contour_overlay(ax, list(runs["result"]),
                         [f"gamma = {g:g}" for g in runs["kernel.gamma"]], family)
         spreads[family] = spread(runs[column])
     report.figure(figure, "contours",
@@ -44,7 +44,7 @@ def main(dirs: list[str]) -> None:
                   ", ".join(f"{100 * v:.2f} % ({k})" for k, v in spreads.items()) + ", " +
                   agrees(max(spreads.values()) < 0.02,
                          "Fig. 13 (no notable effect of gamma on the growth)") + ".")
-    report.figure(fields([f"{p}/result.nc" for p in done["path"][:2]],
+    report.figure(fields(list(done["result"][:2]),
                          list(done["method"][:2])), "fields",
                   f"psi and T at the end; {int((done['arms'] == done['model.mode']).sum())} of "
                   f"{len(done)} runs grow as many arms as their mode "

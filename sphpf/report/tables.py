@@ -182,8 +182,8 @@ def read_runs(*sweep_dirs: str | Path, times=(0.1, 0.2), reference: float | None
             config, row = failed.pop("config"), failed
         flat = pd.json_normalize(config).iloc[0].to_dict() if config else {}
         config_columns |= set(flat) - set(row)  # dt, steps: the run's own numbers win
-        rows.append({"run": run.name, "path": str(run), "method": method(config), **flat,
-                     **row})
+        rows.append({"run": run.name, "path": str(run), "result": str(run / RESULT),
+                     "method": method(config), **flat, **row})
     table = pd.DataFrame(rows)
     table.attrs["config_columns"] = sorted(config_columns)
     return table
@@ -194,7 +194,7 @@ def swept_keys(table: pd.DataFrame) -> list[str]:
     (kernel and solver keys, the shape parameter)."""
     keys = []
     for key in table.attrs.get("config_columns", []):
-        if key.startswith(("kernel.", "solver.")) or key in ("gamma", "path"):
+        if key.startswith(("kernel.", "solver.")) or key in ("gamma", "path", "result"):
             continue
         values = table[key].map(lambda v: repr(v) if isinstance(v, (list, dict)) else v)
         if values.nunique(dropna=False) > 1:
