@@ -21,13 +21,19 @@ schema ``model.*`` is generated from its fields (:data:`sphpf.config.MODEL_SCHEM
 model is one module with the names above, one line here and one file ``conf/model/<name>.yaml``
 (whose defaults list names the schema ``base_<name>``).
 
-Models: :mod:`sphpf.models.kobayashi` (Kobayashi 1993, the paper's Eqs. 23-33).
+A parameter dataclass names its model (``name``, a ``ClassVar``, not a config field): the
+solvers pick their per-model kernels by it.
+
+Models: :mod:`sphpf.models.kobayashi` (Kobayashi 1993, the paper's Eqs. 23-33);
+:mod:`sphpf.models.karma_rappel` (Karma & Rappel 1998, PFHub benchmark 3).
 """
 
 from __future__ import annotations
 
+from sphpf.models.karma_rappel import KarmaRappelParams
 from sphpf.models.kobayashi import KobayashiParams
 
 MODELS: dict[str, type] = {
     "kobayashi": KobayashiParams,
+    "karma_rappel": KarmaRappelParams,
 }

@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields, replace
+from typing import ClassVar
 
 import numba
 
@@ -67,6 +68,8 @@ class KobayashiParams:
     problem is ill-posed there); the paper runs such cases (mode 10 with delta 0.02), so it is
     allowed.
     """
+
+    name: ClassVar[str] = "kobayashi"  # the registry name (sphpf.models.MODELS)
 
     tau: float = 0.0003
     eps_bar: float = 0.01
