@@ -213,7 +213,10 @@ class Config:
     boundary: BoundaryConfig = field(default_factory=BoundaryConfig)
     output: OutputConfig = field(default_factory=OutputConfig)
     plot: PlotConfig = field(default_factory=PlotConfig)
-    model: Any = field(default_factory=MODEL_SCHEMAS["kobayashi"])  # one of MODEL_SCHEMAS
+    # one of MODEL_SCHEMAS; null: kobayashi's (set in __post_init__). Hydra sees a null Any
+    # node here, so a config group can merge any model's schema into it (a default instance
+    # would type the node as that model's schema and refuse the others).
+    model: Any = None
     solver: SolverConfig = field(default_factory=SolverConfig)
     narrow_band: NarrowBandConfig = field(default_factory=NarrowBandConfig)
     cache: CacheConfig = field(default_factory=CacheConfig)
@@ -223,6 +226,10 @@ class Config:
     steps: int | None = None  # number of time steps (null: from t_end)
     t_end: float | None = None  # end time (null: the scene's default)
     resume: bool = False  # continue from the last checkpoint of this same config
+
+    def __post_init__(self) -> None:
+        if self.model is None:
+            self.model = MODEL_SCHEMAS["kobayashi"]()
 
 
 # Keys that change how a run is carried out, not what it computes: left out of the hash, so

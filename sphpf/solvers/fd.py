@@ -1,4 +1,5 @@
-"""Finite-difference baseline for Kobayashi's model on a uniform grid (paper section 4.3).
+"""Finite-difference baseline for Kobayashi's model on a uniform grid (paper section 4.3), and
+for Karma and Rappel's (:mod:`sphpf.models.karma_rappel`) with the same operators.
 
 Discretization (Figs. 19-20 of the paper use such a solver):
 
@@ -31,7 +32,15 @@ DESIGN note 7b) and 1.134e-4 (9 points: 1e-4 passes). The limit itself is refuse
 Hot loops are Numba kernels, parallel over rows, float64 only, writing into preallocated
 buffers; :func:`step` swaps them.
 
-The time loop with its records is :mod:`sphpf.solvers.fd_loop`.
+Karma-Rappel (KR3)-(KR4): the same coefficient pass with ``eps_bar = W0``, ``delta = eps4``
+(``eps`` is ``W(n)``, so ``eps2`` holds ``W^2`` and the cross fluxes ``W W' phi_{y,x}``) and a
+uniform heat coefficient 1; its own update kernel takes ``tau(n) = tau0 W^2 / W0^2`` from
+``eps2``, the reaction of (KR3), ``D lap U`` and the latent share ``dphi / 2``. :func:`step`
+picks the update by the parameters' model name (:data:`MODEL_STEPS`), :func:`stable_dt` the
+model's :func:`explicit_dt_limits`; ``psi`` and ``T`` hold phi and U.
+
+The time loop with its records is :mod:`sphpf.solvers.fd_loop` (Kobayashi's diagnostics);
+the Karma-Rappel benchmark loop is in :mod:`sphpf.scenes.pfhub_bm3`.
 """
 
 from __future__ import annotations
@@ -44,6 +53,8 @@ import numpy as np
 from numba import prange
 
 from sphpf import ConfigError, NumericalError
+from sphpf.models import karma_rappel
+from sphpf.models.karma_rappel import KarmaRappelParams
 from sphpf.models.kobayashi import (
     T_EQ,
     KobayashiParams,
@@ -62,8 +73,10 @@ LAPLACIAN_WEIGHTS = {5: (1.0, 0.0), 9: (2.0 / 3.0, 1.0 / 6.0)}
 #: The heat limit of each Laplacian as a formula, for messages.
 HEAT_LIMIT_FORMULA = {5: "2 / (8 k_max / dx^2 + f)", 9: "2 / (16 k_max / (3 dx^2) + f)"}
 
-#: The blow-up guard's admissible range of psi.
+#: The blow-up guard's admissible range of psi (Kobayashi's).
 PSI_RANGE = (-0.1, 1.1)
+#: The admissible range of the phase field of each model (by model name).
+PHASE_RANGE = {"kobayashi": PSI_RANGE, "karma_rappel": karma_rappel.PHI_RANGE}
 
 
 class BlowUpError(NumericalError):
@@ -165,7 +178,8 @@ def new_state(psi0: np.ndarray, T0: np.ndarray) -> State:
     )
 
 
-def stable_dt(params: KobayashiParams, dx: float, laplacian: int = 9) -> dict[str, float]:
+def stable_dt(params: KobayashiParams | KarmaRappelParams, dx: float,
+              laplacian: int = 9) -> dict[str, float]:
     """Explicit stable time steps of the FD scheme.
 
     Parameters
@@ -184,9 +198,13 @@ def stable_dt(params: KobayashiParams, dx: float, laplacian: int = 9) -> dict[st
         the latent heat's feedback), ``phase_field`` (Eq. 29's
         bound of :func:`sphpf.models.kobayashi.explicit_dt_limits` with central-difference
         gradients, radius ``1 / dx``) and ``dt_max``, the smaller. A dt must stay below it.
+        Karma-Rappel parameters take :func:`sphpf.models.karma_rappel.explicit_dt_limits`
+        (heat ``2 / (rho D + f)``, phase field with ``tau_min``) at the same radii.
     """
     check_laplacian(laplacian)
-    limits = explicit_dt_limits(params, LAPLACIAN_RADIUS[laplacian] / dx**2, 1.0 / dx)
+    limits_of = karma_rappel.explicit_dt_limits if isinstance(params, KarmaRappelParams) \
+        else explicit_dt_limits
+    limits = limits_of(params, LAPLACIAN_RADIUS[laplacian] / dx**2, 1.0 / dx)
     limits["dt_max"] = min(limits["heat"], limits["phase_field"])
     return limits
 
@@ -204,6 +222,21 @@ def check_dt(params: KobayashiParams, dx: float, dt: float, laplacian: int = 9) 
         raise ConfigError(f"dt must be > 0, got {dt}")
     limits = stable_dt(params, dx, laplacian)
     heat_formula = HEAT_LIMIT_FORMULA[laplacian]
+    if isinstance(params, KarmaRappelParams):
+        names = {
+            "heat": f"explicit heat-equation limit {heat_formula.replace('k_max', 'D')} (f = "
+            f"{karma_rappel.latent_heat_feedback(params):.4g}, the latent feedback "
+            "lambda / (2 tau_min))",
+            "phase_field": "explicit phase-field limit 2 tau_min / (rho_L W_max^2 "
+            "+ 2 W_max W'_max / dx^2 + reaction decay rate)",
+        }
+        for key in ("heat", "phase_field"):
+            if dt >= (1.0 - 1e-9) * limits[key]:
+                raise ConfigError(
+                    f"dt = {dt:.6g} is not below the {names[key]} = {limits[key]:.6g} "
+                    f"({laplacian}-point Laplacian, dx = {dx:.6g}, D = {params.diffusivity:.6g},"
+                    f" tau_min = {params.tau_min:.6g}); take dt < {limits[key]:.6g}")
+        return
     names = {
         "heat": f"explicit heat-equation limit {heat_formula} (f = "
         f"{latent_heat_feedback(params):.4g}, the latent heat's feedback K alpha gamma0 / "
@@ -324,12 +357,51 @@ def _euler_update(
     _fill_mirror_ghosts(T_new)
 
 
-def step(state: State, params: KobayashiParams, dx: float, dt: float, laplacian: int) -> None:
-    """Advance ``state`` by one explicit Euler step (in place; swaps the field buffers).
+@numba.njit(cache=True, parallel=True)
+def _euler_update_karma_rappel(
+    phi, U, W2, flux_a, flux_b, dx, dt, tau0, W0, coupling, diffusivity, w_axis, w_diag,
+    phi_new, U_new, unit,
+):  # fmt: skip
+    """One explicit Euler step of (KR3) and (KR4) into ``phi_new``, ``U_new``: the spatial
+    operators of :func:`_euler_update` (``W2`` in place of ``eps^2``; ``unit``, all ones,
+    makes ``_div_flux`` the plain Laplacian of U)."""
+    ny = phi.shape[0] - 2
+    nx = phi.shape[1] - 2
+    inv_dx2 = 1.0 / (dx * dx)
+    inv_2dx = 0.5 / dx
+    for j in prange(1, ny + 1):
+        for i in range(1, nx + 1):
+            diffusion = _div_flux(phi, W2, j, i, w_axis, w_diag) * inv_dx2
+            cross = (
+                -(flux_a[j, i + 1] - flux_a[j, i - 1]) + (flux_b[j + 1, i] - flux_b[j - 1, i])
+            ) * inv_2dx
+            dphi = karma_rappel.phase_field_increment(
+                diffusion, cross, phi[j, i], U[j, i], W2[j, i], dt, tau0, W0, coupling
+            )
+            phi_new[j, i] = phi[j, i] + dphi
+            lap_U = _div_flux(U, unit, j, i, w_axis, w_diag) * inv_dx2
+            U_new[j, i] = U[j, i] + karma_rappel.temperature_increment(lap_U, dphi, dt,
+                                                                       diffusivity)
+    _fill_mirror_ghosts(phi_new)
+    _fill_mirror_ghosts(U_new)
+
+
+def step(state: State, params, dx: float, dt: float, laplacian: int) -> None:
+    """Advance ``state`` by one explicit Euler step (in place; swaps the field buffers), by
+    the update of the parameters' model (:data:`MODEL_STEPS`).
 
     No stability check here: :func:`sphpf.solvers.fd_loop.run_fd` checks dt once with
     :func:`check_dt`.
     """
+    MODEL_STEPS[params.name](state, params, dx, dt, laplacian)
+    state.psi, state.psi_new = state.psi_new, state.psi
+    state.T, state.T_new = state.T_new, state.T
+    state.step += 1
+    state.t = state.step * dt
+
+
+def _step_kobayashi(state: State, params: KobayashiParams, dx: float, dt: float,
+                    laplacian: int) -> None:
     _coefficients(
         state.psi, float(dx), float(params.eps_bar), float(params.delta), float(params.mode),
         float(params.theta0), float(params.conductivity_liquid), float(params.conductivity_solid),
@@ -341,10 +413,27 @@ def step(state: State, params: KobayashiParams, dx: float, dt: float, laplacian:
         float(dx), float(dt), float(params.tau), float(params.alpha), float(params.gamma0),
         T_EQ, float(params.latent_heat), w_axis, w_diag, state.psi_new, state.T_new,
     )  # fmt: skip
-    state.psi, state.psi_new = state.psi_new, state.psi
-    state.T, state.T_new = state.T_new, state.T
-    state.step += 1
-    state.t = state.step * dt
+
+
+def _step_karma_rappel(state: State, params: KarmaRappelParams, dx: float, dt: float,
+                       laplacian: int) -> None:
+    # W(n) is Kobayashi's eps with eps_bar = W0, delta = eps4 (KR1); the heat coefficient
+    # array (conductivities 1) is the all-ones coefficient of the plain Laplacian of U.
+    _coefficients(
+        state.psi, float(dx), float(params.W0), float(params.eps4), float(params.mode),
+        float(params.theta0), 1.0, 1.0, state.eps2, state.flux_a, state.flux_b,
+        state.heat_coefficient,
+    )  # fmt: skip
+    w_axis, w_diag = LAPLACIAN_WEIGHTS[laplacian]
+    _euler_update_karma_rappel(
+        state.psi, state.T, state.eps2, state.flux_a, state.flux_b, float(dx), float(dt),
+        float(params.tau0), float(params.W0), float(params.coupling), float(params.diffusivity),
+        w_axis, w_diag, state.psi_new, state.T_new, state.heat_coefficient,
+    )  # fmt: skip
+
+
+#: The update of each model, by its name (``params.name``, :data:`sphpf.models.MODELS`).
+MODEL_STEPS = {"kobayashi": _step_kobayashi, "karma_rappel": _step_karma_rappel}
 
 
 def interface_profile(signed_distance: np.ndarray, width: float = 0.0) -> np.ndarray:

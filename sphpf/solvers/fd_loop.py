@@ -127,6 +127,9 @@ def run_fd(
         ``latent_heat + 1`` outside its initial range: names the step and position;
         ``.result`` holds the records so far.
     """
+    if not isinstance(params, KobayashiParams):
+        raise ConfigError(f"run_fd records Kobayashi's diagnostics; model {params.name!r} is "
+                          "stepped by sphpf.solvers.fd.step (scene=pfhub_bm3)")
     check_laplacian(laplacian)
     if steps < 0 or record_every < 1:
         raise ConfigError(f"need steps >= 0 and record_every >= 1, got {steps}, {record_every}")

@@ -17,6 +17,13 @@ ghost particles follow, their values a sparse map of domain values (``G``: paren
 Eq. 90, or mirror interpolation), refreshed after every update. The kernels are Numba,
 parallel over particles, and allocate nothing per step. With ``substeps`` the heat
 equation is sub-cycled inside each phase-field step (its bound is the tighter one).
+
+Karma-Rappel (:mod:`sphpf.models.karma_rappel`, KR3-KR4) shares the gradient and coefficient
+pass (``W(n)`` is ``eps`` with ``eps_bar = W0``, ``delta = eps4``; ``coef`` holds ``W^2`` and
+``W W' phi_{y,x}``) and the heat substeps (uniform coefficient D, latent share 1/2); only the
+fused update differs (:func:`_advance_karma_rappel`: ``tau(n) = tau0 W^2 / W0^2`` from the
+stored ``W^2``, (KR3)'s reaction). :class:`Stepper` picks the update by the parameters' model
+name (:data:`MODEL_ADVANCE`); ``psi`` and ``T`` hold phi and U.
 """
 
 from __future__ import annotations
@@ -28,6 +35,8 @@ import numpy as np
 from numba import njit, prange
 
 from sphpf import ConfigError, NumericalError
+from sphpf.models import karma_rappel
+from sphpf.models.karma_rappel import KarmaRappelParams
 from sphpf.models.kobayashi import (
     T_EQ,
     KobayashiParams,
@@ -40,6 +49,8 @@ from sphpf.operators import ParticleOperators
 from sphpf.stability import forward_euler_report
 
 PSI_RANGE = (-0.1, 1.1)
+#: The admissible range of the phase field of each model (by model name).
+PHASE_RANGE = {"kobayashi": PSI_RANGE, "karma_rappel": karma_rappel.PHI_RANGE}
 
 
 @dataclass(frozen=True)
@@ -69,7 +80,8 @@ class StepBounds:
                 f"{self.phase_field:.4g} (from the operator's spectrum)")
 
 
-def step_bounds(ops: ParticleOperators, params: KobayashiParams, report=None) -> StepBounds:
+def step_bounds(ops: ParticleOperators, params: KobayashiParams | KarmaRappelParams,
+                report=None) -> StepBounds:
     """Stable explicit dt from the actual weights (DESIGN note 8).
 
     ``rho`` is the spectral bound of the folded unit Laplacian (``2 / dt_max`` of its
@@ -91,10 +103,20 @@ def step_bounds(ops: ParticleOperators, params: KobayashiParams, report=None) ->
     each substep under the heat limit above (``1 - dt_s rho k >= -1 + dt_s f``) the product
     stays above ``-(1 - dt f)`` to first order, so the sum stays above -1; the smooth modes
     need ``dt < 2 / f`` (``feedback``).
+
+    Karma-Rappel: :func:`sphpf.models.karma_rappel.explicit_dt_limits` with the same rho
+    (heat ``2 / (rho D + f)``, ``f = lambda / (2 tau_min)``; phase field with ``tau_min``).
     """
     if report is None:
         report = forward_euler_report(ops.folded_laplacian())
     rho = 2.0 / report.dt_max if np.isfinite(report.dt_max) else 0.0
+    if isinstance(params, KarmaRappelParams):
+        # the cross terms bounded like a Laplacian of coefficient W W', as above: a gradient
+        # radius g with 2 g^2 = rho turns the model's FD-style bound into that form
+        limits = karma_rappel.explicit_dt_limits(params, rho, math.sqrt(0.5 * rho))
+        return StepBounds(report.dt_max, report.growing, report.max_real, limits["heat"],
+                          limits["phase_field"], min(limits["heat"], limits["phase_field"]),
+                          limits["feedback"])
     feedback = latent_heat_feedback(params)
     heat = 2.0 / (rho * params.conductivity_max + feedback)
     rate = (rho * (params.eps_max**2 + params.eps_max * params.deps_max)
@@ -196,6 +218,34 @@ def _advance(psi, T, n_domain, indptr, indices, dNdx, dNdy, lap, coef, dt, dt_he
 
 
 @njit(cache=True, parallel=True)
+def _advance_karma_rappel(phi, U, n_domain, indptr, indices, dNdx, dNdy, lap, coef, dt,
+                          dt_heat, tau0, W0, coupling, diffusivity, latent, phi_new, U_new,
+                          dphi):
+    """(KR3) for phi over ``dt`` and, fused in the same pass, the first heat substep of (KR4)
+    over ``dt_heat`` with the latent source ``latent dphi``: the pair sums of
+    :func:`_advance` (``coef[:, 0]`` is ``W^2``), a uniform diffusivity D."""
+    for i in prange(n_domain):
+        phi_i = phi[i]
+        U_i = U[i]
+        c_i = coef[i, 0]
+        a_i = coef[i, 1]
+        b_i = coef[i, 2]
+        diffusion = 0.0
+        cross = 0.0
+        heat = 0.0
+        for p in range(indptr[i], indptr[i + 1]):
+            j = indices[p]
+            diffusion += 0.5 * (c_i + coef[j, 0]) * lap[p] * (phi[j] - phi_i)
+            cross += -(coef[j, 1] - a_i) * dNdx[p] + (coef[j, 2] - b_i) * dNdy[p]
+            heat += lap[p] * (U[j] - U_i)
+        increment = karma_rappel.phase_field_increment(diffusion, cross, phi_i, U_i, c_i, dt,
+                                                       tau0, W0, coupling)
+        phi_new[i] = phi_i + increment
+        dphi[i] = increment
+        U_new[i] = U_i + dt_heat * diffusivity * heat + latent * increment
+
+
+@njit(cache=True, parallel=True)
 def _heat_substep(T, psi, n_domain, indptr, indices, lap, dt_heat, latent_heat, dpsi,
                   k_liquid, k_solid, T_new):
     """One more heat substep of Eq. 38 (conductivity of Eq. 32 from ``psi``, the step's
@@ -238,8 +288,8 @@ class Stepper:
     unchanged. ``weights``: the dtype the pair weights are streamed in (sums stay float64).
     """
 
-    def __init__(self, ops: ParticleOperators, params: KobayashiParams, psi0: np.ndarray,
-                 T0: np.ndarray, dt: float, theta0: np.ndarray | None = None,
+    def __init__(self, ops: ParticleOperators, params: KobayashiParams | KarmaRappelParams,
+                 psi0: np.ndarray, T0: np.ndarray, dt: float, theta0: np.ndarray | None = None,
                  substeps: int = 1, weights: str = "float64"):
         n, total = ops.n_domain, ops.n_points
         self.ops, self.params, self.dt = ops, params, float(dt)
@@ -276,24 +326,18 @@ class Stepper:
         fill(field, ops.n_domain, ops.ghost_indptr, ops.ghost_indices, ops.ghost_weights)
 
     def step(self) -> None:
-        ops, p = self.ops, self.params
+        ops = self.ops
         n, k = ops.n_domain, self.substeps
-        dt_heat, latent = self.dt / k, p.latent_heat / k
-        _coefficients(self.psi, n, ops.indptr, self._indices, self._dNdx, self._dNdy,
-                      p.eps_bar, p.delta, int(p.mode), self._rotation, self._coef)
-        self._fill(self._coef)
-        _advance(self.psi, self.T, n, ops.indptr, self._indices, self._dNdx, self._dNdy,
-                 self._lap, self._coef, self.dt, dt_heat, p.tau, p.alpha, p.gamma0, latent,
-                 p.conductivity_liquid, p.conductivity_solid, self._psi_new, self._T_new,
-                 self._dpsi)
+        latent, k_liquid, k_solid = heat_terms(self.params)
+        dt_heat, latent = self.dt / k, latent / k
+        MODEL_ADVANCE[self.params.name](self, dt_heat, latent)
         self.psi, self._psi_new = self._psi_new, self.psi  # _psi_new: psi^n, for Eq. 32
         self.T, self._T_new = self._T_new, self.T
         self._fill(self.psi)
         self._fill(self.T)
         for _ in range(k - 1):
             _heat_substep(self.T, self._psi_new, n, ops.indptr, self._indices, self._lap,
-                          dt_heat, latent, self._dpsi, p.conductivity_liquid,
-                          p.conductivity_solid, self._T_new)
+                          dt_heat, latent, self._dpsi, k_liquid, k_solid, self._T_new)
             self.T, self._T_new = self._T_new, self.T
             self._fill(self.T)
         self.steps += 1
@@ -317,13 +361,52 @@ class Stepper:
         """One step of the heat equation alone over ``dt`` (psi frozen, no latent heat): the
         work far from the interface, where only heat is stepped (and ``sphpf.bench``'s
         ``heat`` kind)."""
-        ops, p = self.ops, self.params
+        ops = self.ops
+        _, k_liquid, k_solid = heat_terms(self.params)
         _heat_substep(self.T, self.psi, ops.n_domain, ops.indptr, self._indices, self._lap,
-                      self.dt, 0.0, self._dpsi, p.conductivity_liquid, p.conductivity_solid,
-                      self._T_new)
+                      self.dt, 0.0, self._dpsi, k_liquid, k_solid, self._T_new)
         self.T, self._T_new = self._T_new, self.T
         self._fill(self.T)
 
     def first_bad_particle(self) -> int:
         """Index of a particle outside the admissible range (-1 if none)."""
-        return int(_first_bad(self.psi, self.T, self.ops.n_domain, *PSI_RANGE))
+        return int(_first_bad(self.psi, self.T, self.ops.n_domain,
+                              *PHASE_RANGE[self.params.name]))
+
+
+def heat_terms(params) -> tuple[float, float, float]:
+    """The heat equation's latent factor and the two coefficients of Eq. 32 for
+    :func:`_heat_substep`: Kobayashi's ``(K, k_l, k_s)``; Karma-Rappel's ``(1/2, D, D)``
+    (KR4: uniform, so the substep takes its one-coefficient branch)."""
+    if isinstance(params, KarmaRappelParams):
+        return karma_rappel.LATENT_FACTOR, params.diffusivity, params.diffusivity
+    return params.latent_heat, params.conductivity_liquid, params.conductivity_solid
+
+
+def _advance_kobayashi_step(stepper: Stepper, dt_heat: float, latent: float) -> None:
+    """Eq. 37's coefficients and the fused psi / first heat substep pass (Kobayashi)."""
+    ops, p, n = stepper.ops, stepper.params, stepper.ops.n_domain
+    _coefficients(stepper.psi, n, ops.indptr, stepper._indices, stepper._dNdx, stepper._dNdy,
+                  p.eps_bar, p.delta, int(p.mode), stepper._rotation, stepper._coef)
+    stepper._fill(stepper._coef)
+    _advance(stepper.psi, stepper.T, n, ops.indptr, stepper._indices, stepper._dNdx,
+             stepper._dNdy, stepper._lap, stepper._coef, stepper.dt, dt_heat, p.tau, p.alpha,
+             p.gamma0, latent, p.conductivity_liquid, p.conductivity_solid, stepper._psi_new,
+             stepper._T_new, stepper._dpsi)
+
+
+def _advance_karma_rappel_step(stepper: Stepper, dt_heat: float, latent: float) -> None:
+    """The same coefficient pass with ``W0``, ``eps4`` (KR1), then (KR3)-(KR4)'s update."""
+    ops, p, n = stepper.ops, stepper.params, stepper.ops.n_domain
+    _coefficients(stepper.psi, n, ops.indptr, stepper._indices, stepper._dNdx, stepper._dNdy,
+                  p.W0, p.eps4, int(p.mode), stepper._rotation, stepper._coef)
+    stepper._fill(stepper._coef)
+    _advance_karma_rappel(stepper.psi, stepper.T, n, ops.indptr, stepper._indices,
+                          stepper._dNdx, stepper._dNdy, stepper._lap, stepper._coef,
+                          stepper.dt, dt_heat, p.tau0, p.W0, p.coupling, p.diffusivity, latent,
+                          stepper._psi_new, stepper._T_new, stepper._dpsi)
+
+
+#: The coefficient pass and fused update of each model, by its name (``params.name``).
+MODEL_ADVANCE = {"kobayashi": _advance_kobayashi_step,
+                 "karma_rappel": _advance_karma_rappel_step}

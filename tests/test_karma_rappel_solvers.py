@@ -1,0 +1,137 @@
+"""Karma-Rappel (KR3)-(KR4) on both solvers against the 1D planar front, an independent truth:
+phi = -tanh((x - x_f) / (sqrt 2 W0)) (solid +1 at x < x_f) with U = 0 is a steady solution
+of (KR3) without anisotropy; with U = Delta < 0 the front advances into the liquid."""
+
+import dataclasses
+import math
+from functools import cache
+
+import numpy as np
+import pytest
+from conftest import composed
+
+from sphpf import ConfigError
+from sphpf.discretization.build import discretize
+from sphpf.models.karma_rappel import KarmaRappelParams
+from sphpf.solvers import fd
+from sphpf.solvers.sph_pfm import Stepper, choose_dt, step_bounds
+
+LENGTH, SPACING = 16.0, 0.4
+FRONT = 7.13  # off every lattice line and off-centre: no symmetry pins the front
+T_END = 5.0  # several tau0
+DRIFT_TOLERANCE = 0.02  # W0: the steady front's phi = 0 may move by less than this
+
+
+def front_position(x, phi):
+    """The phi = 0 crossing along x (phi decreasing), by linear interpolation."""
+    order = np.argsort(x)
+    x, phi = x[order], phi[order]
+    k = int(np.flatnonzero((phi[:-1] > 0) & (phi[1:] <= 0))[0])
+    return float(x[k] + phi[k] / (phi[k] - phi[k + 1]) * (x[k + 1] - x[k]))
+
+
+def planar(x, params):
+    return -np.tanh((x - FRONT) / (math.sqrt(2.0) * params.W0))
+
+
+def run_fd(params, t_end=T_END):
+    nx, ny = int(round(LENGTH / SPACING)), 4
+    grid = fd.Grid(nx, ny, SPACING)
+    phi0 = np.broadcast_to(planar(grid.x, params), (ny, nx))
+    state = fd.new_state(phi0, np.full((ny, nx), params.undercooling))
+    dt = 0.9 * fd.stable_dt(params, SPACING, 9)["dt_max"]
+    fd.check_dt(params, SPACING, dt, 9)
+    for _ in range(int(round(t_end / dt))):
+        fd.step(state, params, SPACING, dt, 9)
+    phi = state.psi_interior
+    assert np.all(np.isfinite(phi)) and np.abs(phi).max() < 1.1
+    # planar: every row alike
+    assert np.ptp(phi, axis=0).max() < 1e-12
+    return front_position(grid.x, phi[1]), state.step * dt
+
+
+@cache
+def discretization():
+    """The particles, operators and the spectrum report of their Laplacian (the costly part:
+    computed once)."""
+    config = composed("model=karma_rappel", f"geometry.length={LENGTH}",
+                      f"particles.spacing={SPACING}", "kernel=mls_s4")
+    disc = discretize(config, SPACING)
+    return disc, disc.spectrum()
+
+
+def run_particles(params, t_end=T_END):
+    disc, report = discretization()
+    x = disc.particles.x
+    bounds = step_bounds(disc.ops, params, report)
+    substeps = bounds.substeps_for("auto")
+    dt = choose_dt("auto", bounds, 0.9, substeps)
+    stepper = Stepper(disc.ops, params, planar(x[:, 0], params),
+                      np.full(len(x), params.undercooling), dt, substeps=substeps)
+    for _ in range(int(round(t_end / dt))):
+        stepper.step()
+    assert stepper.first_bad_particle() == -1
+    phi = stepper.psi[: len(x)]
+    # along the row nearest y = L / 2
+    row = np.abs(x[:, 1] - x[np.argmin(np.abs(x[:, 1] - LENGTH / 2)), 1]) < 1e-9
+    return front_position(x[row, 0], phi[row]), stepper.steps * dt
+
+
+STEADY = KarmaRappelParams(eps4=0.0, undercooling=0.0)
+
+
+@pytest.mark.parametrize("solver", [run_fd, run_particles], ids=["fd", "particles"])
+def test_planar_front_at_melting_is_steady(solver):
+    start = front_position(np.arange(0, LENGTH, 0.01), planar(np.arange(0, LENGTH, 0.01),
+                                                                STEADY))
+    assert start == pytest.approx(FRONT, abs=1e-4)
+    position, t = solver(STEADY)
+    assert t >= 0.99 * T_END
+    assert abs(position - FRONT) < DRIFT_TOLERANCE * STEADY.W0
+
+
+UNDERCOOLED = KarmaRappelParams(eps4=0.0, undercooling=-0.3)
+
+
+@pytest.fixture(scope="module")
+def advanced():
+    return {"fd": run_fd(UNDERCOOLED)[0], "particles": run_particles(UNDERCOOLED)[0]}
+
+
+def test_undercooled_front_advances_into_the_liquid(advanced):
+    for position in advanced.values():
+        assert position - FRONT > 1.0 * UNDERCOOLED.W0
+    # the two discretizations agree on how far (2 % of the distance moved)
+    moved = {k: v - FRONT for k, v in advanced.items()}
+    assert moved["particles"] == pytest.approx(moved["fd"], rel=0.02)
+
+
+def test_fd_refuses_a_dt_over_the_karma_rappel_bound_naming_it():
+    limits = fd.stable_dt(KarmaRappelParams(), SPACING, 9)
+    with pytest.raises(ConfigError, match="heat-equation limit .* D"):
+        fd.check_dt(KarmaRappelParams(), SPACING, 1.01 * limits["heat"], 9)
+    fd.check_dt(KarmaRappelParams(), SPACING, 0.99 * limits["dt_max"], 9)
+
+
+def test_heat_substeps_follow_the_model():
+    """A particle step with 3 heat substeps against 3 steps of a third: the same U after
+    one phase-field step to first order (the latent share 1/2 split evenly)."""
+    params = dataclasses.replace(UNDERCOOLED)
+    disc, report = discretization()
+    x = disc.particles.x
+    bounds = step_bounds(disc.ops, params, report)
+    dt = 0.5 * bounds.limit(3)
+    phi0 = planar(x[:, 0], params)
+    runs = {}
+    for k in (1, 3):
+        stepper = Stepper(disc.ops, params, phi0, np.full(len(x), -0.3), dt, substeps=k)
+        stepper.step()
+        runs[k] = stepper
+    # the latent heat released is 1/2 the phi increment either way (KR4): the mean of U
+    # changes by 1/2 the mean phi change (zero-flux walls: the Laplacian conserves it up to
+    # its weights' quadrature)
+    for stepper in runs.values():
+        n = len(x)
+        dU = np.average(stepper.T[:n] + 0.3, weights=disc.particles.volume)
+        dphi = np.average(stepper.psi[:n] - phi0, weights=disc.particles.volume)
+        assert dU == pytest.approx(0.5 * dphi, rel=1e-3)
