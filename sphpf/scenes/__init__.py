@@ -13,7 +13,7 @@ from sphpf import ConfigError
 from sphpf.plots import band as band_plots
 from sphpf.plots import dendrite as dendrite_plots
 from sphpf.plots import heat as heat_plots
-from sphpf.scenes import dendrite, dendrite_band, diffusion_1d, heat, peaks
+from sphpf.scenes import dendrite, dendrite_band, diffusion_1d, heat, peaks, pfhub_bm3
 
 
 @dataclass(frozen=True)
@@ -35,6 +35,9 @@ SCENES: dict[str, Scene] = {
     ),
     "heat": Scene(heat.HeatScene, heat.run, heat.validate,
                   ("geometry", "particles", "ghosts", "interpolants", "heat"), heat_plots.plot),
+    "pfhub_bm3": Scene(pfhub_bm3.PfhubBm3Scene, pfhub_bm3.run, pfhub_bm3.validate,
+                       ("geometry", "particles", "ghosts", "interpolants", "heat",
+                        "phase field")),
 }
 
 
