@@ -117,6 +117,9 @@ def run(config: Config, out_dir: str | Path) -> Path:
     if complete(result_path, digest):
         log.info("%s is complete for this config (hash %s): skipped", result_path, digest)
         return result_path
+    if config.resume and not scene.resumable:  # silently starting over would lose the state
+        raise ConfigError(f"resume = True is not allowed: scene {config.scene.name} writes no "
+                          "checkpoints (its runs start from step 0)")
     kwargs = {}
     if scene.resumable:
         resume = resume_state(config, out_dir, digest) if config.resume else None

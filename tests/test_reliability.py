@@ -215,3 +215,11 @@ def test_resume_finds_the_checkpoint_of_a_previous_dated_run(tmp_path):
     found = resume_state(old, tmp_path / "2026-01-02_00-00-00", config_hash(old))
     assert found is not None and found[1]["step"] == 20
     assert yaml.safe_load(found[1]["config"])["kernel"]["family"] == "mls_s4"
+
+
+def test_resume_is_refused_for_a_scene_that_writes_no_checkpoints(tmp_path):
+    # starting over silently would look like a resume that lost nothing
+    config = composed("scene=peaks", "resume=true")
+    with pytest.raises(ConfigError, match="scene peaks writes no checkpoints"):
+        run(config, tmp_path)
+    assert not (tmp_path / "result.nc").exists()
