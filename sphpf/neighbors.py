@@ -33,7 +33,11 @@ def radius_neighbors(
     Returns
     -------
     indptr : (n + 1,) int64
-    indices : (nnz,) int64
+    indices : (nnz,) int32 when the points fit (fewer than 2^31), else int64
+
+    The search runs over ``CHUNK`` centers at a time: its (chunk, k) distance and index
+    arrays are scratch, so the peak memory is the result plus O(CHUNK k), not several
+    (n, k) arrays (issue 10; each row is found independently, so the result is the same).
     """
     centers = np.ascontiguousarray(centers, dtype=np.float64)
     points = np.ascontiguousarray(points, dtype=np.float64)
@@ -47,17 +51,33 @@ def radius_neighbors(
     tree = cKDTree(points)
     sample = centers[:: max(1, len(centers) // 2000)]
     k = int(tree.query_ball_point(sample, cap, return_length=True).max(initial=0)) + 4
+    index_type = np.int32 if len(points) < 2**31 else np.int64
+    indptr = np.zeros(len(centers) + 1, dtype=np.int64)
+    rows = []
+    for start in range(0, len(centers), CHUNK):
+        row, k = _chunk_neighbors(tree, centers[start:start + CHUNK], cap, k, len(points))
+        indptr[start + 1:start + 1 + len(row[0])] = row[0]
+        rows.append(row[1].astype(index_type))
+    np.cumsum(indptr, out=indptr)
+    return indptr, np.concatenate(rows) if rows else np.zeros(0, dtype=index_type)
+
+
+CHUNK = 1 << 16  # centers per k-nearest query (scratch: CHUNK x k distances and indices)
+
+
+def _chunk_neighbors(tree, centers, cap, k, n_points):
+    """Counts per center and the sorted neighbours of ``centers``; ``k`` doubles until no
+    row is full (and is returned, so the next chunk starts from it)."""
     while True:
-        k = min(k, len(points))
+        k = min(k, n_points)
         distance, index = tree.query(centers, k=k, distance_upper_bound=cap, workers=-1)
         distance = distance.reshape(len(centers), -1)
         index = index.reshape(len(centers), -1)
-        if k == len(points) or not np.isfinite(distance[:, -1]).any():
+        if k == n_points or not np.isfinite(distance[:, -1]).any():
             break
         k *= 2
     found = np.isfinite(distance)
-    index = np.where(found, index, _MISSING)
+    del distance
+    index[~found] = _MISSING
     index.sort(axis=1)
-    indptr = np.zeros(len(centers) + 1, dtype=np.int64)
-    np.cumsum(found.sum(axis=1), out=indptr[1:])
-    return indptr, index[index != _MISSING].astype(np.int64)
+    return (found.sum(axis=1), index[index != _MISSING]), k

@@ -194,8 +194,12 @@ def laplacian_matrix(indptr, indices, brookshaw, n_points: int) -> sp.csr_matrix
     stability analysis and implicit steps, never inside explicit time loops.
     """
     n = indptr.shape[0] - 1
-    rows = np.repeat(np.arange(n), np.diff(indptr))
-    off = sp.csr_matrix((brookshaw, (rows, indices)), shape=(n, n_points))
+    # CSR straight from the pair arrays (sharing the weights): the same matrix a COO
+    # (rows, indices) build gives, without its per-pair row array and copies (issue 10)
+    off = sp.csr_matrix((brookshaw, indices, indptr), shape=(n, n_points))
+    if not off.has_canonical_format:  # sorted as a COO build would, on a copy
+        off = off.copy()
+        off.sum_duplicates()
     diag = np.asarray(off.sum(axis=1)).ravel()
     return (off - sp.diags(diag, shape=(n, n_points))).tocsr()
 
@@ -203,7 +207,12 @@ def laplacian_matrix(indptr, indices, brookshaw, n_points: int) -> sp.csr_matrix
 def folded_laplacian(indptr, indices, weights, ghost_matrix, n_domain: int) -> sp.csr_matrix:
     """Laplacian weights over domain and ghost points as a matrix on domain values (L G)."""
     full = laplacian_matrix(indptr, indices, weights, n_domain + ghost_matrix.shape[0])
-    return (full[:, :n_domain] + full[:, n_domain:] @ ghost_matrix).tocsr()
+    # the ghost part first and the full matrix dropped before the sum: one matrix-sized
+    # temporary less at this (the spectrum check's) peak; the same operands, the same sum
+    ghost_part = full[:, n_domain:] @ ghost_matrix
+    domain_part = full[:, :n_domain]
+    del full
+    return (domain_part + ghost_part).tocsr()
 
 
 def row_spread(matrix: sp.csr_matrix) -> np.ndarray:

@@ -39,11 +39,13 @@ The growing modes met in practice (near-flat RBF rows, uniform random particles)
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from numba import njit
 
 DENSE_LIMIT = 4000  # up to this many unknowns the full spectrum is computed
 LARGEST_K, LARGEST_TOL = 4, 1e-2  # Ritz values for dt_max (module docstring, part 1)
@@ -71,13 +73,44 @@ class StabilityReport:
         return text
 
 
+GERSHGORIN_ROWS = 1 << 16  # rows per block of the Gershgorin sums (scratch per block)
+
+
 def gershgorin_dt(matrix: sp.spmatrix) -> float:
-    """``2 / max_i (sum_j w_ij + sum_j |w_ij|)`` over off-diagonal weights w."""
+    """``2 / max_i (sum_j w_ij + sum_j |w_ij|)`` over off-diagonal weights w.
+
+    The row sums are those of ``m - diag(m)`` (its zero entries dropped), each taken by
+    ``np.add.reduceat`` as scipy's ``sum(axis=1)`` takes it, but over blocks of rows: no
+    copy of the whole matrix or of its absolute values (issue 10; the same sums exactly).
+    """
     m = sp.csr_matrix(matrix)
-    off = m - sp.diags(m.diagonal())
-    sums = np.asarray(off.sum(axis=1)).ravel()
-    abs_sums = np.asarray(abs(off).sum(axis=1)).ravel()
-    worst = float(np.max(sums + abs_sums)) if m.shape[0] else 0.0
+    if not m.has_canonical_format:  # small operators only: scipy's own sums, as before
+        off = m - sp.diags(m.diagonal())
+        sums = np.asarray(off.sum(axis=1)).ravel()
+        abs_sums = np.asarray(abs(off).sum(axis=1)).ravel()
+        worst = float(np.max(sums + abs_sums)) if m.shape[0] else 0.0
+        return 2.0 / worst if worst > 0 else np.inf
+    n = m.shape[0]
+    block_worst = []
+    for start in range(0, n, GERSHGORIN_ROWS):
+        stop = min(n, start + GERSHGORIN_ROWS)
+        lo, hi = m.indptr[start], m.indptr[stop]
+        counts = np.diff(m.indptr[start:stop + 1])
+        rows = np.repeat(np.arange(start, stop), counts)
+        values = m.data[lo:hi].copy()
+        diagonal = m.indices[lo:hi] == rows
+        values[diagonal] -= values[diagonal]  # m_ii - m_ii, as m - diag(m) has it
+        keep = values != 0
+        values, rows = values[keep], rows[keep]
+        starts = np.searchsorted(rows, np.arange(start, stop))
+        nonempty = np.flatnonzero(np.diff(np.r_[starts, len(rows)]))
+        sums = np.zeros(stop - start)
+        abs_sums = np.zeros(stop - start)
+        if len(values):
+            sums[nonempty] = np.add.reduceat(values, starts[nonempty])
+            abs_sums[nonempty] = np.add.reduceat(np.abs(values), starts[nonempty])
+        block_worst.append(np.max(sums + abs_sums))
+    worst = float(np.max(block_worst)) if n else 0.0  # np.max: a NaN propagates
     return 2.0 / worst if worst > 0 else np.inf
 
 
@@ -91,14 +124,48 @@ def _arpack(op, which: str, tol: float, v0: np.ndarray, k: int = 1, vectors: boo
         return (err.eigenvalues, err.eigenvectors) if vectors else err.eigenvalues
 
 
+@njit(cache=True)
+def _diagonal_positions(indptr, indices, out):
+    """``out[i]``: where row i stores its diagonal entry (-1: it does not)."""
+    for i in range(out.shape[0]):
+        out[i] = -1
+        for p in range(indptr[i], indptr[i + 1]):
+            if indices[p] == i:
+                out[i] = p
+                break
+
+
+@contextmanager
+def _shifted(m: sp.csr_matrix, radius: float):
+    """``m + radius I``. Where ``m`` is canonical and stores every diagonal entry, that sum
+    has m's structure and ``m_ii + radius`` on the diagonal: those are written into m's own
+    data for the ``with`` block and the saved diagonal put back after, instead of a copy of
+    the matrix (issue 10). The same entries in the same order: the same products."""
+    n = m.shape[0]
+    positions = np.empty(n, dtype=np.int64)
+    _diagonal_positions(m.indptr, m.indices, positions)
+    if m.has_canonical_format and m.data.flags.writeable and (positions >= 0).all():
+        saved = m.data[positions]
+        sums = saved + radius
+        if (sums != 0).all():  # scipy's sum would drop a zero entry
+            m.data[positions] = sums
+            del sums
+            try:
+                yield m
+            finally:
+                m.data[positions] = saved
+            return
+    yield m + radius * sp.identity(n, format="csr")
+
+
 def _sparse_spectrum(m: sp.csr_matrix, growth_tolerance: float):
     """Eigenvalues that decide the report (module docstring, parts 1-3), and the radius."""
     n = m.shape[0]
     v0 = np.random.default_rng(0).standard_normal(n)
     largest = _arpack(m, "LM", LARGEST_TOL, v0, k=LARGEST_K)
     radius = float(np.max(np.abs(largest)))
-    shifted = m + radius * sp.identity(n, format="csr")
-    theta, vector = _arpack(shifted, "LR", RESOLUTION, v0, k=RIGHTMOST_K, vectors=True)
+    with _shifted(m, radius) as shifted:
+        theta, vector = _arpack(shifted, "LR", RESOLUTION, v0, k=RIGHTMOST_K, vectors=True)
     rightmost = theta - radius
     threshold = growth_tolerance * radius
     growing = int(np.sum(rightmost.real > threshold))
@@ -132,6 +199,8 @@ def forward_euler_report(matrix: sp.spmatrix, growth_tolerance: float = 1e-9) ->
     growth_tolerance : float
         Real parts below ``growth_tolerance * spectral_radius`` count as neutral (a conserved
         mode such as the constant under zero flux has lambda = 0 up to rounding).
+        A large CSR ``matrix`` has its diagonal shifted in place during the check and put
+        back exactly after (:func:`_shifted`): it must not be read meanwhile.
 
     Returns
     -------

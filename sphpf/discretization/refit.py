@@ -12,8 +12,6 @@ rest keep the configured gamma; ``Discretization.gamma`` records each row's.
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 import scipy.sparse as sp
 
@@ -36,7 +34,8 @@ def refit_oscillating_rows(config, particles: ParticleSet, ghosts: GhostMap,
                            ghost_matrix: sp.csr_matrix):
     """Refit the rows whose Laplacian spread exceeds ``kernel.max_spread`` (module docstring).
 
-    Returns the interpolants, the Laplacian weights and each row's gamma (None for families
+    Returns the interpolants, the Laplacian weights (``interp``'s and ``weights``' own
+    arrays, the refitted rows written into them) and each row's gamma (None for families
     without a shape parameter).
     """
     kernel, family = config.kernel, FAMILIES[config.kernel.family]
@@ -47,8 +46,11 @@ def refit_oscillating_rows(config, particles: ParticleSet, ghosts: GhostMap,
     if kernel.max_spread is None:
         return interp, weights, gamma
     points = np.vstack([particles.x, ghosts.x])
-    N, dN, weights = interp.N.copy(), interp.dN.copy(), weights.copy()
-    condition, reproduction = interp.condition.copy(), interp.reproduction_error.copy()
+    # the refitted rows are written into the arrays of ``interp`` and ``weights``, which
+    # the caller (discretize) owns: a copy of every pair array (32 bytes a pair) was this
+    # build's peak (issue 10)
+    N, dN, condition, reproduction = interp.N, interp.dN, interp.condition, \
+        interp.reproduction_error
     for _ in range(kernel.refit_steps):
         spread = row_spread(folded_laplacian(interp.indptr, interp.indices, weights,
                                              ghost_matrix, n))
@@ -67,5 +69,4 @@ def refit_oscillating_rows(config, particles: ParticleSet, ghosts: GhostMap,
             condition[group], reproduction[group] = refit.condition, refit.reproduction_error
             weights[positions] = laplacian_weights(particles.x[group], points, refit,
                                                    kernel.laplacian)
-    interp = replace(interp, N=N, dN=dN, condition=condition, reproduction_error=reproduction)
     return interp, weights, gamma

@@ -252,9 +252,10 @@ class Stepper:
         self._rotation = np.column_stack([np.cos(params.mode * theta0),
                                           np.sin(params.mode * theta0)])
         # the pair arrays are read twice a step: int32 indices (points < 2^31) and, on
-        # request, float32 weights cut the bytes streamed
+        # request, float32 weights cut the bytes streamed; indices already int32 (as
+        # radius_neighbors gives them) are shared, not copied (issue 10)
         index_type = np.int32 if total < 2**31 else np.int64
-        self._indices = ops.indices.astype(index_type)
+        self._indices = ops.indices.astype(index_type, copy=False)
         dtype = WEIGHT_DTYPES[weights]
         self._dNdx, self._dNdy, self._lap = (np.ascontiguousarray(w, dtype=dtype) for w in
                                              (ops.dNdx, ops.dNdy, ops.laplacian))
