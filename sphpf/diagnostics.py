@@ -84,10 +84,22 @@ def scattered_sampler(points: np.ndarray, values: np.ndarray) -> Sampler:
     return sample
 
 
+GRID_BLOCK = 1 << 15  # grid points per sampler call: its temporaries scale with the call
+
+
 def sample_on_grid(sampler: Sampler, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Values (len(y), len(x)) of a sampler on a grid, e.g. to contour a particle field."""
-    X, Y = np.meshgrid(x, y)
-    return sampler(np.column_stack([X.ravel(), Y.ravel()])).reshape(X.shape)
+    """Values (len(y), len(x)) of a sampler on a grid, e.g. to contour a particle field.
+
+    Sampled a block of grid rows at a time: a triangulation sampler's temporaries are a few
+    hundred bytes a query point, the final contour's peak at half the particle spacing
+    (issue 10). Each point's value does not depend on the others sampled with it."""
+    out = np.empty((len(y), len(x)))
+    rows = max(1, GRID_BLOCK // max(1, len(x)))
+    for start in range(0, len(y), rows):
+        X, Y = np.meshgrid(x, y[start:start + rows])
+        out[start:start + rows] = sampler(np.column_stack([X.ravel(), Y.ravel()])).reshape(
+            X.shape)
+    return out
 
 
 # --- tip distance ---------------------------------------------------------------------------

@@ -62,7 +62,7 @@ def radius_neighbors(
     return indptr, np.concatenate(rows) if rows else np.zeros(0, dtype=index_type)
 
 
-CHUNK = 1 << 16  # centers per k-nearest query (scratch: CHUNK x k distances and indices)
+CHUNK = 8192  # centers per k-nearest query (scratch: CHUNK x k distances and indices)
 
 
 def _chunk_neighbors(tree, centers, cap, k, n_points):

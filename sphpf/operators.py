@@ -207,12 +207,32 @@ def laplacian_matrix(indptr, indices, brookshaw, n_points: int) -> sp.csr_matrix
 def folded_laplacian(indptr, indices, weights, ghost_matrix, n_domain: int) -> sp.csr_matrix:
     """Laplacian weights over domain and ghost points as a matrix on domain values (L G)."""
     full = laplacian_matrix(indptr, indices, weights, n_domain + ghost_matrix.shape[0])
-    # the ghost part first and the full matrix dropped before the sum: one matrix-sized
-    # temporary less at this (the spectrum check's) peak; the same operands, the same sum
+    # the ghost part first, then the domain columns compacted inside full's own arrays
+    # instead of sliced into a copy: one matrix-sized temporary less at the spectrum
+    # check's peak (issue 10); the same operands, the same sum
     ghost_part = full[:, n_domain:] @ ghost_matrix
-    domain_part = full[:, :n_domain]
+    domain_indptr = np.empty(full.shape[0] + 1, dtype=np.int64)
+    kept = _keep_columns_below(full.indptr, full.indices, full.data, n_domain, domain_indptr)
+    domain_part = sp.csr_matrix((full.data[:kept], full.indices[:kept], domain_indptr),
+                                shape=(full.shape[0], n_domain))
     del full
     return (domain_part + ghost_part).tocsr()
+
+
+@njit(cache=True)
+def _keep_columns_below(indptr, indices, data, limit, out_indptr):
+    """Move each row's entries of column < ``limit`` to the front of ``indices`` and
+    ``data``, in order (``M[:, :limit]`` in place); ``out_indptr`` its rows. Returns nnz."""
+    kept = 0
+    for i in range(indptr.shape[0] - 1):
+        out_indptr[i] = kept
+        for p in range(indptr[i], indptr[i + 1]):
+            if indices[p] < limit:
+                indices[kept] = indices[p]
+                data[kept] = data[p]
+                kept += 1
+    out_indptr[indptr.shape[0] - 1] = kept
+    return kept
 
 
 def row_spread(matrix: sp.csr_matrix) -> np.ndarray:

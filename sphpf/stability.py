@@ -73,7 +73,7 @@ class StabilityReport:
         return text
 
 
-GERSHGORIN_ROWS = 1 << 16  # rows per block of the Gershgorin sums (scratch per block)
+GERSHGORIN_ROWS = 8192  # rows per block of the Gershgorin sums (scratch per block)
 
 
 def gershgorin_dt(matrix: sp.spmatrix) -> float:
