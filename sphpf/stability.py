@@ -76,29 +76,76 @@ class StabilityReport:
 GERSHGORIN_ROWS = 8192  # rows per block of the Gershgorin sums (scratch per block)
 
 
+@njit(cache=True)
+def _row_layout(indptr, indices, n_cols, positions):
+    """``positions[i]``: where row i stores its diagonal entry (-1: it does not). Returns
+    whether no row stores a column twice."""
+    seen = np.full(n_cols, -1, dtype=np.int64)
+    unique = True
+    for i in range(positions.shape[0]):
+        positions[i] = -1
+        for p in range(indptr[i], indptr[i + 1]):
+            j = indices[p]
+            if seen[j] == i:
+                unique = False
+            seen[j] = i
+            if j == i:
+                positions[i] = p
+    return unique
+
+
+@njit(cache=True)
+def _reverse_rows(indptr, indices, data):
+    """Each row's entries in reverse order, in place (its own inverse)."""
+    for i in range(indptr.shape[0] - 1):
+        lo, hi = indptr[i], indptr[i + 1] - 1
+        while lo < hi:
+            indices[lo], indices[hi] = indices[hi], indices[lo]
+            data[lo], data[hi] = data[hi], data[lo]
+            lo += 1
+            hi -= 1
+
+
+# How scipy (1.17) orders a row of ``m + D`` for a diagonal D whose columns m already stores:
+# in m's order when m is canonical (a merge of sorted rows), reversed when it is not (the
+# general path's linked list, csr_binop_csr_general). The sums below follow the same order,
+# so that they are scipy's bit for bit (tests/test_stability_memory.py holds this).
+
+
+def _layout(m: sp.csr_matrix):
+    positions = np.empty(m.shape[0], dtype=np.int64)
+    unique = _row_layout(m.indptr, m.indices, m.shape[1], positions)
+    return positions, unique, not m.has_canonical_format
+
+
 def gershgorin_dt(matrix: sp.spmatrix) -> float:
     """``2 / max_i (sum_j w_ij + sum_j |w_ij|)`` over off-diagonal weights w.
 
-    The row sums are those of ``m - diag(m)`` (its zero entries dropped), each taken by
-    ``np.add.reduceat`` as scipy's ``sum(axis=1)`` takes it, but over blocks of rows: no
-    copy of the whole matrix or of its absolute values (issue 10; the same sums exactly).
+    The row sums are those of scipy's ``m - diag(m)`` (its zero entries dropped, its rows
+    in scipy's order), each by ``np.add.reduceat`` as scipy's ``sum(axis=1)`` takes it, but
+    over blocks of rows: no copy of the whole matrix or of its absolute values (issue 10).
     """
     m = sp.csr_matrix(matrix)
-    if not m.has_canonical_format:  # small operators only: scipy's own sums, as before
+    n = m.shape[0]
+    _, unique, reverse = _layout(m)
+    if not unique:  # duplicates: scipy's own sums, as before
         off = m - sp.diags(m.diagonal())
         sums = np.asarray(off.sum(axis=1)).ravel()
         abs_sums = np.asarray(abs(off).sum(axis=1)).ravel()
-        worst = float(np.max(sums + abs_sums)) if m.shape[0] else 0.0
+        worst = float(np.max(sums + abs_sums)) if n else 0.0
         return 2.0 / worst if worst > 0 else np.inf
-    n = m.shape[0]
     block_worst = []
     for start in range(0, n, GERSHGORIN_ROWS):
         stop = min(n, start + GERSHGORIN_ROWS)
         lo, hi = m.indptr[start], m.indptr[stop]
         counts = np.diff(m.indptr[start:stop + 1])
         rows = np.repeat(np.arange(start, stop), counts)
-        values = m.data[lo:hi].copy()
-        diagonal = m.indices[lo:hi] == rows
+        order = np.arange(lo, hi)
+        if reverse:  # entry p of a row [b, e) at b + e - 1 - p
+            order = np.repeat(m.indptr[start:stop] + m.indptr[start + 1:stop + 1] - 1,
+                              counts) - order
+        values = m.data[order]
+        diagonal = m.indices[order] == rows
         values[diagonal] -= values[diagonal]  # m_ii - m_ii, as m - diag(m) has it
         keep = values != 0
         values, rows = values[keep], rows[keep]
@@ -124,36 +171,31 @@ def _arpack(op, which: str, tol: float, v0: np.ndarray, k: int = 1, vectors: boo
         return (err.eigenvalues, err.eigenvectors) if vectors else err.eigenvalues
 
 
-@njit(cache=True)
-def _diagonal_positions(indptr, indices, out):
-    """``out[i]``: where row i stores its diagonal entry (-1: it does not)."""
-    for i in range(out.shape[0]):
-        out[i] = -1
-        for p in range(indptr[i], indptr[i + 1]):
-            if indices[p] == i:
-                out[i] = p
-                break
-
-
 @contextmanager
 def _shifted(m: sp.csr_matrix, radius: float):
-    """``m + radius I``. Where ``m`` is canonical and stores every diagonal entry, that sum
-    has m's structure and ``m_ii + radius`` on the diagonal: those are written into m's own
-    data for the ``with`` block and the saved diagonal put back after, instead of a copy of
-    the matrix (issue 10). The same entries in the same order: the same products."""
+    """``m + radius I``. Where ``m`` stores every diagonal entry once, that sum has m's
+    entries (in scipy's order, see above) and ``m_ii + radius`` on the diagonal: they are
+    written into m's own arrays for the ``with`` block and put back exactly after, instead
+    of a copy of the matrix (issue 10). The same entries in the same order: the same
+    products."""
     n = m.shape[0]
-    positions = np.empty(n, dtype=np.int64)
-    _diagonal_positions(m.indptr, m.indices, positions)
-    if m.has_canonical_format and m.data.flags.writeable and (positions >= 0).all():
+    positions, unique, reverse = _layout(m)
+    if unique and m.data.flags.writeable and m.indices.flags.writeable and \
+            (positions >= 0).all():
         saved = m.data[positions]
         sums = saved + radius
         if (sums != 0).all():  # scipy's sum would drop a zero entry
-            m.data[positions] = sums
             del sums
+            if reverse:
+                _reverse_rows(m.indptr, m.indices, m.data)
+                positions, _, _ = _layout(m)
+            m.data[positions] += radius  # saved + radius, as above
             try:
                 yield m
             finally:
                 m.data[positions] = saved
+                if reverse:
+                    _reverse_rows(m.indptr, m.indices, m.data)
             return
     yield m + radius * sp.identity(n, format="csr")
 
