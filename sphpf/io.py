@@ -135,16 +135,31 @@ def checkpoints(directory: str | os.PathLike) -> list[Path]:
 
 
 def pack(prefix: str, columns: dict[str, list]) -> dict[str, np.ndarray]:
-    """Record columns (lists of numbers or of equal-length arrays) as checkpoint arrays
-    named ``<prefix>.<column>``."""
-    return {f"{prefix}.{key}": np.asarray(values) for key, values in columns.items()}
+    """Record columns (lists of numbers or of arrays) as checkpoint arrays named
+    ``<prefix>.<column>``; a column of arrays of different lengths (a band snapshot's
+    nodes) is stored concatenated, with the lengths in ``<prefix>-sizes.<column>``."""
+    arrays = {}
+    for key, values in columns.items():
+        if len({np.shape(v) for v in values}) > 1:
+            arrays[f"{prefix}.{key}"] = np.concatenate(values)
+            arrays[f"{prefix}-sizes.{key}"] = np.array([len(v) for v in values], np.int64)
+        else:
+            arrays[f"{prefix}.{key}"] = np.asarray(values)
+    return arrays
 
 
 def unpack(prefix: str, arrays: dict[str, np.ndarray]) -> dict[str, list]:
     """The inverse of :func:`pack`: each column as a list (of scalars or of rows)."""
-    start = len(prefix) + 1
-    return {name[start:]: [v.item() if v.ndim == 0 else v for v in values]
-            for name, values in arrays.items() if name.startswith(prefix + ".")}
+    columns = {}
+    for name, values in arrays.items():
+        if not name.startswith(prefix + "."):
+            continue
+        key = name[len(prefix) + 1:]
+        sizes = arrays.get(f"{prefix}-sizes.{key}")
+        if sizes is not None:
+            values = np.split(values, np.cumsum(sizes)[:-1])
+        columns[key] = [v.item() if v.ndim == 0 else v for v in values]
+    return columns
 
 
 class Checkpoints:

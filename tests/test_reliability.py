@@ -3,6 +3,7 @@ random step), skipping complete results, reproducibility, validation before allo
 
 import os
 import random
+import re
 import signal
 import subprocess
 import sys
@@ -27,7 +28,14 @@ BASE = ["geometry=square", "particles=lattice", "geometry.length=1.2", "output.e
 KILLABLE = {
     "sph_pfm": [*BASE, "solver=sph_pfm", "particles.spacing=0.04", "kernel=mls_s4", "steps=6000"],
     "fd": [*BASE, "solver=fd", "particles.spacing=0.02", "steps=8000"],
+    # narrow band: rebuilds at steps 8 ... 337 (10 of them), so a kill in the first half
+    # (50 <= step < 300) has rebuilds before and after it; a record every 50 steps
+    "band": [*[a for a in BASE if not a.startswith("output.every=")], "output.every=50",
+             "solver=sph_pfm", "particles.spacing=0.04", "kernel=mls_s4", "narrow_band=on",
+             "narrow_band.spacing=0.02", "steps=600"],
 }
+# what a resumed band run may differ in: wall-clock seconds
+WALL_CLOCK = ("elapsed", "rebuild_seconds")
 
 
 def test_atomic_path_leaves_the_old_file_or_the_whole_new_one(tmp_path):
@@ -93,11 +101,29 @@ def kill_at_a_random_step(solver, tmp_path, signum):
     return run_dir, seed, target, process.returncode, stderr
 
 
+def band_difference(a, b) -> float:
+    """Every variable of a band result (records, band records, snapshots, the rebuild log,
+    the final contour) but the wall-clock ones must be equal bit for bit: the largest
+    difference (0.0), after asserting it."""
+    worst = 0.0
+    for name in [*a.data_vars, *a.coords]:
+        if name in WALL_CLOCK:
+            continue
+        x, y = a[name].values, b[name].values
+        assert x.shape == y.shape, name
+        assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), name
+        if x.dtype.kind in "fiu" and x.size:
+            worst = max(worst, float(np.nanmax(np.abs(x.astype(float) - y), initial=0.0)))
+    for key in ("steps", "arm_count", "band_rows_built", "band_dt_psi", "band_substeps"):
+        assert a.attrs[key] == b.attrs[key], key
+    return worst
+
+
 # ~20-35 s each on 2 loaded cores (two CLI starts and two loops): in the default suite,
 # because CI must show that a killed run resumes to the same numbers
-@pytest.mark.parametrize("solver", ["sph_pfm", "fd"])
+@pytest.mark.parametrize("solver", ["sph_pfm", "fd", "band"])
 def test_sigkill_then_resume_equals_an_uninterrupted_run(solver, tmp_path):
-    reference = load(run(composed(*KILLABLE[solver], f"solver={solver}"), tmp_path / "ref"))
+    reference = load(run(composed(*KILLABLE[solver]), tmp_path / "ref"))
     run_dir, seed, target, code, _ = kill_at_a_random_step(solver, tmp_path, signal.SIGKILL)
     assert code == -signal.SIGKILL
     assert not (run_dir / "result.nc").exists()  # nothing that looks finished
@@ -110,6 +136,8 @@ def test_sigkill_then_resume_equals_an_uninterrupted_run(solver, tmp_path):
     assert ds.attrs["status"] == "completed"
     assert ds.attrs["resumed_from_step"] >= target, (seed, ds.attrs["resumed_from_step"])
     difference = diagnostics_difference(ds, reference)
+    if solver == "band":
+        difference = max(difference, band_difference(ds, reference))
     print(f"{solver}: killed after step {target} (seed {seed}), resumed from step "
           f"{ds.attrs['resumed_from_step']}: max diagnostics difference {difference:.3g}")
     assert difference <= 1e-12
@@ -117,17 +145,25 @@ def test_sigkill_then_resume_equals_an_uninterrupted_run(solver, tmp_path):
 
 
 @pytest.mark.slow
-def test_sigterm_checkpoints_exits_143_and_resumes(tmp_path):
-    run_dir, seed, target, code, stderr = kill_at_a_random_step("fd", tmp_path,
+@pytest.mark.parametrize("solver", ["fd", "band"])
+def test_sigterm_checkpoints_exits_143_and_resumes(solver, tmp_path):
+    run_dir, seed, target, code, stderr = kill_at_a_random_step(solver, tmp_path,
                                                                  signal.SIGTERM)
     assert code == 128 + signal.SIGTERM, stderr
     assert stderr.strip().startswith("sphpf: error: ") and "SIGTERM" in stderr
-    assert load(run_dir / "result.nc").attrs["status"].startswith("interrupted")
-    resumed = cli(*KILLABLE["fd"], "resume=true", f"hydra.run.dir={run_dir}",
+    stopped = load(run_dir / "result.nc")
+    assert stopped.attrs["status"].startswith("interrupted")
+    # the stop checkpoints the step it stopped at (between periodic ones)
+    stopped_at = int(re.search(r"interrupted at step (\d+)", stopped.attrs["status"]).group(1))
+    assert max(checkpoint_attrs(p)["step"] for p in checkpoints(run_dir)) == stopped_at
+    resumed = cli(*KILLABLE[solver], "resume=true", f"hydra.run.dir={run_dir}",
                   cwd=tmp_path)
     assert resumed.wait(timeout=240) == 0
-    reference = load(run(composed(*KILLABLE["fd"]), tmp_path / "ref"))
-    assert diagnostics_difference(load(run_dir / "result.nc"), reference) <= 1e-12
+    reference = load(run(composed(*KILLABLE[solver]), tmp_path / "ref"))
+    ds = load(run_dir / "result.nc")
+    assert diagnostics_difference(ds, reference) <= 1e-12
+    if solver == "band":
+        assert band_difference(ds, reference) == 0.0
 
 
 SHORT = ["geometry.length=1.2", "particles.spacing=0.08", "kernel=mls_s4", "steps=40",
@@ -140,6 +176,20 @@ def test_resume_refuses_a_checkpoint_of_another_config_naming_the_keys(tmp_path)
         .save(10, {"psi": np.zeros(1)})
     with pytest.raises(ConfigError, match=r"differing keys: model\.delta, t_end"):
         run(composed(*SHORT, "resume=true"), tmp_path)
+
+
+@pytest.mark.parametrize("other, keys", [("narrow_band=off", "narrow_band.enabled"),
+                                         ("narrow_band.tol=0.002", "narrow_band.tol")])
+def test_a_band_run_refuses_a_checkpoint_of_another_config(other, keys, tmp_path):
+    """A band run in a directory holding the full run's checkpoint, or a band's of another
+    tolerance, refuses it naming the key (before anything is built)."""
+    band = [*[a for a in SHORT if not a.startswith("particles.spacing=")],
+            "particles.spacing=0.04", "narrow_band=on", "narrow_band.spacing=0.02"]
+    config = composed(*band, other)
+    Checkpoints(tmp_path, 10, {"config_hash": config_hash(config), "config": to_yaml(config)}) \
+        .save(10, {"psi": np.zeros(1)})
+    with pytest.raises(ConfigError, match=rf"differing keys: {keys.replace('.', '[.]')}\)"):
+        run(composed(*band, "resume=true"), tmp_path)
 
 
 def test_resume_and_checkpoint_cadence_do_not_change_the_hash():

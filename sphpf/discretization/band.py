@@ -391,9 +391,15 @@ def ensure_rows(rows: TransferRows, lattice: Lattice, ids: np.ndarray, domain_x:
                          shape=(len(todo), points.shape[0]))
     folded = (full[:, :n] + full[:, n:] @ ghost_matrix).tocsr()
     folded.eliminate_zeros()
+    # each row's entries in column order: scipy orders a sum's entries per matrix (sorted
+    # only where both terms are), so a row's order, and its round-off in Eq. 34's sums,
+    # would depend on the other nodes of its batch; sorted, a node's row is the same
+    # whatever batch builds it (a resumed run builds every row in one)
+    folded.sort_indices()
     sums = np.asarray(folded.sum(axis=1)).ravel()
     folded = sp.diags(1.0 / sums) @ folded  # rows sum to 1: exact latent-heat balance
     folded = folded.tocsr()
+    folded.sort_indices()
     width = int(np.diff(folded.indptr).max())
     if width > rows.index.shape[1]:
         rows.index = np.pad(rows.index, ((0, 0), (0, width - rows.index.shape[1])))

@@ -9,7 +9,6 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from sphpf import ConfigError
 from sphpf.plots import band as band_plots
 from sphpf.plots import dendrite as dendrite_plots
 from sphpf.plots import heat as heat_plots
@@ -39,19 +38,16 @@ SCENES: dict[str, Scene] = {
 
 
 def _dendrite_run(config, checkpoints=None):
-    """The dendrite scenes: full domain (checkpointed), or psi on the narrow band
-    (``narrow_band=on``, not checkpointed yet: refused with resume=true)."""
+    """The dendrite scenes: full domain, or psi on the narrow band (``narrow_band=on``);
+    both checkpoint their loop and resume."""
     if config.narrow_band.enabled:
-        return dendrite_band.run(config)
+        return dendrite_band.run(config, checkpoints)
     return dendrite.run(config, checkpoints)
 
 
 def _dendrite_validate(config) -> None:
     dendrite.validate(config)
     dendrite_band.validate(config)
-    if config.narrow_band.enabled and config.resume:
-        raise ConfigError("resume = True is not allowed with narrow_band=on: band runs write "
-                          "no checkpoints yet")
 
 
 def _dendrite_plot(config, path) -> list:

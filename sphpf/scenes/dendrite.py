@@ -174,6 +174,66 @@ def step_count(config, dt: float) -> int:
     return max(1, int(math.ceil(t_end / dt - 1e-9)))
 
 
+class RecordLoop:
+    """The control both dendrite loops (full domain, narrow band) share: step to each
+    record step not recorded yet, checkpoint every ``output.checkpoint_every`` steps, and
+    stop on a whole step at a stop request (SIGINT, SIGTERM, SIGHUP:
+    :class:`sphpf.progress.StopRequests`), checkpointing that state.
+
+    ``step()`` advances ``stepper`` (its ``steps`` counts them) by one step; ``save_state()``
+    writes the loop's whole state, records included; ``last_step()`` is the step of the
+    last good state. ``for _ in loop.targets(...)`` yields at each record step reached;
+    ``status`` says how the loop ended: ``completed``, ``interrupted ... by SIGTERM`` (the
+    runner exits 128 + the signal), or what a caller that breaks for its own reason (a
+    blow-up) set.
+    """
+
+    def __init__(self, stepper, step, checkpoints: Checkpoints | None, save_state, dt: float,
+                 last_step):
+        self.stepper, self.step, self.checkpoints = stepper, step, checkpoints
+        self.save_state, self.dt, self.last_step = save_state, dt, last_step
+        self.status = "completed"
+
+    def _end(self, how: str) -> None:
+        n = self.stepper.steps
+        self.status = (f"interrupted at step {n} (t = {n * self.dt:.5g}){how}; the last good "
+                       f"state (step {self.last_step()}) is saved")
+
+    def targets(self, record_steps: list[int], recorded: list[int], stop: StopRequests,
+                errors: tuple = ()):
+        """The record steps after ``recorded[-1]``, each once the stepper reached it.
+        ``errors``: exceptions a step may raise that leave the state whole (a band that
+        cannot be rebuilt): they end the loop with the records kept, unsaved."""
+        saved = self.stepper.steps  # a resumed state is on disk already
+        for target in [s for s in record_steps if not recorded or s > recorded[-1]]:
+            try:
+                while self.stepper.steps < target and not stop.requested:
+                    if self.checkpoints is not None and self.checkpoints.due(
+                            self.stepper.steps) and self.stepper.steps != saved:
+                        self.save_state()
+                        saved = self.stepper.steps
+                    self.step()
+            except KeyboardInterrupt:  # a second Ctrl-C (or one raised in a step): the state
+                # may be torn, so no checkpoint; the records are kept (the runner exits 130)
+                self._end("")
+                log.warning(self.status)
+                return
+            except errors as err:
+                self.status = (f"stopped at step {self.stepper.steps}: {err}; the last good "
+                               f"state (step {self.last_step()}) is saved")
+                log.error(self.status)
+                return
+            if stop.requested:  # a whole step: checkpoint it, keep the records
+                if self.checkpoints is not None:
+                    self.save_state()
+                self._end(f" by {stop.name}")
+                if self.checkpoints is not None:
+                    self.status += "; resume=true continues"
+                log.warning(self.status)
+                return
+            yield target
+
+
 def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
     """The scene's result; ``checkpoints`` (optional) saves the loop's state every
     ``output.checkpoint_every`` steps and on a stop request, and holds the state to resume
@@ -220,40 +280,20 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
             "last_psi": last_good[0], "last_T": last_good[1], "last_step": np.array(last_good[2]),
         })
 
-    status = "completed"
     progress = Progress(steps)
     start = time.perf_counter()
-    saved = stepper.steps  # a resumed state is on disk already
+    loop = RecordLoop(stepper, stepper.step, checkpoints, save_state, dt,
+                      lambda: last_good[2])
     with StopRequests() as stop:
-        for target in [s for s in record_steps if not records["step"] or s > records["step"][-1]]:
-            try:
-                while stepper.steps < target and not stop.requested:
-                    if checkpoints is not None and checkpoints.due(stepper.steps) and \
-                            stepper.steps != saved:
-                        save_state()
-                        saved = stepper.steps
-                    stepper.step()
-            except KeyboardInterrupt:  # a second Ctrl-C (or one raised in a step): the state
-                # may be torn, so no checkpoint; the records are kept (the runner exits 130)
-                status = (f"interrupted at step {stepper.steps} (t = {stepper.steps * dt:.5g});"
-                          f" the last good state (step {last_good[2]}) is saved")
-                log.warning(status)
-                break
-            if stop.requested:  # a whole step: checkpoint it, keep the records
-                if checkpoints is not None:
-                    save_state()
-                status = (f"interrupted at step {stepper.steps} (t = {stepper.steps * dt:.5g}) "
-                          f"by {stop.name}; the last good state (step {last_good[2]}) is saved"
-                          + ("; resume=true continues" if checkpoints is not None else ""))
-                log.warning(status)
-                break
+        for _ in loop.targets(record_steps, records["step"], stop):
             bad = stepper.first_bad_particle()
             if bad >= 0:
-                status = (f"blow-up at step {stepper.steps} (t = {stepper.steps * dt:.5g}): "
-                          f"psi = {stepper.psi[bad]:.4g}, T = {stepper.T[bad]:.4g} at particle "
-                          f"{bad}, x = {x[bad].round(4).tolist()}; psi must stay in "
-                          f"{PSI_RANGE}; the last good state (step {last_good[2]}) is saved")
-                log.error(status)
+                loop.status = (f"blow-up at step {stepper.steps} (t = {stepper.steps * dt:.5g}): "
+                               f"psi = {stepper.psi[bad]:.4g}, T = {stepper.T[bad]:.4g} at "
+                               f"particle {bad}, x = {x[bad].round(4).tolist()}; psi must stay "
+                               f"in {PSI_RANGE}; the last good state (step {last_good[2]}) is "
+                               "saved")
+                log.error(loop.status)
                 break
             psi, T = stepper.psi[:n], stepper.T[:n]
             tips = probe.tips(psi) if probe is not None else np.full(0, math.nan)
@@ -285,7 +325,8 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
         if config.scene.name == "seed" and len(contour) else -1
     ds = dataset(records, snapshots, contour, x, disc.particles.volume, dt, centres)
     ds = ds.assign(walls(disc.domain))
-    ds.attrs.update({"status": status, "arm_count": int(arms), "steps": int(last_good[2]),
+    ds.attrs.update({"status": loop.status, "arm_count": int(arms),
+                     "steps": int(last_good[2]),
                      "steps_per_second": float(last_good[2] / wall) if wall > 0 else 0.0,
                      "dt_bound": float(bounds.limit(substeps)), "solver": "sph_pfm",
                      "heat_substeps": int(substeps), "weights": config.solver.weights,

@@ -18,10 +18,18 @@ psi, in a ragged layout: ``band_x``, ``band_y``, ``band_psi`` over ``band_node``
 ``band_snapshot`` its ``band_start``, ``band_count``, ``band_t``. Solid fraction and tips are
 measured on the band's lattice (its finer resolution), psi and T snapshots on the domain
 particles (psi read from the lattice).
+
+Checkpoints and stop requests as the full run's (:class:`sphpf.scenes.dendrite.RecordLoop`):
+a checkpoint holds the stepper's state (psi on the whole key grid, T with its ghosts, the
+step count, the time steps, the latent heat released), the band's index sets (they follow
+psi at the last rebuild, not psi now), the nodes that have Eq. 34 rows (rebuilt on resume:
+a row depends on its node alone), the records, snapshots, rebuild log and the last good
+state; a resumed run equals an uninterrupted one bit for bit, wall-clock seconds aside.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
@@ -34,9 +42,11 @@ from sphpf.config import fail
 from sphpf.diagnostics import arm_count, isocontour
 from sphpf.discretization import band
 from sphpf.discretization.build import discretize
+from sphpf.io import Checkpoints, pack, unpack
 from sphpf.probes import RayProbe
-from sphpf.progress import Progress
+from sphpf.progress import Progress, StopRequests
 from sphpf.scenes.dendrite import (
+    RecordLoop,
     dataset,
     initial_psi,
     model_params,
@@ -48,6 +58,9 @@ from sphpf.solvers.band import BandStepper, band_bounds, psi_dt_bound
 from sphpf.solvers.sph_pfm import PSI_RANGE, step_bounds
 
 log = logging.getLogger(__name__)
+
+#: the band's index sets, checkpointed as ``band.<name>``
+BAND_SETS = tuple(f.name for f in dataclasses.fields(band.BandSets))
 
 
 def band_spacing(config) -> float:
@@ -88,7 +101,33 @@ def validate(config) -> None:
              f"{reach / width:.3g} interface widths of {width:.4g}), i.e. > {needed:.3g}")
 
 
-def run(config) -> xr.Dataset:
+def time_steps(config, params, report, bounds) -> tuple[float, float, int]:
+    """``(dt_psi, dt, substeps)``: the band's psi step, the heat step and the psi steps in
+    it, at the stability bounds (``dt=auto``) or a checked ``dt`` (then one substep)."""
+    dt_psi, dt, substeps = band_bounds(report.dt_max, bounds.heat, params,
+                                       config.scene.dt_safety)
+    user_dt = config.dt if config.dt is not None else config.model.dt
+    if user_dt != "auto":
+        psi_bound = psi_dt_bound(report.dt_max, params)
+        if user_dt >= psi_bound or user_dt >= bounds.heat:
+            raise ConfigError(f"dt = {user_dt:g} is not allowed: above the stability bound "
+                              f"(band psi dt < {psi_bound:.4g}, heat dt "
+                              f"< {bounds.heat:.4g}); use dt=auto")
+        dt_psi, dt, substeps = float(user_dt), float(user_dt), 1
+    return dt_psi, dt, substeps
+
+
+# the last good state (the last record's): psi on the domain particles, T, its step, psi on
+# the key grid and the active nodes; checkpointed as last_<name>
+LAST_GOOD = ("psi", "T", "step", "band_psi", "active")
+
+
+def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
+    """The scene's result; ``checkpoints`` (optional) saves the loop's state every
+    ``output.checkpoint_every`` steps and on a stop request (``save_state`` below: what
+    determines every later step, and everything recorded so far), and holds the state to
+    resume from, whose time steps are taken as they were (the spectra may differ in their
+    last bits)."""
     params = model_params(config)
     nb = config.narrow_band
     disc = discretize(config, scene_spacing(config))
@@ -108,16 +147,12 @@ def run(config) -> xr.Dataset:
         raise NumericalError(f"the Laplacian operator has modes that grow at any dt (max "
                              f"Re(lambda) = {bounds.max_real:.3g}): choose another kernel, "
                              "kernel.h or kernel.laplacian")
-    dt_psi, dt, substeps = band_bounds(report.dt_max, bounds.heat, params,
-                                       config.scene.dt_safety)
-    user_dt = config.dt if config.dt is not None else config.model.dt
-    if user_dt != "auto":
-        psi_bound = psi_dt_bound(report.dt_max, params)
-        if user_dt >= psi_bound or user_dt >= bounds.heat:
-            raise ConfigError(f"dt = {user_dt:g} is not allowed: above the stability bound "
-                              f"(band psi dt < {psi_bound:.4g}, heat dt "
-                              f"< {bounds.heat:.4g}); use dt=auto")
-        dt_psi, dt, substeps = float(user_dt), float(user_dt), 1
+    dt_psi, dt, substeps = time_steps(config, params, report, bounds)
+    resume = checkpoints.resume if checkpoints is not None else None
+    if resume is not None:
+        arrays = resume[0]
+        dt_psi, dt, substeps = (float(arrays["dt_psi"]), float(arrays["dt"]),
+                                int(arrays["substeps"]))
     steps = step_count(config, dt)
     log.info("%d domain particles, %d ghosts, heat dt < %.4g; band spacing %g, stencil of %d "
              "(spread %.3g), unit-Laplacian dt < %.4g; dt_psi = %.4g x %d substeps = dt %.4g",
@@ -128,7 +163,9 @@ def run(config) -> xr.Dataset:
     psi0, centres, theta0 = initial_psi(config, disc.domain, lattice_x)
     cells = dict(half_width_cells=nb.half_width * width / spacing,
                  margin_cells=nb.rebuild_margin * width / spacing, halo_cells=config.kernel.h)
-    sets = band.band_sets(lattice, psi0, nb.tol, **cells)
+    # a resumed band is the stored one: a rebuild's sets depend on the previous active set
+    sets = band.band_sets(lattice, psi0, nb.tol, **cells) if resume is None else \
+        band.BandSets(**{key: arrays[f"band.{key}"] for key in BAND_SETS})
     band.check_reach(lattice, sets, stencil.offsets)
     points = np.vstack([x, disc.ghosts.x])
     point_volume = np.concatenate([disc.particles.volume,
@@ -140,11 +177,16 @@ def run(config) -> xr.Dataset:
         return band.ensure_rows(rows, lattice, ids, x, points, ghost_matrix, point_volume,
                                 disc.particles.spacing)
 
-    transfer(sets.active)
+    # resumed: the rows of every node that had one, in one batch (a row depends on its
+    # node's position alone: bit-identical to building them rebuild by rebuild, checked)
+    transfer(sets.active if resume is None else arrays["rows_nodes"])
     stepper = BandStepper(disc.ops, params, psi0, theta0, np.full(n, params.T_melt),
                           disc.particles.volume, stencil, lattice.volume, dt_psi, substeps,
                           band.bilinear_rows(lattice, x), nb.tol)
     stepper.fill_walls(lattice.ghost_ids, lattice.ghost_map)  # the seed's psi past a wall
+    heat0 = float(disc.particles.volume @ stepper.T[:n])  # T^0's heat (before a restore)
+    if resume is not None:
+        stepper.restore(arrays)
     stepper.set_band(sets.active, sets.coefficient, sets.watch, rows,
                      band.ghost_rows(lattice, sets.active))
     stepper.update_domain_psi()
@@ -163,80 +205,95 @@ def run(config) -> xr.Dataset:
                "latent_received": [], "elapsed": []}
     snapshots = {"step": [], "psi": [], "T": []}
     band_snaps = {"step": [], "ids": [], "psi": []}
-    rebuild_log = []  # (step, nodes added, nodes in the band, seconds)
-    heat0 = float(disc.particles.volume @ stepper.T[:n])
-    last_good = None
-    status = "completed"
+    rebuild_log = {"step": [], "added": [], "size": [], "seconds": []}
+    last_good = (stepper.psi_d[:n].copy(), stepper.T[:n].copy(), 0, stepper.psi.copy(),
+                 sets.active.copy())
+    columns = {"record": records, "snapshot": snapshots, "band_snapshot": band_snaps,
+               "rebuild": rebuild_log}
+    loop_before = 0.0  # loop seconds of the run this one resumes (elapsed continues)
+    if resume is not None:
+        for prefix, table in columns.items():
+            table.update(unpack(prefix, arrays))
+        last_good = tuple(arrays[f"last_{key}"] for key in LAST_GOOD)
+        last_good = (*last_good[:2], int(last_good[2]), *last_good[3:])
+        loop_before = float(resume[1].get("loop_seconds", 0.0))
+        log.info("resumed at step %d of %d", stepper.steps, steps)
+
+    def save_state() -> None:
+        state = {**stepper.state(), "rows_nodes": np.flatnonzero(rows.row_of >= 0),
+                 **{f"band.{key}": getattr(sets, key) for key in BAND_SETS},
+                 **{f"last_{key}": np.asarray(value)
+                    for key, value in zip(LAST_GOOD, last_good, strict=True)}}
+        for prefix, table in columns.items():
+            state.update(pack(prefix, table))
+        checkpoints.save(stepper.steps, state, loop_seconds=time.perf_counter() - start)
+
+    def step() -> None:
+        nonlocal sets
+        stepper.step()
+        if stepper.needs_rebuild():
+            began = time.perf_counter()
+            sets = band.band_sets(lattice, stepper.psi, nb.tol, previous=sets.active, **cells)
+            band.check_reach(lattice, sets, stencil.offsets)
+            added = transfer(sets.new)
+            stepper.set_band(sets.active, sets.coefficient, sets.watch, rows,
+                             band.ghost_rows(lattice, sets.active))
+            for key, value in zip(rebuild_log, (stepper.steps, added, len(sets.active),
+                                                time.perf_counter() - began), strict=True):
+                rebuild_log[key].append(value)
+
     progress = Progress(steps)
-    start = time.perf_counter()
-    for target in record_steps:
-        try:
-            while stepper.steps < target:
-                stepper.step()
-                if stepper.needs_rebuild():
-                    began = time.perf_counter()
-                    sets = band.band_sets(lattice, stepper.psi, nb.tol, previous=sets.active,
-                                          **cells)
-                    band.check_reach(lattice, sets, stencil.offsets)
-                    added = transfer(sets.new)
-                    stepper.set_band(sets.active, sets.coefficient, sets.watch, rows,
-                                     band.ghost_rows(lattice, sets.active))
-                    rebuild_log.append((stepper.steps, added, len(sets.active),
-                                        time.perf_counter() - began))
-        except KeyboardInterrupt:
-            status = (f"interrupted at step {stepper.steps} (t = {stepper.steps * dt:.5g})"
-                      "; the last good state is saved")
-            log.warning(status)
-            break
-        except NumericalError as err:  # a band that cannot be rebuilt: keep what was recorded
-            status = f"stopped at step {stepper.steps}: {err}; the last good state is saved"
-            log.error(status)
-            break
-        bad = stepper.first_bad(PSI_RANGE)
-        if bad != -1:
-            where = (f"band node {bad}, x = {lattice_x[bad].round(4).tolist()}, psi = "
-                     f"{stepper.psi[bad]:.4g}" if bad >= 0 else
-                     f"particle {-2 - bad}, T = {stepper.T[-2 - bad]:.4g}")
-            status = (f"blow-up at step {stepper.steps} (t = {stepper.steps * dt:.5g}): "
-                      f"{where}; psi must stay in {PSI_RANGE}; the last good state is saved")
-            log.error(status)
-            break
-        psi_d = stepper.update_domain_psi().copy()
-        T = stepper.T[:n].copy()
-        psi_in = stepper.psi[inside]
-        tips = probe.tips(stepper.psi) if probe is not None else np.full(0, math.nan)
-        solid = psi_d >= 0.5
-        records["step"].append(stepper.steps)
-        records["t"].append(stepper.steps * dt)
-        records["solid_fraction"].append(float(np.clip(psi_in, 0.0, 1.0) @ volume_in /
-                                                volume_in.sum()))
-        records["tip_arm"].append(tips)
-        records["wall_gap"].append(float(wall_distance[solid].min()) if solid.any() else math.nan)
-        active_psi = stepper.psi[sets.active]
-        records["psi_min"].append(float(active_psi.min()))
-        records["psi_max"].append(float(active_psi.max()))
-        records["band_particles"].append(len(sets.active))
-        records["band_rebuilds"].append(len(rebuild_log))
-        records["band_margin"].append(band.band_margin(lattice, stepper.psi, sets))
-        records["elapsed"].append(time.perf_counter() - start)
-        records["band_solid"].append(float(volume_in @ psi_in))
-        records["latent_released"].append(stepper.latent_released)
-        records["latent_received"].append(float(disc.particles.volume @ stepper.T[:n]) - heat0)
-        last_good = (psi_d, T, stepper.steps, stepper.psi.copy(), sets.active.copy())
-        if stepper.steps in snapshot_steps:
-            snapshots["step"].append(stepper.steps)
-            snapshots["psi"].append(psi_d)
-            snapshots["T"].append(T)
-            band_snaps["step"].append(stepper.steps)
-            band_snaps["ids"].append(sets.active.copy())
-            band_snaps["psi"].append(active_psi.copy())
-        progress.update(stepper.steps, stepper.steps * dt,
-                        float(np.nanmax(tips)) if len(tips) and np.isfinite(tips).any()
-                        else math.nan, records["solid_fraction"][-1])
+    start = time.perf_counter() - loop_before
+    loop = RecordLoop(stepper, step, checkpoints, save_state, dt, lambda: last_good[2])
+    with StopRequests() as stop:
+        # a band that cannot be rebuilt (NumericalError) ends the loop: keep what was recorded
+        for _ in loop.targets(record_steps, records["step"], stop, errors=(NumericalError,)):
+            bad = stepper.first_bad(PSI_RANGE)
+            if bad != -1:
+                where = (f"band node {bad}, x = {lattice_x[bad].round(4).tolist()}, psi = "
+                         f"{stepper.psi[bad]:.4g}" if bad >= 0 else
+                         f"particle {-2 - bad}, T = {stepper.T[-2 - bad]:.4g}")
+                loop.status = (f"blow-up at step {stepper.steps} (t = {stepper.steps * dt:.5g})"
+                               f": {where}; psi must stay in {PSI_RANGE}; the last good state "
+                               f"(step {last_good[2]}) is saved")
+                log.error(loop.status)
+                break
+            psi_d = stepper.update_domain_psi().copy()
+            T = stepper.T[:n].copy()
+            psi_in = stepper.psi[inside]
+            tips = probe.tips(stepper.psi) if probe is not None else np.full(0, math.nan)
+            solid = psi_d >= 0.5
+            records["step"].append(stepper.steps)
+            records["t"].append(stepper.steps * dt)
+            records["solid_fraction"].append(float(np.clip(psi_in, 0.0, 1.0) @ volume_in /
+                                                    volume_in.sum()))
+            records["tip_arm"].append(tips)
+            records["wall_gap"].append(float(wall_distance[solid].min()) if solid.any()
+                                       else math.nan)
+            active_psi = stepper.psi[sets.active]
+            records["psi_min"].append(float(active_psi.min()))
+            records["psi_max"].append(float(active_psi.max()))
+            records["band_particles"].append(len(sets.active))
+            records["band_rebuilds"].append(len(rebuild_log["step"]))
+            records["band_margin"].append(band.band_margin(lattice, stepper.psi, sets))
+            records["elapsed"].append(time.perf_counter() - start)
+            records["band_solid"].append(float(volume_in @ psi_in))
+            records["latent_released"].append(stepper.latent_released)
+            records["latent_received"].append(float(disc.particles.volume @ stepper.T[:n]) -
+                                              heat0)
+            last_good = (psi_d, T, stepper.steps, stepper.psi.copy(), sets.active.copy())
+            if stepper.steps in snapshot_steps:
+                snapshots["step"].append(stepper.steps)
+                snapshots["psi"].append(psi_d)
+                snapshots["T"].append(T)
+                band_snaps["step"].append(stepper.steps)
+                band_snaps["ids"].append(sets.active.copy())
+                band_snaps["psi"].append(active_psi.copy())
+            progress.update(stepper.steps, stepper.steps * dt,
+                            float(np.nanmax(tips)) if len(tips) and np.isfinite(tips).any()
+                            else math.nan, records["solid_fraction"][-1])
     progress.close()
     wall = time.perf_counter() - start
-    if last_good is None:
-        raise NumericalError(status)
     if not snapshots["step"] or snapshots["step"][-1] != last_good[2]:
         snapshots["step"].append(last_good[2])
         snapshots["psi"].append(last_good[0])
@@ -255,8 +312,9 @@ def run(config) -> xr.Dataset:
                                           "wall_gap", "psi_min", "psi_max")},
                  snapshots, contour, x, disc.particles.volume, dt, centres)
     ds = ds.assign(band_dataset(records, band_snaps, rebuild_log, lattice_x, dt))
-    rebuild_seconds = float(sum(r[3] for r in rebuild_log))
-    ds.attrs.update({"status": status, "arm_count": int(arms), "steps": int(last_good[2]),
+    rebuild_seconds = float(sum(rebuild_log["seconds"]))
+    ds.attrs.update({"status": loop.status, "arm_count": int(arms),
+                     "steps": int(last_good[2]),
                      "steps_per_second": float(last_good[2] / wall) if wall > 0 else 0.0,
                      "dt_bound": float(bounds.heat), "solver": "sph_pfm",
                      "narrow_band": "on", "band_spacing": float(spacing),
@@ -271,7 +329,7 @@ def run(config) -> xr.Dataset:
                      "loop_seconds": float(wall),
                      **disc.refit_attrs(config.kernel.gamma)})
     log.info("band: %d rebuilds (%.2f s), %d Eq. 34 rows built, %d steps in %.1f s",
-             len(rebuild_log), rebuild_seconds, rows.count, last_good[2], wall)
+             len(rebuild_log["step"]), rebuild_seconds, rows.count, last_good[2], wall)
     return ds
 
 
@@ -280,7 +338,6 @@ def band_dataset(records, snaps, rebuild_log, lattice_x, dt) -> dict:
     unit = {"units": "1"}
     counts = np.array([len(ids) for ids in snaps["ids"]], dtype=np.int64)
     ids = np.concatenate(snaps["ids"]) if snaps["ids"] else np.zeros(0, np.int64)
-    log_array = np.asarray(rebuild_log, dtype=float).reshape(-1, 4)
     return {
         "band_particles": ("time", np.asarray(records["band_particles"]),
                            {"long_name": "active narrow-band nodes"}),
@@ -310,12 +367,12 @@ def band_dataset(records, snaps, rebuild_log, lattice_x, dt) -> dict:
         "band_y": ("band_node", lattice_x[ids, 1], {"long_name": "band node y", **unit}),
         "band_psi": ("band_node", np.concatenate(snaps["psi"]) if snaps["psi"] else
                      np.zeros(0), {"long_name": "psi at the band nodes", **unit}),
-        "rebuild_step": ("rebuild", log_array[:, 0].astype(np.int64),
+        "rebuild_step": ("rebuild", np.asarray(rebuild_log["step"], dtype=np.int64),
                          {"long_name": "step of each band rebuild"}),
-        "rebuild_added": ("rebuild", log_array[:, 1].astype(np.int64),
+        "rebuild_added": ("rebuild", np.asarray(rebuild_log["added"], dtype=np.int64),
                           {"long_name": "nodes whose Eq. 34 rows were built"}),
-        "rebuild_size": ("rebuild", log_array[:, 2].astype(np.int64),
+        "rebuild_size": ("rebuild", np.asarray(rebuild_log["size"], dtype=np.int64),
                          {"long_name": "active nodes after the rebuild"}),
-        "rebuild_seconds": ("rebuild", log_array[:, 3], {"long_name": "rebuild wall time",
-                                                         "units": "s"}),
+        "rebuild_seconds": ("rebuild", np.asarray(rebuild_log["seconds"], dtype=float),
+                            {"long_name": "rebuild wall time", "units": "s"}),
     }

@@ -277,6 +277,32 @@ do, or the latent heat of a wall node would be counted twice).
         self._fill(self.T)
         self.steps += 1
 
+    def state(self) -> dict[str, np.ndarray]:
+        """What a checkpoint needs of the stepper to continue bit for bit: psi on the whole
+        key grid (nodes outside the band keep their values; wall ghosts included), T with
+        its ghosts, the step count, the time steps and the latent heat released so far.
+        The index sets and Eq. 34 rows are the scene's (:meth:`set_band`); ``psi_d`` is a
+        function of psi where it matters (:meth:`restore`); the rest is per-step scratch."""
+        return {"psi": self.psi, "T": self.T, "steps": np.array(self.steps),
+                "dt_psi": np.array(self.dt_psi), "substeps": np.array(self.substeps),
+                "dt": np.array(self.dt), "latent_released": np.array(self.latent_released)}
+
+    def restore(self, state: dict[str, np.ndarray]) -> None:
+        """Continue from :meth:`state` (of a stepper on the same lattice and particles)."""
+        for name in ("psi", "T"):
+            if state[name].shape != getattr(self, name).shape:
+                raise ValueError(f"a state with {name} of shape {state[name].shape} does not "
+                                 f"fit {getattr(self, name).shape}")
+        self.psi[:] = state["psi"]
+        self.T[:] = state["T"]
+        self.steps = int(state["steps"])
+        self.dt_psi, self.substeps = float(state["dt_psi"]), int(state["substeps"])
+        self.dt = float(state["dt"])
+        self.latent_released = float(state["latent_released"])
+        # psi_d enters the step only through the conductivity: refreshed from psi after
+        # every step when it varies, irrelevant when it is constant (k_l + 0 psi = k_l)
+        self.update_domain_psi()
+
     def needs_rebuild(self) -> bool:
         return bool(any_diffuse(self.psi, self.watch, self.tol))
 
