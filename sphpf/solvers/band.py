@@ -237,6 +237,8 @@ do, or the latent heat of a wall node would be counted twice).
     def set_band(self, active, coefficient, watch, rows, ghosts) -> None:
         """A new band: its index sets, the Eq. 34 rows (a TransferRows cache) and the wall
         ghosts that depend on its active nodes (``(ids, matrix)``, refreshed each psi step)."""
+        if (rows.row_of[active] < 0).any():  # row -1 would read the padding: T_band = 0
+            raise ValueError("an active band node has no Eq. 34 row (build its rows first)")
         ids, matrix = ghosts
         self.ghosts = np.ascontiguousarray(ids, dtype=np.int64)
         self.ghost_indptr = matrix.indptr.astype(np.int64)
