@@ -163,7 +163,8 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
     psi0, centres, theta0 = initial_psi(config, disc.domain, lattice_x)
     cells = dict(half_width_cells=nb.half_width * width / spacing,
                  margin_cells=nb.rebuild_margin * width / spacing, halo_cells=config.kernel.h)
-    # a resumed band is the stored one: a rebuild's sets depend on the previous active set
+    # a resumed band is the stored one: the sets are psi's at the last rebuild; sets of
+    # psi now are another band (3243 active nodes against 3149, measured) and another run
     sets = band.band_sets(lattice, psi0, nb.tol, **cells) if resume is None else \
         band.BandSets(**{key: arrays[f"band.{key}"] for key in BAND_SETS})
     band.check_reach(lattice, sets, stencil.offsets)
@@ -178,7 +179,8 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
                                 disc.particles.spacing)
 
     # resumed: the rows of every node that had one, in one batch (a row depends on its
-    # node's position alone: bit-identical to building them rebuild by rebuild, checked)
+    # node's position alone: bit-identical to the rows built rebuild by rebuild, index
+    # and weight, checked), so later rebuilds build the same nodes' rows
     transfer(sets.active if resume is None else arrays["rows_nodes"])
     stepper = BandStepper(disc.ops, params, psi0, theta0, np.full(n, params.T_melt),
                           disc.particles.volume, stencil, lattice.volume, dt_psi, substeps,
