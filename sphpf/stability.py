@@ -46,6 +46,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numba import njit
+from threadpoolctl import threadpool_limits
 
 DENSE_LIMIT = 4000  # up to this many unknowns the full spectrum is computed
 LARGEST_K, LARGEST_TOL = 4, 1e-2  # Ritz values for dt_max (module docstring, part 1)
@@ -255,7 +256,12 @@ def forward_euler_report(matrix: sp.spmatrix, growth_tolerance: float = 1e-9) ->
         eig = np.linalg.eigvals(matrix.toarray() if sp.issparse(matrix) else matrix)
         method, resolution = "dense", 0.0
     else:
-        eig, radius = _sparse_spectrum(sp.csr_matrix(matrix, dtype=float), growth_tolerance)
+        # one BLAS thread: ARPACK's dense work is memory-bound gemv on (n, ncv) blocks, and
+        # OpenBLAS threads that spin on a busy core (a parallel sweep, a loaded machine) made
+        # the check 6-7x slower (37,159 unknowns at load 6: 33-40 s against 5.4 s)
+        with threadpool_limits(limits=1, user_api="blas"):
+            eig, radius = _sparse_spectrum(sp.csr_matrix(matrix, dtype=float),
+                                           growth_tolerance)
         method, resolution = "arpack", RESOLUTION * radius
     radius = float(np.max(np.abs(eig))) if eig.size else 0.0
     max_real = float(np.max(eig.real)) if eig.size else 0.0
