@@ -35,7 +35,7 @@ from scipy.optimize import brentq  # noqa: E402
 
 from sphpf import diagnostics as dg  # noqa: E402
 from sphpf.models.kobayashi import KobayashiParams, literal_heat_reading  # noqa: E402
-from sphpf.solvers import fd, fd_loop  # noqa: E402
+from sphpf.solvers import fd, fd_initial, fd_loop  # noqa: E402
 
 RESULTS = Path(__file__).parent / "results"
 LENGTH = 6.0
@@ -55,7 +55,7 @@ def run_case(name, params, n, dt, steps, laplacian, record_every, cache, snapsho
     start = time.perf_counter()
     message = ""
     x = (np.arange(n) + 0.5) * LENGTH / n
-    psi0 = fd.circular_seed(x, x, (LENGTH / 2, LENGTH / 2), SEED_RADIUS, seed_width)
+    psi0 = fd_initial.circular_seed(x, x, (LENGTH / 2, LENGTH / 2), SEED_RADIUS, seed_width)
     try:
         result = fd_loop.run_fd(
             params, n, n, LENGTH / n, dt, steps, laplacian, record_every, psi0=psi0,

@@ -35,8 +35,8 @@ import pandas as pd
 import xarray as xr
 import yaml
 
-from sphpf.geometry.curves import triangles_inside
 from sphpf import __version__
+from sphpf.geometry.curves import triangles_inside
 from sphpf.io import atomic_path, load, wall_loops
 from sphpf.particles import DOMAIN
 

@@ -16,7 +16,7 @@ from sphpf.models.kobayashi import (
     literal_heat_reading,
     reaction,
 )
-from sphpf.solvers import fd, fd_loop
+from sphpf.solvers import fd, fd_initial, fd_loop
 
 # --- model --------------------------------------------------------------------------------
 
@@ -158,7 +158,7 @@ def _flat_front(undercooling: float, steps: int, record: int):
     )  # fmt: skip
     grid = fd.Grid(160, 3, 0.0025)
     width = math.sqrt(2) * eps_bar  # the stationary tanh profile's width
-    psi0 = fd.interface_profile(np.broadcast_to(grid.x - 0.2, (3, 160)), width)
+    psi0 = fd_initial.interface_profile(np.broadcast_to(grid.x - 0.2, (3, 160)), width)
     state = fd.new_state(psi0, np.full(psi0.shape, params.T_melt))
     dt = 0.5 * fd.stable_dt(params, grid.dx, 9)["dt_max"]
     positions, times = [], []
@@ -244,13 +244,13 @@ def test_blow_up_guard_names_step_and_position():
 
 def test_initial_conditions():
     x = y = (np.arange(50) + 0.5) * 0.02
-    seed = fd.circular_seed(x, y, (0.5, 0.5), 0.1)
+    seed = fd_initial.circular_seed(x, y, (0.5, 0.5), 0.1)
     assert set(np.unique(seed)) == {0.0, 1.0}
     assert seed.sum() * 0.02**2 == pytest.approx(math.pi * 0.01, rel=0.1)
-    two = fd.multiple_seeds(x, y, [(0.3, 0.3), (0.7, 0.7)], 0.1)
+    two = fd_initial.multiple_seeds(x, y, [(0.3, 0.3), (0.7, 0.7)], 0.1)
     assert two.sum() == pytest.approx(2 * seed.sum())
-    front = fd.planar_front(x, y, 0.2, 0.03, seed=1)
-    assert np.array_equal(front, fd.planar_front(x, y, 0.2, 0.03, seed=1))
+    front = fd_initial.planar_front(x, y, 0.2, 0.03, seed=1)
+    assert np.array_equal(front, fd_initial.planar_front(x, y, 0.2, 0.03, seed=1))
     solid_length = front.sum(axis=1) * 0.02
     assert np.all(np.abs(solid_length - 0.2) <= 0.03 + 0.02) and solid_length.std() > 0
 

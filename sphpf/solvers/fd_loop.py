@@ -24,10 +24,10 @@ from sphpf.solvers.fd import (
     State,
     check_dt,
     check_laplacian,
-    circular_seed,
     new_state,
     step,
 )
+from sphpf.solvers.fd_initial import circular_seed
 
 
 @dataclass
