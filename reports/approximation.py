@@ -73,7 +73,8 @@ def main(dirs: list[str]) -> None:
         report.figure(figure, "error_vs_gamma",
                       f"At N = {n:.0f} the df/dx error of RBF-GE falls {ge:.3g}x from gamma 1 to "
                       f"0.01 and that of RBF-IMQ {imq:.3g}x from gamma 0.01 to 10, "
-                      f"{agrees(ok, 'finding of about 10x each')} (NaN: not in the sweep).")
+                      f"{agrees(ok, 'finding of about 10x each')}"
+                      f"{'' if np.isfinite(ge) and np.isfinite(imq) else ' (NaN: not in the sweep)'}.")
 
     figure, axes = subplots(1, 2, size=(5.5, 4.4))
     curves(axes[0, 0], table, "n_particles", "build_seconds")
@@ -84,12 +85,17 @@ def main(dirs: list[str]) -> None:
     cheapest = last["build_seconds"].idxmin()
     dearest = last["build_seconds"].idxmax()
     on_front = sorted(set(table[front]["method"]))
+    family_seconds = last["build_seconds"].groupby(last.index.str.split("-").str[0]).min()
     report.figure(figure, "build_time",
                   f"At N = {n:.0f} {cheapest} builds fastest ({last['build_seconds'].min():.3g} "
-                  f"s) and {dearest} slowest ({last['build_seconds'].max():.3g} s), "
-                  + agrees(cheapest.startswith("SPH") and dearest.startswith("MLS"),
-                           "Fig. 9 (SPH cheapest, MLS dearest)") +
-                  f"; the Pareto front of build time against error is "
+                  f"s) and {dearest} slowest ({last['build_seconds'].max():.3g} s); "
+                  f"cheapest of each family: "
+                  + ", ".join(f"{f} {t:.3g} s" for f, t in family_seconds.items()) + ", "
+                  + agrees(cheapest.startswith("SPH"), "Fig. 9 (SPH cheapest)")
+                  + f"; the dearest family is {family_seconds.idxmax()} ("
+                  + ("as the paper's" if family_seconds.idxmax() == "MLS" else "the paper's:")
+                  + " MLS)"
+                  + f"; the Pareto front of build time against error is "
                   f"{', '.join(on_front)}.")
     report.write()
 

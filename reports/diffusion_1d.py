@@ -62,13 +62,17 @@ def main(dirs: list[str]) -> None:
     ax.set_xlabel(f"max |f - f_exact| at t = {TIMES[-1]:g}")
     ax.legend()
     ax.tick_params(axis="y", labelsize=7)
-    worst = table.loc[table[last].idxmax()]
-    within = int((table[last] <= 2 * table[f"error FD {TIMES[-1]:g}"]).sum())
+    ratio = table[last] / table[f"error FD {TIMES[-1]:g}"]
+    boundaries = table.get("scene.boundary", "mirror")
+    spans = "; ".join(f"{b} ghosts: {ratio[boundaries == b].min():.3g}x to "
+                      f"{ratio[boundaries == b].max():.3g}x FD's error"
+                      for b in sorted(set(boundaries)))
+    within = int((ratio <= 2).sum())
     report.figure(figure, "errors",
-                  f"{within} of {len(table)} runs are within 2x FD's error at t = {TIMES[-1]:g}; "
-                  f"the worst is {worst['method']} with {worst.get('scene.boundary', '')} ghosts "
-                  f"({worst[last]:.2g}, {worst[last] / worst[f'error FD {TIMES[-1]:g}']:.3g}x "
-                  "FD's): the paper shows RBF-GE only.")
+                  f"At t = {TIMES[-1]:g}, {within} of {len(table)} runs are within 2x FD's "
+                  f"error ({spans}): the wall ghost, not the kernel family, sets the error, "
+                  "as Brookshaw's Laplacian on a lattice is central differences whatever the "
+                  "kernel; the paper shows RBF-GE only.")
     report.write()
 
 

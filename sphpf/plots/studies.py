@@ -7,13 +7,17 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import xarray as xr
+from matplotlib import colormaps
 from matplotlib.figure import Figure
+from matplotlib.ticker import NullFormatter
 from matplotlib.tri import Triangulation
 
 from sphpf.geometry.curves import triangles_inside
 from sphpf.io import load, wall_loops
 
 STYLES = ("-", "--", "-.", ":")
+#: line style of a method family in :func:`curves` (the rest solid)
+FAMILY_STYLES = {"SPH": "--", "FD 5": ":", "FD 9": ":"}
 
 
 def subplots(rows: int = 1, columns: int = 1, size=(6.0, 5.0), **kwargs):
@@ -91,17 +95,22 @@ def curves(ax, table: pd.DataFrame, x: str, y: str, by: str = "method", log: boo
            front: np.ndarray | None = None) -> None:
     """``y`` against ``x``, one curve per value of ``by`` (sorted by ``x``); ``front``: a mask
     of rows to mark (e.g. the Pareto front), joined by a black line."""
-    for k, (name, group) in enumerate(table.groupby(by, sort=False)):
+    groups = list(table.groupby(by, sort=False))
+    # more curves than the default cycle's 10 colours: tab20, so that no two share a colour
+    palette = colormaps["tab20"].colors if len(groups) > 10 else [f"C{k}" for k in range(10)]
+    for k, (name, group) in enumerate(groups):
         group = group.sort_values(x)
-        marker = "s" if str(name).startswith("FD") else "o"
-        ax.plot(group[x], group[y].abs() if log else group[y], STYLES[k // 10 % 4],
-                marker=marker, color=f"C{k % 10}", label=str(name), ms=4)
+        family = str(name).split("-")[0]
+        marker = "s" if family.startswith("FD") else "o"
+        ax.plot(group[x], group[y].abs() if log else group[y], FAMILY_STYLES.get(family, "-"),
+                marker=marker, color=palette[k % len(palette)], label=str(name), ms=4)
     if front is not None and front.any():
         best = table[front].sort_values(x)
         ax.plot(best[x], best[y].abs(), "k-", lw=2.5, alpha=0.35, label="Pareto front")
     if log:
         ax.set_xscale("log")
         ax.set_yscale("log")
+        ax.xaxis.set_minor_formatter(NullFormatter())  # labels on every minor tick overlap
     ax.set_xlabel(x)
     ax.set_ylabel(f"|{y}|" if log else y)
     ax.grid(True, which="both", alpha=0.3)
