@@ -39,11 +39,19 @@ def main(dirs: list[str]) -> None:
         contour_overlay(ax, list(runs["result"]),
                         [f"gamma = {g:g}" for g in runs["kernel.gamma"]], family)
         spreads[family] = spread(runs[column])
+    # a spread in the tip comes with a spread in the explicit bound (the Laplacian's
+    # spectral radius): a Laplacian whose radius is far too small is an inaccurate one
+    bounds = {family: done[done["kernel.family"] == family]["dt"].agg(["min", "max"])
+              for family in families}
     report.figure(figure, "contours",
                   "Across the shape parameters the tip (" + column + ") spans " +
                   ", ".join(f"{100 * v:.2f} % ({k})" for k, v in spreads.items()) + ", " +
                   agrees(max(spreads.values()) < 0.02,
-                         "Fig. 13 (no notable effect of gamma on the growth)") + ".")
+                         "Fig. 13 (no notable effect of gamma on the growth)") +
+                  "; dt = auto spans " +
+                  ", ".join(f"{b['min']:.3g}-{b['max']:.3g} ({k})" for k, b in bounds.items()) +
+                  " (a larger bound: a Laplacian with a smaller spectral radius, which "
+                  "underestimates the curvature of short waves).")
     report.figure(fields(list(done["result"][:2]),
                          list(done["method"][:2])), "fields",
                   f"psi and T at the end; {int((done['arms'] == done['model.mode']).sum())} of "
