@@ -53,10 +53,14 @@ def main(dirs: list[str]) -> None:
     by_method = done[done["model.mode"] == mode].set_index("method")
     column = latest(done)
     sph, mls = gap(by_method, "SPH-W", column=column), gap(by_method, "MLS-S4", column=column)
+    errors = done[done["error"].notna()].set_index("method")["error"]
     report.figure(figure, "contours",
                   f"At mode {mode:g} the tip of SPH-W ({column}) differs from RBF-GE's "
                   f"by {100 * sph:.2f} % and MLS-S4's by {100 * mls:.2f} %, "
-                  f"{agrees(mls < sph, 'Figs. 16-18 (RBF and MLS agree, SPH-W varies more)')}.")
+                  f"{agrees(mls < sph, 'Figs. 16-18 (RBF and MLS agree, SPH-W varies more)')}"
+                  + (". Against the converged tip at mode 4: " + ", ".join(
+                      f"{m} {100 * e:+.2f} %" for m, e in
+                      errors.sort_values(key=abs).items()) if len(errors) else "") + ".")
     first = [done[done["model.mode"] == m].iloc[0] for m in modes]
     right = int((done["arms"] == done["model.mode"]).sum())
     report.figure(fields([r["result"] for r in first],
