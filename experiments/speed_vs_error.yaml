@@ -23,6 +23,10 @@ t_end: 0.2
 output:
   every: 250
   plot: false
+# a timing study: every run pays its own build and spectrum check (a discretization cached by
+# another study would hide them)
+cache:
+  enabled: false
 
 hydra:
   mode: MULTIRUN

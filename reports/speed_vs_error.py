@@ -27,23 +27,30 @@ from sphpf.report import (
 )
 
 
+# cost of an explicit 2D run against spacing h: nodes ~ h^-2 and steps ~ h^-2 (dt ~ h^2)
+COST_ORDER = 4.0
+
+
 def cost_at(group, error: float) -> tuple[float, float, str]:
-    """(spacing, wall seconds) at which a method reaches |error|: the cheapest run that does,
-    else the power laws |error|(spacing) and wall(spacing) fitted over its runs, extrapolated."""
+    """(spacing, wall seconds) at which a method reaches |error|: the cheapest run that does;
+    else |error| ~ h^order fitted over its three finest runs and extrapolated to the spacing
+    that reaches it, the wall time scaled from its finest run as h^-COST_ORDER (a fit of the
+    wall times themselves follows the fixed start-up cost of the coarse runs)."""
     reached = group[group["error"].abs() <= error]
     if len(reached):
         best = reached.loc[reached["wall_s"].idxmin()]
         return best["particles.spacing"], best["wall_s"], "measured"
-    h, e, w = (np.log(group[c].abs().to_numpy(float)) for c in
-               ("particles.spacing", "error", "wall_s"))
-    if len(group) < 2 or np.ptp(h) == 0:
+    finest = group.sort_values("particles.spacing").head(3)
+    if len(finest) < 2 or np.ptp(finest["particles.spacing"]) == 0:
         return np.nan, np.nan, "too few runs"
-    order, cost = np.polyfit(h, e, 1), np.polyfit(h, w, 1)
-    if order[0] <= 0:
+    order = np.polyfit(np.log(finest["particles.spacing"].to_numpy(float)),
+                       np.log(finest["error"].abs().to_numpy(float)), 1)[0]
+    if order <= 0:
         return np.nan, np.nan, "not converging"
-    spacing = (np.log(error) - order[1]) / order[0]
-    return float(np.exp(spacing)), float(np.exp(np.polyval(cost, spacing))), \
-        f"extrapolated (order {order[0]:.2f})"
+    run = finest.iloc[0]
+    spacing = run["particles.spacing"] * (error / abs(run["error"])) ** (1.0 / order)
+    wall = run["wall_s"] * (run["particles.spacing"] / spacing) ** COST_ORDER
+    return float(spacing), float(wall), f"extrapolated: order {order:.2f} in h, cost ~ h^-4"
 
 
 def main(dirs, reference, target, time) -> None:
