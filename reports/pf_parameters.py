@@ -8,7 +8,12 @@ Writes report.md and its figures into the first directory.
 
 from __future__ import annotations
 
+import math
 import sys
+
+import numpy as np
+import pandas as pd
+import xarray as xr
 
 from sphpf.report import (
     DENDRITE_COLUMNS,
@@ -24,43 +29,71 @@ from sphpf.report import (
 KEYS = ["model.mode", "model.gamma0", "model.latent_heat", "model.undercooling"]
 
 
-def trend(done, key, column):
-    """(first, last) of ``column`` averaged over the runs at the smallest and largest ``key``."""
-    means = done.groupby(key)[column].mean()
-    return means.iloc[0], means.iloc[-1], means.index[0], means.index[-1]
+def branching(result: str) -> float:
+    """Perimeter of the final 0.5-isocontour over sqrt(4 pi solid area): 1 for a disc, larger
+    the more the interface branches (side branches lengthen it at a given solid area)."""
+    with xr.open_dataset(result) as ds:
+        points = np.column_stack([ds.contour_x.values, ds.contour_y.values])
+        area = float(ds.solid_fraction.values[-1] * ds.volume.values.sum())
+    steps = np.diff(points, axis=0)
+    perimeter = float(np.nansum(np.hypot(steps[:, 0], steps[:, 1])))  # NaN rows split lines
+    return perimeter / math.sqrt(4.0 * math.pi * area)
+
+
+def one_factor(done: pd.DataFrame, key: str, base: dict) -> pd.DataFrame:
+    """The runs where every key but ``key`` has its base value, sorted by ``key``."""
+    others = np.ones(len(done), dtype=bool)
+    for other in KEYS:
+        if other != key:
+            others &= np.isclose(done[other].to_numpy(float), base[other])
+    return done[others].sort_values(key)
 
 
 def main(dirs: list[str]) -> None:
     table = read_runs(*dirs).sort_values(KEYS)
-    report = Report(dirs[0], "Phase-field parameters (paper Fig. 25)", "One row per run.")
-    report.table(shown(table, DENDRITE_COLUMNS))
+    table["branching"] = [branching(r) if s == "completed" else np.nan
+                          for r, s in zip(table["result"], table["status"], strict=True)]
+    report = Report(dirs[0], "Phase-field parameters (paper Fig. 25)",
+                    "One factor at a time around the base case (each key's most common "
+                    "value). `branching`: perimeter of the final 0.5-isocontour over "
+                    "sqrt(4 pi solid area), 1 for a disc. One row per run.")
+    report.table(shown(table, KEYS + ["branching", *DENDRITE_COLUMNS]))
     done = table[table["status"] == "completed"]
-    solid = latest(done, "solid")
+    base = {key: float(done[key].mode().iloc[0]) for key in KEYS}
+    solid, tip = latest(done, "solid"), latest(done)
+
+    modes = one_factor(done, "model.mode", base)
     figure, axes = subplots(size=(6.5, 5.5))
-    base = done.drop_duplicates("model.mode")
-    contour_overlay(axes[0, 0], list(base["result"]),
-                    [f"mode {m:g}, gamma0 {g:g}, K {k:g}" for m, g, k in
-                     base[KEYS[:3]].to_numpy()], "one run per mode")
+    contour_overlay(axes[0, 0], list(modes["result"]),
+                    [f"mode {m:g}" for m in modes["model.mode"]], "the anisotropy mode")
     right = int((done["arms"] == done["model.mode"]).sum())
     report.figure(figure, "modes", f"{right} of {len(done)} runs grow as many arms as their "
                   f"mode, {agrees(right == len(done), 'Fig. 25 (mode arms for modes 4-10)')}.")
+
     figure, axes = subplots(1, 3, size=(4.5, 4.0))
     sentences = []
-    for ax, key, sign, claim in zip(axes[0], KEYS[1:], (0, -1, 1),
-                                    ("", "(a larger K slows the solidification)",
-                                     "(a larger undercooling speeds it up)"), strict=True):
-        means = done.groupby(key)[solid].mean()
-        ax.plot(means.index, means.values, "o-")
+    claims = {"model.gamma0": (+1, "branching", "finding that a smaller gamma0 suppresses "
+                               "side branches"),
+              "model.latent_heat": (-1, solid, "finding that a larger K slows the "
+                                    "solidification"),
+              "model.undercooling": (+1, solid, "finding that a larger undercooling speeds "
+                                     "it up")}
+    for ax, (key, (sign, column, claim)) in zip(axes[0], claims.items(), strict=True):
+        runs = one_factor(done, key, base)
+        ax.plot(runs[key], runs[solid], "o-", label=solid)
         ax.set_xlabel(key)
-        ax.set_ylabel(f"mean {solid}")
+        ax.set_ylabel(solid)
         ax.grid(True, alpha=0.3)
-        if len(means) > 1:
-            low, high = means.iloc[0], means.iloc[-1]
-            text = f"{key} {means.index[0]:g} -> {means.index[-1]:g} takes the mean {solid} " \
-                   f"from {low:.4g} to {high:.4g}"
-            if sign:
-                text += ", " + agrees((high - low) * sign > 0, "finding " + claim)
-            sentences.append(text)
+        twin = ax.twinx()
+        twin.plot(runs[key], runs["branching"], "s--", color="C1", label="branching")
+        twin.set_ylabel("branching", color="C1")
+        if len(runs) > 1:
+            low, high = runs.iloc[0], runs.iloc[-1]
+            sentences.append(
+                f"{key} {low[key]:g} -> {high[key]:g}: {solid} {low[solid]:.4g} -> "
+                f"{high[solid]:.4g}, {tip} {low[tip]:.4g} -> {high[tip]:.4g}, branching "
+                f"{low['branching']:.3g} -> {high['branching']:.3g}, "
+                + agrees((high[column] - low[column]) * sign > 0, claim))
     report.figure(figure, "parameters", ("; ".join(sentences) or
                                          "No parameter but the mode varies in this sweep") + ".")
     report.write()

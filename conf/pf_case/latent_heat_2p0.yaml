@@ -1,0 +1,4 @@
+# @package _global_
+# more latent heat
+model:
+  latent_heat: 2.0

@@ -1,0 +1,4 @@
+# @package _global_
+# ten-fold anisotropy
+model:
+  mode: 10

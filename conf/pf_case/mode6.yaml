@@ -1,0 +1,4 @@
+# @package _global_
+# six-fold anisotropy
+model:
+  mode: 6

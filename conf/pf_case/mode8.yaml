@@ -1,0 +1,4 @@
+# @package _global_
+# eight-fold anisotropy
+model:
+  mode: 8
