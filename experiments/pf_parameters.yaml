@@ -11,6 +11,10 @@
 #   python -m sphpf.run +experiment=pf_parameters
 #   python reports/pf_parameters.py multirun/pf_parameters/<date>
 defaults:
+  - _self_
+  # after _self_: a case's value wins over the base values below (a swept +pf_case would be
+  # merged before this file, and gamma0 9 would win over gamma0_8)
+  - /pf_case: base
   - override /scene: seed
   - override /geometry: disk
 
@@ -29,4 +33,4 @@ hydra:
     dir: multirun/pf_parameters/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
     params:
-      +pf_case: base,mode6,mode8,mode10,gamma0_8,gamma0_10,latent_heat_1p6,latent_heat_2p0,undercooling_0p8,undercooling_0p9,undercooling_1p1
+      pf_case: base,mode6,mode8,mode10,gamma0_8,gamma0_10,latent_heat_1p6,latent_heat_2p0,undercooling_0p8,undercooling_0p9,undercooling_1p1
