@@ -63,9 +63,10 @@ def main(dirs: list[str]) -> None:
     solid, tip = latest(done, "solid"), latest(done)
 
     modes = one_factor(done, "model.mode", base)
-    figure, axes = subplots(size=(6.5, 5.5))
-    contour_overlay(axes[0, 0], list(modes["result"]),
-                    [f"mode {m:g}" for m in modes["model.mode"]], "the anisotropy mode")
+    figure, axes = subplots(1, len(modes), size=(4.0, 4.0))  # one panel a mode: overlaid,
+    for ax, (_, run) in zip(axes[0], modes.iterrows(), strict=True):  # the arms cross
+        contour_overlay(ax, [run["result"]], [f"{run['arms']:g} arms"],
+                        f"mode {run['model.mode']:g}")
     right = int((done["arms"] == done["model.mode"]).sum())
     report.figure(figure, "modes", f"{right} of {len(done)} runs grow as many arms as their "
                   f"mode, {agrees(right == len(done), 'Fig. 25 (mode arms for modes 4-10)')}.")
