@@ -54,6 +54,11 @@ THIN_INTERFACE_CONSTANT = 0.6267
 #: The blow-up guard's admissible range of phi (the wells are at +-1).
 PHI_RANGE = (-1.1, 1.1)
 
+#: The 10-90 % width (of (phi + 1) / 2) of the planar equilibrium profile
+#: phi = tanh(x / (sqrt 2 W0)), in units of W0: 2 sqrt(2) atanh(0.8) = 3.107 (the narrow
+#: band measures its half width in these, as Kobayashi's in 6.21 eps_bar)
+WIDTH_PER_W0 = 2.0 * math.sqrt(2.0) * math.atanh(0.8)
+
 
 @dataclass(frozen=True)
 class KarmaRappelParams:
@@ -101,6 +106,11 @@ class KarmaRappelParams:
     def coupling(self) -> float:
         """lambda of (KR2), ``D tau0 / (0.6267 W0^2)`` (15.96 for the defaults)."""
         return self.diffusivity * self.tau0 / (THIN_INTERFACE_CONSTANT * self.W0**2)
+
+    @property
+    def interface_width(self) -> float:
+        """The 10-90 % width of the equilibrium profile, ``WIDTH_PER_W0 W0`` (3.107 W0)."""
+        return WIDTH_PER_W0 * self.W0
 
     @property
     def W_max(self) -> float:

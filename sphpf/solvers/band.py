@@ -13,6 +13,16 @@ One step of the heat equation (``dt_heat``) carries ``substeps`` psi steps (``dt
    the latent heat of the band's psi change, returned through the transposed Eq. 34 rows,
    so that ``sum_d V_d dT_d = K sum_b V_b dpsi_b`` to round-off.
 
+Karma-Rappel (:mod:`sphpf.models.karma_rappel`): the same pass with ``W(n)`` for ``eps``
+(``eps_bar = W0``, ``delta = eps4``), then (KR3) at the nodes (:func:`band_advance_kr`:
+``tau(n) = tau0 W^2 / W0^2`` from the stored ``W^2``, the reaction ``[phi - lambda U
+(1 - phi^2)] (1 - phi^2)``), U by Eq. 34, and (KR4) on the domain particles with a uniform D
+and the latent share 1/2: ``sum_d V_d dU_d = 1/2 sum_b V_b dphi_b``. The step's pointwise
+pass is picked by the parameters' model name (:data:`BAND_ADVANCE`, as
+:data:`sphpf.solvers.sph_pfm.MODEL_ADVANCE`); ``psi``/``T`` hold phi/U. When the domain's
+heat bound is the tighter one (fine domain particles: D = 10), the heat takes
+``heat_substeps`` substeps per psi step instead, the latent heat deposited in the first.
+
 Nodes outside the active set keep their psi (0 or 1 within the band's tolerance); the wall
 ghosts that depend on active nodes are refreshed after each psi step (zero flux). psi on
 the domain particles (``psi_d``) is read from the key grid by bilinear interpolation where
@@ -29,6 +39,8 @@ import numpy as np
 import scipy.sparse as sp
 from numba import njit, prange
 
+from sphpf.models import karma_rappel
+from sphpf.models.karma_rappel import KarmaRappelParams
 from sphpf.models.kobayashi import (
     T_EQ,
     KobayashiParams,
@@ -37,13 +49,28 @@ from sphpf.models.kobayashi import (
     phase_field_increment,
 )
 from sphpf.operators import ParticleOperators
-from sphpf.solvers.sph_pfm import fill_ghosts
+from sphpf.solvers.sph_pfm import fill_ghosts, heat_terms
+
+#: The two wells of each model's phase field (liquid, solid): the band's tolerance ``tol``
+#: is a fraction of their distance, so the sets and the rebuild predicate read the same
+#: diffuse interface on phi in [-1, 1] as on psi in [0, 1].
+WELLS = {"kobayashi": (0.0, 1.0), "karma_rappel": (-1.0, 1.0)}
 
 
-def psi_dt_bound(band_laplacian_dt: float, params: KobayashiParams) -> float:
-    """Eq. 37's explicit bound on the band: the phase-field formula of
+def phase_of(psi: np.ndarray, name: str) -> np.ndarray:
+    """psi mapped onto [0, 1] (liquid 0, solid 1): Karma-Rappel's ``(phi + 1) / 2``, the
+    field :mod:`sphpf.discretization.band`'s index sets are built on."""
+    low, high = WELLS[name]
+    return psi if (low, high) == (0.0, 1.0) else (psi - low) / (high - low)
+
+
+def psi_dt_bound(band_laplacian_dt: float, params: KobayashiParams | KarmaRappelParams) -> float:
+    """Eq. 37's (or KR3's) explicit bound on the band: the phase-field formula of
     :func:`sphpf.solvers.sph_pfm.step_bounds` with the band Laplacian's spectral radius."""
     rho = 2.0 / band_laplacian_dt if math.isfinite(band_laplacian_dt) else 0.0
+    if isinstance(params, KarmaRappelParams):
+        # the cross terms bounded like a Laplacian of W W', as sph_pfm.step_bounds does
+        return karma_rappel.explicit_dt_limits(params, rho, math.sqrt(0.5 * rho))["phase_field"]
     rate = rho * (params.eps_max**2 + params.eps_max * params.deps_max) + \
         0.5 * (1.0 + params.alpha)
     return 2.0 * params.tau / rate
@@ -62,6 +89,25 @@ def band_bounds(band_laplacian_dt: float, heat_dt: float, params: KobayashiParam
         dt = min(psi_dt, heat)
         return dt, dt, 1
     return psi_dt, substeps * psi_dt, substeps
+
+
+def band_schedule(psi_dt: float, heat_dt: float, feedback_dt: float,
+                  safety: float) -> tuple[float, int, int]:
+    """``(dt_psi, psi_substeps, heat_substeps)`` with each field at its own bound.
+
+    ``psi_dt``: the band's phase-field bound (:func:`psi_dt_bound`); ``heat_dt``: one heat
+    step's bound on the domain particles (``2 / (rho D + f)``, with the latent feedback f);
+    ``feedback_dt``: ``2 / f``, the latent coupling's own limit per heat step (T at the band
+    nodes is held over the psi substeps, so the feedback acts once per heat step:
+    :func:`sphpf.solvers.sph_pfm.step_bounds`). Coarse domain particles: the heat step
+    carries ``psi_substeps`` psi steps; fine ones (D = 10 dominates): each psi step
+    carries ``heat_substeps`` heat substeps.
+    """
+    psi_dt, heat_dt = safety * psi_dt, safety * heat_dt
+    if heat_dt >= psi_dt:
+        span = min(heat_dt, safety * feedback_dt)
+        return psi_dt, max(1, int(math.floor(span / psi_dt * (1.0 + 1e-12)))), 1
+    return psi_dt, 1, max(1, math.ceil(psi_dt / heat_dt - 1e-9))
 
 
 @njit(cache=True, parallel=True)
@@ -126,6 +172,27 @@ def band_advance(psi, T_band, nodes, offsets, dNdx, dNdy, lap, eps2, a, b, dt, t
         dpsi[k] += increment
 
 
+@njit(cache=True, parallel=True)
+def band_advance_kr(phi, U_band, nodes, offsets, dNdx, dNdy, lap, W2, a, b, dt, tau0, W0,
+                    coupling, phi_out, dphi):
+    """One Euler step of (KR3) at the active nodes, the pair sums of :func:`band_advance`
+    (``W2``: W(n)^2 of (KR1), so ``tau(n) = tau0 W^2 / W0^2``)."""
+    for k in prange(nodes.shape[0]):
+        g = nodes[k]
+        phi_g = phi[g]
+        c_g = W2[g]
+        diffusion = 0.0
+        cross = 0.0
+        for o in range(offsets.shape[0]):
+            j = g + offsets[o]
+            diffusion += 0.5 * (c_g + W2[j]) * lap[o] * (phi[j] - phi_g)
+            cross += -(a[j] - a[g]) * dNdx[o] + (b[j] - b[g]) * dNdy[o]
+        increment = karma_rappel.phase_field_increment(diffusion, cross, phi_g, U_band[k], c_g,
+                                                       dt, tau0, W0, coupling)
+        phi_out[k] = phi_g + increment
+        dphi[k] += increment
+
+
 @njit(cache=True)
 def fill_wall_ghosts(psi, ghosts, indptr, indices, weights):
     """``psi[ghosts[k]] = sum_m weights[m] psi[indices[m]]`` over row k (inside nodes only)."""
@@ -157,11 +224,11 @@ def heat_advance(T, psi, n_domain, indptr, indices, lap, dt, k_liquid, k_solid, 
 
 
 @njit(cache=True)
-def any_diffuse(psi, nodes, tol):
-    """The rebuild predicate: some node has psi in (tol, 1 - tol)."""
+def any_diffuse(psi, nodes, low, high):
+    """The rebuild predicate: some node has psi in (low, high) (Kobayashi: (tol, 1 - tol))."""
     for k in range(nodes.shape[0]):
         p = psi[nodes[k]]
-        if tol < p < 1.0 - tol:
+        if low < p < high:
             return True
     return False
 
@@ -184,13 +251,14 @@ class BandStepper:
     :class:`sphpf.discretization.band.Stencil`'s fields as arrays (offsets, dNdx, dNdy,
     laplacian), ``band_volume`` each node's area inside the domain (spacing^2 away from the
 walls; the wall nodes' half or quarter cells count as such, as the domain particles' volumes
-do, or the latent heat of a wall node would be counted twice).
+do, or the latent heat of a wall node would be counted twice). ``params`` picks the model
+    (:data:`BAND_ADVANCE`); ``heat_substeps`` heat substeps per heat step (:func:`band_schedule`).
     """
 
-    def __init__(self, ops: ParticleOperators, params: KobayashiParams, psi: np.ndarray,
-                 theta0: np.ndarray, T0: np.ndarray, volume: np.ndarray, stencil,
-                 band_volume: np.ndarray, dt_psi: float, substeps: int,
-                 psi_to_domain: sp.csr_matrix, tol: float):
+    def __init__(self, ops: ParticleOperators, params: KobayashiParams | KarmaRappelParams,
+                 psi: np.ndarray, theta0: np.ndarray, T0: np.ndarray, volume: np.ndarray,
+                 stencil, band_volume: np.ndarray, dt_psi: float, substeps: int,
+                 psi_to_domain: sp.csr_matrix, tol: float, heat_substeps: int = 1):
         self.ops, self.params = ops, params
         self.psi = np.ascontiguousarray(psi, dtype=np.float64)
         self.theta0 = np.ascontiguousarray(theta0, dtype=np.float64)
@@ -198,11 +266,16 @@ do, or the latent heat of a wall node would be counted twice).
         self.dNdx, self.dNdy = stencil.dNdx, stencil.dNdy
         self.lap = stencil.laplacian
         self.dt_psi, self.substeps = float(dt_psi), int(substeps)
+        self.heat_substeps = int(heat_substeps)
         self.dt = self.dt_psi * self.substeps  # the heat step, one call of step()
         self.band_volume = np.ascontiguousarray(band_volume, dtype=np.float64)
         self.inverse_volume = 1.0 / np.asarray(volume, dtype=np.float64)
         self.psi_to_domain = psi_to_domain
         self.tol = float(tol)
+        # the rebuild predicate's diffuse range: tol of the wells' distance from each well
+        low, high = WELLS[params.name]
+        self.diffuse = (low + self.tol * (high - low), high - self.tol * (high - low))
+        self.latent, self.k_liquid, self.k_solid = heat_terms(params)
         n, total = ops.n_domain, ops.n_points
         self.T = np.zeros(total)
         self.T[:n] = T0
@@ -211,7 +284,7 @@ do, or the latent heat of a wall node would be counted twice).
         self._eps2 = np.zeros_like(self.psi)
         self._a = np.zeros_like(self.psi)
         self._b = np.zeros_like(self.psi)
-        self.constant_k = params.conductivity_liquid == params.conductivity_solid
+        self.constant_k = self.k_liquid == self.k_solid
         self.latent_released = 0.0  # K sum_b V_b dpsi_b so far (the balance's left side)
         self.steps = 0
         self._fill(self.T)
@@ -251,36 +324,58 @@ do, or the latent heat of a wall node would be counted twice).
         self.dpsi = np.zeros(len(self.active))
 
     def step(self) -> None:
-        ops, p = self.ops, self.params
+        ops = self.ops
         n = ops.n_domain
         interpolate_rows(self.T, self.active, self.row_of, self.row_index, self.row_weight,
                          self.T_band)
         self.dpsi[:] = 0.0
+        advance = BAND_ADVANCE[self.params.name]
         for _ in range(self.substeps):
-            band_coefficients(self.psi, self.coefficient, self.offsets, self.dNdx, self.dNdy,
-                              p.eps_bar, p.delta, float(p.mode), self.theta0, self._eps2,
-                              self._a, self._b)
-            band_advance(self.psi, self.T_band, self.active, self.offsets, self.dNdx,
-                         self.dNdy, self.lap, self._eps2, self._a, self._b, self.dt_psi, p.tau,
-                         p.alpha, p.gamma0, self._psi_out, self.dpsi)
+            advance(self)
             scatter(self._psi_out, self.active, self.psi)
             fill_wall_ghosts(self.psi, self.ghosts, self.ghost_indptr, self.ghost_indices,
                              self.ghost_weights)
         if not self.constant_k:
             self.update_domain_psi()
-        heat_advance(self.T, self.psi_d, n, ops.indptr, ops.indices, ops.laplacian, self.dt,
-                     p.conductivity_liquid, p.conductivity_solid, self._T_new)
-        deposit_latent(self.dpsi, self.active, self.row_of, self.row_index, self.row_weight,
-                       p.latent_heat, self.band_volume, self.inverse_volume, self._T_new)
-        self.latent_released += p.latent_heat * float(self.band_volume[self.active] @ self.dpsi)
-        self.T, self._T_new = self._T_new, self.T
-        self._fill(self.T)
+        dt_heat = self.dt / self.heat_substeps
+        for substep in range(self.heat_substeps):
+            heat_advance(self.T, self.psi_d, n, ops.indptr, ops.indices, ops.laplacian,
+                         dt_heat, self.k_liquid, self.k_solid, self._T_new)
+            if substep == 0:  # the step's whole latent heat, once (Eq. 38 / KR4)
+                deposit_latent(self.dpsi, self.active, self.row_of, self.row_index,
+                               self.row_weight, self.latent, self.band_volume,
+                               self.inverse_volume, self._T_new)
+            self.T, self._T_new = self._T_new, self.T
+            self._fill(self.T)
+        self.latent_released += self.latent * float(self.band_volume[self.active] @ self.dpsi)
         self.steps += 1
 
     def needs_rebuild(self) -> bool:
-        return bool(any_diffuse(self.psi, self.watch, self.tol))
+        return bool(any_diffuse(self.psi, self.watch, *self.diffuse))
 
     def first_bad(self, psi_range) -> int:
         """A band node with psi outside ``psi_range`` (its id), ``-2 - i`` for a domain
         particle i with a non-finite T, -1 if none."""
         return int(first_bad(self.psi, self.active, self.T, self.ops.n_domain, *psi_range))
+
+
+def _advance_kobayashi(stepper: BandStepper) -> None:
+    """Eq. 37's coefficients on the coefficient set, then one psi step on the active set."""
+    s, p = stepper, stepper.params
+    band_coefficients(s.psi, s.coefficient, s.offsets, s.dNdx, s.dNdy, p.eps_bar, p.delta,
+                      float(p.mode), s.theta0, s._eps2, s._a, s._b)
+    band_advance(s.psi, s.T_band, s.active, s.offsets, s.dNdx, s.dNdy, s.lap, s._eps2, s._a,
+                 s._b, s.dt_psi, p.tau, p.alpha, p.gamma0, s._psi_out, s.dpsi)
+
+
+def _advance_karma_rappel(stepper: BandStepper) -> None:
+    """The same coefficient pass with ``W0``, ``eps4`` (KR1), then (KR3) on the active set."""
+    s, p = stepper, stepper.params
+    band_coefficients(s.psi, s.coefficient, s.offsets, s.dNdx, s.dNdy, p.W0, p.eps4,
+                      float(p.mode), s.theta0, s._eps2, s._a, s._b)
+    band_advance_kr(s.psi, s.T_band, s.active, s.offsets, s.dNdx, s.dNdy, s.lap, s._eps2, s._a,
+                    s._b, s.dt_psi, p.tau0, p.W0, p.coupling, s._psi_out, s.dpsi)
+
+
+#: One psi step on the band for each model, by its name (``params.name``).
+BAND_ADVANCE = {"kobayashi": _advance_kobayashi, "karma_rappel": _advance_karma_rappel}
