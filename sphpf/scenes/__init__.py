@@ -13,7 +13,15 @@ from sphpf import ConfigError
 from sphpf.plots import band as band_plots
 from sphpf.plots import dendrite as dendrite_plots
 from sphpf.plots import heat as heat_plots
-from sphpf.scenes import dendrite, dendrite_band, diffusion_1d, heat, peaks, pfhub_bm3
+from sphpf.scenes import (
+    dendrite,
+    dendrite_band,
+    diffusion_1d,
+    heat,
+    peaks,
+    pfhub_bm3,
+    pfhub_bm3_band,
+)
 
 
 @dataclass(frozen=True)
@@ -35,10 +43,24 @@ SCENES: dict[str, Scene] = {
     ),
     "heat": Scene(heat.HeatScene, heat.run, heat.validate,
                   ("geometry", "particles", "ghosts", "interpolants", "heat"), heat_plots.plot),
-    "pfhub_bm3": Scene(pfhub_bm3.PfhubBm3Scene, pfhub_bm3.run, pfhub_bm3.validate,
-                       ("geometry", "particles", "ghosts", "interpolants", "heat",
-                        "phase field")),
 }
+
+
+def _pfhub_run(config):
+    """PFHub benchmark 3 on the whole square, or phi on the narrow band (``narrow_band=on``)."""
+    if config.narrow_band.enabled:
+        return pfhub_bm3_band.run(config)
+    return pfhub_bm3.run(config)
+
+
+def _pfhub_validate(config) -> None:
+    pfhub_bm3.validate(config)
+    pfhub_bm3_band.validate(config)
+
+
+SCENES["pfhub_bm3"] = Scene(pfhub_bm3.PfhubBm3Scene, _pfhub_run, _pfhub_validate,
+                       ("geometry", "particles", "ghosts", "interpolants", "heat",
+                        "phase field"))
 
 
 def _dendrite_run(config, checkpoints=None):

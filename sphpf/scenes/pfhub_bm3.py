@@ -8,7 +8,9 @@ lower-left corner (0, 0) of the square ``[0, L]^2`` (``geometry.length``, 960), 
 the circle with the equilibrium profile ``phi = tanh((R - r) / (sqrt 2 W0))`` (a diffuse
 interface of width W0), ``U = Delta`` (``model.undercooling``, -0.3) everywhere, no flux on
 every side (ghost particles, mirrored cells), to ``t = 1500`` (``t_end``; a reduced case is
-``geometry.length=48 t_end=100``). The whole square is discretized (no narrow band yet).
+``geometry.length=48 t_end=100``). The whole square is discretized here; with
+``narrow_band=on`` phi lives on a band of lattice nodes and U on coarser particles
+(:mod:`sphpf.scenes.pfhub_bm3_band`, dispatched in :mod:`sphpf.scenes`).
 
 Recorded every ``output.every`` steps (PFHub's quantities): ``solid_area``
 ``int (phi + 1) / 2 dV`` (PFHub calls it the "solid fraction") and ``solid_fraction``, its
@@ -93,9 +95,6 @@ def validate(config) -> None:
     if config.solver.name not in ("sph_pfm", "fd"):
         raise ConfigError(f"solver = {config.solver.name!r} is not allowed: one of "
                           "['sph_pfm', 'fd']")
-    if config.narrow_band.enabled:
-        raise ConfigError("narrow_band.enabled = True is not allowed for scene=pfhub_bm3: it "
-                          "discretizes the whole square (narrow_band=off)")
     if not (isinstance(scene.radius, (int, float)) and 0 < scene.radius
             < 0.5 * config.geometry.length):
         raise ConfigError(f"scene.radius = {scene.radius!r} is not allowed: in (0, "

@@ -1,0 +1,330 @@
+"""Scene ``pfhub_bm3`` with ``narrow_band=on``: PFHub benchmark 3 (Karma-Rappel) with phi on
+a band of lattice nodes of spacing ``narrow_band.spacing`` (in W0) around the interface and U
+on coarser domain particles everywhere (``particles.spacing``), so that the 960 W0 square
+costs what its interface costs, not its area.
+
+The loop is :mod:`sphpf.scenes.dendrite_band`'s (paper section 3, steps 1-5) with the
+Karma-Rappel update (:data:`sphpf.solvers.band.BAND_ADVANCE`): the band's index sets and
+its rebuild predicate read ``(phi + 1) / 2`` (:func:`sphpf.solvers.band.phase_of`), so
+``narrow_band.tol``, ``half_width`` and ``rebuild_margin`` mean what they mean for
+Kobayashi's psi, in interface widths of 3.107 W0 (:data:`karma_rappel.WIDTH_PER_W0`). U
+reaches the band by Eq. 34 rows, the latent heat ``1/2 dphi`` goes back through their
+transpose (``sum_d V_d dU_d = 1/2 sum_b V_b dphi_b``), and each field steps at its own
+explicit bound (:func:`sphpf.solvers.band.band_schedule`).
+
+Recorded as the full run (:mod:`sphpf.scenes.pfhub_bm3`), measured on the band's lattice:
+``solid_area`` (``sum_n V_n (phi_n + 1) / 2`` over the inside nodes; outside the band they
+hold +-1), ``tip_phi0``/``tip_phi05`` along the lattice row y = 0, ``free_energy`` (KR5:
+the gradient term on the band's coefficient nodes by Eq. 19, ``f_chem`` on every inside
+node with U by Eq. 34 on the active nodes and from the nearest domain particle elsewhere,
+where ``f_chem`` is linear in U), and the band's own records: ``band_particles``,
+``band_rebuilds``, ``band_margin`` (the phi = 0 contour's distance to the band's edge),
+``latent_released``/``heat_gained`` (the balance's two sides). The final fields are on the
+domain particles (phi read bilinearly from the lattice), the phi = 0 contour on the lattice.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import platform
+import resource
+import time
+
+import numpy as np
+import xarray as xr
+from scipy.spatial import cKDTree
+
+from sphpf import ConfigError, NumericalError
+from sphpf.config import fail
+from sphpf.discretization import band
+from sphpf.discretization.build import discretize
+from sphpf.models import karma_rappel
+from sphpf.progress import Progress
+from sphpf.scenes.dendrite import record_schedule, walls
+from sphpf.scenes.pfhub_bm3 import (
+    DEFAULT_T_END,
+    LEVELS,
+    dataset,
+    initial_phi,
+    model_params,
+    scene_spacing,
+    tips,
+    zero_contour,
+)
+from sphpf.solvers.band import (
+    BandStepper,
+    band_schedule,
+    interpolate_rows,
+    phase_of,
+    psi_dt_bound,
+)
+from sphpf.solvers.sph_pfm import step_bounds
+
+log = logging.getLogger(__name__)
+
+
+def band_spacing(config) -> float:
+    """``narrow_band.spacing`` W0, or half the domain particles' spacing when it is null."""
+    nb = config.narrow_band.spacing
+    return nb * config.model.W0 if nb is not None else 0.5 * scene_spacing(config)
+
+
+def validate(config) -> None:
+    """The ``narrow_band.*`` keys for the benchmark; a band too narrow or too coarse for the
+    interface (3.107 W0 wide) is refused naming its key."""
+    nb = config.narrow_band
+    if not nb.enabled:
+        return
+    if config.solver.name != "sph_pfm":
+        fail("narrow_band.enabled", nb.enabled, "the narrow band runs with solver=sph_pfm")
+    if nb.refinement != "lattice":
+        fail("narrow_band.refinement", nb.refinement, "lattice (Gauss points of the mesh are "
+             "not implemented yet)")
+    for key in ("half_width", "rebuild_margin"):
+        value = getattr(nb, key)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+            fail(f"narrow_band.{key}", value, "a number > 0 (interface widths)")
+    if nb.spacing is not None and (isinstance(nb.spacing, bool) or not isinstance(
+            nb.spacing, (int, float)) or not nb.spacing > 0):
+        fail("narrow_band.spacing", nb.spacing, "null or a number > 0 (in W0)")
+    if not 0 < nb.tol < 0.5:
+        fail("narrow_band.tol", nb.tol, "in (0, 0.5)")
+    width = karma_rappel.WIDTH_PER_W0 * config.model.W0
+    spacing = band_spacing(config)
+    if spacing > 0.5 * width:
+        fail("narrow_band.spacing", spacing / config.model.W0,
+             f"at least 2 band nodes per interface width ({width:.4g} = "
+             f"{karma_rappel.WIDTH_PER_W0:.4g} model.W0): <= {0.5 * width / config.model.W0:.4g}")
+    if spacing > scene_spacing(config) * (1.0 + 1e-9):
+        fail("narrow_band.spacing", spacing / config.model.W0,
+             f"no coarser than the domain particles (particles.spacing "
+             f"{scene_spacing(config):g}): the band carries the interface's resolution")
+    reach = config.kernel.h * spacing
+    needed = nb.rebuild_margin + reach / width
+    if nb.half_width <= needed:
+        fail("narrow_band.half_width", nb.half_width,
+             f"the band is too narrow for its interface: it must exceed the rebuild margin "
+             f"({nb.rebuild_margin:g}) plus one stencil radius ({reach:.4g} = "
+             f"{reach / width:.3g} interface widths of {width:.4g}), i.e. > {needed:.3g}")
+
+
+def schedule(config, params, band_dt, bounds) -> tuple[float, int, int]:
+    """``(dt_psi, psi_substeps, heat_substeps)``: at the bounds (``dt=auto``), or a given
+    psi step under both (one heat step of as many substeps as its bound needs)."""
+    dt = config.dt if config.dt is not None else config.model.dt
+    psi_bound = psi_dt_bound(band_dt, params)
+    if dt == "auto":
+        return band_schedule(psi_bound, bounds.heat, bounds.feedback, config.scene.dt_safety)
+    if dt >= psi_bound or dt >= bounds.feedback:
+        raise ConfigError(f"dt = {dt:g} is not allowed: above the stability bound (band phi "
+                          f"dt < {psi_bound:.4g}, latent feedback dt < {bounds.feedback:.4g}); "
+                          "use dt=auto")
+    return float(dt), 1, math.floor(dt / bounds.heat) + 1  # each substep under the bound
+
+
+def axis_row(lattice: band.Lattice, length: float) -> np.ndarray:
+    """The inside lattice nodes on y = 0 (the bottom wall), by x: the tips' ray."""
+    j = int(round(-lattice.origin[1] / lattice.spacing))
+    i = np.arange(lattice.nx)
+    x = lattice.origin[0] + lattice.spacing * i
+    ids = j * lattice.nx + i[(x > -1e-9 * lattice.spacing) & (x < length + 1e-9)]
+    return ids[lattice.inside[ids]]
+
+
+def free_energy(stepper: BandStepper, lattice, sets, inside, nearest, params) -> float:
+    """(KR5) on the lattice (module docstring): the gradient term on the coefficient nodes,
+    ``f_chem`` on every inside node."""
+    phi = stepper.psi
+    U = stepper.T[nearest]
+    U_active = np.empty(len(sets.active))
+    interpolate_rows(stepper.T, sets.active, stepper.row_of, stepper.row_index,
+                     stepper.row_weight, U_active)
+    U_lattice = np.zeros(lattice.size)
+    U_lattice[inside] = U
+    U_lattice[sets.active] = U_active
+    c = sets.coefficient[lattice.inside[sets.coefficient]]
+    diff = phi[c[:, None] + stepper.offsets[None, :]] - phi[c, None]
+    gx, gy = diff @ stepper.dNdx, diff @ stepper.dNdy  # Eq. 19
+    W, _ = karma_rappel.anisotropy_of_angle(np.arctan2(gy, gx), params)
+    gradient = float(lattice.volume[c] @ (0.5 * W**2 * (gx**2 + gy**2)))
+    chem = karma_rappel.chemical_energy(phi[inside], U_lattice[inside], params.coupling)
+    return gradient + float(lattice.volume[inside] @ chem)
+
+
+def run(config) -> xr.Dataset:
+    clock = time.perf_counter()
+    params = model_params(config)
+    nb = config.narrow_band
+    disc = discretize(config, scene_spacing(config))
+    x, n = disc.particles.x, len(disc.particles)
+    spacing = band_spacing(config)
+    width = params.interface_width
+    # wall ghosts two stencil radii deep: a coefficient node past a wall reads one more
+    lattice = band.make_lattice(disc.domain, spacing, 2.0 * config.kernel.h)
+    stencil = band.lattice_stencil(config.kernel, spacing, lattice.nx)
+    report = band.stencil_report(stencil)
+    bounds = step_bounds(disc.ops, params, disc.spectrum())
+    if report.growing or bounds.growing:
+        raise NumericalError("the band's lattice Laplacian or the domain particles' Laplacian "
+                             "has modes that grow at any dt: choose another kernel, kernel.h "
+                             "or kernel.laplacian")
+    dt_psi, psi_substeps, heat_substeps = schedule(config, params, report.dt_max, bounds)
+    dt = dt_psi * psi_substeps
+    t_end = config.t_end if config.t_end is not None else DEFAULT_T_END
+    steps = int(config.steps) if config.steps is not None else \
+        max(1, int(math.ceil(t_end / dt - 1e-9)))
+    log.info("pfhub_bm3 on the band: %d domain particles (spacing %g, heat dt < %.4g), band "
+             "spacing %g (phi dt < %.4g): dt_phi = %.4g x %d = dt %.4g, %d heat substeps, "
+             "%d steps", n, disc.particles.spacing, bounds.heat, spacing,
+             psi_dt_bound(report.dt_max, params), dt_psi, psi_substeps, dt, heat_substeps,
+             steps)
+
+    lattice_x = lattice.points()
+    phi0 = initial_phi(lattice_x, config.scene.radius, params.W0)
+    cells = dict(half_width_cells=nb.half_width * width / spacing,
+                 margin_cells=nb.rebuild_margin * width / spacing, halo_cells=config.kernel.h)
+    sets = band.band_sets(lattice, phase_of(phi0, params.name), nb.tol, **cells)
+    band.check_reach(lattice, sets, stencil.offsets)
+    points = np.vstack([x, disc.ghosts.x])
+    point_volume = np.concatenate([disc.particles.volume,
+                                   disc.particles.volume[disc.ghosts.parent]])
+    ghost_matrix = disc.ops.ghost_map()
+    rows = band.new_transfer_rows(lattice)
+
+    def transfer(ids):
+        return band.ensure_rows(rows, lattice, ids, x, points, ghost_matrix, point_volume,
+                                disc.particles.spacing)
+
+    transfer(sets.active)
+    stepper = BandStepper(disc.ops, params, phi0, np.full(lattice.size, params.theta0),
+                          np.full(n, params.undercooling), disc.particles.volume, stencil,
+                          lattice.volume, dt_psi, psi_substeps, band.bilinear_rows(lattice, x),
+                          nb.tol, heat_substeps)
+    stepper.fill_walls(lattice.ghost_ids, lattice.ghost_map)  # the seed's phi past the walls
+    stepper.set_band(sets.active, sets.coefficient, sets.watch, rows,
+                     band.ghost_rows(lattice, sets.active))
+    inside = np.flatnonzero(lattice.inside)
+    nearest = cKDTree(x).query(lattice_x[inside])[1]  # U of f_chem off the band
+    row = axis_row(lattice, config.geometry.length)
+    area = config.geometry.length**2
+    record_steps, _ = record_schedule(steps, config.output)
+    build_seconds = time.perf_counter() - clock
+
+    keys = ("step", "t", "solid_area", "solid_fraction", "free_energy", *LEVELS, "phi_min",
+            "phi_max", "band_particles", "band_rebuilds", "band_margin", "latent_released",
+            "heat_gained", "elapsed")
+    records = {key: [] for key in keys}
+    rebuilds = []  # (step, nodes added, active nodes, seconds)
+    heat0 = float(disc.particles.volume @ stepper.T[:n])
+    status = "completed"
+    progress = Progress(steps)
+    start = time.perf_counter()
+    for target in record_steps:
+        try:
+            while stepper.steps < target:
+                stepper.step()
+                if stepper.needs_rebuild():
+                    began = time.perf_counter()
+                    sets = band.band_sets(lattice, phase_of(stepper.psi, params.name), nb.tol,
+                                          previous=sets.active, **cells)
+                    band.check_reach(lattice, sets, stencil.offsets)
+                    added = transfer(sets.new)
+                    stepper.set_band(sets.active, sets.coefficient, sets.watch, rows,
+                                     band.ghost_rows(lattice, sets.active))
+                    rebuilds.append((stepper.steps, added, len(sets.active),
+                                     time.perf_counter() - began))
+        except KeyboardInterrupt:
+            status = f"interrupted at step {stepper.steps} (t = {stepper.steps * dt:.5g})"
+            log.warning(status)
+            break
+        except NumericalError as err:  # a band that cannot be rebuilt: keep the records
+            status = f"stopped at step {stepper.steps}: {err}"
+            log.error(status)
+            break
+        bad = stepper.first_bad(karma_rappel.PHI_RANGE)
+        if bad != -1:
+            where = (f"band node {bad}, x = {lattice_x[bad].round(4).tolist()}, phi = "
+                     f"{stepper.psi[bad]:.4g}" if bad >= 0 else
+                     f"particle {-2 - bad}, U = {stepper.T[-2 - bad]:.4g}")
+            status = (f"blow-up at step {stepper.steps} (t = {stepper.steps * dt:.5g}): "
+                      f"{where}; phi must stay in {karma_rappel.PHI_RANGE}")
+            log.error(status)
+            break
+        phi_in = stepper.psi[inside]
+        active_phi = stepper.psi[sets.active]
+        solid_area = float(lattice.volume[inside] @ (0.5 * (phi_in + 1.0)))
+        values = {"step": stepper.steps, "t": stepper.steps * dt, "solid_area": solid_area,
+                  "solid_fraction": solid_area / area,
+                  "free_energy": free_energy(stepper, lattice, sets, inside, nearest, params),
+                  **tips(lattice_x[row, 0], stepper.psi[row]),
+                  "phi_min": float(active_phi.min()), "phi_max": float(active_phi.max()),
+                  "band_particles": len(sets.active), "band_rebuilds": len(rebuilds),
+                  "band_margin": band.band_margin(lattice, phase_of(stepper.psi, params.name),
+                                                  sets),
+                  "latent_released": stepper.latent_released,
+                  "heat_gained": float(disc.particles.volume @ stepper.T[:n]) - heat0,
+                  "elapsed": time.perf_counter() - start}
+        for key, value in values.items():
+            records[key].append(value)
+        progress.update(stepper.steps, stepper.steps * dt, values["tip_phi05"],
+                        values["solid_fraction"])
+    progress.close()
+    wall = time.perf_counter() - start
+    if not records["step"]:
+        raise NumericalError(status)
+    phi_d = stepper.update_domain_psi().copy()
+    lattice_phi = stepper.psi.reshape(lattice.ny, lattice.nx)
+    grid_x = lattice.origin[0] + spacing * np.arange(lattice.nx)
+    grid_y = lattice.origin[1] + spacing * np.arange(lattice.ny)
+    keep_x = (grid_x > -1e-9) & (grid_x < config.geometry.length + 1e-9)
+    keep_y = (grid_y > -1e-9) & (grid_y < config.geometry.length + 1e-9)
+    contour = zero_contour(lattice_phi[np.ix_(keep_y, keep_x)], grid_x[keep_x], grid_y[keep_y])
+    ds = dataset(records, phi_d, stepper.T[:n].copy(), x, disc.particles.volume, contour, dt)
+    ds = ds.assign(walls(disc.domain)).assign(band_records(records, rebuilds))
+    ds.attrs.update({
+        "status": status, "solver": "sph_pfm", "narrow_band": "on",
+        "steps": int(records["step"][-1]), "loop_seconds": wall,
+        "build_seconds": build_seconds,
+        "steps_per_second": float(records["step"][-1] / wall) if wall > 0 else 0.0,
+        "seconds_per_step": float(wall / records["step"][-1]) if records["step"][-1] else 0.0,
+        "peak_memory_kb": int(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss),
+        "cpu_architecture": platform.machine(), "cores": int(os.cpu_count() or 1),
+        "coupling_lambda": float(params.coupling), "particles": int(n),
+        "particle_spacing": float(disc.particles.spacing), "band_spacing": float(spacing),
+        "dt_bound": float(min(psi_dt_bound(report.dt_max, params), bounds.feedback)),
+        "heat_dt_bound": float(bounds.heat), "band_dt_psi": float(dt_psi),
+        "band_substeps": int(psi_substeps), "heat_substeps": int(heat_substeps),
+        "band_psi_dt_bound": float(psi_dt_bound(report.dt_max, params)),
+        "band_stencil_size": int(len(stencil.offsets)),
+        "band_rows_built": int(rows.count), "band_rows_seconds": float(rows.built_seconds),
+        "band_rebuild_seconds": float(sum(r[3] for r in rebuilds)),
+        "lattice_nodes": int(lattice.size)})
+    log.info("band: %d rebuilds, %d Eq. 34 rows, %d steps in %.1f s (build %.1f s)",
+             len(rebuilds), rows.count, records["step"][-1], wall, build_seconds)
+    return ds
+
+
+def band_records(records, rebuilds) -> dict:
+    """The band's series over ``time`` and its rebuild log over ``rebuild``."""
+    unit = {"units": "1"}
+    names = {
+        "band_particles": "active narrow-band nodes",
+        "band_rebuilds": "band rebuilds so far (cumulative)",
+        "band_margin": "smallest distance from the phi = 0 contour to the band's edge",
+        "latent_released": "1/2 sum_b V_b (phi_b - phi_b^0), latent heat released on the band",
+        "heat_gained": "sum_d V_d (U_d - U_d^0) on the domain particles",
+        "elapsed": "wall time of the time loop so far (records included)",
+    }
+    data = {key: ("time", np.asarray(records[key], dtype=float), {"long_name": name, **unit})
+            for key, name in names.items()}
+    data["elapsed"][2]["units"] = "s"
+    log_array = np.asarray(rebuilds, dtype=float).reshape(-1, 4)
+    data["rebuild_step"] = ("rebuild", log_array[:, 0].astype(np.int64),
+                            {"long_name": "step of each band rebuild"})
+    data["rebuild_size"] = ("rebuild", log_array[:, 2].astype(np.int64),
+                            {"long_name": "active nodes after the rebuild"})
+    data["rebuild_seconds"] = ("rebuild", log_array[:, 3],
+                               {"long_name": "rebuild wall time", "units": "s"})
+    return data

@@ -1,0 +1,133 @@
+"""PFHub benchmark 3 on the narrow band (``scene=pfhub_bm3 narrow_band=on``): Karma-Rappel's
+phi on band lattice nodes, U on coarser domain particles. The latent heat 1/2 dphi returns
+to the domain exactly; on a reduced benchmark the band run agrees with the full-domain
+particle run and with FD at the band's spacing; bad band keys are refused by name."""
+
+import math
+
+import numpy as np
+import pytest
+from conftest import composed
+
+from sphpf import ConfigError
+from sphpf.discretization import band
+from sphpf.discretization.build import discretize
+from sphpf.io import load
+from sphpf.models.karma_rappel import LATENT_FACTOR, KarmaRappelParams
+from sphpf.runner import run, validate
+from sphpf.scenes.pfhub_bm3 import initial_phi
+from sphpf.solvers.band import band_schedule, deposit_latent, phase_of
+
+P = KarmaRappelParams()
+# the reduced benchmark of tests/test_pfhub_bm3.py: the tip moves > 9 W0 by t = 20
+REDUCED = ["scene=pfhub_bm3", "kernel=mls_s4", "geometry.length=32", "t_end=20",
+           "output.every=25"]
+BAND = ["particles.spacing=1.6", "narrow_band=on", "narrow_band.spacing=0.8"]
+
+
+def test_latent_heat_returns_to_the_domain_exactly():
+    """sum_d V_d dU_d = 1/2 sum_b V_b dphi_b to round-off, ghosts folded in, on the band
+    sets of the quarter seed (built on (phi + 1) / 2)."""
+    config = validate(composed(*REDUCED, *BAND))
+    disc = discretize(config, 1.6)
+    lattice = band.make_lattice(disc.domain, 0.8, 2.0 * config.kernel.h)
+    phi = initial_phi(lattice.points(), 8.0, 1.0)
+    width_cells = P.interface_width / 0.8
+    sets = band.band_sets(lattice, phase_of(phi, P.name), 1e-3, 1.5 * width_cells,
+                          0.5 * width_cells, config.kernel.h)
+    # the band holds the diffuse interface: |phi| < 1 - 2 tol on no inactive inside node
+    inactive = np.setdiff1d(np.flatnonzero(lattice.inside), sets.active)
+    assert np.abs(phi[inactive]).min() > 1 - 2e-3
+    rows = band.new_transfer_rows(lattice)
+    points = np.vstack([disc.particles.x, disc.ghosts.x])
+    volume = np.concatenate([disc.particles.volume, disc.particles.volume[disc.ghosts.parent]])
+    assert band.ensure_rows(rows, lattice, sets.active, disc.particles.x, points,
+                            disc.ops.ghost_map(), volume, disc.particles.spacing) > 100
+    dphi = np.random.default_rng(1).uniform(-0.5, 2.0, len(sets.active))
+    dU = np.zeros(len(disc.particles))
+    deposit_latent(dphi, sets.active, rows.row_of, rows.index, rows.weight, LATENT_FACTOR,
+                   lattice.volume, 1.0 / disc.particles.volume, dU)
+    released = 0.5 * lattice.volume[sets.active] @ dphi
+    assert abs(disc.particles.volume @ dU - released) < 1e-13 * abs(released)
+
+
+def test_schedule_steps_each_field_at_its_own_bound():
+    # coarse heat particles: the heat step carries whole psi steps, within 2 / f
+    dt_psi, k_psi, k_heat = band_schedule(0.07, 0.5, 0.226, 0.9)
+    assert (dt_psi, k_heat) == (pytest.approx(0.063), 1)
+    assert k_psi == 3 and k_psi * dt_psi <= 0.9 * 0.226
+    # fine heat particles (D = 10 dominates): each psi step carries heat substeps
+    dt_psi, k_psi, k_heat = band_schedule(0.07, 0.02, 0.226, 0.9)
+    assert k_psi == 1 and k_heat == 4 and dt_psi / k_heat <= 0.9 * 0.02
+
+
+@pytest.fixture(scope="module")
+def reduced(tmp_path_factory):
+    """The band run (domain particles 1.6, band 0.8), the full particle run and FD at 0.8."""
+    cases = {"band": BAND, "full": ["particles.spacing=0.8"],
+             "fd": ["particles.spacing=0.8", "+method=fd9"]}
+    return {name: load(run(composed(*REDUCED, *extra), tmp_path_factory.mktemp(name)))
+            for name, extra in cases.items()}
+
+
+def at(ds, key, t=20.0):
+    return float(np.interp(t, ds.t.values, ds[key].values))
+
+
+def test_band_run_agrees_with_full_particles_and_fd(reduced):
+    """Measured at t = 20: tip_phi0 18.30 (band) against 18.14 (full) and 18.18 (FD),
+    tip_phi05 +1.0 % / +0.3 %, solid area 253.8 against 251.9 and 249.5 (+0.8 % / +1.7 %)."""
+    banded = reduced["band"]
+    assert banded.attrs["status"] == "completed" and banded.attrs["narrow_band"] == "on"
+    assert banded.attrs["particles"] < reduced["full"].sizes["node"] / 3  # coarse heat
+    for key in ("tip_phi0", "tip_phi05", "solid_area"):
+        for other in ("full", "fd"):
+            assert at(banded, key) == pytest.approx(at(reduced[other], key), rel=0.02), \
+                (key, other)
+    assert at(banded, "tip_phi0") - 8.0 > 9.0  # it grew: 2 % is a tenth of the growth
+    # F (KR5) follows the solid area with a large factor (-lambda 8/15 per unit of latent
+    # heat moved into the liquid): 3.5 % from the full run, 5.3 % from FD, as FD is 1.9 %
+    # from the full run
+    assert at(banded, "free_energy") == pytest.approx(at(reduced["full"], "free_energy"),
+                                                      rel=0.06)
+
+
+def test_band_latent_balance_margin_and_bounds(reduced):
+    ds = reduced["band"]
+    released = ds.latent_released.values
+    # released = 1/2 sum_b V_b dphi_b = the band's solid area gained, to round-off
+    gained = ds.solid_area.values - ds.solid_area.values[0]
+    assert np.abs(released - gained).max() < 1e-10 * released[-1]
+    # the domain received it, up to the MLS heat operator's drift of the mean at the walls
+    # (measured 0.22 %)
+    assert abs(ds.heat_gained.values[-1] / released[-1] - 1) < 0.01
+    assert ds.phi_min.min() > -1.1 and ds.phi_max.max() < 1.1
+    assert np.all(ds.band_margin.values > 0)
+    assert ds.band_rebuilds.values[-1] >= 1
+    assert np.all(np.diff(ds.band_particles.values) >= 0)  # a growing seed
+    # the contour is one line from the y axis to the x axis, on the band's lattice
+    line = np.column_stack([ds.contour_x.values, ds.contour_y.values])
+    assert not np.isnan(line).any()
+    assert np.hypot(*np.diff(line, axis=0).T).max() < 2 * 0.8
+
+
+@pytest.mark.parametrize(("overrides", "key"), [
+    (["narrow_band.spacing=2.0", "particles.spacing=4.0"], "narrow_band.spacing"),
+    (["narrow_band.spacing=1.0", "particles.spacing=0.8"], "narrow_band.spacing"),
+    (["narrow_band.half_width=0.9"], "narrow_band.half_width"),
+    (["narrow_band.tol=0.6"], "narrow_band.tol"),
+    (["solver=fd"], "narrow_band.enabled"),
+])
+def test_bad_band_keys_are_refused_by_name(overrides, key):
+    names = {item.split("=", 1)[0] for item in overrides}
+    base = [item for item in BAND if item.split("=", 1)[0] not in names]
+    with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+        validate(composed(*REDUCED, *base, *overrides))
+
+
+def test_interface_width_is_the_profiles_10_90_width():
+    """(phi + 1) / 2 goes from 0.1 to 0.9 across ``interface_width`` of the tanh profile."""
+    x = np.linspace(-10, 10, 200001)
+    phase = 0.5 * (np.tanh(x / (math.sqrt(2) * P.W0)) + 1)
+    width = x[np.argmax(phase >= 0.9)] - x[np.argmax(phase >= 0.1)]
+    assert width == pytest.approx(P.interface_width, abs=2e-4)
