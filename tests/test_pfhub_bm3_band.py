@@ -131,3 +131,22 @@ def test_interface_width_is_the_profiles_10_90_width():
     phase = 0.5 * (np.tanh(x / (math.sqrt(2) * P.W0)) + 1)
     width = x[np.argmax(phase >= 0.9)] - x[np.argmax(phase >= 0.1)]
     assert width == pytest.approx(P.interface_width, abs=2e-4)
+
+
+def test_wall_ghosts_beside_round_off_wall_nodes():
+    """Spacing 0.6 on a side of 9.6 (as on 960): the last lattice column lies 1e-13 past
+    the wall, so the ghosts below it mirror onto the wall within round-off; they are valued
+    (rows summing to 1, the mirror of a smooth field), not refused."""
+    config = validate(composed(*REDUCED, "geometry.length=9.6", "scene.radius=2",
+                               "particles.spacing=1.2",
+                               "narrow_band=on", "narrow_band.spacing=0.6"))
+    domain = discretize(config, 1.2).domain
+    lattice = band.make_lattice(domain, 0.6, 2.0 * config.kernel.h)
+    sums = np.asarray(lattice.ghost_map.sum(axis=1)).ravel()
+    assert len(sums) > 100 and np.abs(sums - 1).max() < 1e-12
+    x = lattice.points()
+    field = np.cos(x[:, 0] / 3) * np.cos(x[:, 1] / 3)  # even about both walls at 0
+    ghosts = lattice.ghost_ids
+    near = ghosts[(x[ghosts] > -1.3).all(axis=1) & (x[ghosts] < 1.3).all(axis=1)]
+    mirrored = lattice.ghost_map @ field
+    assert np.abs(mirrored[np.searchsorted(ghosts, near)] - field[near]).max() < 1e-3

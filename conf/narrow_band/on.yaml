@@ -1,6 +1,7 @@
 # narrow_band=on (paper section 3, Figs. 7 and 24): the phase field on a lattice band of
 # spacing `spacing` around the interface, T on the domain particles everywhere (Eq. 34 to the
-# band, the latent heat back conservatively). Dendrite scenes, solver=sph_pfm.
+# band, the latent heat back conservatively). Dendrite scenes and scene=pfhub_bm3 (Karma-Rappel:
+# phi in [-1, 1], the sets on (phi + 1) / 2, widths of 3.107 W0, `spacing` in W0), solver=sph_pfm.
 #   python -m sphpf.run narrow_band=on particles.spacing=0.04 narrow_band.spacing=0.02
 defaults:
   - base_narrow_band

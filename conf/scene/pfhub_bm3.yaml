@@ -5,6 +5,8 @@
 # null = 1500. A reduced case: scene=pfhub_bm3 geometry.length=48 t_end=100.
 # Records per output: time, solid_area, solid_fraction, free_energy, tip_phi0, tip_phi05; the
 # final phi = 0 contour. PFHub upload files: python -m sphpf.export RUN_DIR --pfhub
+# On the narrow band (phi on band lattice nodes, U on coarse particles): narrow_band=on
+# narrow_band.spacing=0.8 particles.spacing=4 (the whole benchmark in about 4 minutes).
 defaults:
   - base_pfhub_bm3
   - override /model@_global_.model: karma_rappel

@@ -156,7 +156,9 @@ def wall_ghosts(lattice: Lattice, domain) -> sp.csr_matrix:
         return sp.csr_matrix((0, lattice.size))
     x = lattice.points(ghosts)
     mirror = 2.0 * closest_on_polylines(x, domain.boundary) - x
-    if not domain.contains(mirror).all():
+    # a mirror on a wall (a ghost beside a wall node that is off by round-off) is inside
+    out = np.flatnonzero(~domain.contains(mirror))
+    if (domain.distance_to_boundary(mirror[out]) > 1e-6 * lattice.spacing).any():
         raise NumericalError("a wall ghost of the narrow band mirrors to a point outside the "
                              "domain: a feature of the domain is thinner than two band "
                              "stencils; use a finer narrow_band.spacing")
