@@ -56,9 +56,11 @@ def test_schedule_steps_each_field_at_its_own_bound():
     dt_psi, k_psi, k_heat = band_schedule(0.07, 0.5, 0.226, 0.9)
     assert (dt_psi, k_heat) == (pytest.approx(0.063), 1)
     assert k_psi == 3 and k_psi * dt_psi <= 0.9 * 0.226
-    # fine heat particles (D = 10 dominates): each psi step carries heat substeps
+    # fine heat particles (D = 10 dominates): each psi step carries whole heat substeps
+    # at the heat bound, the psi step shortened to fit under its own
     dt_psi, k_psi, k_heat = band_schedule(0.07, 0.02, 0.226, 0.9)
-    assert k_psi == 1 and k_heat == 4 and dt_psi / k_heat <= 0.9 * 0.02
+    assert (k_psi, k_heat) == (1, 3) and dt_psi == pytest.approx(3 * 0.9 * 0.02)
+    assert dt_psi <= 0.9 * 0.07
 
 
 @pytest.fixture(scope="module")

@@ -101,13 +101,17 @@ def band_schedule(psi_dt: float, heat_dt: float, feedback_dt: float,
     nodes is held over the psi substeps, so the feedback acts once per heat step:
     :func:`sphpf.solvers.sph_pfm.step_bounds`). Coarse domain particles: the heat step
     carries ``psi_substeps`` psi steps; fine ones (D = 10 dominates): each psi step
-    carries ``heat_substeps`` heat substeps.
+    carries ``heat_substeps`` heat substeps at the heat bound.
     """
     psi_dt, heat_dt = safety * psi_dt, safety * heat_dt
     if heat_dt >= psi_dt:
         span = min(heat_dt, safety * feedback_dt)
         return psi_dt, max(1, int(math.floor(span / psi_dt * (1.0 + 1e-12)))), 1
-    return psi_dt, 1, max(1, math.ceil(psi_dt / heat_dt - 1e-9))
+    # a whole number of heat steps per psi step, the psi step shortened to fit: the heat
+    # sweeps over every domain particle are the dear ones (psi at 0.0685 over heat at
+    # 0.062 takes one sweep a step at 0.062, not two at 0.0685)
+    substeps = max(1, int(math.floor(psi_dt / heat_dt * (1.0 + 1e-12))))
+    return substeps * heat_dt, 1, substeps
 
 
 @njit(cache=True, parallel=True)
@@ -223,6 +227,17 @@ def heat_advance(T, psi, n_domain, indptr, indices, lap, dt, k_liquid, k_solid, 
         T_new[i] = T_i + dt * heat
 
 
+@njit(cache=True, parallel=True)
+def heat_advance_uniform(T, n_domain, indptr, indices, lap, dt, diffusivity, T_new):
+    """``T_new = T + dt D lap T`` (KR4 without its source: one coefficient, no psi read)."""
+    for i in prange(n_domain):
+        T_i = T[i]
+        heat = 0.0
+        for p in range(indptr[i], indptr[i + 1]):
+            heat += lap[p] * (T[indices[p]] - T_i)
+        T_new[i] = T_i + dt * diffusivity * heat
+
+
 @njit(cache=True)
 def any_diffuse(psi, nodes, low, high):
     """The rebuild predicate: some node has psi in (low, high) (Kobayashi: (tol, 1 - tol))."""
@@ -285,6 +300,8 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
         self._a = np.zeros_like(self.psi)
         self._b = np.zeros_like(self.psi)
         self.constant_k = self.k_liquid == self.k_solid
+        # the heat sweep streams every domain pair: int32 indices halve their bytes
+        self._indices = ops.indices.astype(np.int32 if ops.n_points < 2**31 else np.int64)
         self.latent_released = 0.0  # K sum_b V_b dpsi_b so far (the balance's left side)
         self.steps = 0
         self._fill(self.T)
@@ -339,8 +356,7 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
             self.update_domain_psi()
         dt_heat = self.dt / self.heat_substeps
         for substep in range(self.heat_substeps):
-            heat_advance(self.T, self.psi_d, n, ops.indptr, ops.indices, ops.laplacian,
-                         dt_heat, self.k_liquid, self.k_solid, self._T_new)
+            BAND_HEAT[self.params.name](self, dt_heat)
             if substep == 0:  # the step's whole latent heat, once (Eq. 38 / KR4)
                 deposit_latent(self.dpsi, self.active, self.row_of, self.row_index,
                                self.row_weight, self.latent, self.band_volume,
@@ -377,5 +393,21 @@ def _advance_karma_rappel(stepper: BandStepper) -> None:
                     s._b, s.dt_psi, p.tau0, p.W0, p.coupling, s._psi_out, s.dpsi)
 
 
-#: One psi step on the band for each model, by its name (``params.name``).
+def _heat_kobayashi(stepper: BandStepper, dt: float) -> None:
+    """Eq. 38's diffusion with Eq. 32's conductivity from psi on the domain particles."""
+    s, ops = stepper, stepper.ops
+    heat_advance(s.T, s.psi_d, ops.n_domain, ops.indptr, s._indices, ops.laplacian, dt,
+                 s.k_liquid, s.k_solid, s._T_new)
+
+
+def _heat_uniform(stepper: BandStepper, dt: float) -> None:
+    """(KR4)'s diffusion, one coefficient D."""
+    s, ops = stepper, stepper.ops
+    heat_advance_uniform(s.T, ops.n_domain, ops.indptr, s._indices, ops.laplacian, dt,
+                         s.k_liquid, s._T_new)
+
+
+#: One psi step on the band, and one heat step's diffusion on the domain particles, for
+#: each model, by its name (``params.name``).
 BAND_ADVANCE = {"kobayashi": _advance_kobayashi, "karma_rappel": _advance_karma_rappel}
+BAND_HEAT = {"kobayashi": _heat_kobayashi, "karma_rappel": _heat_uniform}
