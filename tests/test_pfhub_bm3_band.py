@@ -77,8 +77,9 @@ def at(ds, key, t=20.0):
 
 
 def test_band_run_agrees_with_full_particles_and_fd(reduced):
-    """Measured at t = 20: tip_phi0 18.30 (band) against 18.14 (full) and 18.18 (FD),
-    tip_phi05 +1.0 % / +0.3 %, solid area 253.8 against 251.9 and 249.5 (+0.8 % / +1.7 %)."""
+    """Measured at t = 20: tip_phi0 18.27 (band) against 18.14 (full, +0.70 %) and 18.18
+    (FD, +0.46 %), tip_phi05 +0.75 % / +0.12 %, solid area 252.5 against 251.9 and 249.5
+    (+0.25 % / +1.21 %)."""
     banded = reduced["band"]
     assert banded.attrs["status"] == "completed" and banded.attrs["narrow_band"] == "on"
     assert banded.attrs["particles"] < reduced["full"].sizes["node"] / 3  # coarse heat
@@ -88,8 +89,8 @@ def test_band_run_agrees_with_full_particles_and_fd(reduced):
                 (key, other)
     assert at(banded, "tip_phi0") - 8.0 > 9.0  # it grew: 2 % is a tenth of the growth
     # F (KR5) follows the solid area with a large factor (-lambda 8/15 per unit of latent
-    # heat moved into the liquid): 3.5 % from the full run, 5.3 % from FD, as FD is 1.9 %
-    # from the full run
+    # heat moved into the liquid): measured 654.5 against 670.7 (full, -2.4 %) and 683.5
+    # (FD, -4.2 %); FD is itself 1.9 % from the full run
     assert at(banded, "free_energy") == pytest.approx(at(reduced["full"], "free_energy"),
                                                       rel=0.06)
 
@@ -106,6 +107,8 @@ def test_band_latent_balance_margin_and_bounds(reduced):
     assert ds.phi_min.min() > -1.1 and ds.phi_max.max() < 1.1
     assert np.all(ds.band_margin.values > 0)
     assert ds.band_rebuilds.values[-1] >= 1
+    F = ds.free_energy.values  # (KR5) is a Lyapunov functional of (KR3)-(KR4)
+    assert len(F) > 10 and np.all(np.diff(F) <= 1e-9 * np.abs(F[:-1]))
     assert np.all(np.diff(ds.band_particles.values) >= 0)  # a growing seed
     # the contour is one line from the y axis to the x axis, on the band's lattice
     line = np.column_stack([ds.contour_x.values, ds.contour_y.values])
