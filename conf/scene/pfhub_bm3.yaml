@@ -6,7 +6,8 @@
 # Records per output: time, solid_area, solid_fraction, free_energy, tip_phi0, tip_phi05; the
 # final phi = 0 contour. PFHub upload files: python -m sphpf.export RUN_DIR --pfhub
 # On the narrow band (phi on band lattice nodes, U on coarse particles): narrow_band=on
-# narrow_band.spacing=0.8 particles.spacing=4 (the whole benchmark in about 4 minutes).
+# narrow_band.spacing=0.6 particles.spacing=1.6 (the whole benchmark in about 13 minutes on one
+# core; heat particles at 4 W0 take 4 minutes but put the tip 26 % ahead: README).
 defaults:
   - base_pfhub_bm3
   - override /model@_global_.model: karma_rappel
