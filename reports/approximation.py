@@ -74,7 +74,8 @@ def main(dirs: list[str]) -> None:
                       f"At N = {n:.0f} the df/dx error of RBF-GE falls {ge:.3g}x from gamma 1 to "
                       f"0.01 and that of RBF-IMQ {imq:.3g}x from gamma 0.01 to 10, "
                       f"{agrees(ok, 'finding of about 10x each')}"
-                      f"{'' if np.isfinite(ge) and np.isfinite(imq) else ' (NaN: not in the sweep)'}.")
+                      + ("" if np.isfinite(ge) and np.isfinite(imq)
+                         else " (NaN: not in the sweep)") + ".")
 
     figure, axes = subplots(1, 2, size=(5.5, 4.4))
     curves(axes[0, 0], table, "n_particles", "build_seconds")

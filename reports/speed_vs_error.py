@@ -26,7 +26,6 @@ from sphpf.report import (
     subplots,
 )
 
-
 # cost of an explicit 2D run against spacing h: nodes ~ h^-2 and steps ~ h^-2 (dt ~ h^2)
 COST_ORDER = 4.0
 

@@ -343,8 +343,6 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
         self.dpsi = np.zeros(len(self.active))
 
     def step(self) -> None:
-        ops = self.ops
-        n = ops.n_domain
         interpolate_rows(self.T, self.active, self.row_of, self.row_index, self.row_weight,
                          self.T_band)
         self.dpsi[:] = 0.0
@@ -376,7 +374,8 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
         function of psi where it matters (:meth:`restore`); the rest is per-step scratch."""
         return {"psi": self.psi, "T": self.T, "steps": np.array(self.steps),
                 "dt_psi": np.array(self.dt_psi), "substeps": np.array(self.substeps),
-                "dt": np.array(self.dt), "latent_released": np.array(self.latent_released)}
+                "dt": np.array(self.dt), "heat_substeps": np.array(self.heat_substeps),
+                "latent_released": np.array(self.latent_released)}
 
     def restore(self, state: dict[str, np.ndarray]) -> None:
         """Continue from :meth:`state` (of a stepper on the same lattice and particles)."""
@@ -388,7 +387,7 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
         self.T[:] = state["T"]
         self.steps = int(state["steps"])
         self.dt_psi, self.substeps = float(state["dt_psi"]), int(state["substeps"])
-        self.dt = float(state["dt"])
+        self.dt, self.heat_substeps = float(state["dt"]), int(state["heat_substeps"])
         self.latent_released = float(state["latent_released"])
         # psi_d enters the step only through the conductivity: refreshed from psi after
         # every step when it varies, irrelevant when it is constant (k_l + 0 psi = k_l)
