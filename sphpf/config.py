@@ -296,6 +296,12 @@ def validate_generic(config: Config, needs: tuple[str, ...]) -> Config:
     check_finite(config)
     if not isinstance(config.resume, bool):
         fail("resume", config.resume, "true or false")
+    substeps = config.solver.heat_substeps
+    if substeps != "auto" and (isinstance(substeps, bool) or not isinstance(substeps, int)
+                               or substeps < 1):
+        fail("solver.heat_substeps", substeps, "auto or an integer >= 1")
+    if config.solver.weights not in ("float64", "float32"):
+        fail("solver.weights", config.solver.weights, "float64 or float32")
     every = config.output.checkpoint_every
     if every is not None and (not isinstance(every, int) or isinstance(every, bool)
                               or every < 1):

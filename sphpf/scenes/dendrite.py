@@ -118,14 +118,6 @@ def validate(config) -> None:
     if config.solver.name not in ("sph_pfm", "fd"):
         raise ConfigError(f"solver = {config.solver.name!r} is not allowed: one of "
                           "['sph_pfm', 'fd']")
-    substeps = config.solver.heat_substeps
-    if substeps != "auto" and (isinstance(substeps, bool) or not isinstance(substeps, int)
-                               or substeps < 1):
-        raise ConfigError(f"solver.heat_substeps = {substeps!r} is not allowed: auto or an "
-                          "integer >= 1")
-    if config.solver.weights not in ("float64", "float32"):
-        raise ConfigError(f"solver.weights = {config.solver.weights!r} is not allowed: "
-                          "float64 or float32")
     if config.solver.name == "fd" and config.geometry.name != "square":
         raise ConfigError(f"solver=fd runs on geometry=square only, not {config.geometry.name!r}")
     if config.model.name != "kobayashi":

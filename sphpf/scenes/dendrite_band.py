@@ -68,6 +68,18 @@ def band_spacing(config) -> float:
     return config.narrow_band.spacing or 0.5 * scene_spacing(config)
 
 
+def check_half_width(nb, reach: float, width: float) -> None:
+    """``narrow_band.half_width`` (interface widths of ``width``) must exceed the rebuild
+    margin plus one stencil radius ``reach``: else a node in the stencil of a watched node
+    falls outside the band before a rebuild."""
+    needed = nb.rebuild_margin + reach / width
+    if nb.half_width <= needed:
+        fail("narrow_band.half_width", nb.half_width,
+             f"the band is too narrow for its interface: it must exceed the rebuild margin "
+             f"({nb.rebuild_margin:g}) plus one stencil radius ({reach:.4g} = "
+             f"{reach / width:.3g} interface widths of {width:.4g}), i.e. > {needed:.3g}")
+
+
 def validate(config) -> None:
     """The ``narrow_band.*`` keys; a band too narrow for its interface is refused here."""
     nb = config.narrow_band
@@ -92,13 +104,7 @@ def validate(config) -> None:
         fail("narrow_band.spacing", spacing, f"at least 2 band nodes per interface width "
              f"(width {width:.4g} = {band.WIDTH_PER_EPS_BAR:.3g} model.eps_bar): <= "
              f"{0.5 * width:.4g}")
-    reach = config.kernel.h * spacing
-    needed = nb.rebuild_margin + reach / width
-    if nb.half_width <= needed:
-        fail("narrow_band.half_width", nb.half_width,
-             f"the band is too narrow for its interface: it must exceed the rebuild margin "
-             f"({nb.rebuild_margin:g}) plus one stencil radius ({reach:.4g} = "
-             f"{reach / width:.3g} interface widths of {width:.4g}), i.e. > {needed:.3g}")
+    check_half_width(nb, config.kernel.h * spacing, width)
 
 
 def time_steps(config, params, report, bounds) -> tuple[float, float, int]:

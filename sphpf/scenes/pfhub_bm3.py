@@ -101,14 +101,6 @@ def validate(config) -> None:
                           f"geometry.length / 2 = {0.5 * config.geometry.length:g})")
     if not 0 < scene.dt_safety <= 1:
         raise ConfigError(f"scene.dt_safety = {scene.dt_safety!r} is not allowed: in (0, 1]")
-    substeps = config.solver.heat_substeps
-    if substeps != "auto" and (isinstance(substeps, bool) or not isinstance(substeps, int)
-                               or substeps < 1):
-        raise ConfigError(f"solver.heat_substeps = {substeps!r} is not allowed: auto or an "
-                          "integer >= 1")
-    if config.solver.weights not in ("float64", "float32"):
-        raise ConfigError(f"solver.weights = {config.solver.weights!r} is not allowed: "
-                          "float64 or float32")
     check_domain(config, scene_spacing(config))
     model_params(config)
 

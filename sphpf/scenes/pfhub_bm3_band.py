@@ -43,6 +43,7 @@ from sphpf.discretization.build import discretize
 from sphpf.models import karma_rappel
 from sphpf.progress import Progress
 from sphpf.scenes.dendrite import record_schedule, walls
+from sphpf.scenes.dendrite_band import check_half_width
 from sphpf.scenes.pfhub_bm3 import (
     DEFAULT_T_END,
     LEVELS,
@@ -101,13 +102,7 @@ def validate(config) -> None:
         fail("narrow_band.spacing", spacing / config.model.W0,
              f"no coarser than the domain particles (particles.spacing "
              f"{scene_spacing(config):g}): the band carries the interface's resolution")
-    reach = config.kernel.h * spacing
-    needed = nb.rebuild_margin + reach / width
-    if nb.half_width <= needed:
-        fail("narrow_band.half_width", nb.half_width,
-             f"the band is too narrow for its interface: it must exceed the rebuild margin "
-             f"({nb.rebuild_margin:g}) plus one stencil radius ({reach:.4g} = "
-             f"{reach / width:.3g} interface widths of {width:.4g}), i.e. > {needed:.3g}")
+    check_half_width(nb, config.kernel.h * spacing, width)
 
 
 def schedule(config, params, band_dt, bounds) -> tuple[float, int, int]:
