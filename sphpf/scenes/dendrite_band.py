@@ -68,6 +68,26 @@ def band_spacing(config) -> float:
     return config.narrow_band.spacing or 0.5 * scene_spacing(config)
 
 
+def check_band_keys(config, spacing_unit: str = "") -> None:
+    """The ``narrow_band.*`` keys every band scene shares: solver, refinement rule, the
+    widths (in interface widths), the spacing (null or > 0, in ``spacing_unit``), tol."""
+    nb = config.narrow_band
+    if config.solver.name != "sph_pfm":
+        fail("narrow_band.enabled", nb.enabled, "the narrow band runs with solver=sph_pfm")
+    if nb.refinement != "lattice":
+        fail("narrow_band.refinement", nb.refinement, "lattice (Gauss points of the mesh are "
+             "not implemented yet)")
+    for key in ("half_width", "rebuild_margin"):
+        value = getattr(nb, key)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+            fail(f"narrow_band.{key}", value, "a number > 0 (interface widths)")
+    if nb.spacing is not None and (isinstance(nb.spacing, bool) or not isinstance(
+            nb.spacing, (int, float)) or not nb.spacing > 0):
+        fail("narrow_band.spacing", nb.spacing, f"null or a number > 0{spacing_unit}")
+    if not 0 < nb.tol < 0.5:
+        fail("narrow_band.tol", nb.tol, "in (0, 0.5)")
+
+
 def check_half_width(nb, reach: float, width: float) -> None:
     """``narrow_band.half_width`` (interface widths of ``width``) must exceed the rebuild
     margin plus one stencil radius ``reach``: else a node in the stencil of a watched node
@@ -85,19 +105,7 @@ def validate(config) -> None:
     nb = config.narrow_band
     if not nb.enabled:
         return
-    if config.solver.name != "sph_pfm":
-        fail("narrow_band.enabled", nb.enabled, "the narrow band runs with solver=sph_pfm")
-    if nb.refinement != "lattice":
-        fail("narrow_band.refinement", nb.refinement, "lattice (Gauss points of the mesh are "
-             "not implemented yet)")
-    for key in ("half_width", "rebuild_margin"):
-        value = getattr(nb, key)
-        if not isinstance(value, (int, float)) or not value > 0:
-            fail(f"narrow_band.{key}", value, "a number > 0 (interface widths)")
-    if nb.spacing is not None and not (isinstance(nb.spacing, (int, float)) and nb.spacing > 0):
-        fail("narrow_band.spacing", nb.spacing, "null or a number > 0")
-    if not 0 < nb.tol < 0.5:
-        fail("narrow_band.tol", nb.tol, "in (0, 0.5)")
+    check_band_keys(config)
     width = band.interface_width(config.model.eps_bar)
     spacing = band_spacing(config)
     if spacing > 0.5 * width:

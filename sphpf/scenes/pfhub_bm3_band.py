@@ -43,7 +43,7 @@ from sphpf.discretization.build import discretize
 from sphpf.models import karma_rappel
 from sphpf.progress import Progress
 from sphpf.scenes.dendrite import record_schedule, walls
-from sphpf.scenes.dendrite_band import check_half_width
+from sphpf.scenes.dendrite_band import check_band_keys, check_half_width
 from sphpf.scenes.pfhub_bm3 import (
     DEFAULT_T_END,
     LEVELS,
@@ -78,20 +78,7 @@ def validate(config) -> None:
     nb = config.narrow_band
     if not nb.enabled:
         return
-    if config.solver.name != "sph_pfm":
-        fail("narrow_band.enabled", nb.enabled, "the narrow band runs with solver=sph_pfm")
-    if nb.refinement != "lattice":
-        fail("narrow_band.refinement", nb.refinement, "lattice (Gauss points of the mesh are "
-             "not implemented yet)")
-    for key in ("half_width", "rebuild_margin"):
-        value = getattr(nb, key)
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
-            fail(f"narrow_band.{key}", value, "a number > 0 (interface widths)")
-    if nb.spacing is not None and (isinstance(nb.spacing, bool) or not isinstance(
-            nb.spacing, (int, float)) or not nb.spacing > 0):
-        fail("narrow_band.spacing", nb.spacing, "null or a number > 0 (in W0)")
-    if not 0 < nb.tol < 0.5:
-        fail("narrow_band.tol", nb.tol, "in (0, 0.5)")
+    check_band_keys(config, " (in W0)")
     width = karma_rappel.WIDTH_PER_W0 * config.model.W0
     spacing = band_spacing(config)
     if spacing > 0.5 * width:
