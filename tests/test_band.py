@@ -26,15 +26,9 @@ def test_latent_heat_returns_to_the_domain_exactly():
     lattice = band.make_lattice(disc.domain, 0.02, 5)
     psi, _, _ = initial_psi(config, disc.domain, lattice.points())
     sets = band.band_sets(lattice, psi, 1e-3, 8.0, 1.5, 2)
-    rows = band.new_transfer_rows(lattice)
-    points = np.vstack([disc.particles.x, disc.ghosts.x])
-    volume = np.concatenate([disc.particles.volume, disc.particles.volume[disc.ghosts.parent]])
-    built = band.ensure_rows(rows, lattice, sets.active, disc.particles.x, points,
-                             disc.ops.ghost_map(), volume, disc.particles.spacing)
-    assert built == len(sets.active) > 100
-    # a second call builds nothing: rows are cached by lattice key
-    assert band.ensure_rows(rows, lattice, sets.active, disc.particles.x, points,
-                            disc.ops.ghost_map(), volume, disc.particles.spacing) == 0
+    rows, transfer = band.transfer_rows(lattice, disc)
+    assert transfer(sets.active) == len(sets.active) > 100
+    assert transfer(sets.active) == 0  # a second call builds nothing: cached by lattice key
     n = len(disc.particles)
     dpsi = np.random.default_rng(0).uniform(-0.2, 1.0, len(sets.active))
     dT = np.zeros(n)

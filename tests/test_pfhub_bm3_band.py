@@ -38,11 +38,8 @@ def test_latent_heat_returns_to_the_domain_exactly():
     # the band holds the diffuse interface: |phi| < 1 - 2 tol on no inactive inside node
     inactive = np.setdiff1d(np.flatnonzero(lattice.inside), sets.active)
     assert np.abs(phi[inactive]).min() > 1 - 2e-3
-    rows = band.new_transfer_rows(lattice)
-    points = np.vstack([disc.particles.x, disc.ghosts.x])
-    volume = np.concatenate([disc.particles.volume, disc.particles.volume[disc.ghosts.parent]])
-    assert band.ensure_rows(rows, lattice, sets.active, disc.particles.x, points,
-                            disc.ops.ghost_map(), volume, disc.particles.spacing) > 100
+    rows, transfer = band.transfer_rows(lattice, disc)
+    assert transfer(sets.active) > 100
     dphi = np.random.default_rng(1).uniform(-0.5, 2.0, len(sets.active))
     dU = np.zeros(len(disc.particles))
     deposit_latent(dphi, sets.active, rows.row_of, rows.index, rows.weight, LATENT_FACTOR,

@@ -374,8 +374,20 @@ class TransferRows:
     built_seconds: float = 0.0
 
 
-def new_transfer_rows(lattice: Lattice) -> TransferRows:
-    return TransferRows(np.full(lattice.size, -1, dtype=np.int64))
+def transfer_rows(lattice: Lattice, disc):
+    """The Eq. 34 row cache of a band over the discretization ``disc`` and the function
+    ``transfer(ids)`` that builds the rows of the nodes ``ids`` that have none yet."""
+    points = np.vstack([disc.particles.x, disc.ghosts.x])
+    point_volume = np.concatenate([disc.particles.volume,
+                                   disc.particles.volume[disc.ghosts.parent]])
+    ghost_matrix = disc.ops.ghost_map()
+    rows = TransferRows(np.full(lattice.size, -1, dtype=np.int64))
+
+    def transfer(ids) -> int:
+        return ensure_rows(rows, lattice, ids, disc.particles.x, points, ghost_matrix,
+                           point_volume, disc.particles.spacing)
+
+    return rows, transfer
 
 
 def ensure_rows(rows: TransferRows, lattice: Lattice, ids: np.ndarray, domain_x: np.ndarray,

@@ -182,15 +182,7 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
     sets = band.band_sets(lattice, psi0, nb.tol, **cells) if resume is None else \
         band.BandSets(**{key: arrays[f"band.{key}"] for key in BAND_SETS})
     band.check_reach(lattice, sets, stencil.offsets)
-    points = np.vstack([x, disc.ghosts.x])
-    point_volume = np.concatenate([disc.particles.volume,
-                                   disc.particles.volume[disc.ghosts.parent]])
-    ghost_matrix = disc.ops.ghost_map()
-    rows = band.new_transfer_rows(lattice)
-
-    def transfer(ids):
-        return band.ensure_rows(rows, lattice, ids, x, points, ghost_matrix, point_volume,
-                                disc.particles.spacing)
+    rows, transfer = band.transfer_rows(lattice, disc)
 
     # resumed: the rows of every node that had one, in one batch (a row depends on its
     # node's position alone: bit-identical to the rows built rebuild by rebuild, index

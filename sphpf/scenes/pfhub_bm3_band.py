@@ -169,15 +169,7 @@ def run(config) -> xr.Dataset:
                  margin_cells=nb.rebuild_margin * width / spacing, halo_cells=config.kernel.h)
     sets = band.band_sets(lattice, phase_of(phi0, params.name), nb.tol, **cells)
     band.check_reach(lattice, sets, stencil.offsets)
-    points = np.vstack([x, disc.ghosts.x])
-    point_volume = np.concatenate([disc.particles.volume,
-                                   disc.particles.volume[disc.ghosts.parent]])
-    ghost_matrix = disc.ops.ghost_map()
-    rows = band.new_transfer_rows(lattice)
-
-    def transfer(ids):
-        return band.ensure_rows(rows, lattice, ids, x, points, ghost_matrix, point_volume,
-                                disc.particles.spacing)
+    rows, transfer = band.transfer_rows(lattice, disc)
 
     transfer(sets.active)
     stepper = BandStepper(disc.ops, params, phi0, np.full(lattice.size, params.theta0),
