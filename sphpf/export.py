@@ -167,11 +167,14 @@ def write_pfhub(ds: xr.Dataset, out: Path) -> list[Path]:
     attrs = ds.attrs
     threads = int(attrs.get("numba_threads", 1))
     config = yaml.safe_load(attrs.get("config", "{}")) or {}
-    spacing = (config.get("particles") or {}).get("spacing")
+    spacing = f"spacing {(config.get('particles') or {}).get('spacing')}"
+    band = config.get("narrow_band") or {}
+    if band.get("enabled"):  # the interface's resolution is the band's, the heat's coarser
+        spacing = f"band spacing {band.get('spacing')}, heat particles {spacing}"
     meta = {
         "metadata": {
             "summary": (f"sphpf {attrs.get('solver')} (explicit Euler, dt = {float(ds.dt):.4g}, "
-                        f"spacing {spacing}), Karma-Rappel model, status {attrs.get('status')}; "
+                        f"{spacing}), Karma-Rappel model, status {attrs.get('status')}; "
                         f"config hash {attrs.get('config_hash')}"),
             "implementation": {"name": "sphpf", "version": attrs.get("sphpf_version",
                                                                      __version__)},

@@ -69,3 +69,14 @@ def test_pfhub_export_refuses_another_scene(tmp_path):
     run(composed("scene=heat", "geometry.length=1", "particles.spacing=0.1", "kernel=mls_s4",
                  "t_end=0.001"), tmp_path)
     assert export.main([str(tmp_path), "--pfhub"]) == 2
+
+
+def test_pfhub_meta_of_a_band_run_names_both_spacings(tmp_path):
+    # the interface's resolution is the band's: a summary with the heat spacing alone misleads
+    run(composed("scene=pfhub_bm3", "kernel=mls_s4", "geometry.length=24", "t_end=2",
+                 "particles.spacing=1.6", "narrow_band=on", "narrow_band.spacing=0.8",
+                 "output.every=50"), tmp_path)
+    assert export.main([str(tmp_path), "--pfhub"]) == 0
+    summary = yaml.safe_load((tmp_path / "pfhub" / "meta.yaml").read_text())["metadata"][
+        "summary"]
+    assert "band spacing 0.8, heat particles spacing 1.6" in summary
