@@ -230,28 +230,24 @@ def check_dt(params: KobayashiParams, dx: float, dt: float, laplacian: int = 9) 
             "phase_field": "explicit phase-field limit 2 tau_min / (rho_L W_max^2 "
             "+ 2 W_max W'_max / dx^2 + reaction decay rate)",
         }
-        for key in ("heat", "phase_field"):
-            if dt >= (1.0 - 1e-9) * limits[key]:
-                raise ConfigError(
-                    f"dt = {dt:.6g} is not below the {names[key]} = {limits[key]:.6g} "
-                    f"({laplacian}-point Laplacian, dx = {dx:.6g}, D = {params.diffusivity:.6g},"
-                    f" tau_min = {params.tau_min:.6g}); take dt < {limits[key]:.6g}")
-        return
-    names = {
-        "heat": f"explicit heat-equation limit {heat_formula} (f = "
-        f"{latent_heat_feedback(params):.4g}, the latent heat's feedback K alpha gamma0 / "
-        "(4 pi tau))",
-        "phase_field": "explicit phase-field limit 2 tau / (rho_L eps_max^2 "
-        "+ 2 eps_max eps'_max / dx^2 + (1 + alpha) / 2)",
-    }
+        coefficients = f"D = {params.diffusivity:.6g}, tau_min = {params.tau_min:.6g}"
+        hint = ""
+    else:
+        names = {
+            "heat": f"explicit heat-equation limit {heat_formula} (f = "
+            f"{latent_heat_feedback(params):.4g}, the latent heat's feedback K alpha gamma0 / "
+            "(4 pi tau))",
+            "phase_field": "explicit phase-field limit 2 tau / (rho_L eps_max^2 "
+            "+ 2 eps_max eps'_max / dx^2 + (1 + alpha) / 2)",
+        }
+        coefficients = f"k_max = {params.conductivity_max:.6g}"
+        hint = " or laplacian=9" if laplacian == 5 else ""
     for key in ("heat", "phase_field"):
         if dt >= (1.0 - 1e-9) * limits[key]:
             raise ConfigError(
                 f"dt = {dt:.6g} is not below the {names[key]} = {limits[key]:.6g} "
-                f"({laplacian}-point Laplacian, dx = {dx:.6g}, k_max = "
-                f"{params.conductivity_max:.6g}); take dt < {limits[key]:.6g}"
-                + (" or laplacian=9" if laplacian == 5 and key == "heat" else "")
-            )
+                f"({laplacian}-point Laplacian, dx = {dx:.6g}, {coefficients}); take dt < "
+                f"{limits[key]:.6g}" + (hint if key == "heat" else ""))
 
 
 def check_laplacian(laplacian: int) -> None:
