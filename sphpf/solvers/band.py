@@ -156,6 +156,21 @@ def band_coefficients(psi, nodes, offsets, dNdx, dNdy, eps_bar, delta, mode, the
         b[g] = eps * deps * gx
 
 
+@njit(cache=True, inline="always")
+def _pair_sums(field, g, offsets, lap, dNdx, dNdy, c, a, b):
+    """At node ``g``: ``div(c grad f)`` in the ``(c_g + c_j) / 2`` form (Eq. 37) and the
+    anisotropic cross terms ``-d/dx a + d/dy b`` (DESIGN note 3), over the shared stencil."""
+    field_g = field[g]
+    c_g = c[g]
+    diffusion = 0.0
+    cross = 0.0
+    for o in range(offsets.shape[0]):
+        j = g + offsets[o]
+        diffusion += 0.5 * (c_g + c[j]) * lap[o] * (field[j] - field_g)
+        cross += -(a[j] - a[g]) * dNdx[o] + (b[j] - b[g]) * dNdy[o]
+    return diffusion, cross
+
+
 @njit(cache=True, parallel=True)
 def band_advance(psi, T_band, nodes, offsets, dNdx, dNdy, lap, eps2, a, b, dt, tau, alpha,
                  gamma0, psi_out, dpsi):
@@ -163,13 +178,7 @@ def band_advance(psi, T_band, nodes, offsets, dNdx, dNdy, lap, eps2, a, b, dt, t
     for k in prange(nodes.shape[0]):
         g = nodes[k]
         psi_g = psi[g]
-        c_g = eps2[g]
-        diffusion = 0.0
-        cross = 0.0
-        for o in range(offsets.shape[0]):
-            j = g + offsets[o]
-            diffusion += 0.5 * (c_g + eps2[j]) * lap[o] * (psi[j] - psi_g)
-            cross += -(a[j] - a[g]) * dNdx[o] + (b[j] - b[g]) * dNdy[o]
+        diffusion, cross = _pair_sums(psi, g, offsets, lap, dNdx, dNdy, eps2, a, b)
         increment = phase_field_increment(diffusion, cross, psi_g, T_band[k], dt, tau, alpha,
                                           gamma0, T_EQ)
         psi_out[k] = psi_g + increment
@@ -184,14 +193,8 @@ def band_advance_kr(phi, U_band, nodes, offsets, dNdx, dNdy, lap, W2, a, b, dt, 
     for k in prange(nodes.shape[0]):
         g = nodes[k]
         phi_g = phi[g]
-        c_g = W2[g]
-        diffusion = 0.0
-        cross = 0.0
-        for o in range(offsets.shape[0]):
-            j = g + offsets[o]
-            diffusion += 0.5 * (c_g + W2[j]) * lap[o] * (phi[j] - phi_g)
-            cross += -(a[j] - a[g]) * dNdx[o] + (b[j] - b[g]) * dNdy[o]
-        increment = karma_rappel.phase_field_increment(diffusion, cross, phi_g, U_band[k], c_g,
+        diffusion, cross = _pair_sums(phi, g, offsets, lap, dNdx, dNdy, W2, a, b)
+        increment = karma_rappel.phase_field_increment(diffusion, cross, phi_g, U_band[k], W2[g],
                                                        dt, tau0, W0, coupling)
         phi_out[k] = phi_g + increment
         dphi[k] += increment
