@@ -98,6 +98,9 @@ class NarrowBandConfig:
     # rebuild when psi in (tol, 1 - tol) comes within this many interface widths of the
     # active set's edge
     rebuild_margin: float = 0.5
+    # U on the band too (Karma-Rappel scenes): the heat equation stepped on the active nodes
+    # at the band's resolution, the domain particles deep in the band reading it back
+    fine_heat: bool = False
 
 
 # Geometry schemas (``geometry=<name>``): ``name`` plus the builder's keyword arguments of

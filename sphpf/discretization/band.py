@@ -346,6 +346,32 @@ def ghost_rows(lattice: Lattice, active: np.ndarray) -> tuple[np.ndarray, sp.csr
     return lattice.ghost_ids[rows], gm[rows].tocsr()
 
 
+@dataclass(frozen=True)
+class FineHeatSets:
+    """What U on the band (``narrow_band.fine_heat``) needs of one band besides its active
+    nodes: the ``ring`` of inside nodes that the active nodes' stencils and wall mirrors read
+    but that are not stepped (U there comes from the domain particles by Eq. 34 each heat
+    step: the band's boundary values), and the wall ghosts the active stencils read
+    (``ghost_ids``, with their rows ``ghost_matrix`` of the lattice's mirror map)."""
+
+    ring: np.ndarray
+    ghost_ids: np.ndarray
+    ghost_matrix: sp.csr_matrix
+
+
+def fine_heat_sets(lattice: Lattice, sets: BandSets) -> FineHeatSets:
+    """The :class:`FineHeatSets` of the band ``sets``."""
+    gm = lattice.ghost_map
+    read = np.zeros(lattice.size, bool)
+    read[sets.coefficient] = True
+    rows = np.flatnonzero(read[lattice.ghost_ids]) if gm.shape[0] else np.zeros(0, np.int64)
+    ghost_matrix = gm[rows].tocsr() if gm.shape[0] else gm
+    read[ghost_matrix.indices] = True
+    read &= lattice.inside
+    read[sets.active] = False
+    return FineHeatSets(np.flatnonzero(read), lattice.ghost_ids[rows], ghost_matrix)
+
+
 def band_margin(lattice: Lattice, psi: np.ndarray, sets: BandSets) -> float:
     """Smallest distance from the psi = 0.5 isocontour to the active set's edge: over the
     inside nodes next to a 0.5 crossing, the distance to the nearest inactive inside node

@@ -86,6 +86,8 @@ def check_band_keys(config, spacing_unit: str = "") -> None:
         fail("narrow_band.spacing", nb.spacing, f"null or a number > 0{spacing_unit}")
     if not 0 < nb.tol < 0.5:
         fail("narrow_band.tol", nb.tol, "in (0, 0.5)")
+    if not isinstance(nb.fine_heat, bool):
+        fail("narrow_band.fine_heat", nb.fine_heat, "true or false")
 
 
 def check_half_width(nb, reach: float, width: float) -> None:
@@ -106,6 +108,9 @@ def validate(config) -> None:
     if not nb.enabled:
         return
     check_band_keys(config)
+    if nb.fine_heat:
+        fail("narrow_band.fine_heat", nb.fine_heat, "false for Kobayashi's dendrite scenes "
+             "(U on the band is built for the Karma-Rappel scenes pfhub_bm3 and kr_steady_tip)")
     width = band.interface_width(config.model.eps_bar)
     spacing = band_spacing(config)
     if spacing > 0.5 * width:
@@ -137,17 +142,22 @@ LAST_GOOD = ("psi", "T", "step", "band_psi", "active")
 
 
 def rebuild_band(stepper, lattice, phase, sets, tol, cells, offsets, rows, transfer,
-                 rebuild_log) -> band.BandSets:
+                 rebuild_log, fine=None) -> band.BandSets:
     """The band rebuilt around ``phase`` (psi, or Karma-Rappel's (phi + 1) / 2) from the
     active set ``sets.active``: the new sets, the new nodes' Eq. 34 rows, the stepper's
     band; ``rebuild_log`` gains (step, nodes added, active nodes, seconds). Both band loops
-    (this one and :mod:`sphpf.scenes.pfhub_bm3_band`) rebuild through it."""
+    (this one and :mod:`sphpf.scenes.pfhub_bm3_band`) rebuild through it. ``fine``: with U
+    on the band, the function from the sets to their ``band.FineHeatSets``; the new active
+    nodes take U from the domain particles."""
     began = time.perf_counter()
     sets = band.band_sets(lattice, phase, tol, previous=sets.active, **cells)
     band.check_reach(lattice, sets, offsets)
-    added = transfer(sets.new)
+    fine_sets = fine(sets) if fine is not None else None
+    added = transfer(sets.new) + (transfer(fine_sets.ring) if fine_sets is not None else 0)
     stepper.set_band(sets.active, sets.coefficient, sets.watch, rows,
-                     band.ghost_rows(lattice, sets.active))
+                     band.ghost_rows(lattice, sets.active), fine_sets)
+    if fine_sets is not None:
+        stepper.seed_fine(sets.new)
     for key, value in zip(rebuild_log, (stepper.steps, added, len(sets.active),
                                         time.perf_counter() - began), strict=True):
         rebuild_log[key].append(value)

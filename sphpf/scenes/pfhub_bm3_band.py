@@ -68,6 +68,7 @@ from sphpf.solvers.band import (
     phase_of,
     psi_dt_bound,
 )
+from sphpf.solvers.lattice_heat import heat_sweep, lattice_stencil
 from sphpf.solvers.sph_pfm import step_bounds
 
 log = logging.getLogger(__name__)
@@ -127,9 +128,12 @@ def free_energy(stepper: BandStepper, lattice, sets, inside, nearest, params) ->
     ``f_chem`` on every inside node."""
     phi = stepper.psi
     U = stepper.T[nearest]
-    U_active = np.empty(len(sets.active))
-    interpolate_rows(stepper.T, sets.active, stepper.row_of, stepper.row_index,
-                     stepper.row_weight, U_active)
+    if stepper.U_fine is not None:  # U on the band
+        U_active = stepper.U_fine[sets.active]
+    else:
+        U_active = np.empty(len(sets.active))
+        interpolate_rows(stepper.T, sets.active, stepper.row_of, stepper.row_index,
+                         stepper.row_weight, U_active)
     U_lattice = np.zeros(lattice.size)
     U_lattice[inside] = U
     U_lattice[sets.active] = U_active
@@ -170,6 +174,12 @@ def run(config, checkpoints: Checkpoints | None = None, default_t_end: float = D
                              "has modes that grow at any dt: choose another kernel, kernel.h "
                              "or kernel.laplacian")
     dt_psi, psi_substeps, heat_substeps = schedule(config, params, report.dt_max, bounds)
+    heat_stencil = lattice_stencil(np.vstack([x, disc.ghosts.x]), n, disc.ops.indptr,
+                                   disc.ops.indices, disc.ops.laplacian, disc.particles.spacing)
+    # U on the band: its heat substeps per psi step, at the band Laplacian's bound for D
+    fine_substeps = max(1, math.ceil(dt_psi * params.diffusivity /
+                                     (config.scene.dt_safety * report.dt_max) - 1e-12)) \
+        if nb.fine_heat else 0
     resume = checkpoints.resume if checkpoints is not None else None
     if resume is not None:  # the steps as they were (the spectra may differ in last bits)
         arrays = resume[0]
@@ -181,9 +191,10 @@ def run(config, checkpoints: Checkpoints | None = None, default_t_end: float = D
         max(1, int(math.ceil(t_end / dt - 1e-9)))
     log.info("%s on the band: %d domain particles (spacing %g, heat dt < %.4g), band "
              "spacing %g (phi dt < %.4g): dt_phi = %.4g x %d = dt %.4g, %d heat substeps, "
-             "%d steps", config.scene.name, n, disc.particles.spacing, bounds.heat, spacing,
-             psi_dt_bound(report.dt_max, params), dt_psi, psi_substeps, dt, heat_substeps,
-             steps)
+             "%d steps; heat sweep %s; U on the band: %s", config.scene.name, n,
+             disc.particles.spacing, bounds.heat, spacing, psi_dt_bound(report.dt_max, params),
+             dt_psi, psi_substeps, dt, heat_substeps, steps, heat_sweep(heat_stencil),
+             f"{fine_substeps} substeps per phi step" if nb.fine_heat else "no")
 
     lattice_x = lattice.points()
     phi0 = initial_phi(lattice_x, config.scene.radius, params.W0)
@@ -196,16 +207,23 @@ def run(config, checkpoints: Checkpoints | None = None, default_t_end: float = D
     rows, transfer = band.transfer_rows(lattice, disc)
 
     transfer(sets.active if resume is None else arrays["rows_nodes"])
+    to_domain = band.bilinear_rows(lattice, x)
+    fine = (lambda new_sets: band.fine_heat_sets(lattice, new_sets)) if nb.fine_heat else None
+    fine_sets = fine(sets) if fine is not None else None
+    if fine_sets is not None and resume is None:
+        transfer(fine_sets.ring)
     stepper = BandStepper(disc.ops, params, phi0, np.full(lattice.size, params.theta0),
                           np.full(n, params.undercooling), disc.particles.volume, stencil,
-                          lattice.volume, dt_psi, psi_substeps, band.bilinear_rows(lattice, x),
-                          nb.tol, heat_substeps)
+                          lattice.volume, dt_psi, psi_substeps, to_domain, nb.tol,
+                          heat_substeps, heat_stencil, fine_substeps)
     stepper.fill_walls(lattice.ghost_ids, lattice.ghost_map)  # the seed's phi past the walls
     heat0 = float(disc.particles.volume @ stepper.T[:n])  # U^0's heat (before a restore)
     if resume is not None:
         stepper.restore(arrays)
     stepper.set_band(sets.active, sets.coefficient, sets.watch, rows,
-                     band.ghost_rows(lattice, sets.active))
+                     band.ghost_rows(lattice, sets.active), fine_sets)
+    if fine_sets is not None and resume is None:
+        stepper.seed_fine(np.concatenate([sets.active, fine_sets.ring]))
     inside = np.flatnonzero(lattice.inside)
     nearest = cKDTree(x).query(lattice_x[inside])[1]  # U of f_chem off the band
     row = axis_row(lattice, config.geometry.length)
@@ -239,7 +257,8 @@ def run(config, checkpoints: Checkpoints | None = None, default_t_end: float = D
         stepper.step()
         if stepper.needs_rebuild():
             sets = rebuild_band(stepper, lattice, phase_of(stepper.psi, params.name), sets,
-                                nb.tol, cells, stencil.offsets, rows, transfer, rebuild_log)
+                                nb.tol, cells, stencil.offsets, rows, transfer, rebuild_log,
+                                fine)
 
     progress = Progress(steps)
     start = time.perf_counter() - loop_before
@@ -309,7 +328,8 @@ def run(config, checkpoints: Checkpoints | None = None, default_t_end: float = D
         "heat_dt_bound": float(bounds.heat), "band_dt_psi": float(dt_psi),
         "band_substeps": int(psi_substeps), "heat_substeps": int(heat_substeps),
         "band_psi_dt_bound": float(psi_dt_bound(report.dt_max, params)),
-        "band_stencil_size": int(len(stencil.offsets)),
+        "band_stencil_size": int(len(stencil.offsets)), "heat_sweep": heat_sweep(heat_stencil),
+        "fine_heat": "on" if nb.fine_heat else "off", "fine_heat_substeps": int(fine_substeps),
         "band_rows_built": int(rows.count), "band_rows_seconds": float(rows.built_seconds),
         "band_rebuild_seconds": float(sum(rebuild_log["seconds"])),
         "lattice_nodes": int(lattice.size)})

@@ -49,6 +49,8 @@ from sphpf.models.kobayashi import (
     phase_field_increment,
 )
 from sphpf.operators import ParticleOperators
+from sphpf.solvers import lattice_heat
+from sphpf.solvers.lattice_heat import LatticeStencil
 from sphpf.solvers.sph_pfm import fill_ghosts, heat_terms
 
 #: The two wells of each model's phase field (liquid, solid): the band's tolerance ``tol``
@@ -217,6 +219,19 @@ def scatter(values, nodes, field):
 
 
 @njit(cache=True, parallel=True)
+def fine_heat_advance(U, nodes, offsets, lap, dt, diffusivity, source, share, out):
+    """(KR4) at the band's nodes: ``out[k] = U_g + dt D lap U + share source_k``, with the
+    lattice stencil's Laplacian (the psi step's) and ``source`` the psi change at node k."""
+    for k in prange(nodes.shape[0]):
+        g = nodes[k]
+        U_g = U[g]
+        heat = 0.0
+        for o in range(offsets.shape[0]):
+            heat += lap[o] * (U[g + offsets[o]] - U_g)
+        out[k] = U_g + dt * diffusivity * heat + share * source[k]
+
+
+@njit(cache=True, parallel=True)
 def heat_advance(T, psi, n_domain, indptr, indices, lap, dt, k_liquid, k_solid, T_new):
     """``T_new = T + dt div(k grad T)`` on the domain particles (Eq. 38 without its source)."""
     for i in prange(n_domain):
@@ -270,13 +285,16 @@ class BandStepper:
     laplacian), ``band_volume`` each node's area inside the domain (spacing^2 away from the
 walls; the wall nodes' half or quarter cells count as such, as the domain particles' volumes
 do, or the latent heat of a wall node would be counted twice). ``params`` picks the model
-    (:data:`BAND_ADVANCE`); ``heat_substeps`` heat substeps per heat step (:func:`band_schedule`).
+    (:data:`BAND_ADVANCE`); ``heat_substeps`` heat substeps per heat step (:func:`band_schedule`);
+    ``heat_stencil`` (optional, a uniform conductivity only) the domain particles' Laplacian
+    as one lattice stencil (:func:`sphpf.solvers.lattice_heat.lattice_stencil`).
     """
 
     def __init__(self, ops: ParticleOperators, params: KobayashiParams | KarmaRappelParams,
                  psi: np.ndarray, theta0: np.ndarray, T0: np.ndarray, volume: np.ndarray,
                  stencil, band_volume: np.ndarray, dt_psi: float, substeps: int,
-                 psi_to_domain: sp.csr_matrix, tol: float, heat_substeps: int = 1):
+                 psi_to_domain: sp.csr_matrix, tol: float, heat_substeps: int = 1,
+                 heat_stencil: LatticeStencil | None = None, fine_substeps: int = 0):
         self.ops, self.params = ops, params
         self.psi = np.ascontiguousarray(psi, dtype=np.float64)
         self.theta0 = np.ascontiguousarray(theta0, dtype=np.float64)
@@ -305,7 +323,15 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
         self.constant_k = self.k_liquid == self.k_solid
         # the heat sweep streams every domain pair: int32 indices halve their bytes
         self._indices = ops.indices.astype(np.int32 if ops.n_points < 2**31 else np.int64)
+        # lattice domain particles with a uniform D: the sweep as one stencil on a grid
+        self.heat_stencil = heat_stencil if self.constant_k else None
+        if self.heat_stencil is not None:
+            self._grid = np.zeros(self.heat_stencil.size)
         self.latent_released = 0.0  # K sum_b V_b dpsi_b so far (the balance's left side)
+        # U on the band (narrow_band.fine_heat): U on the whole key grid, stepped on the
+        # active nodes with fine_substeps heat substeps per psi step
+        self.fine_substeps = int(fine_substeps)
+        self.U_fine = np.zeros(len(self.psi)) if self.fine_substeps else None
         self.steps = 0
         self._fill(self.T)
         self.update_domain_psi()
@@ -327,11 +353,23 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
                          matrix.indptr.astype(np.int64), matrix.indices.astype(np.int64),
                          matrix.data.astype(np.float64))
 
-    def set_band(self, active, coefficient, watch, rows, ghosts) -> None:
+    def set_band(self, active, coefficient, watch, rows, ghosts, fine=None) -> None:
         """A new band: its index sets, the Eq. 34 rows (a TransferRows cache) and the wall
-        ghosts that depend on its active nodes (``(ids, matrix)``, refreshed each psi step)."""
+        ghosts that depend on its active nodes (``(ids, matrix)``, refreshed each psi step);
+        with U on the band, its :class:`sphpf.discretization.band.FineHeatSets` ``fine``."""
         if (rows.row_of[active] < 0).any():  # row -1 would read the padding: T_band = 0
             raise ValueError("an active band node has no Eq. 34 row (build its rows first)")
+        if (fine is None) != (self.U_fine is None):
+            raise ValueError("U on the band needs its fine-heat sets, and only it takes them")
+        if fine is not None:
+            if (rows.row_of[fine.ring] < 0).any():
+                raise ValueError("a ring node of U on the band has no Eq. 34 row")
+            self.ring = np.ascontiguousarray(fine.ring, dtype=np.int64)
+            self._U_ring = np.zeros(len(self.ring))
+            matrix = fine.ghost_matrix
+            self.fine_ghosts = (np.ascontiguousarray(fine.ghost_ids, dtype=np.int64),
+                                matrix.indptr.astype(np.int64), matrix.indices.astype(np.int64),
+                                matrix.data.astype(np.float64))
         ids, matrix = ghosts
         self.ghosts = np.ascontiguousarray(ids, dtype=np.int64)
         self.ghost_indptr = matrix.indptr.astype(np.int64)
@@ -344,17 +382,38 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
         self.T_band = np.zeros(len(self.active))
         self._psi_out = np.zeros(len(self.active))
         self.dpsi = np.zeros(len(self.active))
+        self._dpsi_before = np.zeros(len(self.active))
+        self._U_out = np.zeros(len(self.active))
+
+    def seed_fine(self, nodes: np.ndarray) -> None:
+        """U on the band at ``nodes`` (new to it) from the domain particles (Eq. 34)."""
+        values = np.empty(len(nodes))
+        interpolate_rows(self.T, np.ascontiguousarray(nodes, dtype=np.int64), self.row_of,
+                         self.row_index, self.row_weight, values)
+        self.U_fine[nodes] = values
 
     def step(self) -> None:
-        interpolate_rows(self.T, self.active, self.row_of, self.row_index, self.row_weight,
-                         self.T_band)
+        fine = self.U_fine is not None
+        if fine:  # the ring from the domain particles; the active nodes keep their own U
+            interpolate_rows(self.T, self.ring, self.row_of, self.row_index, self.row_weight,
+                             self._U_ring)
+            scatter(self._U_ring, self.ring, self.U_fine)
+            fill_wall_ghosts(self.U_fine, *self.fine_ghosts)
+        else:
+            interpolate_rows(self.T, self.active, self.row_of, self.row_index,
+                             self.row_weight, self.T_band)
         self.dpsi[:] = 0.0
         advance = BAND_ADVANCE[self.params.name]
         for _ in range(self.substeps):
+            if fine:
+                self.T_band[:] = self.U_fine[self.active]
+                self._dpsi_before[:] = self.dpsi
             advance(self)
             scatter(self._psi_out, self.active, self.psi)
             fill_wall_ghosts(self.psi, self.ghosts, self.ghost_indptr, self.ghost_indices,
                              self.ghost_weights)
+            if fine:
+                self._step_fine_heat(self.dpsi - self._dpsi_before)
         if not self.constant_k:
             self.update_domain_psi()
         dt_heat = self.dt / self.heat_substeps
@@ -369,6 +428,17 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
         self.latent_released += self.latent * float(self.band_volume[self.active] @ self.dpsi)
         self.steps += 1
 
+    def _step_fine_heat(self, dpsi) -> None:
+        """(KR4) on the active nodes over one psi step: ``fine_substeps`` explicit substeps,
+        each with its share of the step's latent heat ``latent dpsi``."""
+        share = self.latent / self.fine_substeps
+        dt = self.dt_psi / self.fine_substeps
+        for _ in range(self.fine_substeps):
+            fine_heat_advance(self.U_fine, self.active, self.offsets, self.lap, dt,
+                              self.k_liquid, dpsi, share, self._U_out)
+            scatter(self._U_out, self.active, self.U_fine)
+            fill_wall_ghosts(self.U_fine, *self.fine_ghosts)
+
     def state(self) -> dict[str, np.ndarray]:
         """What a checkpoint needs of the stepper to continue bit for bit: psi on the whole
         key grid (nodes outside the band keep their values; wall ghosts included), T with
@@ -378,7 +448,8 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
         return {"psi": self.psi, "T": self.T, "steps": np.array(self.steps),
                 "dt_psi": np.array(self.dt_psi), "substeps": np.array(self.substeps),
                 "dt": np.array(self.dt), "heat_substeps": np.array(self.heat_substeps),
-                "latent_released": np.array(self.latent_released)}
+                "latent_released": np.array(self.latent_released),
+                **({"U_fine": self.U_fine} if self.U_fine is not None else {})}
 
     def restore(self, state: dict[str, np.ndarray]) -> None:
         """Continue from :meth:`state` (of a stepper on the same lattice and particles)."""
@@ -392,6 +463,8 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
         self.dt_psi, self.substeps = float(state["dt_psi"]), int(state["substeps"])
         self.dt, self.heat_substeps = float(state["dt"]), int(state["heat_substeps"])
         self.latent_released = float(state["latent_released"])
+        if self.U_fine is not None:
+            self.U_fine[:] = state["U_fine"]
         # psi_d enters the step only through the conductivity: refreshed from psi after
         # every step when it varies, irrelevant when it is constant (k_l + 0 psi = k_l)
         self.update_domain_psi()
@@ -431,8 +504,14 @@ def _heat_kobayashi(stepper: BandStepper, dt: float) -> None:
 
 
 def _heat_uniform(stepper: BandStepper, dt: float) -> None:
-    """(KR4)'s diffusion, one coefficient D."""
+    """(KR4)'s diffusion, one coefficient D: on the grid when the domain particles' operator
+    is one lattice stencil (:mod:`sphpf.solvers.lattice_heat`), over the CSR rows if not."""
     s, ops = stepper, stepper.ops
+    stencil = s.heat_stencil
+    if stencil is not None:
+        lattice_heat.advance(stencil, s.T, ops.indptr, s._indices, ops.laplacian, dt,
+                             s.k_liquid, s._grid, s._T_new)
+        return
     heat_advance_uniform(s.T, ops.n_domain, ops.indptr, s._indices, ops.laplacian, dt,
                          s.k_liquid, s._T_new)
 
