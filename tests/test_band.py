@@ -74,6 +74,27 @@ def test_band_run_agrees_with_the_full_run(band_and_full):
     assert abs(gained - released) < 1e-4 * released
 
 
+def test_u_on_the_band_agrees_with_the_full_run(tmp_path, band_and_full):
+    """``narrow_band.fine_heat``: T stepped on the band's nodes too, the domain particles as
+    without it. Measured at t = 0.02 against the full run at 0.02: tip -0.41 %, solid
+    fraction -0.50 % (without it: +0.47 %, +1.00 %); the domain particles' balance stays."""
+    _, full = band_and_full
+    fine = load(run(composed(*SMALL, *BAND, "narrow_band.fine_heat=true"), tmp_path))
+    assert fine.attrs["status"] == "completed" and fine.attrs["fine_heat"] == "on"
+    assert fine.attrs["fine_heat_substeps"] >= 2  # the band's heat bound is the tighter
+    assert abs(float(fine.tip_distance[-1]) / float(full.tip_distance[-1]) - 1) < 0.01
+    assert abs(float(fine.solid_fraction[-1]) / float(full.solid_fraction[-1]) - 1) < 0.01
+    released, gained = fine.latent_released.values[-1], fine.heat_gained.values[-1]
+    assert abs(gained - released) < 1e-4 * released
+    assert fine.psi_min.min() > -0.1 and fine.psi_max.max() < 1.1
+
+
+def test_u_on_the_band_is_refused_where_the_conductivity_varies():
+    with pytest.raises(ConfigError, match=r"narrow_band\.fine_heat"):
+        validate(composed(*SMALL, *BAND, "narrow_band.fine_heat=true",
+                          "model.conductivity_solid=0.5"))
+
+
 def test_band_margin_stays_open_and_psi_bounded(band_and_full):
     banded, _ = band_and_full
     assert banded.band_rebuilds.values[-1] >= 2

@@ -114,6 +114,28 @@ def test_reduced_run_tip_velocity_matches_the_full_study(tmp_path, theta0):
     assert 0.5 * 8.37 < radius < 1.5 * 8.37
 
 
+def test_u_on_the_band_brings_coarse_heat_particles_to_the_fine_answer(tmp_path):
+    """The reduced case with heat particles at 1.6 W0 (twice the band's spacing) against the
+    same case with heat particles at the band's 0.8 W0, the independent truth here: U on
+    the band (``narrow_band.fine_heat``) closes most of the gap (measured: +2.18 % without,
+    -0.27 % with), and its resumable state carries U on the band."""
+    velocity = {}
+    for name, extra in {"coarse": [], "fine": ["narrow_band.fine_heat=true"],
+                        "uniform": ["particles.spacing=0.8"]}.items():
+        ds = load(run(composed(*REDUCED, *extra, "cache.enabled=false", base=()),
+                      tmp_path / name))
+        assert ds.attrs["status"] == "completed"
+        velocity[name] = float(ds.tip_velocity.values[-1])
+        if name == "fine":
+            assert ds.attrs["fine_heat"] == "on" and ds.attrs["fine_heat_substeps"] >= 1
+    fine = velocity["fine"] / velocity["uniform"] - 1
+    coarse = velocity["coarse"] / velocity["uniform"] - 1
+    print(f"V against heat particles at 0.8: {coarse:+.3%} (U on particles at 1.6), "
+          f"{fine:+.3%} (U on the band)")
+    assert abs(fine) < 0.006
+    assert abs(coarse) > 3 * abs(fine)
+
+
 @pytest.mark.parametrize("angle", [0.0, 45.0])
 def test_tip_shape_on_the_band_lattice_reads_only_the_box(angle):
     """TipShape on a lattice of the scene (ghost rows past the walls, the rows beyond at -1

@@ -33,9 +33,11 @@ KILLABLE = {
     "band": [*[a for a in BASE if not a.startswith("output.every=")], "output.every=50",
              "solver=sph_pfm", "particles.spacing=0.04", "kernel=mls_s4", "narrow_band=on",
              "narrow_band.spacing=0.02", "steps=600"],
-    # the Karma-Rappel band loop (scene=kr_steady_tip, as pfhub_bm3 narrow_band=on):
-    # records every 30 steps, rebuilds along the way
+    # the Karma-Rappel band loop (scene=kr_steady_tip, as pfhub_bm3 narrow_band=on), with
+    # U on the band (its state is the coarse loop's plus U on the key grid): records every
+    # 30 steps, rebuilds along the way
     "kr": ["scene=kr_steady_tip", "narrow_band.spacing=0.8", "geometry.length=60", "steps=800",
+           "narrow_band.fine_heat=true",
            "scene.velocity_window=20", "output.checkpoint_every=50", "output.plot=false",
            "cache.enabled=false"],
 }

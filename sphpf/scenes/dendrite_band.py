@@ -108,9 +108,11 @@ def validate(config) -> None:
     if not nb.enabled:
         return
     check_band_keys(config)
-    if nb.fine_heat:
-        fail("narrow_band.fine_heat", nb.fine_heat, "false for Kobayashi's dendrite scenes "
-             "(U on the band is built for the Karma-Rappel scenes pfhub_bm3 and kr_steady_tip)")
+    model = config.model
+    if nb.fine_heat and model.conductivity_liquid != model.conductivity_solid:
+        fail("narrow_band.fine_heat", nb.fine_heat, "false when model.conductivity_liquid "
+             f"({model.conductivity_liquid:g}) and model.conductivity_solid "
+             f"({model.conductivity_solid:g}) differ (U on the band steps one conductivity)")
     width = band.interface_width(config.model.eps_bar)
     spacing = band_spacing(config)
     if spacing > 0.5 * width:
@@ -139,6 +141,17 @@ def time_steps(config, params, report, bounds) -> tuple[float, float, int]:
 # the last good state (the last record's): psi on the domain particles, T, its step, psi on
 # the key grid and the active nodes; checkpointed as last_<name>
 LAST_GOOD = ("psi", "T", "step", "band_psi", "active")
+
+
+def fine_heat(config, lattice, report, dt_psi: float, diffusivity: float):
+    """U on the band (``narrow_band.fine_heat``): ``(sets -> FineHeatSets, heat substeps per
+    psi step)`` at the band Laplacian's explicit bound for ``diffusivity`` (``report``:
+    the band stencil's), or ``(None, 0)`` when it is off. Both band loops take it."""
+    if not config.narrow_band.fine_heat:
+        return None, 0
+    substeps = max(1, math.ceil(dt_psi * diffusivity /
+                                (config.scene.dt_safety * report.dt_max) - 1e-12))
+    return (lambda sets: band.fine_heat_sets(lattice, sets)), substeps
 
 
 def rebuild_band(stepper, lattice, phase, sets, tol, cells, offsets, rows, transfer,
@@ -216,15 +229,21 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
     # node's position alone: bit-identical to the rows built rebuild by rebuild, index
     # and weight, checked), so later rebuilds build the same nodes' rows
     transfer(sets.active if resume is None else arrays["rows_nodes"])
+    fine, fine_substeps = fine_heat(config, lattice, report, dt_psi, params.conductivity_max)
+    fine_sets = fine(sets) if fine is not None else None
+    if fine_sets is not None and resume is None:
+        transfer(fine_sets.ring)
     stepper = BandStepper(disc.ops, params, psi0, theta0, np.full(n, params.T_melt),
                           disc.particles.volume, stencil, lattice.volume, dt_psi, substeps,
-                          band.bilinear_rows(lattice, x), nb.tol)
+                          band.bilinear_rows(lattice, x), nb.tol, fine_substeps=fine_substeps)
     stepper.fill_walls(lattice.ghost_ids, lattice.ghost_map)  # the seed's psi past a wall
     heat0 = float(disc.particles.volume @ stepper.T[:n])  # T^0's heat (before a restore)
     if resume is not None:
         stepper.restore(arrays)
     stepper.set_band(sets.active, sets.coefficient, sets.watch, rows,
-                     band.ghost_rows(lattice, sets.active))
+                     band.ghost_rows(lattice, sets.active), fine_sets)
+    if fine_sets is not None and resume is None:
+        stepper.seed_fine(np.concatenate([sets.active, fine_sets.ring]))
     stepper.update_domain_psi()
 
     inside = np.flatnonzero(lattice.inside)
@@ -269,7 +288,7 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
         stepper.step()
         if stepper.needs_rebuild():
             sets = rebuild_band(stepper, lattice, stepper.psi, sets, nb.tol, cells,
-                                stencil.offsets, rows, transfer, rebuild_log)
+                                stencil.offsets, rows, transfer, rebuild_log, fine)
 
     progress = Progress(steps)
     start = time.perf_counter() - loop_before
@@ -355,6 +374,8 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
                      "band_rebuild_seconds": rebuild_seconds,
                      "band_rows_built": int(rows.count),
                      "band_rows_seconds": float(rows.built_seconds),
+                     "fine_heat": "on" if nb.fine_heat else "off",
+                     "fine_heat_substeps": int(fine_substeps),
                      "loop_seconds": float(wall),
                      **disc.refit_attrs(config.kernel.gamma)})
     log.info("band: %d rebuilds (%.2f s), %d Eq. 34 rows built, %d steps in %.1f s",

@@ -10,7 +10,11 @@ its rebuild predicate read ``(phi + 1) / 2`` (:func:`sphpf.solvers.band.phase_of
 Kobayashi's psi, in interface widths of 3.107 W0 (:data:`karma_rappel.WIDTH_PER_W0`). U
 reaches the band by Eq. 34 rows, the latent heat ``1/2 dphi`` goes back through their
 transpose (``sum_d V_d dU_d = 1/2 sum_b V_b dphi_b``), and each field steps at its own
-explicit bound (:func:`sphpf.solvers.band.band_schedule`).
+explicit bound (:func:`sphpf.solvers.band.band_schedule`). With ``narrow_band.fine_heat``
+U is stepped on the band's nodes too, at their resolution (:mod:`sphpf.solvers.band`: U on
+the band), with as many heat substeps per phi step as the band Laplacian's bound for D
+needs. On a box lattice the domain particles' heat sweep runs as one stencil
+(:mod:`sphpf.solvers.lattice_heat`).
 
 Recorded as the full run (:mod:`sphpf.scenes.pfhub_bm3`), measured on the band's lattice:
 ``solid_area`` (``sum_n V_n (phi_n + 1) / 2`` over the inside nodes; outside the band they
@@ -49,6 +53,7 @@ from sphpf.scenes.dendrite_band import (
     BAND_SETS,
     check_band_keys,
     check_half_width,
+    fine_heat,
     rebuild_band,
 )
 from sphpf.scenes.pfhub_bm3 import (
@@ -174,12 +179,9 @@ def run(config, checkpoints: Checkpoints | None = None, default_t_end: float = D
                              "has modes that grow at any dt: choose another kernel, kernel.h "
                              "or kernel.laplacian")
     dt_psi, psi_substeps, heat_substeps = schedule(config, params, report.dt_max, bounds)
+    fine, fine_substeps = fine_heat(config, lattice, report, dt_psi, params.diffusivity)
     heat_stencil = lattice_stencil(np.vstack([x, disc.ghosts.x]), n, disc.ops.indptr,
                                    disc.ops.indices, disc.ops.laplacian, disc.particles.spacing)
-    # U on the band: its heat substeps per psi step, at the band Laplacian's bound for D
-    fine_substeps = max(1, math.ceil(dt_psi * params.diffusivity /
-                                     (config.scene.dt_safety * report.dt_max) - 1e-12)) \
-        if nb.fine_heat else 0
     resume = checkpoints.resume if checkpoints is not None else None
     if resume is not None:  # the steps as they were (the spectra may differ in last bits)
         arrays = resume[0]
@@ -208,7 +210,6 @@ def run(config, checkpoints: Checkpoints | None = None, default_t_end: float = D
 
     transfer(sets.active if resume is None else arrays["rows_nodes"])
     to_domain = band.bilinear_rows(lattice, x)
-    fine = (lambda new_sets: band.fine_heat_sets(lattice, new_sets)) if nb.fine_heat else None
     fine_sets = fine(sets) if fine is not None else None
     if fine_sets is not None and resume is None:
         transfer(fine_sets.ring)

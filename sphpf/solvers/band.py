@@ -23,6 +23,19 @@ pass is picked by the parameters' model name (:data:`BAND_ADVANCE`, as
 heat bound is the tighter one (fine domain particles: D = 10), the heat takes
 ``heat_substeps`` substeps per psi step instead, the latent heat deposited in the first.
 
+U on the band (``fine_substeps`` > 0, ``narrow_band.fine_heat``; uniform D only): U lives on
+the key grid too (``U_fine``) and (KR4) is stepped on the active nodes with the psi
+stencil's Laplacian, ``fine_substeps`` substeps per psi step, each with its share of the psi
+step's latent heat at the node itself; the psi step reads U at its own node. The ring of
+nodes the active stencils read but do not step takes U from the domain particles by Eq. 34
+at each heat step (the band's boundary values), and a node new to the band starts from them.
+The domain particles step as without it (the latent heat deposited through the transposed
+rows, so their balance holds to round-off) and are not overwritten by the band's U: the
+coupling is one-way, coarse to fine. Measured on the reduced steady-tip case (heat particles
+at 1.6 W0, band 0.8): reading U back into the particles deep in the band moved V by +0.56 %
+against heat particles at the band's spacing and broke the particles' heat balance by
+0.2 %; one-way, -0.27 % with the balance exact.
+
 Nodes outside the active set keep their psi (0 or 1 within the band's tolerance); the wall
 ghosts that depend on active nodes are refreshed after each psi step (zero flux). psi on
 the domain particles (``psi_d``) is read from the key grid by bilinear interpolation where
