@@ -91,14 +91,14 @@ def test_bad_keys_are_refused_by_name(overrides, key):
         validate(composed("scene=kr_steady_tip", *overrides, base=()))
 
 
-# The reduced case: band 0.8 W0 in a 120 W0 box to t = 300 (about 10 s). Its V(300), the
-# slope over t = 200-300, is the study's band-0.8 runs' (400 W0 box, heat 1.6;
-# reports/results/kr_steady_tip) at t = 300: the box shrunk to 120 moved it by -0.022 %
-# (theta0 = 0) and 0.000 % (45), measured. The tolerance, 0.2 %, is ten times that: a
-# change of the method that moves the tip by more fails it.
+# The reduced case: band 0.8 W0 in a 120 W0 box to t = 300 (about 10 s), U on the band (the
+# scene's default). Its V(300), the slope over t = 200-300, is the study's band-0.8 runs'
+# (400 W0 box, heat 1.6, U on the band; reports/results/kr_steady_tip) at t = 300: the box
+# shrunk to 120 moved it by -0.002 % (theta0 = 0) and -0.05 % (45), measured. The tolerance,
+# 0.2 %, is four times the larger: a change of the method that moves the tip by more fails it.
 REDUCED = ["scene=kr_steady_tip", "narrow_band.spacing=0.8", "geometry.length=120",
            "t_end=300"]
-STUDY_V_300 = {0: 0.019268, 45: 0.018342}
+STUDY_V_300 = {0: 0.0188028, 45: 0.0179576}
 
 
 @pytest.mark.parametrize("theta0", [0, 45])
@@ -117,11 +117,12 @@ def test_reduced_run_tip_velocity_matches_the_full_study(tmp_path, theta0):
 def test_u_on_the_band_brings_coarse_heat_particles_to_the_fine_answer(tmp_path):
     """The reduced case with heat particles at 1.6 W0 (twice the band's spacing) against the
     same case with heat particles at the band's 0.8 W0, the independent truth here: U on
-    the band (``narrow_band.fine_heat``) closes most of the gap (measured: +2.18 % without,
-    -0.27 % with), and its resumable state carries U on the band."""
+    the band (``narrow_band.fine_heat``, the scene's default) closes most of the gap
+    (measured: +2.18 % without, -0.27 % with)."""
     velocity = {}
-    for name, extra in {"coarse": [], "fine": ["narrow_band.fine_heat=true"],
-                        "uniform": ["particles.spacing=0.8"]}.items():
+    for name, extra in {"coarse": ["narrow_band.fine_heat=false"], "fine": [],
+                        "uniform": ["particles.spacing=0.8",
+                                    "narrow_band.fine_heat=false"]}.items():
         ds = load(run(composed(*REDUCED, *extra, "cache.enabled=false", base=()),
                       tmp_path / name))
         assert ds.attrs["status"] == "completed"

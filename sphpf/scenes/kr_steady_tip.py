@@ -16,7 +16,9 @@ one quarter seed of radius ``scene.radius`` at the corner of the square
 ``[0, geometry.length]^2``, mirror walls, phi on band nodes of spacing ``narrow_band.spacing``
 W0, U on domain particles of spacing ``particles.spacing`` W0), with this case's
 defaults: a 400 W0 box (``geometry=kr_steady_tip``), heat particles at 1.6 W0 and band
-nodes at 0.4 W0 when those keys are null, ``t_end`` 2000 tau0 when null. The quarter domain
+nodes at 0.4 W0 when those keys are null, U stepped on the band's nodes too
+(``narrow_band=fine_heat``: the coarse particles alone put V 6 % above theory at band 0.4,
+with U on the band it is within 1.5 %), ``t_end`` 2000 tau0 when null. The quarter domain
 holds the crystal's symmetry for ``model.theta0`` = 0 (tips along both walls) and 45
 degrees (one tip along the diagonal); other angles are refused.
 
