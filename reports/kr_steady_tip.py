@@ -23,7 +23,8 @@ THEORY = 0.0170  # V d0 / D of solvability theory (KR 1998), as the scene's
 PECLET = 0.2569  # the 2D Ivantsov P of Delta = 0.55
 DEPTHS = (2.0, 4.0, 8.0, 16.0, 32.0, 64.0)  # W0 behind the tip read by the parabola fits
 COLUMNS = {"band_spacing": "band", "model.theta0": "theta0", "box": "box",
-           "particle_spacing": "heat", "fine_heat": "U on band", "steady_velocity_d0_over_D": "V d0/D",
+           "particle_spacing": "heat", "fine_heat": "U on band",
+           "steady_velocity_d0_over_D": "V d0/D",
            "steady_velocity_error": "V error", "steady_velocity_change": "V change, last tenth",
            "steady_tip_radius": "R", "steady_tip_radius_error": "R error",
            "steady_peclet": "P = R V / 2D", "t_end": "t end", "loop_s": "loop s",

@@ -7,7 +7,7 @@ import pytest
 from conftest import composed
 
 from sphpf import ConfigError
-from sphpf.discretization import band
+from sphpf.discretization import band, band_rows
 from sphpf.discretization.build import discretize
 from sphpf.io import load
 from sphpf.runner import run, validate
@@ -26,7 +26,7 @@ def test_latent_heat_returns_to_the_domain_exactly():
     lattice = band.make_lattice(disc.domain, 0.02, 5)
     psi, _, _ = initial_psi(config, disc.domain, lattice.points())
     sets = band.band_sets(lattice, psi, 1e-3, 8.0, 1.5, 2)
-    rows, transfer = band.transfer_rows(lattice, disc)
+    rows, transfer = band_rows.transfer_rows(lattice, disc)
     assert transfer(sets.active) == len(sets.active) > 100
     assert transfer(sets.active) == 0  # a second call builds nothing: cached by lattice key
     n = len(disc.particles)

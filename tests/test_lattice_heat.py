@@ -10,8 +10,8 @@ from conftest import composed
 
 from sphpf.discretization.build import discretize
 from sphpf.runner import validate
-from sphpf.solvers.band import heat_advance_uniform
 from sphpf.solvers import lattice_heat
+from sphpf.solvers.band import heat_advance_uniform
 from sphpf.solvers.lattice_heat import lattice_stencil
 from sphpf.solvers.sph_pfm import fill_ghosts
 

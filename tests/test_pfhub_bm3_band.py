@@ -10,7 +10,7 @@ import pytest
 from conftest import composed
 
 from sphpf import ConfigError
-from sphpf.discretization import band
+from sphpf.discretization import band, band_rows
 from sphpf.discretization.build import discretize
 from sphpf.io import load
 from sphpf.models.karma_rappel import LATENT_FACTOR, KarmaRappelParams
@@ -38,7 +38,7 @@ def test_latent_heat_returns_to_the_domain_exactly():
     # the band holds the diffuse interface: |phi| < 1 - 2 tol on no inactive inside node
     inactive = np.setdiff1d(np.flatnonzero(lattice.inside), sets.active)
     assert np.abs(phi[inactive]).min() > 1 - 2e-3
-    rows, transfer = band.transfer_rows(lattice, disc)
+    rows, transfer = band_rows.transfer_rows(lattice, disc)
     assert transfer(sets.active) > 100
     dphi = np.random.default_rng(1).uniform(-0.5, 2.0, len(sets.active))
     dU = np.zeros(len(disc.particles))

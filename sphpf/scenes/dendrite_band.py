@@ -40,7 +40,7 @@ import xarray as xr
 from sphpf import ConfigError, NumericalError
 from sphpf.config import fail
 from sphpf.diagnostics import arm_count, isocontour
-from sphpf.discretization import band
+from sphpf.discretization import band, band_rows
 from sphpf.discretization.build import discretize
 from sphpf.io import Checkpoints, pack, unpack
 from sphpf.probes import RayProbe
@@ -223,7 +223,7 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
     sets = band.band_sets(lattice, psi0, nb.tol, **cells) if resume is None else \
         band.BandSets(**{key: arrays[f"band.{key}"] for key in BAND_SETS})
     band.check_reach(lattice, sets, stencil.offsets)
-    rows, transfer = band.transfer_rows(lattice, disc)
+    rows, transfer = band_rows.transfer_rows(lattice, disc)
 
     # resumed: the rows of every node that had one, in one batch (a row depends on its
     # node's position alone: bit-identical to the rows built rebuild by rebuild, index

@@ -43,7 +43,7 @@ from scipy.spatial import cKDTree
 
 from sphpf import ConfigError, NumericalError
 from sphpf.config import fail
-from sphpf.discretization import band
+from sphpf.discretization import band, band_rows
 from sphpf.discretization.build import discretize
 from sphpf.io import Checkpoints, pack, unpack
 from sphpf.models import karma_rappel
@@ -206,7 +206,7 @@ def run(config, checkpoints: Checkpoints | None = None, default_t_end: float = D
     sets = band.band_sets(lattice, phase_of(phi0, params.name), nb.tol, **cells) \
         if resume is None else band.BandSets(**{key: arrays[f"band.{key}"] for key in BAND_SETS})
     band.check_reach(lattice, sets, stencil.offsets)
-    rows, transfer = band.transfer_rows(lattice, disc)
+    rows, transfer = band_rows.transfer_rows(lattice, disc)
 
     transfer(sets.active if resume is None else arrays["rows_nodes"])
     to_domain = band.bilinear_rows(lattice, x)

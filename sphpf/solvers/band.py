@@ -50,19 +50,26 @@ import math
 
 import numpy as np
 import scipy.sparse as sp
-from numba import njit, prange
 
 from sphpf.models import karma_rappel
 from sphpf.models.karma_rappel import KarmaRappelParams
-from sphpf.models.kobayashi import (
-    T_EQ,
-    KobayashiParams,
-    anisotropy,
-    conductivity,
-    phase_field_increment,
-)
+from sphpf.models.kobayashi import KobayashiParams
 from sphpf.operators import ParticleOperators
 from sphpf.solvers import lattice_heat
+from sphpf.solvers.band_kernels import (
+    any_diffuse,
+    band_advance,
+    band_advance_kr,
+    band_coefficients,
+    deposit_latent,
+    fill_wall_ghosts,
+    fine_heat_advance,
+    first_bad,
+    heat_advance,
+    heat_advance_uniform,
+    interpolate_rows,
+    scatter,
+)
 from sphpf.solvers.lattice_heat import LatticeStencil
 from sphpf.solvers.sph_pfm import fill_ghosts, heat_terms
 
@@ -127,167 +134,6 @@ def band_schedule(psi_dt: float, heat_dt: float, feedback_dt: float,
     # 0.062 takes one sweep a step at 0.062, not two at 0.0685)
     substeps = max(1, int(math.floor(psi_dt / heat_dt * (1.0 + 1e-12))))
     return substeps * heat_dt, 1, substeps
-
-
-@njit(cache=True, parallel=True)
-def interpolate_rows(T, nodes, row_of, index, weight, out):
-    """Eq. 34 at each node: ``out[k] = sum_m weight[r, m] T[index[r, m]]``, r = row_of[node]."""
-    for k in prange(nodes.shape[0]):
-        r = row_of[nodes[k]]
-        acc = 0.0
-        for m in range(index.shape[1]):
-            acc += weight[r, m] * T[index[r, m]]
-        out[k] = acc
-
-
-@njit(cache=True)
-def deposit_latent(dpsi, nodes, row_of, index, weight, scale, node_volume, inverse_volume, T):
-    """``T[d] += scale V_b dpsi_b W_bd / V_d``, the transpose of :func:`interpolate_rows`."""
-    for k in range(nodes.shape[0]):
-        r = row_of[nodes[k]]
-        s = scale * node_volume[nodes[k]] * dpsi[k]
-        for m in range(index.shape[1]):
-            d = index[r, m]
-            T[d] += s * weight[r, m] * inverse_volume[d]
-
-
-@njit(cache=True, parallel=True)
-def band_coefficients(psi, nodes, offsets, dNdx, dNdy, eps_bar, delta, mode, theta0, eps2,
-                      a, b):
-    """eps^2, a = eps eps' psi_y, b = eps eps' psi_x at ``nodes`` (Eq. 19 on the lattice)."""
-    for k in prange(nodes.shape[0]):
-        g = nodes[k]
-        gx = 0.0
-        gy = 0.0
-        psi_g = psi[g]
-        for o in range(offsets.shape[0]):
-            d = psi[g + offsets[o]] - psi_g
-            gx += d * dNdx[o]
-            gy += d * dNdy[o]
-        theta = math.atan2(gy, gx)
-        eps, deps = anisotropy(theta, eps_bar, delta, mode, theta0[g])
-        eps2[g] = eps * eps
-        a[g] = eps * deps * gy
-        b[g] = eps * deps * gx
-
-
-@njit(cache=True, inline="always")
-def _pair_sums(field, g, offsets, lap, dNdx, dNdy, c, a, b):
-    """At node ``g``: ``div(c grad f)`` in the ``(c_g + c_j) / 2`` form (Eq. 37) and the
-    anisotropic cross terms ``-d/dx a + d/dy b`` (DESIGN note 3), over the shared stencil."""
-    field_g = field[g]
-    c_g = c[g]
-    diffusion = 0.0
-    cross = 0.0
-    for o in range(offsets.shape[0]):
-        j = g + offsets[o]
-        diffusion += 0.5 * (c_g + c[j]) * lap[o] * (field[j] - field_g)
-        cross += -(a[j] - a[g]) * dNdx[o] + (b[j] - b[g]) * dNdy[o]
-    return diffusion, cross
-
-
-@njit(cache=True, parallel=True)
-def band_advance(psi, T_band, nodes, offsets, dNdx, dNdy, lap, eps2, a, b, dt, tau, alpha,
-                 gamma0, psi_out, dpsi):
-    """One Euler step of Eq. 37 at the active nodes: ``psi_out[k]``, ``dpsi[k] +=``."""
-    for k in prange(nodes.shape[0]):
-        g = nodes[k]
-        psi_g = psi[g]
-        diffusion, cross = _pair_sums(psi, g, offsets, lap, dNdx, dNdy, eps2, a, b)
-        increment = phase_field_increment(diffusion, cross, psi_g, T_band[k], dt, tau, alpha,
-                                          gamma0, T_EQ)
-        psi_out[k] = psi_g + increment
-        dpsi[k] += increment
-
-
-@njit(cache=True, parallel=True)
-def band_advance_kr(phi, U_band, nodes, offsets, dNdx, dNdy, lap, W2, a, b, dt, tau0, W0,
-                    coupling, phi_out, dphi):
-    """One Euler step of (KR3) at the active nodes, the pair sums of :func:`band_advance`
-    (``W2``: W(n)^2 of (KR1), so ``tau(n) = tau0 W^2 / W0^2``)."""
-    for k in prange(nodes.shape[0]):
-        g = nodes[k]
-        phi_g = phi[g]
-        diffusion, cross = _pair_sums(phi, g, offsets, lap, dNdx, dNdy, W2, a, b)
-        increment = karma_rappel.phase_field_increment(diffusion, cross, phi_g, U_band[k], W2[g],
-                                                       dt, tau0, W0, coupling)
-        phi_out[k] = phi_g + increment
-        dphi[k] += increment
-
-
-@njit(cache=True)
-def fill_wall_ghosts(psi, ghosts, indptr, indices, weights):
-    """``psi[ghosts[k]] = sum_m weights[m] psi[indices[m]]`` over row k (inside nodes only)."""
-    for k in range(ghosts.shape[0]):
-        acc = 0.0
-        for m in range(indptr[k], indptr[k + 1]):
-            acc += weights[m] * psi[indices[m]]
-        psi[ghosts[k]] = acc
-
-
-@njit(cache=True)
-def scatter(values, nodes, field):
-    for k in range(nodes.shape[0]):
-        field[nodes[k]] = values[k]
-
-
-@njit(cache=True, parallel=True)
-def fine_heat_advance(U, nodes, offsets, lap, dt, diffusivity, source, share, out):
-    """(KR4) at the band's nodes: ``out[k] = U_g + dt D lap U + share source_k``, with the
-    lattice stencil's Laplacian (the psi step's) and ``source`` the psi change at node k."""
-    for k in prange(nodes.shape[0]):
-        g = nodes[k]
-        U_g = U[g]
-        heat = 0.0
-        for o in range(offsets.shape[0]):
-            heat += lap[o] * (U[g + offsets[o]] - U_g)
-        out[k] = U_g + dt * diffusivity * heat + share * source[k]
-
-
-@njit(cache=True, parallel=True)
-def heat_advance(T, psi, n_domain, indptr, indices, lap, dt, k_liquid, k_solid, T_new):
-    """``T_new = T + dt div(k grad T)`` on the domain particles (Eq. 38 without its source)."""
-    for i in prange(n_domain):
-        T_i = T[i]
-        k_i = conductivity(psi[i], k_liquid, k_solid)
-        heat = 0.0
-        for p in range(indptr[i], indptr[i + 1]):
-            j = indices[p]
-            heat += 0.5 * (k_i + conductivity(psi[j], k_liquid, k_solid)) * lap[p] * \
-                (T[j] - T_i)
-        T_new[i] = T_i + dt * heat
-
-
-@njit(cache=True, parallel=True)
-def heat_advance_uniform(T, n_domain, indptr, indices, lap, dt, diffusivity, T_new):
-    """``T_new = T + dt D lap T`` (KR4 without its source: one coefficient, no psi read)."""
-    for i in prange(n_domain):
-        T_i = T[i]
-        heat = 0.0
-        for p in range(indptr[i], indptr[i + 1]):
-            heat += lap[p] * (T[indices[p]] - T_i)
-        T_new[i] = T_i + dt * diffusivity * heat
-
-
-@njit(cache=True)
-def any_diffuse(psi, nodes, low, high):
-    """The rebuild predicate: some node has psi in (low, high) (Kobayashi: (tol, 1 - tol))."""
-    for k in range(nodes.shape[0]):
-        p = psi[nodes[k]]
-        if low < p < high:
-            return True
-    return False
-
-
-@njit(cache=True)
-def first_bad(psi, nodes, T, n_domain, low, high):
-    for k in range(nodes.shape[0]):
-        if not (low <= psi[nodes[k]] <= high):
-            return nodes[k]
-    for i in range(n_domain):
-        if not math.isfinite(T[i]):
-            return -2 - i
-    return -1
 
 
 class BandStepper:
@@ -367,8 +213,9 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
                          matrix.data.astype(np.float64))
 
     def set_band(self, active, coefficient, watch, rows, ghosts, fine=None) -> None:
-        """A new band: its index sets, the Eq. 34 rows (a TransferRows cache) and the wall
-        ghosts that depend on its active nodes (``(ids, matrix)``, refreshed each psi step);
+        """A new band: its index sets, the Eq. 34 rows (a ``band_rows.TransferRows`` cache)
+        and the wall ghosts that depend on its active nodes (``(ids, matrix)``, refreshed
+        each psi step);
         with U on the band, its :class:`sphpf.discretization.band.FineHeatSets` ``fine``."""
         if (rows.row_of[active] < 0).any():  # row -1 would read the padding: T_band = 0
             raise ValueError("an active band node has no Eq. 34 row (build its rows first)")
