@@ -179,7 +179,6 @@ def run(config, checkpoints: Checkpoints | None = None, default_t_end: float = D
                              "has modes that grow at any dt: choose another kernel, kernel.h "
                              "or kernel.laplacian")
     dt_psi, psi_substeps, heat_substeps = schedule(config, params, report.dt_max, bounds)
-    fine, fine_substeps = fine_heat(config, lattice, report, dt_psi, params.diffusivity)
     heat_stencil = lattice_stencil(np.vstack([x, disc.ghosts.x]), n, disc.ops.indptr,
                                    disc.ops.indices, disc.ops.laplacian, disc.particles.spacing)
     resume = checkpoints.resume if checkpoints is not None else None
@@ -187,6 +186,7 @@ def run(config, checkpoints: Checkpoints | None = None, default_t_end: float = D
         arrays = resume[0]
         dt_psi, psi_substeps = float(arrays["dt_psi"]), int(arrays["substeps"])
         heat_substeps = int(arrays["heat_substeps"])
+    fine, fine_substeps = fine_heat(config, lattice, report, dt_psi, params.diffusivity)
     dt = dt_psi * psi_substeps
     t_end = config.t_end if config.t_end is not None else default_t_end
     steps = int(config.steps) if config.steps is not None else \

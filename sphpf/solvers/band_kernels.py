@@ -120,8 +120,9 @@ def scatter(values, nodes, field):
 
 @njit(cache=True, parallel=True)
 def fine_heat_advance(U, nodes, offsets, lap, dt, diffusivity, source, share, out):
-    """(KR4) at the band's nodes: ``out[k] = U_g + dt D lap U + share source_k``, with the
-    lattice stencil's Laplacian (the psi step's) and ``source`` the psi change at node k."""
+    """U on the band (KR4, or Eq. 38 with one conductivity D) at the active nodes:
+    ``out[k] = U_g + dt D lap U + share source_k``, with the lattice stencil's Laplacian
+    (the psi step's) and ``source`` the psi change at node k."""
     for k in prange(nodes.shape[0]):
         g = nodes[k]
         U_g = U[g]
