@@ -243,6 +243,7 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
         self._psi_out = np.zeros(len(self.active))
         self.dpsi = np.zeros(len(self.active))
         self._dpsi_before = np.zeros(len(self.active))
+        self._dpsi_step = np.zeros(len(self.active))
         self._U_out = np.zeros(len(self.active))
 
     def seed_fine(self, nodes: np.ndarray) -> None:
@@ -266,14 +267,15 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
         advance = BAND_ADVANCE[self.params.name]
         for _ in range(self.substeps):
             if fine:
-                self.T_band[:] = self.U_fine[self.active]
+                np.take(self.U_fine, self.active, out=self.T_band)
                 self._dpsi_before[:] = self.dpsi
             advance(self)
             scatter(self._psi_out, self.active, self.psi)
             fill_wall_ghosts(self.psi, self.ghosts, self.ghost_indptr, self.ghost_indices,
                              self.ghost_weights)
-            if fine:
-                self._step_fine_heat(self.dpsi - self._dpsi_before)
+            if fine:  # this psi step's change, the latent heat's source
+                np.subtract(self.dpsi, self._dpsi_before, out=self._dpsi_step)
+                self._step_fine_heat(self._dpsi_step)
         if not self.constant_k:
             self.update_domain_psi()
         dt_heat = self.dt / self.heat_substeps
