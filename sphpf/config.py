@@ -101,6 +101,9 @@ class NarrowBandConfig:
     # U on the band too (Karma-Rappel scenes): the heat equation stepped on the active nodes
     # at the band's resolution, the domain particles deep in the band reading it back
     fine_heat: bool = False
+    # the band's psi (and U) stencil: the kernel family's weights (plain) or corrected to an
+    # isotropic leading error (isotropic: band.isotropic)
+    stencil: str = "plain"
 
 
 # Geometry schemas (``geometry=<name>``): ``name`` plus the builder's keyword arguments of

@@ -13,3 +13,4 @@ refinement: lattice  # band particles: a local lattice (Gauss points of the mesh
 tol: 0.001           # psi in (tol, 1 - tol) is the diffuse interface
 rebuild_margin: 0.5  # rebuild when the diffuse interface comes this many widths near the edge
 fine_heat: false     # U on the band's nodes too (Karma-Rappel scenes): README "U on the band"
+stencil: plain       # plain (the kernel's weights) | isotropic (README "Isotropic band stencil")

@@ -197,11 +197,19 @@ class Stencil:
         return np.column_stack([self.di, self.dj]).astype(float)
 
 
-def lattice_stencil(kernel, spacing: float, nx: int) -> Stencil:
+#: stencils of the band: the family's weights as built, or made isotropic (:func:`isotropic`)
+STENCILS = ("plain", "isotropic")
+
+
+def lattice_stencil(kernel, spacing: float, nx: int, kind: str = "plain") -> Stencil:
     """The band's psi operators, built once: the kernel family's interpolants of the node at
     the origin over the lattice nodes within ``kernel.h`` band spacings. A near-flat RBF row
     whose spread exceeds ``kernel.max_spread`` is refitted with gamma moved away from the
-    flat limit, as on the domain particles (:mod:`sphpf.discretization.refit`)."""
+    flat limit, as on the domain particles (:mod:`sphpf.discretization.refit`). ``kind``
+    ``isotropic`` then corrects the weights so that their leading error does not depend on
+    the direction (:func:`isotropic`)."""
+    if kind not in STENCILS:
+        raise ValueError(f"stencil kind {kind!r}: one of {STENCILS}")
     family = FAMILIES[kernel.family]
     r = int(math.floor(kernel.h * (1.0 + 1e-10)))
     di, dj = np.meshgrid(np.arange(-r, r + 1), np.arange(-r, r + 1))
@@ -226,9 +234,48 @@ def lattice_stencil(kernel, spacing: float, nx: int) -> Stencil:
             break
         gamma *= family.sharper
     ij = np.rint(pts / spacing).astype(np.int64)
-    return Stencil(ij[:, 0], ij[:, 1], ij[:, 1] * nx + ij[:, 0],
-                   np.ascontiguousarray(interp.dN[0]), np.ascontiguousarray(interp.dN[1]),
-                   np.ascontiguousarray(lap), r, gamma, spread)
+    dNdx, dNdy = interp.dN[0], interp.dN[1]
+    if kind == "isotropic":
+        dNdx, dNdy, lap = isotropic(ij, dNdx, dNdy, lap, spacing)
+    return Stencil(ij[:, 0], ij[:, 1], ij[:, 1] * nx + ij[:, 0], np.ascontiguousarray(dNdx),
+                   np.ascontiguousarray(dNdy), np.ascontiguousarray(lap), r, gamma, spread)
+
+
+def isotropic(ij: np.ndarray, dNdx: np.ndarray, dNdy: np.ndarray, laplacian: np.ndarray,
+              spacing: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The stencil's weights, changed least (in the sum of squares over the neighbours) so
+    that they stay exact on the polynomials of degree <= 2 and become exact on the harmonic
+    polynomials Re z^3, Im z^3 (gradient) and Re z^4, Im z^4 (Laplacian), z = x + i y.
+
+    Why: on a square lattice the weights' third moments (gradient) and fourth moments
+    (Laplacian) are 4-fold symmetric tensors, so their O(h^2) error terms prefer the axes
+    (MLS-S4: the gradient's error along an axis is twice that along a diagonal). A 4-fold
+    symmetric tensor of that rank is isotropic exactly when it annihilates those harmonic
+    polynomials, so the errors become c h^2 grad(lap f) and c' h^2 lap(lap f), the same in
+    every direction; the direction enters at O(h^4). This is the lattice's cure for grid
+    anisotropy in a dendrite's growth (Karma and Rappel's isotropic stencils), here as
+    moment conditions on any family's weights. The constant mode needs no condition: the
+    operators act on differences ``f_j - f_i``."""
+    x, y = ij[:, 0].astype(float), ij[:, 1].astype(float)  # lattice units
+    neighbour = (x != 0.0) | (y != 0.0)
+    quadratic = [x, y, x * x, x * y, y * y]
+    cubic = [x**3 - 3 * x * y * y, 3 * x * x * y - y**3]
+    quartic = [x**4 - 6 * x * x * y * y + y**4, x**3 * y - x * y**3]
+
+    def least_change(weights, polynomials, exact):
+        basis = np.array(polynomials)[:, neighbour]
+        residual = np.asarray(exact, float) - basis @ weights[neighbour]
+        out = weights.copy()
+        out[neighbour] += basis.T @ np.linalg.solve(basis @ basis.T, residual)
+        return out
+
+    # in lattice units the weights are spacing * dN and spacing^2 * L
+    zeros = [0.0] * 6
+    gx = least_change(spacing * dNdx, quadratic + cubic, [1.0] + zeros) / spacing
+    gy = least_change(spacing * dNdy, quadratic + cubic, [0.0, 1.0] + zeros[1:]) / spacing
+    lap = least_change(spacing**2 * laplacian, quadratic + quartic,
+                       [0.0, 0.0, 2.0, 0.0, 2.0, 0.0, 0.0]) / spacing**2
+    return gx, gy, lap
 
 
 def stencil_report(stencil: Stencil, n: int = 32) -> StabilityReport:

@@ -88,6 +88,8 @@ def check_band_keys(config, spacing_unit: str = "") -> None:
         fail("narrow_band.tol", nb.tol, "in (0, 0.5)")
     if not isinstance(nb.fine_heat, bool):
         fail("narrow_band.fine_heat", nb.fine_heat, "true or false")
+    if nb.stencil not in band.STENCILS:
+        fail("narrow_band.stencil", nb.stencil, " or ".join(band.STENCILS))
 
 
 def check_half_width(nb, reach: float, width: float) -> None:
@@ -191,7 +193,7 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
     width = band.interface_width(params.eps_bar)
     # wall ghosts two stencil radii deep: a coefficient node past a wall reads one more
     lattice = band.make_lattice(disc.domain, spacing, 2.0 * config.kernel.h)
-    stencil = band.lattice_stencil(config.kernel, spacing, lattice.nx)
+    stencil = band.lattice_stencil(config.kernel, spacing, lattice.nx, nb.stencil)
     report = band.stencil_report(stencil)
     if report.growing:
         raise NumericalError(f"the band's lattice Laplacian has modes that grow at any dt "

@@ -171,7 +171,7 @@ def run(config, checkpoints: Checkpoints | None = None, default_t_end: float = D
     width = params.interface_width
     # wall ghosts two stencil radii deep: a coefficient node past a wall reads one more
     lattice = band.make_lattice(disc.domain, spacing, 2.0 * config.kernel.h)
-    stencil = band.lattice_stencil(config.kernel, spacing, lattice.nx)
+    stencil = band.lattice_stencil(config.kernel, spacing, lattice.nx, nb.stencil)
     report = band.stencil_report(stencil)
     bounds = step_bounds(disc.ops, params, disc.spectrum())
     if report.growing or bounds.growing:

@@ -1,0 +1,95 @@
+"""The band's lattice stencil made isotropic (``narrow_band.stencil=isotropic``): exactness
+on the polynomials it must reproduce, and its direction error one order higher than the
+plain stencil's, measured on plane waves (the stencil's symbol against the exact one)."""
+
+import math
+
+import numpy as np
+import pytest
+from conftest import composed
+
+from sphpf import ConfigError
+from sphpf.discretization import band
+from sphpf.runner import validate
+
+SPACING = 0.1
+FAMILIES = ("mls_s4", "rbf_ge", "sph_cubic")
+
+
+def stencil(family, kind):
+    config = composed(f"kernel={family}")
+    return band.lattice_stencil(config.kernel, SPACING, 1000, kind)
+
+
+def apply(weights, st, f):
+    """``sum_o w_o (f(x_o) - f(0))``: how the band's kernels use the weights."""
+    x, y = st.di * SPACING, st.dj * SPACING
+    return float(np.sum(weights * (f(x, y) - f(0.0, 0.0))))
+
+
+# f, its gradient at 0, its Laplacian at 0: every quadratic, the harmonic cubics and quartics
+POLYNOMIALS = [
+    (lambda x, y: 1.0 + 2 * x - y + 3 * x * x - x * y + 0.5 * y * y, (2.0, -1.0), 7.0),
+    (lambda x, y: x**3 - 3 * x * y * y, (0.0, 0.0), 0.0),
+    (lambda x, y: 3 * x * x * y - y**3, (0.0, 0.0), 0.0),
+    (lambda x, y: x**4 - 6 * x * x * y * y + y**4, (0.0, 0.0), 0.0),
+    (lambda x, y: x**3 * y - x * y**3, (0.0, 0.0), 0.0),
+]
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_isotropic_stencil_is_exact_on_quadratics_and_harmonic_cubics_and_quartics(family):
+    st = stencil(family, "isotropic")
+    for f, (fx, fy), lap in POLYNOMIALS:
+        assert apply(st.dNdx, st, f) == pytest.approx(fx, abs=1e-9)
+        assert apply(st.dNdy, st, f) == pytest.approx(fy, abs=1e-9)
+        assert apply(st.laplacian, st, f) == pytest.approx(lap, abs=1e-7)
+    # the plain stencil is not exact on Re z^3 (the test can fail): d/dx Re z^3 is of
+    # order h^2 times its third moments (lattice units), 0.62 for MLS-S4, 0.009 for RBF-GE
+    plain = stencil(family, "plain")
+    assert abs(apply(plain.dNdx, plain, POLYNOMIALS[1][0])) > 1e-3 * SPACING**2
+
+
+def direction_error(st, kh):
+    """The Laplacian's and the gradient's symbol on plane waves of wavenumber kh / spacing
+    along the axis minus along the diagonal, relative to the exact -k^2 and k."""
+    k = kh / SPACING
+    x, y = st.di * SPACING, st.dj * SPACING
+    lap, grad = [], []
+    for angle in (0.0, math.pi / 4):
+        kx, ky = k * math.cos(angle), k * math.sin(angle)
+        phase = kx * x + ky * y
+        lap.append(np.sum(st.laplacian * (np.cos(phase) - 1.0)) / -k**2)
+        grad.append((math.cos(angle) * np.sum(st.dNdx * np.sin(phase))
+                     + math.sin(angle) * np.sum(st.dNdy * np.sin(phase))) / k)
+    return abs(lap[0] - lap[1]), abs(grad[0] - grad[1])
+
+
+@pytest.mark.parametrize("family", ["mls_s4", "mls_s3", "sph_cubic"])
+def test_isotropic_stencil_moves_the_direction_error_to_fourth_order(family):
+    """Halving k h divides the plain stencil's axis-diagonal difference by ~4 (O(h^2)) and
+    the isotropic one's by ~16 (O(h^4)); at k h = 0.2 it is 30x smaller or more. (RBF-GE
+    near its flat limit is exact on higher degrees already: its plain stencil's difference
+    is O(h^4) or smaller, and the correction does not lower it further.)"""
+    for kind, order in (("plain", 2.0), ("isotropic", 4.0)):
+        st = stencil(family, kind)
+        coarse, fine = direction_error(st, 0.4), direction_error(st, 0.2)
+        for c, f in zip(coarse, fine, strict=True):
+            assert math.log2(c / f) == pytest.approx(order, abs=0.3)
+    plain, iso = direction_error(stencil(family, "plain"), 0.2), \
+        direction_error(stencil(family, "isotropic"), 0.2)
+    assert iso[0] < plain[0] / 30 and iso[1] < plain[1] / 30
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_isotropic_stencil_stays_stable(family):
+    report = band.stencil_report(stencil(family, "isotropic"))
+    assert not report.growing
+    plain = band.stencil_report(stencil(family, "plain"))
+    assert report.dt_max == pytest.approx(plain.dt_max, rel=0.2)
+
+
+def test_an_unknown_stencil_is_refused():
+    with pytest.raises(ConfigError, match=r"narrow_band\.stencil"):
+        validate(composed("narrow_band=on", "particles.spacing=0.04",
+                          "narrow_band.stencil=hexagonal"))
