@@ -2,8 +2,9 @@
 # Phys. Rev. E 57, 4323, 1998): eps4 = 0.05, Delta = 0.55, D = 2 (lambda = 3.19), theory
 # V d0 / D = 0.0170 and R = 2 D P / V = 8.37 W0 (P = 0.2569). A quarter seed at the corner of
 # a 400 W0 box (geometry=kr_steady_tip), phi and U on the narrow band (spacing null: 0.4 W0;
-# narrow_band=fine_heat), U on particles (spacing null: 1.6 W0) everywhere, MLS-S4
-# (kernel=mls_s4), to t = 2000 tau0 (t_end null); model.theta0 0 or 45.
+# narrow_band=fine_heat_isotropic: U on the band, the isotropic band stencil), U on particles
+# (spacing null: 1.6 W0) everywhere, MLS-S4 (kernel=mls_s4), to t = 2000 tau0 (t_end null);
+# model.theta0 0 or 45.
 #   python -m sphpf.run scene=kr_steady_tip narrow_band.spacing=0.8 model.theta0=45
 # Records: tip_position, tip_radius (parabola fit), tip_velocity against time, and the
 # steady values (steady_velocity_d0_over_D, ...). The study: +experiment=kr_steady_tip.
@@ -13,7 +14,7 @@ defaults:
   - override /geometry@_global_.geometry: kr_steady_tip
   - override /particles@_global_.particles: lattice
   - override /kernel@_global_.kernel: mls_s4
-  - override /narrow_band@_global_.narrow_band: fine_heat
+  - override /narrow_band@_global_.narrow_band: fine_heat_isotropic
   - _self_
 name: kr_steady_tip
 radius: 8.0             # seed radius (phi = 0 on it), centred on the corner (0, 0)
