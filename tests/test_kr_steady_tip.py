@@ -91,14 +91,16 @@ def test_bad_keys_are_refused_by_name(overrides, key):
         validate(composed("scene=kr_steady_tip", *overrides, base=()))
 
 
-# The reduced case: band 0.8 W0 in a 120 W0 box to t = 300 (about 10 s), U on the band (the
-# scene's default). Its V(300), the slope over t = 200-300, is the study's band-0.8 runs'
-# (400 W0 box, heat 1.6, U on the band; reports/results/kr_steady_tip) at t = 300: the box
-# shrunk to 120 moved it by -0.002 % (theta0 = 0) and -0.05 % (45), measured. The tolerance,
-# 0.2 %, is four times the larger: a change of the method that moves the tip by more fails it.
+# The reduced case: band 0.8 W0 in a 120 W0 box to t = 300 (about 10 s), U on the band and
+# the isotropic band stencil (the scene's defaults). Its V(300), the slope over t = 200-300,
+# is the study's band-0.8 runs' (400 W0 box, heat 1.6; reports/results/kr_steady_tip) at
+# t = 300 (interpolated between its records): the box shrunk to 120 moved it by -0.034 %
+# (theta0 = 0) and -0.009 % (45), measured. The tolerance, 0.2 %, is about six times the
+# larger: a change of the method that moves the tip by more fails it (the plain stencil's
+# V(300) is 2.5 % higher).
 REDUCED = ["scene=kr_steady_tip", "narrow_band.spacing=0.8", "geometry.length=120",
            "t_end=300"]
-STUDY_V_300 = {0: 0.0188028, 45: 0.0179576}
+STUDY_V_300 = {0: 0.0183432, 45: 0.0184207}
 
 
 @pytest.mark.parametrize("theta0", [0, 45])
