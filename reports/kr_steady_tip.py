@@ -1,8 +1,9 @@
 """Report of study ``kr_steady_tip``: the Karma-Rappel steady tip (Delta = 0.55, D = 2,
 eps4 = 0.05) against sharp-interface theory, V d0 / D = 0.0170 and R = 2 D P / V, for each
-band spacing and theta0 = 0 and 45 degrees, with the box and heat-particle checks. The grid
-is the runs with U on the band (``narrow_band.fine_heat``) where the directories hold any, the
-coarsest heat particles and the smallest box; every other run is a check against its twin.
+band spacing and theta0 = 0 and 45 degrees, with the box, heat-particle and stencil checks.
+The grid is the runs with U on the band (``narrow_band.fine_heat``) and the isotropic band
+stencil (``narrow_band.stencil``) where the directories hold any, the coarsest heat particles
+and the smallest box; every other run is a check against its twin.
 
     python reports/kr_steady_tip.py multirun/kr_steady_tip/<date> [more sweep dirs]
 
@@ -23,7 +24,7 @@ THEORY = 0.0170  # V d0 / D of solvability theory (KR 1998), as the scene's
 PECLET = 0.2569  # the 2D Ivantsov P of Delta = 0.55
 DEPTHS = (2.0, 4.0, 8.0, 16.0, 32.0, 64.0)  # W0 behind the tip read by the parabola fits
 COLUMNS = {"band_spacing": "band", "model.theta0": "theta0", "box": "box",
-           "particle_spacing": "heat", "fine_heat": "U on band",
+           "particle_spacing": "heat", "fine_heat": "U on band", "stencil": "stencil",
            "steady_velocity_d0_over_D": "V d0/D",
            "steady_velocity_error": "V error", "steady_velocity_change": "V change, last tenth",
            "steady_tip_radius": "R", "steady_tip_radius_error": "R error",
@@ -42,6 +43,8 @@ def run_numbers(path: str) -> dict:
     return {"band_spacing": float(ds.attrs["band_spacing"]),
             "particle_spacing": float(ds.attrs["particle_spacing"]), "box": length,
             "fine_heat": ds.attrs.get("fine_heat", "off"),
+            # runs from before narrow_band.stencil had the plain stencil
+            "stencil": ds.attrs.get("band_stencil", "plain"),
             "t_end": float(ds.t.values[-1]), "loop_s": float(ds.attrs["loop_seconds"]),
             "band_nodes": int(ds.band_particles.values[-1]),
             "wall_disturbance": float(np.abs(U[far] - median).max()) if far.any() else np.nan}
@@ -52,10 +55,12 @@ def main(dirs: list[str]) -> None:
     done = table[table["status"] == "completed"].copy()
     extra = pd.DataFrame([run_numbers(p) for p in done["result"]], index=done.index)
     done = done.drop(columns=[c for c in extra if c in done]).join(extra)
-    done = done.sort_values(["box", "fine_heat", "particle_spacing", "model.theta0",
+    done = done.sort_values(["box", "fine_heat", "stencil", "particle_spacing", "model.theta0",
                              "band_spacing"])
     fine = "on" if (done["fine_heat"] == "on").any() else "off"
+    stencil = "isotropic" if (done["stencil"] == "isotropic").any() else "plain"
     grid = done[(done["box"] == done["box"].min()) & (done["fine_heat"] == fine) &
+                (done["stencil"] == stencil) &
                 (done["particle_spacing"] == done["particle_spacing"].max())]
     report = Report(dirs[0], "The Karma-Rappel steady tip against sharp-interface theory",
                     "Delta = 0.55, D = 2 (lambda = 3.19), eps4 = 0.05, d0 = 0.2770 W0. Theory "
@@ -64,7 +69,9 @@ def main(dirs: list[str]) -> None:
                     "the last 100 tau0; R: a parabola fitted to the phi = 0 contour within "
                     "4 W0 of the tip, averaged over the last 100 tau0. `band`, `heat`, `box`: "
                     "band node spacing, heat particle spacing, box side (W0); `U on band`: "
-                    "U stepped on the band's nodes too (narrow_band.fine_heat); `wall dU`: the "
+                    "U stepped on the band's nodes too (narrow_band.fine_heat); `stencil`: the "
+                    "band's lattice weights as the kernel gives them (plain) or corrected to an "
+                    "isotropic leading error (isotropic, narrow_band.stencil); `wall dU`: the "
                     "largest |U - U_median| on the far walls at the end. One row per run.")
     shown = done[[c for c in COLUMNS if c in done]].rename(columns=COLUMNS)
     for name in ("V error", "V change, last tenth", "R error"):
@@ -90,7 +97,7 @@ def main(dirs: list[str]) -> None:
                         ":", color=f"C{len(spacings) + k}",
                         label=f"band {row['band_spacing']:g}, {row['model.theta0']:g} deg, heat "
                               f"{row['particle_spacing']:g}, box {row['box']:g}, U on band "
-                              f"{row['fine_heat']}")
+                              f"{row['fine_heat']}, {row['stencil']}")
     for ax, value, name in ((axes[0, 0], THEORY, "V d0 / D"), (axes[0, 1], 8.372, "R / W0")):
         ax.axhline(value, color="k", lw=1.5, alpha=0.6, label="theory")
         ax.set_xlabel("t / tau0")
@@ -194,7 +201,8 @@ def radius_sentence(finest: pd.DataFrame) -> str:
 
 
 def checks_sentence(done: pd.DataFrame, grid: pd.DataFrame) -> str:
-    """The box and the heat particles: each check run against the grid run it varies."""
+    """The box, the stencil, U on the band and the heat particles: each check run against
+    the grid run of its band spacing and theta0, naming every key in which they differ."""
     parts = []
     for _, row in done.drop(grid.index).iterrows():
         twin = grid[(grid["band_spacing"] == row["band_spacing"]) &
@@ -202,27 +210,26 @@ def checks_sentence(done: pd.DataFrame, grid: pd.DataFrame) -> str:
         if twin.empty:
             continue
         base = twin.iloc[0]
+        what = []
         if row["box"] != base["box"]:
-            what = f"box {row['box']:g} against {base['box']:g}"
-        elif row["fine_heat"] != base["fine_heat"]:
-            what = (f"U on the band {row['fine_heat']} against {base['fine_heat']} (heat "
-                    f"particles {row['particle_spacing']:g})")
-        else:
-            what = (f"heat particles at {row['particle_spacing']:g} against "
-                    f"{base['particle_spacing']:g}")
-        change = row["steady_velocity"] / base["steady_velocity"] - 1.0
-        part = (f"{what} (band {row['band_spacing']:g}, theta0 = {row['model.theta0']:g}) "
-                f"moves the steady V by {percent(change)}")
+            what.append(f"box {row['box']:g} against {base['box']:g}")
+        if row["stencil"] != base["stencil"]:
+            what.append(f"the {row['stencil']} stencil against the {base['stencil']}")
         if row["fine_heat"] != base["fine_heat"]:
-            part += (f", its error against theory from {percent(base['steady_velocity_error'])}"
-                     f" to {percent(row['steady_velocity_error'])}")
-        elif row["particle_spacing"] != base["particle_spacing"]:
+            what.append(f"U on the band {row['fine_heat']} against {base['fine_heat']}")
+        if row["particle_spacing"] != base["particle_spacing"]:
+            what.append(f"heat particles at {row['particle_spacing']:g} against "
+                        f"{base['particle_spacing']:g}")
+        change = row["steady_velocity"] / base["steady_velocity"] - 1.0
+        part = (f"{' and '.join(what) or 'a repeat'} (band {row['band_spacing']:g}, theta0 = "
+                f"{row['model.theta0']:g}) moves the steady V by {percent(change)}, its error "
+                f"against theory from {percent(base['steady_velocity_error'])} to "
+                f"{percent(row['steady_velocity_error'])}")
+        if what == [what[0]] and row["particle_spacing"] != base["particle_spacing"]:
             errors = (base["steady_velocity_error"], row["steady_velocity_error"])
             order = np.log(errors[0] / errors[1]) / np.log(base["particle_spacing"] /
                                                            row["particle_spacing"])
-            part += (f", its error against theory from {percent(errors[0])} to "
-                     f"{percent(errors[1])} (order {order:.2g} if the heat particles carry "
-                     "all of it)")
+            part += f" (order {order:.2g} if the heat particles carry all of it)"
         parts.append(part)
     walls = done["wall_disturbance"].max()
     return ("The checks: " + ("; ".join(parts) + "; " if parts else "") +

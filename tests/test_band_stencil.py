@@ -93,3 +93,15 @@ def test_an_unknown_stencil_is_refused():
     with pytest.raises(ConfigError, match=r"narrow_band\.stencil"):
         validate(composed("narrow_band=on", "particles.spacing=0.04",
                           "narrow_band.stencil=hexagonal"))
+
+
+def test_a_kobayashi_band_runs_on_the_isotropic_stencil(tmp_path):
+    """The seed at a wall of test_band on the isotropic stencil: psi bounded, the margin
+    open, the latent heat balanced, and the arms along the wall mirror-symmetric."""
+    from test_band import WALL_CASES, assert_band_sane, band_run
+
+    ds = band_run(tmp_path, *WALL_CASES["seed_at_wall"], "narrow_band.stencil=isotropic")
+    assert ds.attrs["band_stencil"] == "isotropic"
+    assert_band_sane(ds)
+    up, down = ds.tip_distance_arm.values[-1, [1, 3]]
+    assert up == pytest.approx(down, rel=0.02)

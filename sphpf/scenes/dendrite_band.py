@@ -370,7 +370,7 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
                      "narrow_band": "on", "band_spacing": float(spacing),
                      "band_dt_psi": float(dt_psi), "band_substeps": int(substeps),
                      "band_psi_dt_bound": float(psi_dt_bound(report.dt_max, params)),
-                     "band_stencil_size": int(len(stencil.offsets)),
+                     "band_stencil_size": int(len(stencil.offsets)), "band_stencil": nb.stencil,
                      "band_stencil_gamma": float(stencil.gamma),
                      "band_stencil_spread": float(stencil.spread),
                      "band_rebuild_seconds": rebuild_seconds,
