@@ -43,8 +43,6 @@ def run_numbers(path: str) -> dict:
     return {"band_spacing": float(ds.attrs["band_spacing"]),
             "particle_spacing": float(ds.attrs["particle_spacing"]), "box": length,
             "fine_heat": ds.attrs.get("fine_heat", "off"),
-            # runs from before narrow_band.stencil had the plain stencil
-            "stencil": ds.attrs.get("band_stencil", "plain"),
             "t_end": float(ds.t.values[-1]), "loop_s": float(ds.attrs["loop_seconds"]),
             "band_nodes": int(ds.band_particles.values[-1]),
             "wall_disturbance": float(np.abs(U[far] - median).max()) if far.any() else np.nan}
@@ -55,6 +53,9 @@ def main(dirs: list[str]) -> None:
     done = table[table["status"] == "completed"].copy()
     extra = pd.DataFrame([run_numbers(p) for p in done["result"]], index=done.index)
     done = done.drop(columns=[c for c in extra if c in done]).join(extra)
+    # the band stencil from the run's config (runs from before the key: plain)
+    done["stencil"] = done.get("narrow_band.stencil", pd.Series(index=done.index,
+                                                                dtype=object)).fillna("plain")
     done = done.sort_values(["box", "fine_heat", "stencil", "particle_spacing", "model.theta0",
                              "band_spacing"])
     fine = "on" if (done["fine_heat"] == "on").any() else "off"

@@ -98,8 +98,8 @@ class NarrowBandConfig:
     # rebuild when psi in (tol, 1 - tol) comes within this many interface widths of the
     # active set's edge
     rebuild_margin: float = 0.5
-    # U on the band too (Karma-Rappel scenes): the heat equation stepped on the active nodes
-    # at the band's resolution, the domain particles deep in the band reading it back
+    # U on the band too (one conductivity): the heat equation stepped on the active nodes at
+    # the band's resolution, its ring fed from the domain particles (one-way coupling)
     fine_heat: bool = False
     # the band's psi (and U) stencil: the kernel family's weights (plain) or corrected to an
     # isotropic leading error (isotropic: band.isotropic)
