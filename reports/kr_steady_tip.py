@@ -226,7 +226,7 @@ def checks_sentence(done: pd.DataFrame, grid: pd.DataFrame) -> str:
                 f"{row['model.theta0']:g}) moves the steady V by {percent(change)}, its error "
                 f"against theory from {percent(base['steady_velocity_error'])} to "
                 f"{percent(row['steady_velocity_error'])}")
-        if what == [what[0]] and row["particle_spacing"] != base["particle_spacing"]:
+        if len(what) == 1 and row["particle_spacing"] != base["particle_spacing"]:
             errors = (base["steady_velocity_error"], row["steady_velocity_error"])
             order = np.log(errors[0] / errors[1]) / np.log(base["particle_spacing"] /
                                                            row["particle_spacing"])

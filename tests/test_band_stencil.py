@@ -71,13 +71,13 @@ def test_isotropic_stencil_moves_the_direction_error_to_fourth_order(family):
     the isotropic one's by ~16 (O(h^4)); at k h = 0.2 it is 30x smaller or more. (RBF-GE
     near its flat limit is exact on higher degrees already: its plain stencil's difference
     is O(h^4) or smaller, and the correction does not lower it further.)"""
+    at_02 = {}
     for kind, order in (("plain", 2.0), ("isotropic", 4.0)):
         st = stencil(family, kind)
-        coarse, fine = direction_error(st, 0.4), direction_error(st, 0.2)
-        for c, f in zip(coarse, fine, strict=True):
+        coarse, at_02[kind] = direction_error(st, 0.4), direction_error(st, 0.2)
+        for c, f in zip(coarse, at_02[kind], strict=True):
             assert math.log2(c / f) == pytest.approx(order, abs=0.3)
-    plain, iso = direction_error(stencil(family, "plain"), 0.2), \
-        direction_error(stencil(family, "isotropic"), 0.2)
+    plain, iso = at_02["plain"], at_02["isotropic"]
     assert iso[0] < plain[0] / 30 and iso[1] < plain[1] / 30
 
 
