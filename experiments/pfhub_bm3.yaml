@@ -1,22 +1,27 @@
 # @package _global_
 # PFHub benchmark 3a (usnistgov/pfhub benchmarks/benchmark3.ipynb: dendritic growth in the
 # Karma-Rappel model, a quarter seed at the corner of [0, 960]^2, Delta = -0.3, D = 10, to
-# t = 1500) on the narrow band: phi on band lattice nodes at 0.8, 0.6 and 0.4 W0, U on lattice
-# heat particles at 1.6 W0, MLS-S4 (3 runs: 13, 13 and about 35 minutes on 2 cores; the
-# README's table under scene pfhub_bm3). Heat spacings as more sweep directories, e.g.
-#   python -m sphpf.run +experiment=pfhub_bm3 narrow_band.spacing=0.8 particles.spacing=1.2,2 The report overlays the tip position (phi = 0.5 along y = 0),
-# solid area and free energy against time on the published PFHub 3a submissions stored in
-# reports/data/pfhub_bm3/ (their sources in its README.md) and tabulates each run at t = 1000
-# and 1500 against the submissions' range and median.
+# t = 1500) on the narrow band, MLS-S4: phi and U on band lattice nodes at 1.0, 0.8 and 0.6
+# W0 with the isotropic stencil (narrow_band=fine_heat_isotropic), U on lattice heat
+# particles at 2.4 W0 everywhere else (3 runs on 2 cores; times in the README's table under
+# scene pfhub_bm3). The heat particles' spacing and the time step as more sweep directories
+# (the report pairs the runs that differ in one of them):
+#   python -m sphpf.run +experiment=pfhub_bm3 narrow_band.spacing=0.8 particles.spacing=4,1.6,1.2
+#   python -m sphpf.run +experiment=pfhub_bm3 narrow_band.spacing=0.8 particles.spacing=4 scene.dt_safety=0.9,0.45
+# The report tabulates each run at t = 1000 and 1500, the change of tip and solid area
+# between runs that differ in one resolution key (band, heat particles, time step), tip
+# against wall time, and overlays tip (phi = 0.5 along y = 0), solid area and free energy
+# against time on the published PFHub 3a submissions stored in reports/data/pfhub_bm3/
+# (sources in its README.md).
 #   python -m sphpf.run +experiment=pfhub_bm3
 #   python reports/pfhub_bm3.py multirun/pfhub_bm3/<date> [more sweep dirs]
 defaults:
   - override /scene: pfhub_bm3
   - override /kernel: mls_s4
-  - override /narrow_band: "on"
+  - override /narrow_band: fine_heat_isotropic
 
 particles:
-  spacing: 1.6   # heat particles (W0): 0.4 % (tip) from 1.2 at band 0.8 (README)
+  spacing: 2.4   # heat particles (W0): within 0.2 % (tip) of 1.6 and 1.2 (README)
 
 hydra:
   mode: MULTIRUN
@@ -24,4 +29,4 @@ hydra:
     dir: multirun/pfhub_bm3/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
     params:
-      narrow_band.spacing: 0.8,0.6,0.4
+      narrow_band.spacing: 1.0,0.8,0.6

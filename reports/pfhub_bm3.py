@@ -1,7 +1,9 @@
 """Report of study ``pfhub_bm3``: PFHub benchmark 3a (dendritic growth, Karma-Rappel model,
 [0, 960]^2, Delta = -0.3, D = 10, to t = 1500) run by sphpf, against the published PFHub
 submissions: tip position, solid area and free energy against time, and each run's values at
-t = 1000 and 1500 against the submissions' range and median.
+t = 1000 and 1500 against the submissions' range and median; the convergence table (the
+change of tip and solid area between runs that differ in one resolution key: the band's
+spacing, the heat particles' spacing, the time step) and the tip against wall time.
 
     python reports/pfhub_bm3.py multirun/pfhub_bm3/<date> [more sweep dirs]
 
@@ -17,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
 
 from sphpf.io import load
 from sphpf.report import Report, at, read_runs, subplots
@@ -24,6 +27,9 @@ from sphpf.report import Report, at, read_runs, subplots
 DATA = Path(__file__).resolve().parent / "data" / "pfhub_bm3"
 TIMES = (1000.0, 1500.0)
 PFHUB_LENGTH = 960.0  # the benchmark's domain side; the submissions' numbers are for it
+DT_SAFETY = 0.9  # scene pfhub_bm3's scene.dt_safety: a run at another is a time-step study
+CONVERGED_PERCENT = 2.0  # issue 13: the two finest resolutions agree to this in tip and area
+NEAR = 0.05  # the cost figure draws the submissions within 5 % of our runs' median tip
 # per stored quantity: our variable, its name in the table and sentences, its number format
 QUANTITIES = {
     "tip_position": ("tip_phi05", "tip", "{:.1f}"),
@@ -61,13 +67,76 @@ def submissions_at(table: pd.DataFrame, when: float) -> pd.Series:
 
 
 def run_label(row: pd.Series) -> str:
-    """``band 0.6 / heat 1.6`` for a band run, else the method and spacing."""
+    """``band 0.6 / heat 1.6`` for a band run (then ``, U on band``, ``, isotropic`` and
+    ``, dt x0.45`` where the run used them), else the method and spacing."""
     ds = load(row["result"])
     if ds.attrs.get("narrow_band") == "on":
-        return (f"band {float(ds.attrs['band_spacing']):g} / heat "
-                f"{float(ds.attrs['particle_spacing']):g}")
+        label = (f"band {float(ds.attrs['band_spacing']):g} / heat "
+                 f"{float(ds.attrs['particle_spacing']):g}")
+        if ds.attrs.get("fine_heat") == "on":
+            label += ", U on band"
+        if ds.attrs.get("band_stencil", "plain") != "plain":
+            label += f", {ds.attrs['band_stencil']}"
+        safety = row.get("scene.dt_safety")
+        if pd.notna(safety) and abs(float(safety) - DT_SAFETY) > 1e-12:
+            label += f", dt x{float(safety):g}"
+        return label
     spacing = row.get("particles.spacing")
     return f"{row['method']}, spacing {spacing:g}" if pd.notna(spacing) else row["method"]
+
+
+def resolution(row: pd.Series) -> dict | None:
+    """A band run's resolution keys (what the convergence table refines): the band's and
+    the heat particles' spacings and the time step's safety factor, with the model choices
+    that must match for two runs to be compared (U on the band, the stencil, the box);
+    None for a run without the band."""
+    ds = load(row["result"])
+    if ds.attrs.get("narrow_band") != "on":
+        return None
+    safety = row.get("scene.dt_safety")
+    return {"band": float(ds.attrs["band_spacing"]), "heat": float(ds.attrs["particle_spacing"]),
+            "dt x": float(safety) if pd.notna(safety) else DT_SAFETY,
+            "U on band": ds.attrs.get("fine_heat", "off"),
+            "stencil": ds.attrs.get("band_stencil", "plain"),
+            "box": float(row["geometry.length"])}
+
+
+def convergence(runs: pd.DataFrame, when: float) -> pd.DataFrame:
+    """Each refinement the runs contain: two runs equal in every key of :func:`resolution`
+    but one, that one refined from one value to the next the runs hold, and the relative
+    change of the tip and the solid area at ``when`` (the finer against the coarser)."""
+    resolutions = {index: resolution(row) for index, row in runs.iterrows()}
+    keys = pd.DataFrame.from_dict({i: r for i, r in resolutions.items() if r is not None},
+                                  orient="index")
+    rows = []
+    if keys.empty:
+        return pd.DataFrame(rows)
+    for refined in ("band", "heat", "dt x"):
+        fixed = [key for key in keys if key != refined]
+        for _, group in keys.groupby(fixed, sort=True):
+            group = group.sort_values(refined, ascending=False)
+            for coarse, fine in zip(group.index[:-1], group.index[1:], strict=True):
+                change = {name: runs.at[fine, f"{name} {when:g}"] / runs.at[coarse,
+                          f"{name} {when:g}"] - 1.0 for name in ("tip", "solid area")}
+                rows.append({"refined": refined, "from": keys.at[coarse, refined],
+                             "to": keys.at[fine, refined], "coarser run": runs.at[coarse, "run"],
+                             f"tip {when:g} change %": 100 * change["tip"],
+                             f"solid area {when:g} change %": 100 * change["solid area"]})
+    return pd.DataFrame(rows)
+
+
+def finest_pair(table: pd.DataFrame, when: float) -> str:
+    """The criterion's sentence: the two finest band spacings' differences in tip and area
+    (issue 13: at most 2 % for both), from the band refinement that ends finest."""
+    bands = table[table["refined"] == "band"]
+    if bands.empty:
+        return "No two runs differ only in the band's spacing."
+    finest = bands.sort_values("to").iloc[0]
+    tip, area = (finest[f"{name} {when:g} change %"] for name in ("tip", "solid area"))
+    verdict = "within" if max(abs(tip), abs(area)) <= CONVERGED_PERCENT else "outside"
+    return (f"The two finest band spacings ({finest['from']:g} and {finest['to']:g} W0, "
+            f"{finest['coarser run']} refined) differ by {tip:+.2f} % in tip and {area:+.2f} % "
+            f"in solid area at t = {when:g}: {verdict} {CONVERGED_PERCENT:g} %.")
 
 
 def where(value: float, others: pd.Series) -> str:
@@ -107,6 +176,10 @@ def run_numbers(row: pd.Series, times) -> dict:
             numbers[f"{name} {when:g}"] = at(ds, variable, when)
     numbers[f"tip phi=0 {times[-1]:g}"] = at(ds, "tip_phi0", times[-1])
     numbers["steps"] = int(ds.attrs.get("steps", -1))
+    numbers["peak GiB"] = round(float(ds.attrs.get("peak_memory_kb", np.nan)) / 2**20, 2)
+    # the table's order: coarse to fine (band, then heat particles, then time step)
+    numbers["order"] = tuple(-value for key, value in (resolution(row) or {}).items()
+                             if key in ("band", "heat", "dt x"))
     return numbers
 
 
@@ -158,6 +231,38 @@ def figure(quantity: str, runs: pd.DataFrame):
     return figure
 
 
+def cost_figure(runs: pd.DataFrame, when: float):
+    """Speed against answer: each run's tip at ``when`` over its wall time (log scale), the
+    submissions' tips within :data:`NEAR` of ours as grey lines (their wall times are not
+    comparable: other machines)."""
+    figure, axes = subplots(size=(6.5, 4.5))
+    ax = axes[0, 0]
+    column = f"tip {when:g}"
+    ours = runs[column].median()
+    for submission, tip in submissions_at(submissions("tip_position"), when).items():
+        if abs(tip / ours - 1) > NEAR:  # far submissions would squash our runs together
+            continue
+        ax.axhline(tip, color="0.7", lw=0.8)
+        ax.annotate(submission, (0.0, tip), xycoords=("axes fraction", "data"), fontsize=6,
+                    color="0.4", xytext=(2, 2), textcoords="offset points")
+    ax.plot(runs["wall_s"] / 60, runs[column], "o", color="C0")
+    for k, (_, row) in enumerate(runs.iterrows()):
+        keys = resolution(row)
+        label = row["run"] if keys is None else (
+            f"{keys['band']:g} / {keys['heat']:g}"
+            + (f", dt x{keys['dt x']:g}" if abs(keys["dt x"] - DT_SAFETY) > 1e-12 else ""))
+        ax.annotate(label, (row["wall_s"] / 60, row[column]), fontsize=6,
+                    xytext=(4, 3 - 8 * (k % 3)), textcoords="offset points")
+    ax.set_xscale("log")
+    ax.xaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))  # 1, 2, 5, 10, 20 min
+    ax.xaxis.set_major_formatter(ScalarFormatter())
+    ax.xaxis.set_minor_formatter(NullFormatter())
+    ax.set_xlabel("wall time of the run (min; labels: band / heat particle spacing, W0)")
+    ax.set_ylabel(f"tip at t = {when:g} (phi = 0.5; W0)")
+    ax.grid(True, alpha=0.3, which="both")
+    return figure
+
+
 def main(dirs: list[str], times=TIMES) -> None:
     table = read_runs(*dirs)
     if "scene.name" in table:  # sweeps of other scenes in the same directory are skipped
@@ -168,7 +273,8 @@ def main(dirs: list[str], times=TIMES) -> None:
     extra = pd.DataFrame([run_numbers(row, times) for _, row in done.iterrows()],
                          index=done.index)
     done = done.drop(columns=[c for c in extra if c in done]).join(extra)
-    done = done.sort_values(["run"])
+    done = done.sort_values(["order", "run"]).drop(columns="order")
+    done["wall_s"] = done["wall_s"].round(1)
     count = submissions("tip_position")["submission"].nunique()
     intro = ("PFHub benchmark 3a (usnistgov/pfhub benchmarks/benchmark3.ipynb) against "
              f"{count} published submissions (reports/data/pfhub_bm3/README.md names their "
@@ -188,6 +294,13 @@ def main(dirs: list[str], times=TIMES) -> None:
     shown = [c for c in ["run", "box", "t end", *extra.columns.drop(["run", "box", "t end"]),
                          "wall_s"] if c in done]
     report.table(done[shown], floatfmt=".7g")
+    steps = convergence(done, times[-1])
+    if not steps.empty:
+        report.text("Convergence: each pair of runs that differ in one resolution key only "
+                    "(the band's spacing, the heat particles' spacing, or the time step as a "
+                    "fraction of its explicit bound), the finer against the coarser. "
+                    + finest_pair(steps, times[-1]))
+        report.table(steps, floatfmt=".4g")
     refused = table[table["status"] != "completed"]
     if not refused.empty:
         report.text("Not completed: " + "; ".join(f"{r['run']}: {r['status']}"
@@ -198,6 +311,12 @@ def main(dirs: list[str], times=TIMES) -> None:
     for quantity in QUANTITIES:
         sentence = " ".join(comparison(quantity, done, when) for when in times)
         report.figure(figure(quantity, done), quantity, sentence)
+    fastest = done.loc[done["wall_s"].idxmin()]
+    cores = load(fastest["result"]).attrs.get("cores", "?")
+    report.figure(cost_figure(done, times[-1]), "cost",
+                  f"Tip at t = {times[-1]:g} against the run's wall time on the machine that "
+                  f"ran it ({cores} cores); the fastest run, {fastest['run']}, took "
+                  f"{fastest['wall_s'] / 60:.1f} min.")
     report.write()
 
 

@@ -56,12 +56,43 @@ def test_report_compares_a_reduced_run_with_the_submissions(tmp_path):
     report_module().main([str(sweep)], times=(10.0, 20.0))
     text = (sweep / "report.md").read_text()
     assert all((sweep / f"{name}.png").is_file() for name in DIRECTIONS)
-    assert "| band 0.8 / heat 1.6 |" in text and "are not the benchmark" in text
+    assert "| band 0.8 / heat 2.4, U on band, isotropic |" in text
+    assert "are not the benchmark" in text
     with load(path) as ds:
         tip = float(np.interp(20.0, ds.t.values, ds.tip_phi05.values))
     table = pd.read_csv(DATA / "tip_position.csv")
     # every stored tip series starts by t = 0.1, so each has a value at t = 20
     others = [float(np.interp(20.0, g["t"], g["value"])) for _, g in table.groupby("submission")]
-    assert f"At t = 20 our tip is {tip:.1f} (band 0.8 / heat 1.6, " in text
+    assert f"At t = 20 our tip is {tip:.1f} (band 0.8 / heat 2.4, U on band, isotropic, " in text
     assert (f"the {len(others)} submissions span {min(others):.1f} to {max(others):.1f} "
             f"(median {np.median(others):.1f})") in text
+
+
+def test_convergence_sentence_gives_the_two_finest_band_spacings_change(tmp_path):
+    """Three reduced runs (band 0.8 and 0.6, and 0.8 at half the time step): the report's
+    convergence table pairs the runs that differ in one key only, and its sentence gives the
+    two finest band spacings' tip and area changes as computed here from their files."""
+    sweep = tmp_path / "sweep"
+    reduced = ("geometry.length=48", "t_end=20")
+    paths = {name: run(composed("+experiment=pfhub_bm3", *reduced, *extra, base=()),
+                       sweep / name)
+             for name, extra in {"coarse": ("narrow_band.spacing=0.8",),
+                                 "fine": ("narrow_band.spacing=0.6",),
+                                 "half_dt": ("narrow_band.spacing=0.8",
+                                             "scene.dt_safety=0.45")}.items()}
+    report_module().main([str(sweep)], times=(10.0, 20.0))
+    text = (sweep / "report.md").read_text()
+
+    def final(name, variable):
+        with load(paths[name]) as ds:
+            return float(np.interp(20.0, ds.t.values, ds[variable].values))
+
+    tip, area = (100 * (final("fine", v) / final("coarse", v) - 1)
+                 for v in ("tip_phi05", "solid_area"))
+    assert (f"The two finest band spacings (0.8 and 0.6 W0, band 0.8 / heat 2.4, U on band, "
+            f"isotropic refined) differ by {tip:+.2f} % in tip and {area:+.2f} % in solid "
+            f"area at t = 20") in text
+    assert "| band 0.8 / heat 2.4, U on band, isotropic, dt x0.45 |" in text
+    # the time-step pair is in the table: refined "dt x" from 0.9 to 0.45
+    assert any(line.startswith("| dt x ") and "0.9 " in line and "0.45" in line
+               for line in text.splitlines())
