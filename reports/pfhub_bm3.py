@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from matplotlib import colormaps
 from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
 
 from sphpf.io import load
@@ -220,9 +221,10 @@ def figure(quantity: str, runs: pd.DataFrame):
     for (submission, group), height in zip(groups, heights, strict=True):
         ax.annotate(submission, (group["t"].iloc[-1], height), fontsize=6, color="0.4",
                     xytext=(2, 0), textcoords="offset points", va="center")
+    palette = colormaps["tab20" if len(runs) > 10 else "tab10"]  # one colour per run
     for k, (_, row) in enumerate(runs.iterrows()):
         ds = load(row["result"])
-        ax.plot(ds.t.values, ds[variable].values, color=f"C{k % 10}", lw=1.6,
+        ax.plot(ds.t.values, ds[variable].values, color=palette(k % palette.N), lw=1.6,
                 label=f"sphpf {row['run']}")
     ax.set_xlabel("t (tau0)")
     ax.set_ylabel(AXIS_LABELS[quantity])
@@ -250,14 +252,16 @@ def cost_figure(runs: pd.DataFrame, when: float):
         keys = resolution(row)
         label = row["run"] if keys is None else (
             f"{keys['band']:g} / {keys['heat']:g}"
-            + (f", dt x{keys['dt x']:g}" if abs(keys["dt x"] - DT_SAFETY) > 1e-12 else ""))
+            + (f", dt x{keys['dt x']:g}" if abs(keys["dt x"] - DT_SAFETY) > 1e-12 else "")
+            + (f", {keys['stencil']}" if keys["stencil"] != "isotropic" else ""))
         ax.annotate(label, (row["wall_s"] / 60, row[column]), fontsize=6,
                     xytext=(4, 3 - 8 * (k % 3)), textcoords="offset points")
     ax.set_xscale("log")
     ax.xaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))  # 1, 2, 5, 10, 20 min
     ax.xaxis.set_major_formatter(ScalarFormatter())
     ax.xaxis.set_minor_formatter(NullFormatter())
-    ax.set_xlabel("wall time of the run (min; labels: band / heat particle spacing, W0)")
+    ax.set_xlabel("wall time of the run (min; labels: band / heat particle spacing, W0; "
+                  "isotropic stencil unless named)")
     ax.set_ylabel(f"tip at t = {when:g} (phi = 0.5; W0)")
     ax.grid(True, alpha=0.3, which="both")
     return figure

@@ -5,9 +5,10 @@
 # null = 1500. A reduced case: scene=pfhub_bm3 geometry.length=48 t_end=100.
 # Records per output: time, solid_area, solid_fraction, free_energy, tip_phi0, tip_phi05; the
 # final phi = 0 contour. PFHub upload files: python -m sphpf.export RUN_DIR --pfhub
-# On the narrow band (phi on band lattice nodes, U on coarse particles): narrow_band=on
-# narrow_band.spacing=0.6 particles.spacing=1.6 (the whole benchmark in about 13 minutes on one
-# core; heat particles at 4 W0 take 4 minutes but put the tip 26 % ahead: README).
+# On the narrow band, converged (README: tip within 0.2 % of finer bands, heat particles and
+# time steps), about 5 minutes on 2 cores: kernel=mls_s4 narrow_band=fine_heat_isotropic
+# narrow_band.spacing=0.8 particles.spacing=2.4 (phi and U on band lattice nodes with the
+# isotropic stencil, U on heat particles everywhere). The study: +experiment=pfhub_bm3.
 defaults:
   - base_pfhub_bm3
   - override /model@_global_.model: karma_rappel
