@@ -102,11 +102,11 @@ def resolution(row: pd.Series) -> dict | None:
             "box": float(row["geometry.length"])}
 
 
-def convergence(runs: pd.DataFrame, when: float) -> pd.DataFrame:
-    """Each refinement the runs contain: two runs equal in every key of :func:`resolution`
-    but one, that one refined from one value to the next the runs hold, and the relative
-    change of the tip and the solid area at ``when`` (the finer against the coarser)."""
-    resolutions = {index: resolution(row) for index, row in runs.iterrows()}
+def convergence(runs: pd.DataFrame, resolutions: dict, when: float) -> pd.DataFrame:
+    """Each refinement the runs contain: two runs equal in every key of their
+    ``resolutions`` (:func:`resolution`, by the runs' index) but one, that one refined from
+    one value to the next the runs hold, and the relative change of the tip and the solid
+    area at ``when`` (the finer against the coarser)."""
     keys = pd.DataFrame.from_dict({i: r for i, r in resolutions.items() if r is not None},
                                   orient="index")
     rows = []
@@ -178,9 +178,6 @@ def run_numbers(row: pd.Series, times) -> dict:
     numbers[f"tip phi=0 {times[-1]:g}"] = at(ds, "tip_phi0", times[-1])
     numbers["steps"] = int(ds.attrs.get("steps", -1))
     numbers["peak GiB"] = round(float(ds.attrs.get("peak_memory_kb", np.nan)) / 2**20, 2)
-    # the table's order: coarse to fine (band, then heat particles, then time step)
-    numbers["order"] = tuple(-value for key, value in (resolution(row) or {}).items()
-                             if key in ("band", "heat", "dt x"))
     return numbers
 
 
@@ -233,7 +230,7 @@ def figure(quantity: str, runs: pd.DataFrame):
     return figure
 
 
-def cost_figure(runs: pd.DataFrame, when: float):
+def cost_figure(runs: pd.DataFrame, resolutions: dict, when: float):
     """Speed against answer: each run's tip at ``when`` over its wall time (log scale), the
     submissions' tips within :data:`NEAR` of ours as grey lines (their wall times are not
     comparable: other machines)."""
@@ -248,8 +245,8 @@ def cost_figure(runs: pd.DataFrame, when: float):
         ax.annotate(submission, (0.0, tip), xycoords=("axes fraction", "data"), fontsize=6,
                     color="0.4", xytext=(2, 2), textcoords="offset points")
     ax.plot(runs["wall_s"] / 60, runs[column], "o", color="C0")
-    for k, (_, row) in enumerate(runs.iterrows()):
-        keys = resolution(row)
+    for k, (index, row) in enumerate(runs.iterrows()):
+        keys = resolutions[index]
         label = row["run"] if keys is None else (
             f"{keys['band']:g} / {keys['heat']:g}"
             + (f", dt x{keys['dt x']:g}" if abs(keys["dt x"] - DT_SAFETY) > 1e-12 else "")
@@ -277,6 +274,10 @@ def main(dirs: list[str], times=TIMES) -> None:
     extra = pd.DataFrame([run_numbers(row, times) for _, row in done.iterrows()],
                          index=done.index)
     done = done.drop(columns=[c for c in extra if c in done]).join(extra)
+    resolutions = {index: resolution(row) for index, row in done.iterrows()}
+    # the table's order: coarse to fine (band, then heat particles, then time step)
+    done["order"] = [tuple(-keys[key] for key in ("band", "heat", "dt x")) if keys else ()
+                     for keys in resolutions.values()]
     done = done.sort_values(["order", "run"]).drop(columns="order")
     done["wall_s"] = done["wall_s"].round(1)
     count = submissions("tip_position")["submission"].nunique()
@@ -298,7 +299,7 @@ def main(dirs: list[str], times=TIMES) -> None:
     shown = [c for c in ["run", "box", "t end", *extra.columns.drop(["run", "box", "t end"]),
                          "wall_s"] if c in done]
     report.table(done[shown], floatfmt=".7g")
-    steps = convergence(done, times[-1])
+    steps = convergence(done, resolutions, times[-1])
     if not steps.empty:
         report.text("Convergence: each pair of runs that differ in one resolution key only "
                     "(the band's spacing, the heat particles' spacing, or the time step as a "
@@ -317,7 +318,7 @@ def main(dirs: list[str], times=TIMES) -> None:
         report.figure(figure(quantity, done), quantity, sentence)
     fastest = done.loc[done["wall_s"].idxmin()]
     cores = load(fastest["result"]).attrs.get("cores", "?")
-    report.figure(cost_figure(done, times[-1]), "cost",
+    report.figure(cost_figure(done, resolutions, times[-1]), "cost",
                   f"Tip at t = {times[-1]:g} against the run's wall time on the machine that "
                   f"ran it ({cores} cores); the fastest run, {fastest['run']}, took "
                   f"{fastest['wall_s'] / 60:.1f} min.")
