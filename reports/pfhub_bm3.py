@@ -67,25 +67,6 @@ def submissions_at(table: pd.DataFrame, when: float) -> pd.Series:
     return pd.Series(values, dtype=float).dropna()
 
 
-def run_label(row: pd.Series) -> str:
-    """``band 0.6 / heat 1.6`` for a band run (then ``, U on band``, ``, isotropic`` and
-    ``, dt x0.45`` where the run used them), else the method and spacing."""
-    ds = load(row["result"])
-    if ds.attrs.get("narrow_band") == "on":
-        label = (f"band {float(ds.attrs['band_spacing']):g} / heat "
-                 f"{float(ds.attrs['particle_spacing']):g}")
-        if ds.attrs.get("fine_heat") == "on":
-            label += ", U on band"
-        if ds.attrs.get("band_stencil", "plain") != "plain":
-            label += f", {ds.attrs['band_stencil']}"
-        safety = row.get("scene.dt_safety")
-        if pd.notna(safety) and abs(float(safety) - DT_SAFETY) > 1e-12:
-            label += f", dt x{float(safety):g}"
-        return label
-    spacing = row.get("particles.spacing")
-    return f"{row['method']}, spacing {spacing:g}" if pd.notna(spacing) else row["method"]
-
-
 def resolution(row: pd.Series) -> dict | None:
     """A band run's resolution keys (what the convergence table refines): the band's and
     the heat particles' spacings and the time step's safety factor, with the model choices
@@ -100,6 +81,23 @@ def resolution(row: pd.Series) -> dict | None:
             "U on band": ds.attrs.get("fine_heat", "off"),
             "stencil": ds.attrs.get("band_stencil", "plain"),
             "box": float(row["geometry.length"])}
+
+
+def run_label(row: pd.Series, keys: dict | None) -> str:
+    """``band 0.6 / heat 1.6`` for a band run of resolution ``keys`` (then ``, U on band``,
+    ``, isotropic`` and ``, dt x0.45`` where the run used them), else the method and
+    spacing."""
+    if keys is not None:
+        label = f"band {keys['band']:g} / heat {keys['heat']:g}"
+        if keys["U on band"] == "on":
+            label += ", U on band"
+        if keys["stencil"] != "plain":
+            label += f", {keys['stencil']}"
+        if abs(keys["dt x"] - DT_SAFETY) > 1e-12:
+            label += f", dt x{keys['dt x']:g}"
+        return label
+    spacing = row.get("particles.spacing")
+    return f"{row['method']}, spacing {spacing:g}" if pd.notna(spacing) else row["method"]
 
 
 def convergence(runs: pd.DataFrame, resolutions: dict, when: float) -> pd.DataFrame:
@@ -166,11 +164,12 @@ def comparison(quantity: str, runs: pd.DataFrame, when: float) -> str:
     return f"At t = {when:g} our {name} is {values}; {spread}."
 
 
-def run_numbers(row: pd.Series, times) -> dict:
-    """The table's numbers of one run: each quantity at ``times``, the tip at phi = 0 at the
-    last time (the other tip definition some submissions use), time reached, cost."""
+def run_numbers(row: pd.Series, keys: dict | None, times) -> dict:
+    """The table's numbers of one run (``keys``: its :func:`resolution`): each quantity at
+    ``times``, the tip at phi = 0 at the last time (the other tip definition some
+    submissions use), time reached, cost."""
     ds = load(row["result"])
-    numbers = {"run": run_label(row), "box": float(row["geometry.length"]),
+    numbers = {"run": run_label(row, keys), "box": float(row["geometry.length"]),
                "t end": float(ds.t.values[-1]) if len(ds.t) else np.nan}
     for when in times:
         for variable, name, _ in QUANTITIES.values():
@@ -271,10 +270,10 @@ def main(dirs: list[str], times=TIMES) -> None:
     done = table[table["status"] == "completed"].copy()
     if done.empty:
         sys.exit(f"no completed pfhub_bm3 run under {', '.join(dirs)}")
-    extra = pd.DataFrame([run_numbers(row, times) for _, row in done.iterrows()],
-                         index=done.index)
-    done = done.drop(columns=[c for c in extra if c in done]).join(extra)
     resolutions = {index: resolution(row) for index, row in done.iterrows()}
+    extra = pd.DataFrame([run_numbers(row, resolutions[index], times)
+                          for index, row in done.iterrows()], index=done.index)
+    done = done.drop(columns=[c for c in extra if c in done]).join(extra)
     # the table's order: coarse to fine (band, then heat particles, then time step)
     done["order"] = [tuple(-keys[key] for key in ("band", "heat", "dt x")) if keys else ()
                      for keys in resolutions.values()]
