@@ -110,7 +110,7 @@ def particle_bytes(stepper: Stepper, kind: str) -> int:
         return _nbytes(*pairs, stepper._lap, stepper.T, stepper._T_new) + ghosts
     return (_nbytes(*pairs, stepper._dNdx, stepper._dNdy, stepper._lap, stepper.psi,
                     stepper.T, stepper._coef, stepper._psi_new, stepper._T_new, stepper._dpsi,
-                    stepper._rotation[:n]) + 4 * ghosts)
+                    stepper._rotation[:n], stepper._level) + 4 * ghosts)
 
 
 def measure_size(n: int, kinds, kernel: str, repeats: int, spectrum: bool) -> dict:

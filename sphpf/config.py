@@ -198,6 +198,7 @@ class SolverConfig:
     laplacian: int = 9  # fd: 9 (isotropic 9-point) or 5 (5-point)
     heat_substeps: Any = 1  # sph_pfm: heat substeps per psi step (auto: psi at its bound)
     weights: str = "float64"  # sph_pfm: the pair weights' dtype (float32: fewer bytes a step)
+    bulk_tolerance: float = 1e-9  # sph_pfm: psi this close to 0 or 1 is set to it (flat bulk skips)
 
 
 @dataclass
@@ -308,6 +309,10 @@ def validate_generic(config: Config, needs: tuple[str, ...]) -> Config:
         fail("solver.heat_substeps", substeps, "auto or an integer >= 1")
     if config.solver.weights not in ("float64", "float32"):
         fail("solver.weights", config.solver.weights, "float64 or float32")
+    tolerance = config.solver.bulk_tolerance
+    if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float)) \
+            or not 0.0 <= tolerance < 0.1:
+        fail("solver.bulk_tolerance", tolerance, "a number in [0, 0.1): 0 keeps every value")
     every = config.output.checkpoint_every
     if every is not None and (not isinstance(every, int) or isinstance(every, bool)
                               or every < 1):

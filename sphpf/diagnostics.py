@@ -17,9 +17,9 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
+import numba
 import numpy as np
 from scipy.interpolate import RegularGridInterpolator
-from scipy.signal import find_peaks
 
 Sampler = Callable[[np.ndarray], np.ndarray]
 
@@ -100,6 +100,51 @@ def sample_on_grid(sampler: Sampler, x: np.ndarray, y: np.ndarray) -> np.ndarray
         out[start:start + rows] = sampler(np.column_stack([X.ravel(), Y.ravel()])).reshape(
             X.shape)
     return out
+
+
+def scattered_on_grid(points: np.ndarray, values: np.ndarray, x: np.ndarray,
+                      y: np.ndarray) -> np.ndarray:
+    """``sample_on_grid(scattered_sampler(points, values), x, y)``, to round-off, without
+    locating each grid point: every Delaunay triangle writes the grid points it covers
+    (piecewise-linear, barycentric), the others stay nan (outside the convex hull). The
+    final contour of the default job samples 360,000 grid points: 0.2 s here against 2.9 s
+    through matplotlib's point locator (issue 10). ``x``, ``y``: increasing."""
+    import matplotlib.tri as mtri
+
+    points = np.ascontiguousarray(points, dtype=float)
+    triangles = mtri.Triangulation(points[:, 0], points[:, 1]).triangles.astype(np.int64)
+    corners = points[triangles]  # (m, 3, 2)
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    # the grid columns and rows each triangle's bounding box spans
+    columns = np.column_stack([np.searchsorted(x, corners[:, :, 0].min(axis=1), "left"),
+                               np.searchsorted(x, corners[:, :, 0].max(axis=1), "right")])
+    rows = np.column_stack([np.searchsorted(y, corners[:, :, 1].min(axis=1), "left"),
+                            np.searchsorted(y, corners[:, :, 1].max(axis=1), "right")])
+    out = np.full((len(y), len(x)), np.nan)
+    _rasterize(corners, np.asarray(values, dtype=float)[triangles], columns, rows, x, y, out)
+    return out
+
+
+@numba.njit(cache=True)
+def _rasterize(corners, corner_values, columns, rows, x, y, out):
+    for t in range(corners.shape[0]):
+        ax, ay = corners[t, 0, 0], corners[t, 0, 1]
+        bx, by = corners[t, 1, 0] - ax, corners[t, 1, 1] - ay
+        cx, cy = corners[t, 2, 0] - ax, corners[t, 2, 1] - ay
+        area = bx * cy - by * cx
+        if area == 0.0:
+            continue
+        for j in range(rows[t, 0], rows[t, 1]):
+            py = y[j] - ay
+            for i in range(columns[t, 0], columns[t, 1]):
+                px = x[i] - ax
+                weight_b = (px * cy - py * cx) / area
+                weight_c = (bx * py - by * px) / area
+                weight_a = 1.0 - weight_b - weight_c
+                # a point on an edge (to round-off) belongs to either neighbour
+                if min(weight_a, weight_b, weight_c) >= -1e-12:
+                    out[j, i] = (weight_a * corner_values[t, 0] + weight_b * corner_values[t, 1]
+                                 + weight_c * corner_values[t, 2])
 
 
 # --- tip distance ---------------------------------------------------------------------------
@@ -294,6 +339,8 @@ def arm_count(
     # peak is interior and its prominence is the periodic one.
     start = int(np.argmin(r))
     r = np.concatenate([np.roll(r, -start), r[start : start + 1]])
+    from scipy.signal import find_peaks  # scipy.signal takes 1 s to import: only here
+
     peaks, _ = find_peaks(r, prominence=prominence * float(r.max()))
     return len(peaks)
 

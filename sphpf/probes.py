@@ -9,7 +9,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from sphpf.approx import build_interpolants
-from sphpf.diagnostics import isocontour, last_crossing, sample_on_grid, scattered_sampler
+from sphpf.diagnostics import isocontour, last_crossing, scattered_on_grid
 
 
 class RayProbe:
@@ -47,7 +47,7 @@ def final_contour(x: np.ndarray, psi: np.ndarray, domain, spacing: float) -> np.
     """Vertices of the psi = 0.5 isocontour, lines separated by NaN rows."""
     grid_x = np.arange(domain.bbox[0, 0], domain.bbox[1, 0] + 1e-12, 0.5 * spacing)
     grid_y = np.arange(domain.bbox[0, 1], domain.bbox[1, 1] + 1e-12, 0.5 * spacing)
-    values = sample_on_grid(scattered_sampler(x, psi), grid_x, grid_y)
+    values = scattered_on_grid(x, psi, grid_x, grid_y)
     lines = isocontour(np.nan_to_num(values, nan=0.0), grid_x, grid_y)
     if not lines:
         return np.empty((0, 2))

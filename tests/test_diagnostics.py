@@ -80,6 +80,22 @@ def test_tip_distance_reports_each_arm():
     assert tip == pytest.approx(0.7, abs=2e-3)
 
 
+def test_scattered_on_grid_is_the_scattered_sampler_on_the_grid():
+    """The rasterized triangulation gives, at every grid point, the value matplotlib's point
+    locator gives (scattered_sampler), nan outside the convex hull included; the grid
+    overhangs the particles' hull on every side."""
+    rng = np.random.default_rng(5)
+    points = rng.uniform(0.0, 1.0, (3000, 2))
+    values = np.sin(4 * points[:, 0]) * np.cos(3 * points[:, 1])
+    x, y = np.linspace(-0.05, 1.05, 157), np.linspace(-0.1, 1.1, 131)
+    expected = dg.sample_on_grid(dg.scattered_sampler(points, values), x, y)
+    got = dg.scattered_on_grid(points, values, x, y)
+    inside = np.isfinite(expected)
+    assert 0.5 < inside.mean() < 0.95
+    np.testing.assert_array_equal(np.isfinite(got), inside)
+    np.testing.assert_allclose(got[inside], expected[inside], rtol=0, atol=1e-12)
+
+
 def test_tip_distance_from_scattered_particles():
     rng = np.random.default_rng(3)
     points = rng.uniform(0.0, 2.0, (6000, 2))

@@ -67,6 +67,7 @@ ROWS = [
     ("solver", ["solver=fd", "geometry=square", "particles=lattice", "solver.laplacian=7"],
      "solver.laplacian"),
     ("solver", ["solver=spectral"], "solver"),
+    ("solver", ["solver.bulk_tolerance=0.5"], "solver.bulk_tolerance"),
     ("output", ["output.every=0"], "output.every"),
     ("output", ["output.checkpoint_every=-5"], "output.checkpoint_every"),
     ("output", ["output.snapshots=abc"], "output.snapshots"),

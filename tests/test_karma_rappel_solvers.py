@@ -135,3 +135,30 @@ def test_heat_substeps_follow_the_model():
         dU = np.average(stepper.T[:n] + 0.3, weights=disc.particles.volume)
         dphi = np.average(stepper.psi[:n] - phi0, weights=disc.particles.volume)
         assert dU == pytest.approx(0.5 * dphi, rel=1e-3)
+
+
+def test_flat_bulk_rows_take_the_same_step_bit_for_bit(monkeypatch):
+    """The bulk shortcut with phi's bulk values -1 and 1 (KR3's reaction vanishes there) is
+    exact: against the same stepper with no bulk value, phi and U agree bit for bit after
+    2 steps in which a third of the rows and more took the shortcut (the front's tails, cut
+    at 0.95, spread over the stencil each step)."""
+    from sphpf.solvers import sph_pfm
+
+    disc, report = discretization()
+    x = disc.particles.x
+    params = UNDERCOOLED
+    dt = choose_dt("auto", step_bounds(disc.ops, params, report))
+    phi0 = planar(x[:, 0], params)
+    phi0 = np.where(np.abs(phi0) > 0.95, np.sign(phi0), phi0)
+    runs, level = {}, []
+    for bulk in (sph_pfm.WELLS["karma_rappel"], (np.nan, np.nan)):
+        monkeypatch.setitem(sph_pfm.WELLS, "karma_rappel", bulk)
+        stepper = Stepper(disc.ops, params, phi0, np.full(len(x), -0.3), dt)
+        for _ in range(2):
+            stepper.step()
+            level.append(stepper._level[: len(x)].mean())
+        runs[bulk] = stepper
+    shortcut, full = runs.values()
+    assert min(level[:2]) > 0.3 and max(level[2:]) == 0.0
+    np.testing.assert_array_equal(shortcut.psi, full.psi)
+    np.testing.assert_array_equal(shortcut.T, full.T)

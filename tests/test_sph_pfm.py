@@ -14,6 +14,7 @@ from sphpf.diagnostics import solid_fraction
 from sphpf.geometry import shapes
 from sphpf.models.kobayashi import KobayashiParams
 from sphpf.operators import ParticleOperators, laplacian_weights
+from sphpf.solvers import sph_pfm
 from sphpf.solvers.fd_loop import run_fd
 from sphpf.solvers.sph_pfm import Stepper, choose_dt, step_bounds
 
@@ -138,3 +139,87 @@ def test_auto_substeps_let_psi_step_at_its_own_bound():
     assert bounds.limit(1) == bounds.dt_max
     with pytest.raises(ConfigError, match="above the stability bound"):
         choose_dt(1.01 * bounds.phase_field, bounds, substeps=k)
+
+
+def _cut_seed(ps, cut=1e-3):
+    """The lattice seed with its tails set to the bulk values: most rows start flat."""
+    centre = LENGTH / 2
+    psi0 = 0.5 * (1.0 - np.tanh((np.hypot(*(ps.x - centre).T) - 0.1) / 0.02))
+    return np.where(psi0 < cut, 0.0, np.where(psi0 > 1.0 - cut, 1.0, psi0))
+
+
+def _flat_fraction(ops, values):
+    """Rows whose two-ring neighbourhood holds their own bulk value, from the CSR pattern
+    (``values``: domain and ghost points; a ghost counts as not flat)."""
+    n = ops.n_domain
+    rows = np.repeat(np.arange(n), np.diff(ops.indptr))
+
+    def all_over_rows(pair_ok):
+        bad = np.bincount(rows, weights=~pair_ok, minlength=n)
+        return bad == 0
+
+    own = values[:n]
+    level = np.isin(own, (0.0, 1.0)) & all_over_rows(values[ops.indices] == own[rows])
+    level = np.concatenate([level, np.zeros(ops.n_points - n, dtype=bool)])
+    return float(np.mean(level[:n] & all_over_rows(level[ops.indices])))
+
+
+def test_flat_bulk_rows_take_the_same_step_bit_for_bit(monkeypatch):
+    """The bulk shortcut (heat only where psi and its neighbours' products are flat at 0 or
+    1) is exact: against the same stepper with no bulk value (every row through the full
+    sums), psi and T agree bit for bit after 3 steps in which 74 % to 33 % of the rows were
+    flat (with no tolerance the tails spread over the support, 2.5 spacings, a step)."""
+    ps, ops = lattice_operators("mls_s4")
+    psi0 = _cut_seed(ps)
+    dt = choose_dt("auto", bounds_of("mls_s4"))
+    shortcut = Stepper(ops, KobayashiParams(), psi0, np.zeros(len(ps)), dt)
+    assert _flat_fraction(ops, shortcut.psi) > 0.5  # the shortcut carries most rows
+    for _ in range(3):
+        shortcut.step()
+    monkeypatch.setitem(sph_pfm.WELLS, "kobayashi", (np.nan, np.nan))  # never equal
+    full = Stepper(ops, KobayashiParams(), psi0, np.zeros(len(ps)), dt)
+    for _ in range(3):
+        full.step()
+    assert _flat_fraction(ops, shortcut.psi) > 0.25
+    np.testing.assert_array_equal(shortcut.psi, full.psi)
+    np.testing.assert_array_equal(shortcut.T, full.T)
+
+
+def test_bulk_tolerance_keeps_the_latent_heat_and_moves_the_front_by_its_size():
+    """Snapping psi within the tolerance of 0 or 1 books the latent heat of the change made:
+    without diffusion T - T0 = K (psi - psi0) at every particle to round-off. With diffusion
+    the solid fraction after 0.02 moves by less than 1e-6 relative at tolerance 1e-9 (the
+    default job's tip moves by 3e-10, measured), while the bulk grows (values snapped)."""
+    ps, ops = lattice_operators("mls_s4")
+    n = len(ps)
+    centre = LENGTH / 2
+    psi0 = 0.5 * (1.0 - np.tanh((np.hypot(*(ps.x - centre).T) - 0.1) / 0.02))
+    still = dataclasses.replace(ops, laplacian=np.zeros_like(ops.laplacian))
+    dt = choose_dt("auto", bounds_of("mls_s4"))
+    stepper = Stepper(still, KobayashiParams(), psi0, np.zeros(n), dt, bulk_tolerance=1e-3)
+    for _ in range(60):
+        stepper.step()
+    snapped = np.isin(stepper.psi[:n], (0.0, 1.0)) & ~np.isin(psi0, (0.0, 1.0))
+    assert snapped.sum() > n // 4
+    np.testing.assert_allclose(stepper.T[:n], KobayashiParams().latent_heat *
+                               (stepper.psi[:n] - psi0), rtol=0, atol=1e-13)
+    runs = {}
+    for tolerance in (0.0, 1e-9):
+        stepper = Stepper(ops, KobayashiParams(), psi0, np.zeros(n), dt,
+                          bulk_tolerance=tolerance)
+        for _ in range(int(0.02 / dt)):
+            stepper.step()
+        runs[tolerance] = stepper
+    exact, snapping = runs[0.0].psi[:n], runs[1e-9].psi[:n]
+    # the growing seed fills most of this small box: 10 % bulk left, none without snapping
+    assert np.isin(snapping, (0.0, 1.0)).mean() > 0.05 > np.isin(exact, (0.0, 1.0)).mean()
+    ratio = solid_fraction(snapping, ps.volume) / solid_fraction(exact, ps.volume)
+    assert abs(ratio - 1.0) < 1e-6
+    assert np.abs(snapping - exact).max() < 1e-6
+
+
+def test_bulk_tolerance_out_of_range_is_refused():
+    _, ops = lattice_operators("mls_s4")
+    with pytest.raises(ConfigError, match="solver.bulk_tolerance"):
+        Stepper(ops, KobayashiParams(), np.zeros(ops.n_domain), np.zeros(ops.n_domain), 1e-6,
+                bulk_tolerance=0.2)

@@ -207,11 +207,11 @@ def triangles_inside(points: np.ndarray, polylines: Sequence[np.ndarray]) -> np.
     return triangles
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=True)
 def _crossing_parity(points, starts, ends):
-    # A hot loop: every point against every fine boundary segment.
+    # A hot loop: every point against every fine boundary segment (points independent).
     inside = np.zeros(points.shape[0], dtype=np.bool_)
-    for i in range(points.shape[0]):
+    for i in numba.prange(points.shape[0]):
         px, py = points[i, 0], points[i, 1]
         odd = False
         for k in range(starts.shape[0]):

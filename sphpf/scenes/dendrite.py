@@ -248,7 +248,8 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
     log.info("dt = %.4g with %d heat substeps of %.4g", dt, substeps, dt / substeps)
     steps = step_count(config, dt)
     stepper = Stepper(disc.ops, params, psi0, np.full(n, T_EQ - params.undercooling), dt,
-                      theta0, substeps, config.solver.weights)
+                      theta0, substeps, config.solver.weights,
+                      config.solver.bulk_tolerance)
     probe = RayProbe(disc.domain, x, disc.particles.spacing, centres[0], params.theta0,
                      params.mode) if config.scene.name == "seed" else None
     wall_distance = disc.domain.distance_to_boundary(x)
@@ -322,6 +323,7 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
                      "steps_per_second": float(last_good[2] / wall) if wall > 0 else 0.0,
                      "dt_bound": float(bounds.limit(substeps)), "solver": "sph_pfm",
                      "heat_substeps": int(substeps), "weights": config.solver.weights,
+                     "bulk_tolerance": float(config.solver.bulk_tolerance),
                      "build_seconds": build_seconds, "spectrum_seconds": spectrum_seconds,
                      "loop_seconds": wall,
                      **disc.refit_attrs(config.kernel.gamma)})

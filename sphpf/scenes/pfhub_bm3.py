@@ -38,7 +38,7 @@ import scipy.sparse as sp
 import xarray as xr
 
 from sphpf import ConfigError
-from sphpf.diagnostics import isocontour, last_crossing, sample_on_grid, scattered_sampler
+from sphpf.diagnostics import isocontour, last_crossing, scattered_on_grid
 from sphpf.discretization.build import discretize
 from sphpf.discretization.components import check_domain
 from sphpf.models import karma_rappel
@@ -153,7 +153,7 @@ class _Particles:
         self.stepper = Stepper(disc.ops, params, initial_phi(self.x, config.scene.radius,
                                                              params.W0),
                                np.full(n, params.undercooling), self.dt, None, self.substeps,
-                               config.solver.weights)
+                               config.solver.weights, config.solver.bulk_tolerance)
         ops = disc.ops
         shape = (n, ops.n_points)
         # Eq. 19 as sparse products: grad f_i = sum_j f_j dN_ij - f_i sum_j dN_ij
@@ -189,7 +189,7 @@ class _Particles:
         (x0, y0), (x1, y1) = self.domain.bbox
         gx = np.arange(x0, x1 + 1e-12, 0.5 * self.spacing)
         gy = np.arange(y0, y1 + 1e-12, 0.5 * self.spacing)
-        values = sample_on_grid(scattered_sampler(self.x, self.fields()[0]), gx, gy)
+        values = scattered_on_grid(self.x, self.fields()[0], gx, gy)
         return zero_contour(np.nan_to_num(values, nan=-1.0), gx, gy)  # outside: liquid
 
     def bad(self) -> str | None:

@@ -71,12 +71,7 @@ from sphpf.solvers.band_kernels import (
     scatter,
 )
 from sphpf.solvers.lattice_heat import LatticeStencil
-from sphpf.solvers.sph_pfm import fill_ghosts, heat_terms
-
-#: The two wells of each model's phase field (liquid, solid): the band's tolerance ``tol``
-#: is a fraction of their distance, so the sets and the rebuild predicate read the same
-#: diffuse interface on phi in [-1, 1] as on psi in [0, 1].
-WELLS = {"kobayashi": (0.0, 1.0), "karma_rappel": (-1.0, 1.0)}
+from sphpf.solvers.sph_pfm import WELLS, fill_ghosts, heat_terms
 
 
 def phase_of(psi: np.ndarray, name: str) -> np.ndarray:

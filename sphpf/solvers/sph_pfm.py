@@ -51,6 +51,11 @@ from sphpf.stability import forward_euler_report
 PSI_RANGE = (-0.1, 1.1)
 #: The admissible range of the phase field of each model (by model name).
 PHASE_RANGE = {"kobayashi": PSI_RANGE, "karma_rappel": karma_rappel.PHI_RANGE}
+#: The two wells of each model's phase field (liquid, solid), its bulk values: where the phase
+#: field and its neighbours hold one of them, the phase-field equation has nothing to do (the
+#: band's tolerance ``tol`` is a fraction of their distance, so its sets and rebuild predicate
+#: read the same diffuse interface on phi in [-1, 1] as on psi in [0, 1]).
+WELLS = {"kobayashi": (0.0, 1.0), "karma_rappel": (-1.0, 1.0)}
 
 
 @dataclass(frozen=True)
@@ -166,22 +171,52 @@ def _fill_ghost_rows(field, n_domain, ghost_indptr, ghost_indices, ghost_weights
             field[n_domain + g, c] = acc
 
 
+@njit(cache=True, inline="always")
+def _equal_row(psi, psi_i, start, end, indices):
+    """Every neighbour of the row ``start:end`` holds ``psi_i``."""
+    for p in range(start, end):
+        if psi[indices[p]] != psi_i:
+            return False
+    return True
+
+
+@njit(cache=True, inline="always")
+def _snap(value, bulk_low, bulk_high, tolerance):
+    """``value`` within ``tolerance`` of a bulk value becomes it, so that the bulk stays
+    exactly flat (tolerance 0: only equal values, i.e. no change)."""
+    if abs(value - bulk_low) <= tolerance:
+        return bulk_low
+    if abs(value - bulk_high) <= tolerance:
+        return bulk_high
+    return value
+
+
 @njit(cache=True, parallel=True)
 def _coefficients(psi, n_domain, indptr, indices, dNdx, dNdy, eps_bar, delta, mode, rotation,
-                  coef):
+                  bulk_low, bulk_high, coef, level):
     """``coef[i] = (eps^2, a, b)`` with the anisotropy products a = eps eps' psi_y,
     b = eps eps' psi_x (Eqs. 19, 26-27), interleaved so that the next pass gathers one row.
 
     ``rotation[i] = (cos, sin)(mode theta0_i)``: several grains each keep their own
-    orientation."""
+    orientation.
+
+    ``level[i] = 1`` where psi_i is a bulk value (``bulk_low``, ``bulk_high``: 0 and 1, or
+    phi = -1 and 1) held by every neighbour: there the gradient is exactly zero (the weights
+    are not read), so are the products a and b; :func:`_advance` skips Eq. 37's sums on a row
+    of such points. Ghost points keep ``level = 0``."""
     for i in prange(n_domain):
         gx = 0.0
         gy = 0.0
         psi_i = psi[i]
-        for p in range(indptr[i], indptr[i + 1]):
-            d = psi[indices[p]] - psi_i
-            gx += d * dNdx[p]
-            gy += d * dNdy[p]
+        # the sum below would give exactly +0.0 on a level point
+        flat = ((psi_i == bulk_low or psi_i == bulk_high)
+                and _equal_row(psi, psi_i, indptr[i], indptr[i + 1], indices))
+        level[i] = flat
+        if not flat:
+            for p in range(indptr[i], indptr[i + 1]):
+                d = psi[indices[p]] - psi_i
+                gx += d * dNdx[p]
+                gy += d * dNdy[p]
         eps, deps = anisotropy_of_gradient(gx, gy, eps_bar, delta, mode, rotation[i, 0],
                                            rotation[i, 1])
         coef[i, 0] = eps * eps
@@ -191,9 +226,16 @@ def _coefficients(psi, n_domain, indptr, indices, dNdx, dNdy, eps_bar, delta, mo
 
 @njit(cache=True, parallel=True)
 def _advance(psi, T, n_domain, indptr, indices, dNdx, dNdy, lap, coef, dt, dt_heat, tau,
-             alpha, gamma0, latent_heat, k_liquid, k_solid, psi_new, T_new, dpsi):
+             alpha, gamma0, latent_heat, k_liquid, k_solid, level, bulk_low, bulk_high,
+             bulk_tolerance, psi_new, T_new, dpsi):
     """Eq. 37 for psi over ``dt`` and, fused in the same pass over the pairs, the first heat
-    substep of Eq. 38 over ``dt_heat`` with the latent source ``latent_heat dpsi``."""
+    substep of Eq. 38 over ``dt_heat`` with the latent source ``latent_heat dpsi``.
+
+    A row whose point and neighbours are all ``level`` (:func:`_coefficients`) has Eq. 37's
+    right-hand side exactly zero (no differences, no products, and the reaction vanishes at
+    psi = 0 or 1): it takes the heat step only, bit for bit the fused loop's ("model only
+    what a scene needs", issue 10). A new psi within ``bulk_tolerance`` of a bulk value is
+    set to it (:func:`_snap`), its latent heat that of the change made."""
     for i in prange(n_domain):
         psi_i = psi[i]
         T_i = T[i]
@@ -201,17 +243,32 @@ def _advance(psi, T, n_domain, indptr, indices, dNdx, dNdy, lap, coef, dt, dt_he
         a_i = coef[i, 1]
         b_i = coef[i, 2]
         k_i = conductivity(psi_i, k_liquid, k_solid)
-        diffusion = 0.0
-        cross = 0.0
+        start, end = indptr[i], indptr[i + 1]
+        # the pair terms' common 1/2 of Eq. 37's and Eq. 38's (c_i + c_j)/2, (k_i + k_j)/2
+        # is taken after the sums (exact: a power of two)
         heat = 0.0
-        for p in range(indptr[i], indptr[i + 1]):
-            j = indices[p]
-            diffusion += 0.5 * (c_i + coef[j, 0]) * lap[p] * (psi[j] - psi_i)
-            cross += -(coef[j, 1] - a_i) * dNdx[p] + (coef[j, 2] - b_i) * dNdy[p]
-            k_j = conductivity(psi[j], k_liquid, k_solid)
-            heat += 0.5 * (k_i + k_j) * lap[p] * (T[j] - T_i)
-        increment = phase_field_increment(diffusion, cross, psi_i, T_i, dt, tau, alpha,
-                                          gamma0, T_EQ)
+        flat = level[i] != 0
+        if flat:  # one pass: the heat sum (k_j = k_i on a level row) and whether it is flat
+            for p in range(start, end):
+                j = indices[p]
+                heat += (k_i + k_i) * lap[p] * (T[j] - T_i)
+                flat &= level[j] != 0
+        increment = 0.0
+        if not flat:
+            diffusion = 0.0
+            cross = 0.0
+            heat = 0.0
+            for p in range(start, end):
+                j = indices[p]
+                diffusion += (c_i + coef[j, 0]) * lap[p] * (psi[j] - psi_i)
+                cross += -(coef[j, 1] - a_i) * dNdx[p] + (coef[j, 2] - b_i) * dNdy[p]
+                heat += (k_i + conductivity(psi[j], k_liquid, k_solid)) * lap[p] * (T[j] - T_i)
+            increment = phase_field_increment(0.5 * diffusion, cross, psi_i, T_i, dt, tau,
+                                              alpha, gamma0, T_EQ)
+            snapped = _snap(psi_i + increment, bulk_low, bulk_high, bulk_tolerance)
+            if snapped != psi_i + increment:  # the latent heat of the change made
+                increment = snapped - psi_i
+        heat *= 0.5
         psi_new[i] = psi_i + increment
         dpsi[i] = increment
         T_new[i] = T_i + dt_heat * heat + latent_heat * increment
@@ -219,27 +276,41 @@ def _advance(psi, T, n_domain, indptr, indices, dNdx, dNdy, lap, coef, dt, dt_he
 
 @njit(cache=True, parallel=True)
 def _advance_karma_rappel(phi, U, n_domain, indptr, indices, dNdx, dNdy, lap, coef, dt,
-                          dt_heat, tau0, W0, coupling, diffusivity, latent, phi_new, U_new,
-                          dphi):
+                          dt_heat, tau0, W0, coupling, diffusivity, latent, level, bulk_low,
+                          bulk_high, bulk_tolerance, phi_new, U_new, dphi):
     """(KR3) for phi over ``dt`` and, fused in the same pass, the first heat substep of (KR4)
     over ``dt_heat`` with the latent source ``latent dphi``: the pair sums of
-    :func:`_advance` (``coef[:, 0]`` is ``W^2``), a uniform diffusivity D."""
+    :func:`_advance` (``coef[:, 0]`` is ``W^2``), a uniform diffusivity D; flat bulk rows
+    and the bulk tolerance as there."""
     for i in prange(n_domain):
         phi_i = phi[i]
         U_i = U[i]
         c_i = coef[i, 0]
         a_i = coef[i, 1]
         b_i = coef[i, 2]
-        diffusion = 0.0
-        cross = 0.0
+        start, end = indptr[i], indptr[i + 1]
         heat = 0.0
-        for p in range(indptr[i], indptr[i + 1]):
-            j = indices[p]
-            diffusion += 0.5 * (c_i + coef[j, 0]) * lap[p] * (phi[j] - phi_i)
-            cross += -(coef[j, 1] - a_i) * dNdx[p] + (coef[j, 2] - b_i) * dNdy[p]
-            heat += lap[p] * (U[j] - U_i)
-        increment = karma_rappel.phase_field_increment(diffusion, cross, phi_i, U_i, c_i, dt,
-                                                       tau0, W0, coupling)
+        flat = level[i] != 0
+        if flat:
+            for p in range(start, end):
+                j = indices[p]
+                heat += lap[p] * (U[j] - U_i)
+                flat &= level[j] != 0
+        increment = 0.0
+        if not flat:
+            diffusion = 0.0
+            cross = 0.0
+            heat = 0.0
+            for p in range(start, end):
+                j = indices[p]
+                diffusion += (c_i + coef[j, 0]) * lap[p] * (phi[j] - phi_i)
+                cross += -(coef[j, 1] - a_i) * dNdx[p] + (coef[j, 2] - b_i) * dNdy[p]
+                heat += lap[p] * (U[j] - U_i)
+            increment = karma_rappel.phase_field_increment(0.5 * diffusion, cross, phi_i, U_i,
+                                                           c_i, dt, tau0, W0, coupling)
+            snapped = _snap(phi_i + increment, bulk_low, bulk_high, bulk_tolerance)
+            if snapped != phi_i + increment:
+                increment = snapped - phi_i
         phi_new[i] = phi_i + increment
         dphi[i] = increment
         U_new[i] = U_i + dt_heat * diffusivity * heat + latent * increment
@@ -286,16 +357,23 @@ class Stepper:
     substeps of ``dt / substeps`` inside each phase-field step, each with ``1 / substeps`` of
     the step's latent heat ``K (psi^{n+1} - psi^n)`` (Eq. 38), so the total latent heat is
     unchanged. ``weights``: the dtype the pair weights are streamed in (sums stay float64).
+    ``bulk_tolerance``: a new phase-field value within it of a bulk value
+    (:data:`WELLS`) is set to that value, so that the bulk stays exactly flat and its
+    particles skip the phase-field sums (0: only values already equal; solver.bulk_tolerance).
     """
 
     def __init__(self, ops: ParticleOperators, params: KobayashiParams | KarmaRappelParams,
                  psi0: np.ndarray, T0: np.ndarray, dt: float, theta0: np.ndarray | None = None,
-                 substeps: int = 1, weights: str = "float64"):
+                 substeps: int = 1, weights: str = "float64", bulk_tolerance: float = 0.0):
         n, total = ops.n_domain, ops.n_points
         self.ops, self.params, self.dt = ops, params, float(dt)
         self.substeps = int(substeps)
         if self.substeps < 1:
             raise ConfigError(f"heat substeps = {substeps!r} is not allowed: an integer >= 1")
+        self.bulk_tolerance = float(bulk_tolerance)
+        if not 0.0 <= self.bulk_tolerance < 0.1:
+            raise ConfigError(f"bulk tolerance = {bulk_tolerance!r} is not allowed: a number "
+                              "in [0, 0.1) (solver.bulk_tolerance)")
         theta0 = np.full(n, params.theta0) if theta0 is None else \
             np.ascontiguousarray(theta0, dtype=np.float64)
         self.theta0 = theta0
@@ -317,6 +395,7 @@ class Stepper:
         self._T_new = np.zeros(total)
         self._dpsi = np.zeros(n)
         self._coef = np.zeros((total, 3))
+        self._level = np.zeros(total, dtype=np.uint8)  # ghosts stay 0 (_coefficients)
         self.steps = 0
         for field in (self.psi, self.T):
             self._fill(field)
@@ -387,24 +466,30 @@ def heat_terms(params) -> tuple[float, float, float]:
 def _advance_kobayashi_step(stepper: Stepper, dt_heat: float, latent: float) -> None:
     """Eq. 37's coefficients and the fused psi / first heat substep pass (Kobayashi)."""
     ops, p, n = stepper.ops, stepper.params, stepper.ops.n_domain
+    low, high = WELLS[p.name]
     _coefficients(stepper.psi, n, ops.indptr, stepper._indices, stepper._dNdx, stepper._dNdy,
-                  p.eps_bar, p.delta, int(p.mode), stepper._rotation, stepper._coef)
+                  p.eps_bar, p.delta, int(p.mode), stepper._rotation, low, high, stepper._coef,
+                  stepper._level)
     stepper._fill(stepper._coef)
     _advance(stepper.psi, stepper.T, n, ops.indptr, stepper._indices, stepper._dNdx,
              stepper._dNdy, stepper._lap, stepper._coef, stepper.dt, dt_heat, p.tau, p.alpha,
-             p.gamma0, latent, p.conductivity_liquid, p.conductivity_solid, stepper._psi_new,
-             stepper._T_new, stepper._dpsi)
+             p.gamma0, latent, p.conductivity_liquid, p.conductivity_solid, stepper._level,
+             low, high, stepper.bulk_tolerance, stepper._psi_new, stepper._T_new,
+             stepper._dpsi)
 
 
 def _advance_karma_rappel_step(stepper: Stepper, dt_heat: float, latent: float) -> None:
     """The same coefficient pass with ``W0``, ``eps4`` (KR1), then (KR3)-(KR4)'s update."""
     ops, p, n = stepper.ops, stepper.params, stepper.ops.n_domain
+    low, high = WELLS[p.name]
     _coefficients(stepper.psi, n, ops.indptr, stepper._indices, stepper._dNdx, stepper._dNdy,
-                  p.W0, p.eps4, int(p.mode), stepper._rotation, stepper._coef)
+                  p.W0, p.eps4, int(p.mode), stepper._rotation, low, high, stepper._coef,
+                  stepper._level)
     stepper._fill(stepper._coef)
     _advance_karma_rappel(stepper.psi, stepper.T, n, ops.indptr, stepper._indices,
                           stepper._dNdx, stepper._dNdy, stepper._lap, stepper._coef,
                           stepper.dt, dt_heat, p.tau0, p.W0, p.coupling, p.diffusivity, latent,
+                          stepper._level, low, high, stepper.bulk_tolerance,
                           stepper._psi_new, stepper._T_new, stepper._dpsi)
 
 
