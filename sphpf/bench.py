@@ -115,10 +115,13 @@ def particle_bytes(stepper: Stepper, kind: str) -> int:
 
 def measure_size(n: int, kinds, kernel: str, repeats: int, spectrum: bool) -> dict:
     """Everything measured at one size (run in its own process for its peak memory)."""
-    base_rss = peak_rss()
     out: dict = {"kernel": kernel}
     params = KobayashiParams()
     particle_kinds = [k for k in kinds if k in ("pf", "heat")]
+    if particle_kinds:  # compiled (or loaded from Numba's cache) first: the build time per
+        # centre and the memory above start are the build's; compile time is measured apart
+        discretize(bench_config(400, kernel))
+    base_rss = peak_rss()
     if particle_kinds:
         start = time.perf_counter()
         disc = discretize(bench_config(n, kernel))

@@ -223,3 +223,43 @@ def test_bulk_tolerance_out_of_range_is_refused():
     with pytest.raises(ConfigError, match="solver.bulk_tolerance"):
         Stepper(ops, KobayashiParams(), np.zeros(ops.n_domain), np.zeros(ops.n_domain), 1e-6,
                 bulk_tolerance=0.2)
+
+
+def test_flat_blocks_take_the_same_step_bit_for_bit_on_the_disk(monkeypatch):
+    """On Morton-ordered mesh particles (the default job's disk, coarse) whole blocks are
+    level and flat (sphpf.solvers.bulk): their rows skip every look, and psi and T still agree
+    bit for bit with the full sums after 3 steps; the snapped run (bulk_tolerance 1e-9)
+    keeps its blocks flat."""
+    from conftest import composed
+
+    from sphpf.discretization.build import discretize
+
+    config = composed("particles.spacing=0.05", "kernel=mls_s4", base=())
+    disc = discretize(config, 0.05)
+    x, n = disc.particles.x, disc.ops.n_domain
+    params = KobayashiParams()
+    dt = choose_dt("auto", step_bounds(disc.ops, params, disc.spectrum()))
+    psi0 = 0.5 * (1.0 - np.tanh((np.hypot(*(x - x.mean(axis=0)).T) - 0.4) / 0.02))
+    psi0 = np.where(psi0 < 1e-3, 0.0, np.where(psi0 > 1.0 - 1e-3, 1.0, psi0))
+
+    def flat_blocks(stepper):
+        blocks, level = stepper._blocks, stepper._block_level
+        rows = np.repeat(np.arange(blocks.count), np.diff(blocks.indptr))
+        unlevel_neighbours = np.bincount(rows, weights=level[blocks.indices] == 0,
+                                         minlength=blocks.count)
+        return float(np.mean((level != 0) & (unlevel_neighbours == 0) & ~blocks.reads_ghost))
+
+    runs = {}
+    for wells, tolerance in (((0.0, 1.0), 0.0), ((np.nan, np.nan), 0.0), ((0.0, 1.0), 1e-9)):
+        monkeypatch.setitem(sph_pfm.WELLS, "kobayashi", wells)
+        stepper = Stepper(disc.ops, params, psi0, np.zeros(n), dt, bulk_tolerance=tolerance)
+        flat = []
+        for _ in range(3):
+            stepper.step()
+            flat.append(flat_blocks(stepper))
+        runs[wells, tolerance] = stepper, flat
+    (shortcut, flat), (full, none), (snapped, flat_snapped) = runs.values()
+    # flat blocks: 50, 46 and 30 % (the tails spread; the wall's blocks read ghosts)
+    assert min(flat) > 0.25 and max(none) == 0.0 and min(flat_snapped) >= min(flat)
+    np.testing.assert_array_equal(shortcut.psi, full.psi)
+    np.testing.assert_array_equal(shortcut.T, full.T)

@@ -46,6 +46,7 @@ from sphpf.models.kobayashi import (
     phase_field_increment,
 )
 from sphpf.operators import ParticleOperators
+from sphpf.solvers.bulk import block_states, blocks_of, neighbours_match
 from sphpf.stability import forward_euler_report
 
 PSI_RANGE = (-0.1, 1.1)
@@ -193,7 +194,8 @@ def _snap(value, bulk_low, bulk_high, tolerance):
 
 @njit(cache=True, parallel=True)
 def _coefficients(psi, n_domain, indptr, indices, dNdx, dNdy, eps_bar, delta, mode, rotation,
-                  bulk_low, bulk_high, coef, level):
+                  bulk_low, bulk_high, block_size, block_indptr, block_indices,
+                  block_reads_ghost, block_state, coef, level, block_level):
     """``coef[i] = (eps^2, a, b)`` with the anisotropy products a = eps eps' psi_y,
     b = eps eps' psi_x (Eqs. 19, 26-27), interleaved so that the next pass gathers one row.
 
@@ -203,30 +205,55 @@ def _coefficients(psi, n_domain, indptr, indices, dNdx, dNdy, eps_bar, delta, mo
     ``level[i] = 1`` where psi_i is a bulk value (``bulk_low``, ``bulk_high``: 0 and 1, or
     phi = -1 and 1) held by every neighbour: there the gradient is exactly zero (the weights
     are not read), so are the products a and b; :func:`_advance` skips Eq. 37's sums on a row
-    of such points. Ghost points keep ``level = 0``."""
-    for i in prange(n_domain):
-        gx = 0.0
-        gy = 0.0
-        psi_i = psi[i]
-        # the sum below would give exactly +0.0 on a level point
-        flat = ((psi_i == bulk_low or psi_i == bulk_high)
-                and _equal_row(psi, psi_i, indptr[i], indptr[i + 1], indices))
-        level[i] = flat
-        if not flat:
-            for p in range(indptr[i], indptr[i + 1]):
-                d = psi[indices[p]] - psi_i
-                gx += d * dNdx[p]
-                gy += d * dNdy[p]
-        eps, deps = anisotropy_of_gradient(gx, gy, eps_bar, delta, mode, rotation[i, 0],
-                                           rotation[i, 1])
-        coef[i, 0] = eps * eps
-        coef[i, 1] = eps * deps * gy
-        coef[i, 2] = eps * deps * gx
+    of such points. Ghost points keep ``level = 0``. A block whose neighbour blocks all hold
+    its well (``block_state``, :mod:`sphpf.solvers.bulk`) is level without a look at its
+    rows; ``block_level[b] = 1`` where every row of block b is level."""
+    for b in prange(block_state.shape[0]):
+        level_block = (not block_reads_ghost[b]) and neighbours_match(
+            block_state, block_indptr, block_indices, b)
+        all_level = True
+        for i in range(b * block_size, min(n_domain, (b + 1) * block_size)):
+            gx = 0.0
+            gy = 0.0
+            psi_i = psi[i]
+            # the sum below would give exactly +0.0 on a level point
+            flat = level_block or ((psi_i == bulk_low or psi_i == bulk_high)
+                                   and _equal_row(psi, psi_i, indptr[i], indptr[i + 1],
+                                                  indices))
+            level[i] = flat
+            all_level &= flat
+            if not flat:
+                for p in range(indptr[i], indptr[i + 1]):
+                    d = psi[indices[p]] - psi_i
+                    gx += d * dNdx[p]
+                    gy += d * dNdy[p]
+            eps, deps = anisotropy_of_gradient(gx, gy, eps_bar, delta, mode, rotation[i, 0],
+                                               rotation[i, 1])
+            coef[i, 0] = eps * eps
+            coef[i, 1] = eps * deps * gy
+            coef[i, 2] = eps * deps * gx
+        block_level[b] = all_level
+
+
+@njit(cache=True, inline="always")
+def _heat_if_flat(level, flat_block, start, end, indices, lap, T, T_i, pair_factor):
+    """A row's heat sum ``sum pair_factor L_ij (T_j - T_i)`` and whether the row is flat
+    (every point level: Eq. 37 has nothing to do there), for a level row; ``flat_block``:
+    known flat (:func:`neighbours_match` on ``block_level``)."""
+    heat = 0.0
+    flat = True
+    for p in range(start, end):
+        j = indices[p]
+        heat += pair_factor * lap[p] * (T[j] - T_i)
+        if not flat_block and level[j] == 0:
+            flat = False
+    return heat, flat
 
 
 @njit(cache=True, parallel=True)
 def _advance(psi, T, n_domain, indptr, indices, dNdx, dNdy, lap, coef, dt, dt_heat, tau,
-             alpha, gamma0, latent_heat, k_liquid, k_solid, level, bulk_low, bulk_high,
+             alpha, gamma0, latent_heat, k_liquid, k_solid, level, block_size, block_indptr,
+             block_indices, block_reads_ghost, block_level, bulk_low, bulk_high,
              bulk_tolerance, psi_new, T_new, dpsi):
     """Eq. 37 for psi over ``dt`` and, fused in the same pass over the pairs, the first heat
     substep of Eq. 38 over ``dt_heat`` with the latent source ``latent_heat dpsi``.
@@ -234,86 +261,89 @@ def _advance(psi, T, n_domain, indptr, indices, dNdx, dNdy, lap, coef, dt, dt_he
     A row whose point and neighbours are all ``level`` (:func:`_coefficients`) has Eq. 37's
     right-hand side exactly zero (no differences, no products, and the reaction vanishes at
     psi = 0 or 1): it takes the heat step only, bit for bit the fused loop's ("model only
-    what a scene needs", issue 10). A new psi within ``bulk_tolerance`` of a bulk value is
-    set to it (:func:`_snap`), its latent heat that of the change made."""
-    for i in prange(n_domain):
-        psi_i = psi[i]
-        T_i = T[i]
-        c_i = coef[i, 0]
-        a_i = coef[i, 1]
-        b_i = coef[i, 2]
-        k_i = conductivity(psi_i, k_liquid, k_solid)
-        start, end = indptr[i], indptr[i + 1]
-        # the pair terms' common 1/2 of Eq. 37's and Eq. 38's (c_i + c_j)/2, (k_i + k_j)/2
-        # is taken after the sums (exact: a power of two)
-        heat = 0.0
-        flat = level[i] != 0
-        if flat:  # one pass: the heat sum (k_j = k_i on a level row) and whether it is flat
-            for p in range(start, end):
-                j = indices[p]
-                heat += (k_i + k_i) * lap[p] * (T[j] - T_i)
-                flat &= level[j] != 0
-        increment = 0.0
-        if not flat:
-            diffusion = 0.0
-            cross = 0.0
-            heat = 0.0
-            for p in range(start, end):
-                j = indices[p]
-                diffusion += (c_i + coef[j, 0]) * lap[p] * (psi[j] - psi_i)
-                cross += -(coef[j, 1] - a_i) * dNdx[p] + (coef[j, 2] - b_i) * dNdy[p]
-                heat += (k_i + conductivity(psi[j], k_liquid, k_solid)) * lap[p] * (T[j] - T_i)
-            increment = phase_field_increment(0.5 * diffusion, cross, psi_i, T_i, dt, tau,
-                                              alpha, gamma0, T_EQ)
-            snapped = _snap(psi_i + increment, bulk_low, bulk_high, bulk_tolerance)
-            if snapped != psi_i + increment:  # the latent heat of the change made
-                increment = snapped - psi_i
-        heat *= 0.5
-        psi_new[i] = psi_i + increment
-        dpsi[i] = increment
-        T_new[i] = T_i + dt_heat * heat + latent_heat * increment
+    what a scene needs", issue 10); a block whose neighbour blocks are all level has only
+    such rows. A new psi within ``bulk_tolerance`` of a bulk value is set to it
+    (:func:`_snap`), its latent heat that of the change made."""
+    for b in prange(block_level.shape[0]):
+        flat_block = (not block_reads_ghost[b]) and neighbours_match(
+            block_level, block_indptr, block_indices, b)
+        for i in range(b * block_size, min(n_domain, (b + 1) * block_size)):
+            psi_i = psi[i]
+            T_i = T[i]
+            c_i = coef[i, 0]
+            a_i = coef[i, 1]
+            b_i = coef[i, 2]
+            k_i = conductivity(psi_i, k_liquid, k_solid)
+            start, end = indptr[i], indptr[i + 1]
+            # the pair terms' common 1/2 of Eq. 37's (c_i + c_j)/2 and Eq. 38's (k_i + k_j)/2
+            # is taken after the sums (exact: a power of two); k_j = k_i on a level row
+            heat, flat = 0.0, False
+            if level[i] != 0:
+                heat, flat = _heat_if_flat(level, flat_block, start, end, indices, lap, T,
+                                           T_i, k_i + k_i)
+            increment = 0.0
+            if not flat:
+                diffusion = 0.0
+                cross = 0.0
+                heat = 0.0
+                for p in range(start, end):
+                    j = indices[p]
+                    diffusion += (c_i + coef[j, 0]) * lap[p] * (psi[j] - psi_i)
+                    cross += -(coef[j, 1] - a_i) * dNdx[p] + (coef[j, 2] - b_i) * dNdy[p]
+                    heat += (k_i + conductivity(psi[j], k_liquid, k_solid)) * lap[p] * \
+                        (T[j] - T_i)
+                increment = phase_field_increment(0.5 * diffusion, cross, psi_i, T_i, dt, tau,
+                                                  alpha, gamma0, T_EQ)
+                snapped = _snap(psi_i + increment, bulk_low, bulk_high, bulk_tolerance)
+                if snapped != psi_i + increment:  # the latent heat of the change made
+                    increment = snapped - psi_i
+            heat *= 0.5
+            psi_new[i] = psi_i + increment
+            dpsi[i] = increment
+            T_new[i] = T_i + dt_heat * heat + latent_heat * increment
 
 
 @njit(cache=True, parallel=True)
 def _advance_karma_rappel(phi, U, n_domain, indptr, indices, dNdx, dNdy, lap, coef, dt,
-                          dt_heat, tau0, W0, coupling, diffusivity, latent, level, bulk_low,
+                          dt_heat, tau0, W0, coupling, diffusivity, latent, level, block_size,
+                          block_indptr, block_indices, block_reads_ghost, block_level, bulk_low,
                           bulk_high, bulk_tolerance, phi_new, U_new, dphi):
     """(KR3) for phi over ``dt`` and, fused in the same pass, the first heat substep of (KR4)
     over ``dt_heat`` with the latent source ``latent dphi``: the pair sums of
     :func:`_advance` (``coef[:, 0]`` is ``W^2``), a uniform diffusivity D; flat bulk rows
     and the bulk tolerance as there."""
-    for i in prange(n_domain):
-        phi_i = phi[i]
-        U_i = U[i]
-        c_i = coef[i, 0]
-        a_i = coef[i, 1]
-        b_i = coef[i, 2]
-        start, end = indptr[i], indptr[i + 1]
-        heat = 0.0
-        flat = level[i] != 0
-        if flat:
-            for p in range(start, end):
-                j = indices[p]
-                heat += lap[p] * (U[j] - U_i)
-                flat &= level[j] != 0
-        increment = 0.0
-        if not flat:
-            diffusion = 0.0
-            cross = 0.0
-            heat = 0.0
-            for p in range(start, end):
-                j = indices[p]
-                diffusion += (c_i + coef[j, 0]) * lap[p] * (phi[j] - phi_i)
-                cross += -(coef[j, 1] - a_i) * dNdx[p] + (coef[j, 2] - b_i) * dNdy[p]
-                heat += lap[p] * (U[j] - U_i)
-            increment = karma_rappel.phase_field_increment(0.5 * diffusion, cross, phi_i, U_i,
-                                                           c_i, dt, tau0, W0, coupling)
-            snapped = _snap(phi_i + increment, bulk_low, bulk_high, bulk_tolerance)
-            if snapped != phi_i + increment:
-                increment = snapped - phi_i
-        phi_new[i] = phi_i + increment
-        dphi[i] = increment
-        U_new[i] = U_i + dt_heat * diffusivity * heat + latent * increment
+    for b in prange(block_level.shape[0]):
+        flat_block = (not block_reads_ghost[b]) and neighbours_match(
+            block_level, block_indptr, block_indices, b)
+        for i in range(b * block_size, min(n_domain, (b + 1) * block_size)):
+            phi_i = phi[i]
+            U_i = U[i]
+            c_i = coef[i, 0]
+            a_i = coef[i, 1]
+            b_i = coef[i, 2]
+            start, end = indptr[i], indptr[i + 1]
+            heat, flat = 0.0, False
+            if level[i] != 0:
+                heat, flat = _heat_if_flat(level, flat_block, start, end, indices, lap, U,
+                                           U_i, 1.0)
+            increment = 0.0
+            if not flat:
+                diffusion = 0.0
+                cross = 0.0
+                heat = 0.0
+                for p in range(start, end):
+                    j = indices[p]
+                    diffusion += (c_i + coef[j, 0]) * lap[p] * (phi[j] - phi_i)
+                    cross += -(coef[j, 1] - a_i) * dNdx[p] + (coef[j, 2] - b_i) * dNdy[p]
+                    heat += lap[p] * (U[j] - U_i)
+                increment = karma_rappel.phase_field_increment(0.5 * diffusion, cross, phi_i,
+                                                               U_i, c_i, dt, tau0, W0, coupling)
+                snapped = _snap(phi_i + increment, bulk_low, bulk_high, bulk_tolerance)
+                if snapped != phi_i + increment:
+                    increment = snapped - phi_i
+            phi_new[i] = phi_i + increment
+            dphi[i] = increment
+            U_new[i] = U_i + dt_heat * diffusivity * heat + latent * increment
 
 
 @njit(cache=True, parallel=True)
@@ -396,6 +426,9 @@ class Stepper:
         self._dpsi = np.zeros(n)
         self._coef = np.zeros((total, 3))
         self._level = np.zeros(total, dtype=np.uint8)  # ghosts stay 0 (_coefficients)
+        self._blocks = blocks_of(n, ops.indptr, self._indices)
+        self._block_state = np.zeros(self._blocks.count, dtype=np.int8)
+        self._block_level = np.zeros(self._blocks.count, dtype=np.uint8)
         self.steps = 0
         for field in (self.psi, self.T):
             self._fill(field)
@@ -467,29 +500,38 @@ def _advance_kobayashi_step(stepper: Stepper, dt_heat: float, latent: float) -> 
     """Eq. 37's coefficients and the fused psi / first heat substep pass (Kobayashi)."""
     ops, p, n = stepper.ops, stepper.params, stepper.ops.n_domain
     low, high = WELLS[p.name]
+    blocks = stepper._blocks
+    block_states(stepper.psi, n, blocks.size, low, high, stepper._block_state)
     _coefficients(stepper.psi, n, ops.indptr, stepper._indices, stepper._dNdx, stepper._dNdy,
-                  p.eps_bar, p.delta, int(p.mode), stepper._rotation, low, high, stepper._coef,
-                  stepper._level)
+                  p.eps_bar, p.delta, int(p.mode), stepper._rotation, low, high, blocks.size,
+                  blocks.indptr, blocks.indices, blocks.reads_ghost, stepper._block_state,
+                  stepper._coef, stepper._level, stepper._block_level)
     stepper._fill(stepper._coef)
     _advance(stepper.psi, stepper.T, n, ops.indptr, stepper._indices, stepper._dNdx,
              stepper._dNdy, stepper._lap, stepper._coef, stepper.dt, dt_heat, p.tau, p.alpha,
              p.gamma0, latent, p.conductivity_liquid, p.conductivity_solid, stepper._level,
-             low, high, stepper.bulk_tolerance, stepper._psi_new, stepper._T_new,
-             stepper._dpsi)
+             blocks.size, blocks.indptr, blocks.indices, blocks.reads_ghost,
+             stepper._block_level, low, high, stepper.bulk_tolerance, stepper._psi_new,
+             stepper._T_new, stepper._dpsi)
 
 
 def _advance_karma_rappel_step(stepper: Stepper, dt_heat: float, latent: float) -> None:
     """The same coefficient pass with ``W0``, ``eps4`` (KR1), then (KR3)-(KR4)'s update."""
     ops, p, n = stepper.ops, stepper.params, stepper.ops.n_domain
     low, high = WELLS[p.name]
+    blocks = stepper._blocks
+    block_states(stepper.psi, n, blocks.size, low, high, stepper._block_state)
     _coefficients(stepper.psi, n, ops.indptr, stepper._indices, stepper._dNdx, stepper._dNdy,
-                  p.W0, p.eps4, int(p.mode), stepper._rotation, low, high, stepper._coef,
-                  stepper._level)
+                  p.W0, p.eps4, int(p.mode), stepper._rotation, low, high, blocks.size,
+                  blocks.indptr, blocks.indices, blocks.reads_ghost, stepper._block_state,
+                  stepper._coef, stepper._level, stepper._block_level)
     stepper._fill(stepper._coef)
     _advance_karma_rappel(stepper.psi, stepper.T, n, ops.indptr, stepper._indices,
                           stepper._dNdx, stepper._dNdy, stepper._lap, stepper._coef,
                           stepper.dt, dt_heat, p.tau0, p.W0, p.coupling, p.diffusivity, latent,
-                          stepper._level, low, high, stepper.bulk_tolerance,
+                          stepper._level, blocks.size, blocks.indptr, blocks.indices,
+                          blocks.reads_ghost, stepper._block_level, low, high,
+                          stepper.bulk_tolerance,
                           stepper._psi_new, stepper._T_new, stepper._dpsi)
 
 
