@@ -13,7 +13,7 @@ from sphpf.runner import validate
 from sphpf.solvers import lattice_heat
 from sphpf.solvers.band import heat_advance_uniform
 from sphpf.solvers.lattice_heat import lattice_stencil
-from sphpf.solvers.sph_pfm import fill_ghosts
+from sphpf.solvers.sph_pfm_kernels import fill_ghosts
 
 
 def box_lattice(*overrides, spacing=0.8):

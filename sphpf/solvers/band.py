@@ -71,7 +71,8 @@ from sphpf.solvers.band_kernels import (
     scatter,
 )
 from sphpf.solvers.lattice_heat import LatticeStencil
-from sphpf.solvers.sph_pfm import WELLS, fill_ghosts, heat_terms
+from sphpf.solvers.sph_pfm import WELLS, heat_terms
+from sphpf.solvers.sph_pfm_kernels import fill_ghosts
 
 
 def phase_of(psi: np.ndarray, name: str) -> np.ndarray:

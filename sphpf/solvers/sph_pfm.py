@@ -14,14 +14,15 @@ On fixed particles with interpolants built once, one explicit Euler step is
 with ``L_ij`` the Laplacian weights (Brookshaw's Eq. 22 or their corrected form) and
 ``k`` Eq. 32's conductivity. Domain particles are rows ``0..n-1`` of every point array;
 ghost particles follow, their values a sparse map of domain values (``G``: parent copy,
-Eq. 90, or mirror interpolation), refreshed after every update. The kernels are Numba,
-parallel over particles, and allocate nothing per step. With ``substeps`` the heat
+Eq. 90, or mirror interpolation), refreshed after every update. The kernels
+(:mod:`sphpf.solvers.sph_pfm_kernels`) are Numba, parallel over particles, and allocate
+nothing per step. With ``substeps`` the heat
 equation is sub-cycled inside each phase-field step (its bound is the tighter one).
 
 Karma-Rappel (:mod:`sphpf.models.karma_rappel`, KR3-KR4) shares the gradient and coefficient
 pass (``W(n)`` is ``eps`` with ``eps_bar = W0``, ``delta = eps4``; ``coef`` holds ``W^2`` and
 ``W W' phi_{y,x}``) and the heat substeps (uniform coefficient D, latent share 1/2); only the
-fused update differs (:func:`_advance_karma_rappel`: ``tau(n) = tau0 W^2 / W0^2`` from the
+fused update differs (:func:`advance_karma_rappel`: ``tau(n) = tau0 W^2 / W0^2`` from the
 stored ``W^2``, (KR3)'s reaction). :class:`Stepper` picks the update by the parameters' model
 name (:data:`MODEL_ADVANCE`); ``psi`` and ``T`` hold phi and U.
 """
@@ -32,21 +33,22 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, prange
 
 from sphpf import ConfigError, NumericalError
 from sphpf.models import karma_rappel
 from sphpf.models.karma_rappel import KarmaRappelParams
-from sphpf.models.kobayashi import (
-    T_EQ,
-    KobayashiParams,
-    anisotropy_of_gradient,
-    conductivity,
-    latent_heat_feedback,
-    phase_field_increment,
-)
+from sphpf.models.kobayashi import KobayashiParams, latent_heat_feedback
 from sphpf.operators import ParticleOperators
-from sphpf.solvers.bulk import block_states, blocks_of, neighbours_match
+from sphpf.solvers.bulk import block_states, blocks_of
+from sphpf.solvers.sph_pfm_kernels import (
+    advance_karma_rappel,
+    advance_kobayashi,
+    coefficients,
+    fill_ghost_rows,
+    fill_ghosts,
+    first_bad,
+    heat_substep,
+)
 from sphpf.stability import forward_euler_report
 
 PSI_RANGE = (-0.1, 1.1)
@@ -151,231 +153,6 @@ def choose_dt(dt, bounds: StepBounds, safety: float = 0.9, substeps: int = 1) ->
     return float(dt)
 
 
-@njit(cache=True, parallel=True)
-def fill_ghosts(field, n_domain, ghost_indptr, ghost_indices, ghost_weights):
-    """``field[n_domain + g] = sum_p G_gp field[p]`` (Eq. 90 for a parent map)."""
-    for g in prange(ghost_indptr.shape[0] - 1):
-        acc = 0.0
-        for p in range(ghost_indptr[g], ghost_indptr[g + 1]):
-            acc += ghost_weights[p] * field[ghost_indices[p]]
-        field[n_domain + g] = acc
-
-
-@njit(cache=True, parallel=True)
-def _fill_ghost_rows(field, n_domain, ghost_indptr, ghost_indices, ghost_weights):
-    """:func:`fill_ghosts` for a row of values per point (each column mapped alike)."""
-    for g in prange(ghost_indptr.shape[0] - 1):
-        for c in range(field.shape[1]):
-            acc = 0.0
-            for p in range(ghost_indptr[g], ghost_indptr[g + 1]):
-                acc += ghost_weights[p] * field[ghost_indices[p], c]
-            field[n_domain + g, c] = acc
-
-
-@njit(cache=True, inline="always")
-def _equal_row(psi, psi_i, start, end, indices):
-    """Every neighbour of the row ``start:end`` holds ``psi_i``."""
-    for p in range(start, end):
-        if psi[indices[p]] != psi_i:
-            return False
-    return True
-
-
-@njit(cache=True, inline="always")
-def _snap(value, bulk_low, bulk_high, tolerance):
-    """``value`` within ``tolerance`` of a bulk value becomes it, so that the bulk stays
-    exactly flat (tolerance 0: only equal values, i.e. no change)."""
-    if abs(value - bulk_low) <= tolerance:
-        return bulk_low
-    if abs(value - bulk_high) <= tolerance:
-        return bulk_high
-    return value
-
-
-@njit(cache=True, parallel=True)
-def _coefficients(psi, n_domain, indptr, indices, dNdx, dNdy, eps_bar, delta, mode, rotation,
-                  bulk_low, bulk_high, block_size, block_indptr, block_indices,
-                  block_reads_ghost, block_state, coef, level, block_level):
-    """``coef[i] = (eps^2, a, b)`` with the anisotropy products a = eps eps' psi_y,
-    b = eps eps' psi_x (Eqs. 19, 26-27), interleaved so that the next pass gathers one row.
-
-    ``rotation[i] = (cos, sin)(mode theta0_i)``: several grains each keep their own
-    orientation.
-
-    ``level[i] = 1`` where psi_i is a bulk value (``bulk_low``, ``bulk_high``: 0 and 1, or
-    phi = -1 and 1) held by every neighbour: there the gradient is exactly zero (the weights
-    are not read), so are the products a and b; :func:`_advance` skips Eq. 37's sums on a row
-    of such points. Ghost points keep ``level = 0``. A block whose neighbour blocks all hold
-    its well (``block_state``, :mod:`sphpf.solvers.bulk`) is level without a look at its
-    rows; ``block_level[b] = 1`` where every row of block b is level."""
-    for b in prange(block_state.shape[0]):
-        level_block = (not block_reads_ghost[b]) and neighbours_match(
-            block_state, block_indptr, block_indices, b)
-        all_level = True
-        for i in range(b * block_size, min(n_domain, (b + 1) * block_size)):
-            gx = 0.0
-            gy = 0.0
-            psi_i = psi[i]
-            # the sum below would give exactly +0.0 on a level point
-            flat = level_block or ((psi_i == bulk_low or psi_i == bulk_high)
-                                   and _equal_row(psi, psi_i, indptr[i], indptr[i + 1],
-                                                  indices))
-            level[i] = flat
-            all_level &= flat
-            if not flat:
-                for p in range(indptr[i], indptr[i + 1]):
-                    d = psi[indices[p]] - psi_i
-                    gx += d * dNdx[p]
-                    gy += d * dNdy[p]
-            eps, deps = anisotropy_of_gradient(gx, gy, eps_bar, delta, mode, rotation[i, 0],
-                                               rotation[i, 1])
-            coef[i, 0] = eps * eps
-            coef[i, 1] = eps * deps * gy
-            coef[i, 2] = eps * deps * gx
-        block_level[b] = all_level
-
-
-@njit(cache=True, inline="always")
-def _heat_if_flat(level, flat_block, start, end, indices, lap, T, T_i, pair_factor):
-    """A row's heat sum ``sum pair_factor L_ij (T_j - T_i)`` and whether the row is flat
-    (every point level: Eq. 37 has nothing to do there), for a level row; ``flat_block``:
-    known flat (:func:`neighbours_match` on ``block_level``)."""
-    heat = 0.0
-    flat = True
-    for p in range(start, end):
-        j = indices[p]
-        heat += pair_factor * lap[p] * (T[j] - T_i)
-        if not flat_block and level[j] == 0:
-            flat = False
-    return heat, flat
-
-
-@njit(cache=True, parallel=True)
-def _advance(psi, T, n_domain, indptr, indices, dNdx, dNdy, lap, coef, dt, dt_heat, tau,
-             alpha, gamma0, latent_heat, k_liquid, k_solid, level, block_size, block_indptr,
-             block_indices, block_reads_ghost, block_level, bulk_low, bulk_high,
-             bulk_tolerance, psi_new, T_new, dpsi):
-    """Eq. 37 for psi over ``dt`` and, fused in the same pass over the pairs, the first heat
-    substep of Eq. 38 over ``dt_heat`` with the latent source ``latent_heat dpsi``.
-
-    A row whose point and neighbours are all ``level`` (:func:`_coefficients`) has Eq. 37's
-    right-hand side exactly zero (no differences, no products, and the reaction vanishes at
-    psi = 0 or 1): it takes the heat step only, bit for bit the fused loop's ("model only
-    what a scene needs", issue 10); a block whose neighbour blocks are all level has only
-    such rows. A new psi within ``bulk_tolerance`` of a bulk value is set to it
-    (:func:`_snap`), its latent heat that of the change made."""
-    for b in prange(block_level.shape[0]):
-        flat_block = (not block_reads_ghost[b]) and neighbours_match(
-            block_level, block_indptr, block_indices, b)
-        for i in range(b * block_size, min(n_domain, (b + 1) * block_size)):
-            psi_i = psi[i]
-            T_i = T[i]
-            c_i = coef[i, 0]
-            a_i = coef[i, 1]
-            b_i = coef[i, 2]
-            k_i = conductivity(psi_i, k_liquid, k_solid)
-            start, end = indptr[i], indptr[i + 1]
-            # the pair terms' common 1/2 of Eq. 37's (c_i + c_j)/2 and Eq. 38's (k_i + k_j)/2
-            # is taken after the sums (exact: a power of two); k_j = k_i on a level row
-            heat, flat = 0.0, False
-            if level[i] != 0:
-                heat, flat = _heat_if_flat(level, flat_block, start, end, indices, lap, T,
-                                           T_i, k_i + k_i)
-            increment = 0.0
-            if not flat:
-                diffusion = 0.0
-                cross = 0.0
-                heat = 0.0
-                for p in range(start, end):
-                    j = indices[p]
-                    diffusion += (c_i + coef[j, 0]) * lap[p] * (psi[j] - psi_i)
-                    cross += -(coef[j, 1] - a_i) * dNdx[p] + (coef[j, 2] - b_i) * dNdy[p]
-                    heat += (k_i + conductivity(psi[j], k_liquid, k_solid)) * lap[p] * \
-                        (T[j] - T_i)
-                increment = phase_field_increment(0.5 * diffusion, cross, psi_i, T_i, dt, tau,
-                                                  alpha, gamma0, T_EQ)
-                snapped = _snap(psi_i + increment, bulk_low, bulk_high, bulk_tolerance)
-                if snapped != psi_i + increment:  # the latent heat of the change made
-                    increment = snapped - psi_i
-            heat *= 0.5
-            psi_new[i] = psi_i + increment
-            dpsi[i] = increment
-            T_new[i] = T_i + dt_heat * heat + latent_heat * increment
-
-
-@njit(cache=True, parallel=True)
-def _advance_karma_rappel(phi, U, n_domain, indptr, indices, dNdx, dNdy, lap, coef, dt,
-                          dt_heat, tau0, W0, coupling, diffusivity, latent, level, block_size,
-                          block_indptr, block_indices, block_reads_ghost, block_level, bulk_low,
-                          bulk_high, bulk_tolerance, phi_new, U_new, dphi):
-    """(KR3) for phi over ``dt`` and, fused in the same pass, the first heat substep of (KR4)
-    over ``dt_heat`` with the latent source ``latent dphi``: the pair sums of
-    :func:`_advance` (``coef[:, 0]`` is ``W^2``), a uniform diffusivity D; flat bulk rows
-    and the bulk tolerance as there."""
-    for b in prange(block_level.shape[0]):
-        flat_block = (not block_reads_ghost[b]) and neighbours_match(
-            block_level, block_indptr, block_indices, b)
-        for i in range(b * block_size, min(n_domain, (b + 1) * block_size)):
-            phi_i = phi[i]
-            U_i = U[i]
-            c_i = coef[i, 0]
-            a_i = coef[i, 1]
-            b_i = coef[i, 2]
-            start, end = indptr[i], indptr[i + 1]
-            heat, flat = 0.0, False
-            if level[i] != 0:
-                heat, flat = _heat_if_flat(level, flat_block, start, end, indices, lap, U,
-                                           U_i, 1.0)
-            increment = 0.0
-            if not flat:
-                diffusion = 0.0
-                cross = 0.0
-                heat = 0.0
-                for p in range(start, end):
-                    j = indices[p]
-                    diffusion += (c_i + coef[j, 0]) * lap[p] * (phi[j] - phi_i)
-                    cross += -(coef[j, 1] - a_i) * dNdx[p] + (coef[j, 2] - b_i) * dNdy[p]
-                    heat += lap[p] * (U[j] - U_i)
-                increment = karma_rappel.phase_field_increment(0.5 * diffusion, cross, phi_i,
-                                                               U_i, c_i, dt, tau0, W0, coupling)
-                snapped = _snap(phi_i + increment, bulk_low, bulk_high, bulk_tolerance)
-                if snapped != phi_i + increment:
-                    increment = snapped - phi_i
-            phi_new[i] = phi_i + increment
-            dphi[i] = increment
-            U_new[i] = U_i + dt_heat * diffusivity * heat + latent * increment
-
-
-@njit(cache=True, parallel=True)
-def _heat_substep(T, psi, n_domain, indptr, indices, lap, dt_heat, latent_heat, dpsi,
-                  k_liquid, k_solid, T_new):
-    """One more heat substep of Eq. 38 (conductivity of Eq. 32 from ``psi``, the step's
-    start) with its share ``latent_heat dpsi`` of the latent heat."""
-    uniform = k_liquid == k_solid  # Eq. 32 with k_l = k_s: no psi to gather
-    for i in prange(n_domain):
-        T_i = T[i]
-        heat = 0.0
-        if uniform:
-            for p in range(indptr[i], indptr[i + 1]):
-                heat += lap[p] * (T[indices[p]] - T_i)
-            heat *= k_liquid
-        else:
-            k_i = conductivity(psi[i], k_liquid, k_solid)
-            for p in range(indptr[i], indptr[i + 1]):
-                j = indices[p]
-                heat += 0.5 * (k_i + conductivity(psi[j], k_liquid, k_solid)) * lap[p] * \
-                    (T[j] - T_i)
-        T_new[i] = T_i + dt_heat * heat + latent_heat * dpsi[i]
-
-
-@njit(cache=True)
-def _first_bad(psi, T, n_domain, psi_low, psi_high):
-    for i in range(n_domain):
-        if not (psi_low <= psi[i] <= psi_high) or not math.isfinite(T[i]):
-            return i
-    return -1
-
-
 WEIGHT_DTYPES = {"float64": np.float64, "float32": np.float32}
 
 
@@ -425,7 +202,7 @@ class Stepper:
         self._T_new = np.zeros(total)
         self._dpsi = np.zeros(n)
         self._coef = np.zeros((total, 3))
-        self._level = np.zeros(total, dtype=np.uint8)  # ghosts stay 0 (_coefficients)
+        self._level = np.zeros(total, dtype=np.uint8)  # ghosts stay 0 (coefficients)
         self._blocks = blocks_of(n, ops.indptr, self._indices)
         self._block_state = np.zeros(self._blocks.count, dtype=np.int8)
         self._block_level = np.zeros(self._blocks.count, dtype=np.uint8)
@@ -435,7 +212,7 @@ class Stepper:
 
     def _fill(self, field):
         ops = self.ops
-        fill = _fill_ghost_rows if field.ndim == 2 else fill_ghosts
+        fill = fill_ghost_rows if field.ndim == 2 else fill_ghosts
         fill(field, ops.n_domain, ops.ghost_indptr, ops.ghost_indices, ops.ghost_weights)
 
     def step(self) -> None:
@@ -449,7 +226,7 @@ class Stepper:
         self._fill(self.psi)
         self._fill(self.T)
         for _ in range(k - 1):
-            _heat_substep(self.T, self._psi_new, n, ops.indptr, self._indices, self._lap,
+            heat_substep(self.T, self._psi_new, n, ops.indptr, self._indices, self._lap,
                           dt_heat, latent, self._dpsi, k_liquid, k_solid, self._T_new)
             self.T, self._T_new = self._T_new, self.T
             self._fill(self.T)
@@ -476,20 +253,20 @@ class Stepper:
         ``heat`` kind)."""
         ops = self.ops
         _, k_liquid, k_solid = heat_terms(self.params)
-        _heat_substep(self.T, self.psi, ops.n_domain, ops.indptr, self._indices, self._lap,
+        heat_substep(self.T, self.psi, ops.n_domain, ops.indptr, self._indices, self._lap,
                       self.dt, 0.0, self._dpsi, k_liquid, k_solid, self._T_new)
         self.T, self._T_new = self._T_new, self.T
         self._fill(self.T)
 
     def first_bad_particle(self) -> int:
         """Index of a particle outside the admissible range (-1 if none)."""
-        return int(_first_bad(self.psi, self.T, self.ops.n_domain,
+        return int(first_bad(self.psi, self.T, self.ops.n_domain,
                               *PHASE_RANGE[self.params.name]))
 
 
 def heat_terms(params) -> tuple[float, float, float]:
     """The heat equation's latent factor and the two coefficients of Eq. 32 for
-    :func:`_heat_substep`: Kobayashi's ``(K, k_l, k_s)``; Karma-Rappel's ``(1/2, D, D)``
+    :func:`heat_substep`: Kobayashi's ``(K, k_l, k_s)``; Karma-Rappel's ``(1/2, D, D)``
     (KR4: uniform, so the substep takes its one-coefficient branch)."""
     if isinstance(params, KarmaRappelParams):
         return karma_rappel.LATENT_FACTOR, params.diffusivity, params.diffusivity
@@ -502,12 +279,12 @@ def _advance_kobayashi_step(stepper: Stepper, dt_heat: float, latent: float) -> 
     low, high = WELLS[p.name]
     blocks = stepper._blocks
     block_states(stepper.psi, n, blocks.size, low, high, stepper._block_state)
-    _coefficients(stepper.psi, n, ops.indptr, stepper._indices, stepper._dNdx, stepper._dNdy,
+    coefficients(stepper.psi, n, ops.indptr, stepper._indices, stepper._dNdx, stepper._dNdy,
                   p.eps_bar, p.delta, int(p.mode), stepper._rotation, low, high, blocks.size,
                   blocks.indptr, blocks.indices, blocks.reads_ghost, stepper._block_state,
                   stepper._coef, stepper._level, stepper._block_level)
     stepper._fill(stepper._coef)
-    _advance(stepper.psi, stepper.T, n, ops.indptr, stepper._indices, stepper._dNdx,
+    advance_kobayashi(stepper.psi, stepper.T, n, ops.indptr, stepper._indices, stepper._dNdx,
              stepper._dNdy, stepper._lap, stepper._coef, stepper.dt, dt_heat, p.tau, p.alpha,
              p.gamma0, latent, p.conductivity_liquid, p.conductivity_solid, stepper._level,
              blocks.size, blocks.indptr, blocks.indices, blocks.reads_ghost,
@@ -521,12 +298,12 @@ def _advance_karma_rappel_step(stepper: Stepper, dt_heat: float, latent: float) 
     low, high = WELLS[p.name]
     blocks = stepper._blocks
     block_states(stepper.psi, n, blocks.size, low, high, stepper._block_state)
-    _coefficients(stepper.psi, n, ops.indptr, stepper._indices, stepper._dNdx, stepper._dNdy,
+    coefficients(stepper.psi, n, ops.indptr, stepper._indices, stepper._dNdx, stepper._dNdy,
                   p.W0, p.eps4, int(p.mode), stepper._rotation, low, high, blocks.size,
                   blocks.indptr, blocks.indices, blocks.reads_ghost, stepper._block_state,
                   stepper._coef, stepper._level, stepper._block_level)
     stepper._fill(stepper._coef)
-    _advance_karma_rappel(stepper.psi, stepper.T, n, ops.indptr, stepper._indices,
+    advance_karma_rappel(stepper.psi, stepper.T, n, ops.indptr, stepper._indices,
                           stepper._dNdx, stepper._dNdy, stepper._lap, stepper._coef,
                           stepper.dt, dt_heat, p.tau0, p.W0, p.coupling, p.diffusivity, latent,
                           stepper._level, blocks.size, blocks.indptr, blocks.indices,
