@@ -107,8 +107,9 @@ def scattered_on_grid(points: np.ndarray, values: np.ndarray, x: np.ndarray,
     """``sample_on_grid(scattered_sampler(points, values), x, y)``, to round-off, without
     locating each grid point: every Delaunay triangle writes the grid points it covers
     (piecewise-linear, barycentric), the others stay nan (outside the convex hull). The
-    final contour of the default job samples 360,000 grid points: 0.2 s here against 2.9 s
-    through matplotlib's point locator (issue 10). ``x``, ``y``: increasing."""
+    final contour of the default job samples 361,201 grid points: 0.86 s here against 2.64 s
+    through matplotlib's point locator, the triangulation included in both (issue 10).
+    ``x``, ``y``: increasing."""
     import matplotlib.tri as mtri
 
     points = np.ascontiguousarray(points, dtype=float)

@@ -273,43 +273,43 @@ def heat_terms(params) -> tuple[float, float, float]:
     return params.latent_heat, params.conductivity_liquid, params.conductivity_solid
 
 
-def _advance_kobayashi_step(stepper: Stepper, dt_heat: float, latent: float) -> None:
-    """Eq. 37's coefficients and the fused psi / first heat substep pass (Kobayashi)."""
-    ops, p, n = stepper.ops, stepper.params, stepper.ops.n_domain
+def _coefficient_pass(stepper: Stepper, eps_bar: float, delta: float) -> tuple[float, float]:
+    """The blocks' states, Eq. 26's coefficients (with ``eps_bar``, ``delta``: Kobayashi's,
+    or KR1's ``W0``, ``eps4``) and their ghost values; returns the model's wells."""
+    ops, p, n, blocks = stepper.ops, stepper.params, stepper.ops.n_domain, stepper._blocks
     low, high = WELLS[p.name]
-    blocks = stepper._blocks
     block_states(stepper.psi, n, blocks.size, low, high, stepper._block_state)
     coefficients(stepper.psi, n, ops.indptr, stepper._indices, stepper._dNdx, stepper._dNdy,
-                  p.eps_bar, p.delta, int(p.mode), stepper._rotation, low, high, blocks.size,
-                  blocks.indptr, blocks.indices, blocks.reads_ghost, stepper._block_state,
-                  stepper._coef, stepper._level, stepper._block_level)
+                 eps_bar, delta, int(p.mode), stepper._rotation, low, high, blocks.size,
+                 blocks.indptr, blocks.indices, blocks.reads_ghost, stepper._block_state,
+                 stepper._coef, stepper._level, stepper._block_level)
     stepper._fill(stepper._coef)
+    return low, high
+
+
+def _advance_kobayashi_step(stepper: Stepper, dt_heat: float, latent: float) -> None:
+    """Eq. 37's coefficients and the fused psi / first heat substep pass (Kobayashi)."""
+    ops, p, n, blocks = stepper.ops, stepper.params, stepper.ops.n_domain, stepper._blocks
+    low, high = _coefficient_pass(stepper, p.eps_bar, p.delta)
     advance_kobayashi(stepper.psi, stepper.T, n, ops.indptr, stepper._indices, stepper._dNdx,
-             stepper._dNdy, stepper._lap, stepper._coef, stepper.dt, dt_heat, p.tau, p.alpha,
-             p.gamma0, latent, p.conductivity_liquid, p.conductivity_solid, stepper._level,
-             blocks.size, blocks.indptr, blocks.indices, blocks.reads_ghost,
-             stepper._block_level, low, high, stepper.bulk_tolerance, stepper._psi_new,
-             stepper._T_new, stepper._dpsi)
+                      stepper._dNdy, stepper._lap, stepper._coef, stepper.dt, dt_heat, p.tau,
+                      p.alpha, p.gamma0, latent, p.conductivity_liquid, p.conductivity_solid,
+                      stepper._level, blocks.size, blocks.indptr, blocks.indices,
+                      blocks.reads_ghost, stepper._block_level, low, high,
+                      stepper.bulk_tolerance, stepper._psi_new, stepper._T_new, stepper._dpsi)
 
 
 def _advance_karma_rappel_step(stepper: Stepper, dt_heat: float, latent: float) -> None:
     """The same coefficient pass with ``W0``, ``eps4`` (KR1), then (KR3)-(KR4)'s update."""
-    ops, p, n = stepper.ops, stepper.params, stepper.ops.n_domain
-    low, high = WELLS[p.name]
-    blocks = stepper._blocks
-    block_states(stepper.psi, n, blocks.size, low, high, stepper._block_state)
-    coefficients(stepper.psi, n, ops.indptr, stepper._indices, stepper._dNdx, stepper._dNdy,
-                  p.W0, p.eps4, int(p.mode), stepper._rotation, low, high, blocks.size,
-                  blocks.indptr, blocks.indices, blocks.reads_ghost, stepper._block_state,
-                  stepper._coef, stepper._level, stepper._block_level)
-    stepper._fill(stepper._coef)
+    ops, p, n, blocks = stepper.ops, stepper.params, stepper.ops.n_domain, stepper._blocks
+    low, high = _coefficient_pass(stepper, p.W0, p.eps4)
     advance_karma_rappel(stepper.psi, stepper.T, n, ops.indptr, stepper._indices,
-                          stepper._dNdx, stepper._dNdy, stepper._lap, stepper._coef,
-                          stepper.dt, dt_heat, p.tau0, p.W0, p.coupling, p.diffusivity, latent,
-                          stepper._level, blocks.size, blocks.indptr, blocks.indices,
-                          blocks.reads_ghost, stepper._block_level, low, high,
-                          stepper.bulk_tolerance,
-                          stepper._psi_new, stepper._T_new, stepper._dpsi)
+                         stepper._dNdx, stepper._dNdy, stepper._lap, stepper._coef,
+                         stepper.dt, dt_heat, p.tau0, p.W0, p.coupling, p.diffusivity, latent,
+                         stepper._level, blocks.size, blocks.indptr, blocks.indices,
+                         blocks.reads_ghost, stepper._block_level, low, high,
+                         stepper.bulk_tolerance, stepper._psi_new, stepper._T_new,
+                         stepper._dpsi)
 
 
 #: The coefficient pass and fused update of each model, by its name (``params.name``).
