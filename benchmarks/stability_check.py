@@ -63,7 +63,7 @@ def folded_laplacian(overrides) -> sp.csr_matrix:
     from hydra import compose, initialize_config_dir
 
     import sphpf.run as entry
-    from sphpf.discretization import discretize
+    from sphpf.discretization.build import discretize
 
     with initialize_config_dir(config_dir=str(entry.CONF_DIR), version_base="1.3"):
         config = entry.to_config(compose(config_name="config", overrides=list(overrides)))

@@ -340,10 +340,39 @@ def arm_count(
     # peak is interior and its prominence is the periodic one.
     start = int(np.argmin(r))
     r = np.concatenate([np.roll(r, -start), r[start : start + 1]])
-    from scipy.signal import find_peaks  # scipy.signal takes 1 s to import: only here
+    return len(prominent_peaks(r, prominence * float(r.max())))
 
-    peaks, _ = find_peaks(r, prominence=prominence * float(r.max()))
-    return len(peaks)
+
+def prominent_peaks(values: np.ndarray, minimum: float) -> np.ndarray:
+    """Indices of the local maxima of ``values`` (a plateau: its middle, the ends never)
+    whose prominence is at least ``minimum``: the peaks ``scipy.signal.find_peaks(values,
+    prominence=minimum)`` returns, without importing scipy.signal (0.8 s a run).
+
+    A peak's prominence is its height above the higher of the two lowest points between it
+    and the nearest higher sample (or the end) on either side."""
+    values = np.asarray(values, dtype=float)
+    n, peaks, i = len(values), [], 1
+    while i < n - 1:
+        if values[i - 1] < values[i]:
+            ahead = i + 1
+            while ahead < n - 1 and values[ahead] == values[i]:
+                ahead += 1
+            if values[ahead] < values[i]:
+                peaks.append((i + ahead - 1) // 2)
+                i = ahead
+        i += 1
+    kept = []
+    for peak in peaks:
+        height, bases = values[peak], []
+        for step in (-1, 1):
+            lowest, j = height, peak
+            while 0 <= j < n and values[j] <= height:
+                lowest = min(lowest, values[j])
+                j += step
+            bases.append(lowest)
+        if height - max(bases) >= minimum:
+            kept.append(peak)
+    return np.asarray(kept, dtype=np.int64)
 
 
 # --- tip shape ------------------------------------------------------------------------------

@@ -20,14 +20,23 @@ each sized by what it must deliver rather than by full convergence (timings:
    (the constant and smooth modes, ~1e-5 rho apart), and converging each of them
    relative to their own size was the slow part of the old check. After the shift the test
    asks for an absolute ``RESOLUTION * rho``, which resolves that cluster as a whole.
-3. Only when the screen sees a positive real part, the growing ones are converged to
+   The screen runs in single precision (``_screen_matrix``): its ~1,200 products and
+   ARPACK's orthogonalization against the basis are memory-bound, and at half the bytes
+   the whole check takes 0.56x the time (82,538 unknowns: 3.6 s against 6.4 s). Rounding to
+   float32 moves eigenvalues near 0 by ~1e-6 rho (the constant mode's 0 was seen at up to
+   +3e-6 rho), so screen values up to ``SCREEN_FLOOR * rho`` (a tenth of the resolution)
+   are neutral; above it they are refined in double precision (part 3).
+3. Only when the screen sees a real part above ``SCREEN_FLOOR * rho``, those are converged to
    ``REFINE_TOL`` on ``M`` from the screen's vector: fast, since a growing mode is an
    outlier. Ritz values of a non-normal M can overshoot, so this also rules on the screen.
 
 Rejected: shift-invert or Cayley ARPACK (SuperLU of ``M - sigma I`` alone takes 3-5 s at
 82k unknowns, then ~50 ms a solve); forward-Euler steps on random data (a mode growing at
 ``a`` needs ~ln(sqrt(n)) rho / a steps to stand out of the noise: thousands of products for
-the rates met in practice, where a Krylov search over the same products needs a few hundred).
+the rates met in practice, where a Krylov search over the same products needs a few hundred);
+a larger Krylov basis for the screen (40 or 80 vectors: the same ~1,000 products and more
+orthogonalizing, 7.4 and 11.7 s against 6.0 s at 82,538 unknowns); a 2-thread Numba product
+(1.4-1.7 ms against scipy's one-thread 1.2 ms in float32).
 
 Resolution: a mode with ``Re(lambda) < ~RESOLUTION * rho`` may go unseen (a smooth one at
 1.3e-4 rho behind decaying ones, as planted in the tests, was found in 20 of 20 draws). At
@@ -39,7 +48,6 @@ The growing modes met in practice (near-flat RBF rows, uniform random particles)
 
 from __future__ import annotations
 
-from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,6 +61,8 @@ LARGEST_K, LARGEST_TOL = 4, 1e-2  # Ritz values for dt_max (module docstring, pa
 RESOLUTION = 1e-4  # growth-screen accuracy relative to the spectral radius (part 2)
 REFINE_TOL = 1e-8  # a growing mode's real part is converged to this (part 3)
 RIGHTMOST_K = 4  # rightmost eigenvalues the screen converges (3 let a mode hide, see tests)
+SCREEN_DTYPE = np.float32  # the screen's matrix and Krylov basis (part 2)
+SCREEN_FLOOR = 1e-5  # screen values below this times rho are float32 rounding: neutral
 KRYLOV = 20  # Krylov basis size of each search (larger: fewer products, more orthogonalizing)
 
 
@@ -93,18 +103,6 @@ def _row_layout(indptr, indices, n_cols, positions):
             if j == i:
                 positions[i] = p
     return unique
-
-
-@njit(cache=True)
-def _reverse_rows(indptr, indices, data):
-    """Each row's entries in reverse order, in place (its own inverse)."""
-    for i in range(indptr.shape[0] - 1):
-        lo, hi = indptr[i], indptr[i + 1] - 1
-        while lo < hi:
-            indices[lo], indices[hi] = indices[hi], indices[lo]
-            data[lo], data[hi] = data[hi], data[lo]
-            lo += 1
-            hi -= 1
 
 
 # How scipy (1.17) orders a row of ``m + D`` for a diagonal D whose columns m already stores:
@@ -172,33 +170,17 @@ def _arpack(op, which: str, tol: float, v0: np.ndarray, k: int = 1, vectors: boo
         return (err.eigenvalues, err.eigenvectors) if vectors else err.eigenvalues
 
 
-@contextmanager
-def _shifted(m: sp.csr_matrix, radius: float):
-    """``m + radius I``. Where ``m`` stores every diagonal entry once, that sum has m's
-    entries (in scipy's order, see above) and ``m_ii + radius`` on the diagonal: they are
-    written into m's own arrays for the ``with`` block and put back exactly after, instead
-    of a copy of the matrix (issue 10). The same entries in the same order: the same
-    products."""
-    n = m.shape[0]
-    positions, unique, reverse = _layout(m)
-    if unique and m.data.flags.writeable and m.indices.flags.writeable and \
-            (positions >= 0).all():
-        saved = m.data[positions]
-        sums = saved + radius
-        if (sums != 0).all():  # scipy's sum would drop a zero entry
-            del sums
-            if reverse:
-                _reverse_rows(m.indptr, m.indices, m.data)
-                positions, _, _ = _layout(m)
-            m.data[positions] += radius  # saved + radius, as above
-            try:
-                yield m
-            finally:
-                m.data[positions] = saved
-                if reverse:
-                    _reverse_rows(m.indptr, m.indices, m.data)
-            return
-    yield m + radius * sp.identity(n, format="csr")
+def _screen_matrix(m: sp.csr_matrix, shift: float) -> sp.csr_matrix:
+    """``m + shift I`` in ``SCREEN_DTYPE``: a copy of m's values at half their bytes, m's
+    index arrays shared where every row stores its diagonal once (the folded Laplacian)."""
+    data = m.data.astype(SCREEN_DTYPE)
+    positions, unique, _ = _layout(m)
+    shift = SCREEN_DTYPE(shift)
+    if unique and (positions >= 0).all():
+        data[positions] += shift
+        return sp.csr_matrix((data, m.indices, m.indptr), shape=m.shape, copy=False)
+    screen = sp.csr_matrix((data, m.indices, m.indptr), shape=m.shape)
+    return (screen + shift * sp.identity(m.shape[0], dtype=SCREEN_DTYPE, format="csr")).tocsr()
 
 
 def _sparse_spectrum(m: sp.csr_matrix, growth_tolerance: float):
@@ -207,21 +189,24 @@ def _sparse_spectrum(m: sp.csr_matrix, growth_tolerance: float):
     v0 = np.random.default_rng(0).standard_normal(n)
     largest = _arpack(m, "LM", LARGEST_TOL, v0, k=LARGEST_K)
     radius = float(np.max(np.abs(largest)))
-    with _shifted(m, radius) as shifted:
-        theta, vector = _arpack(shifted, "LR", RESOLUTION, v0, k=RIGHTMOST_K, vectors=True)
-    rightmost = theta - radius
+    shift = float(SCREEN_DTYPE(radius))  # rho as the screen's matrix holds it
+    theta, vector = _arpack(_screen_matrix(m, shift), "LR", RESOLUTION,
+                            v0.astype(SCREEN_DTYPE), k=RIGHTMOST_K, vectors=True)
+    rightmost = theta.astype(complex) - shift
     threshold = growth_tolerance * radius
-    growing = int(np.sum(rightmost.real > threshold))
+    growing = int(np.sum(rightmost.real > max(threshold, SCREEN_FLOOR * radius)))
     if growing:
         # converge only the growing ones: converging modes near 0 to REFINE_TOL is the slow
         # part. If that loses the growth (a screen value overshot, or ARPACK settled on
         # another eigenvalue), converge one more to decide: the slow search, rarely needed.
-        start = vector[:, np.argmax(rightmost.real)]
+        start = vector[:, np.argmax(rightmost.real)].astype(complex)
         start = start.real + start.imag
         refined = _arpack(m, "LR", REFINE_TOL, start, k=growing)
         if not refined.size or refined.real.max() <= threshold:
-            refined = _arpack(m, "LR", REFINE_TOL, start, k=growing + 1)
+            refined = _arpack(m, "LR", REFINE_TOL, start, k=growing)
         rightmost = refined if refined.size else rightmost
+    else:  # within the floor a screen value's sign is float32 rounding (docstring, part 2)
+        rightmost = np.minimum(rightmost.real, 0.0) + 1j * rightmost.imag
     # a zero-flux Laplacian holds the constants exactly: its lambda (~0) is the right end of
     # a stable spectrum, which the screen only sees to within RESOLUTION * radius
     ones = np.ones(n)
@@ -242,8 +227,6 @@ def forward_euler_report(matrix: sp.spmatrix, growth_tolerance: float = 1e-9) ->
     growth_tolerance : float
         Real parts below ``growth_tolerance * spectral_radius`` count as neutral (a conserved
         mode such as the constant under zero flux has lambda = 0 up to rounding).
-        A large CSR ``matrix`` has its diagonal shifted in place during the check and put
-        back exactly after (:func:`_shifted`): it must not be read meanwhile.
 
     Returns
     -------

@@ -173,3 +173,22 @@ def test_radius_profile_is_the_outer_envelope():
 def test_tip_velocity_of_a_steady_tip():
     t = np.linspace(0, 1, 11)
     np.testing.assert_allclose(dg.tip_velocity(t, 0.1 + 3 * t), 3.0)
+
+
+def test_prominent_peaks_are_scipys_find_peaks():
+    """Against scipy.signal.find_peaks on periodic profiles with noise, rounded plateaus and
+    several prominence thresholds (the arm counter's peak finder, issue 10)."""
+    from scipy.signal import find_peaks
+
+    rng = np.random.default_rng(4)
+    angle = np.linspace(0, 2 * np.pi, 181)
+    for trial in range(200):
+        arms = rng.integers(0, 9)
+        profile = 1 + rng.uniform(0, 1) * np.cos(arms * angle + rng.uniform(0, 6)) \
+            + rng.normal(0, rng.choice([0.0, 0.02, 0.3]), angle.size)
+        if trial % 3 == 0:
+            profile = np.round(profile, 1)  # plateaus
+        for fraction in (0.0, 0.05, 0.3, 0.6):
+            minimum = fraction * profile.max()
+            expected, _ = find_peaks(profile, prominence=minimum)
+            np.testing.assert_array_equal(dg.prominent_peaks(profile, minimum), expected)

@@ -1,10 +1,10 @@
 """Issue 10's memory fixes keep results bit for bit, and the peak per particle stays low.
 
-The spectrum check shifts its matrix's diagonal in place instead of copying it, and takes
-the Gershgorin sums over blocks of rows: both must give exactly scipy's ``m + r I`` and
-``(m - diag m).sum(axis=1)``, on canonical matrices and on the unsorted ones the folded
-Laplacian is (scipy orders those rows differently). A subprocess measures the peak resident
-memory of a 2e4-particle build, spectrum check and steps.
+The spectrum check takes the Gershgorin sums over blocks of rows: they must give exactly
+scipy's ``(m - diag m).sum(axis=1)``, on canonical matrices and on the unsorted ones the
+folded Laplacian is (scipy orders those rows differently); its growth screen's float32
+``m + r I`` shares m's index arrays. A subprocess measures the peak resident memory of a
+2e4-particle build, spectrum check and steps.
 """
 
 import json
@@ -15,7 +15,7 @@ import sys
 import numpy as np
 import scipy.sparse as sp
 
-from sphpf.stability import _shifted, gershgorin_dt
+from sphpf.stability import _screen_matrix, gershgorin_dt
 
 
 def _matrices():
@@ -34,17 +34,16 @@ def _matrices():
     return canonical, unsorted
 
 
-def test_shift_in_place_is_scipys_sum_and_is_undone():
+def test_screen_matrix_is_the_shifted_matrix_in_float32_on_shared_indices():
     for m in _matrices():
-        expected = m + 7.25 * sp.identity(m.shape[0], format="csr")
-        data, indices = m.data.copy(), m.indices.copy()
-        with _shifted(m, 7.25) as shifted:
-            assert shifted is m  # no copy
-            np.testing.assert_array_equal(shifted.indices, expected.indices)
-            assert shifted.data.tobytes() == expected.data.tobytes()
-            x = np.random.default_rng(0).standard_normal(m.shape[0])
-            assert (shifted @ x).tobytes() == (expected @ x).tobytes()
-        assert m.data.tobytes() == data.tobytes() and np.array_equal(m.indices, indices)
+        expected = (m + 7.25 * sp.identity(m.shape[0], format="csr")).astype(np.float32)
+        screen = _screen_matrix(m, 7.25)
+        assert screen.dtype == np.float32 and np.shares_memory(screen.indices, m.indices)
+        x = np.random.default_rng(0).standard_normal(m.shape[0]).astype(np.float32)
+        np.testing.assert_allclose(screen @ x, expected @ x, rtol=1e-5, atol=1e-5)
+    missing = sp.csr_matrix(np.array([[0.0, 1.0], [2.0, 3.0]]))  # row 0 stores no diagonal
+    np.testing.assert_array_equal(_screen_matrix(missing, 0.5).toarray(),
+                                  [[0.5, 1.0], [2.0, 3.5]])
 
 
 def test_blocked_gershgorin_is_scipys():
