@@ -48,6 +48,7 @@ from sphpf.solvers.sph_pfm_kernels import (
     fill_ghosts,
     first_bad,
     heat_substep,
+    level_coefficients,
 )
 from sphpf.stability import forward_euler_report
 
@@ -202,6 +203,7 @@ class Stepper:
         self._T_new = np.zeros(total)
         self._dpsi = np.zeros(n)
         self._coef = np.zeros((total, 3))
+        self._level_coef = None  # the coefficients at a zero gradient (_coefficient_pass)
         self._level = np.zeros(total, dtype=np.uint8)  # ghosts stay 0 (coefficients)
         self._blocks = blocks_of(n, ops.indptr, self._indices)
         self._block_state = np.zeros(self._blocks.count, dtype=np.int8)
@@ -278,11 +280,15 @@ def _coefficient_pass(stepper: Stepper, eps_bar: float, delta: float) -> tuple[f
     or KR1's ``W0``, ``eps4``) and their ghost values; returns the model's wells."""
     ops, p, n, blocks = stepper.ops, stepper.params, stepper.ops.n_domain, stepper._blocks
     low, high = WELLS[p.name]
+    if stepper._level_coef is None:  # once: the model's constants are the stepper's
+        stepper._level_coef = np.empty((n, 3))
+        level_coefficients(n, eps_bar, delta, int(p.mode), stepper._rotation,
+                           stepper._level_coef)
     block_states(stepper.psi, n, blocks.size, low, high, stepper._block_state)
     coefficients(stepper.psi, n, ops.indptr, stepper._indices, stepper._dNdx, stepper._dNdy,
                  eps_bar, delta, int(p.mode), stepper._rotation, low, high, blocks.size,
                  blocks.indptr, blocks.indices, blocks.reads_ghost, stepper._block_state,
-                 stepper._coef, stepper._level, stepper._block_level)
+                 stepper._level_coef, stepper._coef, stepper._level, stepper._block_level)
     stepper._fill(stepper._coef)
     return low, high
 

@@ -63,7 +63,7 @@ def _snap(value, bulk_low, bulk_high, tolerance):
 @njit(cache=True, parallel=True)
 def coefficients(psi, n_domain, indptr, indices, dNdx, dNdy, eps_bar, delta, mode, rotation,
                   bulk_low, bulk_high, block_size, block_indptr, block_indices,
-                  block_reads_ghost, block_state, coef, level, block_level):
+                  block_reads_ghost, block_state, level_coef, coef, level, block_level):
     """``coef[i] = (eps^2, a, b)`` with the anisotropy products a = eps eps' psi_y,
     b = eps eps' psi_x (Eqs. 19, 26-27), interleaved so that the next pass gathers one row.
 
@@ -75,14 +75,14 @@ def coefficients(psi, n_domain, indptr, indices, dNdx, dNdy, eps_bar, delta, mod
     are not read), so are the products a and b; :func:`advance_kobayashi` skips Eq. 37's
     sums on a row of such points. Ghost points keep ``level = 0``. A block whose neighbour
     blocks all hold its well (``block_state``, :mod:`sphpf.solvers.bulk`) is level without a
-    look at its rows; ``block_level[b] = 1`` where every row of block b is level."""
+    look at its rows; ``block_level[b] = 1`` where every row of block b is level. A level
+    row's coefficients are those at a zero gradient, ``level_coef`` (:func:`level_coefficients`):
+    copied, not recomputed."""
     for b in prange(block_state.shape[0]):
         level_block = (not block_reads_ghost[b]) and neighbours_match(
             block_state, block_indptr, block_indices, b)
         all_level = True
         for i in range(b * block_size, min(n_domain, (b + 1) * block_size)):
-            gx = 0.0
-            gy = 0.0
             psi_i = psi[i]
             # the sum below would give exactly +0.0 on a level point
             flat = level_block or ((psi_i == bulk_low or psi_i == bulk_high)
@@ -90,17 +90,36 @@ def coefficients(psi, n_domain, indptr, indices, dNdx, dNdy, eps_bar, delta, mod
                                                   indices))
             level[i] = flat
             all_level &= flat
-            if not flat:
-                for p in range(indptr[i], indptr[i + 1]):
-                    d = psi[indices[p]] - psi_i
-                    gx += d * dNdx[p]
-                    gy += d * dNdy[p]
-            eps, deps = anisotropy_of_gradient(gx, gy, eps_bar, delta, mode, rotation[i, 0],
-                                               rotation[i, 1])
-            coef[i, 0] = eps * eps
-            coef[i, 1] = eps * deps * gy
-            coef[i, 2] = eps * deps * gx
+            if flat:
+                for c in range(3):
+                    coef[i, c] = level_coef[i, c]
+                continue
+            gx = 0.0
+            gy = 0.0
+            for p in range(indptr[i], indptr[i + 1]):
+                d = psi[indices[p]] - psi_i
+                gx += d * dNdx[p]
+                gy += d * dNdy[p]
+            _coefficient_row(gx, gy, eps_bar, delta, mode, rotation, i, coef)
         block_level[b] = all_level
+
+
+@njit(cache=True, inline="always")
+def _coefficient_row(gx, gy, eps_bar, delta, mode, rotation, i, coef):
+    """``coef[i]`` of :func:`coefficients` from the gradient ``(gx, gy)`` at point i."""
+    eps, deps = anisotropy_of_gradient(gx, gy, eps_bar, delta, mode, rotation[i, 0],
+                                       rotation[i, 1])
+    coef[i, 0] = eps * eps
+    coef[i, 1] = eps * deps * gy
+    coef[i, 2] = eps * deps * gx
+
+
+@njit(cache=True)
+def level_coefficients(n_domain, eps_bar, delta, mode, rotation, coef):
+    """:func:`coefficients`' values at a zero gradient (a level point's), bit for bit:
+    Eq. 26 at theta = 0 with each point's orientation, and products a = b = 0."""
+    for i in range(n_domain):
+        _coefficient_row(0.0, 0.0, eps_bar, delta, mode, rotation, i, coef)
 
 
 @njit(cache=True, inline="always")
