@@ -31,13 +31,22 @@ def fill_ghosts(field, n_domain, ghost_indptr, ghost_indices, ghost_weights):
 
 @njit(cache=True, parallel=True)
 def fill_ghost_rows(field, n_domain, ghost_indptr, ghost_indices, ghost_weights):
-    """:func:`fill_ghosts` for a row of values per point (each column mapped alike)."""
+    """:func:`fill_ghosts` for the three values a point holds (the coefficients), each
+    mapped alike: one pass over a ghost's weights for all three (each sum in the same order
+    as its own pass would take)."""
     for g in prange(ghost_indptr.shape[0] - 1):
-        for c in range(field.shape[1]):
-            acc = 0.0
-            for p in range(ghost_indptr[g], ghost_indptr[g + 1]):
-                acc += ghost_weights[p] * field[ghost_indices[p], c]
-            field[n_domain + g, c] = acc
+        acc0 = 0.0
+        acc1 = 0.0
+        acc2 = 0.0
+        for p in range(ghost_indptr[g], ghost_indptr[g + 1]):
+            j = ghost_indices[p]
+            w = ghost_weights[p]
+            acc0 += w * field[j, 0]
+            acc1 += w * field[j, 1]
+            acc2 += w * field[j, 2]
+        field[n_domain + g, 0] = acc0
+        field[n_domain + g, 1] = acc1
+        field[n_domain + g, 2] = acc2
 
 
 @njit(cache=True, inline="always")
