@@ -124,7 +124,8 @@ def write_report(rows, load):
         "`python benchmarks/stability_check.py`. Old: 12 largest-magnitude + 12 rightmost "
         "eigenvalues at tol 1e-8 (ncv 60). New: `sphpf.stability.forward_euler_report` "
         "(4 largest-magnitude Ritz values at tol 1e-2; rightmost screen of M + rho I at "
-        "tol 1e-4 rho; a growing mode refined to 1e-8). New time: best of 3.",
+        "tol 1e-4 rho in float32; a growing mode refined to 1e-8 in float64). New time: "
+        "best of 3.",
         "",
         f"Threads: {', '.join(f'{k}={v}' for k, v in threads.items())}; "
         f"{os.cpu_count()} cores shared with other jobs (1-minute load average "
@@ -143,7 +144,8 @@ def write_report(rows, load):
             f"{new.max_real:.4g} | {old['growing']} | {new.growing} | {old['seconds']:.1f} | "
             f"{wall:.2f} | {old.get('cpu_seconds', float('nan')):.1f} | {cpu:.2f} | "
             f"{old['seconds'] / wall:.0f}x |")
-    lines += ["", "max Re of a stable operator is its constant mode (lambda ~ 0, to rounding)."]
+    lines += ["", "max Re of a stable operator is its constant mode (lambda ~ 0, to rounding; "
+              "the float32 screen reports a value within 1e-5 rho above 0 as 0)."]
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / "stability_check.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))

@@ -203,7 +203,7 @@ def _sparse_spectrum(m: sp.csr_matrix, growth_tolerance: float):
         start = start.real + start.imag
         refined = _arpack(m, "LR", REFINE_TOL, start, k=growing)
         if not refined.size or refined.real.max() <= threshold:
-            refined = _arpack(m, "LR", REFINE_TOL, start, k=growing)
+            refined = _arpack(m, "LR", REFINE_TOL, start, k=growing + 1)
         rightmost = refined if refined.size else rightmost
     else:  # within the floor a screen value's sign is float32 rounding (docstring, part 2)
         rightmost = np.minimum(rightmost.real, 0.0) + 1j * rightmost.imag
