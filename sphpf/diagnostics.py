@@ -346,7 +346,7 @@ def arm_count(
 def prominent_peaks(values: np.ndarray, minimum: float) -> np.ndarray:
     """Indices of the local maxima of ``values`` (a plateau: its middle, the ends never)
     whose prominence is at least ``minimum``: the peaks ``scipy.signal.find_peaks(values,
-    prominence=minimum)`` returns, without importing scipy.signal (0.8 s a run).
+    prominence=minimum)`` returns, without importing scipy.signal (0.5-0.8 s a run).
 
     A peak's prominence is its height above the higher of the two lowest points between it
     and the nearest higher sample (or the end) on either side."""
