@@ -19,7 +19,7 @@ SMOKE = {"peaks": ["particles.n=11"], "diffusion_1d": ["t_end=10"],
          "kr_steady_tip": ["geometry.length=40", "t_end=30", "scene.velocity_window=20"]}
 STUDIES = {"approximation", "diffusion_1d", "shape_parameter", "kernels", "grid_anisotropy",
            "particle_distribution", "pf_parameters", "multi_seed", "irregular_domain",
-           "speed_vs_error"}
+           "speed_vs_error", "time_step"}
 
 
 def test_experiments_are_found():
