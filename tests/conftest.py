@@ -3,8 +3,22 @@ import os
 # Multi-threaded OpenBLAS slows scipy's small dense work badly on a loaded 2-core machine.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+import importlib.util
+from pathlib import Path
+
 import numpy as np
 import pytest
+
+REPORTS = Path(__file__).parents[1] / "reports"
+
+
+def report_module(name: str):
+    """The report script ``reports/<name>.py`` as a module (reports are scripts, not a
+    package)."""
+    spec = importlib.util.spec_from_file_location(f"report_{name}", REPORTS / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def jittered_lattice(n: int = 15, jitter: float = 0.3, seed: int = 0, dim: int = 2):

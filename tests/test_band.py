@@ -4,7 +4,7 @@ stays open."""
 
 import numpy as np
 import pytest
-from conftest import composed
+from conftest import composed, report_module
 
 from sphpf import ConfigError
 from sphpf.discretization import band, band_rows
@@ -214,16 +214,10 @@ def test_a_seed_in_a_corner_is_a_quarter_of_a_seed_in_the_middle(tmp_path):
 def test_report_compares_band_runs_with_the_full_run_and_draws_fig24(runs):
     """reports/narrow_band.py from result files: the band's difference to the full run, the
     0 / 45 degree difference and the Fig. 24 picture."""
-    import importlib.util
-    from pathlib import Path
-
     band_path, full_path = runs
     sweep = band_path.parent.parent
     rotated = load(run(composed(*SMALL, *BAND, "model.theta0=45"), sweep / "1"))
-    spec = importlib.util.spec_from_file_location(
-        "narrow_band_report", Path(__file__).parents[1] / "reports" / "narrow_band.py")
-    report = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(report)
+    report = report_module("narrow_band")
     out = report.main(str(sweep), [str(full_path.parent)], reference=1.0, times=(0.02,))
     text = out.read_text()
     banded, full = load(band_path), load(full_path)

@@ -4,6 +4,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import report_module
 from hydra import compose, initialize_config_dir
 
 import sphpf.run as entry
@@ -44,16 +45,6 @@ def test_experiment_composes_and_runs_at_smoke_size(name, tmp_path):
     assert load(path).attrs["scene"] == scene
 
 
-def _report_module(name):
-    import importlib.util
-
-    path = Path(entry.CONF_DIR).parent / "reports" / f"{name}.py"
-    spec = importlib.util.spec_from_file_location(f"report_{name}", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_tips_report_tabulates_tips_and_the_orientation_difference(tmp_path):
     from conftest import composed
 
@@ -64,7 +55,7 @@ def test_tips_report_tabulates_tips_and_the_orientation_difference(tmp_path):
                    tmp_path / "sweep" / str(theta0))
         with load(path) as ds:
             tips[theta0] = float(np.interp(0.1, ds.t.values, ds.tip_distance.values))
-    report = _report_module("tips")
+    report = report_module("tips")
     report.main([str(tmp_path / "sweep")], reference=1.0)
     text = (tmp_path / "sweep" / "tips.md").read_text()
     assert "## Orientation" in text and (tmp_path / "sweep" / "tips_distance.png").exists()

@@ -2,13 +2,12 @@
 submissions' series parse, each in increasing time, thinned and credited; the report is built
 from a reduced run of the experiment and states its comparison with the numbers of the files."""
 
-import importlib.util
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import composed
+from conftest import composed, report_module
 
 import sphpf.run as entry
 from sphpf.io import load
@@ -19,14 +18,6 @@ DATA = ROOT / "reports" / "data" / "pfhub_bm3"
 # each stored quantity and the way it goes in time: the tip advances, the solid grows, the
 # free energy falls (a digit mistyped in a copy would show as a step against it)
 DIRECTIONS = {"tip_position": 1, "solid_fraction": 1, "free_energy": -1}
-
-
-def report_module():
-    path = ROOT / "reports" / "pfhub_bm3.py"
-    spec = importlib.util.spec_from_file_location("report_pfhub_bm3", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 @pytest.mark.parametrize("quantity", DIRECTIONS)
@@ -53,7 +44,7 @@ def test_report_compares_a_reduced_run_with_the_submissions(tmp_path):
     config = composed("+experiment=pfhub_bm3", "narrow_band.spacing=0.8", "geometry.length=48",
                       "t_end=20", base=())
     path = run(config, sweep / "0")
-    report_module().main([str(sweep)], times=(10.0, 20.0))
+    report_module("pfhub_bm3").main([str(sweep)], times=(10.0, 20.0))
     text = (sweep / "report.md").read_text()
     assert all((sweep / f"{name}.png").is_file() for name in DIRECTIONS)
     assert "| band 0.8 / heat 2.4, U on band, isotropic |" in text
@@ -80,7 +71,7 @@ def test_convergence_sentence_gives_the_two_finest_band_spacings_change(tmp_path
                                  "fine": ("narrow_band.spacing=0.6",),
                                  "half_dt": ("narrow_band.spacing=0.8",
                                              "scene.dt_safety=0.45")}.items()}
-    report_module().main([str(sweep)], times=(10.0, 20.0))
+    report_module("pfhub_bm3").main([str(sweep)], times=(10.0, 20.0))
     text = (sweep / "report.md").read_text()
 
     def final(name, variable):

@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import report_module
 from hydra import compose, initialize_config_dir
 
 import sphpf.run as entry
@@ -26,14 +27,8 @@ def sweep(name: str, jobs: list[list[str]], out: Path) -> Path:
 
 def rebuild(name: str, out: Path) -> str:
     """Delete the study's report, rebuild it from the result files, return its text."""
-    import importlib.util
-
     (out / "report.md").unlink(missing_ok=True)
-    spec = importlib.util.spec_from_file_location(f"report_{name}", ROOT / "reports" /
-                                                  f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    module.main([str(out)])
+    report_module(name).main([str(out)])
     return (out / "report.md").read_text()
 
 

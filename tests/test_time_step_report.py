@@ -2,27 +2,15 @@
 observed order is forward Euler's (first), and the sentence's dt -> 0 limits and errors are
 those of Richardson's formula applied to the result files."""
 
-import importlib.util
 import math
-from pathlib import Path
 
 import numpy as np
-from conftest import composed
+from conftest import composed, report_module
 
-import sphpf.run as entry
 from sphpf.io import load
 from sphpf.runner import run
 
-ROOT = Path(entry.CONF_DIR).parent
 T = 0.05
-
-
-def report_module():
-    path = ROOT / "reports" / "time_step.py"
-    spec = importlib.util.spec_from_file_location("report_time_step", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def test_time_step_report_extrapolates_at_forward_eulers_order(tmp_path):
@@ -33,7 +21,7 @@ def test_time_step_report_extrapolates_at_forward_eulers_order(tmp_path):
         with load(run(config, tmp_path / "sweep" / str(safety))) as ds:
             tips.append(float(np.interp(T, ds.t.values, ds.tip_distance.values)))
             solids.append(float(np.interp(T, ds.t.values, ds.solid_fraction.values)))
-    report_module().main([str(tmp_path / "sweep")], T)
+    report_module("time_step").main([str(tmp_path / "sweep")], T)
     text = (tmp_path / "sweep" / "report.md").read_text().replace(f"tip({T:g}) ->", "tip ->")
     assert (tmp_path / "sweep" / "time_step.png").exists()
     limits = {}
