@@ -51,7 +51,7 @@ def main(dirs, time: float = 0.2) -> None:
     table["heat substeps"] = [heat_substeps(path) for path in table["result"]]
     table["steps"] = table["steps"].astype(int)
     table = table.sort_values(["heat substeps", "dt"], ascending=[True, False])
-    plain = table[table["heat substeps"] == 1]
+    plain = table["heat substeps"] == 1  # the runs the limit is taken from
     report = Report(dirs[0], "Time-step convergence",
                     f"tip and solid fraction at t = {time:g} against dt; `... 0`: extrapolated "
                     "to dt -> 0 from the plain runs (one heat step a step) with the observed "
@@ -59,15 +59,14 @@ def main(dirs, time: float = 0.2) -> None:
                     "time loop (+ setup), the discretization shared through the cache.")
     limits = {}
     for name in QUANTITIES:
-        limits[name] = richardson(plain["dt"], plain[f"{name} {time:g}"])
+        limits[name] = richardson(table.loc[plain, "dt"], table.loc[plain, f"{name} {time:g}"])
         table[f"{name} error"] = table[f"{name} {time:g}"] / limits[name][0] - 1.0
     columns = ["method", "heat substeps", "scene.dt_safety", "dt", "steps", f"tip {time:g}",
                "tip error", f"solid {time:g}", "solid error", "wall_s", "loop_s"]
     report.table(table[[c for c in columns if c in table]])
     (tip0, tip_order), (solid0, solid_order) = limits["tip"], limits["solid"]
-    plain = table[table["heat substeps"] == 1]  # with their errors
-    coarse = plain.iloc[0] if len(plain) else None
-    sentence = (f"From {len(plain)} plain runs: tip({time:g}) -> {tip0:.6g} (observed order "
+    coarse = table[plain].iloc[0] if plain.any() else None
+    sentence = (f"From {int(plain.sum())} plain runs: tip({time:g}) -> {tip0:.6g} (observed order "
                 f"{tip_order:.2f}), solid fraction -> {solid0:.6g} (order {solid_order:.2f})"
                 + (f"; the largest dt ({coarse['dt']:.4g}) is {percent(coarse['tip error'])} "
                    f"in tip and {percent(coarse['solid error'])} in solid fraction"

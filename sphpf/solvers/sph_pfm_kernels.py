@@ -59,14 +59,17 @@ def _equal_row(psi, psi_i, start, end, indices):
 
 
 @njit(cache=True, inline="always")
-def _snap(value, bulk_low, bulk_high, tolerance):
-    """``value`` within ``tolerance`` of a bulk value becomes it, so that the bulk stays
-    exactly flat (tolerance 0: only equal values, i.e. no change)."""
-    if abs(value - bulk_low) <= tolerance:
-        return bulk_low
-    if abs(value - bulk_high) <= tolerance:
-        return bulk_high
-    return value
+def _snapped_increment(value, increment, bulk_low, bulk_high, tolerance):
+    """``increment`` of ``value``, or, where ``value + increment`` is within ``tolerance`` of
+    a bulk value, the increment that lands on it exactly (so that the bulk stays exactly
+    flat, and the latent heat booked is that of the change made; tolerance 0: no change)."""
+    new = value + increment
+    snapped = new
+    if abs(new - bulk_low) <= tolerance:
+        snapped = bulk_low
+    elif abs(new - bulk_high) <= tolerance:
+        snapped = bulk_high
+    return increment if snapped == new else snapped - value
 
 
 @njit(cache=True, parallel=True)
@@ -159,7 +162,7 @@ def advance_kobayashi(psi, T, n_domain, indptr, indices, dNdx, dNdy, lap, coef, 
     psi = 0 or 1): it takes the heat step only, bit for bit the fused loop's ("model only
     what a scene needs", issue 10); a block whose neighbour blocks are all level has only
     such rows. A new psi within ``bulk_tolerance`` of a bulk value is set to it
-    (:func:`_snap`), its latent heat that of the change made."""
+    (:func:`_snapped_increment`), its latent heat that of the change made."""
     for b in prange(block_level.shape[0]):
         flat_block = (not block_reads_ghost[b]) and neighbours_match(
             block_level, block_indptr, block_indices, b)
@@ -190,9 +193,8 @@ def advance_kobayashi(psi, T, n_domain, indptr, indices, dNdx, dNdy, lap, coef, 
                         (T[j] - T_i)
                 increment = phase_field_increment(0.5 * diffusion, cross, psi_i, T_i, dt, tau,
                                                   alpha, gamma0, T_EQ)
-                snapped = _snap(psi_i + increment, bulk_low, bulk_high, bulk_tolerance)
-                if snapped != psi_i + increment:  # the latent heat of the change made
-                    increment = snapped - psi_i
+                increment = _snapped_increment(psi_i, increment, bulk_low, bulk_high,
+                                               bulk_tolerance)
             heat *= 0.5
             psi_new[i] = psi_i + increment
             dpsi[i] = increment
@@ -234,9 +236,8 @@ def advance_karma_rappel(phi, U, n_domain, indptr, indices, dNdx, dNdy, lap, coe
                     heat += lap[p] * (U[j] - U_i)
                 increment = karma_rappel.phase_field_increment(0.5 * diffusion, cross, phi_i,
                                                                U_i, c_i, dt, tau0, W0, coupling)
-                snapped = _snap(phi_i + increment, bulk_low, bulk_high, bulk_tolerance)
-                if snapped != phi_i + increment:
-                    increment = snapped - phi_i
+                increment = _snapped_increment(phi_i, increment, bulk_low, bulk_high,
+                                               bulk_tolerance)
             phi_new[i] = phi_i + increment
             dphi[i] = increment
             U_new[i] = U_i + dt_heat * diffusivity * heat + latent * increment
