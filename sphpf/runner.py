@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 import yaml
+from threadpoolctl import threadpool_limits
 
 from sphpf import ConfigError, NumericalError, RunInterrupted, __version__
 from sphpf.config import (
@@ -132,7 +133,11 @@ def run(config: Config, out_dir: str | Path) -> Path:
     log.info("scene %s (builds: %s), kernel %s", config.scene.name, ", ".join(scene.needs),
              config.kernel.family)
     start = time.perf_counter()
-    dataset = scene.run(config, **kwargs)
+    # one BLAS thread while the scene runs: Numba's threads hold the cores, and OpenBLAS
+    # threads that spin after a numpy dot or matmul between two parallel kernels take a
+    # core from them (the band run's per-step dot over 10,000+ nodes: 27 s against 12 s)
+    with threadpool_limits(limits=1, user_api="blas"):
+        dataset = scene.run(config, **kwargs)
     wall = time.perf_counter() - start
     dataset.attrs.setdefault("status", "completed")  # scenes without a loop finish or raise
     dataset.attrs.update(

@@ -84,3 +84,31 @@ def test_default_job_grows_a_four_armed_dendrite_in_the_disk(tmp_path):
     assert ds.attrs["arm_count"] == 4 and float(ds.t[-1]) == pytest.approx(0.2, abs=1e-4)
     # the project's converged reference at t = 0.2 is 2.106 (FD extrapolated, README)
     assert float(ds.tip_distance[-1]) == pytest.approx(2.106, rel=0.03)
+
+
+def test_a_scene_runs_with_one_blas_thread(tmp_path, monkeypatch):
+    """Numba's threads hold the cores during a run: OpenBLAS threads spinning after a numpy
+    dot between two parallel kernels took a core from them (a band run: 27 s against 12 s).
+    The runner limits BLAS to one thread for the scene, and restores the limit after it."""
+    import dataclasses
+
+    from threadpoolctl import threadpool_info
+
+    import sphpf.runner as runner
+
+    def blas_threads():
+        return [pool["num_threads"] for pool in threadpool_info()
+                if pool["user_api"] == "blas"]
+
+    before = blas_threads()
+    seen = []
+    peaks = runner.SCENES["peaks"]
+
+    def recording_run(config):
+        seen.extend(blas_threads())
+        return peaks.run(config)
+
+    monkeypatch.setitem(runner.SCENES, "peaks", dataclasses.replace(peaks, run=recording_run))
+    run(composed("scene=peaks", "particles.n=21"), tmp_path)
+    assert seen and set(seen) == {1}
+    assert blas_threads() == before
