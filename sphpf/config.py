@@ -104,6 +104,13 @@ class NarrowBandConfig:
     # the band's psi (and U) stencil: the kernel family's weights (plain) or corrected to an
     # isotropic leading error (isotropic: band.isotropic)
     stencil: str = "plain"
+    # psi's step as a fraction of the band's psi stability bound (null: scene.dt_safety);
+    # below the heat step's, psi takes several substeps per heat step (forward Euler's time
+    # error, not its stability, is what a smaller value buys)
+    psi_dt_safety: float | None = None
+    # the band stencil's kernel family (null: the run's kernel), at its default h and degree;
+    # the run's kernel then builds the domain particles' operators only
+    kernel: str | None = None
 
 
 # Geometry schemas (``geometry=<name>``): ``name`` plus the builder's keyword arguments of

@@ -13,6 +13,7 @@ from sphpf.io import load
 from sphpf.runner import run, validate
 from sphpf.scenes.dendrite import initial_psi
 from sphpf.solvers.band import deposit_latent, interpolate_rows
+from sphpf.solvers.band_kernels import DEPOSIT_CHUNKS
 
 # a seed in a square of side 2: the arms stay clear of the walls up to t = 0.02
 SMALL = ["scene=seed", "geometry.length=2.0", "kernel=mls_s4", "t_end=0.02", "output.every=20"]
@@ -34,9 +35,16 @@ def test_latent_heat_returns_to_the_domain_exactly():
     dT = np.zeros(n)
     K = 1.8
     deposit_latent(dpsi, sets.active, rows.row_of, rows.index, rows.weight, K,
-                   lattice.volume, 1.0 / disc.particles.volume, dT)
+                   lattice.volume, 1.0 / disc.particles.volume, dT,
+                   np.zeros((DEPOSIT_CHUNKS, n)))
     released = K * lattice.volume[sets.active] @ dpsi
     assert abs(disc.particles.volume @ dT - released) < 1e-13 * abs(released)
+    # the chunked parallel scatter against numpy's unbuffered one, row by row
+    r = rows.row_of[sets.active]
+    share = (K * lattice.volume[sets.active] * dpsi)[:, None] * rows.weight[r]
+    expected = np.zeros(n)
+    np.add.at(expected, rows.index[r], share / disc.particles.volume[rows.index[r]])
+    np.testing.assert_allclose(dT, expected, rtol=1e-12, atol=1e-15 * np.abs(expected).max())
     # and Eq. 34 with the same rows reproduces a linear temperature exactly
     T = disc.particles.x @ np.array([0.3, -0.7]) + 1.0
     out = np.empty(len(sets.active))
@@ -112,7 +120,10 @@ def rebuilds_per_step(ds):
 
 @pytest.mark.parametrize("key, value", [("narrow_band.half_width", 0.6),
                                         ("narrow_band.spacing", 0.04),
-                                        ("narrow_band.refinement", "gauss")])
+                                        ("narrow_band.refinement", "gauss"),
+                                        ("narrow_band.psi_dt_safety", 0),
+                                        ("narrow_band.psi_dt_safety", 1.5),
+                                        ("narrow_band.kernel", "rbf_gauss")])
 def test_a_band_too_narrow_or_too_coarse_is_refused(key, value):
     with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
         overrides = [item for item in BAND if not item.startswith(key + "=")]
@@ -229,3 +240,58 @@ def test_report_compares_band_runs_with_the_full_run_and_draws_fig24(runs):
     turned = 100 * (tip(rotated) / tip(banded) - 1)
     assert "## Orientation" in text and f"{turned:+.2f} %" in text
     assert (out.parent / "narrow_band_fig24.png").exists()
+
+    def solid(ds):
+        return np.interp(0.02, ds.t.values, ds.solid_fraction.values)
+
+    # the criteria: the largest |difference| of the theta0 = 0 run from its full run
+    largest = max(abs(100 * (tip(banded) / tip(full) - 1)),
+                  abs(100 * (solid(banded) / solid(full) - 1)))
+    assert "## Accuracy criteria" in text and f"| {largest:.2f} % " in text
+    rebuilds = int(banded.band_rebuilds[-1] + rotated.band_rebuilds[-1])
+    assert f"Least squares over all {rebuilds} rebuilds" in text
+
+
+def test_psi_steps_at_its_own_safety_inside_the_heat_step(tmp_path):
+    """``narrow_band.psi_dt_safety``: psi at that fraction of its band bound, as many psi
+    substeps per heat step as fit in scene.dt_safety (0.9) of the heat bound."""
+    ds = load(run(composed(*SMALL, *BAND, "narrow_band.psi_dt_safety=0.3", "t_end=0.004"),
+                  tmp_path))
+    assert ds.attrs["status"] == "completed"
+    dt_psi, substeps = ds.attrs["band_dt_psi"], ds.attrs["band_substeps"]
+    assert dt_psi == pytest.approx(0.3 * ds.attrs["band_psi_dt_bound"], rel=1e-12)
+    heat_limit = 0.9 * ds.attrs["dt_bound"]
+    assert substeps >= 2 and substeps * dt_psi <= heat_limit < (substeps + 1) * dt_psi
+    assert float(ds.dt) == pytest.approx(substeps * dt_psi, rel=1e-12)
+
+
+def test_the_band_stencil_takes_its_own_kernel():
+    """``narrow_band.kernel``: the band's stencil from that family at its registered
+    support and degree, which are the ones its conf file gives (kernel=mls_s4)."""
+    from sphpf.scenes.dendrite_band import band_kernel
+
+    config = validate(composed(*SMALL, *BAND, "kernel=rbf_ge", "narrow_band.kernel=mls_s4"))
+    own = composed(*SMALL).kernel  # SMALL's kernel is mls_s4
+    kernel = band_kernel(config)
+    assert config.kernel.family == "rbf_ge"
+    assert (kernel.family, kernel.h, kernel.degree) == (own.family, own.h, own.degree)
+    ours, theirs = (band.lattice_stencil(k, 0.02, 64, "isotropic") for k in (kernel, own))
+    np.testing.assert_array_equal(ours.laplacian, theirs.laplacian)
+    np.testing.assert_array_equal(ours.dNdx, theirs.dNdx)
+
+
+def test_the_dendrite_band_agrees_with_the_rbf_full_run(tmp_path):
+    """``narrow_band=dendrite`` (U on the band, the isotropic MLS-S4 band stencil) under
+    RBF-GE domain particles at 0.04, against the full RBF-GE run at 0.02 (the default job's
+    discretization) on the small case. Measured at t = 0.02: tip +0.45 %, solid fraction
+    +0.58 %."""
+    full = load(run(composed(*SMALL, "kernel=rbf_ge", "particles.spacing=0.02"),
+                    tmp_path / "full"))
+    banded = load(run(composed(*SMALL, "kernel=rbf_ge", "narrow_band=dendrite",
+                               "particles.spacing=0.04", "narrow_band.spacing=0.02"),
+                      tmp_path / "band"))
+    assert banded.attrs["band_kernel"] == "mls_s4" and banded.attrs["fine_heat"] == "on"
+    assert_band_sane(banded)
+    tip = float(banded.tip_distance[-1]) / float(full.tip_distance[-1]) - 1
+    solid = float(banded.solid_fraction[-1]) / float(full.solid_fraction[-1]) - 1
+    assert abs(tip) < 0.01 and abs(solid) < 0.02

@@ -105,3 +105,33 @@ def test_a_kobayashi_band_runs_on_the_isotropic_stencil(tmp_path):
     assert_band_sane(ds)
     up, down = ds.tip_distance_arm.values[-1, [1, 3]]
     assert up == pytest.approx(down, rel=0.02)
+
+
+def test_band_coefficients_are_eq26_at_the_stencil_gradient():
+    """``band_coefficients`` (Eq. 26 by complex powers, one row per node) against Eq. 26
+    at ``theta = atan2`` of the same stencil gradient, on a random psi with a random
+    theta0 per node (a zero gradient included: theta = 0)."""
+    from sphpf.solvers.band_kernels import band_coefficients
+
+    kernel = composed("kernel=mls_s4").kernel
+    nx = 24
+    stencil = band.lattice_stencil(kernel, 0.02, nx, "isotropic")
+    rng = np.random.default_rng(3)
+    psi = rng.uniform(0.0, 1.0, nx * nx)
+    theta0 = rng.uniform(-math.pi, math.pi, nx * nx)
+    inner = np.array([j * nx + i for j in range(4, nx - 4) for i in range(4, nx - 4)])
+    flat = inner[len(inner) // 2]
+    psi[flat + stencil.offsets] = 0.7  # a node whose stencil is level: zero gradient
+    eps_bar, delta, mode = 0.01, 0.02, 4
+    rotation = np.column_stack([np.cos(mode * theta0), np.sin(mode * theta0)])
+    coef = np.zeros((nx * nx, 3))
+    band_coefficients(psi, inner, stencil.offsets, stencil.dNdx, stencil.dNdy, eps_bar, delta,
+                      mode, rotation, coef)
+    differences = psi[inner[:, None] + stencil.offsets[None, :]] - psi[inner, None]
+    gx, gy = differences @ stencil.dNdx, differences @ stencil.dNdy
+    assert gx[len(inner) // 2] == 0.0 and gy[len(inner) // 2] == 0.0
+    phase = mode * (np.arctan2(gy, gx) - theta0[inner])
+    eps = eps_bar * (1.0 + delta * np.cos(phase))
+    deps = -eps_bar * delta * mode * np.sin(phase)
+    expected = np.column_stack([eps**2, eps * deps * gy, eps * deps * gx])
+    np.testing.assert_allclose(coef[inner], expected, rtol=1e-12, atol=1e-18)

@@ -17,6 +17,7 @@ from sphpf.models.karma_rappel import LATENT_FACTOR, KarmaRappelParams
 from sphpf.runner import run, validate
 from sphpf.scenes.pfhub_bm3 import initial_phi
 from sphpf.solvers.band import band_schedule, deposit_latent, phase_of
+from sphpf.solvers.band_kernels import DEPOSIT_CHUNKS
 
 P = KarmaRappelParams()
 # the reduced benchmark of tests/test_pfhub_bm3.py: the tip moves > 9 W0 by t = 20
@@ -43,7 +44,8 @@ def test_latent_heat_returns_to_the_domain_exactly():
     dphi = np.random.default_rng(1).uniform(-0.5, 2.0, len(sets.active))
     dU = np.zeros(len(disc.particles))
     deposit_latent(dphi, sets.active, rows.row_of, rows.index, rows.weight, LATENT_FACTOR,
-                   lattice.volume, 1.0 / disc.particles.volume, dU)
+                   lattice.volume, 1.0 / disc.particles.volume, dU,
+                   np.zeros((DEPOSIT_CHUNKS, len(dU))))
     released = 0.5 * lattice.volume[sets.active] @ dphi
     assert abs(disc.particles.volume @ dU - released) < 1e-13 * abs(released)
 

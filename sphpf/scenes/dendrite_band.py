@@ -38,6 +38,7 @@ import numpy as np
 import xarray as xr
 
 from sphpf import ConfigError, NumericalError
+from sphpf.approx import FAMILIES
 from sphpf.config import fail
 from sphpf.diagnostics import arm_count, isocontour
 from sphpf.discretization import band, band_rows
@@ -68,6 +69,18 @@ def band_spacing(config) -> float:
     return config.narrow_band.spacing or 0.5 * scene_spacing(config)
 
 
+def band_kernel(config):
+    """The band stencil's kernel: the run's (``narrow_band.kernel`` null), or the family
+    ``narrow_band.kernel`` at its own default support and degree (the run's kernel then
+    serves the domain particles only)."""
+    name = config.narrow_band.kernel
+    if name is None or name == config.kernel.family:
+        return config.kernel
+    family = FAMILIES[name]
+    return dataclasses.replace(config.kernel, family=name, h=family.default_h,
+                               degree=family.default_degree)
+
+
 def check_band_keys(config, spacing_unit: str = "") -> None:
     """The ``narrow_band.*`` keys every band scene shares: solver, refinement rule, the
     widths (in interface widths), the spacing (null or > 0, in ``spacing_unit``), tol."""
@@ -90,6 +103,9 @@ def check_band_keys(config, spacing_unit: str = "") -> None:
         fail("narrow_band.fine_heat", nb.fine_heat, "true or false")
     if nb.stencil not in band.STENCILS:
         fail("narrow_band.stencil", nb.stencil, " or ".join(band.STENCILS))
+    if nb.kernel is not None and nb.kernel not in FAMILIES:
+        fail("narrow_band.kernel", nb.kernel, "null (the run's kernel) or one of " +
+             ", ".join(FAMILIES))
 
 
 def check_half_width(nb, reach: float, width: float) -> None:
@@ -110,6 +126,10 @@ def validate(config) -> None:
     if not nb.enabled:
         return
     check_band_keys(config)
+    psi_safety = nb.psi_dt_safety
+    if psi_safety is not None and (isinstance(psi_safety, bool) or not isinstance(
+            psi_safety, (int, float)) or not 0 < psi_safety <= 1):
+        fail("narrow_band.psi_dt_safety", psi_safety, "null (scene.dt_safety) or in (0, 1]")
     model = config.model
     if nb.fine_heat and model.conductivity_liquid != model.conductivity_solid:
         fail("narrow_band.fine_heat", nb.fine_heat, "false when model.conductivity_liquid "
@@ -121,14 +141,14 @@ def validate(config) -> None:
         fail("narrow_band.spacing", spacing, f"at least 2 band nodes per interface width "
              f"(width {width:.4g} = {band.WIDTH_PER_EPS_BAR:.3g} model.eps_bar): <= "
              f"{0.5 * width:.4g}")
-    check_half_width(nb, config.kernel.h * spacing, width)
+    check_half_width(nb, band_kernel(config).h * spacing, width)
 
 
 def time_steps(config, params, report, bounds) -> tuple[float, float, int]:
     """``(dt_psi, dt, substeps)``: the band's psi step, the heat step and the psi steps in
     it, at the stability bounds (``dt=auto``) or a checked ``dt`` (then one substep)."""
     dt_psi, dt, substeps = band_bounds(report.dt_max, bounds.heat, params,
-                                       config.scene.dt_safety)
+                                       config.scene.dt_safety, config.narrow_band.psi_dt_safety)
     user_dt = config.dt if config.dt is not None else config.model.dt
     if user_dt != "auto":
         psi_bound = psi_dt_bound(report.dt_max, params)
@@ -192,8 +212,9 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
     spacing = band_spacing(config)
     width = band.interface_width(params.eps_bar)
     # wall ghosts two stencil radii deep: a coefficient node past a wall reads one more
-    lattice = band.make_lattice(disc.domain, spacing, 2.0 * config.kernel.h)
-    stencil = band.lattice_stencil(config.kernel, spacing, lattice.nx, nb.stencil)
+    kernel = band_kernel(config)
+    lattice = band.make_lattice(disc.domain, spacing, 2.0 * kernel.h)
+    stencil = band.lattice_stencil(kernel, spacing, lattice.nx, nb.stencil)
     report = band.stencil_report(stencil)
     if report.growing:
         raise NumericalError(f"the band's lattice Laplacian has modes that grow at any dt "
@@ -219,7 +240,7 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
     lattice_x = lattice.points()
     psi0, centres, theta0 = initial_psi(config, disc.domain, lattice_x)
     cells = dict(half_width_cells=nb.half_width * width / spacing,
-                 margin_cells=nb.rebuild_margin * width / spacing, halo_cells=config.kernel.h)
+                 margin_cells=nb.rebuild_margin * width / spacing, halo_cells=kernel.h)
     # a resumed band is the stored one: the sets are psi's at the last rebuild; sets of
     # psi now are another band (3243 active nodes against 3149, measured) and another run
     sets = band.band_sets(lattice, psi0, nb.tol, **cells) if resume is None else \
@@ -371,6 +392,7 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
                      "band_dt_psi": float(dt_psi), "band_substeps": int(substeps),
                      "band_psi_dt_bound": float(psi_dt_bound(report.dt_max, params)),
                      "band_stencil_size": int(len(stencil.offsets)), "band_stencil": nb.stencil,
+                     "band_kernel": kernel.family,
                      "band_stencil_gamma": float(stencil.gamma),
                      "band_stencil_spread": float(stencil.spread),
                      "band_rebuild_seconds": rebuild_seconds,

@@ -51,6 +51,7 @@ from sphpf.progress import Progress, StopRequests
 from sphpf.scenes.dendrite import RecordLoop, record_schedule, walls
 from sphpf.scenes.dendrite_band import (
     BAND_SETS,
+    band_kernel,
     check_band_keys,
     check_half_width,
     fine_heat,
@@ -92,6 +93,9 @@ def validate(config) -> None:
     if not nb.enabled:
         return
     check_band_keys(config, " (in W0)")
+    if nb.psi_dt_safety is not None:  # its schedule is band_schedule's, at both bounds
+        fail("narrow_band.psi_dt_safety", nb.psi_dt_safety, "null for scene=pfhub_bm3 (each "
+             "field steps at scene.dt_safety of its own bound)")
     width = karma_rappel.WIDTH_PER_W0 * config.model.W0
     spacing = band_spacing(config)
     if spacing > 0.5 * width:
@@ -102,7 +106,7 @@ def validate(config) -> None:
         fail("narrow_band.spacing", spacing / config.model.W0,
              f"no coarser than the domain particles (particles.spacing "
              f"{scene_spacing(config):g}): the band carries the interface's resolution")
-    check_half_width(nb, config.kernel.h * spacing, width)
+    check_half_width(nb, band_kernel(config).h * spacing, width)
 
 
 def schedule(config, params, band_dt, bounds) -> tuple[float, int, int]:
@@ -170,8 +174,9 @@ def run(config, checkpoints: Checkpoints | None = None, default_t_end: float = D
     spacing = band_spacing(config)
     width = params.interface_width
     # wall ghosts two stencil radii deep: a coefficient node past a wall reads one more
-    lattice = band.make_lattice(disc.domain, spacing, 2.0 * config.kernel.h)
-    stencil = band.lattice_stencil(config.kernel, spacing, lattice.nx, nb.stencil)
+    kernel = band_kernel(config)
+    lattice = band.make_lattice(disc.domain, spacing, 2.0 * kernel.h)
+    stencil = band.lattice_stencil(kernel, spacing, lattice.nx, nb.stencil)
     report = band.stencil_report(stencil)
     bounds = step_bounds(disc.ops, params, disc.spectrum())
     if report.growing or bounds.growing:
@@ -201,7 +206,7 @@ def run(config, checkpoints: Checkpoints | None = None, default_t_end: float = D
     lattice_x = lattice.points()
     phi0 = initial_phi(lattice_x, config.scene.radius, params.W0)
     cells = dict(half_width_cells=nb.half_width * width / spacing,
-                 margin_cells=nb.rebuild_margin * width / spacing, halo_cells=config.kernel.h)
+                 margin_cells=nb.rebuild_margin * width / spacing, halo_cells=kernel.h)
     # resumed: the stored band and the rows of every node that had one (as dendrite_band)
     sets = band.band_sets(lattice, phase_of(phi0, params.name), nb.tol, **cells) \
         if resume is None else band.BandSets(**{key: arrays[f"band.{key}"] for key in BAND_SETS})
@@ -330,6 +335,7 @@ def run(config, checkpoints: Checkpoints | None = None, default_t_end: float = D
         "band_substeps": int(psi_substeps), "heat_substeps": int(heat_substeps),
         "band_psi_dt_bound": float(psi_dt_bound(report.dt_max, params)),
         "band_stencil_size": int(len(stencil.offsets)), "band_stencil": nb.stencil,
+        "band_kernel": kernel.family,
         "heat_sweep": heat_sweep(heat_stencil),
         "fine_heat": "on" if nb.fine_heat else "off", "fine_heat_substeps": int(fine_substeps),
         "band_rows_built": int(rows.count), "band_rows_seconds": float(rows.built_seconds),

@@ -57,6 +57,7 @@ from sphpf.models.kobayashi import KobayashiParams
 from sphpf.operators import ParticleOperators
 from sphpf.solvers import lattice_heat
 from sphpf.solvers.band_kernels import (
+    DEPOSIT_CHUNKS,
     any_diffuse,
     band_advance,
     band_advance_kr,
@@ -95,12 +96,14 @@ def psi_dt_bound(band_laplacian_dt: float, params: KobayashiParams | KarmaRappel
 
 
 def band_bounds(band_laplacian_dt: float, heat_dt: float, params: KobayashiParams,
-                safety: float) -> tuple[float, float, int]:
-    """``(dt_psi, dt_heat, substeps)``: psi at the band operator's bound (the phase-field
-    formula of :func:`sphpf.solvers.sph_pfm.step_bounds` with the band's spectral radius),
-    T at the domain's heat bound, the tighter one sub-cycled: ``dt_heat = substeps dt_psi``.
+                safety: float, psi_safety: float | None = None) -> tuple[float, float, int]:
+    """``(dt_psi, dt_heat, substeps)``: psi at ``psi_safety`` (default ``safety``) of the band
+    operator's bound (the phase-field formula of :func:`sphpf.solvers.sph_pfm.step_bounds`
+    with the band's spectral radius), T at ``safety`` of the domain's heat bound, the tighter
+    one sub-cycled: ``dt_heat = substeps dt_psi``.
     """
-    psi_dt = safety * psi_dt_bound(band_laplacian_dt, params)
+    psi_dt = (safety if psi_safety is None else psi_safety) * \
+        psi_dt_bound(band_laplacian_dt, params)
     heat = safety * heat_dt
     substeps = max(1, int(math.floor(heat / psi_dt * (1.0 + 1e-12))))
     if substeps == 1:
@@ -171,10 +174,13 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
         self.T = np.zeros(total)
         self.T[:n] = T0
         self._T_new = np.zeros(total)
+        self._deposit = np.zeros((DEPOSIT_CHUNKS, n))  # deposit_latent's per-chunk sums
         self.psi_d = np.zeros(total)
-        self._eps2 = np.zeros_like(self.psi)
-        self._a = np.zeros_like(self.psi)
-        self._b = np.zeros_like(self.psi)
+        # eps^2 (KR: W^2), a, b per key-grid node, interleaved (band_coefficients), and
+        # (cos, sin)(mode theta0) per node for Eq. 26 by complex powers
+        self._coef = np.zeros((len(self.psi), 3))
+        self._rotation = np.column_stack([np.cos(params.mode * self.theta0),
+                                          np.sin(params.mode * self.theta0)])
         self.constant_k = self.k_liquid == self.k_solid
         # the heat sweep streams every domain pair: int32 indices halve their bytes
         self._indices = ops.indices.astype(np.int32 if ops.n_points < 2**31 else np.int64)
@@ -280,7 +286,7 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
             if substep == 0:  # the step's whole latent heat, once (Eq. 38 / KR4)
                 deposit_latent(self.dpsi, self.active, self.row_of, self.row_index,
                                self.row_weight, self.latent, self.band_volume,
-                               self.inverse_volume, self._T_new)
+                               self.inverse_volume, self._T_new, self._deposit)
             self.T, self._T_new = self._T_new, self.T
             self._fill(self.T)
         self.latent_released += self.latent * float(self.band_volume[self.active] @ self.dpsi)
@@ -340,23 +346,29 @@ def _advance_kobayashi(stepper: BandStepper) -> None:
     """Eq. 37's coefficients on the coefficient set, then one psi step on the active set."""
     s, p = stepper, stepper.params
     band_coefficients(s.psi, s.coefficient, s.offsets, s.dNdx, s.dNdy, p.eps_bar, p.delta,
-                      float(p.mode), s.theta0, s._eps2, s._a, s._b)
-    band_advance(s.psi, s.T_band, s.active, s.offsets, s.dNdx, s.dNdy, s.lap, s._eps2, s._a,
-                 s._b, s.dt_psi, p.tau, p.alpha, p.gamma0, s._psi_out, s.dpsi)
+                      int(p.mode), s._rotation, s._coef)
+    band_advance(s.psi, s.T_band, s.active, s.offsets, s.dNdx, s.dNdy, s.lap, s._coef,
+                 s.dt_psi, p.tau, p.alpha, p.gamma0, s._psi_out, s.dpsi)
 
 
 def _advance_karma_rappel(stepper: BandStepper) -> None:
     """The same coefficient pass with ``W0``, ``eps4`` (KR1), then (KR3) on the active set."""
     s, p = stepper, stepper.params
     band_coefficients(s.psi, s.coefficient, s.offsets, s.dNdx, s.dNdy, p.W0, p.eps4,
-                      float(p.mode), s.theta0, s._eps2, s._a, s._b)
-    band_advance_kr(s.psi, s.T_band, s.active, s.offsets, s.dNdx, s.dNdy, s.lap, s._eps2, s._a,
-                    s._b, s.dt_psi, p.tau0, p.W0, p.coupling, s._psi_out, s.dpsi)
+                      int(p.mode), s._rotation, s._coef)
+    band_advance_kr(s.psi, s.T_band, s.active, s.offsets, s.dNdx, s.dNdy, s.lap, s._coef,
+                    s.dt_psi, p.tau0, p.W0, p.coupling, s._psi_out, s.dpsi)
 
 
 def _heat_kobayashi(stepper: BandStepper, dt: float) -> None:
-    """Eq. 38's diffusion with Eq. 32's conductivity from psi on the domain particles."""
+    """Eq. 38's diffusion with Eq. 32's conductivity from psi on the domain particles; one
+    conductivity (the default k_l = k_s = 1): without reading psi (the same sums when it is
+    1, bit for bit)."""
     s, ops = stepper, stepper.ops
+    if s.constant_k:
+        heat_advance_uniform(s.T, ops.n_domain, ops.indptr, s._indices, ops.laplacian, dt,
+                             s.k_liquid, s._T_new)
+        return
     heat_advance(s.T, s.psi_d, ops.n_domain, ops.indptr, s._indices, ops.laplacian, dt,
                  s.k_liquid, s.k_solid, s._T_new)
 

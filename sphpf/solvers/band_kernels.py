@@ -13,7 +13,12 @@ import math
 from numba import njit, prange
 
 from sphpf.models import karma_rappel
-from sphpf.models.kobayashi import T_EQ, anisotropy, conductivity, phase_field_increment
+from sphpf.models.kobayashi import (
+    T_EQ,
+    anisotropy_of_gradient,
+    conductivity,
+    phase_field_increment,
+)
 
 
 @njit(cache=True, parallel=True)
@@ -27,21 +32,42 @@ def interpolate_rows(T, nodes, row_of, index, weight, out):
         out[k] = acc
 
 
-@njit(cache=True)
-def deposit_latent(dpsi, nodes, row_of, index, weight, scale, node_volume, inverse_volume, T):
-    """``T[d] += scale V_b dpsi_b W_bd / V_d``, the transpose of :func:`interpolate_rows`."""
-    for k in range(nodes.shape[0]):
-        r = row_of[nodes[k]]
-        s = scale * node_volume[nodes[k]] * dpsi[k]
-        for m in range(index.shape[1]):
-            d = index[r, m]
-            T[d] += s * weight[r, m] * inverse_volume[d]
+#: node chunks of :func:`deposit_latent`: a fixed number, so that its sums (and a run's T)
+#: are the same on any number of threads
+DEPOSIT_CHUNKS = 4
 
 
 @njit(cache=True, parallel=True)
-def band_coefficients(psi, nodes, offsets, dNdx, dNdy, eps_bar, delta, mode, theta0, eps2,
-                      a, b):
-    """eps^2, a = eps eps' psi_y, b = eps eps' psi_x at ``nodes`` (Eq. 19 on the lattice)."""
+def deposit_latent(dpsi, nodes, row_of, index, weight, scale, node_volume, inverse_volume, T,
+                   partial):
+    """``T[d] += scale V_b dpsi_b W_bd / V_d``, the transpose of :func:`interpolate_rows`.
+
+    The nodes' rows scatter into shared particles, so each of the ``partial.shape[0]``
+    chunks of nodes (in parallel) sums into its own row of ``partial`` (the scratch,
+    ``(DEPOSIT_CHUNKS, len(inverse_volume))``), and the rows are added to T in chunk order."""
+    chunks, count = partial.shape[0], nodes.shape[0]
+    for c in prange(chunks):
+        part = partial[c]
+        part[:] = 0.0
+        for k in range(c * count // chunks, (c + 1) * count // chunks):
+            r = row_of[nodes[k]]
+            s = scale * node_volume[nodes[k]] * dpsi[k]
+            for m in range(index.shape[1]):
+                d = index[r, m]
+                part[d] += s * weight[r, m] * inverse_volume[d]
+    for d in prange(partial.shape[1]):
+        acc = T[d]
+        for c in range(chunks):
+            acc += partial[c, d]
+        T[d] = acc
+
+
+@njit(cache=True, parallel=True)
+def band_coefficients(psi, nodes, offsets, dNdx, dNdy, eps_bar, delta, mode, rotation, coef):
+    """``coef[g] = (eps^2, a = eps eps' psi_y, b = eps eps' psi_x)`` at ``nodes`` (Eq. 19 on
+    the lattice; Eq. 26 by complex powers, ``rotation[g] = (cos, sin)(mode theta0_g)``:
+    :func:`sphpf.models.kobayashi.anisotropy_of_gradient`). One row per node: the update
+    reads a neighbour's three values from one cache line."""
     for k in prange(nodes.shape[0]):
         g = nodes[k]
         gx = 0.0
@@ -51,36 +77,37 @@ def band_coefficients(psi, nodes, offsets, dNdx, dNdy, eps_bar, delta, mode, the
             d = psi[g + offsets[o]] - psi_g
             gx += d * dNdx[o]
             gy += d * dNdy[o]
-        theta = math.atan2(gy, gx)
-        eps, deps = anisotropy(theta, eps_bar, delta, mode, theta0[g])
-        eps2[g] = eps * eps
-        a[g] = eps * deps * gy
-        b[g] = eps * deps * gx
+        eps, deps = anisotropy_of_gradient(gx, gy, eps_bar, delta, mode, rotation[g, 0],
+                                           rotation[g, 1])
+        coef[g, 0] = eps * eps
+        coef[g, 1] = eps * deps * gy
+        coef[g, 2] = eps * deps * gx
 
 
 @njit(cache=True, inline="always")
-def _pair_sums(field, g, offsets, lap, dNdx, dNdy, c, a, b):
+def _pair_sums(field, g, offsets, lap, dNdx, dNdy, coef):
     """At node ``g``: ``div(c grad f)`` in the ``(c_g + c_j) / 2`` form (Eq. 37) and the
-    anisotropic cross terms ``-d/dx a + d/dy b`` (DESIGN note 3), over the shared stencil."""
+    anisotropic cross terms ``-d/dx a + d/dy b`` (DESIGN note 3), over the shared stencil;
+    ``coef[:, 0:3] = (c, a, b)``."""
     field_g = field[g]
-    c_g = c[g]
+    c_g, a_g, b_g = coef[g, 0], coef[g, 1], coef[g, 2]
     diffusion = 0.0
     cross = 0.0
     for o in range(offsets.shape[0]):
         j = g + offsets[o]
-        diffusion += 0.5 * (c_g + c[j]) * lap[o] * (field[j] - field_g)
-        cross += -(a[j] - a[g]) * dNdx[o] + (b[j] - b[g]) * dNdy[o]
+        diffusion += 0.5 * (c_g + coef[j, 0]) * lap[o] * (field[j] - field_g)
+        cross += -(coef[j, 1] - a_g) * dNdx[o] + (coef[j, 2] - b_g) * dNdy[o]
     return diffusion, cross
 
 
 @njit(cache=True, parallel=True)
-def band_advance(psi, T_band, nodes, offsets, dNdx, dNdy, lap, eps2, a, b, dt, tau, alpha,
+def band_advance(psi, T_band, nodes, offsets, dNdx, dNdy, lap, coef, dt, tau, alpha,
                  gamma0, psi_out, dpsi):
     """One Euler step of Eq. 37 at the active nodes: ``psi_out[k]``, ``dpsi[k] +=``."""
     for k in prange(nodes.shape[0]):
         g = nodes[k]
         psi_g = psi[g]
-        diffusion, cross = _pair_sums(psi, g, offsets, lap, dNdx, dNdy, eps2, a, b)
+        diffusion, cross = _pair_sums(psi, g, offsets, lap, dNdx, dNdy, coef)
         increment = phase_field_increment(diffusion, cross, psi_g, T_band[k], dt, tau, alpha,
                                           gamma0, T_EQ)
         psi_out[k] = psi_g + increment
@@ -88,16 +115,16 @@ def band_advance(psi, T_band, nodes, offsets, dNdx, dNdy, lap, eps2, a, b, dt, t
 
 
 @njit(cache=True, parallel=True)
-def band_advance_kr(phi, U_band, nodes, offsets, dNdx, dNdy, lap, W2, a, b, dt, tau0, W0,
+def band_advance_kr(phi, U_band, nodes, offsets, dNdx, dNdy, lap, coef, dt, tau0, W0,
                     coupling, phi_out, dphi):
     """One Euler step of (KR3) at the active nodes, the pair sums of :func:`band_advance`
-    (``W2``: W(n)^2 of (KR1), so ``tau(n) = tau0 W^2 / W0^2``)."""
+    (``coef[:, 0]``: W(n)^2 of (KR1), so ``tau(n) = tau0 W^2 / W0^2``)."""
     for k in prange(nodes.shape[0]):
         g = nodes[k]
         phi_g = phi[g]
-        diffusion, cross = _pair_sums(phi, g, offsets, lap, dNdx, dNdy, W2, a, b)
-        increment = karma_rappel.phase_field_increment(diffusion, cross, phi_g, U_band[k], W2[g],
-                                                       dt, tau0, W0, coupling)
+        diffusion, cross = _pair_sums(phi, g, offsets, lap, dNdx, dNdy, coef)
+        increment = karma_rappel.phase_field_increment(diffusion, cross, phi_g, U_band[k],
+                                                       coef[g, 0], dt, tau0, W0, coupling)
         phi_out[k] = phi_g + increment
         dphi[k] += increment
 
