@@ -30,7 +30,9 @@ from sphpf.report import method_label, result_files  # noqa: E402
 
 REFERENCE_TIP = 2.1062  # FD Richardson limit at t = 0.2, mode 4, theta0 = 0 (fd_study.md)
 TIMES = (0.1, 0.2)
-KEYS = ["family", "particles", "mode", "theta0"]  # what a band run and its full run share
+# what a band run and its full run share (the full run's family: the band run's kernel, or
+# RBF-GE's for the comparison with the default job's discretization)
+KEYS = ["particles", "mode", "theta0", "seed width"]
 
 
 def at(ds, name: str, t: float) -> float:
@@ -50,6 +52,11 @@ def row_of(path: Path, ds, times=TIMES) -> dict:
            "particles": config["particles"]["distribution"],
            "domain": float(config["particles"]["spacing"] or 0.02),
            "band spacing": float(ds.attrs["band_spacing"]) if band else math.nan,
+           "seed width": float(config["scene"].get("width", 0.0)),
+           "band stencil": (f"{ds.attrs.get('band_kernel', config['kernel']['family'])} "
+                            f"{ds.attrs['band_stencil']}, U "
+                            f"{'on band' if ds.attrs.get('fine_heat') == 'on' else 'coarse'}")
+           if band else "",
            "status": ds.attrs["status"], "steps": int(ds.attrs["steps"]),
            "wall_s": float(ds.attrs["wall_seconds"])}
     for t in times:
@@ -90,19 +97,23 @@ def compare(table: pd.DataFrame, reference: float, times=TIMES) -> pd.DataFrame:
     """Each band run with its differences to the matching full run (the one that ran
     longest) and the FD tip at t = 0.2."""
     bands, fulls = table[table["band"]].copy(), table[~table["band"]]
-    for t in times:
-        for what in ("tip", "solid"):
-            bands[f"{what} {t:g} vs full"] = math.nan
-    for index, run in bands.iterrows():
-        match = fulls[(fulls[KEYS] == run[KEYS]).all(axis=1) &
-                      np.isclose(fulls["domain"], run["band spacing"])]
-        if not len(match):
-            continue
-        full = match.sort_values("steps").iloc[-1]
+    for label in ("full", "default job"):
         for t in times:
             for what in ("tip", "solid"):
-                column = f"{what} {t:g}"
-                bands.loc[index, f"{column} vs full"] = 100 * (run[column] / full[column] - 1)
+                bands[f"{what} {t:g} vs {label}"] = math.nan
+    for index, run in bands.iterrows():
+        for label, family in (("full", run["family"]), ("default job", "rbf_ge")):
+            match = fulls[(fulls[KEYS] == run[KEYS]).all(axis=1) &
+                          (fulls["family"] == family) &
+                          np.isclose(fulls["domain"], run["band spacing"])]
+            if not len(match):
+                continue
+            full = match.sort_values("steps").iloc[-1]
+            for t in times:
+                for what in ("tip", "solid"):
+                    column = f"{what} {t:g}"
+                    bands.loc[index, f"{column} vs {label}"] = \
+                        100 * (run[column] / full[column] - 1)
     fd_case = (bands["mode"] == 4) & (bands["theta0"] == 0)
     if "tip 0.2" in bands:
         bands["tip 0.2 vs FD"] = np.where(fd_case, 100 * (bands["tip 0.2"] / reference - 1),
@@ -113,17 +124,75 @@ def compare(table: pd.DataFrame, reference: float, times=TIMES) -> pd.DataFrame:
 def orientation(bands: pd.DataFrame, times=TIMES) -> pd.DataFrame:
     """(tip at 45 - tip at 0) / tip at 0 for every band setup run at both orientations."""
     rows = []
-    setup = ["method", "mode", "domain", "band spacing"]
-    for (method, mode, domain, spacing), group in bands.groupby(setup):
+    setup = ["method", "band stencil", "mode", "domain", "band spacing", "seed width"]
+    for keys, group in bands.groupby(setup):
         by_angle = group.drop_duplicates("theta0", keep="last").set_index("theta0")
         if not {0.0, 45.0} <= set(by_angle.index):
             continue
-        row = {"method": method, "mode": mode, "domain": domain, "band spacing": spacing}
+        row = dict(zip(setup, keys, strict=True))
         for t in times:
             zero, rotated = by_angle.loc[0.0, f"tip {t:g}"], by_angle.loc[45.0, f"tip {t:g}"]
             row[f"45 vs 0 at t={t:g}"] = f"{100 * (rotated - zero) / zero:+.2f} %"
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def criteria(bands: pd.DataFrame, turned: pd.DataFrame, times=TIMES) -> pd.DataFrame:
+    """Issue 9's accuracy criteria per band setup (mode 4): the largest |difference| of tip
+    and solid fraction at ``times`` from the default job's discretization (theta0 = 0, the
+    default job's seed), from the same kernel's full run, and the 45 vs 0 tip difference at
+    the last time with each seed."""
+    rows = []
+    setup = ["method", "band stencil", "domain", "band spacing"]
+    mode4 = bands[bands["mode"] == 4]
+    for keys, group in mode4.groupby(setup):
+        row = dict(zip(setup, keys, strict=True))
+        plain = group[(group["theta0"] == 0) & (group["seed width"] == 0)]
+        for label in ("default job", "full"):
+            columns = [f"{what} {t:g} vs {label}" for t in times for what in ("tip", "solid")]
+            worst = plain[columns].abs().max(axis=1).max() if len(plain) else math.nan
+            row[f"largest vs {label}"] = percent(worst).lstrip("+")
+        for width, name in ((0.0, "sharp"), (None, "tanh")):
+            match = turned[(turned["mode"] == 4) & (turned["method"] == row["method"]) &
+                           (turned["band stencil"] == row["band stencil"]) &
+                           np.isclose(turned["domain"], row["domain"]) &
+                           ((turned["seed width"] == 0) if width == 0.0 else
+                            (turned["seed width"] > 0))] if len(turned) else turned
+            row[f"45 vs 0 ({name} seed)"] = match[f"45 vs 0 at t={times[-1]:g}"].iloc[0] \
+                if len(match) else ""
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def rebuild_cost(paths: list[Path]) -> tuple[pd.DataFrame, str]:
+    """Every rebuild of the band runs (nodes added, band size, seconds), binned by nodes
+    added, and a least-squares fit ``seconds = a + b added + c size`` over all of them: a
+    rebuild costs what changed when b's part of a median rebuild outweighs c's."""
+    frames = []
+    for path in paths:
+        ds = load(path)
+        if "rebuild_step" in ds and ds.sizes["rebuild"]:
+            frames.append(pd.DataFrame({"added": ds.rebuild_added.values,
+                                        "size": ds.rebuild_size.values,
+                                        "seconds": ds.rebuild_seconds.values}))
+    if not frames:
+        return pd.DataFrame(), ""
+    rebuilds = pd.concat(frames, ignore_index=True)
+    edges = np.unique(np.quantile(rebuilds["added"], np.linspace(0, 1, 6)))
+    bins = pd.cut(rebuilds["added"], edges, include_lowest=True)
+    table = rebuilds.groupby(bins, observed=True).agg(
+        rebuilds=("seconds", "size"), added=("added", "median"), size=("size", "median"),
+        ms=("seconds", lambda v: 1e3 * np.median(v))).reset_index(drop=True)
+    table.columns = ["rebuilds", "nodes added (median)", "band size (median)",
+                     "rebuild ms (median)"]
+    design = np.column_stack([np.ones(len(rebuilds)), rebuilds["added"], rebuilds["size"]])
+    (a, b, c), *_ = np.linalg.lstsq(design, rebuilds["seconds"].to_numpy(), rcond=None)
+    added, size = rebuilds["added"].median(), rebuilds["size"].median()
+    fit = (f"Least squares over all {len(rebuilds)} rebuilds: seconds = {a * 1e3:.2f} ms + "
+           f"{b * 1e6:.2f} us x nodes added + {c * 1e6:.3f} us x band size; at the median "
+           f"rebuild ({added:.0f} added, {size:.0f} in the band) the added nodes' part is "
+           f"{b * added * 1e3:.2f} ms and the band size's {c * size * 1e3:.2f} ms.")
+    return table, fit
 
 
 def percent(value: float) -> str:
@@ -172,7 +241,7 @@ def main(sweep: str, full_dirs: list[str], reference: float, out: str | None = N
     out.mkdir(parents=True, exist_ok=True)
     shown = bands.drop(columns=["path", "band", "family"])
     for column in shown.columns:
-        if column.endswith(("vs full", "vs FD")):
+        if column.endswith(("vs full", "vs default job", "vs FD")):
             shown[column] = bands[column].map(percent)
         elif column.startswith(("tip", "solid")):
             shown[column] = bands[column].map(lambda v: f"{v:.4f}")
@@ -191,9 +260,23 @@ def main(sweep: str, full_dirs: list[str], reference: float, out: str | None = N
             "isocontour to the band's edge. Times from the machine that ran the sweep.", "",
             shown.to_markdown(index=False), ""]
     turned = orientation(bands, times)
+    summary = criteria(bands, turned, times)
+    if len(summary):
+        text += ["## Accuracy criteria (mode 4)", "",
+                 "`largest vs default job`: the largest |difference| of tip and solid "
+                 f"fraction at t = {', '.join(f'{t:g}' for t in times)} from the full run at "
+                 "the band's spacing with RBF-GE particles (the default job's discretization), "
+                 "theta0 = 0 and the default job's sharp seed; `largest vs full`: the same "
+                 "against the full run of the band run's own kernel; `45 vs 0`: the tip "
+                 f"difference at t = {times[-1]:g} between theta0 = 45 and 0 degrees.", "",
+                 summary.to_markdown(index=False), ""]
     if len(turned):
         text += ["## Orientation: theta0 = 45 against 0 degrees (band runs)", "",
                  turned.to_markdown(index=False), ""]
+    rebuilds, fit = rebuild_cost([Path(p) for p in bands["path"]])
+    if len(rebuilds):
+        text += ["## Rebuild cost against nodes added", "", rebuilds.to_markdown(index=False),
+                 "", fit, ""]
     if len(fulls):
         text += ["## Full runs read", "", fulls.to_markdown(index=False), ""]
     picture = figure24(bands, out)
