@@ -152,12 +152,11 @@ def criteria(bands: pd.DataFrame, turned: pd.DataFrame, times=TIMES) -> pd.DataF
             columns = [f"{what} {t:g} vs {label}" for t in times for what in ("tip", "solid")]
             worst = plain[columns].abs().max(axis=1).max() if len(plain) else math.nan
             row[f"largest vs {label}"] = percent(worst).lstrip("+")
-        for width, name in ((0.0, "sharp"), (None, "tanh")):
+        for name, tanh in (("sharp", False), ("tanh", True)):
             match = turned[(turned["mode"] == 4) & (turned["method"] == row["method"]) &
                            (turned["band stencil"] == row["band stencil"]) &
                            np.isclose(turned["domain"], row["domain"]) &
-                           ((turned["seed width"] == 0) if width == 0.0 else
-                            (turned["seed width"] > 0))] if len(turned) else turned
+                           ((turned["seed width"] > 0) == tanh)] if len(turned) else turned
             row[f"45 vs 0 ({name} seed)"] = match[f"45 vs 0 at t={times[-1]:g}"].iloc[0] \
                 if len(match) else ""
         rows.append(row)

@@ -73,7 +73,7 @@ class StabilityReport:
     spectral_radius: float
     growing: bool  # True when some mode grows at any dt
     gershgorin_dt: float  # 2 / max_i (sum_j w_ij + sum_j |w_ij|), a cheap reference
-    method: str  # "dense" or "arpack"
+    method: str  # "dense", "arpack" or "symbol" (a lattice stencil's Fourier symbol)
     resolution: float = 0.0  # growth rates below this may go unseen (0: full spectrum)
 
     def describe(self) -> str:
@@ -246,11 +246,17 @@ def forward_euler_report(matrix: sp.spmatrix, growth_tolerance: float = 1e-9) ->
             eig, radius = _sparse_spectrum(sp.csr_matrix(matrix, dtype=float),
                                            growth_tolerance)
         method, resolution = "arpack", RESOLUTION * radius
+    return spectrum_report(eig, gershgorin_dt(matrix), method, resolution, growth_tolerance)
+
+
+def spectrum_report(eig: np.ndarray, gershgorin: float, method: str, resolution: float = 0.0,
+                    growth_tolerance: float = 1e-9) -> StabilityReport:
+    """The report of :func:`forward_euler_report` from eigenvalues ``eig`` (all of them, or
+    the extreme ones found, as ``method`` says) and the Gershgorin bound ``gershgorin``."""
     radius = float(np.max(np.abs(eig))) if eig.size else 0.0
     max_real = float(np.max(eig.real)) if eig.size else 0.0
     decaying = eig[eig.real < -growth_tolerance * radius]
     dt_max = float(np.min(-2.0 * decaying.real / np.abs(decaying) ** 2)) if decaying.size \
         else np.inf
     growing = max_real > growth_tolerance * radius
-    return StabilityReport(dt_max, max_real, radius, growing,
-                           gershgorin_dt(matrix), method, resolution)
+    return StabilityReport(dt_max, max_real, radius, growing, gershgorin, method, resolution)

@@ -34,11 +34,12 @@ def test_latent_heat_returns_to_the_domain_exactly():
     dpsi = np.random.default_rng(0).uniform(-0.2, 1.0, len(sets.active))
     dT = np.zeros(n)
     K = 1.8
-    deposit_latent(dpsi, sets.active, rows.row_of, rows.index, rows.weight, K,
-                   lattice.volume, 1.0 / disc.particles.volume, dT,
-                   np.zeros((DEPOSIT_CHUNKS, n)))
+    deposited = deposit_latent(dpsi, sets.active, rows.row_of, rows.index, rows.weight, K,
+                               lattice.volume, 1.0 / disc.particles.volume, dT,
+                               np.zeros((DEPOSIT_CHUNKS, n)))
     released = K * lattice.volume[sets.active] @ dpsi
     assert abs(disc.particles.volume @ dT - released) < 1e-13 * abs(released)
+    assert deposited == pytest.approx(released, rel=1e-13)
     # the chunked parallel scatter against numpy's unbuffered one, row by row
     r = rows.row_of[sets.active]
     share = (K * lattice.volume[sets.active] * dpsi)[:, None] * rows.weight[r]

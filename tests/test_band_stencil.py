@@ -135,3 +135,18 @@ def test_band_coefficients_are_eq26_at_the_stencil_gradient():
     deps = -eps_bar * delta * mode * np.sin(phase)
     expected = np.column_stack([eps**2, eps * deps * gy, eps * deps * gx])
     np.testing.assert_allclose(coef[inner], expected, rtol=1e-12, atol=1e-18)
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_stencil_report_is_the_patch_matrix_spectrum(family):
+    """The band's bound from the stencil's Fourier symbol against the dense spectrum of its
+    periodic patch matrix (the same operator, eigensolved)."""
+    from sphpf.stability import forward_euler_report
+
+    ours = band.stencil_report(stencil(family, "isotropic"), n=24)
+    dense = forward_euler_report(band.patch_matrix(stencil(family, "isotropic"), n=24))
+    assert ours.method == "symbol" and dense.method == "dense"
+    assert ours.dt_max == pytest.approx(dense.dt_max, rel=1e-12)
+    assert ours.spectral_radius == pytest.approx(dense.spectral_radius, rel=1e-12)
+    assert ours.growing == dense.growing is False
+    assert ours.gershgorin_dt == dense.gershgorin_dt

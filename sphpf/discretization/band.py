@@ -44,7 +44,7 @@ from sphpf import NumericalError
 from sphpf.approx import FAMILIES, build_interpolants
 from sphpf.geometry.curves import closest_on_polylines
 from sphpf.operators import laplacian_weights
-from sphpf.stability import StabilityReport, forward_euler_report
+from sphpf.stability import StabilityReport, gershgorin_dt, spectrum_report
 
 #: the 10-90 % width of Kobayashi's planar equilibrium profile
 #: psi = (1 - tanh(x / (2 sqrt 2 eps))) / 2, in units of eps_bar: 4 sqrt(2) atanh(0.8)
@@ -279,9 +279,22 @@ def isotropic(ij: np.ndarray, dNdx: np.ndarray, dNdy: np.ndarray, laplacian: np.
 
 
 def stencil_report(stencil: Stencil, n: int = 32) -> StabilityReport:
-    """Forward-Euler stability of the band's unit Laplacian: its matrix on an ``n x n``
+    """Forward-Euler stability of the band's unit Laplacian: its operator on an ``n x n``
     periodic lattice patch (the symbol of the lattice operator, sampled; an active set is a
-    principal submatrix of it, and the weights are symmetric on a lattice)."""
+    principal submatrix of it, and the weights are symmetric on a lattice). The patch's
+    operator is circulant, so its eigenvalues are the symbol
+    ``sum_o w_o (exp(i k . o) - 1)`` at the patch's ``n^2`` wavenumbers: no dense
+    eigensolve (0.5-1 s of every band run at n = 32)."""
+    waves = 2.0 * np.pi * np.arange(n) / n
+    kx, ky = (w.ravel() for w in np.meshgrid(waves, waves))
+    off = (stencil.di != 0) | (stencil.dj != 0)
+    phase = np.outer(kx, stencil.di[off]) + np.outer(ky, stencil.dj[off])
+    eig = (np.exp(1j * phase) - 1.0) @ stencil.laplacian[off]
+    return spectrum_report(eig, gershgorin_dt(patch_matrix(stencil, n)), "symbol")
+
+
+def patch_matrix(stencil: Stencil, n: int = 32) -> sp.csr_matrix:
+    """The band's unit Laplacian on an ``n x n`` periodic lattice patch, as a matrix."""
     ids = np.arange(n * n)
     i, j = ids % n, ids // n
     rows, cols, vals = [], [], []
@@ -293,8 +306,7 @@ def stencil_report(stencil: Stencil, n: int = 32) -> StabilityReport:
         vals.append(np.full(n * n, w))
     off = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                         shape=(n * n, n * n))
-    matrix = off - sp.diags(np.asarray(off.sum(axis=1)).ravel())
-    return forward_euler_report(matrix)
+    return off - sp.diags(np.asarray(off.sum(axis=1)).ravel())
 
 
 # --------------------------------------------------------------------------- index sets

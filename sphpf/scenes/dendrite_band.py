@@ -219,7 +219,7 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
     if report.growing:
         raise NumericalError(f"the band's lattice Laplacian has modes that grow at any dt "
                              f"(max Re(lambda) = {report.max_real:.3g}): choose another "
-                             "kernel, kernel.h or kernel.laplacian")
+                             "kernel (or narrow_band.kernel), kernel.h or kernel.laplacian")
     bounds = step_bounds(disc.ops, params, disc.spectrum())
     if bounds.growing:
         raise NumericalError(f"the Laplacian operator has modes that grow at any dt (max "

@@ -284,12 +284,12 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
         for substep in range(self.heat_substeps):
             BAND_HEAT[self.params.name](self, dt_heat)
             if substep == 0:  # the step's whole latent heat, once (Eq. 38 / KR4)
-                deposit_latent(self.dpsi, self.active, self.row_of, self.row_index,
-                               self.row_weight, self.latent, self.band_volume,
-                               self.inverse_volume, self._T_new, self._deposit)
+                self.latent_released += deposit_latent(
+                    self.dpsi, self.active, self.row_of, self.row_index, self.row_weight,
+                    self.latent, self.band_volume, self.inverse_volume, self._T_new,
+                    self._deposit)
             self.T, self._T_new = self._T_new, self.T
             self._fill(self.T)
-        self.latent_released += self.latent * float(self.band_volume[self.active] @ self.dpsi)
         self.steps += 1
 
     def _step_fine_heat(self, dpsi) -> None:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit, prange
 
 from sphpf.models import karma_rappel
@@ -40,26 +41,35 @@ DEPOSIT_CHUNKS = 4
 @njit(cache=True, parallel=True)
 def deposit_latent(dpsi, nodes, row_of, index, weight, scale, node_volume, inverse_volume, T,
                    partial):
-    """``T[d] += scale V_b dpsi_b W_bd / V_d``, the transpose of :func:`interpolate_rows`.
+    """``T[d] += scale V_b dpsi_b W_bd / V_d``, the transpose of :func:`interpolate_rows`;
+    returns what it deposited, ``scale sum_b V_b dpsi_b`` (the latent heat released).
 
     The nodes' rows scatter into shared particles, so each of the ``partial.shape[0]``
     chunks of nodes (in parallel) sums into its own row of ``partial`` (the scratch,
     ``(DEPOSIT_CHUNKS, len(inverse_volume))``), and the rows are added to T in chunk order."""
     chunks, count = partial.shape[0], nodes.shape[0]
+    released = np.zeros(chunks)
     for c in prange(chunks):
         part = partial[c]
         part[:] = 0.0
+        total = 0.0
         for k in range(c * count // chunks, (c + 1) * count // chunks):
             r = row_of[nodes[k]]
             s = scale * node_volume[nodes[k]] * dpsi[k]
+            total += s
             for m in range(index.shape[1]):
                 d = index[r, m]
                 part[d] += s * weight[r, m] * inverse_volume[d]
+        released[c] = total
     for d in prange(partial.shape[1]):
         acc = T[d]
         for c in range(chunks):
             acc += partial[c, d]
         T[d] = acc
+    total = 0.0
+    for c in range(chunks):
+        total += released[c]
+    return total
 
 
 @njit(cache=True, parallel=True)
