@@ -102,15 +102,12 @@ class NarrowBandConfig:
     # the band's resolution, its ring fed from the domain particles (one-way coupling)
     fine_heat: bool = False
     # the band's psi (and U) stencil: the kernel family's weights (plain) or corrected to an
-    # isotropic leading error (isotropic: band.isotropic)
+    # isotropic leading error (isotropic: band_stencil.isotropic)
     stencil: str = "plain"
-    # psi's step as a fraction of the band's psi stability bound (null: scene.dt_safety);
-    # below the heat step's, psi takes several substeps per heat step (forward Euler's time
-    # error, not its stability, is what a smaller value buys)
+    # psi's step as a fraction of its band bound (null: scene.dt_safety); below the heat
+    # step, psi substeps within it (forward Euler's time error, not stability, is the gain)
     psi_dt_safety: float | None = None
-    # the band stencil's kernel family (null: the run's kernel), at its default h and degree;
-    # the run's kernel then builds the domain particles' operators only
-    kernel: str | None = None
+    kernel: str | None = None  # the band stencil's family (null: the run's), own h and degree
 
 
 # Geometry schemas (``geometry=<name>``): ``name`` plus the builder's keyword arguments of

@@ -7,7 +7,7 @@ import pytest
 from conftest import composed, report_module
 
 from sphpf import ConfigError
-from sphpf.discretization import band, band_rows
+from sphpf.discretization import band, band_rows, band_stencil
 from sphpf.discretization.build import discretize
 from sphpf.io import load
 from sphpf.runner import run, validate
@@ -269,14 +269,15 @@ def test_psi_steps_at_its_own_safety_inside_the_heat_step(tmp_path):
 def test_the_band_stencil_takes_its_own_kernel():
     """``narrow_band.kernel``: the band's stencil from that family at its registered
     support and degree, which are the ones its conf file gives (kernel=mls_s4)."""
-    from sphpf.scenes.dendrite_band import band_kernel
+    from sphpf.scenes.band_keys import band_kernel
 
     config = validate(composed(*SMALL, *BAND, "kernel=rbf_ge", "narrow_band.kernel=mls_s4"))
     own = composed(*SMALL).kernel  # SMALL's kernel is mls_s4
     kernel = band_kernel(config)
     assert config.kernel.family == "rbf_ge"
     assert (kernel.family, kernel.h, kernel.degree) == (own.family, own.h, own.degree)
-    ours, theirs = (band.lattice_stencil(k, 0.02, 64, "isotropic") for k in (kernel, own))
+    ours, theirs = (band_stencil.lattice_stencil(k, 0.02, 64, "isotropic")
+                    for k in (kernel, own))
     np.testing.assert_array_equal(ours.laplacian, theirs.laplacian)
     np.testing.assert_array_equal(ours.dNdx, theirs.dNdx)
 

@@ -9,7 +9,7 @@ import pytest
 from conftest import composed
 
 from sphpf import ConfigError
-from sphpf.discretization import band
+from sphpf.discretization import band_stencil
 from sphpf.runner import validate
 
 SPACING = 0.1
@@ -18,7 +18,7 @@ FAMILIES = ("mls_s4", "rbf_ge", "sph_cubic")
 
 def stencil(family, kind):
     config = composed(f"kernel={family}")
-    return band.lattice_stencil(config.kernel, SPACING, 1000, kind)
+    return band_stencil.lattice_stencil(config.kernel, SPACING, 1000, kind)
 
 
 def apply(weights, st, f):
@@ -83,9 +83,9 @@ def test_isotropic_stencil_moves_the_direction_error_to_fourth_order(family):
 
 @pytest.mark.parametrize("family", FAMILIES)
 def test_isotropic_stencil_stays_stable(family):
-    report = band.stencil_report(stencil(family, "isotropic"))
+    report = band_stencil.stencil_report(stencil(family, "isotropic"))
     assert not report.growing
-    plain = band.stencil_report(stencil(family, "plain"))
+    plain = band_stencil.stencil_report(stencil(family, "plain"))
     assert report.dt_max == pytest.approx(plain.dt_max, rel=0.2)
 
 
@@ -115,7 +115,7 @@ def test_band_coefficients_are_eq26_at_the_stencil_gradient():
 
     kernel = composed("kernel=mls_s4").kernel
     nx = 24
-    stencil = band.lattice_stencil(kernel, 0.02, nx, "isotropic")
+    stencil = band_stencil.lattice_stencil(kernel, 0.02, nx, "isotropic")
     rng = np.random.default_rng(3)
     psi = rng.uniform(0.0, 1.0, nx * nx)
     theta0 = rng.uniform(-math.pi, math.pi, nx * nx)
@@ -143,8 +143,8 @@ def test_stencil_report_is_the_patch_matrix_spectrum(family):
     periodic patch matrix (the same operator, eigensolved)."""
     from sphpf.stability import forward_euler_report
 
-    ours = band.stencil_report(stencil(family, "isotropic"), n=24)
-    dense = forward_euler_report(band.patch_matrix(stencil(family, "isotropic"), n=24))
+    ours = band_stencil.stencil_report(stencil(family, "isotropic"), n=24)
+    dense = forward_euler_report(band_stencil.patch_matrix(stencil(family, "isotropic"), n=24))
     assert ours.method == "symbol" and dense.method == "dense"
     assert ours.dt_max == pytest.approx(dense.dt_max, rel=1e-12)
     assert ours.spectral_radius == pytest.approx(dense.spectral_radius, rel=1e-12)

@@ -38,14 +38,14 @@ import numpy as np
 import xarray as xr
 
 from sphpf import ConfigError, NumericalError
-from sphpf.approx import FAMILIES
 from sphpf.config import fail
 from sphpf.diagnostics import arm_count, isocontour
-from sphpf.discretization import band, band_rows
+from sphpf.discretization import band, band_rows, band_stencil
 from sphpf.discretization.build import discretize
 from sphpf.io import Checkpoints, pack, unpack
 from sphpf.probes import RayProbe
 from sphpf.progress import Progress, StopRequests
+from sphpf.scenes.band_keys import band_kernel, band_spacing, check_band_keys, check_half_width
 from sphpf.scenes.dendrite import (
     RecordLoop,
     dataset,
@@ -62,62 +62,6 @@ log = logging.getLogger(__name__)
 
 #: the band's index sets, checkpointed as ``band.<name>``
 BAND_SETS = tuple(f.name for f in dataclasses.fields(band.BandSets))
-
-
-def band_spacing(config) -> float:
-    """``narrow_band.spacing``, or half the domain particles' spacing when it is null."""
-    return config.narrow_band.spacing or 0.5 * scene_spacing(config)
-
-
-def band_kernel(config):
-    """The band stencil's kernel: the run's (``narrow_band.kernel`` null), or the family
-    ``narrow_band.kernel`` at its own default support and degree (the run's kernel then
-    serves the domain particles only)."""
-    name = config.narrow_band.kernel
-    if name is None or name == config.kernel.family:
-        return config.kernel
-    family = FAMILIES[name]
-    return dataclasses.replace(config.kernel, family=name, h=family.default_h,
-                               degree=family.default_degree)
-
-
-def check_band_keys(config, spacing_unit: str = "") -> None:
-    """The ``narrow_band.*`` keys every band scene shares: solver, refinement rule, the
-    widths (in interface widths), the spacing (null or > 0, in ``spacing_unit``), tol."""
-    nb = config.narrow_band
-    if config.solver.name != "sph_pfm":
-        fail("narrow_band.enabled", nb.enabled, "the narrow band runs with solver=sph_pfm")
-    if nb.refinement != "lattice":
-        fail("narrow_band.refinement", nb.refinement, "lattice (Gauss points of the mesh are "
-             "not implemented yet)")
-    for key in ("half_width", "rebuild_margin"):
-        value = getattr(nb, key)
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
-            fail(f"narrow_band.{key}", value, "a number > 0 (interface widths)")
-    if nb.spacing is not None and (isinstance(nb.spacing, bool) or not isinstance(
-            nb.spacing, (int, float)) or not nb.spacing > 0):
-        fail("narrow_band.spacing", nb.spacing, f"null or a number > 0{spacing_unit}")
-    if not 0 < nb.tol < 0.5:
-        fail("narrow_band.tol", nb.tol, "in (0, 0.5)")
-    if not isinstance(nb.fine_heat, bool):
-        fail("narrow_band.fine_heat", nb.fine_heat, "true or false")
-    if nb.stencil not in band.STENCILS:
-        fail("narrow_band.stencil", nb.stencil, " or ".join(band.STENCILS))
-    if nb.kernel is not None and nb.kernel not in FAMILIES:
-        fail("narrow_band.kernel", nb.kernel, "null (the run's kernel) or one of " +
-             ", ".join(FAMILIES))
-
-
-def check_half_width(nb, reach: float, width: float) -> None:
-    """``narrow_band.half_width`` (interface widths of ``width``) must exceed the rebuild
-    margin plus one stencil radius ``reach``: else a node in the stencil of a watched node
-    falls outside the band before a rebuild."""
-    needed = nb.rebuild_margin + reach / width
-    if nb.half_width <= needed:
-        fail("narrow_band.half_width", nb.half_width,
-             f"the band is too narrow for its interface: it must exceed the rebuild margin "
-             f"({nb.rebuild_margin:g}) plus one stencil radius ({reach:.4g} = "
-             f"{reach / width:.3g} interface widths of {width:.4g}), i.e. > {needed:.3g}")
 
 
 def validate(config) -> None:
@@ -214,8 +158,8 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
     # wall ghosts two stencil radii deep: a coefficient node past a wall reads one more
     kernel = band_kernel(config)
     lattice = band.make_lattice(disc.domain, spacing, 2.0 * kernel.h)
-    stencil = band.lattice_stencil(kernel, spacing, lattice.nx, nb.stencil)
-    report = band.stencil_report(stencil)
+    stencil = band_stencil.lattice_stencil(kernel, spacing, lattice.nx, nb.stencil)
+    report = band_stencil.stencil_report(stencil)
     if report.growing:
         raise NumericalError(f"the band's lattice Laplacian has modes that grow at any dt "
                              f"(max Re(lambda) = {report.max_real:.3g}): choose another "

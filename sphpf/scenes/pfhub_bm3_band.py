@@ -43,20 +43,14 @@ from scipy.spatial import cKDTree
 
 from sphpf import ConfigError, NumericalError
 from sphpf.config import fail
-from sphpf.discretization import band, band_rows
+from sphpf.discretization import band, band_rows, band_stencil
 from sphpf.discretization.build import discretize
 from sphpf.io import Checkpoints, pack, unpack
 from sphpf.models import karma_rappel
 from sphpf.progress import Progress, StopRequests
+from sphpf.scenes.band_keys import band_kernel, check_band_keys, check_half_width
 from sphpf.scenes.dendrite import RecordLoop, record_schedule, walls
-from sphpf.scenes.dendrite_band import (
-    BAND_SETS,
-    band_kernel,
-    check_band_keys,
-    check_half_width,
-    fine_heat,
-    rebuild_band,
-)
+from sphpf.scenes.dendrite_band import BAND_SETS, fine_heat, rebuild_band
 from sphpf.scenes.pfhub_bm3 import (
     DEFAULT_T_END,
     LEVELS,
@@ -176,8 +170,8 @@ def run(config, checkpoints: Checkpoints | None = None, default_t_end: float = D
     # wall ghosts two stencil radii deep: a coefficient node past a wall reads one more
     kernel = band_kernel(config)
     lattice = band.make_lattice(disc.domain, spacing, 2.0 * kernel.h)
-    stencil = band.lattice_stencil(kernel, spacing, lattice.nx, nb.stencil)
-    report = band.stencil_report(stencil)
+    stencil = band_stencil.lattice_stencil(kernel, spacing, lattice.nx, nb.stencil)
+    report = band_stencil.stencil_report(stencil)
     bounds = step_bounds(disc.ops, params, disc.spectrum())
     if report.growing or bounds.growing:
         raise NumericalError("the band's lattice Laplacian or the domain particles' Laplacian "

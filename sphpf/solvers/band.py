@@ -139,7 +139,7 @@ class BandStepper:
     """psi on the key grid's active nodes, T on the domain particles (module docstring).
 
     ``psi`` is the whole key grid (flat), ``theta0`` per node (radians), ``stencil`` one of
-    :class:`sphpf.discretization.band.Stencil`'s fields as arrays (offsets, dNdx, dNdy,
+    :class:`sphpf.discretization.band_stencil.Stencil`'s fields as arrays (offsets, dNdx, dNdy,
     laplacian), ``band_volume`` each node's area inside the domain (spacing^2 away from the
 walls; the wall nodes' half or quarter cells count as such, as the domain particles' volumes
 do, or the latent heat of a wall node would be counted twice). ``params`` picks the model
