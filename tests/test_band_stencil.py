@@ -137,16 +137,35 @@ def test_band_coefficients_are_eq26_at_the_stencil_gradient():
     np.testing.assert_allclose(coef[inner], expected, rtol=1e-12, atol=1e-18)
 
 
+def patch_matrix(st, n):
+    """The band's unit Laplacian on an ``n x n`` periodic lattice patch, as a matrix."""
+    import scipy.sparse as sp
+
+    ids = np.arange(n * n)
+    i, j = ids % n, ids // n
+    rows, cols, vals = [], [], []
+    for di, dj, w in zip(st.di, st.dj, st.laplacian, strict=True):
+        if di == 0 and dj == 0:
+            continue
+        rows.append(ids)
+        cols.append(((j + dj) % n) * n + (i + di) % n)
+        vals.append(np.full(n * n, w))
+    off = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                        shape=(n * n, n * n))
+    return off - sp.diags(np.asarray(off.sum(axis=1)).ravel())
+
+
 @pytest.mark.parametrize("family", FAMILIES)
 def test_stencil_report_is_the_patch_matrix_spectrum(family):
     """The band's bound from the stencil's Fourier symbol against the dense spectrum of its
-    periodic patch matrix (the same operator, eigensolved)."""
+    periodic patch matrix (the same operator, eigensolved; its Gershgorin bound from the
+    matrix's rows)."""
     from sphpf.stability import forward_euler_report
 
     ours = band_stencil.stencil_report(stencil(family, "isotropic"), n=24)
-    dense = forward_euler_report(band_stencil.patch_matrix(stencil(family, "isotropic"), n=24))
+    dense = forward_euler_report(patch_matrix(stencil(family, "isotropic"), n=24))
     assert ours.method == "symbol" and dense.method == "dense"
     assert ours.dt_max == pytest.approx(dense.dt_max, rel=1e-12)
     assert ours.spectral_radius == pytest.approx(dense.spectral_radius, rel=1e-12)
     assert ours.growing == dense.growing is False
-    assert ours.gershgorin_dt == dense.gershgorin_dt
+    assert ours.gershgorin_dt == pytest.approx(dense.gershgorin_dt, rel=1e-13)

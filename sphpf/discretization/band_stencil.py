@@ -12,11 +12,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 
 from sphpf.approx import FAMILIES, build_interpolants
 from sphpf.operators import laplacian_weights
-from sphpf.stability import StabilityReport, gershgorin_dt, spectrum_report
+from sphpf.stability import StabilityReport, spectrum_report
 
 
 @dataclass(frozen=True)
@@ -132,21 +131,8 @@ def stencil_report(stencil: Stencil, n: int = 32) -> StabilityReport:
     kx, ky = (w.ravel() for w in np.meshgrid(waves, waves))
     off = (stencil.di != 0) | (stencil.dj != 0)
     phase = np.outer(kx, stencil.di[off]) + np.outer(ky, stencil.dj[off])
-    eig = (np.exp(1j * phase) - 1.0) @ stencil.laplacian[off]
-    return spectrum_report(eig, gershgorin_dt(patch_matrix(stencil, n)), "symbol")
-
-
-def patch_matrix(stencil: Stencil, n: int = 32) -> sp.csr_matrix:
-    """The band's unit Laplacian on an ``n x n`` periodic lattice patch, as a matrix."""
-    ids = np.arange(n * n)
-    i, j = ids % n, ids // n
-    rows, cols, vals = [], [], []
-    for di, dj, w in zip(stencil.di, stencil.dj, stencil.laplacian, strict=True):
-        if di == 0 and dj == 0:
-            continue
-        rows.append(ids)
-        cols.append(((j + dj) % n) * n + (i + di) % n)
-        vals.append(np.full(n * n, w))
-    off = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                        shape=(n * n, n * n))
-    return off - sp.diags(np.asarray(off.sum(axis=1)).ravel())
+    weights = stencil.laplacian[off]
+    eig = (np.exp(1j * phase) - 1.0) @ weights
+    # Gershgorin's bound (stability.gershgorin_dt): every row of the patch is the stencil
+    worst = float(weights.sum() + np.abs(weights).sum())
+    return spectrum_report(eig, 2.0 / worst if worst > 0 else np.inf, "symbol")
