@@ -2,7 +2,9 @@
 # Issue 10's phase table of the default job, from the repository root on an idle machine:
 #   bash benchmarks/default_job_phases.sh OUT_DIR
 # (1) empty Numba and discretization caches (a fresh clone), (2) Numba warm, discretization
-# cache off, (3) both warm with model.theta0=45, (4) float32 weights, (5) float64 again.
+# cache off, (3) both warm with model.theta0=45; then the full-domain run (narrow_band=off,
+# the default job before the band): (4) Numba warm, discretization cache off, (5) float32
+# weights (cache warm), (6) float64 again.
 # Each run's build / spectrum / loop seconds are in its result.nc attributes; the total
 # wall time of each command goes to OUT_DIR/phases.txt.
 set -u
@@ -22,5 +24,6 @@ phase() {  # name, overrides...
 phase cold
 phase warm_numba cache.enabled=false
 phase warm_both model.theta0=45
-phase float32 solver.weights=float32
-phase float64_again
+phase full_warm_numba narrow_band=off cache.enabled=false
+phase full_float32 narrow_band=off solver.weights=float32
+phase full_float64 narrow_band=off

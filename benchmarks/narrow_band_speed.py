@@ -1,6 +1,7 @@
-"""Issue 9's speed benchmark: the default job (the full run at 0.02) against the narrow band at
-the same resolution (band 0.02, ``narrow_band=dendrite``) on domain particles 2x and 3x
-coarser, whole runs from the command line, the discretization cache off.
+"""Issue 9's speed benchmark: the full-domain run at 0.02 (``narrow_band=off``) against the
+narrow band at the same resolution (band 0.02, ``narrow_band=dendrite``) on domain particles
+2x coarser (the default job) and 3x coarser, whole runs from the command line, the
+discretization cache off.
 
     python benchmarks/narrow_band_speed.py OUT_DIR [--repeats 4] [--t-end 0.2]
 
@@ -32,9 +33,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from sphpf.io import load  # noqa: E402
 
 BAND = ["narrow_band=dendrite", "narrow_band.spacing=0.02"]
+FULL = "full 0.02 (narrow_band=off)"
 CASES = {
-    "full 0.02 (default job)": [],
-    "band 0.02 on domain 0.04": [*BAND, "particles.spacing=0.04"],
+    FULL: ["narrow_band=off"],
+    "band 0.02 on domain 0.04 (default job)": [*BAND, "particles.spacing=0.04"],
     "band 0.02 on domain 0.06": [*BAND, "particles.spacing=0.06"],
 }
 
@@ -87,7 +89,7 @@ def main(out: Path, repeats: int, t_end: float) -> Path:
                          **({"per_step": fastest["per_step"],
                              "band_particles_max": fastest["band_particles_max"]}
                             if "per_step" in fastest else {})}
-    full = summary["full 0.02 (default job)"]
+    full = summary[FULL]
     lines = ["# Narrow band speed (benchmarks/narrow_band_speed.py)", "",
              f"Whole runs from the command line (`python -m sphpf.run ... cache.enabled=false "
              f"t_end={t_end:g}`), Numba cache warm, the best of {repeats} alternating runs "

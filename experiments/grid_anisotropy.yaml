@@ -13,6 +13,7 @@ defaults:
   - override /scene: seed
   - override /geometry: square
   - override /particles: mesh
+  - override /narrow_band: "off"  # the paper's studies: psi on every particle
 
 geometry:
   length: 6.0

@@ -12,6 +12,7 @@
 defaults:
   - override /scene: multi_seed
   - override /geometry: spline_with_cavity
+  - override /narrow_band: "off"  # the paper's studies: psi on every particle
 
 particles:
   spacing: 0.02

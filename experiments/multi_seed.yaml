@@ -11,6 +11,7 @@
 defaults:
   - override /scene: multi_seed
   - override /geometry: square_with_hole
+  - override /narrow_band: "off"  # the paper's studies: psi on every particle
 
 particles:
   spacing: 0.02

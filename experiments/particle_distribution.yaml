@@ -11,6 +11,7 @@
 defaults:
   - override /scene: seed
   - override /geometry: disk
+  - override /narrow_band: "off"  # the paper's studies: psi on every particle
 
 particles:
   spacing: 0.02

@@ -17,6 +17,7 @@ defaults:
   - /pf_case: base
   - override /scene: seed
   - override /geometry: disk
+  - override /narrow_band: "off"  # the paper's studies: psi on every particle
 
 particles:
   spacing: 0.02

@@ -12,6 +12,7 @@ defaults:
   - override /scene: seed
   - override /geometry: square
   - override /particles: lattice
+  - override /narrow_band: "off"  # the paper's studies: psi on every particle
 
 geometry:
   length: 6.0

@@ -59,9 +59,9 @@ def build_distribution(distribution: str, domain, spacing: float):
     return DISTRIBUTIONS[name](domain, spacing, **DISTRIBUTION_ARGS[distribution])
 
 
-# The tests' base: the square and lattice particles (the default job is the disk with mesh
-# particles, which most tests do not want).
-SQUARE_LATTICE = ("geometry=square", "particles=lattice")
+# The tests' base: the square, lattice particles and psi on every particle (the default job
+# is the disk with mesh particles and the narrow band, which most tests do not want).
+SQUARE_LATTICE = ("geometry=square", "particles=lattice", "narrow_band=off")
 
 
 def composed(*overrides, base=SQUARE_LATTICE):

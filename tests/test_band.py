@@ -124,7 +124,12 @@ def rebuilds_per_step(ds):
                                         ("narrow_band.refinement", "gauss"),
                                         ("narrow_band.psi_dt_safety", 0),
                                         ("narrow_band.psi_dt_safety", 1.5),
-                                        ("narrow_band.kernel", "rbf_gauss")])
+                                        ("narrow_band.kernel", "rbf_gauss"),
+                                        # the full-domain stepper's keys, which the band
+                                        # would ignore
+                                        ("solver.heat_substeps", 3),
+                                        ("solver.weights", "float32"),
+                                        ("solver.bulk_tolerance", 0.0)])
 def test_a_band_too_narrow_or_too_coarse_is_refused(key, value):
     with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
         overrides = [item for item in BAND if not item.startswith(key + "=")]

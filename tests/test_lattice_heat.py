@@ -18,7 +18,8 @@ from sphpf.solvers.sph_pfm_kernels import fill_ghosts
 
 def box_lattice(*overrides, spacing=0.8):
     config = validate(composed("scene=kr_steady_tip", "geometry.length=24",
-                               f"particles.spacing={spacing}", *overrides))
+                               f"particles.spacing={spacing}", *overrides,
+                               base=("geometry=square", "particles=lattice")))
     return discretize(config, spacing)
 
 

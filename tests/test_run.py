@@ -66,14 +66,38 @@ def test_default_job_is_a_seed_in_the_disk_with_near_flat_rbf():
         ("rbf_ge", 0.01, "sph_pfm")
 
 
+def test_default_job_steps_psi_on_the_band_at_the_full_runs_resolution():
+    """scene=seed's default is narrow_band=dendrite: band nodes at 2 eps_bar (the full run's
+    0.02) over domain particles at 0.04; narrow_band=off and solver=fd keep psi on every
+    particle / cell at 0.02; a spacing given is taken as given."""
+    from sphpf.scenes.band_keys import band_spacing
+    from sphpf.scenes.dendrite import band_on, scene_spacing
+
+    config = composed(base=())
+    nb = config.narrow_band
+    assert (band_on(config), nb.kernel, nb.stencil, nb.fine_heat) == \
+        (True, "mls_s4", "isotropic", True)
+    assert (scene_spacing(config), band_spacing(config)) == pytest.approx((0.04, 0.02))
+    for overrides in (("narrow_band=off",), ("solver=fd",)):
+        config = composed(*overrides, base=())
+        assert not band_on(config) and scene_spacing(config) == pytest.approx(0.02)
+    config = composed("narrow_band.spacing=0.01", base=())
+    assert (scene_spacing(config), band_spacing(config)) == pytest.approx((0.02, 0.01))
+    config = composed("particles.spacing=0.06", base=())
+    assert (scene_spacing(config), band_spacing(config)) == pytest.approx((0.06, 0.03))
+    config = composed("model.eps_bar=0.015", base=())
+    assert (scene_spacing(config), band_spacing(config)) == pytest.approx((0.06, 0.03))
+
+
 def test_default_job_composition_runs_coarse(tmp_path):
     # the default job's path end to end, coarser and shorter (the full job: the slow test)
-    result = cli("particles.spacing=0.08", "t_end=0.005", "hydra.run.dir=" + str(tmp_path / "run"),
-                 cwd=tmp_path)
+    result = cli("particles.spacing=0.08", "narrow_band.spacing=0.02", "t_end=0.005",
+                 "hydra.run.dir=" + str(tmp_path / "run"), cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     ds = load(Path(tmp_path / "run" / "result.nc"))
     assert (ds.attrs["scene"], ds.attrs["kernel"], ds.attrs["status"]) == \
         ("seed", "rbf_ge", "completed")
+    assert (ds.attrs["narrow_band"], ds.attrs["band_kernel"]) == ("on", "mls_s4")
 
 
 @pytest.mark.slow
@@ -82,8 +106,10 @@ def test_default_job_grows_a_four_armed_dendrite_in_the_disk(tmp_path):
     assert result.returncode == 0, result.stderr
     ds = load(Path(tmp_path / "run" / "result.nc"))
     assert ds.attrs["arm_count"] == 4 and float(ds.t[-1]) == pytest.approx(0.2, abs=1e-4)
-    # the project's converged reference at t = 0.2 is 2.106 (FD extrapolated, README)
-    assert float(ds.tip_distance[-1]) == pytest.approx(2.106, rel=0.03)
+    # the project's converged reference at t = 0.2 is 2.1062 (FD extrapolated, README); the
+    # band's tip is 0.9 % short of it (the full run's 1.0 %)
+    assert ds.attrs["narrow_band"] == "on"
+    assert float(ds.tip_distance[-1]) == pytest.approx(2.1062, rel=0.02)
 
 
 def test_a_scene_runs_with_one_blas_thread(tmp_path, monkeypatch):

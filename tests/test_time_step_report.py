@@ -17,7 +17,8 @@ def test_time_step_report_extrapolates_at_forward_eulers_order(tmp_path):
     tips, solids = [], []
     for safety in (0.9, 0.45, 0.225):  # the experiment's sweep, on the disk at 0.05
         config = composed("particles.spacing=0.05", f"t_end={T}", f"scene.dt_safety={safety}",
-                          f"cache.dir={tmp_path / 'cache'}", "output.plot=false", base=())
+                          f"cache.dir={tmp_path / 'cache'}", "output.plot=false",
+                          "narrow_band=off", base=())
         with load(run(config, tmp_path / "sweep" / str(safety))) as ds:
             tips.append(float(np.interp(T, ds.t.values, ds.tip_distance.values)))
             solids.append(float(np.interp(T, ds.t.values, ds.solid_fraction.values)))

@@ -1,8 +1,11 @@
 # One circular seed in an undercooled melt (paper sections 4.2-4.3): a dendrite with `mode` arms.
-# Defaults: particles.spacing null = 2 x model.eps_bar (0.02, the paper's; also solver=fd's grid),
+# psi on the narrow band by default (narrow_band=dendrite: band nodes at 2 x model.eps_bar = 0.02,
+# the paper's spacing, over domain particles twice as coarse that carry T); narrow_band=off puts
+# psi on every particle (particles.spacing null = 2 x model.eps_bar, also solver=fd's grid).
 # t_end null = 0.2.
 defaults:
   - base_seed
+  - override /narrow_band@_global_.narrow_band: dendrite
   - _self_
 name: seed
 radius: 0.1       # seed radius

@@ -6,6 +6,7 @@ one line here and one file in ``conf/scene/``.
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -23,6 +24,8 @@ from sphpf.scenes import (
     pfhub_bm3,
     pfhub_bm3_band,
 )
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -74,10 +77,14 @@ SCENES["kr_steady_tip"] = Scene(kr_steady_tip.KrSteadyTipScene, kr_steady_tip.ru
 
 
 def _dendrite_run(config, checkpoints=None):
-    """The dendrite scenes: full domain, or psi on the narrow band (``narrow_band=on``);
-    both checkpoint their loop and resume."""
-    if config.narrow_band.enabled:
+    """The dendrite scenes: psi on the narrow band (``narrow_band=dendrite``, scene=seed's
+    default), or on every particle (``narrow_band=off``) or FD cell (``solver=fd``); all
+    checkpoint their loop and resume."""
+    if dendrite.band_on(config):
         return dendrite_band.run(config, checkpoints)
+    if config.narrow_band.enabled:
+        log.info("solver=%s steps psi on its whole grid: the narrow_band.* keys are not used",
+                 config.solver.name)
     return dendrite.run(config, checkpoints)
 
 

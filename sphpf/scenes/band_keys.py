@@ -8,7 +8,7 @@ from __future__ import annotations
 import dataclasses
 
 from sphpf.approx import FAMILIES
-from sphpf.config import fail
+from sphpf.config import SolverConfig, fail
 from sphpf.discretization import band_stencil
 from sphpf.scenes.dendrite import scene_spacing
 
@@ -36,6 +36,15 @@ def check_band_keys(config, spacing_unit: str = "") -> None:
     nb = config.narrow_band
     if config.solver.name != "sph_pfm":
         fail("narrow_band.enabled", nb.enabled, "the narrow band runs with solver=sph_pfm")
+    # the full-domain stepper's keys: the band steps on its own schedule, so a value other
+    # than the default would be ignored
+    default = SolverConfig()
+    for key in ("heat_substeps", "weights", "bulk_tolerance"):
+        value = getattr(config.solver, key)
+        if value != getattr(default, key):
+            fail(f"solver.{key}", value, f"{getattr(default, key)!r} with the narrow band, "
+                 "which steps psi and T on its own schedule (narrow_band.psi_dt_safety); "
+                 "narrow_band=off takes it")
     if nb.refinement != "lattice":
         fail("narrow_band.refinement", nb.refinement, "lattice (Gauss points of the mesh are "
              "not implemented yet)")

@@ -49,9 +49,27 @@ DEFAULT_T_END = 0.2  # the paper's section 4.3 comparison time
 SPACING_PER_EPS_BAR = 2.0
 
 
+# with the narrow band the domain particles carry T alone: by default this many times the
+# band's spacing (band 0.02 on domain particles 0.04 is within 1.3 % of the full run at 0.02
+# in tip and solid fraction, README "Narrow band")
+DOMAIN_PER_BAND_SPACING = 2.0
+
+
+def band_on(config) -> bool:
+    """Whether psi steps on the narrow band: ``narrow_band.enabled`` with the particle solver
+    (``solver=fd`` steps psi on its whole grid and takes no band)."""
+    return bool(config.narrow_band.enabled) and config.solver.name == "sph_pfm"
+
+
 def scene_spacing(config) -> float:
-    """``particles.spacing``, or 2 eps_bar when it is null."""
-    return config.particles.spacing or SPACING_PER_EPS_BAR * config.model.eps_bar
+    """``particles.spacing``; when null, 2 eps_bar, or with the band on twice the band's
+    spacing (itself 2 eps_bar when null), so psi keeps the full run's resolution."""
+    if config.particles.spacing:
+        return config.particles.spacing
+    resolution = SPACING_PER_EPS_BAR * config.model.eps_bar
+    if band_on(config):
+        return DOMAIN_PER_BAND_SPACING * (config.narrow_band.spacing or resolution)
+    return resolution
 
 
 @dataclass

@@ -48,6 +48,7 @@ from sphpf.progress import Progress, StopRequests
 from sphpf.scenes.band_keys import band_kernel, band_spacing, check_band_keys, check_half_width
 from sphpf.scenes.dendrite import (
     RecordLoop,
+    band_on,
     dataset,
     initial_psi,
     model_params,
@@ -67,7 +68,7 @@ BAND_SETS = tuple(f.name for f in dataclasses.fields(band.BandSets))
 def validate(config) -> None:
     """The ``narrow_band.*`` keys; a band too narrow for its interface is refused here."""
     nb = config.narrow_band
-    if not nb.enabled:
+    if not band_on(config):
         return
     check_band_keys(config)
     psi_safety = nb.psi_dt_safety
@@ -76,7 +77,8 @@ def validate(config) -> None:
         fail("narrow_band.psi_dt_safety", psi_safety, "null (scene.dt_safety) or in (0, 1]")
     model = config.model
     if nb.fine_heat and model.conductivity_liquid != model.conductivity_solid:
-        fail("narrow_band.fine_heat", nb.fine_heat, "false when model.conductivity_liquid "
+        fail("narrow_band.fine_heat", nb.fine_heat, "false (or narrow_band=off) when "
+             "model.conductivity_liquid "
              f"({model.conductivity_liquid:g}) and model.conductivity_solid "
              f"({model.conductivity_solid:g}) differ (U on the band steps one conductivity)")
     width = band.interface_width(config.model.eps_bar)
@@ -176,10 +178,12 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
         dt_psi, dt, substeps = (float(arrays["dt_psi"]), float(arrays["dt"]),
                                 int(arrays["substeps"]))
     steps = step_count(config, dt)
-    log.info("%d domain particles, %d ghosts, heat dt < %.4g; band spacing %g, stencil of %d "
-             "(spread %.3g), unit-Laplacian dt < %.4g; dt_psi = %.4g x %d substeps = dt %.4g",
-             n, disc.ops.n_points - n, bounds.heat, spacing, len(stencil.offsets),
-             stencil.spread, report.dt_max, dt_psi, substeps, dt)
+    # which family builds which operator: with narrow_band.kernel set, kernel= builds T's alone
+    log.info("%d domain particles (%s: T), %d ghosts, heat dt < %.4g; band spacing %g, %s %s "
+             "stencil of %d (spread %.3g: psi%s), unit-Laplacian dt < %.4g; dt_psi = %.4g x %d "
+             "substeps = dt %.4g", n, config.kernel.family, disc.ops.n_points - n, bounds.heat,
+             spacing, kernel.family, nb.stencil, len(stencil.offsets), stencil.spread,
+             ", U" if nb.fine_heat else "", report.dt_max, dt_psi, substeps, dt)
 
     lattice_x = lattice.points()
     psi0, centres, theta0 = initial_psi(config, disc.domain, lattice_x)
