@@ -1,7 +1,8 @@
 # sphpf run configuration. The default job (no arguments): one seed in the disk of radius 3
-# (paper Figs. 21-22), mesh particles at the paper's spacing 0.02, RBF-GE with gamma = 0.01,
-# the paper's parameters, to t = 0.2. Compose with overrides, e.g.
-#   python -m sphpf.run kernel=mls_s4 model.theta0=45
+# (paper Figs. 21-22), the paper's parameters, to t = 0.2; psi on the narrow band at the
+# paper's spacing 0.02 (scene=seed's narrow_band=dendrite: MLS-S4's isotropic band stencil),
+# T on mesh particles at 0.04 everywhere, RBF-GE with gamma = 0.01. Compose with overrides, e.g.
+#   python -m sphpf.run narrow_band=off kernel=mls_s4 model.theta0=45  # psi on every particle
 #   python -m sphpf.run scene=peaks particles=lattice kernel=rbf_ge gamma=0.01
 #   python -m sphpf.run scene=diffusion_1d kernel=mls_s4
 #   python -m sphpf.run -m kernel=rbf_ge,rbf_imq gamma=0.001,0.01,0.1

@@ -31,7 +31,7 @@ from sphpf.report import method_label, result_files  # noqa: E402
 REFERENCE_TIP = 2.1062  # FD Richardson limit at t = 0.2, mode 4, theta0 = 0 (fd_study.md)
 TIMES = (0.1, 0.2)
 # what a band run and its full run share (the full run's family: the band run's kernel, or
-# RBF-GE's for the comparison with the default job's discretization)
+# RBF-GE's for the comparison with the full-domain run of the default job's kernel)
 KEYS = ["particles", "mode", "theta0", "seed width"]
 
 
@@ -97,12 +97,12 @@ def compare(table: pd.DataFrame, reference: float, times=TIMES) -> pd.DataFrame:
     """Each band run with its differences to the matching full run (the one that ran
     longest) and the FD tip at t = 0.2."""
     bands, fulls = table[table["band"]].copy(), table[~table["band"]]
-    for label in ("full", "default job"):
+    for label in ("full", "full RBF-GE"):
         for t in times:
             for what in ("tip", "solid"):
                 bands[f"{what} {t:g} vs {label}"] = math.nan
     for index, run in bands.iterrows():
-        for label, family in (("full", run["family"]), ("default job", "rbf_ge")):
+        for label, family in (("full", run["family"]), ("full RBF-GE", "rbf_ge")):
             match = fulls[(fulls[KEYS] == run[KEYS]).all(axis=1) &
                           (fulls["family"] == family) &
                           np.isclose(fulls["domain"], run["band spacing"])]
@@ -139,8 +139,8 @@ def orientation(bands: pd.DataFrame, times=TIMES) -> pd.DataFrame:
 
 def criteria(bands: pd.DataFrame, turned: pd.DataFrame, times=TIMES) -> pd.DataFrame:
     """Issue 9's accuracy criteria per band setup (mode 4): the largest |difference| of tip
-    and solid fraction at ``times`` from the default job's discretization (theta0 = 0, the
-    default job's seed), from the same kernel's full run, and the 45 vs 0 tip difference at
+    and solid fraction at ``times`` from the full RBF-GE run (theta0 = 0, the default
+    sharp seed), from the same kernel's full run, and the 45 vs 0 tip difference at
     the last time with each seed."""
     rows = []
     setup = ["method", "band stencil", "domain", "band spacing"]
@@ -148,7 +148,7 @@ def criteria(bands: pd.DataFrame, turned: pd.DataFrame, times=TIMES) -> pd.DataF
     for keys, group in mode4.groupby(setup):
         row = dict(zip(setup, keys, strict=True))
         plain = group[(group["theta0"] == 0) & (group["seed width"] == 0)]
-        for label in ("default job", "full"):
+        for label in ("full RBF-GE", "full"):
             columns = [f"{what} {t:g} vs {label}" for t in times for what in ("tip", "solid")]
             worst = plain[columns].abs().max(axis=1).max() if len(plain) else math.nan
             row[f"largest vs {label}"] = percent(worst).lstrip("+")
@@ -240,7 +240,7 @@ def main(sweep: str, full_dirs: list[str], reference: float, out: str | None = N
     out.mkdir(parents=True, exist_ok=True)
     shown = bands.drop(columns=["path", "band", "family"])
     for column in shown.columns:
-        if column.endswith(("vs full", "vs default job", "vs FD")):
+        if column.endswith(("vs full", "vs full RBF-GE", "vs FD")):
             shown[column] = bands[column].map(percent)
         elif column.startswith(("tip", "solid")):
             shown[column] = bands[column].map(lambda v: f"{v:.4f}")
@@ -262,10 +262,10 @@ def main(sweep: str, full_dirs: list[str], reference: float, out: str | None = N
     summary = criteria(bands, turned, times)
     if len(summary):
         text += ["## Accuracy criteria (mode 4)", "",
-                 "`largest vs default job`: the largest |difference| of tip and solid "
+                 "`largest vs full RBF-GE`: the largest |difference| of tip and solid "
                  f"fraction at t = {', '.join(f'{t:g}' for t in times)} from the full run at "
-                 "the band's spacing with RBF-GE particles (the default job's discretization), "
-                 "theta0 = 0 and the default job's sharp seed; `largest vs full`: the same "
+                 "the band's spacing with RBF-GE particles (`narrow_band=off`, the default "
+                 "kernel), theta0 = 0 and the default sharp seed; `largest vs full`: the same "
                  "against the full run of the band run's own kernel; `45 vs 0`: the tip "
                  f"difference at t = {times[-1]:g} between theta0 = 45 and 0 degrees.", "",
                  summary.to_markdown(index=False), ""]

@@ -289,8 +289,8 @@ def test_the_band_stencil_takes_its_own_kernel():
 
 def test_the_dendrite_band_agrees_with_the_rbf_full_run(tmp_path):
     """``narrow_band=dendrite`` (U on the band, the isotropic MLS-S4 band stencil) under
-    RBF-GE domain particles at 0.04, against the full RBF-GE run at 0.02 (the default job's
-    discretization) on the small case. Measured at t = 0.02: tip +0.45 %, solid fraction
+    RBF-GE domain particles at 0.04 (the default job's setup), against the full RBF-GE run
+    at 0.02 on the small case. Measured at t = 0.02: tip +0.45 %, solid fraction
     +0.58 %."""
     full = load(run(composed(*SMALL, "kernel=rbf_ge", "particles.spacing=0.02"),
                     tmp_path / "full"))

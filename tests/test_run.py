@@ -100,9 +100,9 @@ def test_default_job_composition_runs_coarse(tmp_path):
     assert (ds.attrs["narrow_band"], ds.attrs["band_kernel"]) == ("on", "mls_s4")
 
 
-@pytest.mark.slow
 def test_default_job_grows_a_four_armed_dendrite_in_the_disk(tmp_path):
-    result = cli("hydra.run.dir=" + str(tmp_path / "run"), cwd=tmp_path)
+    # the whole default job: about 10 s with the band (the full-domain run's 46 s was slow)
+    result = cli("hydra.run.dir=" + str(tmp_path / "run"), "cache.enabled=false", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     ds = load(Path(tmp_path / "run" / "result.nc"))
     assert ds.attrs["arm_count"] == 4 and float(ds.t[-1]) == pytest.approx(0.2, abs=1e-4)

@@ -153,7 +153,9 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
     last bits)."""
     params = model_params(config)
     nb = config.narrow_band
+    clock = time.perf_counter()
     disc = discretize(config, scene_spacing(config))
+    build_seconds = time.perf_counter() - clock
     x, n = disc.particles.x, len(disc.particles)
     spacing = band_spacing(config)
     width = band.interface_width(params.eps_bar)
@@ -171,6 +173,8 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
         raise NumericalError(f"the Laplacian operator has modes that grow at any dt (max "
                              f"Re(lambda) = {bounds.max_real:.3g}): choose another kernel, "
                              "kernel.h or kernel.laplacian")
+    # the band stencil's build and bound, and the domain particles' spectrum check
+    spectrum_seconds = time.perf_counter() - clock - build_seconds
     dt_psi, dt, substeps = time_steps(config, params, report, bounds)
     resume = checkpoints.resume if checkpoints is not None else None
     if resume is not None:
@@ -348,7 +352,8 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
                      "band_rows_seconds": float(rows.built_seconds),
                      "fine_heat": "on" if nb.fine_heat else "off",
                      "fine_heat_substeps": int(fine_substeps),
-                     "loop_seconds": float(wall),
+                     "loop_seconds": float(wall), "build_seconds": build_seconds,
+                     "spectrum_seconds": spectrum_seconds,
                      **disc.refit_attrs(config.kernel.gamma)})
     log.info("band: %d rebuilds (%.2f s), %d Eq. 34 rows built, %d steps in %.1f s",
              len(rebuild_log["step"]), rebuild_seconds, rows.count, last_good[2], wall)
