@@ -155,6 +155,27 @@ WALL_CASES = {
 }
 
 
+def test_a_node_on_a_curved_wall_mirrors_onto_the_wall():
+    """The hole of radius 0.5 at (3, 3) passes through lattice nodes at spacing 0.02 ((3.3,
+    2.6): 0.3^2 + 0.4^2 = 0.5^2). The exact circle puts such a node in the hole, its fine
+    polyline 7e-7 outside it: the ghost mirrors 1.4e-6 into the hole, onto the wall, and
+    takes MLS from the inside nodes next to it (linear fields exact), where it was refused
+    as a feature thinner than the band's stencils. The near-wall volumes are those of
+    every inside node measured."""
+    from sphpf.discretization.components import build_domain
+
+    domain = build_domain(composed("geometry=square_with_hole"))
+    lattice = band.make_lattice(domain, 0.02, 5.0)
+    points = lattice.points()
+    node = np.flatnonzero(np.hypot(*(points - [3.3, 2.6]).T) < 1e-9)
+    row = np.flatnonzero(lattice.ghost_ids == node[0])
+    assert len(row) == 1
+    linear = 0.4 + 1.3 * points[:, 0] - 0.7 * points[:, 1]
+    assert (lattice.ghost_map @ linear)[row[0]] == pytest.approx(linear[node[0]], abs=1e-5)
+    measured = band.node_volume(domain, points, lattice.inside, 0.02)
+    assert np.array_equal(measured, lattice.volume)
+
+
 def band_run(path, *overrides):
     """A WALL run; an override replaces WALL's key (the spline has no geometry.length)."""
     keys = {item.split("=", 1)[0] for item in overrides}

@@ -47,6 +47,12 @@ from sphpf.geometry.curves import closest_on_polylines
 #: the 10-90 % width of Kobayashi's planar equilibrium profile
 #: psi = (1 - tanh(x / (2 sqrt 2 eps))) / 2, in units of eps_bar: 4 sqrt(2) atanh(0.8)
 WIDTH_PER_EPS_BAR = 4.0 * math.sqrt(2.0) * math.atanh(0.8)
+# inside nodes this many cells or fewer from the nearest outside node are checked for a wall
+# within 0.75 spacings (0.75 + sqrt(2) for a straight wall; the rest for curved walls and
+# cavities a few cells across)
+WALL_SEARCH_CELLS = 4.0
+# a wall ghost's mirror point may lie this many spacings outside the domain (on the wall)
+MIRROR_SLACK = 1e-3
 
 #: a wall ghost's mirror point next to the wall, from inside lattice nodes (band spacings)
 #: (a half disk of 3.5 holds ~19 nodes; of 2.5, ~8, whose quadratic fit can be singular)
@@ -110,9 +116,14 @@ def make_lattice(domain, spacing: float, reach_cells: float) -> Lattice:
     # nodes on a wall (off by round-off) are inside: a ghost there would mirror onto itself
     near = np.flatnonzero(~inside)
     inside[near[domain.distance_to_boundary(points[near]) < 1e-6 * spacing]] = True
-    depth = ndimage.distance_transform_edt(~inside.reshape(n[1], n[0])).ravel()
+    grid = inside.reshape(n[1], n[0])
+    depth = ndimage.distance_transform_edt(~grid).ravel()
     ghost_ids = np.flatnonzero(~inside & (depth <= reach_cells * (1.0 + 1e-9)))
-    volume = node_volume(domain, points, inside, spacing)
+    # an inside node within 0.75 spacings of a wall has an outside node within about
+    # 0.75 + sqrt(2) spacings: only nodes that near one need their distance to the walls
+    # (measuring all of them was 0.22 s of every band run on the disk at 0.02)
+    near_wall = ndimage.distance_transform_edt(grid).ravel() <= WALL_SEARCH_CELLS
+    volume = node_volume(domain, points, inside, spacing, near_wall)
     lattice = Lattice(origin, float(spacing), int(n[0]), int(n[1]), inside, ghost_ids, empty,
                       volume)
     return Lattice(origin, float(spacing), int(n[0]), int(n[1]), inside, ghost_ids,
@@ -120,13 +131,14 @@ def make_lattice(domain, spacing: float, reach_cells: float) -> Lattice:
 
 
 def node_volume(domain, points: np.ndarray, inside: np.ndarray, spacing: float,
-                samples: int = 8) -> np.ndarray:
+                near_wall: np.ndarray | None = None, samples: int = 8) -> np.ndarray:
     """Each inside node's cell area inside the domain (``samples^2`` midpoints of the cell
     near a wall, spacing^2 elsewhere): a node on a straight wall holds half a cell, at a
     corner a quarter, as the domain particles' volumes. The latent heat and the solid
-    fraction weigh band nodes by it."""
+    fraction weigh band nodes by it. ``near_wall`` (optional): a mask of the nodes that may
+    lie within 0.75 spacings of a wall; the others hold a whole cell."""
     volume = np.where(inside, spacing**2, 0.0)
-    near = np.flatnonzero(inside)
+    near = np.flatnonzero(inside if near_wall is None else inside & near_wall)
     near = near[domain.distance_to_boundary(points[near]) < 0.75 * spacing]
     if len(near):
         u = (np.arange(samples) + 0.5) / samples - 0.5
@@ -150,9 +162,12 @@ def wall_ghosts(lattice: Lattice, domain) -> sp.csr_matrix:
         return sp.csr_matrix((0, lattice.size))
     x = lattice.points(ghosts)
     mirror = 2.0 * closest_on_polylines(x, domain.boundary) - x
-    # a mirror on a wall (a ghost beside a wall node that is off by round-off) is inside
+    # a mirror on a wall is inside: a ghost beside a wall node off by round-off, or a ghost
+    # on a curved wall itself (between the exact curve and its polyline: a node on the
+    # hole of radius 0.5 at spacing 0.02 mirrors 1.4e-6 into the hole), whose mirror is
+    # then MLS from the inside nodes next to it
     out = np.flatnonzero(~domain.contains(mirror))
-    if (domain.distance_to_boundary(mirror[out]) > 1e-6 * lattice.spacing).any():
+    if (domain.distance_to_boundary(mirror[out]) > MIRROR_SLACK * lattice.spacing).any():
         raise NumericalError("a wall ghost of the narrow band mirrors to a point outside the "
                              "domain: a feature of the domain is thinner than two band "
                              "stencils; use a finer narrow_band.spacing")

@@ -17,6 +17,8 @@ def method(ds: xr.Dataset) -> str:
     """What computed the run, for a title: the kernel on particles, the stencil on a grid."""
     if ds.attrs.get("solver") == "fd":
         return f"FD, {ds.attrs.get('fd_laplacian', '?')}-point"
+    if ds.attrs.get("narrow_band") == "on":  # psi's stencil and the particles' kernel differ
+        return f"band {ds.attrs['band_kernel']}, particles {ds.attrs['kernel']}"
     return f"{ds.attrs['solver']}, {ds.attrs['kernel']}"
 
 
@@ -50,7 +52,8 @@ def plot(config, path) -> list:
         figure.colorbar(image, ax=axes, label=name)
         axes.set_aspect("equal")
         axes.set_title(f"{name} at t = {float(ds.t_snapshot[-1]):.4g} ({method(ds)})")
-    figure.tight_layout()
+    # a fixed layout: tight_layout measured every tick label again (0.1-0.17 s a figure)
+    figure.subplots_adjust(left=0.04, right=0.98, bottom=0.07, top=0.93, wspace=0.12)
     out = Path(path).with_name("psi_T_final.png")
     save_figure(figure, out)
     return [out]
