@@ -39,3 +39,7 @@ def test_fd_figures_name_the_stencil_not_a_kernel():
         == "FD, 9-point"
     assert method(xr.Dataset(attrs={"solver": "sph_pfm", "kernel": "mls_s4"})) \
         == "sph_pfm, mls_s4"
+    # a band run: psi's stencil and the domain particles' kernel
+    assert method(xr.Dataset(attrs={"solver": "sph_pfm", "kernel": "rbf_ge",
+                                    "narrow_band": "on", "band_kernel": "mls_s4"})) \
+        == "band mls_s4, particles rbf_ge"
