@@ -11,11 +11,12 @@ from sphpf.io import load
 
 def plot(config, path) -> list:
     """``band.png`` beside the result file, one panel per band snapshot."""
+    if not (config.plot.band and config.output.plot):
+        return []
+    # matplotlib only when a figure is drawn (its import is 0.3-0.9 s of a run)
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    if not (config.plot.band and config.output.plot):
-        return []
     ds = load(path)
     if "band_count" not in ds:
         return []

@@ -25,11 +25,12 @@ def method(ds: xr.Dataset) -> str:
 def plot(config, path) -> list:
     """``psi_T_final.png`` beside the result file: the last psi and T with the 0.5 contour,
     drawn from the file alone."""
+    if not config.output.plot:
+        return []
+    # matplotlib only when a figure is drawn (its import is 0.3-0.9 s of a run)
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    if not config.output.plot:
-        return []
     ds = load(path)
     from matplotlib.tri import Triangulation
 
