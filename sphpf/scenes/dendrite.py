@@ -5,8 +5,8 @@ Eqs. 37-38) or the finite-difference baseline (``solver=fd``, square domains onl
 The three scenes differ only in their initial phase field (melt at ``T = 1 - undercooling``
 everywhere): one circular seed, ``count`` seeds with their own orientation (random from
 ``seed``; each particle takes the orientation of its nearest seed, paper Figs. 26-30), or a
-planar front with small random perturbations (Fig. 31). Defaults: particle (and FD grid)
-spacing 2 eps_bar (0.02, the paper's) when ``particles.spacing`` is null, ``t_end`` 0.2.
+planar front with small random perturbations (Fig. 31). Defaults: psi at 2 eps_bar (0.02,
+the paper's; :func:`scene_spacing`: on every particle or FD cell, or on the band), t_end 0.2.
 
 Recorded every ``output.every`` steps: ``t``, ``solid_fraction``, ``tip_distance`` (single
 seed: the largest distance from the centre at which psi = 0.5 along each preferred growth
@@ -47,23 +47,18 @@ DEFAULT_T_END = 0.2  # the paper's section 4.3 comparison time
 # eps_bar = 0.01; coarser spacings under-resolve the interface (at 0.04 the two
 # discretizations' tips differ by 25 %)
 SPACING_PER_EPS_BAR = 2.0
-
-
-# with the narrow band the domain particles carry T alone: by default this many times the
-# band's spacing (band 0.02 on domain particles 0.04 is within 1.3 % of the full run at 0.02
-# in tip and solid fraction, README "Narrow band")
+# with the band the domain particles carry T alone, this many band spacings apart (band 0.02
+# on particles 0.04: within 1.3 % of the full run at 0.02, README "Narrow band")
 DOMAIN_PER_BAND_SPACING = 2.0
 
 
 def band_on(config) -> bool:
-    """Whether psi steps on the narrow band: ``narrow_band.enabled`` with the particle solver
-    (``solver=fd`` steps psi on its whole grid and takes no band)."""
+    """``narrow_band.enabled`` with ``solver=sph_pfm`` (``solver=fd`` takes no band)."""
     return bool(config.narrow_band.enabled) and config.solver.name == "sph_pfm"
 
 
 def scene_spacing(config) -> float:
-    """``particles.spacing``; when null, 2 eps_bar, or with the band on twice the band's
-    spacing (itself 2 eps_bar when null), so psi keeps the full run's resolution."""
+    """``particles.spacing``; if null 2 eps_bar, with the band 2 x (narrow_band.spacing or that)."""
     if config.particles.spacing:
         return config.particles.spacing
     resolution = SPACING_PER_EPS_BAR * config.model.eps_bar
