@@ -1,7 +1,7 @@
 # Several seeds, each with its own orientation (random from `seed`), paper Figs. 26-30.
 defaults:
   - base_multi_seed
-  - override /narrow_band@_global_.narrow_band: dendrite  # as scene=seed (its comment)
+  - override /narrow_band@_global_.narrow_band: dendrite  # psi on the band: conf/scene/seed.yaml
   - _self_
 name: multi_seed
 count: 7          # number of seeds (the paper's Fig. 30)

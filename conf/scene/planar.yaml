@@ -1,7 +1,7 @@
 # A planar front with small random perturbations (paper Fig. 31).
 defaults:
   - base_planar
-  - override /narrow_band@_global_.narrow_band: dendrite  # as scene=seed (its comment)
+  - override /narrow_band@_global_.narrow_band: dendrite  # psi on the band: conf/scene/seed.yaml
   - _self_
 name: planar
 height: 0.3       # mean front position above the bottom of the domain

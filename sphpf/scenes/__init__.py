@@ -77,7 +77,7 @@ SCENES["kr_steady_tip"] = Scene(kr_steady_tip.KrSteadyTipScene, kr_steady_tip.ru
 
 
 def _dendrite_run(config, checkpoints=None):
-    """The dendrite scenes: psi on the narrow band (``narrow_band=dendrite``, scene=seed's
+    """The dendrite scenes: psi on the narrow band (``narrow_band=dendrite``, their
     default), or on every particle (``narrow_band=off``) or FD cell (``solver=fd``); all
     checkpoint their loop and resume."""
     if dendrite.band_on(config):
