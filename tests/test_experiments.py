@@ -41,6 +41,8 @@ def test_experiment_composes_and_runs_at_smoke_size(name, tmp_path):
         first = [f"{key}={str(values).split(',')[0]}" for key, values in sweep.items()]
         overrides = [f"+experiment={name}", *first, *SMOKE.get(scene, [])]
         cfg = compose(config_name="config", overrides=overrides)
+    if name in STUDIES:  # the paper's studies put psi on every particle, as measured
+        assert not cfg.narrow_band.enabled
     path = run(entry.to_config(cfg), tmp_path)
     assert load(path).attrs["scene"] == scene
 

@@ -90,7 +90,7 @@ def test_default_job_steps_psi_on_the_band_at_the_full_runs_resolution():
 
 
 def test_default_job_composition_runs_coarse(tmp_path):
-    # the default job's path end to end, coarser and shorter (the full job: the slow test)
+    # the default job's path end to end, coarser and shorter (the whole job: the next test)
     result = cli("particles.spacing=0.08", "narrow_band.spacing=0.02", "t_end=0.005",
                  "hydra.run.dir=" + str(tmp_path / "run"), cwd=tmp_path)
     assert result.returncode == 0, result.stderr
