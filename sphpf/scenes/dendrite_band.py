@@ -162,6 +162,7 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
     # wall ghosts two stencil radii deep: a coefficient node past a wall reads one more
     kernel = band_kernel(config)
     lattice = band.make_lattice(disc.domain, spacing, 2.0 * kernel.h)
+    clock = time.perf_counter()
     stencil = band_stencil.lattice_stencil(kernel, spacing, lattice.nx, nb.stencil)
     report = band_stencil.stencil_report(stencil)
     if report.growing:
@@ -174,7 +175,7 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
                              f"Re(lambda) = {bounds.max_real:.3g}): choose another kernel, "
                              "kernel.h or kernel.laplacian")
     # the band stencil's build and bound, and the domain particles' spectrum check
-    spectrum_seconds = time.perf_counter() - clock - build_seconds
+    spectrum_seconds = time.perf_counter() - clock
     dt_psi, dt, substeps = time_steps(config, params, report, bounds)
     resume = checkpoints.resume if checkpoints is not None else None
     if resume is not None:

@@ -178,8 +178,8 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
         # eps^2 (KR: W^2), a, b per key-grid node, interleaved (band_coefficients), and
         # (cos, sin)(mode theta0) per node for Eq. 26 by complex powers
         self._coef = np.zeros((len(self.psi), 3))
-        self._rotation = np.column_stack([np.cos(params.mode * np.asarray(theta0, float)),
-                                          np.sin(params.mode * np.asarray(theta0, float))])
+        angle = params.mode * np.asarray(theta0, dtype=np.float64)
+        self._rotation = np.column_stack([np.cos(angle), np.sin(angle)])
         self.constant_k = self.k_liquid == self.k_solid
         # the heat sweep streams every domain pair: int32 indices halve their bytes
         self._indices = ops.indices.astype(np.int32 if ops.n_points < 2**31 else np.int64)
