@@ -38,12 +38,20 @@ a larger Krylov basis for the screen (40 or 80 vectors: the same ~1,000 products
 orthogonalizing, 7.4 and 11.7 s against 6.0 s at 82,538 unknowns); a 2-thread Numba product
 (1.4-1.7 ms against scipy's one-thread 1.2 ms in float32).
 
-Resolution: a mode with ``Re(lambda) < ~RESOLUTION * rho`` may go unseen (a smooth one at
-1.3e-4 rho behind decaying ones, as planted in the tests, was found in 20 of 20 draws). At
-dt <= dt_max ~ 2 / rho such a mode gains at most ``exp(2 RESOLUTION N)`` over N steps (e
-over 5,000).
+Resolution: a mode with ``Re(lambda) < ~resolution * rho`` may go unseen (a smooth one at
+1.3e-4 rho behind decaying ones, as planted in the tests, was found in 20 of 20 draws).
+Without a horizon the screen resolves ``RESOLUTION * rho``: at dt <= dt_max ~ 2 / rho such
+a mode gains at most ``exp(2 RESOLUTION N)`` over N steps (e over 5,000). With ``horizon``
+H, the time over which the run applies the operator (its largest multiplier of M times
+t_end, :func:`sphpf.solvers.sph_pfm.growth_horizon`), it resolves ``1 / H``: a mode it can
+miss grows at most e-fold in the run. That is coarser than ``RESOLUTION * rho`` for short
+runs (SPH's smaller rho, coarse particles), where the screen's products, ~ 1 / sqrt of the
+resolution, would otherwise outweigh the loop; it is held within ``RESOLUTION`` and
+``COARSEST_RESOLUTION`` (times rho). So a run with ``H rho > 1e4`` keeps ``RESOLUTION``,
+and a mode below it may grow by ``exp(RESOLUTION rho H)`` there.
 The growing modes met in practice (near-flat RBF rows, uniform random particles) have
-``Re(lambda) / rho`` of 6e-3 to 5e-2 (found and converged in < 1 s at 20-30k unknowns).
+``Re(lambda) / rho`` of 6e-3 to 5e-2 (found and converged in < 1 s at 20-30k unknowns),
+above ``COARSEST_RESOLUTION``.
 """
 
 from __future__ import annotations
@@ -58,7 +66,8 @@ from threadpoolctl import threadpool_limits
 
 DENSE_LIMIT = 4000  # up to this many unknowns the full spectrum is computed
 LARGEST_K, LARGEST_TOL = 4, 1e-2  # Ritz values for dt_max (module docstring, part 1)
-RESOLUTION = 1e-4  # growth-screen accuracy relative to the spectral radius (part 2)
+RESOLUTION = 1e-4  # growth-screen accuracy relative to the spectral radius (part 2), finest
+COARSEST_RESOLUTION = 1e-3  # the coarsest a run's horizon sets (docstring, Resolution)
 REFINE_TOL = 1e-8  # a growing mode's real part is converged to this (part 3)
 RIGHTMOST_K = 4  # rightmost eigenvalues the screen converges (3 let a mode hide, see tests)
 SCREEN_DTYPE = np.float32  # the screen's matrix and Krylov basis (part 2)
@@ -78,10 +87,28 @@ class StabilityReport:
 
     def describe(self) -> str:
         text = (f"forward-Euler bound dt <= {self.dt_max:.4g} ({self.method} spectrum, "
-                f"spectral radius {self.spectral_radius:.4g})")
+                f"spectral radius {self.spectral_radius:.4g}")
+        text += f", growth screened to {self.resolution:.3g})" if self.resolution else ")"
         if self.growing:
             text += f"; modes grow at any dt (max Re(lambda) = {self.max_real:.3g})"
         return text
+
+    def resolves(self, horizon: float | None) -> bool:
+        """Whether this report's screen is as fine as one for ``horizon`` would be (a full
+        spectrum always is): a stored report answers a later run with it."""
+        if self.resolution == 0.0:
+            return True
+        needed = screen_resolution(self.spectral_radius, horizon) * self.spectral_radius
+        return self.resolution <= needed * (1.0 + 1e-12)
+
+
+def screen_resolution(radius: float, horizon: float | None) -> float:
+    """The growth screen's resolution relative to the spectral radius ``radius``:
+    ``1 / (horizon radius)`` within ``[RESOLUTION, COARSEST_RESOLUTION]``, ``RESOLUTION``
+    without a horizon (module docstring, Resolution)."""
+    if horizon is None or not horizon > 0.0 or not radius > 0.0:
+        return RESOLUTION
+    return min(COARSEST_RESOLUTION, max(RESOLUTION, 1.0 / (horizon * radius)))
 
 
 GERSHGORIN_ROWS = 8192  # rows per block of the Gershgorin sums (scratch per block)
@@ -183,14 +210,16 @@ def _screen_matrix(m: sp.csr_matrix, shift: float) -> sp.csr_matrix:
     return (screen + shift * sp.identity(m.shape[0], dtype=SCREEN_DTYPE, format="csr")).tocsr()
 
 
-def _sparse_spectrum(m: sp.csr_matrix, growth_tolerance: float):
-    """Eigenvalues that decide the report (module docstring, parts 1-3), and the radius."""
+def _sparse_spectrum(m: sp.csr_matrix, growth_tolerance: float, horizon: float | None):
+    """Eigenvalues that decide the report (module docstring, parts 1-3), the radius and the
+    screen's relative resolution."""
     n = m.shape[0]
     v0 = np.random.default_rng(0).standard_normal(n)
     largest = _arpack(m, "LM", LARGEST_TOL, v0, k=LARGEST_K)
     radius = float(np.max(np.abs(largest)))
     shift = float(SCREEN_DTYPE(radius))  # rho as the screen's matrix holds it
-    theta, vector = _arpack(_screen_matrix(m, shift), "LR", RESOLUTION,
+    resolution = screen_resolution(radius, horizon)
+    theta, vector = _arpack(_screen_matrix(m, shift), "LR", resolution,
                             v0.astype(SCREEN_DTYPE), k=RIGHTMOST_K, vectors=True)
     rightmost = theta.astype(complex) - shift
     threshold = growth_tolerance * radius
@@ -213,10 +242,11 @@ def _sparse_spectrum(m: sp.csr_matrix, growth_tolerance: float):
     image = m @ ones
     if np.linalg.norm(image) <= growth_tolerance * radius * np.sqrt(n):
         rightmost = np.append(rightmost, image.mean())
-    return np.concatenate([largest, rightmost]), radius
+    return np.concatenate([largest, rightmost]), radius, resolution
 
 
-def forward_euler_report(matrix: sp.spmatrix, growth_tolerance: float = 1e-9) -> StabilityReport:
+def forward_euler_report(matrix: sp.spmatrix, growth_tolerance: float = 1e-9,
+                         horizon: float | None = None) -> StabilityReport:
     """Stability of forward Euler for ``df/dt = matrix @ f``.
 
     Parameters
@@ -227,6 +257,10 @@ def forward_euler_report(matrix: sp.spmatrix, growth_tolerance: float = 1e-9) ->
     growth_tolerance : float
         Real parts below ``growth_tolerance * spectral_radius`` count as neutral (a conserved
         mode such as the constant under zero flux has lambda = 0 up to rounding).
+    horizon : float, optional
+        The time over which the run applies ``M`` (its largest multiplier of M times
+        t_end): the growth screen then resolves ``1 / horizon`` (module docstring,
+        Resolution). None: ``RESOLUTION`` times the spectral radius.
 
     Returns
     -------
@@ -243,9 +277,9 @@ def forward_euler_report(matrix: sp.spmatrix, growth_tolerance: float = 1e-9) ->
         # OpenBLAS threads that spin on a busy core (a parallel sweep, a loaded machine) made
         # the check 6-7x slower (37,159 unknowns at load 6: 33-40 s against 5.4 s)
         with threadpool_limits(limits=1, user_api="blas"):
-            eig, radius = _sparse_spectrum(sp.csr_matrix(matrix, dtype=float),
-                                           growth_tolerance)
-        method, resolution = "arpack", RESOLUTION * radius
+            eig, radius, relative = _sparse_spectrum(sp.csr_matrix(matrix, dtype=float),
+                                                     growth_tolerance, horizon)
+        method, resolution = "arpack", relative * radius
     return spectrum_report(eig, gershgorin_dt(matrix), method, resolution, growth_tolerance)
 
 

@@ -52,6 +52,20 @@ def test_the_spectrum_is_kept_with_the_discretization(tmp_path):
     assert again == report
 
 
+def test_a_cached_spectrum_serves_a_run_as_long_or_shorter(tmp_path):
+    """The stored spectrum's growth screen is sized by the run that computed it
+    (``horizon``): a longer run checks again and stores its finer screen; a shorter run takes
+    the finer one as it is."""
+    arpack = ("geometry.length=2.4", "particles.spacing=0.03")  # 6,561 particles: ARPACK
+    short = discretize(cached(tmp_path, *arpack)).spectrum(horizon=0.05)
+    long = discretize(cached(tmp_path, *arpack)).spectrum(horizon=0.5)
+    assert short.method == long.method == "arpack"
+    assert long.resolution < short.resolution  # rho ~ 2e4: 1e-3 and 1e-4 of it
+    assert cache.load_spectrum(discretize(cached(tmp_path, *arpack)).cache_path) == long
+    again = discretize(cached(tmp_path, *arpack)).spectrum(horizon=0.05)
+    assert again == long
+
+
 @pytest.mark.parametrize("damage", ["truncate", "other_key"])
 def test_a_damaged_entry_is_rebuilt(tmp_path, damage):
     first = discretize(cached(tmp_path))

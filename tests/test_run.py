@@ -110,6 +110,8 @@ def test_default_job_grows_a_four_armed_dendrite_in_the_disk(tmp_path):
     # band's tip is 0.9 % short of it (the full run's 1.0 %)
     assert ds.attrs["narrow_band"] == "on"
     assert float(ds.tip_distance[-1]) == pytest.approx(2.1062, rel=0.02)
+    # the growth screen resolves 1 / (k t_end): a mode it can miss grows e-fold by t = 0.2
+    assert ds.attrs["growth_screen"] == pytest.approx(1.0 / 0.2, rel=1e-9)
 
 
 def test_a_scene_runs_with_one_blas_thread(tmp_path, monkeypatch):

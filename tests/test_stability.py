@@ -2,7 +2,12 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from sphpf.stability import forward_euler_report
+from sphpf.stability import (
+    COARSEST_RESOLUTION,
+    RESOLUTION,
+    forward_euler_report,
+    screen_resolution,
+)
 
 
 def test_bound_of_the_dirichlet_neumann_second_difference():
@@ -110,3 +115,26 @@ def test_fast_path_certifies_an_operator_without_growing_modes():
     # (here K's constant mode, lambda = 0, is missed: the block's -0.002 +- 0.05i is reported)
     assert 0 < report.resolution <= 1e-3 * report.spectral_radius
     assert abs(report.max_real - max_real) <= 5 * report.resolution
+
+
+def test_a_runs_horizon_sizes_the_growth_screen():
+    """With the run's horizon H the screen resolves 1 / H (within RESOLUTION and
+    COARSEST_RESOLUTION of the radius): a smooth mode that grows e^3 over H is found by the
+    coarser screen and converged; a long horizon keeps RESOLUTION."""
+    growth = 4e-3  # K's constant mode moved to lambda = 4e-3 (radius ~8: 5e-4 of it)
+    matrix, spectrum = planted_operator(DECAYING, growth)
+    radius = np.abs(spectrum).max()
+    horizon = 3.0 / growth
+    report = forward_euler_report(matrix, horizon=horizon)
+    assert report.resolution == pytest.approx(1.0 / horizon, rel=1e-2)  # 1.7e-4 of rho
+    assert report.resolution > 1.5 * RESOLUTION * radius  # coarser than without a horizon
+    assert report.growing and report.max_real == pytest.approx(growth, rel=1e-5)
+    assert "growth screened to" in report.describe()
+    long = forward_euler_report(matrix, horizon=1e9)
+    assert long.resolution == pytest.approx(RESOLUTION * radius, rel=1e-2)
+    assert long.growing and long.max_real == pytest.approx(growth, rel=1e-5)
+    assert screen_resolution(radius, 1e-3) == COARSEST_RESOLUTION
+    assert screen_resolution(radius, None) == RESOLUTION
+    # a stored report serves a run whose screen may be as coarse or coarser, not finer
+    assert report.resolves(horizon) and report.resolves(horizon / 2)
+    assert not report.resolves(2 * horizon) and long.resolves(2 * horizon)

@@ -58,12 +58,17 @@ class Discretization:
         return {**attrs, "refitted_rows": int(refitted.sum()),
                 "refitted_gamma": levels or "none"}
 
-    def spectrum(self) -> StabilityReport:
+    def spectrum(self, horizon: float | None = None) -> StabilityReport:
         """The forward-Euler report of the folded unit Laplacian (the step bounds' input),
-        from the cache when this discretization has an entry there."""
+        its growth screen resolved for ``horizon`` (:func:`sphpf.stability.forward_euler_report`),
+        from the cache when this discretization has an entry there that is as fine."""
         report = cache.load_spectrum(self.cache_path) if self.cache_path else None
+        if report is not None and not report.resolves(horizon):
+            log.info("the cached spectrum's growth screen (%.3g) is coarser than this run "
+                     "needs: checked again", report.resolution)
+            report = None
         if report is None:
-            report = forward_euler_report(self.ops.folded_laplacian())
+            report = forward_euler_report(self.ops.folded_laplacian(), horizon=horizon)
             if self.cache_path is not None:
                 cache.store_spectrum(self.cache_path, report)
         else:

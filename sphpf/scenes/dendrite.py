@@ -36,9 +36,10 @@ from sphpf.io import Checkpoints, pack, unpack
 from sphpf.models.kobayashi import T_EQ, KobayashiParams
 from sphpf.probes import RayProbe, final_contour
 from sphpf.progress import Progress, StopRequests
+from sphpf.scenes.schedule import RecordLoop, record_schedule, run_time, step_count
 from sphpf.scenes.seeding import check_initial_solid, initial_psi
 from sphpf.solvers import fd, fd_loop
-from sphpf.solvers.sph_pfm import PSI_RANGE, Stepper, choose_dt, step_bounds
+from sphpf.solvers.sph_pfm import PSI_RANGE, Stepper, choose_dt, growth_horizon, step_bounds
 
 log = logging.getLogger(__name__)
 
@@ -162,83 +163,6 @@ def time_step(config, bounds) -> tuple[float, int]:
     return choose_dt(dt, bounds, config.scene.dt_safety, substeps), substeps
 
 
-def record_schedule(steps: int, output) -> tuple[list[int], set[int]]:
-    """The steps at which diagnostics are recorded (every ``output.every`` and the last) and
-    the ``output.snapshots`` of them, evenly spread, at which the fields are kept."""
-    record_steps = sorted(set(range(0, steps + 1, output.every)) | {steps})
-    snapshot_steps = set(np.asarray(record_steps)[
-        np.unique(np.linspace(0, len(record_steps) - 1, output.snapshots).round()
-                  .astype(int))].tolist())
-    return record_steps, snapshot_steps
-
-
-def step_count(config, dt: float) -> int:
-    if config.steps is not None:
-        return int(config.steps)
-    t_end = config.t_end if config.t_end is not None else DEFAULT_T_END
-    return max(1, int(math.ceil(t_end / dt - 1e-9)))
-
-
-class RecordLoop:
-    """The control both dendrite loops (full domain, narrow band) share: step to each
-    record step not recorded yet, checkpoint every ``output.checkpoint_every`` steps, and
-    stop on a whole step at a stop request (SIGINT, SIGTERM, SIGHUP:
-    :class:`sphpf.progress.StopRequests`), checkpointing that state.
-
-    ``step()`` advances ``stepper`` (its ``steps`` counts them) by one step; ``save_state()``
-    writes the loop's whole state, records included; ``last_step()`` is the step of the
-    last good state. ``for _ in loop.targets(...)`` yields at each record step reached;
-    ``status`` says how the loop ended: ``completed``, ``interrupted ... by SIGTERM`` (the
-    runner exits 128 + the signal), or what a caller that breaks for its own reason (a
-    blow-up) set.
-    """
-
-    def __init__(self, stepper, step, checkpoints: Checkpoints | None, save_state, dt: float,
-                 last_step):
-        self.stepper, self.step, self.checkpoints = stepper, step, checkpoints
-        self.save_state, self.dt, self.last_step = save_state, dt, last_step
-        self.status = "completed"
-
-    def _end(self, how: str) -> None:
-        n = self.stepper.steps
-        self.status = (f"interrupted at step {n} (t = {n * self.dt:.5g}){how}; the last good "
-                       f"state (step {self.last_step()}) is saved")
-
-    def targets(self, record_steps: list[int], recorded: list[int], stop: StopRequests,
-                errors: tuple = ()):
-        """The record steps after ``recorded[-1]``, each once the stepper reached it.
-        ``errors``: exceptions a step may raise that leave the state whole (a band that
-        cannot be rebuilt): they end the loop with the records kept, unsaved."""
-        saved = self.stepper.steps  # a resumed state is on disk already
-        for target in [s for s in record_steps if not recorded or s > recorded[-1]]:
-            try:
-                while self.stepper.steps < target and not stop.requested:
-                    if self.checkpoints is not None and self.checkpoints.due(
-                            self.stepper.steps) and self.stepper.steps != saved:
-                        self.save_state()
-                        saved = self.stepper.steps
-                    self.step()
-            except KeyboardInterrupt:  # a second Ctrl-C (or one raised in a step): the state
-                # may be torn, so no checkpoint; the records are kept (the runner exits 130)
-                self._end("")
-                log.warning(self.status)
-                return
-            except errors as err:
-                self.status = (f"stopped at step {self.stepper.steps}: {err}; the last good "
-                               f"state (step {self.last_step()}) is saved")
-                log.error(self.status)
-                return
-            if stop.requested:  # a whole step: checkpoint it, keep the records
-                if self.checkpoints is not None:
-                    self.save_state()
-                self._end(f" by {stop.name}")
-                if self.checkpoints is not None:
-                    self.status += "; resume=true continues"
-                log.warning(self.status)
-                return
-            yield target
-
-
 def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
     """The scene's result; ``checkpoints`` (optional) saves the loop's state every
     ``output.checkpoint_every`` steps and on a stop request, and holds the state to resume
@@ -251,7 +175,8 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
     build_seconds = time.perf_counter() - clock
     x, n = disc.particles.x, len(disc.particles)
     psi0, centres, theta0 = initial_psi(config, disc.domain, x)
-    bounds = step_bounds(disc.ops, params, disc.spectrum())
+    spectrum = disc.spectrum(growth_horizon(params, run_time(config, DEFAULT_T_END)))
+    bounds = step_bounds(disc.ops, params, spectrum)
     spectrum_seconds = time.perf_counter() - clock - build_seconds
     log.info("%d particles, %d ghosts; %s", n, disc.ops.n_points - n, bounds.describe())
     resume = checkpoints.resume if checkpoints is not None else None
@@ -259,7 +184,7 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
     if resume is not None:  # the checkpoint's dt (the same config: the same substeps)
         dt = float(resume[0]["dt"])
     log.info("dt = %.4g with %d heat substeps of %.4g", dt, substeps, dt / substeps)
-    steps = step_count(config, dt)
+    steps = step_count(config, dt, DEFAULT_T_END)
     stepper = Stepper(disc.ops, params, psi0, np.full(n, T_EQ - params.undercooling), dt,
                       theta0, substeps, config.solver.weights,
                       config.solver.bulk_tolerance)
@@ -338,7 +263,7 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
                      "heat_substeps": int(substeps), "weights": config.solver.weights,
                      "bulk_tolerance": float(config.solver.bulk_tolerance),
                      "build_seconds": build_seconds, "spectrum_seconds": spectrum_seconds,
-                     "loop_seconds": wall,
+                     "growth_screen": float(spectrum.resolution), "loop_seconds": wall,
                      **disc.refit_attrs(config.kernel.gamma)})
     return ds
 
@@ -420,7 +345,7 @@ def run_fd(config, domain, checkpoints: Checkpoints | None = None) -> xr.Dataset
     dt = config.scene.dt_safety * limits["dt_max"] if dt == "auto" else float(dt)
     if checkpoints is not None and checkpoints.resume is not None:
         dt = float(checkpoints.resume[0]["dt"])
-    steps = step_count(config, dt)
+    steps = step_count(config, dt, DEFAULT_T_END)
     centre = tuple(centres[0]) if config.scene.name == "seed" else None
     try:
         result = fd_loop.run_fd(params, nx, ny, spacing, dt, steps, config.solver.laplacian,

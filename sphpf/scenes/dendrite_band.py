@@ -19,7 +19,7 @@ psi, in a ragged layout: ``band_x``, ``band_y``, ``band_psi`` over ``band_node``
 measured on the band's lattice (its finer resolution), psi and T snapshots on the domain
 particles (psi read from the lattice).
 
-Checkpoints and stop requests as the full run's (:class:`sphpf.scenes.dendrite.RecordLoop`):
+Checkpoints and stop requests as the full run's (:class:`sphpf.scenes.schedule.RecordLoop`):
 a checkpoint holds the stepper's state (psi on the whole key grid, T with its ghosts, the
 step count, the time steps, the latent heat released), the band's index sets (they follow
 psi at the last rebuild, not psi now), the nodes that have Eq. 34 rows (rebuilt on resume:
@@ -47,17 +47,16 @@ from sphpf.probes import RayProbe
 from sphpf.progress import Progress, StopRequests
 from sphpf.scenes.band_keys import band_kernel, band_spacing, check_band_keys, check_half_width
 from sphpf.scenes.dendrite import (
-    RecordLoop,
+    DEFAULT_T_END,
     band_on,
     dataset,
     initial_psi,
     model_params,
-    record_schedule,
     scene_spacing,
-    step_count,
 )
+from sphpf.scenes.schedule import RecordLoop, record_schedule, run_time, step_count
 from sphpf.solvers.band import BandStepper, band_bounds, psi_dt_bound
-from sphpf.solvers.sph_pfm import PSI_RANGE, step_bounds
+from sphpf.solvers.sph_pfm import PSI_RANGE, growth_horizon, step_bounds
 
 log = logging.getLogger(__name__)
 
@@ -169,7 +168,8 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
         raise NumericalError(f"the band's lattice Laplacian has modes that grow at any dt "
                              f"(max Re(lambda) = {report.max_real:.3g}): choose another "
                              "kernel (or narrow_band.kernel), kernel.h or kernel.laplacian")
-    bounds = step_bounds(disc.ops, params, disc.spectrum())
+    spectrum = disc.spectrum(growth_horizon(params, run_time(config, DEFAULT_T_END)))
+    bounds = step_bounds(disc.ops, params, spectrum)
     if bounds.growing:
         raise NumericalError(f"the Laplacian operator has modes that grow at any dt (max "
                              f"Re(lambda) = {bounds.max_real:.3g}): choose another kernel, "
@@ -182,7 +182,7 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
         arrays = resume[0]
         dt_psi, dt, substeps = (float(arrays["dt_psi"]), float(arrays["dt"]),
                                 int(arrays["substeps"]))
-    steps = step_count(config, dt)
+    steps = step_count(config, dt, DEFAULT_T_END)
     # which family builds which operator: with narrow_band.kernel set, kernel= builds T's alone
     log.info("%d domain particles (%s: T), %d ghosts, heat dt < %.4g; band spacing %g, %s %s "
              "stencil of %d (spread %.3g: psi%s), unit-Laplacian dt < %.4g; dt_psi = %.4g x %d "
@@ -355,6 +355,7 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
                      "fine_heat_substeps": int(fine_substeps),
                      "loop_seconds": float(wall), "build_seconds": build_seconds,
                      "spectrum_seconds": spectrum_seconds,
+                     "growth_screen": float(spectrum.resolution),
                      **disc.refit_attrs(config.kernel.gamma)})
     log.info("band: %d rebuilds (%.2f s), %d Eq. 34 rows built, %d steps in %.1f s",
              len(rebuild_log["step"]), rebuild_seconds, rows.count, last_good[2], wall)

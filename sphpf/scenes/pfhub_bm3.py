@@ -44,9 +44,10 @@ from sphpf.discretization.components import check_domain
 from sphpf.models import karma_rappel
 from sphpf.models.karma_rappel import KarmaRappelParams
 from sphpf.progress import Progress
-from sphpf.scenes.dendrite import record_schedule, time_step, walls
+from sphpf.scenes.dendrite import time_step, walls
+from sphpf.scenes.schedule import record_schedule, run_time, step_count
 from sphpf.solvers import fd
-from sphpf.solvers.sph_pfm import Stepper, step_bounds
+from sphpf.solvers.sph_pfm import Stepper, growth_horizon, step_bounds
 
 log = logging.getLogger(__name__)
 
@@ -147,7 +148,8 @@ class _Particles:
         disc = discretize(config, scene_spacing(config))
         self.x, n = disc.particles.x, len(disc.particles)
         self.volume = disc.particles.volume
-        bounds = step_bounds(disc.ops, params, disc.spectrum())
+        horizon = growth_horizon(params, run_time(config, DEFAULT_T_END))
+        bounds = step_bounds(disc.ops, params, disc.spectrum(horizon))
         self.dt, self.substeps = time_step(config, bounds)
         self.dt_bound = float(bounds.limit(self.substeps))
         self.stepper = Stepper(disc.ops, params, initial_phi(self.x, config.scene.radius,
@@ -267,9 +269,7 @@ def run(config) -> xr.Dataset:
     params = model_params(config)
     solver = (_Grid if config.solver.name == "fd" else _Particles)(config, params)
     dt = solver.dt
-    t_end = config.t_end if config.t_end is not None else DEFAULT_T_END
-    steps = int(config.steps) if config.steps is not None else \
-        max(1, int(math.ceil(t_end / dt - 1e-9)))
+    steps = step_count(config, dt, DEFAULT_T_END)
     log.info("pfhub_bm3 on %s: dt = %.4g (bound %.4g), %d steps", solver.solver, dt,
              solver.dt_bound, steps)
     record_steps, _ = record_schedule(steps, config.output)

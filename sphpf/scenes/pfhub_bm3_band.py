@@ -49,7 +49,7 @@ from sphpf.io import Checkpoints, pack, unpack
 from sphpf.models import karma_rappel
 from sphpf.progress import Progress, StopRequests
 from sphpf.scenes.band_keys import band_kernel, check_band_keys, check_half_width
-from sphpf.scenes.dendrite import RecordLoop, record_schedule, walls
+from sphpf.scenes.dendrite import walls
 from sphpf.scenes.dendrite_band import BAND_SETS, fine_heat, rebuild_band
 from sphpf.scenes.pfhub_bm3 import (
     DEFAULT_T_END,
@@ -61,6 +61,7 @@ from sphpf.scenes.pfhub_bm3 import (
     tips,
     zero_contour,
 )
+from sphpf.scenes.schedule import RecordLoop, record_schedule, run_time, step_count
 from sphpf.solvers.band import (
     BandStepper,
     band_schedule,
@@ -69,7 +70,7 @@ from sphpf.solvers.band import (
     psi_dt_bound,
 )
 from sphpf.solvers.lattice_heat import heat_sweep, lattice_stencil
-from sphpf.solvers.sph_pfm import step_bounds
+from sphpf.solvers.sph_pfm import growth_horizon, step_bounds
 
 log = logging.getLogger(__name__)
 
@@ -172,7 +173,8 @@ def run(config, checkpoints: Checkpoints | None = None, default_t_end: float = D
     lattice = band.make_lattice(disc.domain, spacing, 2.0 * kernel.h)
     stencil = band_stencil.lattice_stencil(kernel, spacing, lattice.nx, nb.stencil)
     report = band_stencil.stencil_report(stencil)
-    bounds = step_bounds(disc.ops, params, disc.spectrum())
+    horizon = growth_horizon(params, run_time(config, default_t_end))
+    bounds = step_bounds(disc.ops, params, disc.spectrum(horizon))
     if report.growing or bounds.growing:
         raise NumericalError("the band's lattice Laplacian or the domain particles' Laplacian "
                              "has modes that grow at any dt: choose another kernel, kernel.h "
@@ -187,9 +189,7 @@ def run(config, checkpoints: Checkpoints | None = None, default_t_end: float = D
         heat_substeps = int(arrays["heat_substeps"])
     fine, fine_substeps = fine_heat(config, lattice, report, dt_psi, params.diffusivity)
     dt = dt_psi * psi_substeps
-    t_end = config.t_end if config.t_end is not None else default_t_end
-    steps = int(config.steps) if config.steps is not None else \
-        max(1, int(math.ceil(t_end / dt - 1e-9)))
+    steps = step_count(config, dt, default_t_end)
     log.info("%s on the band: %d domain particles (spacing %g, heat dt < %.4g), band "
              "spacing %g (phi dt < %.4g): dt_phi = %.4g x %d = dt %.4g, %d heat substeps, "
              "%d steps; heat sweep %s; U on the band: %s", config.scene.name, n,

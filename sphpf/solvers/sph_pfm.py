@@ -135,6 +135,25 @@ def step_bounds(ops: ParticleOperators, params: KobayashiParams | KarmaRappelPar
                       min(heat, phase_field), 2.0 / feedback if feedback > 0 else math.inf)
 
 
+def growth_horizon(params: KobayashiParams | KarmaRappelParams,
+                   t_end: float | None) -> float | None:
+    """The time over which a run to ``t_end`` applies the unit Laplacian: ``t_end`` times the
+    largest factor by which the model's equations multiply it (as in :func:`step_bounds`:
+    heat ``k_max`` or ``D``; the phase field's ``(eps_max^2 + eps_max eps'_max) / tau``, or
+    ``(W_max^2 + W_max W'_max) / tau_min``). A Laplacian mode with ``Re(lambda) = a`` grows
+    by at most ``exp(a horizon)`` in the run: the spectrum check's growth screen is sized
+    by it (:func:`sphpf.stability.screen_resolution`). None without ``t_end``."""
+    if t_end is None:
+        return None
+    if isinstance(params, KarmaRappelParams):
+        rates = (params.diffusivity,
+                 (params.W_max**2 + params.W_max * params.dW_max) / params.tau_min)
+    else:
+        rates = (params.conductivity_max,
+                 (params.eps_max**2 + params.eps_max * params.deps_max) / params.tau)
+    return float(t_end) * max(rates)
+
+
 def choose_dt(dt, bounds: StepBounds, safety: float = 0.9, substeps: int = 1) -> float:
     """``dt = 'auto'`` takes ``safety`` x the bound; a number above the bound is refused.
 
