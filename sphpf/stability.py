@@ -15,17 +15,18 @@ each sized by what it must deliver rather than by full convergence (timings:
    1e-8 only in minutes; these Ritz values approach it from inside, so dt_max errs high by
    that much (the callers keep a 0.9 safety factor).
 2. A screen for growing modes: the ``RIGHTMOST_K`` rightmost eigenvalues of ``M + rho I``
-   (rho the spectral radius) at ``tol = RESOLUTION``. The shift changes only ARPACK's
-   stopping test, ``residual <= tol |theta|``: for ``M`` itself the rightmost theta are ~0
-   (the constant and smooth modes, ~1e-5 rho apart), and converging each of them
+   (rho the spectral radius) at ``tol`` = the resolution (below). The shift changes only
+   ARPACK's stopping test, ``residual <= tol |theta|``: for ``M`` itself the rightmost theta
+   are ~0 (the constant and smooth modes, ~1e-5 rho apart), and converging each of them
    relative to their own size was the slow part of the old check. After the shift the test
-   asks for an absolute ``RESOLUTION * rho``, which resolves that cluster as a whole.
-   The screen runs in single precision (``_screen_matrix``): its ~1,200 products and
-   ARPACK's orthogonalization against the basis are memory-bound, and at half the bytes
-   the whole check takes 0.56x the time (82,538 unknowns: 3.6 s against 6.4 s). Rounding to
-   float32 moves eigenvalues near 0 by ~1e-6 rho (the constant mode's 0 was seen at up to
-   +3e-6 rho), so screen values up to ``SCREEN_FLOOR * rho`` (a tenth of the resolution)
-   are neutral; above it they are refined in double precision (part 3).
+   asks for an absolute ``resolution * rho``, which resolves that cluster as a whole.
+   The screen runs in single precision (``_screen_matrix``): its ~1,200 products (at
+   ``RESOLUTION``) and ARPACK's orthogonalization against the basis are memory-bound, and
+   at half the bytes the whole check takes 0.56x the time (82,538 unknowns: 3.6 s against
+   6.4 s). Rounding to float32 moves eigenvalues near 0 by ~1e-6 rho (the constant mode's
+   0 was seen at up to +3e-6 rho), so screen values up to ``SCREEN_FLOOR * rho`` (a tenth
+   of the finest resolution) are neutral; above it they are refined in double precision
+   (part 3).
 3. Only when the screen sees a real part above ``SCREEN_FLOOR * rho``, those are converged to
    ``REFINE_TOL`` on ``M`` from the screen's vector: fast, since a growing mode is an
    outlier. Ritz values of a non-normal M can overshoot, so this also rules on the screen.
@@ -46,7 +47,7 @@ H, the time over which the run applies the operator (its largest multiplier of M
 t_end, :func:`sphpf.solvers.sph_pfm.growth_horizon`), it resolves ``1 / H``: a mode it can
 miss grows at most e-fold in the run. That is coarser than ``RESOLUTION * rho`` for short
 runs (SPH's smaller rho, coarse particles), where the screen's products, ~ 1 / sqrt of the
-resolution, would otherwise outweigh the loop; it is held within ``RESOLUTION`` and
+resolution, weigh most against the loop; it is held within ``RESOLUTION`` and
 ``COARSEST_RESOLUTION`` (times rho). So a run with ``H rho > 1e4`` keeps ``RESOLUTION``,
 and a mode below it may grow by ``exp(RESOLUTION rho H)`` there.
 The growing modes met in practice (near-flat RBF rows, uniform random particles) have
