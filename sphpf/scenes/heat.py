@@ -207,7 +207,8 @@ def run(config) -> xr.Dataset:
         unit, d = disc.spectrum(), scene.diffusivity
         report = dataclasses.replace(unit, dt_max=unit.dt_max / d, max_real=unit.max_real * d,
                                      spectral_radius=unit.spectral_radius * d,
-                                     gershgorin_dt=unit.gershgorin_dt / d)
+                                     gershgorin_dt=unit.gershgorin_dt / d,
+                                     resolution=unit.resolution * d)
     log.info("%d particles, %d ghosts (%s); %s", n, len(ghosts.x), config.boundary.ghosts,
              report.describe())
     if report.growing and not scene.allow_growing:
