@@ -20,7 +20,7 @@ import os
 import time
 from pathlib import Path
 
-from stability_check import CASES, RESULTS, load_or_build
+from stability_check import RESULTS, load_or_build
 
 from sphpf.models.kobayashi import KobayashiParams
 from sphpf.solvers.sph_pfm import growth_horizon
@@ -49,9 +49,8 @@ def main():
     for family in args.families:
         for geometry, overrides in GEOMETRIES.items():
             name = f"{geometry}_{family}"
-            CASES[name] = (name, (*overrides, "particles.spacing=0.02", "narrow_band=off",
-                                  f"kernel={family}"))
-            matrix = load_or_build(name, args.matrix_dir)
+            matrix = load_or_build(name, args.matrix_dir, (*overrides, "particles.spacing=0.02",
+                                                           "narrow_band=off", f"kernel={family}"))
             (plain, old), (sized, new) = best_of(matrix, None), best_of(matrix, horizon)
             agree = (old.dt_max == new.dt_max and old.growing == new.growing
                      and (not old.growing or old.max_real == new.max_real))

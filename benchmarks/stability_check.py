@@ -70,11 +70,13 @@ def folded_laplacian(overrides) -> sp.csr_matrix:
     return sp.csr_matrix(discretize(config).ops.folded_laplacian())
 
 
-def load_or_build(name: str, matrix_dir: Path | None) -> sp.csr_matrix:
+def load_or_build(name: str, matrix_dir: Path | None, overrides=None) -> sp.csr_matrix:
+    """Case ``name``'s operator (``overrides``: its own, default ``CASES[name]``'s), kept in
+    ``matrix_dir`` as ``stab_<name>.npz`` when given."""
     path = None if matrix_dir is None else matrix_dir / f"stab_{name}.npz"
     if path is not None and path.exists():
         return sp.load_npz(path).tocsr()
-    matrix = folded_laplacian(CASES[name][1])
+    matrix = folded_laplacian(CASES[name][1] if overrides is None else overrides)
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
         sp.save_npz(path, matrix)
