@@ -36,14 +36,14 @@ PHASES = [  # module, attribute: the name the caller looks up
     ("sphpf.discretization.build", "refit_oscillating_rows"),
     ("sphpf.discretization.build", "ParticleOperators"),
     ("sphpf.discretization.build", "forward_euler_report"),
-    ("sphpf.scenes.dendrite", "step_bounds"),
+    ("sphpf.steppers.particles", "step_bounds"),
     ("sphpf.operators", "folded_laplacian"),
     ("sphpf.stability", "_sparse_spectrum"),
     ("sphpf.stability", "gershgorin_dt"),
-    ("sphpf.scenes.dendrite", "Stepper"),
-    ("sphpf.scenes.dendrite", "RayProbe"),
-    ("sphpf.scenes.dendrite", "final_contour"),
-    ("sphpf.scenes.dendrite", "dataset"),
+    ("sphpf.steppers.particles", "Stepper"),
+    ("sphpf.driver.probes", "RayProbe"),
+    ("sphpf.driver.probes", "final_contour"),
+    ("sphpf.driver.outputs", "dataset"),
     ("sphpf.runner", "save_result"),
 ]
 
@@ -147,7 +147,7 @@ def bench(size: float, kernel: str, steps: int, warm: bool) -> None:
 
 def run(overrides: list[str]) -> None:
     from sphpf import run as sr
-    from sphpf.scenes import dendrite
+    from sphpf.steppers import particles as dendrite  # the full-domain stepper's module
 
     timeline = Timeline()
     timeline.install()

@@ -295,7 +295,7 @@ def test_psi_steps_at_its_own_safety_inside_the_heat_step(tmp_path):
 def test_the_band_stencil_takes_its_own_kernel():
     """``narrow_band.kernel``: the band's stencil from that family at its registered
     support and degree, which are the ones its conf file gives (kernel=mls_s4)."""
-    from sphpf.scenes.band_keys import band_kernel
+    from sphpf.steppers.band_keys import band_kernel
 
     config = validate(composed(*SMALL, *BAND, "kernel=rbf_ge", "narrow_band.kernel=mls_s4"))
     own = composed(*SMALL).kernel  # SMALL's kernel is mls_s4

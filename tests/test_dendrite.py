@@ -99,11 +99,11 @@ def _interrupt_on_call(count):
 def test_ctrl_c_keeps_the_records_so_far_and_exits_130(solver, tmp_path, monkeypatch):
     from sphpf import RunInterrupted
     from sphpf.run import exit_code
-    from sphpf.solvers import fd_loop, sph_pfm
+    from sphpf.solvers import fd, sph_pfm
 
     interrupt = _interrupt_on_call(50)
     if solver == "fd":
-        monkeypatch.setattr(fd_loop, "step", interrupt(fd_loop.step))
+        monkeypatch.setattr(fd, "step", interrupt(fd.step))
     else:
         monkeypatch.setattr(sph_pfm.Stepper, "step", interrupt(sph_pfm.Stepper.step))
     with pytest.raises(RunInterrupted, match=r"interrupted at step 49 ") as caught:

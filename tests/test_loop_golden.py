@@ -1,7 +1,9 @@
 """Every scene and method's reduced run against its result stored before the time loops
 became one driver over steppers and probes (issue 27): every variable and every attribute
-that is not a wall-clock second, the number of a machine or the config's text, equal with
-``numpy.array_equal`` (NaN equal to NaN).
+the stored result has that is not a wall-clock second, the number of a machine or the
+config's text, present and equal with ``numpy.array_equal`` (NaN equal to NaN). A run may
+record more than it did (the driver gives every method the same records: the walls, the
+band's snapshots, ``elapsed``); nothing it recorded may change.
 
 The stored results are in ``tests/data/loop_golden/<case>.nc``. They were written by this
 test on main before the change (``SPHPF_WRITE_GOLDEN=1 python -m pytest
@@ -55,9 +57,10 @@ CASES = {
                        "output.plot=false", "cache.enabled=false"], ()),
 }
 
-# attributes that measure the machine or the clock, or repeat the config's text
+# attributes that measure the machine or the clock, or repeat the config's text; and the
+# checkpoints written (PFHub's whole-square loops checkpoint now, as every loop of the driver)
 VARYING = ("seconds", "per_second", "per_step", "peak_memory", "version", "threads",
-           "cpu", "cores", "platform", "config", "title")
+           "cpu", "cores", "platform", "config", "title", "checkpoints_written")
 WALL_CLOCK_VARIABLES = ("elapsed", "rebuild_seconds")
 
 
@@ -79,13 +82,13 @@ def test_reduced_run_equals_its_result_before_the_one_loop_driver(case, tmp_path
         ds.to_netcdf(path, encoding={name: {"zlib": True, "complevel": 4}
                                      for name in ds.data_vars})
     stored = comparable(load(path))
-    assert sorted(ds.data_vars) == sorted(stored.data_vars)
-    assert sorted(ds.coords) == sorted(stored.coords)
-    for name in [*ds.data_vars, *ds.coords]:
+    assert set(stored.data_vars) <= set(ds.data_vars)
+    assert set(stored.coords) <= set(ds.coords)
+    for name in [*stored.data_vars, *stored.coords]:
         now, before = ds[name].values, stored[name].values
         assert now.shape == before.shape, name
         assert np.array_equal(now, before, equal_nan=now.dtype.kind == "f"), name
-    assert ds.attrs.keys() == stored.attrs.keys()
-    for key, value in ds.attrs.items():
-        assert np.array_equal(np.asarray(value), np.asarray(stored.attrs[key]),
+    assert stored.attrs.keys() <= ds.attrs.keys()
+    for key, value in stored.attrs.items():
+        assert np.array_equal(np.asarray(ds.attrs[key]), np.asarray(value),
                               equal_nan=np.asarray(value).dtype.kind == "f"), key

@@ -70,8 +70,7 @@ def test_default_job_steps_psi_on_the_band_at_the_full_runs_resolution():
     """scene=seed's default is narrow_band=dendrite: band nodes at 2 eps_bar (the full run's
     0.02) over domain particles at 0.04; narrow_band=off and solver=fd keep psi on every
     particle / cell at 0.02; a spacing given is taken as given."""
-    from sphpf.scenes.band_keys import band_spacing
-    from sphpf.scenes.dendrite import band_on, scene_spacing
+    from sphpf.scenes.dendrite import band_on, band_spacing, scene_spacing
 
     config = composed(base=())
     nb = config.narrow_band

@@ -1,6 +1,7 @@
 """Scenes ``seed``, ``multi_seed`` and ``planar``: Kobayashi's dendritic solidification of a
-pure undercooled melt (paper sections 4.2-4.4), by the particle solver (``solver=sph_pfm``,
-Eqs. 37-38) or the finite-difference baseline (``solver=fd``, square domains only).
+pure undercooled melt (paper sections 4.2-4.4), declared for the driver
+(:mod:`sphpf.driver`): psi on the narrow band (their default, :mod:`sphpf.steppers.band`),
+on every particle (``narrow_band=off``) or on the FD grid (``solver=fd``, square domains).
 
 The three scenes differ only in their initial phase field (melt at ``T = 1 - undercooling``
 everywhere): one circular seed, ``count`` seeds with their own orientation (random from
@@ -8,40 +9,38 @@ everywhere): one circular seed, ``count`` seeds with their own orientation (rand
 planar front with small random perturbations (Fig. 31). Defaults: psi at 2 eps_bar (0.02,
 the paper's; :func:`scene_spacing`: on every particle or FD cell, or on the band), t_end 0.2.
 
-Recorded every ``output.every`` steps: ``t``, ``solid_fraction``, ``tip_distance`` (single
-seed: the largest distance from the centre at which psi = 0.5 along each preferred growth
-direction theta0 + 2 pi k / mode, by meshfree interpolation along rays, Eq. 34),
-``tip_distance_arm(time, arm)``, ``tip_velocity``, ``wall_gap``; ``output.snapshots`` copies
-of psi and T on the domain particles; and the final 0.5-isocontour. A blow-up (NaN, psi
-outside [-0.1, 1.1]) stops the run: the result keeps everything up to the last good record
-and names the step and the place.
+Recorded every ``output.every`` steps (:func:`probes`): ``t``, ``solid_fraction``,
+``tip_distance`` (single seed: the largest distance from the centre at which psi = 0.5 along
+each preferred growth direction theta0 + 2 pi k / mode, by meshfree interpolation along
+rays, Eq. 34), ``tip_distance_arm(time, arm)``, ``tip_velocity``, ``wall_gap``, ``psi_min``,
+``psi_max``, and on the band its own records (band size, rebuilds, margin, the latent heat's
+two sides); ``output.snapshots`` copies of psi and T on the domain particles (FD: the final
+fields) and the final 0.5-isocontour. The band measures solid fraction and tips on its
+lattice (its finer resolution). A blow-up (NaN, psi outside [-0.1, 1.1]) stops the run: the
+result keeps everything up to the last good record and names the step and the place.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import logging
 import math
-import time
 from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
 
-from sphpf import ConfigError, RunInterrupted
-from sphpf.diagnostics import arm_count, solid_fraction
-from sphpf.discretization.build import discretize
-from sphpf.discretization.components import build_domain, check_domain
-from sphpf.io import Checkpoints, pack, unpack
-from sphpf.models.kobayashi import T_EQ, KobayashiParams
-from sphpf.probes import RayProbe, final_contour
-from sphpf.progress import Progress, StopRequests
-from sphpf.scenes.schedule import RecordLoop, record_schedule, run_time, step_count
-from sphpf.scenes.seeding import check_initial_solid, initial_psi
-from sphpf.solvers import fd, fd_loop
-from sphpf.solvers.sph_pfm import PSI_RANGE, Stepper, choose_dt, growth_horizon, step_bounds
-
-log = logging.getLogger(__name__)
+from sphpf import ConfigError
+from sphpf.config import fail
+from sphpf.discretization import band
+from sphpf.discretization.components import check_domain
+from sphpf.driver import outputs
+from sphpf.driver import probes as P
+from sphpf.driver.run import run_scene
+from sphpf.io import Checkpoints
+from sphpf.models.kobayashi import KobayashiParams
+from sphpf.scenes.seeding import check_initial_solid, initial_psi, seed_centres
+from sphpf.steppers import Problem, build
+from sphpf.steppers.band_keys import band_kernel, check_band_keys, check_half_width
 
 DEFAULT_T_END = 0.2  # the paper's section 4.3 comparison time
 # default particle (and FD grid) spacing: this many per eps_bar, 0.02 at the paper's
@@ -66,6 +65,11 @@ def scene_spacing(config) -> float:
     if band_on(config):
         return DOMAIN_PER_BAND_SPACING * (config.narrow_band.spacing or resolution)
     return resolution
+
+
+def band_spacing(config) -> float:
+    """``narrow_band.spacing``, or half the domain particles' spacing when it is null."""
+    return config.narrow_band.spacing or 0.5 * scene_spacing(config)
 
 
 @dataclass
@@ -139,6 +143,31 @@ def validate(config) -> None:
                           f"{scene.name}: its solvers step Kobayashi's model (model=kobayashi)")
     model_params(config)  # the model's ranges, named as model.<key>
     check_initial_solid(config, domain)
+    if band_on(config):
+        validate_band(config)
+
+
+def validate_band(config) -> None:
+    """The ``narrow_band.*`` keys; a band too narrow for its interface is refused here."""
+    nb = config.narrow_band
+    check_band_keys(config)
+    psi_safety = nb.psi_dt_safety
+    if psi_safety is not None and (isinstance(psi_safety, bool) or not isinstance(
+            psi_safety, (int, float)) or not 0 < psi_safety <= 1):
+        fail("narrow_band.psi_dt_safety", psi_safety, "null (scene.dt_safety) or in (0, 1]")
+    model = config.model
+    if nb.fine_heat and model.conductivity_liquid != model.conductivity_solid:
+        fail("narrow_band.fine_heat", nb.fine_heat, "false (or narrow_band=off) when "
+             f"model.conductivity_liquid ({model.conductivity_liquid:g}) and "
+             f"model.conductivity_solid ({model.conductivity_solid:g}) differ (U on the band "
+             "steps one conductivity)")
+    width = band.interface_width(config.model.eps_bar)
+    spacing = band_spacing(config)
+    if spacing > 0.5 * width:
+        fail("narrow_band.spacing", spacing, f"at least 2 band nodes per interface width "
+             f"(width {width:.4g} = {band.WIDTH_PER_EPS_BAR:.3g} model.eps_bar): <= "
+             f"{0.5 * width:.4g}")
+    check_half_width(nb, band_kernel(config).h * spacing, width)
 
 
 def model_params(config) -> KobayashiParams:
@@ -151,225 +180,67 @@ def model_params(config) -> KobayashiParams:
         raise ConfigError(str(err).replace("KobayashiParams.", "model.")) from err
 
 
+
+
 # --------------------------------------------------------------------------- the run
 
 
-def time_step(config, bounds) -> tuple[float, int]:
-    """The phase-field step and the heat substeps inside it (``solver.heat_substeps``)."""
-    dt = config.dt if config.dt is not None else config.model.dt
-    substeps = config.solver.heat_substeps
-    if substeps == "auto":
-        substeps = bounds.substeps_for(dt)
-    return choose_dt(dt, bounds, config.scene.dt_safety, substeps), substeps
+def problem(config) -> Problem:
+    """What the methods need of this scene: the model, the spacings, the initial fields."""
+    params = model_params(config)
+
+    def initial(domain, points):
+        psi0, _, theta0 = initial_psi(config, domain, points)
+        return psi0, theta0, params.T_melt
+
+    return Problem(params, scene_spacing(config), DEFAULT_T_END, initial,
+                   band_spacing(config) if band_on(config) else None)
+
+
+def probes(config, centres: np.ndarray, band_run: bool) -> list:
+    """What the scene records: the tips of a single seed, solid fraction, the wall gap, the
+    range of psi; on the band its own records too."""
+    params = model_params(config)
+    centre = centres[0] if config.scene.name == "seed" else None
+    chosen = [P.SolidFraction(), P.TipRays(centre, params.theta0, params.mode), P.WallGap(),
+              P.PhaseExtreme("psi_min", low=True), P.PhaseExtreme("psi_max", low=False)]
+    if band_run:
+        chosen += [*P.band_probes(
+            "K sum_b V_b (psi_b - psi_b^0), latent heat released on the band",
+            "sum_d V_d (T_d - T_d^0) on the domain particles (latent heat plus the heat "
+            "operator's drift)"),
+            P.Series("band_solid", "sum_b V_b psi_b over the lattice nodes in the domain "
+                     "(unclipped: latent_released is K times its gain)",
+                     band=lambda f: float(f.lattice.volume[f.inside] @
+                                          f.lattice_psi[f.inside]))]
+    return chosen
+
+
+NAMES = {"psi": "phase field (1 solid, 0 liquid)", "T": "temperature (T_eq = 1)"}
 
 
 def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
     """The scene's result; ``checkpoints`` (optional) saves the loop's state every
     ``output.checkpoint_every`` steps and on a stop request, and holds the state to resume
-    from (whose dt is taken as it was: the spectrum check may differ in its last bits)."""
-    if config.solver.name == "fd":
-        return run_fd(config, build_domain(config), checkpoints)
-    params = model_params(config)
-    clock = time.perf_counter()
-    disc = discretize(config, scene_spacing(config))
-    build_seconds = time.perf_counter() - clock
-    x, n = disc.particles.x, len(disc.particles)
-    psi0, centres, theta0 = initial_psi(config, disc.domain, x)
-    spectrum = disc.spectrum(growth_horizon(params, run_time(config, DEFAULT_T_END)))
-    bounds = step_bounds(disc.ops, params, spectrum)
-    spectrum_seconds = time.perf_counter() - clock - build_seconds
-    log.info("%d particles, %d ghosts; %s", n, disc.ops.n_points - n, bounds.describe())
-    resume = checkpoints.resume if checkpoints is not None else None
-    dt, substeps = time_step(config, bounds)
-    if resume is not None:  # the checkpoint's dt (the same config: the same substeps)
-        dt = float(resume[0]["dt"])
-    log.info("dt = %.4g with %d heat substeps of %.4g", dt, substeps, dt / substeps)
-    steps = step_count(config, dt, DEFAULT_T_END)
-    stepper = Stepper(disc.ops, params, psi0, np.full(n, T_EQ - params.undercooling), dt,
-                      theta0, substeps, config.solver.weights,
-                      config.solver.bulk_tolerance)
-    probe = RayProbe(disc.domain, x, disc.particles.spacing, centres[0], params.theta0,
-                     params.mode) if config.scene.name == "seed" else None
-    wall_distance = disc.domain.distance_to_boundary(x)
-    record_steps, snapshot_steps = record_schedule(steps, config.output)
-
-    records = {"step": [], "t": [], "solid_fraction": [], "tip_arm": [], "wall_gap": [],
-               "psi_min": [], "psi_max": []}
-    snapshots = {"step": [], "psi": [], "T": []}
-    last_good = (stepper.psi[:n].copy(), stepper.T[:n].copy(), 0)
-    if resume is not None:
-        arrays = resume[0]
-        stepper.restore(arrays)
-        records.update(unpack("record", arrays))
-        snapshots.update(unpack("snapshot", arrays))
-        last_good = (arrays["last_psi"], arrays["last_T"], int(arrays["last_step"]))
-        log.info("resumed at step %d of %d", stepper.steps, steps)
-
-    def save_state() -> None:
-        checkpoints.save(stepper.steps, {
-            **stepper.state(), **pack("record", records), **pack("snapshot", snapshots),
-            "last_psi": last_good[0], "last_T": last_good[1], "last_step": np.array(last_good[2]),
-        })
-
-    progress = Progress(steps)
-    start = time.perf_counter()
-    loop = RecordLoop(stepper, stepper.step, checkpoints, save_state, dt,
-                      lambda: last_good[2])
-    with StopRequests() as stop:
-        for _ in loop.targets(record_steps, records["step"], stop):
-            bad = stepper.first_bad_particle()
-            if bad >= 0:
-                loop.status = (f"blow-up at step {stepper.steps} (t = {stepper.steps * dt:.5g}): "
-                               f"psi = {stepper.psi[bad]:.4g}, T = {stepper.T[bad]:.4g} at "
-                               f"particle {bad}, x = {x[bad].round(4).tolist()}; psi must stay "
-                               f"in {PSI_RANGE}; the last good state (step {last_good[2]}) is "
-                               "saved")
-                log.error(loop.status)
-                break
-            psi, T = stepper.psi[:n], stepper.T[:n]
-            tips = probe.tips(psi) if probe is not None else np.full(0, math.nan)
-            solid = psi >= 0.5
-            records["step"].append(stepper.steps)
-            records["t"].append(stepper.steps * dt)
-            records["solid_fraction"].append(solid_fraction(psi, disc.particles.volume))
-            records["tip_arm"].append(tips)
-            records["wall_gap"].append(float(wall_distance[solid].min()) if solid.any()
-                                       else math.nan)
-            records["psi_min"].append(float(psi.min()))
-            records["psi_max"].append(float(psi.max()))
-            last_good = (psi.copy(), T.copy(), stepper.steps)
-            if stepper.steps in snapshot_steps:
-                snapshots["step"].append(stepper.steps)
-                snapshots["psi"].append(psi.copy())
-                snapshots["T"].append(T.copy())
-            progress.update(stepper.steps, stepper.steps * dt,
-                            float(np.nanmax(tips)) if len(tips) and np.isfinite(tips).any()
-                            else math.nan, records["solid_fraction"][-1])
-    progress.close()
-    wall = time.perf_counter() - start
-    if not snapshots["step"] or snapshots["step"][-1] != last_good[2]:
-        snapshots["step"].append(last_good[2])
-        snapshots["psi"].append(last_good[0])
-        snapshots["T"].append(last_good[1])
-    contour = final_contour(x, last_good[0], disc.domain, disc.particles.spacing)
-    arms = arm_count(contour[np.isfinite(contour[:, 0])], tuple(centres[0])) \
-        if config.scene.name == "seed" and len(contour) else -1
-    ds = dataset(records, snapshots, contour, x, disc.particles.volume, dt, centres)
-    ds = ds.assign(walls(disc.domain))
-    ds.attrs.update({"status": loop.status, "arm_count": int(arms),
-                     "steps": int(last_good[2]),
-                     "steps_per_second": float(last_good[2] / wall) if wall > 0 else 0.0,
-                     "dt_bound": float(bounds.limit(substeps)), "solver": "sph_pfm",
-                     "heat_substeps": int(substeps), "weights": config.solver.weights,
-                     "bulk_tolerance": float(config.solver.bulk_tolerance),
-                     "build_seconds": build_seconds, "spectrum_seconds": spectrum_seconds,
-                     "growth_screen": float(spectrum.resolution), "loop_seconds": wall,
-                     **disc.refit_attrs(config.kernel.gamma)})
-    return ds
-
-
-def dataset(records, snapshots, contour, x, volume, dt, centres) -> xr.Dataset:
-    """The result: per-record diagnostics, snapshots on the nodes, the final contour."""
-    t = np.asarray(records["t"])
-    tip_arm = np.array(records["tip_arm"]) if len(records["tip_arm"]) else np.zeros((0, 0))
-    tip = np.nanmax(tip_arm, axis=1) if tip_arm.size and np.isfinite(tip_arm).any() \
-        else np.full(len(t), np.nan)
-    velocity = np.gradient(tip, t) if len(t) > 1 and np.isfinite(tip).all() else \
-        np.full(len(t), np.nan)
-    unit = {"units": "1"}
-    return xr.Dataset(
-        {
-            "solid_fraction": ("time", np.asarray(records["solid_fraction"]),
-                               {"long_name": "volume fraction with psi clipped to [0, 1]", **unit}),
-            "tip_distance": ("time", tip, {"long_name": "largest tip distance from the seed "
-                                                         "centre over the arms", **unit}),
-            "tip_distance_arm": (("time", "arm"), tip_arm,
-                                 {"long_name": "tip distance along theta0 + 2 pi k / mode",
-                                  **unit}),
-            "tip_velocity": ("time", velocity, {"long_name": "d tip_distance / dt", **unit}),
-            "wall_gap": ("time", np.asarray(records["wall_gap"]),
-                         {"long_name": "smallest distance of psi >= 0.5 to a wall", **unit}),
-            "psi_min": ("time", np.asarray(records["psi_min"]), {"long_name": "min psi", **unit}),
-            "psi_max": ("time", np.asarray(records["psi_max"]), {"long_name": "max psi", **unit}),
-            "step": ("time", np.asarray(records["step"]), {"long_name": "time step index"}),
-            "psi": (("snapshot", "node"), np.array(snapshots["psi"]),
-                    {"long_name": "phase field (1 solid, 0 liquid)", **unit}),
-            "T": (("snapshot", "node"), np.array(snapshots["T"]),
-                  {"long_name": "temperature (T_eq = 1)", **unit}),
-            "t_snapshot": ("snapshot", np.asarray(snapshots["step"]) * dt,
-                           {"long_name": "time of each snapshot", **unit}),
-            "volume": ("node", volume, {"long_name": "particle area", **unit}),
-            "contour_x": ("contour_point", contour[:, 0],
-                          {"long_name": "final psi = 0.5 isocontour, x (NaN between lines)",
-                           **unit}),
-            "contour_y": ("contour_point", contour[:, 1],
-                          {"long_name": "final psi = 0.5 isocontour, y", **unit}),
-            "seed_x": ("seed", centres[:, 0] if len(centres) else np.empty(0), unit),
-            "seed_y": ("seed", centres[:, 1] if len(centres) else np.empty(0), unit),
-            "dt": ((), float(dt), {"long_name": "time step", **unit}),
-        },
-        coords={
-            "t": ("time", t, {"long_name": "time", **unit}),
-            "x": ("node", x[:, 0], {"long_name": "x", **unit}),
-            "y": ("node", x[:, 1], {"long_name": "y", **unit}),
-        },
-    )
-
-
-def walls(domain) -> dict:
-    """The domain's boundary loops as ``wall_x``, ``wall_y`` (NaN between loops), so that
-    figures and readers of the file alone can draw the walls and blank holes and cavities."""
-    loops = [np.vstack([loop, [np.nan, np.nan]]) for loop in domain.boundary]
-    points = np.vstack(loops)[:-1] if loops else np.empty((0, 2))
-    unit = {"units": "1"}
-    return {"wall_x": ("wall_point", points[:, 0], {"long_name": "boundary loops, x (NaN "
-                                                                "between loops)", **unit}),
-            "wall_y": ("wall_point", points[:, 1], {"long_name": "boundary loops, y", **unit})}
-
-
-def run_fd(config, domain, checkpoints: Checkpoints | None = None) -> xr.Dataset:
-    """``solver=fd``: the same scene on a cell-centred grid of spacing particles.spacing."""
-    params = model_params(config)
-    spacing = scene_spacing(config)
-    (x0, y0), (x1, y1) = domain.bbox
-    nx, ny = int(round((x1 - x0) / spacing)), int(round((y1 - y0) / spacing))
-    grid = fd.Grid(nx, ny, spacing, x0, y0)
-    X, Y = np.meshgrid(grid.x, grid.y)
-    cells = np.column_stack([X.ravel(), Y.ravel()])
-    psi0, centres, theta0 = initial_psi(config, domain, cells)
-    if np.ptp(theta0) > 0:
-        raise ConfigError("solver=fd has one orientation (model.theta0): scene=multi_seed "
-                          "with its own orientation per seed needs solver=sph_pfm")
-    limits = fd.stable_dt(params, spacing, config.solver.laplacian)
-    dt = config.dt if config.dt is not None else config.model.dt
-    dt = config.scene.dt_safety * limits["dt_max"] if dt == "auto" else float(dt)
-    if checkpoints is not None and checkpoints.resume is not None:
-        dt = float(checkpoints.resume[0]["dt"])
-    steps = step_count(config, dt, DEFAULT_T_END)
-    centre = tuple(centres[0]) if config.scene.name == "seed" else None
-    try:
-        result = fd_loop.run_fd(params, nx, ny, spacing, dt, steps, config.solver.laplacian,
-                           config.output.every, x0=x0, y0=y0, psi0=psi0.reshape(ny, nx),
-                           centre=centre, checkpoints=checkpoints)
-        status = "completed"
-    except (fd.BlowUpError, RunInterrupted) as err:
-        result, status = err.result, f"{err}; the last good state is saved"
-    except ConfigError as err:
-        raise ConfigError(str(err).replace("take dt <", "use dt=auto or dt <")) from err
-    records = {"step": result.steps, "t": result.time, "solid_fraction": result.solid_fraction,
-               "tip_arm": result.tip_arms, "wall_gap": result.wall_gap,
-               "psi_min": result.psi_min, "psi_max": result.psi_max}
-    snapshots = {"step": [int(result.steps[-1])], "psi": [result.psi.ravel()],
-                 "T": [result.T.ravel()]}
-    contour = final_contour(cells, result.psi.ravel(), domain, spacing)
-    arms = int(result.arm_count[-1]) if len(result.arm_count) else -1
-
-    ds = dataset(records, snapshots, contour, cells, np.full(len(cells), spacing**2), dt,
-                 centres)
-    ds = ds.assign(walls(domain))
-    ds.attrs.update({"status": status, "arm_count": arms, "steps": int(result.steps[-1]),
-                     "steps_per_second": float(result.steps[-1] / max(result.wall_time_s, 1e-9)),
-                     "dt_bound": float(limits["dt_max"]), "solver": "fd",
-                     "loop_seconds": float(result.wall_time_s),
-                     "fd_laplacian": int(config.solver.laplacian)})
+    from (whose time steps are taken as they were: the spectra may differ in last bits)."""
+    resume = checkpoints.resume[0] if checkpoints is not None and checkpoints.resume else None
+    stepper = build(config, problem(config), band_on(config), resume)
+    centres = seed_centres(config, stepper.domain)
+    chosen = probes(config, centres, stepper.kind == "band")
+    ds, outcome = run_scene(config, stepper, chosen, DEFAULT_T_END, checkpoints, names=NAMES,
+                            headline=("tip_distance_arm", "solid_fraction"),
+                            snapshots=stepper.kind != "grid")
+    final = stepper.final_fields(outcome.last)
+    contour = P.Contour()(final)
+    centre = centres[0] if config.scene.name == "seed" else None
+    ds = ds.assign({
+        "contour_x": ("contour_point", contour[:, 0],
+                      {"long_name": "final psi = 0.5 isocontour, x (NaN between lines)",
+                       "units": "1"}),
+        "contour_y": ("contour_point", contour[:, 1],
+                      {"long_name": "final psi = 0.5 isocontour, y", "units": "1"}),
+        "seed_x": ("seed", centres[:, 0], {"units": "1"}),
+        "seed_y": ("seed", centres[:, 1], {"units": "1"}),
+        **outputs.walls(stepper.domain)})
+    ds.attrs["arm_count"] = P.arms(final, contour, centre)
     return ds

@@ -30,12 +30,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 import xarray as xr
-from scipy.sparse.linalg import splu
 
 from sphpf import ConfigError
 from sphpf.approx import build_interpolants
 from sphpf.exact import bar_diffusion
 from sphpf.operators import laplacian_matrix, laplacian_weights
+from sphpf.solvers import linear
 from sphpf.stability import forward_euler_report
 
 log = logging.getLogger(__name__)
@@ -124,28 +124,23 @@ def operators(config, x: np.ndarray, spacing: float):
     return meshfree, g, (dirichlet @ fd).tocsr(), interp
 
 
-def march(matrix, source, f, dt, times, scheme, diffusivity):
-    """Step ``f_t = D (matrix f + source)`` through ``times``; a last short step lands on
-    each one."""
-    n = f.shape[0]
-    identity = sp.identity(n, format="csc")
-    factors = {}
-    frames = []
-    t = 0.0
-    steps = 0
-    for target in times:
-        while target - t > 1e-9 * max(1.0, target):
-            h = min(dt, target - t)
-            if scheme == "explicit":
-                f = f + h * diffusivity * (matrix @ f + source)
-            else:
-                if h not in factors:
-                    factors[h] = splu((identity - h * diffusivity * matrix).tocsc())
-                f = factors[h].solve(f + h * diffusivity * source)
-            t = target if h == target - t else t + h
-            steps += 1
-        frames.append(f.copy())
-    return np.array(frames), steps
+def time_step(config, report, report_fd) -> float:
+    """``dt``: given, or for the explicit scheme ``dt_safety`` of the smaller forward-Euler
+    bound of the two operators (checked against it), 1 for the implicit one."""
+    scene = config.scene
+    dt = config.dt
+    if dt is None:
+        dt = 1.0 if scene.scheme == "implicit" else "auto"
+    bound = min(report.dt_max, report_fd.dt_max)
+    if dt == "auto":
+        dt = scene.dt_safety * bound if scene.scheme == "explicit" else 1.0
+    if scene.scheme == "explicit" and dt > bound:
+        raise ConfigError(
+            f"dt = {dt:g} is not allowed for scene.scheme = 'explicit': above the stability "
+            f"bound dt <= {bound:.4g} (meshfree {report.dt_max:.4g}, finite differences "
+            f"{report_fd.dt_max:.4g}); use dt=auto or a smaller dt"
+        )
+    return dt
 
 
 def run(config) -> xr.Dataset:
@@ -161,25 +156,14 @@ def run(config) -> xr.Dataset:
     if scene.scheme == "explicit" and report.growing:
         raise ConfigError(f"scene.scheme = 'explicit' is not allowed with kernel "
                           f"{config.kernel.family}: {report.describe()}")
-    dt = config.dt
-    if dt is None:
-        dt = 1.0 if scene.scheme == "implicit" else "auto"
-    bound = min(report.dt_max, report_fd.dt_max)
-    if dt == "auto":
-        dt = scene.dt_safety * bound if scene.scheme == "explicit" else 1.0
-    if scene.scheme == "explicit" and dt > bound:
-        raise ConfigError(
-            f"dt = {dt:g} is not allowed for scene.scheme = 'explicit': above the stability "
-            f"bound dt <= {bound:.4g} (meshfree {report.dt_max:.4g}, finite differences "
-            f"{report_fd.dt_max:.4g}); use dt=auto or a smaller dt"
-        )
+    dt = time_step(config, report, report_fd)
     t_end = config.t_end if config.t_end is not None else max(scene.snapshot_times)
     times = sorted({float(t) for t in scene.snapshot_times if t <= t_end} | {float(t_end)})
 
     f0 = np.zeros(n)
     f0[0] = scene.left_value
-    f, steps = march(meshfree, source, f0, dt, times, scene.scheme, scene.diffusivity)
-    f_fd, _ = march(fd, np.zeros(n), f0, dt, times, scene.scheme, scene.diffusivity)
+    f, steps = linear.diffusion(meshfree, source, f0, dt, times, scene.scheme, scene.diffusivity)
+    f_fd, _ = linear.diffusion(fd, np.zeros(n), f0, dt, times, scene.scheme, scene.diffusivity)
     f_exact = np.array([bar_diffusion(x[:, 0], t, scene.length, scene.diffusivity,
                                       scene.left_value) for t in times])
     log.info("%d steps of dt = %g (%s)", steps, dt, scene.scheme)

@@ -46,6 +46,7 @@ from sphpf.discretization.build import discretize
 from sphpf.discretization.components import check_domain
 from sphpf.geometry.domain import Domain
 from sphpf.particles import DOMAIN, GHOST
+from sphpf.solvers import linear
 from sphpf.stability import forward_euler_report
 
 log = logging.getLogger(__name__)
@@ -173,25 +174,6 @@ def time_step(config, report) -> float:
     return float(dt)
 
 
-def march(matrix, T, dt: float, times: np.ndarray, every: int):
-    """Forward Euler ``T += dt (matrix @ T)`` through ``times``; a last short step lands on
-    each. ``matrix`` already carries D. Returns the fields at ``times`` and the step count."""
-    frames = [T.copy()]
-    t, steps = 0.0, 0
-    for target in times[1:]:
-        while target - t > 1e-9 * max(1.0, target):
-            h = min(dt, target - t)
-            T = T + h * (matrix @ T)
-            t = target if h == target - t else t + h
-            steps += 1
-            if steps % every == 0:
-                log.info("step %d, t = %.5g, T in [%.5g, %.5g]", steps, t, T.min(), T.max())
-        if not np.isfinite(T).all():
-            raise NumericalError(f"T is not finite at t = {t:.4g} after {steps} steps")
-        frames.append(T.copy())
-    return np.array(frames), steps
-
-
 def run(config) -> xr.Dataset:
     scene = config.scene
     disc = discretize(config)
@@ -233,7 +215,7 @@ def run(config) -> xr.Dataset:
     times = np.linspace(0.0, t_end, scene.snapshots)
     T0 = phi.copy() if phi is not None else random_field(domain, particles.x, scene.modes,
                                                           scene.seed)
-    T, steps = march(operator, T0, dt, times, config.output.every)
+    T, steps = linear.forward_euler(operator, T0, dt, times, config.output.every)
     log.info("%d steps of dt = %.4g to t = %.4g", steps, dt, t_end)
     ds = dataset(config, particles, ghosts, T, times, dt, steps, report, interp, phi, rate,
                  laplacian)
@@ -285,23 +267,7 @@ def dataset(config, particles, ghosts, T, times, dt, steps, report, interp, phi,
         "normal_y": (node, normal[:, 1], {"long_name": "ghost's outward normal, y", **one}),
     }
     if phi is not None:
-        weight = volume * phi
-        amplitude = T @ weight / (phi @ weight)
-        exact = amplitude[0] * np.exp(-rate * times)
-        rayleigh = -float(phi @ (volume * (laplacian @ phi))) / float(phi @ weight)
-        data.update({
-            "amplitude": (snap, amplitude,
-                          {"long_name": "projection of T on the mode (volume weights)", **one}),
-            "amplitude_exact": (snap, exact, {"long_name": "exact amplitude", **one}),
-            "amplitude_error": ((), float(amplitude[-1] / exact[-1] - 1.0),
-                                {"long_name": "relative amplitude error at t_end", **one}),
-            "decay_rate_exact": ((), rate, {"long_name": "exact decay rate of the mode", **one}),
-            "decay_rate": ((), decay_rate(amplitude[-1] / amplitude[0], times[-1]),
-                           {"long_name": "decay rate measured from the amplitude", **one}),
-            "decay_rate_rayleigh": ((), config.scene.diffusivity * rayleigh,
-                                    {"long_name": "Rayleigh quotient of the mode, -D (phi, L "
-                                     "phi) / (phi, phi), volume weights", **one}),
-        })
+        data.update(mode_variables(config, T, volume, times, phi, rate, laplacian))
     ds = xr.Dataset(
         data,
         coords={
@@ -317,6 +283,29 @@ def dataset(config, particles, ghosts, T, times, dt, steps, report, interp, phi,
                      config.particles.distribution, "ghosts": config.boundary.ghosts,
                      "initial": initial_field(config), "steps": steps})
     return ds
+
+
+def mode_variables(config, T, volume, times, phi, rate, laplacian) -> dict:
+    """The exact mode's amplitude against its exact decay, the measured decay rate and the
+    mode's Rayleigh quotient (volume weights)."""
+    one = {"units": "1"}
+    weight = volume * phi
+    amplitude = T @ weight / (phi @ weight)
+    exact = amplitude[0] * np.exp(-rate * times)
+    rayleigh = -float(phi @ (volume * (laplacian @ phi))) / float(phi @ weight)
+    return {
+        "amplitude": ("snapshot", amplitude,
+                      {"long_name": "projection of T on the mode (volume weights)", **one}),
+        "amplitude_exact": ("snapshot", exact, {"long_name": "exact amplitude", **one}),
+        "amplitude_error": ((), float(amplitude[-1] / exact[-1] - 1.0),
+                            {"long_name": "relative amplitude error at t_end", **one}),
+        "decay_rate_exact": ((), rate, {"long_name": "exact decay rate of the mode", **one}),
+        "decay_rate": ((), decay_rate(amplitude[-1] / amplitude[0], times[-1]),
+                       {"long_name": "decay rate measured from the amplitude", **one}),
+        "decay_rate_rayleigh": ((), config.scene.diffusivity * rayleigh,
+                                {"long_name": "Rayleigh quotient of the mode, -D (phi, L "
+                                 "phi) / (phi, phi), volume weights", **one}),
+    }
 
 
 def decay_rate(ratio: float, t: float) -> float:

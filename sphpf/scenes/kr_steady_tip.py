@@ -11,7 +11,7 @@ Provatas, Goldenfeld & Dantzig, Phys. Rev. E 59, R2546, 1999): ``V d0 / D = 0.01
 ``Delta = sqrt(pi P) e^P erfc(sqrt P)`` (:func:`ivantsov_peclet`, P = 0.2569), gives the
 tip radius ``R = 2 D P / V`` = 8.37 W0.
 
-The run is PFHub benchmark 3's loop on the narrow band (:func:`sphpf.scenes.pfhub_bm3_band.run`:
+The run is PFHub benchmark 3's on the narrow band (:func:`sphpf.scenes.pfhub_bm3.run`:
 one quarter seed of radius ``scene.radius`` at the corner of the square
 ``[0, geometry.length]^2``, mirror walls, phi on band nodes of spacing ``narrow_band.spacing``
 W0, U on domain particles of spacing ``particles.spacing`` W0), with this case's
@@ -48,7 +48,8 @@ from scipy.special import erfcx
 from sphpf import ConfigError
 from sphpf.config import fail
 from sphpf.diagnostics import isocontour, last_crossing, tip_parabola
-from sphpf.scenes import pfhub_bm3, pfhub_bm3_band
+from sphpf.driver import probes as P
+from sphpf.scenes import pfhub_bm3
 from sphpf.scenes.pfhub_bm3 import model_params
 
 #: Sharp-interface theory's steady tip velocity ``V d0 / D`` for this case (KR 1998).
@@ -125,12 +126,11 @@ def validate(config) -> None:
              "whole velocity window")
     config = resolved(config)
     pfhub_bm3.validate(config)
-    pfhub_bm3_band.validate(config)
 
 
 class TipShape:
-    """The observer of :func:`sphpf.scenes.pfhub_bm3_band.run`: the tip's position along the
-    growth direction and its parabola radius at each record (module docstring)."""
+    """The tip's position along the growth direction and its parabola radius at each record
+    (module docstring), on the band's lattice: :meth:`probes` are its three records."""
 
     names = {"tip_position": ("tip position along the growth direction (phi = 0)", "W0"),
              "tip_radius": ("tip radius of the parabola fit to the phi = 0 contour", "W0"),
@@ -160,6 +160,17 @@ class TipShape:
             radius, _, fitted = tip_parabola(self.tip_lines(lattice, phi, tip), self.angle,
                                              tip, self.depth)
         return {"tip_position": tip, "tip_radius": radius, "tip_fit_points": fitted}
+
+    def probes(self) -> list:
+        """One probe per record of :attr:`names`, the shape measured once a record."""
+        def measure(key):
+            def value(f):
+                if "tip_shape" not in f.cache:
+                    f.cache["tip_shape"] = self(f.lattice, f.lattice_psi)
+                return f.cache["tip_shape"][key]
+            return value
+        return [P.Series(key, name, units, dtype=float, band=measure(key))
+                for key, (name, units) in self.names.items()]
 
     def tip_lines(self, lattice, phi: np.ndarray, tip: float) -> list[np.ndarray]:
         """The phi = 0 contour in a square window around the tip (reach: the fit depth
@@ -226,13 +237,13 @@ STEADY_NAMES = {
 
 def run(config, checkpoints=None) -> xr.Dataset:
     """The case's run (module docstring); ``checkpoints`` as
-    :func:`sphpf.scenes.pfhub_bm3_band.run`'s (the loop checkpoints and resumes)."""
+    :func:`sphpf.scenes.pfhub_bm3.run`'s (the loop checkpoints and resumes)."""
     config = resolved(config)
     scene = config.scene
     params = model_params(config)
     observer = TipShape(config.model.theta0, config.geometry.length, scene.fit_depth)
-    ds = pfhub_bm3_band.run(config, checkpoints, default_t_end=DEFAULT_T_END,
-                            record_interval=scene.record_interval, observer=observer)
+    ds = pfhub_bm3.run(config, checkpoints, DEFAULT_T_END, scene.record_interval,
+                       observer.probes())
     t = ds["t"].values
     velocity = window_velocity(t, ds["tip_position"].values, scene.velocity_window)
     ds["tip_velocity"] = ("time", velocity,

@@ -8,9 +8,12 @@ lower-left corner (0, 0) of the square ``[0, L]^2`` (``geometry.length``, 960), 
 the circle with the equilibrium profile ``phi = tanh((R - r) / (sqrt 2 W0))`` (a diffuse
 interface of width W0), ``U = Delta`` (``model.undercooling``, -0.3) everywhere, no flux on
 every side (ghost particles, mirrored cells), to ``t = 1500`` (``t_end``; a reduced case is
-``geometry.length=48 t_end=100``). The whole square is discretized here; with
-``narrow_band=on`` phi lives on a band of lattice nodes and U on coarser particles
-(:mod:`sphpf.scenes.pfhub_bm3_band`, dispatched in :mod:`sphpf.scenes`).
+``geometry.length=48 t_end=100``). The whole square is discretized (particles or cells); with
+``narrow_band=on`` phi lives on a band of lattice nodes of spacing ``narrow_band.spacing`` (in
+W0) and U on coarser particles everywhere (``particles.spacing``), so that the 960 W0 square
+costs what its interface costs, not its area (:mod:`sphpf.steppers.band`: the Karma-Rappel
+update, each field at its own explicit bound, the latent heat ``1/2 dphi`` brought back
+conservatively; with ``narrow_band.fine_heat`` U on the band's nodes too).
 
 Recorded every ``output.every`` steps (PFHub's quantities): ``solid_area``
 ``int (phi + 1) / 2 dV`` (PFHub calls it the "solid fraction") and ``solid_fraction``, its
@@ -19,37 +22,38 @@ dV`` with the solver's own gradient (particles: Eq. 19 with ghosts; FD: central 
 with mirrored cells); the tip position along ``y = 0``, the last crossing of ``phi = 0``
 (``tip_phi0``) and of ``phi = 0.5`` (``tip_phi05``, PFHub's tip); at the end the
 ``phi = 0`` contour (ordered lines, NaN between lines), the final fields, and the run's
-wall time and peak memory.
+wall time and peak memory. On the band the series are measured on its lattice:
+``solid_area`` over the inside nodes (outside the band they hold +-1), the tips along the
+lattice row y = 0, ``free_energy`` with the gradient term on the band's coefficient nodes
+(Eq. 19) and ``f_chem`` on every inside node (U by Eq. 34 on the active nodes, from the
+nearest domain particle elsewhere, where ``f_chem`` is linear in U); and the band's own
+records (size, rebuilds, the phi = 0 contour's margin, the latent heat's two sides).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import logging
 import math
-import os
-import platform
-import resource
-import time
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 import xarray as xr
+from scipy.spatial import cKDTree
 
 from sphpf import ConfigError
-from sphpf.diagnostics import isocontour, last_crossing, scattered_on_grid
-from sphpf.discretization.build import discretize
+from sphpf.config import fail
+from sphpf.diagnostics import last_crossing
+from sphpf.discretization import band
 from sphpf.discretization.components import check_domain
+from sphpf.driver import outputs
+from sphpf.driver import probes as P
+from sphpf.driver.run import run_scene
+from sphpf.io import Checkpoints
 from sphpf.models import karma_rappel
 from sphpf.models.karma_rappel import KarmaRappelParams
-from sphpf.progress import Progress
-from sphpf.scenes.dendrite import time_step, walls
-from sphpf.scenes.schedule import record_schedule, run_time, step_count
-from sphpf.solvers import fd
-from sphpf.solvers.sph_pfm import Stepper, growth_horizon, step_bounds
-
-log = logging.getLogger(__name__)
+from sphpf.solvers.band import interpolate_rows
+from sphpf.steppers import Problem, build
+from sphpf.steppers.band_keys import band_kernel, check_band_keys, check_half_width
 
 DEFAULT_T_END = 1500.0  # PFHub: "All solutions should be run to at least t = 1500"
 # default particle (and FD grid) spacing, in W0: about 10 points across the 4-5 W0 wide
@@ -107,6 +111,8 @@ def validate(config) -> None:
         raise ConfigError(f"scene.dt_safety = {scene.dt_safety!r} is not allowed: in (0, 1]")
     check_domain(config, scene_spacing(config))
     model_params(config)
+    if config.narrow_band.enabled:
+        validate_band(config)
 
 
 def initial_phi(points: np.ndarray, radius: float, W0: float) -> np.ndarray:
@@ -114,244 +120,201 @@ def initial_phi(points: np.ndarray, radius: float, W0: float) -> np.ndarray:
     return np.tanh((radius - np.hypot(points[:, 0], points[:, 1])) / (math.sqrt(2.0) * W0))
 
 
-def pfhub_measures(phi, U, phi_x, phi_y, volume, params: KarmaRappelParams) -> dict:
-    """Solid area ``int (phi + 1) / 2``, and F (KR5) by the quadrature ``volume``."""
-    density = karma_rappel.free_energy_density(phi, U, phi_x, phi_y, params)
-    return {"solid_area": float(np.sum(0.5 * (phi + 1.0) * volume)),
-            "free_energy": float(np.sum(density * volume))}
+def band_spacing(config) -> float:
+    """``narrow_band.spacing`` W0, or half the domain particles' spacing when it is null."""
+    nb = config.narrow_band.spacing
+    return nb * config.model.W0 if nb is not None else 0.5 * scene_spacing(config)
 
 
-def tips(r: np.ndarray, phi_axis: np.ndarray) -> dict:
-    """The last crossing along y = 0 of each of :data:`LEVELS`."""
-    return {key: last_crossing(r, phi_axis, level) for key, level in LEVELS.items()}
+def validate_band(config) -> None:
+    """The ``narrow_band.*`` keys for the benchmark; a band too narrow or too coarse for the
+    interface (3.107 W0 wide) is refused naming its key."""
+    nb = config.narrow_band
+    check_band_keys(config, " (in W0)")
+    if nb.psi_dt_safety is not None:  # its schedule is band_schedule's, at both bounds
+        fail("narrow_band.psi_dt_safety", nb.psi_dt_safety, "null for scene=pfhub_bm3 (each "
+             "field steps at scene.dt_safety of its own bound)")
+    width = karma_rappel.WIDTH_PER_W0 * config.model.W0
+    spacing = band_spacing(config)
+    if spacing > 0.5 * width:
+        fail("narrow_band.spacing", spacing / config.model.W0,
+             f"at least 2 band nodes per interface width ({width:.4g} = "
+             f"{karma_rappel.WIDTH_PER_W0:.4g} model.W0): <= {0.5 * width / config.model.W0:.4g}")
+    if spacing > scene_spacing(config) * (1.0 + 1e-9):
+        fail("narrow_band.spacing", spacing / config.model.W0,
+             f"no coarser than the domain particles (particles.spacing "
+             f"{scene_spacing(config):g}): the band carries the interface's resolution")
+    check_half_width(nb, band_kernel(config).h * spacing, width)
 
 
-def zero_contour(values: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """The phi = 0 lines of a grid field as vertices, NaN rows between lines, longest first
-    (the benchmark's contour; contourpy orders each line's vertices along it)."""
-    lines = sorted(isocontour(values, x, y, 0.0), key=len, reverse=True)
-    if not lines:
-        return np.empty((0, 2))
-    return np.vstack([np.vstack([line, [np.nan, np.nan]]) for line in lines])[:-1]
+def axis_row(lattice: band.Lattice, length: float) -> np.ndarray:
+    """The inside lattice nodes on y = 0 (the bottom wall), by x: the tips' ray."""
+    j = int(round(-lattice.origin[1] / lattice.spacing))
+    i = np.arange(lattice.nx)
+    x = lattice.origin[0] + lattice.spacing * i
+    ids = j * lattice.nx + i[(x > -1e-9 * lattice.spacing) & (x < length + 1e-9)]
+    return ids[lattice.inside[ids]]
 
 
-# --------------------------------------------------------------------------- the solvers
+def band_free_energy(stepper, lattice, sets, inside, nearest, params) -> float:
+    """(KR5) on the lattice (module docstring): the gradient term on the coefficient nodes,
+    ``f_chem`` on every inside node."""
+    phi = stepper.psi
+    U = stepper.T[nearest]
+    if stepper.U_fine is not None:  # U on the band
+        U_active = stepper.U_fine[sets.active]
+    else:
+        U_active = np.empty(len(sets.active))
+        interpolate_rows(stepper.T, sets.active, stepper.row_of, stepper.row_index,
+                         stepper.row_weight, U_active)
+    U_lattice = np.zeros(lattice.size)
+    U_lattice[inside] = U
+    U_lattice[sets.active] = U_active
+    c = sets.coefficient[lattice.inside[sets.coefficient]]
+    diff = phi[c[:, None] + stepper.offsets[None, :]] - phi[c, None]
+    gx, gy = diff @ stepper.dNdx, diff @ stepper.dNdy  # Eq. 19
+    W, _ = karma_rappel.anisotropy_of_angle(np.arctan2(gy, gx), params)
+    gradient = float(lattice.volume[c] @ (0.5 * W**2 * (gx**2 + gy**2)))
+    chem = karma_rappel.chemical_energy(phi[inside], U_lattice[inside], params.coupling)
+    return gradient + float(lattice.volume[inside] @ chem)
 
 
-class _Particles:
-    """The particle solver with the benchmark's measurements."""
-
-    solver = "sph_pfm"
-
-    def __init__(self, config, params):
-        clock = time.perf_counter()
-        disc = discretize(config, scene_spacing(config))
-        self.x, n = disc.particles.x, len(disc.particles)
-        self.volume = disc.particles.volume
-        horizon = growth_horizon(params, run_time(config, DEFAULT_T_END))
-        bounds = step_bounds(disc.ops, params, disc.spectrum(horizon))
-        self.dt, self.substeps = time_step(config, bounds)
-        self.dt_bound = float(bounds.limit(self.substeps))
-        self.stepper = Stepper(disc.ops, params, initial_phi(self.x, config.scene.radius,
-                                                             params.W0),
-                               np.full(n, params.undercooling), self.dt, None, self.substeps,
-                               config.solver.weights, config.solver.bulk_tolerance)
-        ops = disc.ops
-        shape = (n, ops.n_points)
-        # Eq. 19 as sparse products: grad f_i = sum_j f_j dN_ij - f_i sum_j dN_ij
-        self.gradient = [sp.csr_matrix((w, ops.indices, ops.indptr), shape=shape)
-                         for w in (ops.dNdx, ops.dNdy)]
-        self.row_sums = [np.asarray(g.sum(axis=1)).ravel() for g in self.gradient]
-        on_axis = np.flatnonzero(np.abs(self.x[:, 1]) < 1e-6 * disc.particles.spacing)
-        self.axis = on_axis[np.argsort(self.x[on_axis, 0])]
-        self.spacing, self.domain = disc.particles.spacing, disc.domain
-        self.attrs = {"build_seconds": time.perf_counter() - clock,
-                      "heat_substeps": int(self.substeps), "particles": int(n)}
-
-    @property
-    def steps(self) -> int:
-        return self.stepper.steps
-
-    def step(self) -> None:
-        self.stepper.step()
-
-    def fields(self):
-        n = len(self.x)
-        return self.stepper.psi[:n], self.stepper.T[:n]
-
-    def measure(self) -> dict:
-        phi_all = self.stepper.psi  # domain and ghost values
-        phi, U = self.fields()
-        grad = [g @ phi_all - s * phi for g, s in zip(self.gradient, self.row_sums,
-                                                       strict=True)]
-        return {**pfhub_measures(phi, U, *grad, self.volume, self.stepper.params),
-                **tips(self.x[self.axis, 0], phi[self.axis])}
-
-    def contour(self) -> np.ndarray:
-        (x0, y0), (x1, y1) = self.domain.bbox
-        gx = np.arange(x0, x1 + 1e-12, 0.5 * self.spacing)
-        gy = np.arange(y0, y1 + 1e-12, 0.5 * self.spacing)
-        values = scattered_on_grid(self.x, self.fields()[0], gx, gy)
-        return zero_contour(np.nan_to_num(values, nan=-1.0), gx, gy)  # outside: liquid
-
-    def bad(self) -> str | None:
-        i = self.stepper.first_bad_particle()
-        if i < 0:
-            return None
-        return (f"phi = {self.stepper.psi[i]:.4g}, U = {self.stepper.T[i]:.4g} at particle {i}, "
-                f"x = {self.x[i].round(4).tolist()}; phi must stay in {karma_rappel.PHI_RANGE}")
+# --------------------------------------------------------------------------- the probes
 
 
-class _Grid:
-    """The FD baseline on cell centres of spacing ``particles.spacing``."""
+class SolidArea(P.Probe):
+    """``int (phi + 1) / 2 dV`` (PFHub's "solid fraction"), over the particles' or cells'
+    volumes, or the band lattice's inside nodes; ``solid_fraction`` divides by ``area``."""
 
-    solver = "fd"
+    long_name = "integral of (phi + 1) / 2 (PFHub's solid fraction)"
 
-    def __init__(self, config, params):
-        self.params, self.laplacian = params, config.solver.laplacian
-        self.dx = scene_spacing(config)
-        cells = int(round(config.geometry.length / self.dx))
-        self.grid = fd.Grid(cells, cells, self.dx)
-        X, Y = np.meshgrid(self.grid.x, self.grid.y)
-        self.x = np.column_stack([X.ravel(), Y.ravel()])
-        phi0 = initial_phi(self.x, config.scene.radius, params.W0).reshape(cells, cells)
-        self.state = fd.new_state(phi0, np.full((cells, cells), params.undercooling))
-        limits = fd.stable_dt(params, self.dx, self.laplacian)
-        dt = config.dt if config.dt is not None else config.model.dt
-        self.dt = config.scene.dt_safety * limits["dt_max"] if dt == "auto" else float(dt)
-        try:
-            fd.check_dt(params, self.dx, self.dt, self.laplacian)
-        except ConfigError as err:
-            raise ConfigError(str(err).replace("take dt <", "use dt=auto or dt <")) from err
-        self.dt_bound = float(limits["dt_max"])
-        self.volume = np.full(len(self.x), self.dx**2)
-        self.attrs = {"fd_laplacian": int(self.laplacian), "cells": int(cells * cells)}
+    def __init__(self, area: float | None = None):
+        self.area = area
+        self.name = "solid_area" if area is None else "solid_fraction"
+        if area is not None:
+            self.long_name = "solid_area / domain area"
 
-    @property
-    def steps(self) -> int:
-        return self.state.step
+    def _value(self, f, area):
+        return area if self.area is None else area / self.area
 
-    def step(self) -> None:
-        fd.step(self.state, self.params, self.dx, self.dt, self.laplacian)
+    def particles(self, f):
+        return self._value(f, float(np.sum(0.5 * (f.psi + 1.0) * f.volume)))
 
-    def fields(self):
-        return self.state.psi_interior.ravel(), self.state.T_interior.ravel()
+    grid = particles
 
-    def measure(self) -> dict:
-        psi = self.state.psi  # mirrored ghost cells: zero normal derivative on the walls
-        phi_x = (psi[1:-1, 2:] - psi[1:-1, :-2]) / (2 * self.dx)
-        phi_y = (psi[2:, 1:-1] - psi[:-2, 1:-1]) / (2 * self.dx)
-        phi, U = self.fields()
-        # phi on y = 0 from the first two rows: zero slope at the wall, so phi = a + b y^2
-        # and phi(0) = (9 phi_1 - phi_2) / 8 (second order)
-        wall = (9.0 * psi[1, 1:-1] - psi[2, 1:-1]) / 8.0
-        return {**pfhub_measures(phi, U, phi_x.ravel(), phi_y.ravel(), self.volume,
-                                 self.params), **tips(self.grid.x, wall)}
+    def band(self, f):
+        phi_in = f.lattice_psi[f.inside]
+        return self._value(f, float(f.lattice.volume[f.inside] @ (0.5 * (phi_in + 1.0))))
 
-    def contour(self) -> np.ndarray:
-        return zero_contour(self.state.psi_interior, self.grid.x, self.grid.y)
 
-    def bad(self) -> str | None:
-        phi, U = self.fields()
-        low, high = karma_rappel.PHI_RANGE
-        ok = np.isfinite(phi) & np.isfinite(U) & (phi >= low) & (phi <= high)
-        if ok.all():
-            return None
-        i = int(np.argmin(ok))
-        return (f"phi = {phi[i]:.4g}, U = {U[i]:.4g} at cell x = {self.x[i].round(4).tolist()}"
-                f"; phi must stay in {karma_rappel.PHI_RANGE}")
+class FreeEnergy(P.Probe):
+    """F (KR5), ``int [W(n)^2 |grad phi|^2 / 2 + f_chem] dV``, with each method's gradient:
+    Eq. 19 with ghosts (particles), central differences with mirrored cells (grid), the band
+    stencil on the coefficient nodes (band)."""
+
+    name = "free_energy"
+    long_name = "F = integral of W(n)^2 |grad phi|^2 / 2 + f_chem (KR5)"
+
+    def __init__(self):
+        self._nearest = None  # the band: U of f_chem off the band, its nearest particle
+
+    def _total(self, f, phi_x, phi_y):
+        density = karma_rappel.free_energy_density(f.psi, f.T, phi_x, phi_y, f.params)
+        return float(np.sum(density * f.volume))
+
+    def particles(self, f):
+        return self._total(f, *f.gradient())
+
+    def grid(self, f):
+        psi, dx = f.state.psi, f.grid.dx  # mirrored ghost cells: zero normal derivative
+        phi_x = (psi[1:-1, 2:] - psi[1:-1, :-2]) / (2 * dx)
+        phi_y = (psi[2:, 1:-1] - psi[:-2, 1:-1]) / (2 * dx)
+        return self._total(f, phi_x.ravel(), phi_y.ravel())
+
+    def band(self, f):
+        if self._nearest is None:
+            self._nearest = cKDTree(f.x).query(f.lattice_x[f.inside])[1]
+        return band_free_energy(f.stepper, f.lattice, f.sets, f.inside, self._nearest,
+                                f.params)
+
+
+class AxisTip(P.Probe):
+    """The tip along y = 0: the last crossing of phi = ``level`` (particles on the axis;
+    the band's lattice row; the cells' wall values, ``phi(0) = (9 phi_1 - phi_2) / 8``
+    from phi = a + b y^2 with zero slope at the wall, second order)."""
+
+    def __init__(self, name: str, level: float, length: float):
+        self.name, self.level, self.length = name, level, length
+        self.long_name = (f"tip position along y = 0: last phi = {level:g} crossing" +
+                          (" (PFHub's tip)" if level == 0.5 else ""))
+        self._axis = None
+
+    def particles(self, f):
+        if self._axis is None:
+            on_axis = np.flatnonzero(np.abs(f.x[:, 1]) < 1e-6 * f.spacing)
+            self._axis = on_axis[np.argsort(f.x[on_axis, 0])]
+        return last_crossing(f.x[self._axis, 0], f.psi[self._axis], self.level)
+
+    def band(self, f):
+        if self._axis is None:
+            self._axis = axis_row(f.lattice, self.length)
+        return last_crossing(f.lattice_x[self._axis, 0], f.lattice_psi[self._axis],
+                             self.level)
+
+    def grid(self, f):
+        wall = (9.0 * f.state.psi[1, 1:-1] - f.state.psi[2, 1:-1]) / 8.0
+        return last_crossing(f.grid.x, wall, self.level)
+
+
+def probes(config, band_run: bool) -> list:
+    """PFHub's series, and on the band its own records."""
+    length = config.geometry.length
+    chosen = [SolidArea(), SolidArea(length**2), FreeEnergy(),
+              *(AxisTip(key, level, length) for key, level in LEVELS.items()),
+              P.PhaseExtreme("phi_min", low=True), P.PhaseExtreme("phi_max", low=False)]
+    if band_run:
+        chosen += P.band_probes(
+            "1/2 sum_b V_b (phi_b - phi_b^0), latent heat released on the band",
+            "sum_d V_d (U_d - U_d^0) on the domain particles", "phi = 0 contour")
+    return chosen
 
 
 # --------------------------------------------------------------------------- the run
 
+NAMES = {"psi": "phase field phi (+1 solid, -1 liquid)",
+         "T": "reduced temperature U = (T - T_m) / (L / c_p)"}
 
-def run(config) -> xr.Dataset:
+
+def problem(config) -> Problem:
     params = model_params(config)
-    solver = (_Grid if config.solver.name == "fd" else _Particles)(config, params)
-    dt = solver.dt
-    steps = step_count(config, dt, DEFAULT_T_END)
-    log.info("pfhub_bm3 on %s: dt = %.4g (bound %.4g), %d steps", solver.solver, dt,
-             solver.dt_bound, steps)
-    record_steps, _ = record_schedule(steps, config.output)
-    area = config.geometry.length**2
-    records = {key: [] for key in ("step", "t", "solid_area", "solid_fraction", "free_energy",
-                                   *LEVELS, "phi_min", "phi_max")}
-    status = "completed"
-    progress = Progress(steps)
-    start = time.perf_counter()
-    for target in record_steps:
-        while solver.steps < target:
-            solver.step()
-        bad = solver.bad()
-        if bad is not None:
-            status = f"blow-up at step {solver.steps} (t = {solver.steps * dt:.5g}): {bad}"
-            log.error(status)
-            break
-        phi, _ = solver.fields()
-        values = solver.measure()
-        records["step"].append(solver.steps)
-        records["t"].append(solver.steps * dt)
-        for key, value in values.items():
-            records[key].append(value)
-        records["solid_fraction"].append(values["solid_area"] / area)
-        records["phi_min"].append(float(phi.min()))
-        records["phi_max"].append(float(phi.max()))
-        progress.update(solver.steps, solver.steps * dt, values["tip_phi05"],
-                        records["solid_fraction"][-1])
-    progress.close()
-    wall = time.perf_counter() - start
-    phi, U = solver.fields()
-    contour = solver.contour()
-    ds = dataset(records, phi, U, solver.x, solver.volume, contour, dt)
-    if solver.solver == "sph_pfm":
-        ds = ds.assign(walls(solver.domain))
-    ds.attrs.update({
-        "status": status, "solver": solver.solver, "steps": int(solver.steps),
-        "dt_bound": solver.dt_bound, "loop_seconds": wall,
-        "steps_per_second": float(solver.steps / wall) if wall > 0 else 0.0,
-        "seconds_per_step": float(wall / solver.steps) if solver.steps else 0.0,
-        # ru_maxrss is in KiB on Linux: PFHub's memory_usage unit is KB
-        "peak_memory_kb": int(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss),
-        "cpu_architecture": platform.machine(), "cores": int(os.cpu_count() or 1),
-        "coupling_lambda": float(params.coupling), **solver.attrs})
+
+    def initial(domain, points):
+        return initial_phi(points, config.scene.radius, params.W0), None, params.undercooling
+
+    return Problem(params, scene_spacing(config), DEFAULT_T_END, initial,
+                   band_spacing(config) if config.narrow_band.enabled else None)
+
+
+def run(config, checkpoints: Checkpoints | None = None, t_end: float = DEFAULT_T_END,
+        record_interval: float | None = None, extra_probes=()) -> xr.Dataset:
+    """The benchmark's result. A scene built on it (:mod:`sphpf.scenes.kr_steady_tip`)
+    gives its own ``t_end`` (``t_end`` null), ``record_interval`` (time between records,
+    instead of ``output.every`` steps) and ``extra_probes``."""
+    resume = checkpoints.resume[0] if checkpoints is not None and checkpoints.resume else None
+    stepper = build(config, problem(config), config.narrow_band.enabled, resume)
+    output = None if record_interval is None else dataclasses.replace(
+        config.output, every=max(1, round(record_interval / stepper.dt)))
+    chosen = [*probes(config, stepper.kind == "band"), *extra_probes]
+    ds, outcome = run_scene(config, stepper, chosen, t_end, checkpoints, names=NAMES,
+                            headline=("tip_phi05", "solid_fraction"), snapshots=False,
+                            output=output)
+    contour = P.ZeroContour(config.geometry.length)(stepper.final_fields(outcome.last))
+    ds = ds.assign({
+        "contour_x": ("contour_point", contour[:, 0],
+                      {"long_name": "final phi = 0 contour, x (NaN between lines, longest "
+                                    "first)", "units": "1"}),
+        "contour_y": ("contour_point", contour[:, 1],
+                      {"long_name": "final phi = 0 contour, y", "units": "1"}),
+        **(outputs.walls(stepper.domain) if stepper.kind != "grid" else {})})
+    ds.attrs["coupling_lambda"] = float(stepper.params.coupling)
     return ds
-
-
-def dataset(records, phi, U, x, volume, contour, dt) -> xr.Dataset:
-    """The result: PFHub's series over ``time``, the final fields on the nodes, the contour."""
-    unit = {"units": "1"}
-    series = {
-        "solid_area": "integral of (phi + 1) / 2 (PFHub's solid fraction)",
-        "solid_fraction": "solid_area / domain area",
-        "free_energy": "F = integral of W(n)^2 |grad phi|^2 / 2 + f_chem (KR5)",
-        "tip_phi0": "tip position along y = 0: last phi = 0 crossing",
-        "tip_phi05": "tip position along y = 0: last phi = 0.5 crossing (PFHub's tip)",
-        "phi_min": "min phi", "phi_max": "max phi",
-    }
-    data = {key: ("time", np.asarray(records[key], dtype=float), {"long_name": name, **unit})
-            for key, name in series.items()}
-    return xr.Dataset(
-        {
-            **data,
-            "step": ("time", np.asarray(records["step"], dtype=np.int64),
-                     {"long_name": "time step index"}),
-            "psi": (("snapshot", "node"), phi[None, :].copy(),
-                    {"long_name": "phase field phi (+1 solid, -1 liquid)", **unit}),
-            "T": (("snapshot", "node"), U[None, :].copy(),
-                  {"long_name": "reduced temperature U = (T - T_m) / (L / c_p)", **unit}),
-            "t_snapshot": ("snapshot", np.asarray(records["t"][-1:], dtype=float),
-                           {"long_name": "time of each snapshot", **unit}),
-            "volume": ("node", volume, {"long_name": "particle or cell area", **unit}),
-            "contour_x": ("contour_point", contour[:, 0],
-                          {"long_name": "final phi = 0 contour, x (NaN between lines, "
-                                        "longest first)", **unit}),
-            "contour_y": ("contour_point", contour[:, 1],
-                          {"long_name": "final phi = 0 contour, y", **unit}),
-            "dt": ((), float(dt), {"long_name": "time step", **unit}),
-        },
-        coords={
-            "t": ("time", np.asarray(records["t"], dtype=float), {"long_name": "time", **unit}),
-            "x": ("node", x[:, 0], {"long_name": "x", **unit}),
-            "y": ("node", x[:, 1], {"long_name": "y", **unit}),
-        },
-    )

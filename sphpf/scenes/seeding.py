@@ -105,3 +105,10 @@ def initial_psi(config, domain, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, 
     nearest = np.argmin(distance, axis=1)
     psi = _profile(distance.min(axis=1) - scene.radius, scene.width)
     return psi, centres, orientations[nearest]
+
+
+def seed_centres(config, domain) -> np.ndarray:
+    """The seed centres (k, 2) of the scene: none for the planar front."""
+    if config.scene.name == "planar":
+        return np.empty((0, 2))
+    return seeds(config, domain)[0]

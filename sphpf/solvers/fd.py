@@ -40,7 +40,7 @@ picks the update by the parameters' model name (:data:`MODEL_STEPS`), :func:`sta
 model's :func:`explicit_dt_limits`; ``psi`` and ``T`` hold phi and U.
 
 The time loop with its records is :mod:`sphpf.solvers.fd_loop` (Kobayashi's diagnostics);
-the Karma-Rappel benchmark loop is in :mod:`sphpf.scenes.pfhub_bm3`.
+the Karma-Rappel benchmark runs through :mod:`sphpf.steppers.grid`.
 """
 
 from __future__ import annotations

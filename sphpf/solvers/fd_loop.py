@@ -1,6 +1,9 @@
-"""The finite-difference baseline's time loop (:func:`run_fd`): explicit steps of
-:mod:`sphpf.solvers.fd` with the diagnostics recorded every ``record_every`` steps, the
-blow-up guard, checkpoints, and a stop request (Ctrl-C, SIGTERM) keeping the records so far.
+"""The finite-difference baseline as one plain function (:func:`run_fd`): explicit steps of
+:mod:`sphpf.solvers.fd` with the diagnostics recorded every ``record_every`` steps and the
+blow-up guard, for benchmarks and tests that call the baseline without a config (the
+converged FD reference of ``benchmarks/fd_study.py``). Runs (``solver=fd``) go through the
+driver's ``grid`` stepper (:mod:`sphpf.steppers.grid`), which checkpoints and stops on
+request; this function does neither.
 """
 
 from __future__ import annotations
@@ -12,11 +15,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sphpf import ConfigError, RunInterrupted
+from sphpf import ConfigError
 from sphpf.diagnostics import arm_count, isocontour, solid_fraction, tip_distance_grid
-from sphpf.io import Checkpoints, pack, unpack
 from sphpf.models.kobayashi import KobayashiParams
-from sphpf.progress import StopRequests
 from sphpf.solvers.fd import (
     PSI_RANGE,
     BlowUpError,
@@ -82,7 +83,6 @@ def run_fd(
     progress: Callable[[dict], None] | None = None,
     snapshot_steps: tuple[int, ...] = (),
     enforce_stable_dt: bool = True,
-    checkpoints: Checkpoints | None = None,
 ) -> FDResult:
     """Run the FD baseline and record diagnostics every ``record_every`` steps.
 
@@ -110,9 +110,6 @@ def run_fd(
     enforce_stable_dt
         Refuse a dt at or above the explicit limit (:func:`check_dt`). Switch off only to
         demonstrate an instability; the blow-up guard still stops the run.
-    checkpoints
-        Saves the state and records every ``checkpoints.every`` steps and on a stop request;
-        ``checkpoints.resume`` is a state to continue from (its dt must be ``dt``).
 
     Returns
     -------
@@ -160,61 +157,28 @@ def run_fd(
         result.snapshots = snapshots
         return result
 
-    first = 0
-    if checkpoints is not None and checkpoints.resume is not None:
-        arrays = checkpoints.resume[0]
-        state.psi[:], state.T[:] = arrays["psi"], arrays["T"]
-        state.step = first = int(arrays["step"])
-        state.t = state.step * dt
-        columns = unpack("record", arrays)
-        records = [dict(zip(columns, row, strict=True))
-                   for row in zip(*columns.values(), strict=True)]
-        snapshots = dict(zip(arrays["snapshot_step"].tolist(), arrays["snapshot_psi"],
-                             strict=True))
-
-    def save_state() -> None:
-        columns = {key: [r[key] for r in records] for key in records[0]} if records else {}
-        checkpoints.save(state.step, {
-            "psi": state.psi, "T": state.T, "step": np.array(state.step), "dt": np.array(dt),
-            **pack("record", columns), "snapshot_step": np.array(list(snapshots), dtype=int),
-            "snapshot_psi": np.array(list(snapshots.values())).reshape(-1, ny, nx)})
-
-    with StopRequests() as stop:
-        for n in range(first, steps + 1):
-            if n in snapshot_steps and n not in snapshots:
-                snapshots[n] = state.psi_interior.copy()
-            if (n % record_every == 0 or n == steps) and not (records and
-                                                               records[-1]["step"] >= n):
-                record = _record(state, grid, params, centre)
-                records.append(record)
-                if progress is not None:
-                    progress(record)
-                bad = _blow_up_location(state.psi_interior, state.T_interior, T_range)
-                if bad is not None:
-                    j, i, what = bad
-                    position = (float(grid.x[i]), float(grid.y[j]))
-                    raise BlowUpError(
-                        f"blow-up at step {state.step} (t = {state.t:.6g}): {what} at cell "
-                        f"(i={i}, j={j}), x = {position[0]:.6g}, y = {position[1]:.6g}",
-                        state.step,
-                        position,
-                        finish(False),
-                    )
-            if n == steps:
-                break
-            if stop.requested:  # between whole steps: checkpoint, keep the records
-                if checkpoints is not None:
-                    save_state()
-                raise RunInterrupted(f"interrupted at step {state.step} (t = {state.t:.6g}) "
-                                     f"by {stop.name}", finish(False))
-            if checkpoints is not None and checkpoints.due(n) and n != first:
-                save_state()
-            try:
-                step(state, params, grid.dx, dt, laplacian)
-            except KeyboardInterrupt:  # raised in a step: the state may be torn, so no
-                # checkpoint; the records so far are the result
-                raise RunInterrupted(f"interrupted at step {state.step} (t = {state.t:.6g})",
-                                     finish(False)) from None
+    for n in range(steps + 1):
+        if n in snapshot_steps and n not in snapshots:
+            snapshots[n] = state.psi_interior.copy()
+        if n % record_every == 0 or n == steps:
+            record = _record(state, grid, params, centre)
+            records.append(record)
+            if progress is not None:
+                progress(record)
+            bad = _blow_up_location(state.psi_interior, state.T_interior, T_range)
+            if bad is not None:
+                j, i, what = bad
+                position = (float(grid.x[i]), float(grid.y[j]))
+                raise BlowUpError(
+                    f"blow-up at step {state.step} (t = {state.t:.6g}): {what} at cell "
+                    f"(i={i}, j={j}), x = {position[0]:.6g}, y = {position[1]:.6g}",
+                    state.step,
+                    position,
+                    finish(False),
+                )
+        if n == steps:
+            break
+        step(state, params, grid.dx, dt, laplacian)
     return finish(True)
 
 

@@ -1,6 +1,6 @@
-"""The ``narrow_band.*`` keys both band scenes share (:mod:`sphpf.scenes.dendrite_band`,
-:mod:`sphpf.scenes.pfhub_bm3_band`): the band's spacing and stencil kernel, and the checks
-every band run makes before any step.
+"""The ``narrow_band.*`` keys of the lattice band (:mod:`sphpf.steppers.band`), whichever
+scene runs it: the band's stencil kernel and the checks every band run makes before any
+step. The band's spacing is the scene's (its units are the model's).
 """
 
 from __future__ import annotations
@@ -10,12 +10,6 @@ import dataclasses
 from sphpf.approx import FAMILIES
 from sphpf.config import SolverConfig, fail
 from sphpf.discretization import band_stencil
-from sphpf.scenes.dendrite import scene_spacing
-
-
-def band_spacing(config) -> float:
-    """``narrow_band.spacing``, or half the domain particles' spacing when it is null."""
-    return config.narrow_band.spacing or 0.5 * scene_spacing(config)
 
 
 def band_kernel(config):

@@ -1,0 +1,48 @@
+"""Steppers: the methods a scene's time loop runs (:mod:`sphpf.driver.loop`), one module each,
+registered by name in :data:`METHODS`: ``particles`` (psi and T on every domain particle,
+Eqs. 37-38), ``band`` (psi on the narrow band's lattice nodes, T on the domain particles,
+paper section 3) and ``grid`` (the finite-difference baseline). Each steps both phase-field
+models (its update is picked by the parameters' ``name``) and is built from the config and a
+scene's :class:`Problem`; a checkpoint's arrays (``resume=``) rebuild it in the state it
+had. Adding a method is one module here and one line in :data:`METHODS`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from sphpf.steppers.band import LatticeBandStepper
+from sphpf.steppers.grid import GridStepper
+from sphpf.steppers.particles import ParticleStepper
+
+
+@dataclass(frozen=True)
+class Problem:
+    """What a scene tells a method: the model's ``params``; the spacing of the domain
+    particles (or grid cells) and of the band (``band_spacing``, band only); the scene's
+    end time when ``t_end`` is null; ``initial(domain, points) -> (psi0, theta0, T0)``: the
+    initial phase field on the points, the orientation per point (None: ``params.theta0``
+    everywhere) and the uniform initial temperature (U for Karma-Rappel)."""
+
+    params: object
+    spacing: float
+    t_end: float
+    initial: Callable
+    band_spacing: float | None = None
+
+
+METHODS = {"particles": ParticleStepper, "band": LatticeBandStepper, "grid": GridStepper}
+
+
+def method_of(config, band: bool) -> str:
+    """The method a run steps by: ``solver=fd`` the grid, else the band where the scene
+    puts one (``band``), else the particles."""
+    if config.solver.name == "fd":
+        return "grid"
+    return "band" if band else "particles"
+
+
+def build(config, problem: Problem, band: bool, resume: dict | None = None):
+    """The stepper of :func:`method_of` for ``problem``; ``resume``: a checkpoint's arrays."""
+    return METHODS[method_of(config, band)](config, problem, resume)

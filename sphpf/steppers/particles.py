@@ -1,0 +1,147 @@
+"""The full-domain particle method: psi and T on every domain particle (Eqs. 37-38, or the
+Karma-Rappel model's KR3-KR4), stepped by :class:`sphpf.solvers.sph_pfm.Stepper` at its
+operator's stability bound (``dt=auto``) or a checked ``dt``."""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from sphpf.discretization.build import discretize
+from sphpf.driver.schedule import run_time
+from sphpf.solvers.sph_pfm import (
+    PHASE_RANGE,
+    Stepper,
+    choose_dt,
+    growth_horizon,
+    step_bounds,
+)
+
+log = logging.getLogger(__name__)
+
+#: the phase field's and the temperature's symbols in each model's messages
+SYMBOLS = {"kobayashi": ("psi", "T"), "karma_rappel": ("phi", "U")}
+
+
+def time_step(config, bounds) -> tuple[float, int]:
+    """The phase-field step and the heat substeps inside it (``solver.heat_substeps``)."""
+    dt = config.dt if config.dt is not None else config.model.dt
+    substeps = config.solver.heat_substeps
+    if substeps == "auto":
+        substeps = bounds.substeps_for(dt)
+    return choose_dt(dt, bounds, config.scene.dt_safety, substeps), substeps
+
+
+@dataclass
+class ParticleFields:
+    """The particles' view for probes (:mod:`sphpf.driver.probes`)."""
+
+    params: object
+    x: np.ndarray
+    volume: np.ndarray
+    psi: np.ndarray
+    T: np.ndarray
+    psi_all: np.ndarray
+    domain: object
+    spacing: float
+    wall_distance: np.ndarray
+    gradient: object
+    kind: str = "particles"
+    cache: dict = field(default_factory=dict)
+
+
+class ParticleStepper:
+    """psi and T on the domain particles (the stepper protocol of :mod:`sphpf.driver.loop`)."""
+
+    kind = "particles"
+    step_errors = ()
+
+    def __init__(self, config, problem, resume: dict | None = None):
+        params = self.params = problem.params
+        clock = time.perf_counter()
+        disc = self.disc = discretize(config, problem.spacing)
+        build_seconds = time.perf_counter() - clock
+        self.x, self.n = disc.particles.x, len(disc.particles)
+        self.domain = disc.domain
+        psi0, theta0, T0 = problem.initial(disc.domain, self.x)
+        spectrum = disc.spectrum(growth_horizon(params, run_time(config, problem.t_end)))
+        bounds = step_bounds(disc.ops, params, spectrum)
+        spectrum_seconds = time.perf_counter() - clock - build_seconds
+        log.info("%d particles, %d ghosts; %s", self.n, disc.ops.n_points - self.n,
+                 bounds.describe())
+        dt, substeps = time_step(config, bounds)
+        if resume is not None:  # the checkpoint's dt (the spectrum may differ in last bits)
+            dt = float(resume["dt"])
+        log.info("dt = %.4g with %d heat substeps of %.4g", dt, substeps, dt / substeps)
+        self.solver = Stepper(disc.ops, params, psi0, np.full(self.n, T0), dt, theta0,
+                              substeps, config.solver.weights, config.solver.bulk_tolerance)
+        if resume is not None:
+            self.solver.restore(resume)
+        self.dt = dt
+        self._wall_distance = self._gradient = None
+        self.volume = disc.particles.volume
+        self._attrs = {"dt_bound": float(bounds.limit(substeps)), "solver": "sph_pfm",
+                      "heat_substeps": int(substeps), "weights": config.solver.weights,
+                      "bulk_tolerance": float(config.solver.bulk_tolerance),
+                      "build_seconds": build_seconds, "spectrum_seconds": spectrum_seconds,
+                      "growth_screen": float(spectrum.resolution), "particles": int(self.n),
+                      **disc.refit_attrs(config.kernel.gamma)}
+
+    @property
+    def steps(self) -> int:
+        return self.solver.steps
+
+    def attrs(self) -> dict:
+        return dict(self._attrs)
+
+    def advance(self) -> None:
+        self.solver.step()
+
+    def state(self) -> dict[str, np.ndarray]:
+        return self.solver.state()
+
+    def fields(self) -> ParticleFields:
+        if self._wall_distance is None:
+            self._wall_distance = self.disc.domain.distance_to_boundary(self.x)
+        n = self.n
+        return ParticleFields(self.params, self.x, self.disc.particles.volume,
+                              self.solver.psi[:n], self.solver.T[:n], self.solver.psi,
+                              self.disc.domain, self.disc.particles.spacing,
+                              self._wall_distance, self.gradient)
+
+    def gradient(self) -> list[np.ndarray]:
+        """Eq. 19 of psi on the domain particles as sparse products:
+        ``grad f_i = sum_j f_j dN_ij - f_i sum_j dN_ij`` (ghosts included)."""
+        if self._gradient is None:
+            ops = self.disc.ops
+            shape = (self.n, ops.n_points)
+            matrices = [sp.csr_matrix((w, ops.indices, ops.indptr), shape=shape)
+                        for w in (ops.dNdx, ops.dNdy)]
+            self._gradient = [(g, np.asarray(g.sum(axis=1)).ravel()) for g in matrices]
+        psi = self.solver.psi
+        return [g @ psi - row_sum * psi[:self.n] for g, row_sum in self._gradient]
+
+    def keep(self) -> dict[str, np.ndarray]:
+        return {"psi": self.solver.psi[:self.n].copy(), "T": self.solver.T[:self.n].copy()}
+
+    def snapshot(self, kept: dict) -> dict[str, np.ndarray]:
+        return kept
+
+    def final_fields(self, kept: dict) -> ParticleFields:
+        """The view of a kept state (the last good one), for the result's final outputs."""
+        view = self.fields()
+        view.psi, view.T = kept["psi"], kept["T"]
+        return view
+
+    def blow_up(self) -> str | None:
+        i = self.solver.first_bad_particle()
+        if i < 0:
+            return None
+        phase, heat = SYMBOLS[self.params.name]
+        return (f"{phase} = {self.solver.psi[i]:.4g}, {heat} = {self.solver.T[i]:.4g} at "
+                f"particle {i}, x = {self.x[i].round(4).tolist()}; {phase} must stay in "
+                f"{PHASE_RANGE[self.params.name]}")
