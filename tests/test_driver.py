@@ -50,8 +50,9 @@ def test_a_probe_is_one_class_and_one_line(band, tmp_path):
     length = ds["interface_length"]
     assert length.attrs["long_name"] == "length of the psi = 0.5 isocontour"
     assert length.dims == ("time",) and len(length) == len(ds.t)
-    # at t = 0 the contour is the seed's circle, radius 0.1 (tanh profile: psi = 0.5 on it)
-    assert length.values[0] == pytest.approx(2 * math.pi * 0.1, rel=0.01)
+    # at t = 0 the contour is the seed's circle, radius 0.1 (tanh profile: psi = 0.5 on it),
+    # read on the band's lattice at 0.02 or from particles at 0.04 (2.5 spacings a radius)
+    assert length.values[0] == pytest.approx(2 * math.pi * 0.1, rel=0.01 if band else 0.03)
     # and at the end the length of the last snapshot's contour, computed independently
     # on the band's lattice or on a grid of the particles' values
     if band:
@@ -80,7 +81,7 @@ def test_record_schedule_keeps_the_last_step_and_spreads_the_snapshots():
 
     plan = record_schedule(100, Output())
     assert plan.record_steps == (0, 40, 80, 100)
-    assert plan.snapshot_steps == {0, 40, 100}
+    assert plan.snapshot_steps == {0, 80, 100}  # records 0, 1.5 -> 2 (to even), 3
     assert record_schedule(100, Output(), snapshots=False).snapshot_steps == frozenset()
 
 

@@ -89,7 +89,7 @@ def test_growing_modes_stop_the_run_before_any_step(monkeypatch):
     def no_steps(*args, **kwargs):
         raise AssertionError("stepped an operator with growing modes")
 
-    monkeypatch.setattr(heat, "march", no_steps)
+    monkeypatch.setattr(heat.linear, "forward_euler", no_steps)
     growing = r"grow at any dt: largest real part of its spectrum [0-9.]+ > 0"
     with pytest.raises(NumericalError, match=growing):
         heat_run(*NEAR_FLAT_DISK_LATTICE, "kernel.max_spread=null")

@@ -35,7 +35,6 @@ import numpy as np
 
 from sphpf import ConfigError, NumericalError
 from sphpf.discretization import band, band_rows, band_stencil
-from sphpf.discretization.build import discretize
 from sphpf.driver.schedule import run_time
 from sphpf.io import pack, unpack
 from sphpf.solvers.band import (
@@ -48,7 +47,7 @@ from sphpf.solvers.band import (
 from sphpf.solvers.lattice_heat import heat_sweep, lattice_stencil
 from sphpf.solvers.sph_pfm import PHASE_RANGE, growth_horizon, step_bounds
 from sphpf.steppers.band_keys import band_kernel
-from sphpf.steppers.particles import SYMBOLS
+from sphpf.steppers.particles import SYMBOLS, discretized
 
 log = logging.getLogger(__name__)
 
@@ -135,11 +134,7 @@ class LatticeBandStepper:
     def __init__(self, config, problem, resume: dict | None = None):
         params = self.params = problem.params
         nb = self.nb = config.narrow_band
-        clock = time.perf_counter()
-        disc = self.disc = discretize(config, problem.spacing)
-        build_seconds = time.perf_counter() - clock
-        self.x, self.n = disc.particles.x, len(disc.particles)
-        self.domain = disc.domain
+        disc, build_seconds = discretized(self, config, problem)
         spacing = problem.band_spacing
         # wall ghosts two stencil radii deep: a coefficient node past a wall reads one more
         self.kernel = band_kernel(config)

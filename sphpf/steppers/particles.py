@@ -36,6 +36,15 @@ def time_step(config, bounds) -> tuple[float, int]:
     return choose_dt(dt, bounds, config.scene.dt_safety, substeps), substeps
 
 
+def discretized(stepper, config, problem):
+    """The domain particles' discretization (its ``x``, count ``n`` and ``domain`` set on
+    the stepper) and its build seconds."""
+    clock = time.perf_counter()
+    disc = stepper.disc = discretize(config, problem.spacing)
+    stepper.x, stepper.n, stepper.domain = disc.particles.x, len(disc.particles), disc.domain
+    return disc, time.perf_counter() - clock
+
+
 @dataclass
 class ParticleFields:
     """The particles' view for probes (:mod:`sphpf.driver.probes`)."""
@@ -62,15 +71,12 @@ class ParticleStepper:
 
     def __init__(self, config, problem, resume: dict | None = None):
         params = self.params = problem.params
+        disc, build_seconds = discretized(self, config, problem)
         clock = time.perf_counter()
-        disc = self.disc = discretize(config, problem.spacing)
-        build_seconds = time.perf_counter() - clock
-        self.x, self.n = disc.particles.x, len(disc.particles)
-        self.domain = disc.domain
         psi0, theta0, T0 = problem.initial(disc.domain, self.x)
         spectrum = disc.spectrum(growth_horizon(params, run_time(config, problem.t_end)))
         bounds = step_bounds(disc.ops, params, spectrum)
-        spectrum_seconds = time.perf_counter() - clock - build_seconds
+        spectrum_seconds = time.perf_counter() - clock
         log.info("%d particles, %d ghosts; %s", self.n, disc.ops.n_points - self.n,
                  bounds.describe())
         dt, substeps = time_step(config, bounds)
