@@ -1,6 +1,6 @@
 """Meshfree interpolant families, one module each, registered by name in ``FAMILIES``.
 
-Every family is a builder with one signature,
+Every family is a builder with one signature::
 
     build(centers, points, volume, indptr, indices, h, *, gamma, degree) -> (N, dN, condition)
 
