@@ -443,7 +443,7 @@ def reference() -> str:
         if "=" in group and base in ("geometry", "model"):
             options = [o for o, _ in per_variant.get((base, group.split("=")[1]), [])]
             if options:
-                lines += [f"Options with this schema: " +
+                lines += ["Options with this schema: " +
                           ", ".join(f"`{base}={o}`" for o in options), ""]
         lines += ["| key | type | default | other defaults | allowed | read by | what |",
                   "|---|---|---|---|---|---|---|"]

@@ -46,7 +46,7 @@ def page(study: str) -> str:
                   "report script changed)."]
     else:
         shown = report.relative_to(ROOT)
-        lines += [f"## The committed report", "",
+        lines += ["## The committed report", "",
                   f"`{shown}`, written by the report script from the study's result files:",
                   "", f"```{{include}} {os.path.relpath(report, here)}",
                   ":relative-images:", ":heading-offset: 2", "```"]
