@@ -16,6 +16,7 @@ defaults:
   - solver: sph_pfm
   - narrow_band: "off"
   - scene: seed  # after the groups a scene may override (pfhub_bm3, kr_steady_tip)
+  - override hydra/help: sphpf  # lists the options a user picks, not the schemas
   - _self_
 
 gamma: 0.01   # RBF shape parameter gamma (Eqs. 40-41), read by the rbf_* kernels

@@ -9,6 +9,7 @@ import contextlib
 import json
 import os
 import time
+import zipfile
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -118,7 +119,7 @@ def checkpoint_attrs(path: str | os.PathLike) -> dict | None:
     try:
         with np.load(path, allow_pickle=False) as data:
             return json.loads(str(data["__attrs__"]))
-    except (OSError, ValueError, KeyError, EOFError):
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
         return None
 
 

@@ -80,7 +80,20 @@ def to_config(cfg: DictConfig) -> Config:
     return config
 
 
+def config_groups_help() -> str:
+    """``group: option, ...`` for every group of ``conf/`` (its files are the options a user
+    picks; the schemas of :func:`register_schemas` are not), for ``--help``."""
+    lines = []
+    for folder in sorted(p for p in CONF_DIR.rglob("*") if p.is_dir()):
+        group = folder.relative_to(CONF_DIR).as_posix()
+        options = sorted(p.stem for p in folder.glob("*.yaml"))
+        if options and group.split("/")[0] != "hydra":
+            lines.append(f"{group}: {', '.join(options)}")
+    return "\n".join(lines)
+
+
 register_schemas()
+OmegaConf.register_new_resolver("sphpf_config_groups", config_groups_help, replace=True)
 if not CONF_DIR.is_dir():
     sys.exit(f"sphpf: error: config directory {CONF_DIR} not found: install sphpf from its "
              "source tree with `pip install -e .`")
@@ -162,6 +175,36 @@ def hydra_error_line(err: BaseException) -> str:
     return f"{key} is not allowed: {message}" if key else message
 
 
+def output_dir_error(err: BaseException) -> str | None:
+    """One line naming the key when ``err`` is Hydra failing to create or write a run's
+    output directory (``hydra.run.dir``; a sweep's ``hydra.sweep.dir``), else None.
+
+    Hydra makes the directory, opens ``run.log`` in it and saves ``.hydra/`` before sphpf's
+    code runs; the frame that failed tells which key named the directory."""
+    cause = err if isinstance(err, OSError) else err.__cause__ or err.__context__
+    if not isinstance(cause, OSError):
+        return None
+    key = path = None
+    frames, tb = [], err.__traceback__
+    while tb is not None:
+        frames.append(tb.tb_frame)
+        tb = tb.tb_next
+    for frame in frames:
+        if "hydra" not in frame.f_code.co_filename:
+            continue
+        names = frame.f_locals
+        if frame.f_code.co_name == "run_job" and "job_dir_key" in names:
+            key, path = names["job_dir_key"], names.get("output_dir")
+        elif "sweep_dir" in names:
+            key, path = "hydra.sweep.dir", names["sweep_dir"]
+    if key is None:
+        return None
+    reason = cause.strerror or str(cause)
+    return (f"{key} = {str(path or cause.filename)!r} is not allowed: the run's output "
+            f"directory cannot be written ({reason}: {cause.filename}); set {key}=<a "
+            "writable directory>")
+
+
 def cli() -> None:
     """``python -m sphpf.run``: Hydra's main with sphpf's one-line errors."""
     try:
@@ -178,6 +221,9 @@ def cli() -> None:
         print(f"sphpf: error: {err}", file=sys.stderr)
         sys.exit(exit_code(err))
     except Exception as err:
+        if (line := output_dir_error(err)) is not None:
+            print(f"sphpf: error: {line}", file=sys.stderr)
+            sys.exit(2)
         from hydra.errors import HydraException
         from omegaconf.errors import OmegaConfBaseException
 

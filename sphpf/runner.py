@@ -7,6 +7,7 @@ from __future__ import annotations
 import logging
 import platform
 import time
+import zipfile
 from pathlib import Path
 
 import yaml
@@ -50,29 +51,52 @@ def complete(path: Path, digest: str) -> bool:
         attrs.get("config_hash") == digest
 
 
+def _readable(path: Path) -> tuple[dict, dict] | None:
+    """A checkpoint's arrays and attributes, or None with a warning naming it when it cannot
+    be read (a damaged file: truncated, overwritten, not a checkpoint)."""
+    try:
+        return load_checkpoint(path)
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as err:
+        log.warning("checkpoint %s is damaged (%s: %s): passed over for an older one", path,
+                    type(err).__name__, err)
+        return None
+
+
 def resume_state(config: Config, out_dir: Path, digest: str) -> tuple[dict, dict] | None:
     """The newest checkpoint of this config: in ``out_dir`` (whose checkpoints of another
     config are refused, naming the differing keys), else in its sibling run directories (a
-    rerun of the default dated ``outputs/<scene>/<date>`` lands in a new one)."""
+    rerun of the default dated ``outputs/<scene>/<date>`` lands in a new one). A damaged
+    checkpoint is named in a warning and the next older one is used."""
     own = checkpoints(out_dir)[::-1]
+    others = []  # readable checkpoints of another config, newest first
     for path in own:
         attrs = checkpoint_attrs(path)
-        if attrs and attrs.get("config_hash") == digest:
-            return load_checkpoint(path)
-    if own:
-        attrs = checkpoint_attrs(own[0]) or {}
+        if attrs is None:
+            log.warning("checkpoint %s is damaged (its attributes cannot be read): passed "
+                        "over for an older one", path)
+        elif attrs.get("config_hash") != digest:
+            others.append((path, attrs))
+        elif (state := _readable(path)) is not None:
+            return state
+    if others:
+        path, attrs = others[0]
         keys = differing_keys(config, yaml.safe_load(attrs.get("config", "{}")) or {})
-        raise ConfigError(f"resume = True is not allowed: the checkpoint {own[0]} is of "
+        raise ConfigError(f"resume = True is not allowed: the checkpoint {path} is of "
                           f"another config (differing keys: {', '.join(keys) or 'unknown'})")
     found = []
     if out_dir.parent.is_dir():
         for sibling in out_dir.parent.iterdir():
             for path in checkpoints(sibling) if sibling.is_dir() else ():
                 attrs = checkpoint_attrs(path)
-                if attrs and attrs.get("config_hash") == digest:
+                if attrs is None:
+                    log.warning("checkpoint %s is damaged (its attributes cannot be read): "
+                                "passed over", path)
+                elif attrs.get("config_hash") == digest:
                     found.append((attrs["step"], path.stat().st_mtime, path))
-    if found:
-        return load_checkpoint(max(found)[2])
+    for _, _, path in sorted(found, reverse=True):  # newest first; a damaged one is skipped
+        state = _readable(path)
+        if state is not None:
+            return state
     log.info("resume = true: no checkpoint of this config; starting at step 0")
     return None
 

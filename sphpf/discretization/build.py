@@ -88,6 +88,7 @@ def discretize(config, spacing: float | None = None) -> Discretization:
     if options is not None and options.enabled:
         if not isinstance(options.dir, str) or not options.dir:
             raise ConfigError(f"cache.dir = {options.dir!r} is not allowed: a directory path")
+    if options is not None and options.enabled and cache.writable(options.dir):
         key = cache.cache_key(config, used_spacing(config, domain, spacing))
         path = Path(options.dir) / f"{key}.npz"
         stored = cache.load(path, key)

@@ -78,6 +78,20 @@ def cache_key(config, spacing: float) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 
 
+def writable(directory: str | os.PathLike) -> bool:
+    """Whether entries can be written under ``directory`` (made if missing); if not, a
+    warning naming ``cache.dir``: the run goes on without the cache."""
+    try:
+        Path(directory).mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=directory):
+            pass
+        return True
+    except OSError as err:
+        log.warning("cache.dir = %r cannot be written (%s): running without the "
+                    "discretization cache", str(directory), err.strerror or err)
+        return False
+
+
 def _atomic_write(path: Path, write) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
@@ -91,9 +105,19 @@ def _atomic_write(path: Path, write) -> None:
         raise
 
 
+def _stored(path: Path, write) -> None:
+    """:func:`_atomic_write`, or a warning when the directory refuses it (it was writable
+    when the run began: a full disk, permissions changed); the run goes on either way."""
+    try:
+        _atomic_write(path, write)
+    except OSError as err:
+        log.warning("cache.dir: %s could not be written (%s): the run goes on without "
+                    "storing it", path, err.strerror or err)
+
+
 def store(path: Path, key: str, particles: ParticleSet, ghosts: GhostMap,
           interp: Interpolants, weights: np.ndarray, gamma: np.ndarray | None) -> None:
-    """Write one entry (atomically)."""
+    """Write one entry (atomically; a directory that refuses it is a warning)."""
     g = sp.csr_matrix(ghosts.matrix)
     arrays = {
         "key": np.array(key), "spacing": np.array(particles.spacing),
@@ -113,7 +137,7 @@ def store(path: Path, key: str, particles: ParticleSet, ghosts: GhostMap,
         arrays.update(mesh_nodes=mesh.nodes, mesh_triangles=mesh.triangles,
                       mesh_segments=mesh.segments, mesh_boundary_nodes=mesh.boundary_nodes,
                       mesh_size=np.array(mesh.mesh_size))
-    _atomic_write(path, lambda stream: np.savez(stream, **arrays))
+    _stored(path, lambda stream: np.savez(stream, **arrays))
 
 
 def _consistent(a: dict, key: str) -> bool:
@@ -167,4 +191,4 @@ def load_spectrum(path: Path) -> StabilityReport | None:
 
 def store_spectrum(path: Path, report: StabilityReport) -> None:
     text = json.dumps(dataclasses.asdict(report))  # floats round-trip exactly (repr)
-    _atomic_write(spectrum_path(path), lambda stream: stream.write(text.encode()))
+    _stored(spectrum_path(path), lambda stream: stream.write(text.encode()))
