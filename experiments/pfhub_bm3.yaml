@@ -3,7 +3,7 @@
 # Karma-Rappel model, a quarter seed at the corner of [0, 960]^2, Delta = -0.3, D = 10, to
 # t = 1500) on the narrow band, MLS-S4: phi and U on band lattice nodes at 1.0, 0.8 and 0.6
 # W0 with the isotropic stencil (narrow_band=fine_heat_isotropic), U on lattice heat
-# particles at 2.4 W0 everywhere else (3 runs on 2 cores; times in the README's table under
+# particles at 2.4 W0 everywhere else (3 runs on 2 cores; times in the docs' table under
 # scene pfhub_bm3). The heat particles' spacing and the time step as more sweep directories
 # (the report pairs the runs that differ in one of them):
 #   python -m sphpf.run +experiment=pfhub_bm3 narrow_band.spacing=0.8 particles.spacing=4,1.6,1.2
@@ -21,7 +21,7 @@ defaults:
   - override /narrow_band: fine_heat_isotropic
 
 particles:
-  spacing: 2.4   # heat particles (W0): within 0.2 % (tip) of 1.6 and 1.2 (README)
+  spacing: 2.4   # heat particles (W0): within 0.2 % (tip) of 1.6 and 1.2 (docs: scene pfhub_bm3)
 
 hydra:
   mode: MULTIRUN

@@ -5,7 +5,7 @@
 # runs, extrapolates tip and solid fraction to dt -> 0 (Richardson) and gives each run's
 # error against that beside its wall time: what the default dt (0.9 of the bound) costs in
 # accuracy. The runs differ in dt only, so they share one discretization (the cache).
-# Sub-cycled heat at psi's own bound (README, section "Speed") in the same report:
+# Sub-cycled heat at psi's own bound (docs: Speed) in the same report:
 #   python -m sphpf.run +experiment=time_step
 #   python -m sphpf.run +experiment=time_step solver.heat_substeps=3 scene.dt_safety=0.9
 #   python reports/time_step.py multirun/time_step/<date> [more sweep dirs]

@@ -98,15 +98,15 @@ def test_reference_rows_state_type_default_range_and_readers(reference_text):
             if re.match(r"\| `([\w.]+)` \|", line)}
     kernel_h = next(line for key, line in rows.items() if key.startswith("kernel.h@"))
     cells = [cell.strip() for cell in kernel_h.strip("|").split(" | ")]
-    assert cells[1:3] == ["`float`", "`2.5`"]
+    assert cells[2:4] == ["`float`", "`2.5`"]
     assert "a finite number > 0" in cells[4] and "at least 1 particle spacing" in cells[4]
-    assert set(cells[5].split(", ")) == {"diffusion_1d", "heat", "kr_steady_tip",
+    assert set(cells[6].split(", ")) == {"diffusion_1d", "heat", "kr_steady_tip",
                                          "multi_seed", "peaks", "pfhub_bm3", "planar", "seed"}
     family = next(line for key, line in rows.items() if key.startswith("kernel.family@"))
     assert "scene=pfhub_bm3: `mls_s4`" in family
     half_width = next(line for key, line in rows.items()
                       if key.startswith("scene.half_width@"))
-    assert half_width.strip("|").split(" | ")[5].strip() == "peaks"
+    assert half_width.strip("|").split(" | ")[6].strip() == "peaks"
 
 
 def test_site_builds_with_warnings_as_errors(tmp_path):

@@ -4,6 +4,6 @@ defaults:
   - _self_
 name: sph_pfm
 laplacian: 9   # not used by sph_pfm (the kernel family's weights define its Laplacian)
-heat_substeps: 1      # heat substeps per phase-field step (1: none; auto: the fewest that let psi step at its own bound, README "Speed")
+heat_substeps: 1      # heat substeps per phase-field step (1: none; auto: the fewest that let psi step at its own bound, docs: Speed)
 weights: float64      # dtype of the streamed pair weights (float32: fewer bytes; sums stay float64)
-bulk_tolerance: 1.0e-9  # psi this close to 0 or 1 is set to it after each step, so flat bulk skips the psi sums (0: off; README "Speed")
+bulk_tolerance: 1.0e-9  # psi this close to 0 or 1 is set to it after each step, so flat bulk skips the psi sums (0: off; docs: Speed)

@@ -359,7 +359,10 @@ def fmt(value) -> str:
 
 
 def cell(text: str) -> str:
-    return text.replace("|", "\\|").replace("\n", " ")
+    """Table-cell text: pipes escaped, and ``<`` outside code spans as an entity (MyST would
+    take ``<name>`` for an HTML tag and drop it)."""
+    parts = text.replace("|", "\\|").replace("\n", " ").split("`")
+    return "`".join(part if i % 2 else part.replace("<", "&lt;") for i, part in enumerate(parts))
 
 
 def option_names(group: str) -> list[str]:
@@ -394,8 +397,9 @@ def reference() -> str:
         key.allowed = "; ".join(allowed)
         if group == "scene":
             key.scenes = variant
-            if key.key == "scene.name":
-                key.meaning = "the scene (registry sphpf.scenes.SCENES); pick it as scene=<name>"
+            if key.key == "scene.name":  # the registry is listed once, above the tables
+                key.meaning = "the scene (registry sphpf.scenes.SCENES); pick it as `scene=<name>`"
+                key.allowed = f"`{variant}`"
             values = per_scene[variant]
             key.default = values.get(key.key, key.default)
         elif group == "model":
@@ -431,6 +435,9 @@ def reference() -> str:
         "(`python -m sphpf.run`); *other defaults* names the scenes (or options) whose bare "
         "default composes another value.",
         "",
+        "Scenes (`scene=`): " + ", ".join(f"`{name}`" for name in SCENES) + "; each has its "
+        "table of `scene.*` keys below, then the groups every scene shares.",
+        "",
     ]
     for group in dict.fromkeys(k.group for k in keys):
         title = group or "top level"
@@ -445,13 +452,12 @@ def reference() -> str:
             if options:
                 lines += ["Options with this schema: " +
                           ", ".join(f"`{base}={o}`" for o in options), ""]
-        lines += ["| key | type | default | other defaults | allowed | read by | what |",
+        lines += ["| key | what | type | default | allowed | other defaults | read by |",
                   "|---|---|---|---|---|---|---|"]
         for key in (k for k in keys if k.group == group):
             lines.append("| " + " | ".join([
-                f"`{key.key}`", cell(f"`{key.type}`"), fmt(key.default),
-                cell(key.scene_defaults), cell(key.allowed), cell(key.scenes),
-                cell(key.meaning)]) + " |")
+                f"`{key.key}`", cell(key.meaning), cell(f"`{key.type}`"), fmt(key.default),
+                cell(key.allowed), cell(key.scene_defaults), cell(key.scenes)]) + " |")
         lines.append("")
     lines += launcher_section()
     return "\n".join(lines) + "\n"
