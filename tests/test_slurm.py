@@ -57,7 +57,8 @@ def munge_works() -> bool:
 
 
 def slurm_conf(folder: Path) -> Path:
-    """A one-node cluster: this machine's cores and memory, state and logs in ``folder``."""
+    """A one-node cluster: this machine's cores and memory, state and logs in ``folder``;
+    the daemons talk over the loopback address, so the host name need not resolve."""
     host = socket.gethostname()
     memory_mib = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 2**20
     for name in ("state", "spool"):
@@ -65,7 +66,7 @@ def slurm_conf(folder: Path) -> Path:
     conf = folder / "slurm.conf"
     conf.write_text(f"""\
 ClusterName=sphpftest
-SlurmctldHost={host}
+SlurmctldHost={host}(127.0.0.1)
 SlurmUser=root
 SlurmdUser=root
 SlurmctldPort={free_port()}
@@ -85,7 +86,7 @@ SlurmctldPidFile={folder}/slurmctld.pid
 SlurmdPidFile={folder}/slurmd.pid
 SlurmctldLogFile={folder}/slurmctld.log
 SlurmdLogFile={folder}/slurmd.log
-NodeName={host} CPUs={os.cpu_count()} RealMemory={memory_mib - 512} State=UNKNOWN
+NodeName={host} NodeAddr=127.0.0.1 CPUs={os.cpu_count()} RealMemory={memory_mib - 512} State=UNKNOWN
 PartitionName=test Nodes=ALL Default=YES MaxTime=INFINITE State=UP
 """)
     return conf
