@@ -65,6 +65,10 @@ import scipy.sparse.linalg as spla
 from numba import njit
 from threadpoolctl import threadpool_limits
 
+#: the way out named wherever an operator with growing modes is refused: uniform random
+#: points are the usual cause (near-coincident pairs), relaxing them the cure
+RANDOM_WAY_OUT = ("uniform random particles: particles=relaxed, which spreads them by "
+                  "particles.relax=10 iterations")
 DENSE_LIMIT = 4000  # up to this many unknowns the full spectrum is computed
 LARGEST_K, LARGEST_TOL = 4, 1e-2  # Ritz values for dt_max (module docstring, part 1)
 RESOLUTION = 1e-4  # growth-screen accuracy relative to the spectral radius (part 2), finest

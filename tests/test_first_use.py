@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from conftest import composed
 
+from sphpf import NumericalError
 from sphpf.config import config_hash
 from sphpf.io import Checkpoints, checkpoints, load
 from sphpf.runner import resume_state, run, validate
@@ -137,3 +138,14 @@ def test_a_damaged_newest_checkpoint_is_named_before_the_older_one_is_used(damag
     assert attrs["step"] == 10 and np.array_equal(arrays["psi"], np.full(3, 10.0))
     warnings = [r.getMessage() for r in caplog.records if r.levelno == logging.WARNING]
     assert len(warnings) == 1 and str(newest) in warnings[0] and str(older) not in warnings[0]
+
+
+def test_the_refusal_of_uniform_random_particles_names_the_way_out(tmp_path):
+    # the disk's uniform random points at 0.1 give a growing mode (tests/test_relaxation.py)
+    drawn = ["scene=heat", "geometry=disk", "particles=random", "particles.spacing=0.1",
+             "kernel=mls_s4", "output.plot=false"]
+    with pytest.raises(NumericalError, match=r"grow at any dt.*particles=relaxed"):
+        run(composed(*drawn, base=()), tmp_path / "drawn")
+    relaxed = [item.replace("=random", "=relaxed") for item in drawn]
+    relaxed = load(run(composed(*relaxed, base=()), tmp_path / "relaxed"))
+    assert relaxed.attrs["status"] == "completed"

@@ -47,7 +47,7 @@ from sphpf.discretization.components import check_domain
 from sphpf.geometry.domain import Domain
 from sphpf.particles import DOMAIN, GHOST
 from sphpf.solvers import linear
-from sphpf.stability import forward_euler_report
+from sphpf.stability import RANDOM_WAY_OUT, forward_euler_report
 
 log = logging.getLogger(__name__)
 
@@ -198,8 +198,8 @@ def run(config) -> xr.Dataset:
             f"the heat operator ({config.kernel.family} on {config.particles.distribution} "
             f"particles, {config.boundary.ghosts} ghosts) has modes that grow at any dt: largest "
             f"real part of its spectrum {report.max_real:.4g} > 0 (spectral radius "
-            f"{report.spectral_radius:.4g}); set scene.allow_growing=true to run anyway (uniform "
-            "random particles: relax them, e.g. particles.relax=10)"
+            f"{report.spectral_radius:.4g}); set scene.allow_growing=true to run anyway "
+            f"({RANDOM_WAY_OUT})"
         )
     dt = time_step(config, report)
     phi, rate = exact_mode(config, domain, particles.x)

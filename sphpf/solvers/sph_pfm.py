@@ -50,7 +50,7 @@ from sphpf.solvers.sph_pfm_kernels import (
     heat_substep,
     level_coefficients,
 )
-from sphpf.stability import forward_euler_report
+from sphpf.stability import RANDOM_WAY_OUT, forward_euler_report
 
 PSI_RANGE = (-0.1, 1.1)
 #: The admissible range of the phase field of each model (by model name).
@@ -162,7 +162,7 @@ def choose_dt(dt, bounds: StepBounds, safety: float = 0.9, substeps: int = 1) ->
         raise NumericalError(
             f"the Laplacian operator has modes that grow at any dt (max Re(lambda) = "
             f"{bounds.max_real:.3g}): choose another kernel, kernel.h or kernel.laplacian "
-            "(uniform random particles: relax them, e.g. particles.relax=10)")
+            f"({RANDOM_WAY_OUT})")
     limit = bounds.limit(substeps)
     if dt == "auto":
         return safety * limit

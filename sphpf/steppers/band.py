@@ -46,6 +46,7 @@ from sphpf.solvers.band import (
 )
 from sphpf.solvers.lattice_heat import heat_sweep, lattice_stencil
 from sphpf.solvers.sph_pfm import PHASE_RANGE, growth_horizon, step_bounds
+from sphpf.stability import RANDOM_WAY_OUT
 from sphpf.steppers.band_keys import band_kernel
 from sphpf.steppers.particles import SYMBOLS, discretized
 
@@ -150,7 +151,7 @@ class LatticeBandStepper:
                 f"the band's lattice Laplacian (max Re(lambda) = {report.max_real:.3g}) or "
                 f"the domain particles' (max Re(lambda) = {bounds.max_real:.3g}) has modes "
                 "that grow at any dt: choose another kernel (or narrow_band.kernel), kernel.h "
-                "or kernel.laplacian")
+                f"or kernel.laplacian ({RANDOM_WAY_OUT})")
         spectrum_seconds = time.perf_counter() - clock  # the stencil, its bound, the check
         dt_psi, substeps, heat_substeps, dt_bound = SCHEDULES[params.name](config, params,
                                                                          report, bounds)
