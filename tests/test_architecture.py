@@ -5,8 +5,6 @@ import ast
 import re
 from pathlib import Path
 
-import pytest
-
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "sphpf"
 
@@ -77,33 +75,47 @@ def test_the_table_lists_every_unit_once():
     assert set(layers) <= units, f"layers name units that do not exist: {set(layers) - units}"
 
 
+def upward_imports(edges: dict[str, set[str]], layers: dict[str, int]) -> list[str]:
+    """The imports of ``edges`` that break the rule: to another unit not in a lower layer."""
+    return [f"{importer} (layer {layers[unit(importer)]}) imports {target} "
+            f"(layer {layers[unit(target)]})"
+            for importer, targets in sorted(edges.items()) for target in sorted(targets)
+            if unit(importer) != unit(target)
+            and not layers[unit(importer)] < layers[unit(target)]]
+
+
+def import_circle(edges: dict[str, set[str]]) -> list[str] | None:
+    """One circle of ``edges`` (its modules, the first repeated at the end), or None."""
+    state: dict[str, int] = {}  # 1: on the current path, 2: done
+
+    def visit(module: str, path: list[str]) -> list[str] | None:
+        state[module] = 1
+        for target in sorted(edges.get(module, ())):
+            if state.get(target) == 1:
+                return path[path.index(target):] + [target]
+            if target not in state:
+                found = visit(target, path + [target])
+                if found:
+                    return found
+        state[module] = 2
+        return None
+
+    for module in sorted(edges):
+        if module not in state:
+            found = visit(module, [module])
+            if found:
+                return found
+    return None
+
+
 def test_every_import_goes_down_or_stays_in_its_unit():
-    layers = layer_table()
-    upward = [f"{importer} (layer {layers[unit(importer)]}) imports {target} "
-              f"(layer {layers[unit(target)]})"
-              for importer, targets in graph().items() for target in targets
-              if unit(importer) != unit(target)
-              and not layers[unit(importer)] < layers[unit(target)]]
+    upward = upward_imports(graph(), layer_table())
     assert not upward, "\n".join(upward)
 
 
 def test_no_import_circle():
-    edges = graph()
-    state: dict[str, int] = {}  # 1: on the current path, 2: done
-
-    def visit(module: str, path: list[str]) -> None:
-        state[module] = 1
-        for target in sorted(edges[module]):
-            if state.get(target) == 1:
-                circle = path[path.index(target):] + [target]
-                pytest.fail("import circle: " + " -> ".join(circle))
-            if target not in state:
-                visit(target, path + [target])
-        state[module] = 2
-
-    for module in sorted(edges):
-        if module not in state:
-            visit(module, [module])
+    circle = import_circle(graph())
+    assert circle is None, "import circle: " + " -> ".join(circle)
 
 
 def test_numerics_never_import_figures():
@@ -130,11 +142,23 @@ def test_report_scripts_read_result_files_only():
 
 
 def test_the_rule_catches_an_upward_import(tmp_path):
-    """The checker itself: an upward import and a circle in a made-up package are found."""
-    known = {"sphpf.io": tmp_path / "io.py", "sphpf.runner": tmp_path / "runner.py"}
+    """The checker itself, run on a made-up package: an upward import and a circle are
+    found by the same functions the two tests above run on sphpf, and a package that keeps
+    the rule passes them."""
+    known = {"sphpf.io": tmp_path / "io.py", "sphpf.runner": tmp_path / "runner.py",
+             "sphpf.config": tmp_path / "config.py"}
     known["sphpf.io"].write_text("from sphpf.runner import run\n")
-    known["sphpf.runner"].write_text("from sphpf import io\n")
-    assert imports("sphpf.io", known["sphpf.io"], known) == {"sphpf.runner"}
-    assert imports("sphpf.runner", known["sphpf.runner"], known) == {"sphpf.io"}
+    known["sphpf.runner"].write_text("from sphpf import io\nimport sphpf.config\n")
+    known["sphpf.config"].write_text("import numpy\n")
+    edges = {module: imports(module, path, known) for module, path in known.items()}
+    assert edges == {"sphpf.io": {"sphpf.runner"}, "sphpf.runner": {"sphpf.io", "sphpf.config"},
+                     "sphpf.config": set()}
     layers = layer_table()
-    assert layers["io"] > layers["runner"]  # io -> runner goes up: the rule forbids it
+    assert layers["io"] > layers["config"] > layers["runner"]  # io -> runner goes up
+    assert upward_imports(edges, layers) == [
+        f"sphpf.io (layer {layers['io']}) imports sphpf.runner (layer {layers['runner']})"]
+    assert import_circle(edges) == ["sphpf.io", "sphpf.runner", "sphpf.io"]
+    # without the upward import: no break of the rule and no circle
+    known["sphpf.io"].write_text("import numpy\n")
+    edges = {module: imports(module, path, known) for module, path in known.items()}
+    assert upward_imports(edges, layers) == [] and import_circle(edges) is None

@@ -155,6 +155,14 @@ WALL_CASES = {
 }
 
 
+# The seed at the wall's band run is mirror-symmetric about y = 0.6 up to round-off in the
+# lattice's coordinates and the rows that carry T to the band and the latent heat back:
+# measured 1.2e-10 relative between the arms along the wall at t = 0.03 (1.4e-9 on the
+# isotropic stencil, test_band_stencil). 1e-7 leaves two orders for that round-off; an
+# anisotropy axis off by 0.01 degree fails it.
+BAND_MIRROR_TOLERANCE = 1e-7
+
+
 def test_a_node_on_a_curved_wall_mirrors_onto_the_wall():
     """The hole of radius 0.5 at (3, 3) passes through lattice nodes at spacing 0.02 ((3.3,
     2.6): 0.3^2 + 0.4^2 = 0.5^2). The exact circle puts such a node in the hole, its fine
@@ -207,7 +215,7 @@ def test_band_runs_at_walls_and_cavities(case, tmp_path):
     assert float(ds.wall_gap[-1]) < (0.15 if case == "merging_seeds" else 0.04)
     if case == "seed_at_wall":  # zero flux: arms along the wall mirror-symmetric
         up, down = ds.tip_distance_arm.values[-1, [1, 3]]
-        assert up == pytest.approx(down, rel=0.02)
+        assert up == pytest.approx(down, rel=BAND_MIRROR_TOLERANCE)
     if case == "merging_seeds":  # two grains' bands merge into one solid
         assert solid_pieces(ds, 0) == 2 and solid_pieces(ds, -1) == 1
 

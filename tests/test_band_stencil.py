@@ -98,13 +98,13 @@ def test_an_unknown_stencil_is_refused():
 def test_a_kobayashi_band_runs_on_the_isotropic_stencil(tmp_path):
     """The seed at a wall of test_band on the isotropic stencil: psi bounded, the margin
     open, the latent heat balanced, and the arms along the wall mirror-symmetric."""
-    from test_band import WALL_CASES, assert_band_sane, band_run
+    from test_band import BAND_MIRROR_TOLERANCE, WALL_CASES, assert_band_sane, band_run
 
     ds = band_run(tmp_path, *WALL_CASES["seed_at_wall"], "narrow_band.stencil=isotropic")
     assert ds.attrs["band_stencil"] == "isotropic"
     assert_band_sane(ds)
-    up, down = ds.tip_distance_arm.values[-1, [1, 3]]
-    assert up == pytest.approx(down, rel=0.02)
+    up, down = ds.tip_distance_arm.values[-1, [1, 3]]  # measured 1.4e-9 relative
+    assert up == pytest.approx(down, rel=BAND_MIRROR_TOLERANCE)
 
 
 def test_band_coefficients_are_eq26_at_the_stencil_gradient():

@@ -44,12 +44,26 @@ def test_a_model_key_hits_and_a_kernel_key_misses(tmp_path):
     assert spacing.cache_key not in (first.cache_key, kernel.cache_key)
 
 
-def test_the_spectrum_is_kept_with_the_discretization(tmp_path):
+def test_the_spectrum_is_kept_with_the_discretization(tmp_path, monkeypatch):
+    """The second discretization reads the spectrum back: the check is computed once (a
+    recompute would give an equal report, so the count is what tells them apart)."""
+    from sphpf.discretization import build
+
+    computed = []
+
+    def counting(*args, **kwargs):
+        computed.append(1)
+        return forward_euler_report(*args, **kwargs)
+
+    forward_euler_report = build.forward_euler_report
+    monkeypatch.setattr(build, "forward_euler_report", counting)
     first = discretize(cached(tmp_path))
     report = first.spectrum()
+    assert len(computed) == 1
     assert cache.spectrum_path(first.cache_path).is_file()
     again = discretize(cached(tmp_path)).spectrum()
     assert again == report
+    assert len(computed) == 1, "the stored spectrum was computed again instead of read back"
 
 
 def test_a_cached_spectrum_serves_a_run_as_long_or_shorter(tmp_path):

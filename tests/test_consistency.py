@@ -98,20 +98,20 @@ def test_other_dimensions(name, dim):
         np.testing.assert_allclose(g[k], k + 1.0, atol=1e-8)
 
 
-def test_gamma_0001_is_finite_and_accurate_or_refused(jittered):
-    """Near the flat limit (DESIGN note 7): finite, accurate weights or a clear error."""
-    from sphpf import NumericalError
-
+def test_gamma_0001_is_built_finite_and_exact_on_linear_fields(jittered):
+    """Near the flat limit (DESIGN note 7) on the jittered lattice: the default
+    ``max_condition`` lets the local systems through (the refusal is the next test's, at a
+    bound set low) and the weights are finite and exact on a linear field. The polynomial
+    part makes the gradient of 2x + y exact up to round-off amplified by the systems'
+    condition: measured 1.5e-13; the bound 1e-10 fails a weight off by 1e-10 where the
+    old 1e-6 let through errors 1e4 times larger."""
     points, spacing = jittered
-    try:
-        interp = build("rbf_ge", points, spacing, gamma=0.001)
-    except NumericalError as err:
-        assert "condition number" in str(err)
-        return
+    interp = build("rbf_ge", points, spacing, gamma=0.001)  # no NumericalError
     assert np.isfinite(interp.N).all() and np.isfinite(interp.dN).all()
     x, y = points.T
     g = grad(interp, 2.0 * x + y)
-    assert np.abs(g[0] - 2.0).max() < 1e-6
+    assert np.abs(g[0] - 2.0).max() < 1e-10
+    assert np.abs(g[1] - 1.0).max() < 1e-10
 
 
 def test_ill_conditioning_is_refused_with_the_condition_number(jittered):

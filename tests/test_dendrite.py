@@ -24,9 +24,12 @@ def test_seed_result_contract(tmp_path):
     assert ds.tip_distance[-1] > 2 * ds.tip_distance[0]
     assert np.all(np.diff(ds.solid_fraction.values) > 0)
     assert ds.psi_min.min() > -0.1 and ds.psi_max.max() < 1.1
-    # theta0 = 0 on a lattice in a square: the four arms agree
+    # theta0 = 0, a lattice and a seed at the centre of a square: the discretization is
+    # symmetric under the square's eight symmetries, so the four arms agree to round-off
+    # (measured 1.4e-15 relative at t = 0.02); 1e-12 leaves room for summation order, and
+    # an anisotropy axis off by 0.01 degree (1e-5 relative) fails it
     arms = ds.tip_distance_arm.values[-1]
-    assert np.ptp(arms) < 0.02 * arms.mean()
+    assert np.ptp(arms) < 1e-12 * arms.mean()
     assert (tmp_path / "psi_T_final.png").exists()
 
 

@@ -49,6 +49,9 @@ def test_jittered_particles_grow_the_same_seed(family, tmp_path):
         float(lattice.solid_fraction[-1]), rel=0.05)
 
 
+RANDOM_DRAW_0_DIFFERENCE = -0.0743  # MLS-S4, draw 0 against the lattice, t = 0.03
+
+
 # Uniform random points come with near-coincident pairs: some draws give an operator with a
 # growing mode (refused before any step), the others run, noisier than a lattice.
 @pytest.mark.parametrize("family,draw,refusal", [
@@ -64,8 +67,12 @@ def test_uniform_random_particles_run_or_are_refused_before_a_step(family, draw,
         ds = seed_run(tmp_path / "r", *random)
         assert_sane(ds)
         lattice = seed_run(tmp_path / "l", f"kernel={family}")
-        assert float(ds.solid_fraction[-1]) == pytest.approx(float(lattice.solid_fraction[-1]),
-                                                             rel=0.15)
+        # the lattice run is the truth the random draw is read against: measured 0.34147
+        # against 0.36888 at t = 0.03 (-7.43 %, the noisier particles' slower growth). The
+        # stored difference to +-1 % of the solid fraction: a change of a few percent in
+        # how random particles grow fails it (at 15 % anything but a halving passed).
+        ratio = float(ds.solid_fraction[-1]) / float(lattice.solid_fraction[-1])
+        assert ratio - 1 == pytest.approx(RANDOM_DRAW_0_DIFFERENCE, abs=0.01)
         return
 
     def no_steps(self):
@@ -76,12 +83,20 @@ def test_uniform_random_particles_run_or_are_refused_before_a_step(family, draw,
         seed_run(tmp_path, *random)
 
 
+# The lattice, the wall's ghosts and the seed are mirror-symmetric about y = 0.6: the arms
+# along the wall agree to what the weights' round-off leaves. MLS-S4 measured 5e-16 at
+# t = 0.03 (bound 1e-12); RBF-GE 4.7e-7 (its local systems, condition ~1e9 near the flat
+# limit, amplify the round-off; bound 1e-5). An anisotropy axis off by 0.01 degree breaks
+# the symmetry by more than either bound.
+MIRROR_TOLERANCE = {"mls_s4": 1e-12, "rbf_ge": 1e-5}
+
+
 @pytest.mark.parametrize("family", ["mls_s4", "rbf_ge"])
 def test_a_seed_touching_a_wall_grows_mirror_symmetric(family, tmp_path):
     ds = seed_run(tmp_path, f"kernel={family}", "scene.centre=[0.05,0.6]")
     assert_sane(ds)
     up, down = ds.tip_distance_arm.values[-1, [1, 3]]  # theta0 = 0: arms at 90 and 270 deg
-    assert up == pytest.approx(down, rel=0.02)
+    assert up == pytest.approx(down, rel=MIRROR_TOLERANCE[family])
     assert float(ds.wall_gap[-1]) < SPACING  # the solid stays attached to the wall
 
 

@@ -101,6 +101,7 @@ def test_bad_keys_are_refused_by_name(overrides, key):
 REDUCED = ["scene=kr_steady_tip", "narrow_band.spacing=0.8", "geometry.length=120",
            "t_end=300"]
 STUDY_V_300 = {0: 0.0183432, 45: 0.0184207}
+REDUCED_TIP_RADIUS = {0: 5.2846, 45: 5.2110}  # W0, the reduced run at t = 300, measured
 
 
 @pytest.mark.parametrize("theta0", [0, 45])
@@ -112,8 +113,12 @@ def test_reduced_run_tip_velocity_matches_the_full_study(tmp_path, theta0):
     print(f"theta0 = {theta0}: V d0 / D = {measured:.6f} against the study's "
           f"{STUDY_V_300[theta0]:.6f} ({measured / STUDY_V_300[theta0] - 1:+.3%})")
     assert measured == pytest.approx(STUDY_V_300[theta0], rel=2e-3)
+    # the parabola fitted within 4 W0 of the tip reads the tip's own curvature, sharper than
+    # the Ivantsov radius 8.37 (the study's finest band: 5.37 and 5.31 W0 when steady): the
+    # reduced run's stored value at t = 300 to 1 %, which a change of the tip's shape or
+    # of its fit by a few percent fails (0.5x-1.5x of 8.37 passed any of them)
     radius = float(ds.steady_tip_radius)
-    assert 0.5 * 8.37 < radius < 1.5 * 8.37
+    assert radius == pytest.approx(REDUCED_TIP_RADIUS[theta0], rel=0.01)
 
 
 def test_u_on_the_band_brings_coarse_heat_particles_to_the_fine_answer(tmp_path):

@@ -4,7 +4,6 @@ orderings between families."""
 import numpy as np
 import pytest
 
-from sphpf import NumericalError
 from sphpf.config import Config, KernelConfig, ParticlesConfig
 from sphpf.exact import peaks, peaks_gradient
 from sphpf.scenes.peaks import PeaksScene, run
@@ -54,10 +53,11 @@ def test_paper_orderings_at_n81():
     assert imq[0] > imq[1] > imq[2] and imq[0] / imq[2] > 5
 
 
-def test_rbf_ge_gamma_0001_finite_and_accurate_or_refused():
-    try:
-        error = peaks_run("rbf_ge", 81, gamma=0.001)
-    except NumericalError as err:
-        assert "condition number" in str(err)
-        return
-    assert np.all(np.isfinite(error)) and max(error) < 1e-2
+def test_rbf_ge_gamma_0001_is_built_and_as_accurate_as_measured():
+    """Near the flat limit the default kernel.max_condition (1e30) builds the weights; the
+    round-off of the local solves then costs accuracy: measured rel. errors 4.1e-4 (d/dx)
+    and 2.5e-3 (d/dy) at n = 81, against 2.1e-4 and 7.1e-4 at gamma = 0.01. Each within
+    twice its measured value: a refusal, or a loss of accuracy of 2x, fails."""
+    error = peaks_run("rbf_ge", 81, gamma=0.001)  # no NumericalError
+    assert np.all(np.isfinite(error))
+    assert error[0] < 2 * 4.12e-4 and error[1] < 2 * 2.49e-3

@@ -88,10 +88,12 @@ def test_band_run_agrees_with_full_particles_and_fd(reduced):
                 (key, other)
     assert at(banded, "tip_phi0") - 8.0 > 9.0  # it grew: 2 % is a tenth of the growth
     # F (KR5) follows the solid area with a large factor (-lambda 8/15 per unit of latent
-    # heat moved into the liquid): measured 654.5 against 670.7 (full, -2.4 %) and 683.5
-    # (FD, -4.2 %); FD is itself 1.9 % from the full run
-    assert at(banded, "free_energy") == pytest.approx(at(reduced["full"], "free_energy"),
-                                                      rel=0.06)
+    # heat moved into the liquid): measured 656.36 against 671.33 (full, -2.23 %); FD is
+    # itself 1.9 % from the full run. The band's difference is the coarse heat particles'
+    # (deterministic): the stored -2.23 % to +-0.5 % of F, a quarter of it, so that a
+    # change of the band's energy by a percent fails (at 6 % a change of 3.5 % passed)
+    difference = at(banded, "free_energy") / at(reduced["full"], "free_energy") - 1
+    assert difference == pytest.approx(-0.0223, abs=0.005)
 
 
 def test_band_latent_balance_margin_and_bounds(reduced):
