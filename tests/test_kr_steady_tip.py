@@ -146,9 +146,10 @@ def test_u_on_the_band_brings_coarse_heat_particles_to_the_fine_answer(tmp_path)
 
 @pytest.mark.parametrize("angle", [0.0, 45.0])
 def test_tip_shape_on_the_band_lattice_reads_only_the_box(angle):
-    """TipShape on a lattice of the scene (ghost rows past the walls, the rows beyond at -1
-    as in a run): the tip on the growth ray and the parabola's radius of a phi whose zero
-    level is the parabola s = 40 - n^2 / (2 R), mirrored across the walls."""
+    """TipShape on a lattice of the scene: the tip on the growth ray and the parabola's
+    radius of a phi whose zero level inside the box [0, 80]^2 is the parabola
+    s = 40 - n^2 / (2 R). Past the box (the ghost rows and the rows beyond) phi is noise in
+    [-1, 1]: its contours would join the fit if TipShape read a node outside the box."""
     from sphpf.discretization import band
     from sphpf.discretization.build import discretize
     from sphpf.scenes.kr_steady_tip import TipShape
@@ -163,7 +164,9 @@ def test_tip_shape_on_the_band_lattice_reads_only_the_box(angle):
     n = -x[:, 0] * math.sin(a) + x[:, 1] * math.cos(a)
     radius, apex = 8.37, 40.0
     phi = np.tanh((apex - n**2 / (2 * radius) - s) / math.sqrt(2.0))
-    phi[~lattice.valued] = -1.0  # what lies past the ghost rows
+    past = np.any((x < -1e-9) | (x > 80.0 + 1e-9), axis=1)
+    assert past.sum() > 1000  # the ghost rows and beyond: two rows of nodes or more a side
+    phi[past] = np.random.default_rng(0).uniform(-1.0, 1.0, past.sum())
     measured = TipShape(angle, 80.0, 4.0)(lattice, phi)
     assert measured["tip_position"] == pytest.approx(apex, abs=0.01)
     assert measured["tip_radius"] == pytest.approx(radius, rel=0.01)

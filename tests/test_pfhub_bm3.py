@@ -117,9 +117,13 @@ def test_contour_is_one_ordered_line_from_axis_to_axis(reduced):
         steps = np.hypot(*np.diff(line, axis=0).T)
         spacing = 0.8
         assert steps.max() < 2 * spacing  # ordered: consecutive vertices are neighbours
-        ends = sorted([tuple(line[0]), tuple(line[-1])])
-        # it runs from the y axis (x near 0) to the x axis (y near 0) within a cell
-        assert min(ends[0][0], ends[1][1]) < spacing
+        # it runs from the y axis to the x axis: the end nearer the y axis has x within half
+        # a cell of 0 (FD's values sit at cell centres, 0.4 in; the particles' on the axis:
+        # measured 0.4 and 0.0), the other end y likewise, each a tip's length along its
+        # axis (the quarter seed's arms along x and y: 18.1 W0 at t = 20)
+        on_y_axis, on_x_axis = sorted([line[0], line[-1]], key=lambda end: end[0])
+        assert on_y_axis[0] <= 0.5 * spacing + 1e-9 and on_y_axis[1] > 9.0 + R
+        assert on_x_axis[1] <= 0.5 * spacing + 1e-9 and on_x_axis[0] > 9.0 + R
 
 
 @pytest.mark.parametrize(("override", "match"), [

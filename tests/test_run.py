@@ -41,7 +41,9 @@ def test_result_file_contract(tmp_path, overrides, needs):
 
 
 def cli(*args, cwd):
-    env = dict(os.environ, HYDRA_FULL_ERROR="0")
+    # the checkout's sphpf, not whichever one the environment has installed
+    env = dict(os.environ, HYDRA_FULL_ERROR="0",
+               PYTHONPATH=str(Path(__file__).resolve().parents[1]))
     return subprocess.run([sys.executable, "-m", "sphpf.run", *args], cwd=cwd, env=env,
                           capture_output=True, text=True, timeout=300)
 
