@@ -1,6 +1,7 @@
 """Nothing half-written, checkpoints and resume (a real process killed with SIGKILL at a
 random step), skipping complete results, reproducibility, validation before allocation."""
 
+import math
 import os
 import random
 import re
@@ -244,19 +245,36 @@ def test_same_config_gives_bit_identical_diagnostics(scene, overrides, tmp_path)
     assert not np.array_equal(a.x.values, other.x.values)
 
 
-def test_a_spacing_of_1e_6_on_the_disk_is_refused_in_under_2_s(monkeypatch):
+def test_a_spacing_of_1e_6_on_the_disk_is_refused_by_its_estimate_before_any_particle(
+        monkeypatch):
+    """The refusal comes from the count estimated from the domain's area (1.25 pi R^2 /
+    spacing^2 for the disk of radius 3), not from meshing or drawing the particles: every
+    particle generator is replaced by one that fails the test. (How long the refusal takes
+    is not a unit test's business.)"""
     from sphpf import particles
+    from sphpf.discretization import components
 
-    def no_mesh(*args, **kwargs):
-        raise AssertionError("meshed before refusing")
+    def no_particles(*args, **kwargs):
+        raise AssertionError("made particles before refusing")
 
-    monkeypatch.setattr(particles, "mesh_vertices", no_mesh)
+    monkeypatch.setattr(particles, "mesh_vertices", no_particles)
+    for name in list(particles.DISTRIBUTIONS):
+        monkeypatch.setitem(particles.DISTRIBUTIONS, name, no_particles)
+    estimates = []
+
+    def spy(count, key, value):
+        estimates.append((count, key, value))
+        return check(count, key, value)
+
+    check = components.check_particle_count
+    monkeypatch.setattr(components, "check_particle_count", spy)
     config = composed("particles.spacing=1e-6", base=())
-    start = time.perf_counter()
     with pytest.raises(ConfigError, match=r"particles.spacing = 1e-06 .* particles, about "
                                           r".* GiB .* memory available"):
         validate(config)
-    assert time.perf_counter() - start < 2.0
+    [(count, key, value)] = estimates
+    assert (key, value) == ("particles.spacing", 1e-6)
+    assert count == pytest.approx(1.25 * math.pi * 3.0**2 / 1e-12, rel=1e-3)
 
 
 def test_resume_finds_the_checkpoint_of_a_previous_dated_run(tmp_path):

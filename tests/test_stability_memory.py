@@ -1,16 +1,12 @@
-"""Issue 10's memory fixes keep results bit for bit, and the peak per particle stays low.
+"""Issue 10's memory fixes keep results bit for bit, and the arrays that set the peak are shared.
 
 The spectrum check takes the Gershgorin sums over blocks of rows: they must give exactly
 scipy's ``(m - diag m).sum(axis=1)``, on canonical matrices and on the unsorted ones the
 folded Laplacian is (scipy orders those rows differently); its growth screen's float32
-``m + r I`` shares m's index arrays. A subprocess measures the peak resident memory of a
-2e4-particle build, spectrum check and steps.
+``m + r I`` shares m's index arrays; the stepper shares the operators' pair arrays. The
+peak memory per particle is measured by ``python -m sphpf.bench``, not here.
 """
 
-import json
-import os
-import subprocess
-import sys
 
 import numpy as np
 import scipy.sparse as sp
@@ -54,39 +50,24 @@ def test_blocked_gershgorin_is_scipys():
         assert gershgorin_dt(m) == 2.0 / worst
 
 
-PEAK_SCRIPT = """
-import json, numpy as np
-from sphpf.bench import bench_config, peak_rss
-from sphpf.discretization.build import discretize
-from sphpf.models.kobayashi import KobayashiParams
-from sphpf.solvers.sph_pfm import Stepper
-from sphpf.stability import forward_euler_report
-warm = discretize(bench_config(4500, "mls_s4"))  # compiled code loaded: a fixed cost
-forward_euler_report(warm.ops.folded_laplacian())
-Stepper(warm.ops, KobayashiParams(), np.zeros(warm.ops.n_domain),
-        np.zeros(warm.ops.n_domain), 1e-6).step()
-del warm
-open("/proc/self/clear_refs", "w").write("5")  # the peak from here on
-base = peak_rss()
-disc = discretize(bench_config(25000, "mls_s4"))
-forward_euler_report(disc.ops.folded_laplacian())
-n = disc.ops.n_domain
-stepper = Stepper(disc.ops, KobayashiParams(), np.zeros(n), np.zeros(n), 1e-6)
-stepper.step()
-print(json.dumps({"per_particle": (peak_rss() - base) / n,
-                  "pairs_per_particle": disc.ops.indptr[-1] / n}))
-"""
+def test_the_step_and_the_spectrum_check_share_the_pair_indices():
+    """Issue 10's memory fixes, checked as the mechanism rather than as a peak-memory
+    figure (the figure, ~1.4 KiB a particle, is ``python -m sphpf.bench``'s
+    ``peak_above_start_per_particle``): the pair indices are int32, the stepper streams the
+    operators' own index and weight arrays (no copy), and the spectrum check's screen
+    matrix shares the folded Laplacian's indices."""
+    from sphpf.bench import bench_config
+    from sphpf.discretization.build import discretize
+    from sphpf.models.kobayashi import KobayashiParams
+    from sphpf.solvers.sph_pfm import Stepper
 
-
-def test_peak_memory_per_particle_of_build_spectrum_and_steps():
-    """Above the loaded code, the data's peak: 36 bytes a pair resident (int32 index, N,
-    dN, Laplacian weight) and the folded matrix with its sum temporary (2 x 12 bytes an
-    entry) at ~21 pairs: measured 1.42 KiB a particle; before issue 10 1.74 KiB (int64
-    indices, the Stepper's copy of them, the matrix copies of the spectrum check). The
-    1.6 KiB bound leaves 11 % for allocator noise and fails with those copies back."""
-    env = {**os.environ, "NUMBA_NUM_THREADS": "1", "MALLOC_MMAP_THRESHOLD_": "131072"}
-    done = subprocess.run([sys.executable, "-c", PEAK_SCRIPT], capture_output=True,
-                          text=True, env=env, check=True)
-    result = json.loads(done.stdout.strip().splitlines()[-1])
-    assert 20 <= result["pairs_per_particle"] <= 23
-    assert result["per_particle"] < 1.6 * 1024, result
+    disc = discretize(bench_config(900, "mls_s4"))
+    ops, n = disc.ops, disc.ops.n_domain
+    assert ops.indices.dtype == np.int32
+    assert 20 <= ops.indptr[-1] / n <= 23  # the pairs per particle the fixes were sized at
+    stepper = Stepper(ops, KobayashiParams(), np.zeros(n), np.zeros(n), 1e-6)
+    for mine, theirs in ((stepper._indices, ops.indices), (stepper._lap, ops.laplacian),
+                         (stepper._dNdx, ops.dNdx), (stepper._dNdy, ops.dNdy)):
+        assert np.shares_memory(mine, theirs)
+    folded = ops.folded_laplacian()
+    assert np.shares_memory(_screen_matrix(folded, 1.0).indices, folded.indices)
