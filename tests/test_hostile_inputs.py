@@ -2,15 +2,21 @@
 config group: each must exit 2 with exactly one line ``sphpf: error: ...`` naming the key, no
 traceback, no result file, and nothing written outside the run directory.
 
-The first row of each group runs in the default suite; the rest are ``slow`` (each row
-starts a Python process, about 5 s)."""
+Every row runs in the default suite: the whole campaign goes through the CLI's entry
+(``sphpf.run.cli``, what ``python -m sphpf.run`` calls) in one Python process, each row
+with its own argv, working directory and captured output (one process start, ~3 s, instead
+of one a row, ~2-5 s each); the first row of each group and every ``_target_`` injection row
+also run as a process of their own, ``python -m sphpf.run`` exactly as a user types it."""
 
+import json
 import os
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
 
 ROWS = [
     # (group, overrides, the key the message must name)
@@ -81,32 +87,94 @@ FIRST = {}
 for _index, (_group, _, _) in enumerate(ROWS):
     FIRST.setdefault(_group, _index)
 
+# Each row through sphpf.run.cli in this one process: argv, the working directory and
+# stdout / stderr are the row's own; the exit code is SystemExit's.
+CAMPAIGN_SCRIPT = """
+import contextlib, io, json, os, sys, traceback
+import sphpf.run as entry
+results = []
+for overrides, directory in json.loads(sys.argv[1]):
+    os.chdir(directory)
+    os.environ.pop("HYDRA_FULL_ERROR", None)
+    sys.argv = [entry.__file__, *overrides, "hydra.run.dir=" + os.path.join(directory, "run")]
+    err, out, code = io.StringIO(), io.StringIO(), 0
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
+        try:
+            entry.cli()
+        except SystemExit as stop:
+            code = stop.code if isinstance(stop.code, int) else 1
+        except BaseException:
+            traceback.print_exc()
+            code = None
+    results.append({"returncode": code, "stderr": err.getvalue(), "stdout": out.getvalue()})
+print(json.dumps(results))
+"""
 
-def rows():
-    for index, (group, overrides, key) in enumerate(ROWS):
-        marks = () if FIRST[group] == index else (pytest.mark.slow,)
-        yield pytest.param(overrides, key, marks=marks, id=" ".join(overrides))
 
-
-def test_the_campaign_has_at_least_40_distinct_inputs_across_every_group():
-    assert len({tuple(o) for _, o, _ in ROWS}) == len(ROWS) >= 40
-    assert {g for g, _, _ in ROWS} >= {"kernel", "particles", "geometry", "model", "scene",
-                                       "solver", "output", "boundary", "plot", "top"}
-
-
-@pytest.mark.parametrize("overrides,key", list(rows()))
-def test_hostile_input_exits_2_with_one_line_naming_the_key(overrides, key, tmp_path):
-    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1]))
+def environment():
+    env = dict(os.environ, PYTHONPATH=str(ROOT))  # the checkout's sphpf
     env.pop("HYDRA_FULL_ERROR", None)
-    result = subprocess.run([sys.executable, "-m", "sphpf.run", *overrides,
-                             "hydra.run.dir=" + str(tmp_path / "run")], cwd=tmp_path, env=env,
-                            capture_output=True, text=True, timeout=120)
+    return env
+
+
+@pytest.fixture(scope="module")
+def campaign(tmp_path_factory):
+    """Every row's outcome and its working directory, from one process."""
+    directories = [tmp_path_factory.mktemp(f"row{index}") for index in range(len(ROWS))]
+    rows = [[overrides, str(directory)]
+            for (_, overrides, _), directory in zip(ROWS, directories, strict=True)]
+    done = subprocess.run([sys.executable, "-c", CAMPAIGN_SCRIPT, json.dumps(rows)],
+                          cwd=tmp_path_factory.getbasetemp(), env=environment(),
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    results = json.loads(done.stdout.strip().splitlines()[-1])
+    return {tuple(overrides): (subprocess.CompletedProcess(overrides, **result), directory)
+            for (_, overrides, _), result, directory in zip(ROWS, results, directories,
+                                                            strict=True)}
+
+
+def assert_refused(result, key, directory):
+    """Exit 2, one line naming the key, no traceback, nothing written but the run dir."""
     lines = result.stderr.strip().splitlines()
     assert result.returncode == 2, result.stderr
     assert len(lines) == 1 and lines[0].startswith("sphpf: error: "), result.stderr
     assert key in lines[0]
     assert "Traceback" not in result.stderr + result.stdout
-    assert not list(tmp_path.rglob("result.nc")) and not list(tmp_path.rglob("*.png"))
-    outside = [p for p in tmp_path.iterdir() if p.name != "run"]
+    assert not list(directory.rglob("result.nc")) and not list(directory.rglob("*.png"))
+    outside = [p for p in directory.iterdir() if p.name != "run"]
     assert not outside, f"written outside the run directory: {outside}"
-    print(f"| `{' '.join(overrides)}` | {result.returncode} | {lines[0]} |")
+    return lines[0]
+
+
+def row_ids():
+    return [" ".join(overrides) for _, overrides, _ in ROWS]
+
+
+def test_the_campaign_has_at_least_40_distinct_inputs_across_every_group():
+    assert len({tuple(o) for _, o, _ in ROWS}) == len(ROWS) >= 40
+    assert {g for g, _, _ in ROWS} >= {"kernel", "particles", "geometry", "model", "scene",
+                                       "solver", "output", "boundary", "plot", "top",
+                                       "instantiate"}
+
+
+@pytest.mark.parametrize("overrides,key", [(o, k) for _, o, k in ROWS], ids=row_ids())
+def test_hostile_input_exits_2_with_one_line_naming_the_key(overrides, key, campaign):
+    result, directory = campaign[tuple(overrides)]
+    line = assert_refused(result, key, directory)
+    if "_target_" in key:  # refused by sphpf's guard, before Hydra reads the override
+        assert "sphpf instantiates nothing from user input" in line
+    print(f"| `{' '.join(overrides)}` | {result.returncode} | {line} |")
+
+
+@pytest.mark.parametrize("overrides,key", [
+    pytest.param(o, k, id=" ".join(o)) for index, (group, o, k) in enumerate(ROWS)
+    if FIRST[group] == index or group == "instantiate"])
+def test_the_cli_process_refuses_each_group_and_every_injection(overrides, key, tmp_path):
+    """``python -m sphpf.run`` as a process of its own: the first row of each group and
+    every ``_target_`` row (Hydra must never get to instantiate one)."""
+    result = subprocess.run([sys.executable, "-m", "sphpf.run", *overrides,
+                             "hydra.run.dir=" + str(tmp_path / "run")], cwd=tmp_path,
+                            env=environment(), capture_output=True, text=True, timeout=120)
+    line = assert_refused(result, key, tmp_path)
+    if "_target_" in key:  # refused by sphpf's guard, before Hydra reads the override
+        assert "sphpf instantiates nothing from user input" in line
