@@ -163,6 +163,18 @@ WALL_CASES = {
 BAND_MIRROR_TOLERANCE = 1e-7
 
 
+def test_a_mode_6_dendrite_grows_six_arms_on_the_band(tmp_path):
+    """test_dendrite's mode-6 crystal with psi on the band (0.02 on domain particles 0.04).
+    Measured: arms 0.6758 (along x) and 0.6746, +0.17 %; the mirror pairs agree to the
+    band's round-off (BAND_MIRROR_TOLERANCE)."""
+    from test_dendrite import MODE_6, assert_six_arms
+
+    ds = load(run(composed(*MODE_6, *BAND), tmp_path))
+    assert ds.attrs["narrow_band"] == "on"
+    assert_six_arms(ds, BAND_MIRROR_TOLERANCE)
+    assert_band_sane(ds)
+
+
 def test_a_node_on_a_curved_wall_mirrors_onto_the_wall():
     """The hole of radius 0.5 at (3, 3) passes through lattice nodes at spacing 0.02 ((3.3,
     2.6): 0.3^2 + 0.4^2 = 0.5^2). The exact circle puts such a node in the hole, its fine

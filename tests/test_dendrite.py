@@ -119,6 +119,34 @@ def test_ctrl_c_keeps_the_records_so_far_and_exits_130(solver, tmp_path, monkeyp
     assert np.isfinite(ds.psi.values).all()
 
 
+# A six-fold crystal at theta0 = 0 in a box of 1.8 to t = 0.05: its arms reach 0.63 from the
+# centre, clear of the walls at 0.9 (default suite; every family is the slow test below).
+MODE_6 = ["scene=seed", "geometry.length=1.8", "kernel=mls_s4", "model.mode=6", "t_end=0.05",
+          "output.every=500", "output.plot=false"]
+
+
+def assert_six_arms(ds, tolerance):
+    """Six arms: the x axis and y axis are mirror lines of the lattice and of the crystal
+    (cos 6 theta): the two arms along x agree, and the four at +-60 and +-120 degrees, to
+    ``tolerance``; the square lattice slows the arms along x against the others by its own
+    anisotropy only (a few tenths of a percent)."""
+    assert ds.attrs["status"] == "completed"
+    assert int(ds.attrs["arm_count"]) == 6 and ds.sizes["arm"] == 6
+    arms = ds.tip_distance_arm.values[-1]  # at 0, 60, 120, 180, 240, 300 degrees
+    along_x, oblique = arms[[0, 3]], arms[[1, 2, 4, 5]]
+    assert np.ptp(along_x) < tolerance * along_x.mean()
+    assert np.ptp(oblique) < tolerance * oblique.mean()
+    assert abs(along_x.mean() / oblique.mean() - 1) < 0.01
+    assert 0.5 < arms.max() < 0.8  # grown from the seed, clear of the walls
+
+
+def test_a_mode_6_dendrite_grows_six_arms_on_the_particles(tmp_path):
+    """Measured: arms 0.6269 (along x) and 0.6304, -0.57 %; the mirror pairs agree to
+    round-off (MLS on a lattice: 1e-12 leaves room for summation order)."""
+    ds = load(run(composed(*MODE_6, "particles.spacing=0.04"), tmp_path))
+    assert_six_arms(ds, 1e-12)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("family", ["sph_wendland", "rbf_ge", "rbf_imq", "mls_s3", "mls_s4",
                                     "sph_cubic", "sph_gauss"])
