@@ -56,6 +56,70 @@ def test_other_scenes_grow(scene, tmp_path):
     assert ds.psi_min.min() > -0.1 and ds.psi_max.max() < 1.1
 
 
+def psi_half_crossing(y, psi):
+    """The highest y where psi falls through 0.5 (linear interpolation), y increasing."""
+    order = np.argsort(y)
+    y, psi = y[order], psi[order]
+    k = int(np.flatnonzero((psi[:-1] >= 0.5) & (psi[1:] < 0.5))[-1])
+    return float(y[k] + (psi[k] - 0.5) / (psi[k] - psi[k + 1]) * (y[k + 1] - y[k]))
+
+
+def flat_front_reference(length, height, width, t_end, nodes=241):
+    """Kobayashi's model for a flat front, psi(y, t) and T(y, t) on [0, length], by explicit
+    finite differences on its own fine grid (written out here, not the library's): with
+    psi_x = 0 the growth angle is +-pi/2 (0 where grad psi vanishes), so Eq. 26's eps is
+    eps_bar (1 + delta) for mode 4 and theta0 = 0, eps' = 0 and Eq. 29 is
+    ``tau psi_t = eps^2 psi_yy + psi (1 - psi) (psi - 1/2 + m(T))``, with
+    ``T_t = T_yy + K psi_t``; zero flux at both ends (mirror nodes). The psi = 0.5 crossing
+    at t_end."""
+    from sphpf.models.kobayashi import KobayashiParams
+
+    p = KobayashiParams()
+    assert (p.mode, p.theta0, p.conductivity_liquid, p.conductivity_solid) == (4, 0, 1, 1)
+    y = np.linspace(0.0, length, nodes)
+    dy = y[1] - y[0]
+    eps2 = (p.eps_bar * (1.0 + p.delta)) ** 2
+    psi = 0.5 * (1.0 - np.tanh((y - height) / width))
+    T = np.full(nodes, 1.0 - p.undercooling)
+    steps = int(np.ceil(t_end / (0.4 * dy * dy / max(1.0, eps2 / p.tau))))
+    dt = t_end / steps
+
+    def laplacian(f):
+        out = np.empty_like(f)
+        out[1:-1] = f[2:] - 2.0 * f[1:-1] + f[:-2]
+        out[0], out[-1] = 2.0 * (f[1] - f[0]), 2.0 * (f[-2] - f[-1])
+        return out / (dy * dy)
+
+    for _ in range(steps):
+        m = p.alpha / np.pi * np.arctan(p.gamma0 * (1.0 - T))
+        dpsi = dt / p.tau * (eps2 * laplacian(psi) + psi * (1.0 - psi) * (psi - 0.5 + m))
+        T = T + dt * laplacian(T) + p.latent_heat * dpsi
+        psi = psi + dpsi
+    return psi_half_crossing(y, psi)
+
+
+def test_a_flat_front_moves_as_the_1d_model_says(tmp_path):
+    """scene=planar with no perturbation (a flat front at 0.3 in a box of 0.6, psi a tanh
+    of width 0.01) against :func:`flat_front_reference` at the run's final time: measured
+    front 0.51157 against 0.51150 after moving 0.21 (particles 0.02, MLS-S4; the reference
+    on 241 nodes is within 1e-5 of 481). The bound, 0.5 % of the distance moved (~15x the
+    difference), fails a front velocity off by a percent or two (a latent heat 5 % high
+    moves it back by 3.2 % of the distance)."""
+    length, height, width = 0.6, 0.3, 0.01
+    ds = load(run(composed("scene=planar", f"geometry.length={length}",
+                           "particles.spacing=0.02", "kernel=mls_s4", "scene.amplitude=0",
+                           f"scene.width={width}", "t_end=0.03", "output.every=500",
+                           "output.plot=false"), tmp_path))
+    assert ds.attrs["status"] == "completed"
+    x, y, psi = ds.x.values, ds.y.values, ds.psi.values[-1]
+    column = np.abs(x - length / 2) < 1e-9
+    position = psi_half_crossing(y[column], psi[column])
+    expected = flat_front_reference(length, height, width, float(ds.t[-1]))
+    moved = expected - height
+    assert moved > 0.15  # it grew by more than seven spacings
+    assert abs(position - expected) < 0.005 * moved, (position, expected)
+
+
 def test_seed_outside_the_domain_names_the_key(tmp_path):
     with pytest.raises(ConfigError, match=r"scene.centre"):
         run(composed("scene=seed", *SMALL, "scene.centre=[5.0,5.0]"), tmp_path)
