@@ -1,5 +1,6 @@
-"""Nothing half-written, checkpoints and resume (a real process killed with SIGKILL at a
-random step), skipping complete results, reproducibility, validation before allocation."""
+"""Nothing half-written, checkpoints and resume (a real process killed with SIGKILL or
+stopped with SIGTERM at a step drawn from a seeded generator), skipping complete results,
+reproducibility, validation before allocation."""
 
 import math
 import os
@@ -9,6 +10,7 @@ import signal
 import subprocess
 import sys
 import time
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -86,13 +88,26 @@ def diagnostics_difference(a, b) -> float:
     return worst
 
 
+def kill_seed(solver, signum) -> int:
+    """The seed of the kill step's draw: fixed for each solver and signal (a failure
+    reproduces), SPHPF_KILL_SEED to draw another."""
+    override = os.environ.get("SPHPF_KILL_SEED")
+    if override:
+        return int(override)
+    return zlib.crc32(f"{solver}:{signal.Signals(signum).name}".encode())
+
+
 def kill_at_a_random_step(solver, tmp_path, signum):
-    """Start the CLI, kill it with ``signum`` once its checkpoints pass a random step, and
-    return (the run directory, the seed of the draw, the step the kill followed)."""
-    seed = random.randrange(2**32)
+    """Start the CLI, kill it with ``signum`` once its checkpoints pass a step drawn from
+    :func:`kill_seed`'s generator, and return (the run directory, the seed of the draw, the
+    step the kill followed, the exit code, stderr)."""
+    seed = kill_seed(solver, signum)
+    draw = random.Random(seed)
     steps = int(next(a for a in KILLABLE[solver] if a.startswith("steps=")).split("=")[1])
     every = 50
-    target = random.Random(seed).randrange(every, steps // 2, every)
+    target = draw.randrange(every, steps // 2, every)
+    print(f"{solver}: {signal.Signals(signum).name} after step {target} (seed {seed}; "
+          f"SPHPF_KILL_SEED={seed} draws it again)")
     run_dir = tmp_path / "run"
     process = cli(*KILLABLE[solver], f"hydra.run.dir={run_dir}",
                   cwd=tmp_path)
@@ -100,7 +115,7 @@ def kill_at_a_random_step(solver, tmp_path, signum):
     while time.monotonic() < deadline and process.poll() is None:
         done = [checkpoint_attrs(p) for p in checkpoints(run_dir)]
         if any(a and a["step"] >= target for a in done):
-            time.sleep(random.Random(seed).uniform(0, 0.05))  # land between checkpoints
+            time.sleep(draw.uniform(0, 0.05))  # land between checkpoints
             process.send_signal(signum)
             break
         time.sleep(0.002)
@@ -153,7 +168,7 @@ def test_sigkill_then_resume_equals_an_uninterrupted_run(solver, tmp_path):
     assert not checkpoints(run_dir)  # the complete result holds everything
 
 
-@pytest.mark.slow
+# in the default suite: the stop-and-resume path a cluster's scheduler takes
 @pytest.mark.parametrize("solver", ["fd", "band"])
 def test_sigterm_checkpoints_exits_143_and_resumes(solver, tmp_path):
     run_dir, seed, target, code, stderr = kill_at_a_random_step(solver, tmp_path,
