@@ -159,7 +159,7 @@ WALL_CASES = {
 # lattice's coordinates and the rows that carry T to the band and the latent heat back:
 # measured 1.2e-10 relative between the arms along the wall at t = 0.03 (1.4e-9 on the
 # isotropic stencil, test_band_stencil). 1e-7 leaves two orders for that round-off; an
-# anisotropy axis off by 0.01 degree fails it.
+# anisotropy axis off by 1e-4 rad (4e-5 between the arms) fails it.
 BAND_MIRROR_TOLERANCE = 1e-7
 
 

@@ -27,7 +27,7 @@ def test_seed_result_contract(tmp_path):
     # theta0 = 0, a lattice and a seed at the centre of a square: the discretization is
     # symmetric under the square's eight symmetries, so the four arms agree to round-off
     # (measured 1.4e-15 relative at t = 0.02); 1e-12 leaves room for summation order, and
-    # an anisotropy axis off by 0.01 degree (1e-5 relative) fails it
+    # a lattice 1e-6 longer along y than along x (3.5e-6 between the arms) fails it
     arms = ds.tip_distance_arm.values[-1]
     assert np.ptp(arms) < 1e-12 * arms.mean()
     assert (tmp_path / "psi_T_final.png").exists()

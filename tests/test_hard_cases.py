@@ -86,8 +86,9 @@ def test_uniform_random_particles_run_or_are_refused_before_a_step(family, draw,
 # The lattice, the wall's ghosts and the seed are mirror-symmetric about y = 0.6: the arms
 # along the wall agree to what the weights' round-off leaves. MLS-S4 measured 5e-16 at
 # t = 0.03 (bound 1e-12); RBF-GE 4.7e-7 (its local systems, condition ~1e9 near the flat
-# limit, amplify the round-off; bound 1e-5). An anisotropy axis off by 0.01 degree breaks
-# the symmetry by more than either bound.
+# limit, amplify the round-off; bound 1e-5). A lattice 1e-6 longer along y than along x
+# breaks it by 1e-6 (MLS-S4) and 2.8e-5 (RBF-GE); an anisotropy axis off by 1e-4 rad by
+# 4.6e-6 (MLS-S4: caught; RBF-GE's bound is above it).
 MIRROR_TOLERANCE = {"mls_s4": 1e-12, "rbf_ge": 1e-5}
 
 
