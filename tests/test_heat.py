@@ -4,6 +4,7 @@ equation (exact decaying modes, relaxation on domains with cavities, clear error
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -128,7 +129,9 @@ def test_bad_values_name_their_key(overrides, key):
 
 
 def cli(*args, cwd):
-    env = dict(os.environ, HYDRA_FULL_ERROR="0")
+    # the checkout's sphpf, not whichever one the environment has installed
+    env = dict(os.environ, HYDRA_FULL_ERROR="0",
+               PYTHONPATH=str(Path(__file__).resolve().parents[1]))
     return subprocess.run([sys.executable, "-m", "sphpf.run", "scene=heat", *args], cwd=cwd,
                           env=env, capture_output=True, text=True, timeout=300)
 
