@@ -4,9 +4,10 @@ traceback, no result file, and nothing written outside the run directory.
 
 Every row runs in the default suite: the whole campaign goes through the CLI's entry
 (``sphpf.run.cli``, what ``python -m sphpf.run`` calls) in one Python process, each row
-with its own argv, working directory and captured output (one process start, ~3 s, instead
-of one a row, ~2-5 s each); the first row of each group and every ``_target_`` injection row
-also run as a process of their own, ``python -m sphpf.run`` exactly as a user types it."""
+with its own argv, working directory and captured output (one process, ~12 s for all the
+rows, instead of one process a row, ~1.5-5 s each); the first row of each group and every
+``_target_`` injection row also run as a process of their own, ``python -m sphpf.run``
+exactly as a user types it."""
 
 import json
 import os
