@@ -24,9 +24,12 @@ def test_seed_result_contract(tmp_path):
     assert ds.tip_distance[-1] > 2 * ds.tip_distance[0]
     assert np.all(np.diff(ds.solid_fraction.values) > 0)
     assert ds.psi_min.min() > -0.1 and ds.psi_max.max() < 1.1
-    # theta0 = 0 on a lattice in a square: the four arms agree
+    # theta0 = 0, a lattice and a seed at the centre of a square: the discretization is
+    # symmetric under the square's eight symmetries, so the four arms agree to round-off
+    # (measured 1.4e-15 relative at t = 0.02); 1e-12 leaves room for summation order, and
+    # a lattice 1e-6 longer along y than along x (3.5e-6 between the arms) fails it
     arms = ds.tip_distance_arm.values[-1]
-    assert np.ptp(arms) < 0.02 * arms.mean()
+    assert np.ptp(arms) < 1e-12 * arms.mean()
     assert (tmp_path / "psi_T_final.png").exists()
 
 
@@ -51,6 +54,70 @@ def test_other_scenes_grow(scene, tmp_path):
     assert ds.attrs["status"] == "completed"
     assert ds.solid_fraction[-1] > ds.solid_fraction[0]
     assert ds.psi_min.min() > -0.1 and ds.psi_max.max() < 1.1
+
+
+def psi_half_crossing(y, psi):
+    """The highest y where psi falls through 0.5 (linear interpolation), y increasing."""
+    order = np.argsort(y)
+    y, psi = y[order], psi[order]
+    k = int(np.flatnonzero((psi[:-1] >= 0.5) & (psi[1:] < 0.5))[-1])
+    return float(y[k] + (psi[k] - 0.5) / (psi[k] - psi[k + 1]) * (y[k + 1] - y[k]))
+
+
+def flat_front_reference(length, height, width, t_end, nodes=241):
+    """Kobayashi's model for a flat front, psi(y, t) and T(y, t) on [0, length], by explicit
+    finite differences on its own fine grid (written out here, not the library's): with
+    psi_x = 0 the growth angle is +-pi/2 (0 where grad psi vanishes), so Eq. 26's eps is
+    eps_bar (1 + delta) for mode 4 and theta0 = 0, eps' = 0 and Eq. 29 is
+    ``tau psi_t = eps^2 psi_yy + psi (1 - psi) (psi - 1/2 + m(T))``, with
+    ``T_t = T_yy + K psi_t``; zero flux at both ends (mirror nodes). The psi = 0.5 crossing
+    at t_end."""
+    from sphpf.models.kobayashi import KobayashiParams
+
+    p = KobayashiParams()
+    assert (p.mode, p.theta0, p.conductivity_liquid, p.conductivity_solid) == (4, 0, 1, 1)
+    y = np.linspace(0.0, length, nodes)
+    dy = y[1] - y[0]
+    eps2 = (p.eps_bar * (1.0 + p.delta)) ** 2
+    psi = 0.5 * (1.0 - np.tanh((y - height) / width))
+    T = np.full(nodes, 1.0 - p.undercooling)
+    steps = int(np.ceil(t_end / (0.4 * dy * dy / max(1.0, eps2 / p.tau))))
+    dt = t_end / steps
+
+    def laplacian(f):
+        out = np.empty_like(f)
+        out[1:-1] = f[2:] - 2.0 * f[1:-1] + f[:-2]
+        out[0], out[-1] = 2.0 * (f[1] - f[0]), 2.0 * (f[-2] - f[-1])
+        return out / (dy * dy)
+
+    for _ in range(steps):
+        m = p.alpha / np.pi * np.arctan(p.gamma0 * (1.0 - T))
+        dpsi = dt / p.tau * (eps2 * laplacian(psi) + psi * (1.0 - psi) * (psi - 0.5 + m))
+        T = T + dt * laplacian(T) + p.latent_heat * dpsi
+        psi = psi + dpsi
+    return psi_half_crossing(y, psi)
+
+
+def test_a_flat_front_moves_as_the_1d_model_says(tmp_path):
+    """scene=planar with no perturbation (a flat front at 0.3 in a box of 0.6, psi a tanh
+    of width 0.01) against :func:`flat_front_reference` at the run's final time: measured
+    front 0.51157 against 0.51150 after moving 0.21 (particles 0.02, MLS-S4; the reference
+    on 241 nodes is within 1e-5 of 481). The bound, 0.5 % of the distance moved (~15x the
+    difference), fails a front velocity off by a percent or two (a latent heat 5 % high
+    moves it back by 3.2 % of the distance)."""
+    length, height, width = 0.6, 0.3, 0.01
+    ds = load(run(composed("scene=planar", f"geometry.length={length}",
+                           "particles.spacing=0.02", "kernel=mls_s4", "scene.amplitude=0",
+                           f"scene.width={width}", "t_end=0.03", "output.every=500",
+                           "output.plot=false"), tmp_path))
+    assert ds.attrs["status"] == "completed"
+    x, y, psi = ds.x.values, ds.y.values, ds.psi.values[-1]
+    column = np.abs(x - length / 2) < 1e-9
+    position = psi_half_crossing(y[column], psi[column])
+    expected = flat_front_reference(length, height, width, float(ds.t[-1]))
+    moved = expected - height
+    assert moved > 0.15  # it grew by more than seven spacings
+    assert abs(position - expected) < 0.005 * moved, (position, expected)
 
 
 def test_seed_outside_the_domain_names_the_key(tmp_path):
@@ -114,6 +181,34 @@ def test_ctrl_c_keeps_the_records_so_far_and_exits_130(solver, tmp_path, monkeyp
     # records every 20 steps: steps 0, 20 and 40 were recorded before the interrupt
     np.testing.assert_array_equal(ds.step.values, [0, 20, 40])
     assert np.isfinite(ds.psi.values).all()
+
+
+# A six-fold crystal at theta0 = 0 in a box of 1.8 to t = 0.05: its arms reach 0.63 from the
+# centre, clear of the walls at 0.9 (default suite; every family is the slow test below).
+MODE_6 = ["scene=seed", "geometry.length=1.8", "kernel=mls_s4", "model.mode=6", "t_end=0.05",
+          "output.every=500", "output.plot=false"]
+
+
+def assert_six_arms(ds, tolerance):
+    """Six arms: the x axis and y axis are mirror lines of the lattice and of the crystal
+    (cos 6 theta): the two arms along x agree, and the four at +-60 and +-120 degrees, to
+    ``tolerance``; the square lattice slows the arms along x against the others by its own
+    anisotropy only (a few tenths of a percent)."""
+    assert ds.attrs["status"] == "completed"
+    assert int(ds.attrs["arm_count"]) == 6 and ds.sizes["arm"] == 6
+    arms = ds.tip_distance_arm.values[-1]  # at 0, 60, 120, 180, 240, 300 degrees
+    along_x, oblique = arms[[0, 3]], arms[[1, 2, 4, 5]]
+    assert np.ptp(along_x) < tolerance * along_x.mean()
+    assert np.ptp(oblique) < tolerance * oblique.mean()
+    assert abs(along_x.mean() / oblique.mean() - 1) < 0.01
+    assert 0.5 < arms.max() < 0.8  # grown from the seed, clear of the walls
+
+
+def test_a_mode_6_dendrite_grows_six_arms_on_the_particles(tmp_path):
+    """Measured: arms 0.6269 (along x) and 0.6304, -0.57 %; the mirror pairs agree to
+    round-off (MLS on a lattice: 1e-12 leaves room for summation order)."""
+    ds = load(run(composed(*MODE_6, "particles.spacing=0.04"), tmp_path))
+    assert_six_arms(ds, 1e-12)
 
 
 @pytest.mark.slow

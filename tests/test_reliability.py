@@ -1,6 +1,8 @@
-"""Nothing half-written, checkpoints and resume (a real process killed with SIGKILL at a
-random step), skipping complete results, reproducibility, validation before allocation."""
+"""Nothing half-written, checkpoints and resume (a real process killed with SIGKILL or
+stopped with SIGTERM at a step drawn from a seeded generator), skipping complete results,
+reproducibility, validation before allocation."""
 
+import math
 import os
 import random
 import re
@@ -8,6 +10,7 @@ import signal
 import subprocess
 import sys
 import time
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -85,13 +88,26 @@ def diagnostics_difference(a, b) -> float:
     return worst
 
 
+def kill_seed(solver, signum) -> int:
+    """The seed of the kill step's draw: fixed for each solver and signal (a failure
+    reproduces), SPHPF_KILL_SEED to draw another."""
+    override = os.environ.get("SPHPF_KILL_SEED")
+    if override:
+        return int(override)
+    return zlib.crc32(f"{solver}:{signal.Signals(signum).name}".encode())
+
+
 def kill_at_a_random_step(solver, tmp_path, signum):
-    """Start the CLI, kill it with ``signum`` once its checkpoints pass a random step, and
-    return (the run directory, the seed of the draw, the step the kill followed)."""
-    seed = random.randrange(2**32)
+    """Start the CLI, kill it with ``signum`` once its checkpoints pass a step drawn from
+    :func:`kill_seed`'s generator, and return (the run directory, the seed of the draw, the
+    step the kill followed, the exit code, stderr)."""
+    seed = kill_seed(solver, signum)
+    draw = random.Random(seed)
     steps = int(next(a for a in KILLABLE[solver] if a.startswith("steps=")).split("=")[1])
     every = 50
-    target = random.Random(seed).randrange(every, steps // 2, every)
+    target = draw.randrange(every, steps // 2, every)
+    print(f"{solver}: {signal.Signals(signum).name} after step {target} (seed {seed}; "
+          f"SPHPF_KILL_SEED={seed} draws it again)")
     run_dir = tmp_path / "run"
     process = cli(*KILLABLE[solver], f"hydra.run.dir={run_dir}",
                   cwd=tmp_path)
@@ -99,7 +115,7 @@ def kill_at_a_random_step(solver, tmp_path, signum):
     while time.monotonic() < deadline and process.poll() is None:
         done = [checkpoint_attrs(p) for p in checkpoints(run_dir)]
         if any(a and a["step"] >= target for a in done):
-            time.sleep(random.Random(seed).uniform(0, 0.05))  # land between checkpoints
+            time.sleep(draw.uniform(0, 0.05))  # land between checkpoints
             process.send_signal(signum)
             break
         time.sleep(0.002)
@@ -152,7 +168,7 @@ def test_sigkill_then_resume_equals_an_uninterrupted_run(solver, tmp_path):
     assert not checkpoints(run_dir)  # the complete result holds everything
 
 
-@pytest.mark.slow
+# in the default suite: the stop-and-resume path a cluster's scheduler takes
 @pytest.mark.parametrize("solver", ["fd", "band"])
 def test_sigterm_checkpoints_exits_143_and_resumes(solver, tmp_path):
     run_dir, seed, target, code, stderr = kill_at_a_random_step(solver, tmp_path,
@@ -244,19 +260,36 @@ def test_same_config_gives_bit_identical_diagnostics(scene, overrides, tmp_path)
     assert not np.array_equal(a.x.values, other.x.values)
 
 
-def test_a_spacing_of_1e_6_on_the_disk_is_refused_in_under_2_s(monkeypatch):
+def test_a_spacing_of_1e_6_on_the_disk_is_refused_by_its_estimate_before_any_particle(
+        monkeypatch):
+    """The refusal comes from the count estimated from the domain's area (1.25 pi R^2 /
+    spacing^2 for the disk of radius 3), not from meshing or drawing the particles: every
+    particle generator is replaced by one that fails the test. (How long the refusal takes
+    is not a unit test's business.)"""
     from sphpf import particles
+    from sphpf.discretization import components
 
-    def no_mesh(*args, **kwargs):
-        raise AssertionError("meshed before refusing")
+    def no_particles(*args, **kwargs):
+        raise AssertionError("made particles before refusing")
 
-    monkeypatch.setattr(particles, "mesh_vertices", no_mesh)
+    monkeypatch.setattr(particles, "mesh_vertices", no_particles)
+    for name in list(particles.DISTRIBUTIONS):
+        monkeypatch.setitem(particles.DISTRIBUTIONS, name, no_particles)
+    estimates = []
+
+    def spy(count, key, value):
+        estimates.append((count, key, value))
+        return check(count, key, value)
+
+    check = components.check_particle_count
+    monkeypatch.setattr(components, "check_particle_count", spy)
     config = composed("particles.spacing=1e-6", base=())
-    start = time.perf_counter()
     with pytest.raises(ConfigError, match=r"particles.spacing = 1e-06 .* particles, about "
                                           r".* GiB .* memory available"):
         validate(config)
-    assert time.perf_counter() - start < 2.0
+    [(count, key, value)] = estimates
+    assert (key, value) == ("particles.spacing", 1e-6)
+    assert count == pytest.approx(1.25 * math.pi * 3.0**2 / 1e-12, rel=1e-3)
 
 
 def test_resume_finds_the_checkpoint_of_a_previous_dated_run(tmp_path):
