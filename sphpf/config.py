@@ -1,10 +1,10 @@
 """Configuration schemas and validation.
 
-Plain dataclasses: Hydra registers them in its ConfigStore at the entry point
-(``sphpf.run``), and the library takes them without Hydra. The generic range checks live in
-:func:`validate_generic`, whose messages name the key, the value and what is allowed; each scene
-checks its own keys (``sphpf.scenes``), and :func:`sphpf.runner.validate` runs both. This
-module knows the variants' registries (their names) but no scene, solver or builder.
+Plain dataclasses: Hydra registers them in its ConfigStore at the entry point (``sphpf.run``),
+and the library takes them without Hydra. The generic range checks live in
+:func:`validate_generic`, whose messages name the key, the value and what is allowed; each
+scene checks its own keys (``sphpf.scenes``), :func:`sphpf.runner.validate` runs both. This
+module knows the variants' registries (their names), no scene, solver or builder.
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ from sphpf.approx import FAMILIES
 from sphpf.boundary import GHOST_MODES
 from sphpf.budget import BYTES_PER_PARTICLE, basis_terms, lattice_neighbours, memory_limit
 from sphpf.geometry.shapes import DEFAULT_CAVITY, DEFAULT_OUTLINE
+from sphpf.integrators import SHU_OSHER
 from sphpf.models import MODELS
 from sphpf.operators import LAPLACIANS
 from sphpf.particles import DISTRIBUTIONS
@@ -203,6 +204,7 @@ class SolverConfig:
     heat_substeps: Any = 1  # sph_pfm: heat substeps per psi step (auto: psi at its bound)
     weights: str = "float64"  # sph_pfm: the pair weights' dtype (float32: fewer bytes a step)
     bulk_tolerance: float = 1e-9  # sph_pfm: psi this close to 0 or 1 is set to it (flat bulk skips)
+    integrator: str = "euler"  # euler, ssprk2 or ssprk3 (sphpf.integrators), every method
 
 
 @dataclass
@@ -243,10 +245,8 @@ class Config:
             self.model = MODEL_SCHEMAS["kobayashi"]()
 
 
-# Keys that change how a run is carried out, not what it computes: left out of the hash, so
-# a resumed run (resume=true) or one checkpointing at another cadence is the same run.
+# How a run is carried out, not what it computes (a resumed run is the same run): unhashed
 UNHASHED = ("resume", "output.checkpoint_every", "cache.enabled", "cache.dir")  # a hit == a miss
-
 
 
 def fail(key: str, value: Any, allowed: str) -> None:
@@ -311,8 +311,9 @@ def validate_generic(config: Config, needs: tuple[str, ...]) -> Config:
     if substeps != "auto" and (isinstance(substeps, bool) or not isinstance(substeps, int)
                                or substeps < 1):
         fail("solver.heat_substeps", substeps, "auto or an integer >= 1")
-    if config.solver.weights not in ("float64", "float32"):
-        fail("solver.weights", config.solver.weights, "float64 or float32")
+    for key, allowed in (("weights", ("float64", "float32")), ("integrator", SHU_OSHER)):
+        if getattr(config.solver, key) not in allowed:
+            fail(f"solver.{key}", getattr(config.solver, key), " or ".join(allowed))
     tolerance = config.solver.bulk_tolerance
     if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float)) \
             or not 0.0 <= tolerance < 0.1:
@@ -321,8 +322,7 @@ def validate_generic(config: Config, needs: tuple[str, ...]) -> Config:
     if every is not None and (not isinstance(every, int) or isinstance(every, bool)
                               or every < 1):
         fail("output.checkpoint_every", every, "null (none) or an integer >= 1 of steps")
-    scene = config.scene
-    kernel = config.kernel
+    scene, kernel = config.scene, config.kernel
     if kernel.family not in FAMILIES:
         fail("kernel.family", kernel.family, f"one of {sorted(FAMILIES)}")
     _positive("kernel.h", kernel.h)

@@ -5,11 +5,11 @@ import numpy as np
 import xarray as xr
 from scipy.spatial import Delaunay
 
+from sphpf.driver.outputs import walls
 from sphpf.geometry import shapes
 from sphpf.geometry.curves import triangles_inside
 from sphpf.io import wall_loops
 from sphpf.plots.dendrite import method
-from sphpf.driver.outputs import walls
 
 
 def test_triangles_of_a_hole_are_masked_and_the_rest_kept():

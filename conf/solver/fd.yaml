@@ -5,3 +5,4 @@ defaults:
   - _self_
 name: fd
 laplacian: 9   # 9: isotropic 9-point stencil; 5: the 5-point one (refused at dx 0.02, dt 1e-4)
+integrator: euler     # euler, ssprk2 or ssprk3 (the same integrators as solver=sph_pfm)

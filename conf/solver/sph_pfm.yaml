@@ -7,3 +7,4 @@ laplacian: 9   # not used by sph_pfm (the kernel family's weights define its Lap
 heat_substeps: 1      # heat substeps per phase-field step (1: none; auto: the fewest that let psi step at its own bound, docs: Speed)
 weights: float64      # dtype of the streamed pair weights (float32: fewer bytes; sums stay float64)
 bulk_tolerance: 1.0e-9  # psi this close to 0 or 1 is set to it after each step, so flat bulk skips the psi sums (0: off; docs: Speed)
+integrator: euler     # euler, ssprk2 or ssprk3: the time integrator (Shu-Osher SSP Runge-Kutta; 2 and 3 Euler stages a step)

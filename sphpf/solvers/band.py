@@ -302,6 +302,17 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
             scatter(self._U_out, self.active, self.U_fine)
             fill_wall_ghosts(self.U_fine, *self.fine_ghosts)
 
+    def refill(self) -> None:
+        """Every value that follows from psi, T and U (after the state was set from outside:
+        an integrator's blend of two states): T's ghosts, psi's and U's wall ghosts of the
+        band, psi on the domain particles."""
+        self._fill(self.T)
+        fill_wall_ghosts(self.psi, self.ghosts, self.ghost_indptr, self.ghost_indices,
+                         self.ghost_weights)
+        if self.U_fine is not None:
+            fill_wall_ghosts(self.U_fine, *self.fine_ghosts)
+        self.update_domain_psi()
+
     def state(self) -> dict[str, np.ndarray]:
         """What a checkpoint needs of the stepper to continue bit for bit: psi on the whole
         key grid (nodes outside the band keep their values; wall ghosts included), T with

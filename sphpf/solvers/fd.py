@@ -164,8 +164,8 @@ def new_state(psi0: np.ndarray, T0: np.ndarray) -> State:
     T = np.zeros(padded)
     psi[1:-1, 1:-1] = psi0
     T[1:-1, 1:-1] = T0
-    _fill_mirror_ghosts(psi)
-    _fill_mirror_ghosts(T)
+    fill_mirror_ghosts(psi)
+    fill_mirror_ghosts(T)
     return State(
         psi=psi,
         T=T,
@@ -256,7 +256,7 @@ def check_laplacian(laplacian: int) -> None:
 
 
 @numba.njit(cache=True)
-def _fill_mirror_ghosts(f):
+def fill_mirror_ghosts(f):
     """Zero-gradient ghosts: each ghost copies its interior neighbour (corners included)."""
     ny = f.shape[0] - 2
     nx = f.shape[1] - 2
@@ -316,7 +316,7 @@ def _coefficients(
                 psi[j, i], conductivity_liquid, conductivity_solid
             )
     # eps^2 only weighs face differences, which vanish across a mirrored face: copy it.
-    _fill_mirror_ghosts(eps2)
+    fill_mirror_ghosts(eps2)
     # The cross fluxes are averaged onto the wall face by the central difference; odd ghosts
     # make that face value zero (zero flux through the wall).
     for j in range(1, ny + 1):
@@ -349,8 +349,8 @@ def _euler_update(
             psi_new[j, i] = psi[j, i] + dpsi
             heat_diffusion = _div_flux(T, heat_coefficient, j, i, w_axis, w_diag) * inv_dx2
             T_new[j, i] = T[j, i] + temperature_increment(heat_diffusion, dpsi, dt, latent_heat)
-    _fill_mirror_ghosts(psi_new)
-    _fill_mirror_ghosts(T_new)
+    fill_mirror_ghosts(psi_new)
+    fill_mirror_ghosts(T_new)
 
 
 @numba.njit(cache=True, parallel=True)
@@ -378,8 +378,8 @@ def _euler_update_karma_rappel(
             lap_U = _div_flux(U, unit, j, i, w_axis, w_diag) * inv_dx2
             U_new[j, i] = U[j, i] + karma_rappel.temperature_increment(lap_U, dphi, dt,
                                                                        diffusivity)
-    _fill_mirror_ghosts(phi_new)
-    _fill_mirror_ghosts(U_new)
+    fill_mirror_ghosts(phi_new)
+    fill_mirror_ghosts(U_new)
 
 
 def step(state: State, params, dx: float, dt: float, laplacian: int) -> None:

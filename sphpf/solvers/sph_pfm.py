@@ -253,6 +253,12 @@ class Stepper:
             self._fill(self.T)
         self.steps += 1
 
+    def refill(self) -> None:
+        """psi's and T's ghost values from their domain particles (after the state was set
+        from outside: an integrator's blend of two states)."""
+        self._fill(self.psi)
+        self._fill(self.T)
+
     def state(self) -> dict[str, np.ndarray]:
         """The arrays that determine every later step (domain and ghost values, the step
         count and dt): what a checkpoint holds."""

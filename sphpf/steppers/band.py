@@ -36,6 +36,7 @@ import numpy as np
 from sphpf import ConfigError, NumericalError
 from sphpf.discretization import band, band_rows, band_stencil
 from sphpf.driver.schedule import run_time
+from sphpf.integrators import ssp_step
 from sphpf.io import pack, unpack
 from sphpf.solvers.band import (
     BandStepper,
@@ -178,6 +179,7 @@ class LatticeBandStepper:
             "heat_sweep": heat_sweep(heat_stencil),
             "fine_heat": "on" if nb.fine_heat else "off",
             "fine_heat_substeps": int(fine_substeps), "lattice_nodes": int(lattice.size),
+            "integrator": config.solver.integrator,
             "build_seconds": build_seconds, "spectrum_seconds": spectrum_seconds,
             "growth_screen": float(spectrum.resolution),
             **disc.refit_attrs(config.kernel.gamma)}
@@ -248,6 +250,7 @@ class LatticeBandStepper:
         self.inside = np.flatnonzero(lattice.inside)
         self.volume = disc.particles.volume
         self.dt = solver.dt
+        self.integrator = config.solver.integrator
         self._wall_distance = None
 
     @property
@@ -255,9 +258,21 @@ class LatticeBandStepper:
         return self.solver.steps
 
     def advance(self) -> None:
-        self.solver.step()
-        if self.solver.needs_rebuild():
+        """One step of the integrator (its stages on the same band), then a rebuild if the
+        band is due one."""
+        solver = self.solver
+        stages = ssp_step(self.integrator, solver.step, self._stage_arrays, solver.refill,
+                          lambda: [solver.latent_released], self._set_latent)
+        solver.steps -= stages - 1
+        if solver.needs_rebuild():
             self.rebuild()
+
+    def _stage_arrays(self) -> list[np.ndarray]:
+        solver = self.solver
+        return [solver.psi, solver.T, *([solver.U_fine] if solver.U_fine is not None else [])]
+
+    def _set_latent(self, values: list[float]) -> None:
+        self.solver.latent_released = values[0]
 
     def rebuild(self) -> None:
         """The band rebuilt around the phase from the active set: the new sets, the new

@@ -13,6 +13,7 @@ import numpy as np
 
 from sphpf import ConfigError
 from sphpf.discretization.components import build_domain
+from sphpf.integrators import ssp_step
 from sphpf.solvers import fd
 from sphpf.solvers.sph_pfm import PHASE_RANGE
 from sphpf.steppers.particles import SYMBOLS
@@ -45,7 +46,7 @@ class GridStepper:
 
     def __init__(self, config, problem, resume: dict | None = None):
         params = self.params = problem.params
-        self.laplacian = config.solver.laplacian
+        self.laplacian, self.integrator = config.solver.laplacian, config.solver.integrator
         self.domain = build_domain(config)
         self.dx = dx = problem.spacing
         (x0, y0), (x1, y1) = self.domain.bbox
@@ -76,7 +77,8 @@ class GridStepper:
         self.T_range = (T0 - slack, T0 + slack)
         self.volume = np.full(len(self.x), dx**2)
         self._attrs = {"dt_bound": float(limits["dt_max"]), "solver": "fd",
-                      "fd_laplacian": int(self.laplacian), "cells": int(nx * ny)}
+                      "fd_laplacian": int(self.laplacian), "cells": int(nx * ny),
+                       "integrator": self.integrator}
         log.info("%d x %d cells of %g, dt = %.4g (bound %.4g)", nx, ny, dx, self.dt,
                  limits["dt_max"])
 
@@ -88,7 +90,18 @@ class GridStepper:
         return dict(self._attrs)
 
     def advance(self) -> None:
+        state = self.fd_state
+        stages = ssp_step(self.integrator, self._euler, lambda: [state.psi, state.T],
+                          self._fill_ghosts)
+        state.step -= stages - 1  # one step of the integrator
+        state.t = state.step * self.dt
+
+    def _euler(self) -> None:
         fd.step(self.fd_state, self.params, self.dx, self.dt, self.laplacian)
+
+    def _fill_ghosts(self) -> None:
+        fd.fill_mirror_ghosts(self.fd_state.psi)
+        fd.fill_mirror_ghosts(self.fd_state.T)
 
     def state(self) -> dict[str, np.ndarray]:
         state = self.fd_state

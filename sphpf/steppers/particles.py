@@ -13,6 +13,7 @@ import scipy.sparse as sp
 
 from sphpf.discretization.build import discretize
 from sphpf.driver.schedule import run_time
+from sphpf.integrators import ssp_step
 from sphpf.solvers.sph_pfm import (
     PHASE_RANGE,
     Stepper,
@@ -88,6 +89,7 @@ class ParticleStepper:
         if resume is not None:
             self.solver.restore(resume)
         self.dt = dt
+        self.integrator = config.solver.integrator
         self._wall_distance = self._gradient = None
         self.volume = disc.particles.volume
         self._attrs = {"dt_bound": float(bounds.limit(substeps)), "solver": "sph_pfm",
@@ -95,6 +97,7 @@ class ParticleStepper:
                       "bulk_tolerance": float(config.solver.bulk_tolerance),
                       "build_seconds": build_seconds, "spectrum_seconds": spectrum_seconds,
                       "growth_screen": float(spectrum.resolution), "particles": int(self.n),
+                      "integrator": self.integrator,
                       **disc.refit_attrs(config.kernel.gamma)}
 
     @property
@@ -105,7 +108,10 @@ class ParticleStepper:
         return dict(self._attrs)
 
     def advance(self) -> None:
-        self.solver.step()
+        solver = self.solver
+        stages = ssp_step(self.integrator, solver.step, lambda: [solver.psi, solver.T],
+                          solver.refill)
+        solver.steps -= stages - 1  # one step of the integrator
 
     def state(self) -> dict[str, np.ndarray]:
         return self.solver.state()
