@@ -13,7 +13,8 @@ which builds 10^6 particles in minutes where near-flat RBF-GE takes far longer):
   at its actual dtype) and that rate as a fraction of the triad's;
 - the discretization's build time per centre, the spectrum check's time (the stability
   bound), and the peak resident memory per particle (each size in its own process);
-- the Numba compile time of a first step with an empty ``NUMBA_CACHE_DIR`` (a subprocess).
+- the Numba compile time of a first step with an empty ``NUMBA_CACHE_DIR`` (a subprocess);
+- how long the memory guard takes to refuse a hostile spacing (the disk at 1e-6).
 
 Writes ``benchmark.json`` and ``benchmark.md`` into ``--out``. Sizes: ``--sizes 1e4,1e5``
 (default; ``1e6`` on request).
@@ -36,7 +37,8 @@ from pathlib import Path
 import numpy as np
 from numba import get_num_threads, njit, prange
 
-from sphpf.config import Config, KernelConfig, ParticlesConfig, SquareGeometry
+from sphpf import ConfigError
+from sphpf.config import Config, DiskGeometry, KernelConfig, ParticlesConfig, SquareGeometry
 from sphpf.discretization.build import discretize
 from sphpf.models.kobayashi import KobayashiParams
 from sphpf.scenes.dendrite import SeedScene
@@ -198,6 +200,26 @@ def compile_times(kernel: str) -> dict:
     return times
 
 
+def refusal_seconds(repeats: int = 3) -> float:
+    """The memory guard's refusal of the default disk at spacing 1e-6 (3.5e13 particles by
+    its estimate, refused before any particle is made), best of ``repeats`` seconds: what a
+    hostile spacing costs, measured here instead of asserted in a test."""
+    from sphpf.runner import validate
+
+    config = Config(scene=SeedScene(), geometry=DiskGeometry(),
+                    particles=ParticlesConfig(distribution="mesh", spacing=1e-6))
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        try:
+            validate(config)
+        except ConfigError:
+            times.append(time.perf_counter() - start)
+        else:
+            raise RuntimeError("the disk at spacing 1e-6 was not refused")
+    return min(times)
+
+
 def finish(results: dict, triad: float) -> dict:
     for size in results.values():
         for kind in KINDS:
@@ -241,6 +263,9 @@ def markdown(report: dict) -> str:
         lines += ["", f"Numba, empty cache: first discretization {c['build_first']:.1f} s, "
                   f"first step {c['step_first']:.1f} s (compile {c['step_compile']:.1f} s); "
                   f"imports {c['import']:.1f} s."]
+    if "refusal_seconds" in report:
+        lines += ["", f"The memory guard refuses the disk at spacing 1e-6 in "
+                  f"{report['refusal_seconds']:.3f} s."]
     return "\n".join(lines) + "\n"
 
 
@@ -279,6 +304,7 @@ def main(argv=None) -> int:
               "triad_bytes_per_second": triad, "sizes": finish(sizes, triad)}
     if not args.no_compile:
         report["compile"] = compile_times(args.kernel)
+    report["refusal_seconds"] = refusal_seconds()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "benchmark.json").write_text(json.dumps(report, indent=1))

@@ -18,4 +18,6 @@ def test_bench_writes_every_key_per_kind_and_size(tmp_path):
                                    "bandwidth_fraction"}
         assert size[kind]["bytes_per_step"] > 0
     assert size["peak_bytes_per_particle"] > 0
-    assert "| pf |" in (tmp_path / "benchmark.md").read_text()
+    assert report["refusal_seconds"] > 0  # the guard's refusal timed here, in no test
+    text = (tmp_path / "benchmark.md").read_text()
+    assert "| pf |" in text and "refuses the disk at spacing 1e-6" in text
