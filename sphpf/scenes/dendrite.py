@@ -23,6 +23,7 @@ result keeps everything up to the last good record and names the step and the pl
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 from dataclasses import dataclass
 
@@ -41,6 +42,8 @@ from sphpf.models.kobayashi import KobayashiParams
 from sphpf.scenes.seeding import check_initial_solid, initial_psi, seed_centres
 from sphpf.steppers import Problem, build
 from sphpf.steppers.band_keys import band_kernel, check_band_keys, check_half_width
+
+log = logging.getLogger(__name__)
 
 DEFAULT_T_END = 0.2  # the paper's section 4.3 comparison time
 # default particle (and FD grid) spacing: this many per eps_bar, 0.02 at the paper's
@@ -224,6 +227,9 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
     ``output.checkpoint_every`` steps and on a stop request, and holds the state to resume
     from (whose time steps are taken as they were: the spectra may differ in last bits)."""
     resume = checkpoints.resume[0] if checkpoints is not None and checkpoints.resume else None
+    if config.narrow_band.enabled and not band_on(config):
+        log.info("solver=%s steps psi on its whole grid: the narrow_band.* keys are not used",
+                 config.solver.name)
     stepper = build(config, problem(config), band_on(config), resume)
     centres = seed_centres(config, stepper.domain)
     chosen = probes(config, centres, stepper.kind == "band")

@@ -98,9 +98,11 @@ def karma_rappel_schedule(config, params, report, bounds) -> tuple[float, int, i
 #: each model's band time steps; the models whose domain heat sweep may run as a stencil
 SCHEDULES = {"kobayashi": kobayashi_schedule, "karma_rappel": karma_rappel_schedule}
 HEAT_STENCIL_MODELS = ("karma_rappel",)
-#: the diffusivity U on the band steps with
+#: the diffusivity U on the band steps with; the interface width the band's widths count in
 FINE_DIFFUSIVITY = {"kobayashi": lambda p: p.conductivity_max,
                     "karma_rappel": lambda p: p.diffusivity}
+INTERFACE_WIDTH = {"kobayashi": lambda p: band.interface_width(p.eps_bar),
+                   "karma_rappel": lambda p: p.interface_width}
 
 
 @dataclass
@@ -211,8 +213,7 @@ class LatticeBandStepper:
         params, lattice, nb, disc = self.params, self.lattice, self.nb, self.disc
         self.lattice_x = lattice.points()
         psi0, theta0, T0 = problem.initial(disc.domain, self.lattice_x)
-        width = band.interface_width(params.eps_bar) if params.name == "kobayashi" \
-            else params.interface_width
+        width = INTERFACE_WIDTH[params.name](params)
         spacing = lattice.spacing
         self.cells = dict(half_width_cells=nb.half_width * width / spacing,
                           margin_cells=nb.rebuild_margin * width / spacing,
