@@ -1,6 +1,7 @@
 """The integrators (``solver.integrator``, :mod:`sphpf.integrators`): their observed order in
 dt on a reduced seed run, the latent heat's balance on the band for the whole step, and a
-stop request resumed to the uninterrupted run bit for bit with each."""
+stop request resumed to the uninterrupted run bit for bit with each; and the whole-square
+PFHub loops, which checkpoint through the driver now, stopped and resumed."""
 
 import math
 import os
@@ -109,5 +110,29 @@ def test_a_stop_request_resumes_to_the_uninterrupted_run(method, integrator, tmp
     resumed = load(run(composed(*SEED, *overrides, "resume=true"), tmp_path / "stopped"))
     assert resumed.attrs["resumed_from_step"] == STOP_AT
     for name in ("solid_fraction", "tip_distance_arm", "psi", "T", "step", "t"):
+        assert np.array_equal(resumed[name].values, reference[name].values, equal_nan=True), \
+            name
+
+
+PFHUB = ["scene=pfhub_bm3", "kernel=mls_s4", "geometry.length=24", "steps=60",
+         "output.every=10", "output.checkpoint_every=10", "output.plot=false",
+         "narrow_band=off"]
+
+
+@pytest.mark.parametrize("method,extra", [("particles", ["particles.spacing=0.8"]),
+                                          ("grid", ["solver=fd", "particles.spacing=0.8"])])
+def test_the_whole_square_benchmark_stops_and_resumes(method, extra, tmp_path, monkeypatch):
+    """PFHub benchmark 3 on the whole square (Karma-Rappel on the particles or the grid)
+    checkpoints through the driver as every loop does, and resumes bit for bit."""
+    from sphpf.steppers import METHODS
+
+    reference = load(run(composed(*PFHUB, *extra), tmp_path / "reference"))
+    with monkeypatch.context() as patch:
+        stop_once(patch, METHODS[method])
+        with pytest.raises(RunInterrupted, match=f"interrupted at step {STOP_AT} "):
+            run(composed(*PFHUB, *extra), tmp_path / "stopped")
+    resumed = load(run(composed(*PFHUB, *extra, "resume=true"), tmp_path / "stopped"))
+    assert resumed.attrs["resumed_from_step"] == STOP_AT
+    for name in ("solid_area", "free_energy", "tip_phi05", "psi", "T", "step"):
         assert np.array_equal(resumed[name].values, reference[name].values, equal_nan=True), \
             name
