@@ -64,26 +64,12 @@ class FDResult:
     snapshots: dict[int, np.ndarray] = field(default_factory=dict)
 
 
-def run_fd(
-    params: KobayashiParams,
-    nx: int,
-    ny: int,
-    dx: float,
-    dt: float,
-    steps: int,
-    laplacian: int = 9,
-    record_every: int = 100,
-    *,
-    x0: float = 0.0,
-    y0: float = 0.0,
-    psi0: np.ndarray | None = None,
-    T0: np.ndarray | None = None,
-    centre: tuple[float, float] | None = None,
-    seed_radius: float = 0.1,
-    progress: Callable[[dict], None] | None = None,
-    snapshot_steps: tuple[int, ...] = (),
-    enforce_stable_dt: bool = True,
-) -> FDResult:
+def run_fd(params: KobayashiParams, nx: int, ny: int, dx: float, dt: float, steps: int,
+           laplacian: int = 9, record_every: int = 100, *, x0: float = 0.0, y0: float = 0.0,
+           psi0: np.ndarray | None = None, T0: np.ndarray | None = None,
+           centre: tuple[float, float] | None = None, seed_radius: float = 0.1,
+           progress: Callable[[dict], None] | None = None,
+           snapshot_steps: tuple[int, ...] = (), enforce_stable_dt: bool = True) -> FDResult:
     """Run the FD baseline and record diagnostics every ``record_every`` steps.
 
     Parameters
@@ -140,7 +126,13 @@ def run_fd(
         T0 = np.full((ny, nx), params.T_melt)
     if np.shape(psi0) != (ny, nx):
         raise ConfigError(f"psi0 must have shape (ny, nx) = {(ny, nx)}, got {np.shape(psi0)}")
-    state = new_state(psi0, T0)
+    return _march(new_state(psi0, T0), grid, params, dt, steps, laplacian, record_every,
+                  centre, progress, snapshot_steps, T0)
+
+
+def _march(state, grid, params, dt, steps, laplacian, record_every, centre, progress,
+           snapshot_steps, T0) -> FDResult:
+    """:func:`run_fd`'s steps with their records, snapshots and blow-up guard."""
     # Latent heat moves T by at most latent_heat * |dpsi| <= latent_heat from its initial range
     # (maximum principle of the enthalpy); one more unit is slack for explicit over-shoots.
     T_range = (
