@@ -85,17 +85,17 @@ def run_fd(params: KobayashiParams, nx: int, ny: int, dx: float, dt: float, step
     record_every
         Record cadence in steps (step 0 and the last step are always recorded).
     psi0, T0
-        Initial fields (ny, nx). Default: a sharp circular seed of ``seed_radius`` at
-        ``centre`` (default the domain centre) and ``T = T_EQ - undercooling`` everywhere.
+        Initial fields (ny, nx); default a sharp seed of ``seed_radius`` at ``centre`` (the
+        domain's centre) in the melt at ``T = T_EQ - undercooling``.
     centre
         Centre of the tip rays; without it and with a given ``psi0`` no tip is recorded.
     progress
-        Called with each record (a dict of the recorded scalars).
+        Called with each record (a dict of its scalars).
     snapshot_steps
         Steps at which a copy of the interior psi is kept (``FDResult.snapshots``).
     enforce_stable_dt
-        Refuse a dt at or above the explicit limit (:func:`check_dt`). Switch off only to
-        demonstrate an instability; the blow-up guard still stops the run.
+        Refuse a dt at or above the explicit limit (:func:`check_dt`); off only to show an
+        instability (the blow-up guard still stops the run).
 
     Returns
     -------
@@ -106,9 +106,8 @@ def run_fd(params: KobayashiParams, nx: int, ny: int, dx: float, dt: float, step
     sphpf.ConfigError
         Unstable dt, bad grid or bad initial field shapes.
     BlowUpError
-        At a record step with a NaN, psi outside ``PSI_RANGE`` or T more than
-        ``latent_heat + 1`` outside its initial range: names the step and position;
-        ``.result`` holds the records so far.
+        At a record with a NaN, psi outside ``PSI_RANGE`` or T more than ``latent_heat + 1``
+        outside its initial range: names the step and position; ``.result``: the records.
     """
     if not isinstance(params, KobayashiParams):
         raise ConfigError(f"run_fd records Kobayashi's diagnostics; model {params.name!r} is "
@@ -119,15 +118,22 @@ def run_fd(params: KobayashiParams, nx: int, ny: int, dx: float, dt: float, step
     grid = Grid(nx, ny, float(dx), float(x0), float(y0))
     if enforce_stable_dt:
         check_dt(params, grid.dx, dt, laplacian)
+    psi0, T0, centre = _initial_fields(grid, params, psi0, T0, centre, seed_radius)
+    return _march(new_state(psi0, T0), grid, params, dt, steps, laplacian, record_every,
+                  centre, progress, snapshot_steps, T0)
+
+
+def _initial_fields(grid, params, psi0, T0, centre, seed_radius):
+    """``(psi0, T0, centre)``: the given fields, or a sharp seed in the melt."""
     if psi0 is None:
         centre = grid.centre if centre is None else centre
         psi0 = circular_seed(grid.x, grid.y, centre, seed_radius)
     if T0 is None:
-        T0 = np.full((ny, nx), params.T_melt)
-    if np.shape(psi0) != (ny, nx):
-        raise ConfigError(f"psi0 must have shape (ny, nx) = {(ny, nx)}, got {np.shape(psi0)}")
-    return _march(new_state(psi0, T0), grid, params, dt, steps, laplacian, record_every,
-                  centre, progress, snapshot_steps, T0)
+        T0 = np.full((grid.ny, grid.nx), params.T_melt)
+    if np.shape(psi0) != (grid.ny, grid.nx):
+        raise ConfigError(f"psi0 must have shape (ny, nx) = {(grid.ny, grid.nx)}, got "
+                          f"{np.shape(psi0)}")
+    return psi0, T0, centre
 
 
 def _march(state, grid, params, dt, steps, laplacian, record_every, centre, progress,
