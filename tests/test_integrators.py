@@ -47,6 +47,7 @@ def test_the_particles_observed_order_is_the_integrators(integrator, tmp_path):
     assert min(tip, solid) >= ORDER[integrator] - 0.1, (tip, solid)
 
 
+@pytest.mark.slow  # 3 grid runs at 3 stages a step (20-50 s); the particles' runs are default
 def test_the_grids_ssprk3_is_third_order(tmp_path):  # measured 2.99 / 3.00
     tip, solid = observed_orders(tmp_path, "ssprk3", 200, "solver=fd",
                                  "particles.spacing=0.02")
@@ -55,6 +56,7 @@ def test_the_grids_ssprk3_is_third_order(tmp_path):  # measured 2.99 / 3.00
 
 # U on the band sub-cycles at a count that changes with dt (2 substeps at dt 1e-4, 1 at
 # 5e-5): with it off each stage is one Euler step of the band. Measured 2.3 / 3.4.
+@pytest.mark.slow  # 3 band runs at 3 stages a step (20-70 s)
 def test_the_bands_ssprk3_is_above_second_order(tmp_path):
     tip, solid = observed_orders(tmp_path, "ssprk3", 200, "narrow_band=dendrite",
                                  "narrow_band.spacing=0.02", "narrow_band.fine_heat=false")
