@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from conftest import composed
 
-from sphpf import NumericalError
+from sphpf import ConfigError, NumericalError
 from sphpf.config import config_hash
 from sphpf.io import Checkpoints, checkpoints, load
 from sphpf.runner import resume_state, run, validate
@@ -149,3 +149,16 @@ def test_the_refusal_of_uniform_random_particles_names_the_way_out(tmp_path):
     relaxed = [item.replace("=random", "=relaxed") for item in drawn]
     relaxed = load(run(composed(*relaxed, base=()), tmp_path / "relaxed"))
     assert relaxed.attrs["status"] == "completed"
+
+
+@pytest.mark.parametrize("overrides,named", [
+    (["model.eps_bar=2"], r"particles\.spacing \(null: 4 model\.eps_bar\)=8\.0 is too coarse"),
+    (["narrow_band=off", "model.eps_bar=2"], r"\(null: 2 model\.eps_bar\)=4\.0 is too coarse"),
+    (["particles.spacing=0.5"], r"narrow_band\.spacing \(null: half particles\.spacing\)"),
+    (["scene=pfhub_bm3", "narrow_band=off", "particles=lattice", "model.W0=2000"],
+     r"particles\.spacing \(null: 0\.4 model\.W0\)=800\.0 is too coarse"),
+    (["scene=kr_steady_tip", "model.W0=0"], r"model\.W0 must be > 0"),
+])
+def test_a_refusal_of_a_derived_spacing_names_the_key_the_user_set(overrides, named):
+    with pytest.raises(ConfigError, match=named):
+        validate(composed(*overrides, base=()))

@@ -52,21 +52,23 @@ def _check_size(domain: Domain, size: float, key: str) -> None:
 PARTICLES_PER_CELL = 1.25
 
 
-def check_domain(config, spacing: float | None = None) -> Domain:
+def check_domain(config, spacing: float | None = None,
+                 spacing_from: str = "the scene's default") -> Domain:
     """Build the domain (an exact description, no mesh) and refuse a spacing too coarse for
     it or so fine that its particles would not fit in memory, before any particle exists
-    (``spacing``: the scene's default for a null ``particles.spacing``)."""
+    (``spacing``: the scene's default for a null ``particles.spacing``, ``spacing_from``:
+    what the user sets to change it, named in a refusal of it)."""
     domain = build_domain(config)
     if config.particles.distribution == "mesh" and config.geometry.mesh_size is not None:
         key, size = "geometry.mesh_size", config.geometry.mesh_size
-    else:
+    elif config.particles.spacing is not None:
         key, size = "particles.spacing", config.particles.spacing
+    else:
+        key, size = f"particles.spacing (null: {spacing_from})", spacing
     if size is not None:
         _check_size(domain, size, key)
-    size = size or spacing or default_spacing(domain)
-    count = PARTICLES_PER_CELL * domain.area / size**domain.dim
-    check_particle_count(count, key if config.particles.spacing or key != "particles.spacing"
-                         else "particles.spacing (null: the scene's default)", size)
+    size = size or default_spacing(domain)
+    check_particle_count(PARTICLES_PER_CELL * domain.area / size**domain.dim, key, size)
     return domain
 
 

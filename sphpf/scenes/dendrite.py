@@ -70,6 +70,15 @@ def scene_spacing(config) -> float:
     return resolution
 
 
+def spacing_source(config) -> str:
+    """What a null ``particles.spacing`` follows, for a refusal to name the user's key."""
+    if not band_on(config):
+        return f"{SPACING_PER_EPS_BAR:g} model.eps_bar"
+    if config.narrow_band.spacing:
+        return f"{DOMAIN_PER_BAND_SPACING:g} narrow_band.spacing"
+    return f"{DOMAIN_PER_BAND_SPACING * SPACING_PER_EPS_BAR:g} model.eps_bar"
+
+
 def band_spacing(config) -> float:
     """``narrow_band.spacing``, or half the domain particles' spacing when it is null."""
     return config.narrow_band.spacing or 0.5 * scene_spacing(config)
@@ -112,7 +121,7 @@ SCHEMAS = {"seed": SeedScene, "multi_seed": MultiSeedScene, "planar": PlanarScen
 
 def validate(config) -> None:
     # the geometry's own parameters first, named geometry.<key>, and the particle count
-    domain = check_domain(config, scene_spacing(config))
+    domain = check_domain(config, scene_spacing(config), spacing_source(config))
     scene = config.scene
     positive = ("height",) if scene.name == "planar" else ("radius",)
     for key in positive:
@@ -167,7 +176,8 @@ def validate_band(config) -> None:
     width = band.interface_width(config.model.eps_bar)
     spacing = band_spacing(config)
     if spacing > 0.5 * width:
-        fail("narrow_band.spacing", spacing, f"at least 2 band nodes per interface width "
+        fail("narrow_band.spacing" if nb.spacing else "narrow_band.spacing (null: half "
+             "particles.spacing)", spacing, f"at least 2 band nodes per interface width "
              f"(width {width:.4g} = {band.WIDTH_PER_EPS_BAR:.3g} model.eps_bar): <= "
              f"{0.5 * width:.4g}")
     check_half_width(nb, band_kernel(config).h * spacing, width)

@@ -107,6 +107,7 @@ def validate(config) -> None:
         raise ConfigError(f"model = {config.model.name!r} is not allowed for "
                           "scene=kr_steady_tip: the case is the Karma-Rappel model "
                           "(model=karma_rappel_1998)")
+    model_params(config)  # named model.<key>, before the spacings derived from W0 below
     if config.model.theta0 not in ANGLES:
         fail("model.theta0", config.model.theta0,
              f"one of {list(ANGLES)}: the quarter domain's mirror walls are symmetry planes "

@@ -109,8 +109,8 @@ def validate(config) -> None:
                           f"geometry.length / 2 = {0.5 * config.geometry.length:g})")
     if not 0 < scene.dt_safety <= 1:
         raise ConfigError(f"scene.dt_safety = {scene.dt_safety!r} is not allowed: in (0, 1]")
-    check_domain(config, scene_spacing(config))
-    model_params(config)
+    model_params(config)  # the typed model keys before the spacings derived from W0
+    check_domain(config, scene_spacing(config), f"{SPACING_PER_W0:g} model.W0")
     if config.narrow_band.enabled:
         validate_band(config)
 
@@ -137,7 +137,8 @@ def validate_band(config) -> None:
     width = karma_rappel.WIDTH_PER_W0 * config.model.W0
     spacing = band_spacing(config)
     if spacing > 0.5 * width:
-        fail("narrow_band.spacing", spacing / config.model.W0,
+        fail("narrow_band.spacing" if nb.spacing is not None else "narrow_band.spacing (null: "
+             "half particles.spacing)", spacing / config.model.W0,
              f"at least 2 band nodes per interface width ({width:.4g} = "
              f"{karma_rappel.WIDTH_PER_W0:.4g} model.W0): <= {0.5 * width / config.model.W0:.4g}")
     if spacing > scene_spacing(config) * (1.0 + 1e-9):
