@@ -64,12 +64,20 @@ def check_domain(config, spacing: float | None = None,
     elif config.particles.spacing is not None:
         key, size = "particles.spacing", config.particles.spacing
     else:
-        key, size = f"particles.spacing (null: {spacing_from})", spacing
+        key, size = f"particles.spacing (null: {spacing_from})", None
     if size is not None:
         _check_size(domain, size, key)
-    size = size or default_spacing(domain)
+    size = size or spacing or default_spacing(domain)
     check_particle_count(PARTICLES_PER_CELL * domain.area / size**domain.dim, key, size)
     return domain
+
+
+def check_derived_spacing(config, domain: Domain, spacing: float, spacing_from: str) -> None:
+    """A null ``particles.spacing``'s value ``spacing`` too coarse for the domain, refused
+    naming what it follows (``spacing_from``); a scene calls it after its own keys' checks."""
+    if config.particles.spacing is None and not (config.particles.distribution == "mesh" and
+                                                 config.geometry.mesh_size is not None):
+        _check_size(domain, spacing, f"particles.spacing (null: {spacing_from})")
 
 
 DEFAULT_SPACINGS_ACROSS = 30  # default spacing: the bounding box's largest side / 30

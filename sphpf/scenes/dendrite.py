@@ -33,7 +33,7 @@ import xarray as xr
 from sphpf import ConfigError
 from sphpf.config import fail
 from sphpf.discretization import band
-from sphpf.discretization.components import check_domain
+from sphpf.discretization.components import check_derived_spacing, check_domain
 from sphpf.driver import outputs
 from sphpf.driver import probes as P
 from sphpf.driver.run import run_scene
@@ -155,6 +155,7 @@ def validate(config) -> None:
                           f"{scene.name}: its solvers step Kobayashi's model (model=kobayashi)")
     model_params(config)  # the model's ranges, named as model.<key>
     check_initial_solid(config, domain)
+    check_derived_spacing(config, domain, scene_spacing(config), spacing_source(config))
     if band_on(config):
         validate_band(config)
 

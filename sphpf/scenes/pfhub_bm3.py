@@ -44,7 +44,7 @@ from sphpf import ConfigError
 from sphpf.config import fail
 from sphpf.diagnostics import last_crossing
 from sphpf.discretization import band
-from sphpf.discretization.components import check_domain
+from sphpf.discretization.components import check_derived_spacing, check_domain
 from sphpf.driver import outputs
 from sphpf.driver import probes as P
 from sphpf.driver.run import run_scene
@@ -110,7 +110,9 @@ def validate(config) -> None:
     if not 0 < scene.dt_safety <= 1:
         raise ConfigError(f"scene.dt_safety = {scene.dt_safety!r} is not allowed: in (0, 1]")
     model_params(config)  # the typed model keys before the spacings derived from W0
-    check_domain(config, scene_spacing(config), f"{SPACING_PER_W0:g} model.W0")
+    source = f"{SPACING_PER_W0:g} model.W0"
+    check_derived_spacing(config, check_domain(config, scene_spacing(config), source),
+                          scene_spacing(config), source)
     if config.narrow_band.enabled:
         validate_band(config)
 
