@@ -15,7 +15,6 @@ from sphpf import RunInterrupted
 from sphpf.integrators import ORDER, SHU_OSHER
 from sphpf.io import load
 from sphpf.runner import run
-from sphpf.steppers import particles
 
 T_END = 0.02
 # a tanh seed (smooth initial data) in the 1.2 box; bulk_tolerance 0: the snap of values
@@ -91,29 +90,36 @@ def stop_once(monkeypatch, cls):
     monkeypatch.setattr(cls, "advance", advance_then_stop)
 
 
-METHOD = {"particles": (["narrow_band=off"], particles.ParticleStepper),
-          "band": (["narrow_band=dendrite", "narrow_band.spacing=0.02"], None),
-          "grid": (["solver=fd", "particles.spacing=0.02"], None)}
+def assert_stop_resumes(tmp_path, monkeypatch, method: str, overrides: list, names):
+    """A run stopped by a SIGTERM at STOP_AT resumes (``resume=true``) to the uninterrupted
+    run, ``names`` equal bit for bit."""
+    from sphpf.steppers import METHODS
+
+    reference = load(run(composed(*overrides), tmp_path / "reference"))
+    with monkeypatch.context() as patch:
+        stop_once(patch, METHODS[method])
+        with pytest.raises(RunInterrupted, match=f"interrupted at step {STOP_AT} "):
+            run(composed(*overrides), tmp_path / "stopped")
+    resumed = load(run(composed(*overrides, "resume=true"), tmp_path / "stopped"))
+    assert resumed.attrs["resumed_from_step"] == STOP_AT
+    for name in names:
+        assert np.array_equal(resumed[name].values, reference[name].values, equal_nan=True), \
+            name
+
+
+METHOD = {"particles": ["narrow_band=off"],
+          "band": ["narrow_band=dendrite", "narrow_band.spacing=0.02"],
+          "grid": ["solver=fd", "particles.spacing=0.02"]}
 
 
 @pytest.mark.parametrize("integrator", ["ssprk2", "ssprk3"])
 @pytest.mark.parametrize("method", sorted(METHOD))
 def test_a_stop_request_resumes_to_the_uninterrupted_run(method, integrator, tmp_path,
                                                          monkeypatch):
-    from sphpf.steppers import METHODS
-
-    overrides = [*METHOD[method][0], f"solver.integrator={integrator}", "output.every=10",
+    overrides = [*SEED, *METHOD[method], f"solver.integrator={integrator}", "output.every=10",
                  "output.checkpoint_every=10", "steps=40"]
-    reference = load(run(composed(*SEED, *overrides), tmp_path / "reference"))
-    with monkeypatch.context() as patch:
-        stop_once(patch, METHODS[method])
-        with pytest.raises(RunInterrupted, match=f"interrupted at step {STOP_AT} "):
-            run(composed(*SEED, *overrides), tmp_path / "stopped")
-    resumed = load(run(composed(*SEED, *overrides, "resume=true"), tmp_path / "stopped"))
-    assert resumed.attrs["resumed_from_step"] == STOP_AT
-    for name in ("solid_fraction", "tip_distance_arm", "psi", "T", "step", "t"):
-        assert np.array_equal(resumed[name].values, reference[name].values, equal_nan=True), \
-            name
+    assert_stop_resumes(tmp_path, monkeypatch, method, overrides,
+                        ("solid_fraction", "tip_distance_arm", "psi", "T", "step", "t"))
 
 
 PFHUB = ["scene=pfhub_bm3", "kernel=mls_s4", "geometry.length=24", "steps=60",
@@ -126,15 +132,5 @@ PFHUB = ["scene=pfhub_bm3", "kernel=mls_s4", "geometry.length=24", "steps=60",
 def test_the_whole_square_benchmark_stops_and_resumes(method, extra, tmp_path, monkeypatch):
     """PFHub benchmark 3 on the whole square (Karma-Rappel on the particles or the grid)
     checkpoints through the driver as every loop does, and resumes bit for bit."""
-    from sphpf.steppers import METHODS
-
-    reference = load(run(composed(*PFHUB, *extra), tmp_path / "reference"))
-    with monkeypatch.context() as patch:
-        stop_once(patch, METHODS[method])
-        with pytest.raises(RunInterrupted, match=f"interrupted at step {STOP_AT} "):
-            run(composed(*PFHUB, *extra), tmp_path / "stopped")
-    resumed = load(run(composed(*PFHUB, *extra, "resume=true"), tmp_path / "stopped"))
-    assert resumed.attrs["resumed_from_step"] == STOP_AT
-    for name in ("solid_area", "free_energy", "tip_phi05", "psi", "T", "step"):
-        assert np.array_equal(resumed[name].values, reference[name].values, equal_nan=True), \
-            name
+    assert_stop_resumes(tmp_path, monkeypatch, method, [*PFHUB, *extra],
+                        ("solid_area", "free_energy", "tip_phi05", "psi", "T", "step"))
