@@ -92,6 +92,7 @@ PROTOCOL = ("kind", "steps", "dt", "step_errors", "advance", "state", "fields", 
 @pytest.mark.parametrize("name", sorted(METHODS))
 def test_every_method_has_the_stepper_protocol(name):
     method = METHODS[name]
+    # the grid's dt is set when it is built; the others read their solver's
     missing = [key for key in PROTOCOL if key != "dt" and not hasattr(method, key)]
     assert not missing, missing
     assert method.kind == name

@@ -35,10 +35,8 @@ from sphpf.diagnostics import (
     tip_distance_grid,
 )
 from sphpf.discretization.band import band_margin
-from sphpf.driver.outputs import contour_lines
+from sphpf.driver.outputs import UNIT, contour_lines
 from sphpf.probes import RayProbe, final_contour
-
-UNIT = {"units": "1"}
 
 
 class Probe:
@@ -99,15 +97,14 @@ class PhaseExtreme(Probe):
         self.name, self.low = name, low
         self.long_name = f"{'min' if low else 'max'} {name.split('_')[0]}"
 
-    def _of(self, values) -> float:
-        return float(np.nanmin(values) if self.low else np.nanmax(values))
+    def _of(self, values) -> float:  # finite: the blow-up guard runs before the records
+        return float(values.min() if self.low else values.max())
 
     def particles(self, f):
-        return float(f.psi.min() if self.low else f.psi.max())
+        return self._of(f.psi)
 
     def band(self, f):
-        values = f.lattice_psi[f.sets.active]
-        return float(values.min() if self.low else values.max())
+        return self._of(f.lattice_psi[f.sets.active])
 
     def grid(self, f):
         return self._of(f.field)

@@ -197,17 +197,17 @@ class SolidArea(P.Probe):
         if area is not None:
             self.long_name = "solid_area / domain area"
 
-    def _value(self, f, area):
+    def _value(self, area: float) -> float:
         return area if self.area is None else area / self.area
 
     def particles(self, f):
-        return self._value(f, float(np.sum(0.5 * (f.psi + 1.0) * f.volume)))
+        return self._value(float(np.sum(0.5 * (f.psi + 1.0) * f.volume)))
 
     grid = particles
 
     def band(self, f):
         phi_in = f.lattice_psi[f.inside]
-        return self._value(f, float(f.lattice.volume[f.inside] @ (0.5 * (phi_in + 1.0))))
+        return self._value(float(f.lattice.volume[f.inside] @ (0.5 * (phi_in + 1.0))))
 
 
 class FreeEnergy(P.Probe):

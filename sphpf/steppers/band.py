@@ -250,13 +250,17 @@ class LatticeBandStepper:
         solver.update_domain_psi()
         self.inside = np.flatnonzero(lattice.inside)
         self.volume = disc.particles.volume
-        self.dt = solver.dt
         self.integrator = config.solver.integrator
         self._wall_distance = None
 
     @property
     def steps(self) -> int:
         return self.solver.steps
+
+    @property
+    def dt(self) -> float:
+        """One step of the integrator (the solver's, as a checkpoint restored it)."""
+        return self.solver.dt
 
     def advance(self) -> None:
         """One step of the integrator (its stages on the same band), then a rebuild if the

@@ -88,7 +88,6 @@ class ParticleStepper:
                               substeps, config.solver.weights, config.solver.bulk_tolerance)
         if resume is not None:
             self.solver.restore(resume)
-        self.dt = dt
         self.integrator = config.solver.integrator
         self._wall_distance = self._gradient = None
         self.volume = disc.particles.volume
@@ -103,6 +102,11 @@ class ParticleStepper:
     @property
     def steps(self) -> int:
         return self.solver.steps
+
+    @property
+    def dt(self) -> float:
+        """One step of the integrator (the solver's, as a checkpoint restored it)."""
+        return self.solver.dt
 
     def attrs(self) -> dict:
         return dict(self._attrs)
