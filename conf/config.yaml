@@ -21,7 +21,7 @@ defaults:
 
 gamma: 0.01   # RBF shape parameter gamma (Eqs. 40-41), read by the rbf_* kernels
 seed: 0       # master random seed (particles.seed follows it)
-dt: null      # time step: a number, auto (0.9 x the operator's explicit bound) or null (scene default)
+dt: null      # time step: a number, auto (0.9 x the operator's explicit bound), adaptive (solver.tolerance; ssprk2 or ssprk3) or null (scene default)
 steps: null   # number of time steps (null: until t_end)
 t_end: null   # end time (null: the scene's default)
 cache:        # the discretization cache (particles, ghosts, interpolants, spectrum)

@@ -23,7 +23,7 @@ from sphpf.approx import FAMILIES
 from sphpf.boundary import GHOST_MODES
 from sphpf.budget import BYTES_PER_PARTICLE, basis_terms, lattice_neighbours, memory_limit
 from sphpf.geometry.shapes import DEFAULT_CAVITY, DEFAULT_OUTLINE
-from sphpf.integrators import SHU_OSHER
+from sphpf.integrators import EMBEDDED, SHU_OSHER
 from sphpf.models import MODELS
 from sphpf.operators import LAPLACIANS
 from sphpf.particles import DISTRIBUTIONS
@@ -205,6 +205,7 @@ class SolverConfig:
     weights: str = "float64"  # sph_pfm: the pair weights' dtype (float32: fewer bytes a step)
     bulk_tolerance: float = 1e-9  # sph_pfm: psi this close to 0 or 1 is set to it (flat bulk skips)
     integrator: str = "euler"  # euler, ssprk2 or ssprk3 (sphpf.integrators), every method
+    tolerance: float = 1e-4  # dt=adaptive: the largest error estimate of a step on psi, T or U
 
 
 @dataclass
@@ -235,7 +236,7 @@ class Config:
     cache: CacheConfig = field(default_factory=CacheConfig)
     gamma: float = 0.01  # RBF shape parameter, the top-level key of `kernel=rbf_ge gamma=0.01`
     seed: int = 0  # master random seed
-    dt: Any = None  # time step: a number, "auto" (from the stability bound) or null (scene default)
+    dt: Any = None  # time step: a number, "auto" (the stability bound's), "adaptive" or null
     steps: int | None = None  # number of time steps (null: from t_end)
     t_end: float | None = None  # end time (null: the scene's default)
     resume: bool = False  # continue from the last checkpoint of this same config
@@ -299,6 +300,16 @@ def check_support(config: Config, dim: int) -> None:
     if have < need:
         fail("kernel.h", kernel.h, f"{kernel.family} (degree {kernel.degree}) needs {need} "
              f"points per stencil in {dim}D; a radius of {kernel.h:g} spacings holds {have}")
+
+
+def check_adaptive(config: Config) -> None:
+    """``dt=adaptive``: an integrator with an embedded pair, a tolerance, an end time."""
+    if config.solver.integrator not in EMBEDDED:
+        fail("solver.integrator", config.solver.integrator, "dt=adaptive needs an embedded "
+             "pair: ssprk2 or ssprk3")
+    _positive("solver.tolerance", config.solver.tolerance)
+    if config.steps is not None:
+        fail("steps", config.steps, "dt=adaptive steps to t_end: give t_end, not steps")
 
 
 def validate_generic(config: Config, needs: tuple[str, ...]) -> Config:
@@ -390,10 +401,11 @@ def validate_generic(config: Config, needs: tuple[str, ...]) -> Config:
         fail("output.snapshots", config.output.snapshots, "an integer >= 1")
     if on_geometry:
         check_support(config, 1 if config.geometry.name == "bar" else 2)
-    if config.dt is not None and config.dt != "auto":
-        _positive("dt", config.dt)
-    if config.model.dt != "auto":
-        _positive("model.dt", config.model.dt)
+    for key, dt in (("dt", config.dt), ("model.dt", config.model.dt)):
+        if dt not in (None, "auto", "adaptive"):
+            _positive(key, dt)
+    if "adaptive" in (config.dt, config.model.dt):
+        check_adaptive(config)
     if config.solver.laplacian not in (5, 9):
         fail("solver.laplacian", config.solver.laplacian, "5 or 9")
     if config.steps is not None and (not isinstance(config.steps, int) or config.steps < 0):

@@ -82,8 +82,8 @@ def stop_once(monkeypatch, cls):
     """Send this process a SIGTERM once the stepper has taken STOP_AT steps."""
     advance = cls.advance
 
-    def advance_then_stop(self):
-        advance(self)
+    def advance_then_stop(self, *args):
+        advance(self, *args)
         if self.steps == STOP_AT:
             os.kill(os.getpid(), signal.SIGTERM)
 

@@ -8,3 +8,4 @@ heat_substeps: 1      # heat substeps per phase-field step (1: none; auto: the f
 weights: float64      # dtype of the streamed pair weights (float32: fewer bytes; sums stay float64)
 bulk_tolerance: 1.0e-9  # psi this close to 0 or 1 is set to it after each step, so flat bulk skips the psi sums (0: off; docs: Speed)
 integrator: euler     # euler, ssprk2 or ssprk3: the time integrator (Shu-Osher SSP Runge-Kutta; 2 and 3 Euler stages a step)
+tolerance: 1.0e-4     # dt=adaptive: the largest error estimate a step may have on psi, T or U (absolute)

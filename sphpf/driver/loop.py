@@ -5,9 +5,12 @@ the snapshots, checkpoint, stop on request, guard against blow-up, show progress
 A stepper is any object with:
 
 - ``kind``: ``"particles"``, ``"band"`` or ``"grid"``, how probes read its fields;
-- ``steps`` (steps taken), ``dt`` (one call of ``advance``), ``step_errors`` (exceptions an
-  ``advance`` may raise that leave the state whole: they end the loop with its records);
-- ``advance()``: one step (and a band rebuild when one is due);
+- ``steps`` (steps taken), ``t`` (the time reached), ``dt`` (one call of ``advance``; with
+  ``dt=adaptive`` the cap of its steps, the step the schedule counts in), ``step_errors``
+  (exceptions an ``advance`` may raise that leave the state whole: they end the loop with
+  its records);
+- ``advance(t_stop)``: one step, not past the time ``t_stop`` (and a band rebuild when one
+  is due);
 - ``state()``: the arrays a checkpoint holds, from which the stepper, built again with them
   (``resume=`` of its builder), continues bit for bit;
 - ``fields()``: the view probes measure (:mod:`sphpf.driver.probes`);
@@ -64,7 +67,7 @@ class _Run:
         self.stepper, self.probes, self.checkpoints = stepper, probes, checkpoints
         self.records = {"step": [], "t": [], "elapsed": [], **{p.name: [] for p in probes}}
         self.snapshots: dict[str, list] = {}
-        self.last, self.last_step = stepper.keep(), stepper.steps
+        self.last, self.last_step, self.last_t = stepper.keep(), stepper.steps, stepper.t
         self.status, self.before = "completed", 0.0
         resume = checkpoints.resume if checkpoints is not None else None
         if resume is not None:
@@ -72,7 +75,7 @@ class _Run:
             self.records.update(unpack("record", arrays))
             self.snapshots.update(unpack("snapshot", arrays))
             self.last = {key[5:]: arrays[key] for key in arrays if key.startswith("last.")}
-            self.last_step = int(arrays["last_step"])
+            self.last_step, self.last_t = int(arrays["last_step"]), float(arrays["last_t"])
             self.before = float(attrs.get("loop_seconds", 0.0))
         self.start = time.perf_counter() - self.before
 
@@ -80,28 +83,29 @@ class _Run:
         self.checkpoints.save(self.stepper.steps, {
             **self.stepper.state(), **pack("record", self.records),
             **pack("snapshot", self.snapshots), "last_step": np.array(self.last_step),
+            "last_t": np.array(self.last_t),
             **{f"last.{key}": np.asarray(value) for key, value in self.last.items()}},
             loop_seconds=time.perf_counter() - self.start)
 
     def end(self, how: str) -> None:
         n = self.stepper.steps
-        self.status = (f"interrupted at step {n} (t = {n * self.stepper.dt:.5g}){how}; the "
+        self.status = (f"interrupted at step {n} (t = {self.stepper.t:.5g}){how}; the "
                        f"last good state (step {self.last_step}) is saved")
 
     def record(self, snapshot: bool) -> None:
         stepper = self.stepper
         fields = stepper.fields()
-        values = {"step": stepper.steps, "t": stepper.steps * stepper.dt,
+        values = {"step": stepper.steps, "t": stepper.t,
                   **{probe.name: probe(fields) for probe in self.probes},
                   "elapsed": time.perf_counter() - self.start}
         for key, value in values.items():
             self.records[key].append(value)
-        self.last, self.last_step = stepper.keep(), stepper.steps
+        self.last, self.last_step, self.last_t = stepper.keep(), stepper.steps, stepper.t
         if snapshot:
             self.add_snapshot()
 
     def add_snapshot(self) -> None:
-        for key, value in {"step": self.last_step,
+        for key, value in {"step": self.last_step, "t": self.last_t,
                            **self.stepper.snapshot(self.last)}.items():
             self.snapshots.setdefault(key, []).append(value)
 
@@ -129,14 +133,18 @@ def run(stepper, probes, schedule: Schedule, checkpoints: Checkpoints | None = N
     saved = stepper.steps  # a resumed state is on disk already
     recorded = loop.records["step"]
     with StopRequests() as stop:
-        for target in [s for s in schedule.record_steps if not recorded or s > recorded[-1]]:
+        for target in [s for s in schedule.record_steps if not recorded
+                       or s * stepper.dt > loop.records["t"][-1]]:
+            # the record step's time: a fixed step reaches it at step ``target`` exactly
+            # (``steps dt < target dt`` is ``steps < target``), an adaptive one lands on it
+            t_stop = min(target * stepper.dt, schedule.t_end)
             try:
-                while stepper.steps < target and not stop.requested:
+                while stepper.t < t_stop and not stop.requested:
                     if checkpoints is not None and checkpoints.due(stepper.steps) and \
                             stepper.steps != saved:
                         loop.save()
                         saved = stepper.steps
-                    stepper.advance()
+                    stepper.advance(t_stop)
             except KeyboardInterrupt:  # a second Ctrl-C (or one raised in a step): the
                 # state may be torn, so no checkpoint; the records are kept (exit 130)
                 loop.end("")
@@ -157,13 +165,14 @@ def run(stepper, probes, schedule: Schedule, checkpoints: Checkpoints | None = N
             bad = stepper.blow_up()
             if bad is not None:
                 n = stepper.steps
-                loop.status = (f"blow-up at step {n} (t = {n * stepper.dt:.5g}): {bad}; the "
+                loop.status = (f"blow-up at step {n} (t = {stepper.t:.5g}): {bad}; the "
                                f"last good state (step {loop.last_step}) is saved")
                 log.error(loop.status)
                 break
             loop.record(stepper.steps in schedule.snapshot_steps)
             tip, fraction = (loop.records[key][-1] if key else math.nan for key in headline)
-            progress.update(stepper.steps, stepper.steps * stepper.dt, headline_value(tip),
+            # with dt=adaptive the bar counts in steps of its cap (the schedule's)
+            progress.update(round(stepper.t / stepper.dt), stepper.t, headline_value(tip),
                             headline_value(fraction))
     progress.close()
     seconds = time.perf_counter() - loop.start

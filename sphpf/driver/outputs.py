@@ -32,7 +32,7 @@ def dataset(outcome: Outcome, probes, x: np.ndarray, volume: np.ndarray, dt: flo
             names: dict[str, str], lattice_x: np.ndarray | None = None) -> xr.Dataset:
     """The probes' series, ``step`` and ``elapsed``; the snapshots (``psi``, ``T`` over
     ``(snapshot, node)``, long names from ``names``; the band's with ``lattice_x``); the
-    nodes ``x``, ``y``, ``volume``; ``dt``."""
+    nodes ``x``, ``y``, ``volume``; ``dt`` (with ``dt=adaptive``, the cap of its steps)."""
     records, snapshots = outcome.records, outcome.snapshots
     t = np.asarray(records["t"], dtype=float)
     series = {}
@@ -48,20 +48,20 @@ def dataset(outcome: Outcome, probes, x: np.ndarray, volume: np.ndarray, dt: flo
         "psi": (("snapshot", "node"), np.array(snapshots["psi"]),
                 {"long_name": names["psi"], **UNIT}),
         "T": (("snapshot", "node"), np.array(snapshots["T"]), {"long_name": names["T"], **UNIT}),
-        "t_snapshot": ("snapshot", np.asarray(snapshots["step"]) * dt,
+        "t_snapshot": ("snapshot", np.asarray(snapshots["t"], dtype=float),
                        {"long_name": "time of each snapshot", **UNIT}),
         "volume": ("node", volume, {"long_name": "particle or cell area", **UNIT}),
         "dt": ((), float(dt), {"long_name": "time step", **UNIT}),
     }
     if "band_ids" in snapshots:
-        data.update(band_snapshots(snapshots, lattice_x, dt))
+        data.update(band_snapshots(snapshots, lattice_x))
     coords = {"t": ("time", t, {"long_name": "time", **UNIT}),
               "x": ("node", x[:, 0], {"long_name": "x", **UNIT}),
               "y": ("node", x[:, 1], {"long_name": "y", **UNIT})}
     return xr.Dataset(data, coords=coords)
 
 
-def band_snapshots(snapshots: dict, lattice_x: np.ndarray, dt: float) -> dict:
+def band_snapshots(snapshots: dict, lattice_x: np.ndarray) -> dict:
     """The band's active nodes and their psi at each snapshot, ragged: ``band_x``,
     ``band_y``, ``band_psi`` over ``band_node``, and per ``band_snapshot`` its
     ``band_start``, ``band_count``, ``band_t``."""
@@ -71,7 +71,7 @@ def band_snapshots(snapshots: dict, lattice_x: np.ndarray, dt: float) -> dict:
         "band_start": ("band_snapshot", np.r_[0, np.cumsum(counts)[:-1]].astype(np.int64),
                        {"long_name": "first band_node of each band snapshot"}),
         "band_count": ("band_snapshot", counts, {"long_name": "band nodes of each snapshot"}),
-        "band_t": ("band_snapshot", np.asarray(snapshots["step"]) * dt,
+        "band_t": ("band_snapshot", np.asarray(snapshots["t"], dtype=float),
                    {"long_name": "time of each band snapshot", **UNIT}),
         "band_x": ("band_node", lattice_x[ids, 0], {"long_name": "band node x", **UNIT}),
         "band_y": ("band_node", lattice_x[ids, 1], {"long_name": "band node y", **UNIT}),

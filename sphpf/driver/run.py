@@ -4,12 +4,14 @@ band's rebuild log, and the stepper's and the loop's attributes."""
 
 from __future__ import annotations
 
+import math
+
 import xarray as xr
 
 from sphpf import NumericalError
 from sphpf.driver import outputs
 from sphpf.driver.loop import Outcome, run
-from sphpf.driver.schedule import record_schedule, step_count
+from sphpf.driver.schedule import record_schedule, run_time, step_count
 
 
 def run_scene(config, stepper, probes, t_end: float, checkpoints=None, *,
@@ -19,8 +21,9 @@ def run_scene(config, stepper, probes, t_end: float, checkpoints=None, *,
     loop's outcome (its last good state for the scene's final outputs). ``names``: the
     long names of the snapshots' ``psi`` and ``T``; ``snapshots=False`` keeps the final
     state only; ``output`` replaces ``config.output`` (a record cadence of the scene's)."""
-    steps = step_count(config, stepper.dt, t_end)
-    plan = record_schedule(steps, output or config.output, snapshots)
+    steps = step_count(config, stepper.dt, t_end)  # an adaptive clock's: of its cap
+    end = run_time(config, t_end) if stepper.clock.adaptive else math.inf
+    plan = record_schedule(steps, output or config.output, snapshots, end)
     outcome = run(stepper, probes, plan, checkpoints, headline)
     if not outcome.records["step"]:  # nothing to write: the loop failed before its first
         raise NumericalError(outcome.status)

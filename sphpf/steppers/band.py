@@ -36,7 +36,7 @@ import numpy as np
 from sphpf import ConfigError, NumericalError
 from sphpf.discretization import band, band_rows, band_stencil
 from sphpf.driver.schedule import run_time
-from sphpf.integrators import ssp_step
+from sphpf.integrators import Stages, fixed_dt, run_clock
 from sphpf.io import pack, unpack
 from sphpf.solvers.band import (
     BandStepper,
@@ -57,17 +57,13 @@ log = logging.getLogger(__name__)
 BAND_SETS = tuple(f.name for f in dataclasses.fields(band.BandSets))
 
 
-def _user_dt(config):
-    return config.dt if config.dt is not None else config.model.dt
-
-
 def kobayashi_schedule(config, params, report, bounds) -> tuple[float, int, int, float]:
     """``(dt_psi, psi_substeps, heat_substeps, dt_bound)``: psi at its band bound
     (``narrow_band.psi_dt_safety``), the heat step sub-cycling it (``dt=auto``), or a
     checked ``dt``."""
     dt_psi, _, substeps = band_bounds(report.dt_max, bounds.heat, params,
                                       config.scene.dt_safety, config.narrow_band.psi_dt_safety)
-    user_dt = _user_dt(config)
+    user_dt = fixed_dt(config)
     if user_dt != "auto":
         psi_bound = psi_dt_bound(report.dt_max, params)
         if user_dt >= psi_bound or user_dt >= bounds.heat:
@@ -82,7 +78,7 @@ def karma_rappel_schedule(config, params, report, bounds) -> tuple[float, int, i
     """``(dt_psi, psi_substeps, heat_substeps, dt_bound)``: each field at its bound
     (``dt=auto``), or a given phi step under both (one heat step of as many substeps as
     its bound needs)."""
-    dt = _user_dt(config)
+    dt = fixed_dt(config)
     psi_bound = psi_dt_bound(report.dt_max, params)
     dt_bound = float(min(psi_bound, bounds.feedback))
     if dt == "auto":
@@ -165,7 +161,9 @@ class LatticeBandStepper:
         if resume is not None:  # the steps as they were (the spectra may differ in last bits)
             dt_psi, substeps = float(resume["dt_psi"]), int(resume["substeps"])
             heat_substeps = int(resume["heat_substeps"])
-        fine_substeps = self._fine_substeps(config, report, dt_psi)
+        # a resumed run's count (dt=adaptive checkpoints its last step, not the cap's)
+        fine_substeps = int(resume["fine_substeps"]) if resume is not None else \
+            self._fine_substeps(config, report, dt_psi)
         self._start(config, problem, resume, dt_psi, substeps, heat_substeps, heat_stencil,
                     fine_substeps)
         self.attrs_built = {
@@ -251,6 +249,10 @@ class LatticeBandStepper:
         self.inside = np.flatnonzero(lattice.inside)
         self.volume = disc.particles.volume
         self.integrator = config.solver.integrator
+        self.clock = run_clock(config, solver.dt, resume)
+        self.stages = Stages(solver.step, self._stage_arrays, solver.refill, self._set_dt,
+                             lambda: [solver.latent_released], self._set_latent,
+                             self._measured)
         self._wall_distance = None
 
     @property
@@ -259,22 +261,38 @@ class LatticeBandStepper:
 
     @property
     def dt(self) -> float:
-        """One step of the integrator (the solver's, as a checkpoint restored it)."""
-        return self.solver.dt
+        """One step of the integrator (the solver's, as a checkpoint restored it; with
+        ``dt=adaptive`` the cap of its steps)."""
+        return self.clock.schedule_dt(self.solver.dt)
 
-    def advance(self) -> None:
-        """One step of the integrator (its stages on the same band), then a rebuild if the
-        band is due one."""
+    @property
+    def t(self) -> float:
+        return self.clock.time(self.solver.steps, self.solver.dt)
+
+    def advance(self, t_stop: float = np.inf) -> None:
+        """One step of the integrator (its stages on the same band; of the clock's length,
+        not past ``t_stop``), then a rebuild if the band is due one."""
         solver = self.solver
-        stages = ssp_step(self.integrator, solver.step, self._stage_arrays, solver.refill,
-                          lambda: [solver.latent_released], self._set_latent)
-        solver.steps -= stages - 1
+        start = solver.steps
+        self.clock.step(self.stages, t_stop)
+        solver.steps = start + 1
         if solver.needs_rebuild():
             self.rebuild()
+
+    def _set_dt(self, dt: float) -> None:
+        """A step of ``dt``: its psi substeps (and U's on the band) shortened alike."""
+        solver = self.solver
+        solver.dt, solver.dt_psi = dt, dt / solver.substeps
 
     def _stage_arrays(self) -> list[np.ndarray]:
         solver = self.solver
         return [solver.psi, solver.T, *([solver.U_fine] if solver.U_fine is not None else [])]
+
+    def _measured(self, arrays: list[np.ndarray]) -> list[np.ndarray]:
+        """psi, T and U at the active nodes (U's ring is T's, set at each stage)."""
+        if self.solver.U_fine is None:
+            return arrays
+        return [*arrays[:2], arrays[2][self.solver.active]]
 
     def _set_latent(self, values: list[float]) -> None:
         self.solver.latent_released = values[0]
@@ -302,7 +320,9 @@ class LatticeBandStepper:
             self.rebuild_log[key].append(value)
 
     def state(self) -> dict[str, np.ndarray]:
-        return {**self.solver.state(), "rows_nodes": np.flatnonzero(self.rows.row_of >= 0),
+        return {**self.solver.state(), **self.clock.state(),
+                "fine_substeps": np.array(self.solver.fine_substeps),
+                "rows_nodes": np.flatnonzero(self.rows.row_of >= 0),
                 **{f"band.{key}": getattr(self.sets, key) for key in BAND_SETS},
                 **pack("rebuild", self.rebuild_log)}
 
@@ -337,7 +357,7 @@ class LatticeBandStepper:
 
     def attrs(self) -> dict:
         """The band's attributes, its rebuilds' and rows' totals included."""
-        return {**self.attrs_built,
+        return {**self.attrs_built, **self.clock.attrs(),
                 "band_rebuild_seconds": float(sum(self.rebuild_log["seconds"])),
                 "band_rows_built": int(self.rows.count),
                 "band_rows_seconds": float(self.rows.built_seconds)}

@@ -13,7 +13,8 @@ import numpy as np
 
 from sphpf import ConfigError
 from sphpf.discretization.components import build_domain
-from sphpf.integrators import ssp_step
+from sphpf import NumericalError
+from sphpf.integrators import Stages, fixed_dt, run_clock
 from sphpf.solvers import fd
 from sphpf.solvers.sph_pfm import PHASE_RANGE
 from sphpf.steppers.particles import SYMBOLS
@@ -60,13 +61,18 @@ class GridStepper:
                               "with its own orientation per seed needs solver=sph_pfm")
         self.fd_state = fd.new_state(psi0.reshape(ny, nx), np.full((ny, nx), T0))
         limits = fd.stable_dt(params, dx, self.laplacian)
-        dt = config.dt if config.dt is not None else config.model.dt
+        dt = fixed_dt(config)
         self.dt = config.scene.dt_safety * limits["dt_max"] if dt == "auto" else float(dt)
         if resume is not None:
             self.dt = float(resume["dt"])
             self.fd_state.psi[:], self.fd_state.T[:] = resume["psi"], resume["T"]
             self.fd_state.step = int(resume["step"])
-            self.fd_state.t = self.fd_state.step * self.dt
+        self.clock = run_clock(config, self.dt, resume)
+        self.step_dt = self.dt  # the step Euler's stages take (the adaptive clock's trial)
+        self.step_errors = (NumericalError,) if self.clock.adaptive else ()
+        self.stages = Stages(self._euler, lambda: [self.fd_state.psi, self.fd_state.T],
+                             self._fill_ghosts, self._set_dt)
+        self.fd_state.t = self.t
         try:
             fd.check_dt(params, dx, self.dt, self.laplacian)
         except ConfigError as err:
@@ -86,18 +92,26 @@ class GridStepper:
     def steps(self) -> int:
         return self.fd_state.step
 
-    def attrs(self) -> dict:
-        return dict(self._attrs)
+    @property
+    def t(self) -> float:
+        return self.clock.time(self.fd_state.step, self.dt)
 
-    def advance(self) -> None:
+    def attrs(self) -> dict:
+        return {**self._attrs, **self.clock.attrs()}
+
+    def advance(self, t_stop: float = np.inf) -> None:
+        """One step of the integrator (of the clock's length, not past ``t_stop``)."""
         state = self.fd_state
-        stages = ssp_step(self.integrator, self._euler, lambda: [state.psi, state.T],
-                          self._fill_ghosts)
-        state.step -= stages - 1  # one step of the integrator
-        state.t = state.step * self.dt
+        start = state.step
+        self.clock.step(self.stages, t_stop)
+        state.step = start + 1
+        state.t = self.t
+
+    def _set_dt(self, dt: float) -> None:
+        self.step_dt = dt
 
     def _euler(self) -> None:
-        fd.step(self.fd_state, self.params, self.dx, self.dt, self.laplacian)
+        fd.step(self.fd_state, self.params, self.dx, self.step_dt, self.laplacian)
 
     def _fill_ghosts(self) -> None:
         fd.fill_mirror_ghosts(self.fd_state.psi)
@@ -106,7 +120,7 @@ class GridStepper:
     def state(self) -> dict[str, np.ndarray]:
         state = self.fd_state
         return {"psi": state.psi, "T": state.T, "step": np.array(state.step),
-                "dt": np.array(self.dt)}
+                "dt": np.array(self.dt), **self.clock.state()}
 
     def fields(self) -> GridFields:
         psi = self.fd_state.psi_interior

@@ -13,7 +13,8 @@ import scipy.sparse as sp
 
 from sphpf.discretization.build import discretize
 from sphpf.driver.schedule import run_time
-from sphpf.integrators import ssp_step
+from sphpf import NumericalError
+from sphpf.integrators import Stages, fixed_dt, run_clock
 from sphpf.solvers.sph_pfm import (
     PHASE_RANGE,
     Stepper,
@@ -30,7 +31,7 @@ SYMBOLS = {"kobayashi": ("psi", "T"), "karma_rappel": ("phi", "U")}
 
 def time_step(config, bounds) -> tuple[float, int]:
     """The phase-field step and the heat substeps inside it (``solver.heat_substeps``)."""
-    dt = config.dt if config.dt is not None else config.model.dt
+    dt = fixed_dt(config)
     substeps = config.solver.heat_substeps
     if substeps == "auto":
         substeps = bounds.substeps_for(dt)
@@ -89,6 +90,10 @@ class ParticleStepper:
         if resume is not None:
             self.solver.restore(resume)
         self.integrator = config.solver.integrator
+        self.clock = run_clock(config, dt, resume)
+        self.step_errors = (NumericalError,) if self.clock.adaptive else ()
+        self.stages = Stages(self.solver.step, lambda: [self.solver.psi, self.solver.T],
+                             self.solver.refill, self._set_dt)
         self._wall_distance = self._gradient = None
         self.volume = disc.particles.volume
         self._attrs = {"dt_bound": float(bounds.limit(substeps)), "solver": "sph_pfm",
@@ -105,20 +110,28 @@ class ParticleStepper:
 
     @property
     def dt(self) -> float:
-        """One step of the integrator (the solver's, as a checkpoint restored it)."""
-        return self.solver.dt
+        """One step of the integrator (the solver's, as a checkpoint restored it; with
+        ``dt=adaptive`` the cap of its steps)."""
+        return self.clock.schedule_dt(self.solver.dt)
+
+    @property
+    def t(self) -> float:
+        return self.clock.time(self.solver.steps, self.solver.dt)
 
     def attrs(self) -> dict:
-        return dict(self._attrs)
+        return {**self._attrs, **self.clock.attrs()}
 
-    def advance(self) -> None:
-        solver = self.solver
-        stages = ssp_step(self.integrator, solver.step, lambda: [solver.psi, solver.T],
-                          solver.refill)
-        solver.steps -= stages - 1  # one step of the integrator
+    def advance(self, t_stop: float = np.inf) -> None:
+        """One step of the integrator (of the clock's length, not past ``t_stop``)."""
+        start = self.solver.steps
+        self.clock.step(self.stages, t_stop)
+        self.solver.steps = start + 1
+
+    def _set_dt(self, dt: float) -> None:
+        self.solver.dt = dt
 
     def state(self) -> dict[str, np.ndarray]:
-        return self.solver.state()
+        return {**self.solver.state(), **self.clock.state()}
 
     def fields(self) -> ParticleFields:
         if self._wall_distance is None:
