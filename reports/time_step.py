@@ -1,6 +1,7 @@
-"""Report of study ``time_step``: tip and solid fraction against dt, extrapolated to
-dt -> 0 from the plain runs (one heat step a step), and every run's error against that
-beside its wall time (sub-cycled runs included).
+"""Report of study ``time_step``: tip and solid fraction against dt for each integrator,
+each extrapolated to dt -> 0 from its plain runs (fixed dt, one heat step a step) with its
+observed order, and every run's error against the most accurate limit beside its wall time
+(sub-cycled and ``dt=adaptive`` runs included).
 
     python reports/time_step.py multirun/time_step/<date> [more sweep dirs] [--time 0.2]
 
@@ -13,8 +14,10 @@ import argparse
 import math
 
 import numpy as np
+import pandas as pd
 import xarray as xr
 
+from sphpf.integrators import ORDER
 from sphpf.report import Report, percent, read_runs, subplots
 
 QUANTITIES = ("tip", "solid")
@@ -39,49 +42,74 @@ def richardson(dt, values) -> tuple[float, float]:
     return float(values[-1] + (values[-1] - values[-2]) / (ratio**p - 1.0)), p
 
 
-def heat_substeps(path: str) -> int:
-    """The heat substeps a run took (recorded: ``solver.heat_substeps=auto`` resolved)."""
+def run_attrs(path: str) -> dict:
+    """What a run recorded of its time stepping: heat substeps (``auto`` resolved), the
+    integrator, fixed or adaptive steps and, adaptive, the rejected steps."""
     with xr.open_dataset(path) as ds:
-        return int(ds.attrs.get("heat_substeps", 1))
+        a = ds.attrs
+        return {"heat substeps": int(a.get("heat_substeps", 1)),
+                "integrator": str(a.get("integrator", "euler")),
+                "dt mode": str(a.get("dt_mode", "fixed")),
+                "rejected": int(a.get("rejected_steps", 0))}
 
 
 def main(dirs, time: float = 0.2) -> None:
     table = read_runs(*dirs, times=(time,))
     table = table[table["status"] == "completed"].copy()
-    table["heat substeps"] = [heat_substeps(path) for path in table["result"]]
+    extra = pd.DataFrame([run_attrs(path) for path in table["result"]], index=table.index)
+    table = table.join(extra)
     table["steps"] = table["steps"].astype(int)
-    table = table.sort_values(["heat substeps", "dt"], ascending=[True, False])
-    plain = table["heat substeps"] == 1  # the runs the limit is taken from
+    table["order"] = table["integrator"].map(ORDER)
+    table = table.sort_values(["order", "dt mode", "heat substeps", "dt"],
+                              ascending=[True, False, True, False])
+    # the runs a limit is taken from: fixed steps, one heat step a step, per integrator
+    plain = (table["heat substeps"] == 1) & (table["dt mode"] == "fixed")
     report = Report(dirs[0], "Time-step convergence",
-                    f"tip and solid fraction at t = {time:g} against dt; `... 0`: extrapolated "
-                    "to dt -> 0 from the plain runs (one heat step a step) with the observed "
-                    "order; `error`: each run against that; wall time = build + spectrum + "
-                    "time loop (+ setup), the discretization shared through the cache.")
+                    f"tip and solid fraction at t = {time:g} against dt for each integrator "
+                    "(`solver.integrator`); each integrator's plain runs (fixed dt, one heat "
+                    "step a step) give its observed order and its dt -> 0 limit "
+                    "(Richardson); `error`: each run against the limit of the highest-order "
+                    "integrator present (the most accurate); `dt=adaptive` runs list their "
+                    "accepted and rejected steps; wall time = build + spectrum + time loop "
+                    "(+ setup), the discretization shared through the cache.")
     limits = {}
+    for integrator, group in table[plain].groupby("integrator", sort=False):
+        limits[integrator] = {name: richardson(group["dt"], group[f"{name} {time:g}"])
+                              for name in QUANTITIES}
+    best = max(limits, key=ORDER.get) if limits else None
     for name in QUANTITIES:
-        limits[name] = richardson(table.loc[plain, "dt"], table.loc[plain, f"{name} {time:g}"])
-        table[f"{name} error"] = table[f"{name} {time:g}"] / limits[name][0] - 1.0
-    columns = ["method", "heat substeps", "scene.dt_safety", "dt", "steps", f"tip {time:g}",
-               "tip error", f"solid {time:g}", "solid error", "wall_s", "loop_s"]
+        reference = limits[best][name][0] if best else math.nan
+        table[f"{name} error"] = table[f"{name} {time:g}"] / reference - 1.0
+    columns = ["integrator", "dt mode", "heat substeps", "scene.dt_safety", "dt", "steps",
+               "rejected", f"tip {time:g}", "tip error", f"solid {time:g}", "solid error",
+               "wall_s", "loop_s"]
     report.table(table[[c for c in columns if c in table]])
-    (tip0, tip_order), (solid0, solid_order) = limits["tip"], limits["solid"]
-    coarse = table[plain].iloc[0] if plain.any() else None
-    sentence = (f"From {int(plain.sum())} plain runs: tip({time:g}) -> {tip0:.6g} (observed order "
-                f"{tip_order:.2f}), solid fraction -> {solid0:.6g} (order {solid_order:.2f})"
-                + (f"; the largest dt ({coarse['dt']:.4g}) is {percent(coarse['tip error'])} "
-                   f"in tip and {percent(coarse['solid error'])} in solid fraction"
-                   if coarse is not None else "") + ".")
+    sentences = []
+    for integrator, limit in limits.items():
+        (tip0, tip_order), (solid0, solid_order) = limit["tip"], limit["solid"]
+        runs = table[plain & (table["integrator"] == integrator)]
+        coarse = runs.iloc[0]
+        sentences.append(
+            f"{integrator}, from {len(runs)} plain runs: tip({time:g}) -> {tip0:.6g} (observed "
+            f"order {tip_order:.2f}), solid fraction -> {solid0:.6g} (order {solid_order:.2f});"
+            f" its largest dt ({coarse['dt']:.4g}) is {percent(coarse['tip error'])} in tip "
+            f"and {percent(coarse['solid error'])} in solid fraction.")
     figure, axes = subplots(1, 2, size=(5.4, 4.4))
-    for substeps, group in table.groupby("heat substeps"):
-        label = f"{substeps} heat step{'s' if substeps > 1 else ''} a step"
-        axes[0, 0].plot(group["dt"], group[f"tip {time:g}"], "o-", label=label)
-        axes[0, 1].loglog(group["wall_s"], group["tip error"].abs(), "o-", label=label)
-    axes[0, 0].axhline(tip0, color="0.5", ls="--", lw=0.8, label="dt -> 0")
-    axes[0, 0].set(xlabel="dt", ylabel=f"tip({time:g})", xlim=(0, None))
+    for (integrator, mode, substeps), group in table.groupby(
+            ["integrator", "dt mode", "heat substeps"], sort=False):
+        label = integrator + (f", {substeps} heat steps a step" if substeps > 1 else "") + \
+            (", adaptive" if mode == "adaptive" else "")
+        style = "s--" if mode == "adaptive" else "o-"
+        axes[0, 0].plot(group["dt"], group[f"tip {time:g}"], style, label=label)
+        axes[0, 1].loglog(group["wall_s"], group["tip error"].abs(), style, label=label)
+    if best:
+        axes[0, 0].axhline(limits[best]["tip"][0], color="0.5", ls="--", lw=0.8,
+                           label=f"dt -> 0 ({best})")
+    axes[0, 0].set(xlabel="dt (adaptive: its cap)", ylabel=f"tip({time:g})", xlim=(0, None))
     axes[0, 1].set(xlabel="wall time [s]", ylabel=f"|tip({time:g}) error|")
     for ax in axes.ravel():
-        ax.legend(fontsize=8)
-    report.figure(figure, "time_step", sentence)
+        ax.legend(fontsize=7)
+    report.figure(figure, "time_step", " ".join(sentences))
     report.write()
 
 

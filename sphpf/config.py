@@ -102,6 +102,7 @@ class NarrowBandConfig:
     # U on the band too (one conductivity): the heat equation stepped on the active nodes at
     # the band's resolution, its ring fed from the domain particles (one-way coupling)
     fine_heat: bool = False
+    fine_heat_rkl2: bool = False  # U on the band by RKL2 where it takes fewer stages than substeps
     # the band's psi (and U) stencil: the kernel family's weights (plain) or corrected to an
     # isotropic leading error (isotropic: band_stencil.isotropic)
     stencil: str = "plain"

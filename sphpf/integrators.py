@@ -245,3 +245,36 @@ def run_clock(config, dt_max: float, resume: dict | None = None):
     if resume is not None:
         adaptive.restore(resume)
     return adaptive
+
+
+def rkl2_coefficients(stages: int) -> list[tuple[float, float, float, float]]:
+    """RKL2 super-time-stepping (Meyer, Balsara & Aslam, J. Comput. Phys. 257, 2014, Eqs.
+    16-17) for ``u' = M(u)`` with ``stages`` = s >= 2 stages over a step ``tau``:
+    ``Y_1 = Y_0 + mu~_1 tau M(Y_0)``,
+    ``Y_j = mu_j Y_{j-1} + nu_j Y_{j-2} + (1 - mu_j - nu_j) Y_0 + mu~_j tau M(Y_{j-1})
+    + gamma~_j tau M(Y_0)``, ``u^{n+1} = Y_s``: second order, stable (and damping) for a
+    step up to ``(s^2 + s - 2) / 4`` times forward Euler's bound. Returns ``(mu, nu,
+    mu~, gamma~)`` of stages 1..s (stage 1: ``(0, 0, mu~_1, 0)``)."""
+    if stages < 2:
+        raise ValueError(f"RKL2 needs at least 2 stages, not {stages}")
+    w1 = 4.0 / (stages**2 + stages - 2)
+
+    def b(j: int) -> float:
+        return 1.0 / 3.0 if j <= 2 else (j * j + j - 2) / (2.0 * j * (j + 1))
+
+    coefficients = [(0.0, 0.0, b(1) * w1, 0.0)]
+    for j in range(2, stages + 1):
+        mu = (2 * j - 1) / j * b(j) / b(j - 1)
+        nu = -(j - 1) / j * b(j) / b(j - 2)
+        coefficients.append((mu, nu, mu * w1, -(1.0 - b(j - 1)) * mu * w1))
+    return coefficients
+
+
+def rkl2_stages(substeps: int) -> int:
+    """The fewest RKL2 stages whose step, ``(s^2 + s - 2) / 4`` Euler bounds, covers
+    ``substeps`` forward Euler substeps at the bound (0: none fewer than ``substeps``, so
+    sub-cycling is as cheap: up to 5 substeps, RKL2 needs as many stages)."""
+    stages = 2
+    while (stages * stages + stages - 2) / 4.0 < substeps:
+        stages += 1
+    return stages if stages < substeps else 0

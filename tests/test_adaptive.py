@@ -11,7 +11,13 @@ from conftest import composed
 from test_integrators import SEED, assert_stop_resumes
 
 from sphpf import ConfigError
-from sphpf.integrators import AdaptiveClock, Stages, ssp_step
+from sphpf.integrators import (
+    AdaptiveClock,
+    Stages,
+    rkl2_coefficients,
+    rkl2_stages,
+    ssp_step,
+)
 from sphpf.io import load
 from sphpf.runner import run, validate
 
@@ -121,3 +127,34 @@ def test_an_adaptive_run_stopped_and_resumed_takes_the_same_steps(method, tmp_pa
                  "output.every=10", "output.checkpoint_every=10"]
     assert_stop_resumes(tmp_path, monkeypatch, method, overrides,
                         ("solid_fraction", "psi", "T", "step", "t"))
+
+
+@pytest.mark.parametrize("stages", [2, 3, 6, 11])
+def test_rkl2_is_second_order_and_stable_on_its_interval(stages):
+    """The stability polynomial R(z) of RKL2's recursion on u' = z u (tau = 1): R = e^z to
+    O(z^3), and |R| <= 1 on [-(s^2 + s - 2) / 2, 0], (s^2 + s - 2) / 4 times Euler's
+    [-2, 0]."""
+    def polynomial(z):
+        y0 = 1.0
+        rows = rkl2_coefficients(stages)
+        previous, current = y0, y0 + rows[0][2] * z * y0
+        for mu, nu, mu_tilde, gamma_tilde in rows[1:]:
+            previous, current = current, (mu * current + nu * previous
+                                          + (1 - mu - nu) * y0 + mu_tilde * z * current
+                                          + gamma_tilde * z * y0)
+        return current
+
+    # the local error is O(z^3): halving z divides it by 8
+    errors = [abs(polynomial(z) - math.exp(z)) for z in (-1e-2, -5e-3)]
+    assert 6.0 < errors[0] / errors[1] < 10.0, errors
+    edge = (stages**2 + stages - 2) / 2.0
+    z = np.linspace(-edge, 0.0, 2001)
+    assert max(abs(polynomial(value)) for value in z) <= 1.0 + 1e-12
+
+
+@pytest.mark.parametrize("substeps,stages", [(2, 0), (5, 0), (6, 5), (9, 6), (10, 6)])
+def test_rkl2_replaces_substeps_only_where_it_takes_fewer_operator_evaluations(substeps,
+                                                                             stages):
+    assert rkl2_stages(substeps) == stages
+    if stages:
+        assert (stages**2 + stages - 2) / 4 >= substeps > stages

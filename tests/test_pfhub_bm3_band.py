@@ -156,3 +156,30 @@ def test_wall_ghosts_beside_round_off_wall_nodes():
     near = ghosts[(x[ghosts] > -1.3).all(axis=1) & (x[ghosts] < 1.3).all(axis=1)]
     mirrored = lattice.ghost_map @ field
     assert np.abs(mirrored[np.searchsorted(ghosts, near)] - field[near]).max() < 1e-3
+
+
+def test_rkl2_steps_u_on_the_band_as_the_substeps_do(tmp_path):
+    """``narrow_band.fine_heat_rkl2``: U on the band by RKL2 in fewer stages than Euler
+    substeps where the band is fine against the heat particles (band 0.4 W0 over particles
+    at 1.6 W0, D = 10: 7 substeps a phi step, 5 stages; the default 0.8 over 1.6 takes 4,
+    where RKL2 would take as many). Its heat step is second order where the substeps are
+    first, so both sit within the run's time error: the solid area and the tip at t = 3
+    agree to 0.2 %, and phi stays in range."""
+    short = ["scene=pfhub_bm3", "kernel=mls_s4", "geometry.length=16", "scene.radius=4",
+             "t_end=3",
+             "output.every=25", "particles.spacing=1.6", "narrow_band=on",
+             "narrow_band.spacing=0.4", "narrow_band.fine_heat=true"]
+    runs = {rkl2: load(run(composed(*short, f"narrow_band.fine_heat_rkl2={rkl2}"),
+                           tmp_path / rkl2)) for rkl2 in ("false", "true")}
+    substeps, stages = (int(runs["true"].attrs[key])
+                        for key in ("fine_heat_substeps", "fine_heat_rkl2_stages"))
+    assert runs["false"].attrs["fine_heat_rkl2_stages"] == 0
+    assert 0 < stages < substeps and (stages**2 + stages - 2) / 4 >= substeps
+    for name in ("solid_area", "tip_phi0"):
+        plain, rkl2 = (float(runs[key][name][-1]) for key in ("false", "true"))
+        print(f"{name}: {substeps} substeps {plain:.6g}, RKL2 {stages} stages {rkl2:.6g} "
+              f"({rkl2 / plain - 1:+.2e}; loop {runs['false'].attrs['loop_seconds']:.1f} s "
+              f"against {runs['true'].attrs['loop_seconds']:.1f} s)")
+        assert rkl2 == pytest.approx(plain, rel=2e-3)
+    assert runs["true"].phi_min.min() >= -1.0 - 1e-6
+    assert runs["true"].phi_max.max() <= 1.0 + 1e-6

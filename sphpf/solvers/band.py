@@ -51,6 +51,7 @@ import math
 import numpy as np
 import scipy.sparse as sp
 
+from sphpf.integrators import rkl2_coefficients
 from sphpf.models import karma_rappel
 from sphpf.models.karma_rappel import KarmaRappelParams
 from sphpf.models.kobayashi import KobayashiParams
@@ -65,6 +66,7 @@ from sphpf.solvers.band_kernels import (
     deposit_latent,
     fill_wall_ghosts,
     fine_heat_advance,
+    fine_heat_rkl2_stage,
     first_bad,
     heat_advance,
     heat_advance_uniform,
@@ -152,7 +154,8 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
                  psi: np.ndarray, theta0: np.ndarray, T0: np.ndarray, volume: np.ndarray,
                  stencil, band_volume: np.ndarray, dt_psi: float, substeps: int,
                  psi_to_domain: sp.csr_matrix, tol: float, heat_substeps: int = 1,
-                 heat_stencil: LatticeStencil | None = None, fine_substeps: int = 0):
+                 heat_stencil: LatticeStencil | None = None, fine_substeps: int = 0,
+                 fine_rkl2: int = 0):
         self.ops, self.params = ops, params
         self.psi = np.ascontiguousarray(psi, dtype=np.float64)
         self.offsets = np.ascontiguousarray(stencil.offsets)
@@ -192,6 +195,9 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
         # active nodes with fine_substeps heat substeps per psi step
         self.fine_substeps = int(fine_substeps)
         self.U_fine = np.zeros(len(self.psi)) if self.fine_substeps else None
+        # RKL2 stages in place of the substeps (0: substeps; narrow_band.fine_heat_rkl2)
+        self.fine_rkl2 = int(fine_rkl2)
+        self._rkl2_rows = rkl2_coefficients(self.fine_rkl2) if self.fine_rkl2 else None
         self.steps = 0
         self._fill(self.T)
         self.update_domain_psi()
@@ -293,7 +299,11 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
 
     def _step_fine_heat(self, dpsi) -> None:
         """(KR4) on the active nodes over one psi step: ``fine_substeps`` explicit substeps,
-        each with its share of the step's latent heat ``latent dpsi``."""
+        each with its share of the step's latent heat ``latent dpsi``; or, with
+        ``fine_rkl2`` stages, one RKL2 step (:meth:`_step_fine_heat_rkl2`)."""
+        if self.fine_rkl2:
+            self._step_fine_heat_rkl2(dpsi)
+            return
         share = self.latent / self.fine_substeps
         dt = self.dt_psi / self.fine_substeps
         for _ in range(self.fine_substeps):
@@ -301,6 +311,30 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
                               self.k_liquid, dpsi, share, self._U_out)
             scatter(self._U_out, self.active, self.U_fine)
             fill_wall_ghosts(self.U_fine, *self.fine_ghosts)
+
+    def _step_fine_heat_rkl2(self, dpsi) -> None:
+        """U on the band over one psi step by RKL2 (:func:`sphpf.integrators.
+        rkl2_coefficients`): ``fine_rkl2`` stages where ``fine_substeps`` Euler substeps
+        would be needed, each one fused pass (:func:`fine_heat_rkl2_stage`). The latent
+        source is constant over the step, so the stages carry exactly ``latent dpsi`` in all
+        (the scheme is exact on u' = constant)."""
+        active, ghosts = self.active, self.fine_ghosts
+        start = self.U_fine[active]
+        fine_heat_advance(self.U_fine, active, self.offsets, self.lap, self.dt_psi,
+                          self.k_liquid, dpsi, self.latent, self._U_out)
+        increment0 = self._U_out - start  # dt M(Y_0)
+        rows = self._rkl2_rows
+        previous, current = start, start + rows[0][2] * increment0
+        for mu, nu, mu_tilde, gamma_tilde in rows[1:]:
+            scatter(current, active, self.U_fine)
+            fill_wall_ghosts(self.U_fine, *ghosts)
+            following = np.empty_like(current)
+            fine_heat_rkl2_stage(self.U_fine, active, self.offsets, self.lap, self.dt_psi,
+                                 self.k_liquid, dpsi, self.latent, current, previous, start,
+                                 increment0, mu, nu, mu_tilde, gamma_tilde, following)
+            previous, current = current, following
+        scatter(current, active, self.U_fine)
+        fill_wall_ghosts(self.U_fine, *ghosts)
 
     def refill(self) -> None:
         """Every value that follows from psi, T and U (after the state was set from outside:

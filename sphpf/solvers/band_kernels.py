@@ -170,6 +170,24 @@ def fine_heat_advance(U, nodes, offsets, lap, dt, diffusivity, source, share, ou
 
 
 @njit(cache=True, parallel=True)
+def fine_heat_rkl2_stage(U, nodes, offsets, lap, dt, diffusivity, source, share, current,
+                         previous, start, increment0, mu, nu, mu_tilde, gamma_tilde, out):
+    """One RKL2 stage of U on the band at the active nodes (``U`` holds ``current`` there):
+    ``out = mu Y_{j-1} + nu Y_{j-2} + (1 - mu - nu) Y_0 + mu~ dt M(Y_{j-1}) + gamma~ dt
+    M(Y_0)`` with ``dt M(Y) = dt D lap Y + share source`` (:func:`fine_heat_advance`'s
+    increment) and ``increment0`` = ``dt M(Y_0)``, fused: one pass as an Euler substep."""
+    for k in prange(nodes.shape[0]):
+        g = nodes[k]
+        U_g = U[g]
+        heat = 0.0
+        for o in range(offsets.shape[0]):
+            heat += lap[o] * (U[g + offsets[o]] - U_g)
+        increment = dt * diffusivity * heat + share * source[k]
+        out[k] = (mu * current[k] + nu * previous[k] + (1.0 - mu - nu) * start[k]
+                  + mu_tilde * increment + gamma_tilde * increment0[k])
+
+
+@njit(cache=True, parallel=True)
 def heat_advance(T, psi, n_domain, indptr, indices, lap, dt, k_liquid, k_solid, T_new):
     """``T_new = T + dt div(k grad T)`` on the domain particles (Eq. 38 without its source)."""
     for i in prange(n_domain):

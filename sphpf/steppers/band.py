@@ -36,7 +36,7 @@ import numpy as np
 from sphpf import ConfigError, NumericalError
 from sphpf.discretization import band, band_rows, band_stencil
 from sphpf.driver.schedule import run_time
-from sphpf.integrators import Stages, fixed_dt, run_clock
+from sphpf.integrators import Stages, fixed_dt, rkl2_stages, run_clock
 from sphpf.io import pack, unpack
 from sphpf.solvers.band import (
     BandStepper,
@@ -164,8 +164,10 @@ class LatticeBandStepper:
         # a resumed run's count (dt=adaptive checkpoints its last step, not the cap's)
         fine_substeps = int(resume["fine_substeps"]) if resume is not None else \
             self._fine_substeps(config, report, dt_psi)
+        # RKL2 in place of U's substeps where it takes fewer stages (0: substeps)
+        fine_rkl2 = rkl2_stages(fine_substeps) if nb.fine_heat_rkl2 else 0
         self._start(config, problem, resume, dt_psi, substeps, heat_substeps, heat_stencil,
-                    fine_substeps)
+                    fine_substeps, fine_rkl2)
         self.attrs_built = {
             "dt_bound": dt_bound, "heat_dt_bound": float(bounds.heat), "solver": "sph_pfm",
             "narrow_band": "on", "band_spacing": float(spacing),
@@ -178,7 +180,8 @@ class LatticeBandStepper:
             "band_stencil_spread": float(self.stencil.spread),
             "heat_sweep": heat_sweep(heat_stencil),
             "fine_heat": "on" if nb.fine_heat else "off",
-            "fine_heat_substeps": int(fine_substeps), "lattice_nodes": int(lattice.size),
+            "fine_heat_substeps": int(fine_substeps), "fine_heat_rkl2_stages": int(fine_rkl2),
+            "lattice_nodes": int(lattice.size),
             "integrator": config.solver.integrator,
             "build_seconds": build_seconds, "spectrum_seconds": spectrum_seconds,
             "growth_screen": float(spectrum.resolution),
@@ -206,7 +209,7 @@ class LatticeBandStepper:
                                 (config.scene.dt_safety * report.dt_max) - 1e-12))
 
     def _start(self, config, problem, resume, dt_psi, substeps, heat_substeps, heat_stencil,
-               fine_substeps) -> None:
+               fine_substeps, fine_rkl2) -> None:
         """The band around the initial phase (or the checkpoint's), its rows, the stepper."""
         params, lattice, nb, disc = self.params, self.lattice, self.nb, self.disc
         self.lattice_x = lattice.points()
@@ -234,7 +237,7 @@ class LatticeBandStepper:
         solver = self.solver = BandStepper(
             disc.ops, params, psi0, theta0, np.full(self.n, T0), disc.particles.volume,
             self.stencil, lattice.volume, dt_psi, substeps, band.bilinear_rows(lattice, self.x),
-            nb.tol, heat_substeps, heat_stencil, fine_substeps)
+            nb.tol, heat_substeps, heat_stencil, fine_substeps, fine_rkl2)
         solver.fill_walls(lattice.ghost_ids, lattice.ghost_map)  # the seed's psi past a wall
         self.heat0 = float(disc.particles.volume @ solver.T[:self.n])  # T^0's, before restore
         self.rebuild_log = {"step": [], "added": [], "size": [], "seconds": []}

@@ -51,8 +51,9 @@ def check_band_keys(config, spacing_unit: str = "") -> None:
         fail("narrow_band.spacing", nb.spacing, f"null or a number > 0{spacing_unit}")
     if not 0 < nb.tol < 0.5:
         fail("narrow_band.tol", nb.tol, "in (0, 0.5)")
-    if not isinstance(nb.fine_heat, bool):
-        fail("narrow_band.fine_heat", nb.fine_heat, "true or false")
+    for key in ("fine_heat", "fine_heat_rkl2"):
+        if not isinstance(getattr(nb, key), bool):
+            fail(f"narrow_band.{key}", getattr(nb, key), "true or false")
     if nb.stencil not in band_stencil.STENCILS:
         fail("narrow_band.stencil", nb.stencil, " or ".join(band_stencil.STENCILS))
     if nb.kernel is not None and nb.kernel not in FAMILIES:
