@@ -11,9 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sphpf import ConfigError
+from sphpf import ConfigError, NumericalError
 from sphpf.discretization.components import build_domain
-from sphpf import NumericalError
 from sphpf.integrators import Stages, fixed_dt, run_clock
 from sphpf.solvers import fd
 from sphpf.solvers.sph_pfm import PHASE_RANGE

@@ -11,9 +11,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+from sphpf import NumericalError
 from sphpf.discretization.build import discretize
 from sphpf.driver.schedule import run_time
-from sphpf import NumericalError
 from sphpf.integrators import Stages, fixed_dt, run_clock
 from sphpf.solvers.sph_pfm import (
     PHASE_RANGE,
