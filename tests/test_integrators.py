@@ -134,3 +134,28 @@ def test_the_whole_square_benchmark_stops_and_resumes(method, extra, tmp_path, m
     checkpoints through the driver as every loop does, and resumes bit for bit."""
     assert_stop_resumes(tmp_path, monkeypatch, method, [*PFHUB, *extra],
                         ("solid_area", "free_energy", "tip_phi05", "psi", "T", "step"))
+
+
+@pytest.mark.parametrize("steps,whole", [
+    ((1e-4, 1, 1, 2), (5e-5, 1, 1, 1)),  # the default job: U's 2 substeps a psi step
+    ((0.08, 2, 1, 2), (0.04, 1, 1, 1)),  # kr_steady_tip: psi twice a heat step, U twice
+    ((0.09, 1, 3, 0), (0.03, 1, 1, 0)),  # heat substeps, no U on the band
+    ((0.05, 1, 1, 0), (0.05, 1, 1, 0))])  # nothing sub-cycled: unchanged
+def test_an_ssp_stage_on_the_band_sub_cycles_nothing(steps, whole):
+    """(dt_psi, psi substeps, heat substeps, U substeps) -> one Euler step of every field a
+    stage, at the shortest of the sub-steps (each under its own bound as before)."""
+    from sphpf.steppers.band import whole_stages
+
+    got = whole_stages(*steps)
+    assert got[1:] == whole[1:] and got[0] == pytest.approx(whole[0], rel=1e-15)
+
+
+def test_ssprk2_on_the_band_steps_the_whole_system_each_stage(tmp_path):
+    ds = load(run(composed(*SEED, "narrow_band=dendrite", "narrow_band.spacing=0.02",
+                           "solver.integrator=ssprk2", "t_end=0.002"), tmp_path))
+    euler = load(run(composed(*SEED, "narrow_band=dendrite", "narrow_band.spacing=0.02",
+                              "t_end=0.002"), tmp_path / "euler"))
+    assert euler.attrs["fine_heat_substeps"] == 2  # Euler keeps U's sub-cycling
+    assert (ds.attrs["fine_heat_substeps"], ds.attrs["band_substeps"],
+            ds.attrs["heat_substeps"]) == (1, 1, 1)
+    assert ds.attrs["band_dt_psi"] == pytest.approx(euler.attrs["band_dt_psi"] / 2, rel=1e-12)
