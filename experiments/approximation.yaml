@@ -20,6 +20,6 @@ hydra:
     dir: multirun/approximation/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
     params:
-      kernel: sph_gauss,sph_cubic,sph_wendland,rbf_ge,rbf_imq,mls_s3,mls_s4
+      kernel: sph_gauss,sph_cubic,sph_wendland,rbf_ge,rbf_imq,mls_s3,mls_s4,rbf_phs
       gamma: 0.01,1.0,10.0
       particles.n: 41,81,161

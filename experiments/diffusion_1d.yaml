@@ -16,5 +16,5 @@ hydra:
     dir: multirun/diffusion_1d/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
     params:
-      kernel: rbf_ge,rbf_imq,mls_s3,mls_s4,sph_gauss,sph_cubic,sph_wendland
+      kernel: rbf_ge,rbf_imq,mls_s3,mls_s4,sph_gauss,sph_cubic,sph_wendland,rbf_phs
       scene.boundary: mirror,parent

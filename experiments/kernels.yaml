@@ -31,5 +31,5 @@ hydra:
     dir: multirun/kernels/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
     params:
-      kernel: rbf_ge,mls_s4,mls_s3,rbf_imq,sph_gauss,sph_cubic,sph_wendland
+      kernel: rbf_ge,mls_s4,mls_s3,rbf_imq,sph_gauss,sph_cubic,sph_wendland,rbf_phs
       model.mode: 4,6

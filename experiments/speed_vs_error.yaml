@@ -35,5 +35,5 @@ hydra:
     dir: multirun/speed_vs_error/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
     params:
-      +method: fd5,fd9,sph_gauss,sph_cubic,sph_wendland,rbf_ge,rbf_imq,mls_s3,mls_s4
+      +method: fd5,fd9,sph_gauss,sph_cubic,sph_wendland,rbf_ge,rbf_imq,mls_s3,mls_s4,rbf_phs
       particles.spacing: 0.04,0.03,0.025,0.02

@@ -38,6 +38,7 @@ import numpy as np
 from numba import get_num_threads, njit, prange
 
 from sphpf import ConfigError
+from sphpf.approx import FAMILIES
 from sphpf.config import Config, DiskGeometry, KernelConfig, ParticlesConfig, SquareGeometry
 from sphpf.discretization.build import discretize
 from sphpf.models.kobayashi import KobayashiParams
@@ -72,8 +73,8 @@ def bench_config(n: int, kernel: str) -> Config:
     """The seed scene on a unit square of lattice particles, about ``n`` of them."""
     spacing = 1.0 / (math.sqrt(n) - 1.0)
     config = Config(scene=SeedScene(), geometry=SquareGeometry(length=1.0),
-                    kernel=KernelConfig(family=kernel, degree=2 if kernel.startswith("mls")
-                                        else 1),
+                    kernel=KernelConfig(family=kernel, degree=FAMILIES[kernel].default_degree,
+                                        h=FAMILIES[kernel].default_h),
                     particles=ParticlesConfig(distribution="lattice", spacing=spacing))
     config.cache.enabled = False
     return config

@@ -19,7 +19,7 @@ from typing import Any
 import yaml
 
 from sphpf import ConfigError
-from sphpf.approx import FAMILIES
+from sphpf.approx import FAMILIES, phs
 from sphpf.boundary import GHOST_MODES
 from sphpf.budget import BYTES_PER_PARTICLE, basis_terms, lattice_neighbours, memory_limit
 from sphpf.geometry.shapes import DEFAULT_CAVITY, DEFAULT_OUTLINE
@@ -36,7 +36,8 @@ class KernelConfig:
     family: str = "rbf_ge"  # registry name in sphpf.approx.FAMILIES
     h: float = 2.5  # support radius, in particle spacings
     gamma: float = 0.01  # RBF shape parameter (Eqs. 40-41); conf files set ${gamma}
-    degree: int = 1  # polynomial degree: RBF augmentation 0-2, MLS basis 1-2, SPH 0
+    degree: int = 1  # polynomial degree: RBF augmentation 0-2 (rbf_phs 2-4), MLS basis 1-2, SPH 0
+    power: int = 3  # rbf_phs only: the polyharmonic spline r^power, odd: 3, 5 or 7
     max_condition: float = 1e30  # refuse local systems worse conditioned than this
     max_reproduction_error: float = 1e-6  # refuse weights that lose polynomial consistency
     # Laplacian weights: corrected (Eq. 22's weights made exact for quadratics on the actual
@@ -294,8 +295,9 @@ def check_support(config: Config, dim: int) -> None:
     """Refuse a support radius that holds fewer neighbours than the basis has terms (the
     local systems would be singular), before any is built."""
     kernel = config.kernel
-    have, need = lattice_neighbours(kernel.h, dim), basis_terms(kernel.family, kernel.degree,
-                                                                dim)
+    have = lattice_neighbours(kernel.h, dim)
+    need = FAMILIES[kernel.family].points_per_term * basis_terms(kernel.family, kernel.degree,
+                                                                   dim)
     if have < need:
         fail("kernel.h", kernel.h, f"{kernel.family} (degree {kernel.degree}) needs {need} "
              f"points per stencil in {dim}D; a radius of {kernel.h:g} spacings holds {have}")
@@ -331,9 +333,16 @@ def validate_generic(config: Config, needs: tuple[str, ...]) -> Config:
     family = FAMILIES[kernel.family]
     if family.uses_gamma:
         _positive("gamma", kernel.gamma)
-    allowed_degrees = {"sph": (0,), "rbf": (0, 1, 2), "mls": (1, 2)}[kernel.family[:3]]
-    if kernel.degree not in allowed_degrees:
-        fail("kernel.degree", kernel.degree, f"{kernel.family} takes one of {allowed_degrees}")
+    if kernel.degree not in family.degrees:
+        fail("kernel.degree", kernel.degree, f"{kernel.family} takes one of {family.degrees}")
+    # every family's config carries it (a band kernel rbf_phs takes the run's): checked always
+    if isinstance(kernel.power, bool) or kernel.power not in phs.POWERS:
+        fail("kernel.power", kernel.power, "the polyharmonic spline r^power of rbf_phs takes "
+             f"an odd power: one of {phs.POWERS}")
+    if kernel.family == "rbf_phs" and kernel.degree < phs.least_degree(kernel.power):
+        fail("kernel.degree", kernel.degree, f"r^{kernel.power} (kernel.power) needs a "
+             f"polynomial degree >= {phs.least_degree(kernel.power)}: its local system is "
+             "singular on some stencils below it")
     _positive("kernel.max_condition", kernel.max_condition)
     if kernel.laplacian not in LAPLACIANS:
         fail("kernel.laplacian", kernel.laplacian, f"one of {list(LAPLACIANS)}")

@@ -30,6 +30,17 @@ def jittered_lattice(n: int = 15, jitter: float = 0.3, seed: int = 0, dim: int =
     return points + rng.uniform(-jitter, jitter, points.shape) * spacing, spacing
 
 
+def bare_cloud_h(name: str) -> float:
+    """Support radius (in spacings) of ``name`` on a particle cloud without ghosts, edges
+    and corners included: the family's default, except rbf_phs, whose degree-3 and 4 bases
+    (10 and 15 terms) a corner's quarter of its default stencil cannot hold once jittered
+    (9 points at radius 3, 20 at 4.5 on the 30 % jittered lattice); a run's ghosts fill its
+    stencils instead."""
+    from sphpf.approx import FAMILIES
+
+    return 4.5 if name == "rbf_phs" else FAMILIES[name].default_h
+
+
 @pytest.fixture(scope="session")
 def jittered():
     return jittered_lattice()

@@ -2,18 +2,17 @@
 
 import numpy as np
 import pytest
-from conftest import jittered_lattice
+from conftest import bare_cloud_h, jittered_lattice
 
 from sphpf.approx import FAMILIES, build_interpolants
 from sphpf.operators import gradient, interpolate
 
-POLYNOMIAL = [(name, degree) for name in FAMILIES if not name.startswith("sph")
-              for degree in ((1, 2) if name.startswith("mls") else (0, 1, 2)) if degree > 0]
+POLYNOMIAL = [(name, degree) for name in FAMILIES for degree in FAMILIES[name].degrees
+              if degree > 0]
 
 
 def build(name, points, spacing, degree=None, **kw):
-    family = FAMILIES[name]
-    return build_interpolants(name, points, points, family.default_h * spacing,
+    return build_interpolants(name, points, points, bare_cloud_h(name) * spacing,
                               volume=np.full(len(points), spacing ** points.shape[1]),
                               degree=degree, **kw)
 
@@ -30,7 +29,7 @@ def test_gradient_exact_for_polynomials_of_the_basis_degree(name, degree, jitter
     interp = build(name, points, spacing, degree)
     x, y = points.T
     fields = [(1.0 + 2.0 * x - 3.0 * y, (2.0 + 0 * x, -3.0 + 0 * x))]
-    if degree == 2:
+    if degree >= 2:
         fields.append((x * x - 2.0 * x * y + 0.5 * y * y + x,
                        (2.0 * x - 2.0 * y + 1.0, -2.0 * x + y)))
     for f, (fx, fy) in fields:
@@ -61,7 +60,8 @@ def test_plain_sph_gradient_of_a_constant_is_not_zero(jittered):
 @pytest.mark.parametrize(
     "name,gamma,tolerance",
     [("rbf_ge", 1.0, 1e-10), ("rbf_ge", 0.1, 1e-9), ("rbf_ge", 0.01, 1e-9),
-     ("rbf_ge", 0.001, 1e-9), ("rbf_imq", 1.0, 1e-10), ("rbf_imq", 10.0, 1e-9)],
+     ("rbf_ge", 0.001, 1e-9), ("rbf_imq", 1.0, 1e-10), ("rbf_imq", 10.0, 1e-9),
+     ("rbf_phs", None, 1e-10)],
 )
 def test_rbf_interpolation_is_kronecker_delta(name, gamma, tolerance, jittered):
     points, spacing = jittered
@@ -75,12 +75,11 @@ def test_rbf_interpolation_is_kronecker_delta(name, gamma, tolerance, jittered):
 def test_interpolation_to_other_points_reproduces_the_basis(name, degree, jittered):
     points, spacing = jittered
     targets = np.random.default_rng(5).uniform(0.1, 0.9, (200, 2))
-    family = FAMILIES[name]
-    interp = build_interpolants(name, targets, points, family.default_h * spacing,
+    interp = build_interpolants(name, targets, points, bare_cloud_h(name) * spacing,
                                 degree=degree)
 
     def f(p):
-        return 1.0 + p[:, 0] - 2.0 * p[:, 1] + (p[:, 0] * p[:, 1] if degree == 2 else 0.0)
+        return 1.0 + p[:, 0] - 2.0 * p[:, 1] + (p[:, 0] * p[:, 1] if degree >= 2 else 0.0)
 
     out = np.empty(len(targets))
     interpolate(f(points), interp.indptr, interp.indices, interp.N, out)

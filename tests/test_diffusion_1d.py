@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from sphpf import ConfigError
+from sphpf.approx import FAMILIES
 from sphpf.config import Config, KernelConfig, ParticlesConfig
 from sphpf.exact import bar_diffusion
 from sphpf.scenes.diffusion_1d import Diffusion1DScene, run
@@ -25,14 +26,15 @@ def test_exact_series_satisfies_the_problem():
 
 
 def diffusion(family="rbf_ge", scheme="implicit", dt=None, boundary="mirror"):
-    degree = {"sph": 0, "rbf": 1, "mls": 2}[family[:3]]
+    spec = FAMILIES[family]
     config = Config(scene=Diffusion1DScene(scheme=scheme, boundary=boundary),
-                    kernel=KernelConfig(family=family, degree=degree),
+                    kernel=KernelConfig(family=family, degree=spec.default_degree,
+                                        h=spec.default_h),
                     particles=ParticlesConfig(), dt=dt)
     return run(config)
 
 
-@pytest.mark.parametrize("family", ["rbf_ge", "rbf_imq", "mls_s3", "mls_s4"])
+@pytest.mark.parametrize("family", ["rbf_ge", "rbf_imq", "mls_s3", "mls_s4", "rbf_phs"])
 def test_meshfree_within_1p2_of_finite_differences(family):
     """The paper's case: dx = 0.5, dt = 1, backward Euler (Fig. 12)."""
     ds = diffusion(family).sel(time=[50.0, 200.0, 500.0])

@@ -29,7 +29,7 @@ def heat_run(*overrides):
 @pytest.mark.parametrize("family,laplacian,conservative,h", [
     # the corrected weights (default) at the families' default support, near-flat RBF-GE too
     ("mls_s4", "corrected", False, 2.5), ("rbf_ge", "corrected", False, 2.5),
-    ("rbf_imq", "corrected", True, 2.5),
+    ("rbf_imq", "corrected", True, 2.5), ("rbf_phs", "corrected", False, 3.0),
     # Brookshaw's Laplacian as printed needs 3 spacings of support: at 2.5 it is off by up
     # to 0.5 lambda on the irregular stencils next to a curved wall (-6 % on the disk lattice)
     ("mls_s4", "brookshaw", False, 3.0), ("mls_s3", "brookshaw", False, 3.0),

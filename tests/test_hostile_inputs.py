@@ -30,6 +30,12 @@ ROWS = [
     ("kernel", ["kernel.laplacian=fancy"], "kernel.laplacian"),
     ("kernel", ["kernel.max_spread=0.5"], "kernel.max_spread"),
     ("kernel", ["kernel.max_condition=nan"], "kernel.max_condition"),
+    ("kernel", ["kernel=rbf_phs", "kernel.power=4"], "kernel.power"),  # odd powers only
+    ("kernel", ["kernel=rbf_phs", "kernel.power=9"], "kernel.power"),
+    ("kernel", ["kernel=rbf_phs", "kernel.degree=1"], "kernel.degree"),  # 2-4
+    ("kernel", ["kernel=rbf_phs", "kernel.degree=5"], "kernel.degree"),
+    ("kernel", ["kernel=rbf_phs", "kernel.power=7", "kernel.degree=2"], "kernel.degree"),
+    ("kernel", ["kernel=rbf_phs", "kernel.degree=4"], "kernel.h"),  # 30 points, 25 inside 3
     ("top", ["gamma=-1"], "gamma"),
     ("top", ["gamma=inf"], "gamma"),
     ("top", ["gamma=[1,2]"], "gamma"),

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from sphpf.approx import mls, rbf, sph
+from sphpf.approx import mls, phs, rbf, sph
 
 SPH_KERNELS = [sph.GAUSS, sph.CUBIC, sph.WENDLAND]
 
@@ -76,3 +76,15 @@ def test_rbf_reduced_basis_differs_by_a_quadratic_in_r(kind, gamma):
         design = np.column_stack([reduced] + basis)
         coef, *_ = np.linalg.lstsq(design, phi, rcond=None)
         assert np.abs(design @ coef - phi).max() < 1e-12 * np.abs(phi).max()
+
+
+@pytest.mark.parametrize("power", phs.POWERS)
+def test_polyharmonic_spline_and_its_radial_derivative(power):
+    step = 1e-6
+    for r in np.linspace(0.05, 2.0, 40):
+        phi, dphi_over_r = phs.spline(r * r, power)
+        assert phi == pytest.approx(r**power, rel=1e-14)
+        numeric = (phs.spline((r + step) ** 2, power)[0]
+                   - phs.spline((r - step) ** 2, power)[0]) / (2 * step)
+        assert dphi_over_r * r == pytest.approx(numeric, rel=1e-7)
+    assert phs.spline(0.0, power) == (0.0, 0.0)  # the matrix diagonal and the centre's own rhs

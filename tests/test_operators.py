@@ -4,6 +4,7 @@ sparse-matrix form, against exact solutions and convergence orders."""
 import numpy as np
 import pytest
 import scipy.sparse as sp
+from conftest import bare_cloud_h
 
 from sphpf.approx import FAMILIES, build_interpolants
 from sphpf.lattice import square_lattice
@@ -85,7 +86,7 @@ def test_corrected_weights_are_exact_for_quadratics_on_jittered_particles(name, 
     """Including the one-sided stencils at the edges of the particle set, where Eq. 22 is
     not even consistent."""
     points, spacing = jittered
-    interp = build_interpolants(name, points, points, FAMILIES[name].default_h * spacing,
+    interp = build_interpolants(name, points, points, bare_cloud_h(name) * spacing,
                                 volume=np.full(len(points), spacing**2))
     x, y = points.T
     f = 2.0 * x * x - 0.5 * y * y + 3.0 * x * y + x - 4.0 * y

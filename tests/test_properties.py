@@ -14,9 +14,10 @@ from sphpf.operators import gradient
 from sphpf.particles import DISTRIBUTIONS
 
 FAST = settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-# every family with each degree it takes; SPH reproduces constants only (degree 0)
-DEGREES = [(name, degree) for name in sorted(FAMILIES)
-           for degree in ({"sph": (0,), "rbf": (1, 2), "mls": (1, 2)}[name[:3]])]
+# every family with each degree it takes up to the quadratics drawn here; SPH reproduces
+# constants only (degree 0), an RBF without augmentation (degree 0) not even those
+DEGREES = [(name, degree) for name in sorted(FAMILIES) for degree in FAMILIES[name].degrees
+           if degree <= 2 and (degree > 0 or FAMILIES[name].degrees == (0,))]
 
 clouds = st.tuples(st.integers(9, 12), st.floats(0.0, 0.45), st.integers(0, 2**31 - 1))
 

@@ -2,7 +2,8 @@
 
 Every family is a builder with one signature::
 
-    build(centers, points, volume, indptr, indices, h, *, gamma, degree) -> (N, dN, condition)
+    build(centers, points, volume, indptr, indices, h, *, gamma, degree, power)
+        -> (N, dN, condition)
 
 over CSR neighbourhoods (``neighbors.radius_neighbors``) with support radius ``h``;
 :func:`build_interpolants` wraps it into an :class:`Interpolants` and checks it.
@@ -19,7 +20,7 @@ import numpy as np
 from numba import njit, prange
 
 from sphpf import NumericalError
-from sphpf.approx import mls, rbf, sph
+from sphpf.approx import mls, phs, rbf, sph
 from sphpf.neighbors import radius_neighbors
 
 
@@ -35,6 +36,8 @@ class Family:
         Default support radius in particle spacings.
     default_degree : int
         Polynomial degree of the basis (RBF augmentation, MLS basis); 0 for SPH.
+    degrees : tuple of int
+        The degrees ``kernel.degree`` may take.
     uses_gamma : bool
         Whether the shape parameter ``gamma`` enters.
     label : str
@@ -42,25 +45,34 @@ class Family:
     sharper : float
         Factor on ``gamma`` that moves the basis away from its flat limit (Gaussian: larger
         gamma; IMQ: smaller); 1 for families without a shape parameter.
+    points_per_term : int
+        Stencil points the family needs per polynomial term (``config.check_support``): 1
+        (a square local system); 2 for PHS RBF-FD, the practice of Flyer et al. (2016).
     """
 
     build: Callable
     default_h: float
     default_degree: int
+    degrees: tuple[int, ...]
     uses_gamma: bool
     label: str
     sharper: float = 1.0
+    points_per_term: int = 1
 
 
 FAMILIES: dict[str, Family] = {
-    "sph_gauss": Family(partial(sph.build, kernel=sph.GAUSS), 3.0, 0, False, "SPH-GE"),
-    "sph_cubic": Family(partial(sph.build, kernel=sph.CUBIC), 2.5, 0, False, "SPH-S3"),
-    "sph_wendland": Family(partial(sph.build, kernel=sph.WENDLAND), 2.5, 0, False, "SPH-W"),
-    "rbf_ge": Family(partial(rbf.build, kind=rbf.GAUSSIAN), 2.5, 1, True, "RBF-GE", 10.0),
-    "rbf_imq": Family(partial(rbf.build, kind=rbf.INVERSE_MULTIQUADRIC), 2.5, 1, True, "RBF-IMQ",
-                      0.1),
-    "mls_s3": Family(partial(mls.build, kind=mls.CUBIC_SPLINE), 2.5, 2, False, "MLS-S3"),
-    "mls_s4": Family(partial(mls.build, kind=mls.QUARTIC_SPLINE), 2.5, 2, False, "MLS-S4"),
+    "sph_gauss": Family(partial(sph.build, kernel=sph.GAUSS), 3.0, 0, (0,), False, "SPH-GE"),
+    "sph_cubic": Family(partial(sph.build, kernel=sph.CUBIC), 2.5, 0, (0,), False, "SPH-S3"),
+    "sph_wendland": Family(partial(sph.build, kernel=sph.WENDLAND), 2.5, 0, (0,), False,
+                           "SPH-W"),
+    "rbf_ge": Family(partial(rbf.build, kind=rbf.GAUSSIAN), 2.5, 1, (0, 1, 2), True, "RBF-GE",
+                     10.0),
+    "rbf_imq": Family(partial(rbf.build, kind=rbf.INVERSE_MULTIQUADRIC), 2.5, 1, (0, 1, 2),
+                      True, "RBF-IMQ", 0.1),
+    "mls_s3": Family(partial(mls.build, kind=mls.CUBIC_SPLINE), 2.5, 2, (1, 2), False, "MLS-S3"),
+    "mls_s4": Family(partial(mls.build, kind=mls.QUARTIC_SPLINE), 2.5, 2, (1, 2), False,
+                     "MLS-S4"),
+    "rbf_phs": Family(phs.build, 3.0, 3, phs.DEGREES, False, "RBF-PHS", points_per_term=2),
 }
 
 
@@ -97,55 +109,61 @@ class Interpolants:
 
 @njit(cache=True, parallel=True)
 def polynomial_reproduction_error(centers, points, indptr, indices, N, dN, h, degree, out):
-    """Largest error of the weights in reproducing monomials of ``degree`` (<= 2).
+    """Largest error of the weights in reproducing the monomials of total degree <= ``degree``.
 
     In local coordinates ``s = (x - x_c)/h``: ``sum N_a p(s_a) = p(0)`` and
     ``h sum dN_a p(s_a) = dp/ds(0)`` must hold exactly for a family consistent to that
     degree. A large value means the local solve lost the accuracy the family promises.
     For degree 0 it checks partition of unity and ``sum dN = 0`` is not required
     (normalized SPH gradients are only used in difference form, Eq. 19).
+
+    Every ordered tuple of factors ``s_k1 s_k2 ... s_kd`` (d = 1..degree; a monomial appears
+    once per ordering of its factors) is summed as ``N_a s_k1 ... s_kd`` from the left,
+    tuples in lexicographic order: the products and the order of the comparisons are those
+    of the degree <= 2 check this replaces, so its values are unchanged bit for bit.
     """
     n_centers, dim = centers.shape
+    n_tuples = 0
+    for d in range(1, degree + 1):
+        n_tuples += dim**d
     for i in prange(n_centers):
-        worst = 0.0
         s = np.empty(dim)
-        # monomial exponents handled explicitly: 1, s_k, s_k s_l
-        value = np.zeros(1 + dim + dim * dim)
-        grad = np.zeros((dim, 1 + dim + dim * dim))
+        gterm = np.empty(dim)
+        value0 = 0.0
+        value = np.zeros(n_tuples)  # sum N_a s_k1 ... s_kd, tuple by tuple
+        grad = np.zeros((dim, n_tuples))  # sum h dN_a,c s_k1 ... s_kd
         for p in range(indptr[i], indptr[i + 1]):
             j = indices[p]
             for k in range(dim):
                 s[k] = (points[j, k] - centers[i, k]) / h
+            value0 += N[p] * 1.0
             q = 0
-            mono = 1.0
-            value[q] += N[p] * mono
-            if degree >= 1:
-                for k in range(dim):
-                    q = 1 + k
-                    value[q] += N[p] * s[k]
+            for d in range(1, degree + 1):
+                for code in range(dim**d):
+                    term = N[p]
                     for c in range(dim):
-                        grad[c, q] += h * dN[c, p] * s[k]
-            if degree >= 2:
-                for k in range(dim):
-                    for l in range(dim):
-                        q = 1 + dim + k * dim + l
-                        value[q] += N[p] * s[k] * s[l]
+                        gterm[c] = h * dN[c, p]
+                    place = dim ** (d - 1)
+                    for _ in range(d):  # factors from the most significant digit
+                        k = (code // place) % dim
+                        term *= s[k]
                         for c in range(dim):
-                            grad[c, q] += h * dN[c, p] * s[k] * s[l]
-        worst = abs(value[0] - 1.0)
-        if degree >= 1:
-            for k in range(dim):
-                worst = max(worst, abs(value[1 + k]))
-                for c in range(dim):
-                    expect = 1.0 if c == k else 0.0
-                    worst = max(worst, abs(grad[c, 1 + k] - expect))
-        if degree >= 2:
-            for k in range(dim):
-                for l in range(dim):
-                    q = 1 + dim + k * dim + l
-                    worst = max(worst, abs(value[q]))
+                            gterm[c] *= s[k]
+                        place //= dim
+                    value[q] += term
                     for c in range(dim):
-                        worst = max(worst, abs(grad[c, q]))
+                        grad[c, q] += gterm[c]
+                    q += 1
+        worst = abs(value0 - 1.0)
+        q = 0
+        for d in range(1, degree + 1):
+            for code in range(dim**d):
+                worst = max(worst, abs(value[q]))  # p(0) = 0 for every monomial of degree >= 1
+                for c in range(dim):
+                    # dp/ds_c(0): 1 for the monomial s_c, 0 for every other
+                    expect = 1.0 if d == 1 and code == c else 0.0
+                    worst = max(worst, abs(grad[c, q] - expect))
+                q += 1
         out[i] = worst
 
 
@@ -158,6 +176,7 @@ def build_interpolants(
     volume: np.ndarray | None = None,
     gamma: float = 0.01,
     degree: int | None = None,
+    power: int = 3,
     max_condition: float = np.inf,
     max_reproduction_error: float = 1e-6,
 ) -> Interpolants:
@@ -177,6 +196,8 @@ def build_interpolants(
         RBF shape parameter (Eqs. 40-41).
     degree : int, optional
         Polynomial degree of the basis; the family's default when None.
+    power : int
+        Polyharmonic spline power (rbf_phs: phi = r^power); the other families ignore it.
     max_condition : float
         Refuse local systems whose condition estimate exceeds this.
     max_reproduction_error : float
@@ -206,7 +227,7 @@ def build_interpolants(
         )
     N, dN, condition = spec.build(
         centers, points, np.ascontiguousarray(volume, dtype=np.float64), indptr, indices, h,
-        gamma=gamma, degree=degree,
+        gamma=gamma, degree=degree, power=int(power),
     )
     reproduction = np.empty(centers.shape[0])
     polynomial_reproduction_error(centers, points, indptr, indices, N, dN, float(h), degree,
@@ -238,6 +259,7 @@ def _check(interp, centers, degree, max_condition, max_reproduction_error, gamma
         raise NumericalError(
             f"{what}: weights reproduce degree-{degree} polynomials only to {worst_rep:.3g} "
             f"(> {max_reproduction_error:g}) at center {bad}; the local system is too badly "
-            f"conditioned (condition number {interp.condition[bad]:.3g}): use a larger gamma, "
-            f"a larger kernel.h or another family"
+            f"conditioned (condition number {interp.condition[bad]:.3g}): use "
+            + ("a larger gamma, " if spec.uses_gamma else "") + "a larger kernel.h or another "
+            "family"
         )

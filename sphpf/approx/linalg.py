@@ -132,34 +132,53 @@ def inverse_norm1_estimate(lu, piv, work):
 
 
 @njit(cache=True)
+def binomial(n, k):
+    """n choose k for small non-negative integers (exact in int64)."""
+    if k < 0 or k > n:
+        return 0
+    out = 1
+    for t in range(1, k + 1):
+        out = out * (n - k + t) // t
+    return out
+
+
+@njit(cache=True)
 def poly_size(dim, degree):
-    """Number of monomials of total degree <= ``degree`` (<= 2) in ``dim`` variables."""
-    if degree == 0:
-        return 1
-    if degree == 1:
-        return 1 + dim
-    return 1 + dim + dim * (dim + 1) // 2
+    """Number of monomials of total degree <= ``degree`` in ``dim`` variables."""
+    return binomial(dim + degree, dim)
 
 
 @njit(cache=True)
 def poly_basis(s, degree, p):
-    """Monomials [1, s_k, s_k s_l (k <= l)] of the local coordinate ``s`` into ``p``."""
+    """Monomials of total degree <= ``degree`` of the local coordinate ``s`` into ``p``.
+
+    Graded, and within a degree in lexicographic order of the factors' indices
+    ``k_1 <= k_2 <= ... <= k_d``: [1, s_k, s_k s_l (k <= l), s_k s_l s_m (k <= l <= m), ...].
+    Degree d + 1 is built from degree d: the monomials of degree d whose first index is
+    >= k form the block's last C(dim - k + d - 1, d) entries (lexicographic order), and
+    s_k times each of them, k = 0..dim-1, gives degree d + 1 in order. So ``s_k s_l`` is
+    the product of the two coordinates, as it always was, and degree 3 and 4 cost one
+    product per monomial.
+    """
     dim = s.shape[0]
     p[0] = 1.0
     if degree >= 1:
         for k in range(dim):
             p[1 + k] = s[k]
-    if degree >= 2:
-        q = 1 + dim
+    end = 1 + dim  # one past the block of degree d in p
+    for d in range(1, degree):
+        q = end
         for k in range(dim):
-            for l in range(k, dim):
-                p[q] = s[k] * s[l]
+            for t in range(end - binomial(dim - k + d - 1, d), end):
+                p[q] = s[k] * p[t]
                 q += 1
+        end = q
 
 
 @njit(cache=True)
 def poly_basis_gradient_at_origin(dim, degree, dp):
-    """d p_q / d s_k at s = 0 into ``dp`` (dim, m): only the linear monomials survive."""
+    """d p_q / d s_k at s = 0 into ``dp`` (dim, m): only the linear monomials survive
+    (every monomial of degree >= 2 has a zero gradient at the origin)."""
     dp[:, :] = 0.0
     if degree >= 1:
         for k in range(dim):

@@ -131,10 +131,11 @@ def _build(centers, points, indptr, indices, h, kind, degree, max_n, N, dN, cond
                     dN[k, start + a] = (w[a] * p_gamma_k + dw[k, a] * p_gamma) / h
 
 
-def build(centers, points, volume, indptr, indices, h, *, kind, gamma=None, degree=2):
+def build(centers, points, volume, indptr, indices, h, *, kind, gamma=None, degree=2,
+          power=None):
     """MLS approximants (Eqs. 76, 79) with a polynomial basis of ``degree`` 1 or 2.
 
-    ``volume`` and ``gamma`` are not used.
+    ``volume``, ``gamma`` and ``power`` are not used.
     """
     dim = centers.shape[1]
     nnz = indices.shape[0]

@@ -216,12 +216,13 @@ def _build(centers, points, indptr, indices, h, kind, gamma, degree, reduction, 
                     dN[k, start + a] = rhs[a, 1 + k] / h  # d/dx = (1/h) d/ds
 
 
-def build(centers, points, volume, indptr, indices, h, *, kind, gamma, degree=1,
+def build(centers, points, volume, indptr, indices, h, *, kind, gamma, degree=1, power=None,
           extended_above=EXTENDED_ABOVE):
     """RBF interpolants (Eqs. 56-57) with polynomial augmentation of ``degree`` 0, 1 or 2.
 
     Local systems with a condition estimate above ``extended_above`` are solved in
-    double-double arithmetic. ``volume`` is not used: RBF interpolants need no volumes.
+    double-double arithmetic. ``volume`` and ``power`` (rbf_phs) are not used: RBF
+    interpolants need no volumes.
     """
     dim = centers.shape[1]
     nnz = indices.shape[0]

@@ -89,8 +89,10 @@ def _build(centers, points, volume, indptr, indices, smoothing, kernel, norm, N,
                     dN[k, p] *= inv
 
 
-def build(centers, points, volume, indptr, indices, h, *, kernel, gamma=None, degree=None):
-    """Normalized SPH interpolants (Eqs. 15-16). ``gamma`` and ``degree`` do not apply."""
+def build(centers, points, volume, indptr, indices, h, *, kernel, gamma=None, degree=None,
+          power=None):
+    """Normalized SPH interpolants (Eqs. 15-16). ``gamma``, ``degree`` and ``power`` do not
+    apply."""
     dim = centers.shape[1]
     nnz = indices.shape[0]
     N = np.empty(nnz)

@@ -63,7 +63,7 @@ def lattice_stencil(kernel, spacing: float, nx: int, kind: str = "plain") -> Ste
         interp = build_interpolants(
             kernel.family, centre, patch, kernel.h * spacing, volume=np.full(len(patch),
                                                                               spacing**2),
-            gamma=gamma if family.uses_gamma else 0.01, degree=kernel.degree,
+            gamma=gamma if family.uses_gamma else 0.01, degree=kernel.degree, power=kernel.power,
             max_condition=kernel.max_condition,
             max_reproduction_error=kernel.max_reproduction_error)
         lap = laplacian_weights(centre, patch, interp, kernel.laplacian)

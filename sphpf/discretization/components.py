@@ -148,7 +148,7 @@ def interpolants(config, particles: ParticleSet, ghosts: maps.GhostMap,
     centers = particles.x if rows is None else particles.x[rows]
     return build_interpolants(
         kernel.family, centers, points, kernel.h * particles.spacing, volume=volume,
-        gamma=kernel.gamma if gamma is None else gamma, degree=kernel.degree,
+        gamma=kernel.gamma if gamma is None else gamma, degree=kernel.degree, power=kernel.power,
         max_condition=kernel.max_condition, max_reproduction_error=kernel.max_reproduction_error,
     )
 

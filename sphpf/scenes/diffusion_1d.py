@@ -100,8 +100,8 @@ def operators(config, x: np.ndarray, spacing: float):
     points = np.vstack([x, np.array([[g[0]] for g in ghost_list])])
     interp = build_interpolants(
         kernel.family, x, points, support, volume=np.full(points.shape[0], spacing),
-        gamma=kernel.gamma, degree=kernel.degree, max_condition=kernel.max_condition,
-        max_reproduction_error=kernel.max_reproduction_error,
+        gamma=kernel.gamma, degree=kernel.degree, power=kernel.power,
+        max_condition=kernel.max_condition, max_reproduction_error=kernel.max_reproduction_error,
     )
     weights = laplacian_weights(x, points, interp, kernel.laplacian)
     full = laplacian_matrix(interp.indptr, interp.indices, weights, points.shape[0]).tocsc()

@@ -48,7 +48,7 @@ def build(config, points, spacing):
     return build_interpolants(
         kernel.family, points, points, kernel.h * spacing,
         volume=np.full(points.shape[0], spacing**2), gamma=kernel.gamma,
-        degree=kernel.degree, max_condition=kernel.max_condition,
+        degree=kernel.degree, power=kernel.power, max_condition=kernel.max_condition,
         max_reproduction_error=kernel.max_reproduction_error,
     )
 
