@@ -81,7 +81,7 @@ def test_isotropic_stencil_moves_the_direction_error_to_fourth_order(family):
     assert iso[0] < plain[0] / 30 and iso[1] < plain[1] / 30
 
 
-@pytest.mark.parametrize("family", FAMILIES)
+@pytest.mark.parametrize("family", [*FAMILIES, "rbf_phs"])
 def test_isotropic_stencil_stays_stable(family):
     report = band_stencil.stencil_report(stencil(family, "isotropic"))
     assert not report.growing
