@@ -4,6 +4,7 @@ functions, used by the checks of :mod:`sphpf.config` and :mod:`sphpf.discretizat
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 
@@ -38,6 +39,5 @@ def lattice_neighbours(h: float, dim: int) -> int:
     kernel vanishes at h, so a point at exactly h carries no weight."""
     r = int(math.floor(h))
     axis = range(-r, r + 1)
-    if dim == 1:
-        return sum(1 for i in axis if i * i < h * h)
-    return sum(1 for i in axis for j in axis if i * i + j * j < h * h)
+    return sum(1 for point in itertools.product(axis, repeat=dim)
+               if sum(i * i for i in point) < h * h)

@@ -22,7 +22,9 @@ from sphpf import ConfigError
 from sphpf.approx import FAMILIES
 from sphpf.boundary import GHOST_MODES
 from sphpf.budget import BYTES_PER_PARTICLE, basis_terms, lattice_neighbours, memory_limit
+from sphpf.geometry import dimension
 from sphpf.geometry.shapes import DEFAULT_CAVITY, DEFAULT_OUTLINE
+from sphpf.geometry.solids import SOLID_SCHEMAS
 from sphpf.integrators import SHU_OSHER
 from sphpf.models import MODELS
 from sphpf.operators import LAPLACIANS
@@ -157,11 +159,8 @@ class BarGeometry:
 
 
 GEOMETRY_SCHEMAS: dict[str, type] = {
-    "square": SquareGeometry,
-    "disk": DiskGeometry,
-    "square_with_hole": SquareWithHoleGeometry,
-    "spline_with_cavity": SplineWithCavityGeometry,
-    "bar": BarGeometry,
+    "square": SquareGeometry, "disk": DiskGeometry, "square_with_hole": SquareWithHoleGeometry,
+    "spline_with_cavity": SplineWithCavityGeometry, "bar": BarGeometry, **SOLID_SCHEMAS,
 }
 
 
@@ -389,7 +388,7 @@ def validate_generic(config: Config, needs: tuple[str, ...]) -> Config:
     if not isinstance(config.output.snapshots, int) or config.output.snapshots < 1:
         fail("output.snapshots", config.output.snapshots, "an integer >= 1")
     if on_geometry:
-        check_support(config, 1 if config.geometry.name == "bar" else 2)
+        check_support(config, dimension(config.geometry.name))
     if config.dt is not None and config.dt != "auto":
         _positive("dt", config.dt)
     if config.model.dt != "auto":

@@ -4,8 +4,8 @@ Every distribution returns a :class:`ParticleSet`: positions, an area weight (vo
 tag (domain, refinement, ghost), the parent of each ghost, a boundary flag and the nominal
 spacing. Distributions register by name in :data:`DISTRIBUTIONS`:
 
-- ``lattice``: a square lattice clipped to the domain.
-- ``mesh``: the vertices of a gmsh triangulation (paper Fig. 7b).
+- ``lattice``: a square (cubic in 3D) lattice clipped to the domain.
+- ``mesh``: the vertices of a gmsh triangulation (paper Fig. 7b; tetrahedra in 3D).
 - ``random``: uniform random points, or a lattice jittered by a fraction of the spacing.
 
 On a curved boundary lattice points miss the curve, so in every distribution the boundary
@@ -38,7 +38,7 @@ GHOST = 2
 # particles on the curve stand in for them).
 BOUNDARY_CLEARANCE = 0.5
 
-# Bits per axis of the Morton code (2 x 21 bits of key: ~2e6 cells a side).
+# Bits per axis of the Morton code (up to 3 x 21 bits of key: ~2e6 cells a side).
 MORTON_BITS = 21
 
 
@@ -154,6 +154,7 @@ def mesh_vertices(domain: Domain, spacing: float, structured: bool = False) -> P
         segments=new_index[triangulation.segments],
         boundary_nodes=np.sort(new_index[triangulation.boundary_nodes]),
         mesh_size=triangulation.mesh_size,
+        tetrahedra=new_index[triangulation.tetrahedra],
     )
     n = len(order)
     is_boundary = np.zeros(n, dtype=bool)
@@ -227,7 +228,8 @@ def random_points(
 def lumped_volume(mesh: Mesh) -> np.ndarray:
     """Lumped area of each node: a third of each adjacent triangle's area.
 
-    For a 1D mesh, half of each adjacent segment's length.
+    For a 1D mesh, half of each adjacent segment's length; in 3D a quarter of each adjacent
+    tetrahedron's volume.
 
     Parameters
     ----------
@@ -238,7 +240,7 @@ def lumped_volume(mesh: Mesh) -> np.ndarray:
     (n,) float64
         Sums to the area (length) of the mesh.
     """
-    cells = mesh.triangles if mesh.dim == 2 else mesh.segments
+    cells = {1: mesh.segments, 2: mesh.triangles, 3: mesh.tetrahedra}[mesh.dim]
     measure = _cell_measure(mesh)
     share = measure / cells.shape[1]
     return np.bincount(
@@ -269,6 +271,9 @@ def gauss_points(mesh: Mesh, order: int) -> tuple[np.ndarray, np.ndarray, np.nda
     """
     if int(order) != order or order < 1:
         raise ConfigError(f"order must be an integer >= 1, got {order}")
+    if mesh.dim == 3:
+        raise ConfigError("refinement particles (the narrow band's Gauss points) are 2D only: "
+                          "the 3D band is the next issue")
     gmsh = meshing.import_gmsh()
     gmsh.initialize(readConfigFiles=False, interruptible=False)
     try:
@@ -332,7 +337,7 @@ def morton_order(x: np.ndarray, bbox: np.ndarray) -> np.ndarray:
 
     Parameters
     ----------
-    x : (n, d) array, d in {1, 2}
+    x : (n, d) array, d in {1, 2, 3}
     bbox : (2, d) array
         Lower and upper corners.
 
@@ -346,25 +351,12 @@ def morton_order(x: np.ndarray, bbox: np.ndarray) -> np.ndarray:
     cells = (1 << MORTON_BITS) - 1
     scaled = (x - lower) / np.where(upper > lower, upper - lower, 1.0)
     q = np.clip(np.round(scaled * cells), 0, cells).astype(np.uint64)
-    if x.shape[1] == 1:
-        key = q[:, 0]
-    else:
-        key = _spread_bits(q[:, 0]) | (_spread_bits(q[:, 1]) << np.uint64(1))
+    key = np.zeros(len(x), dtype=np.uint64)
+    dim = x.shape[1]
+    for bit in range(MORTON_BITS):  # interleave: bit b of axis k goes to bit d b + k
+        for k in range(dim):
+            key |= ((q[:, k] >> np.uint64(bit)) & np.uint64(1)) << np.uint64(dim * bit + k)
     return np.argsort(key, kind="stable").astype(np.int64)
-
-
-def _spread_bits(v: np.ndarray) -> np.ndarray:
-    """Insert a zero bit after each of the low 32 bits of each value (2D interleaving)."""
-    v = v & np.uint64(0xFFFFFFFF)
-    for shift, mask in (
-        (16, 0x0000FFFF0000FFFF),
-        (8, 0x00FF00FF00FF00FF),
-        (4, 0x0F0F0F0F0F0F0F0F),
-        (2, 0x3333333333333333),
-        (1, 0x5555555555555555),
-    ):
-        v = (v | (v << np.uint64(shift))) & np.uint64(mask)
-    return v
 
 
 # --------------------------------------------------------------------------- helpers
@@ -427,6 +419,9 @@ def _cell_measure(mesh: Mesh) -> np.ndarray:
     """Area of each triangle (length of each segment in 1D)."""
     if mesh.dim == 1:
         return np.abs(mesh.nodes[mesh.segments[:, 1], 0] - mesh.nodes[mesh.segments[:, 0], 0])
+    if mesh.dim == 3:
+        corner = mesh.nodes[mesh.tetrahedra]
+        return np.abs(np.linalg.det(corner[:, 1:] - corner[:, :1])) / 6.0
     a, b, c = (mesh.nodes[mesh.triangles[:, k]] for k in range(3))
     return 0.5 * np.abs(
         (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])

@@ -22,6 +22,7 @@ from sphpf.config import (
     to_yaml,
     validate_generic,
 )
+from sphpf.geometry import dimension
 from sphpf.io import Checkpoints, checkpoint_attrs, checkpoints, load_checkpoint, read_attrs, save
 from sphpf.scenes import SCENES
 
@@ -40,6 +41,12 @@ def validate(config: Config) -> Config:
         fail("scene", name, f"one of {sorted(SCENES)}")
     scene = SCENES[name]
     validate_generic(config, scene.needs)
+    dim = dimension(config.geometry.name)
+    if dim == 3 and dim not in scene.dims:  # one line, before the scene builds anything
+        fail("geometry", config.geometry.name, f"it is 3D, and scene={name} runs in "
+             f"{' and '.join(f'{d}D' for d in scene.dims)} only (3D scenes: "
+             f"{', '.join(sorted(n for n, s in SCENES.items() if 3 in s.dims))}; the 3D phase "
+             "field, its FD baseline and the narrow band come in the next issue)")
     scene.validate(config)
     return config
 

@@ -42,6 +42,10 @@ SPACING = {
     "square_with_hole": 0.1,
     "spline_with_cavity": 0.1,
     "bar": 0.5,
+    "box": 0.05,
+    "sphere": 0.1,
+    "box_with_sphere_hole": 0.1,
+    "octant": 0.05,
 }
 DISTRIBUTION_ARGS = {
     "lattice": {},

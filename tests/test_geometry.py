@@ -7,7 +7,7 @@ from conftest import build_distribution as build
 from matplotlib.path import Path as MplPath
 
 from sphpf import particles
-from sphpf.geometry import GEOMETRIES, meshing, shapes
+from sphpf.geometry import GEOMETRIES, dimension, meshing, shapes
 from sphpf.geometry.domain import Mesh
 
 
@@ -45,7 +45,7 @@ def triangle_integral(vertices: np.ndarray, a: int, b: int, points: int = 8) -> 
 # --------------------------------------------------------------------------- domains
 
 
-@pytest.mark.parametrize("name", sorted(GEOMETRIES))
+@pytest.mark.parametrize("name", sorted(n for n in GEOMETRIES if dimension(n) < 3))
 def test_loops_are_oriented_and_close_the_area(name):
     domain = GEOMETRIES[name]()
     if domain.dim == 1:
@@ -307,13 +307,17 @@ def test_distributions(name, distribution):
     # (equilateral triangles of side h have 2 / (sqrt(3) h^2) ~ 1.15 / h^2 vertices, and more
     # near the boundary)
     low, high = (1.0, 1.5) if distribution == "mesh" and domain.dim == 2 else (0.85, 1.2)
+    if domain.dim == 3:  # a quarter of the particles on the surface of these small solids
+        low, high = (0.75, 1.25)
     assert low < n * spacing**domain.dim / domain.area < high
-    assert p.volume.sum() == pytest.approx(domain.area, rel=1e-3)
+    # (a tetrahedral mesh of the unit sphere at 0.1 misses the caps of its flat faces, about
+    # (h / R)^2 / 3 of the volume)
+    assert p.volume.sum() == pytest.approx(domain.area, rel=1e-3 if domain.dim < 3 else 5e-3)
     if distribution != "mesh":
         # boundary particles on the curve count half a cell, interior ones a whole cell
         inner = p.volume[~p.is_boundary]
         assert np.allclose(p.volume[p.is_boundary], 0.5 * inner[0]) and np.ptp(inner) == 0
-        assert inner[0] == pytest.approx(spacing**domain.dim, rel=0.1)
+        assert inner[0] == pytest.approx(spacing**domain.dim, rel=0.1 if domain.dim < 3 else 0.2)
     # Stored in Morton order: sorting again changes nothing.
     assert np.array_equal(particles.morton_order(p.x, domain.bbox), np.arange(n))
 

@@ -136,7 +136,7 @@ def store(path: Path, key: str, particles: ParticleSet, ghosts: GhostMap,
     if mesh is not None:
         arrays.update(mesh_nodes=mesh.nodes, mesh_triangles=mesh.triangles,
                       mesh_segments=mesh.segments, mesh_boundary_nodes=mesh.boundary_nodes,
-                      mesh_size=np.array(mesh.mesh_size))
+                      mesh_size=np.array(mesh.mesh_size), mesh_tetrahedra=mesh.tetrahedra)
     _stored(path, lambda stream: np.savez(stream, **arrays))
 
 
@@ -164,7 +164,9 @@ def load(path: Path, key: str):
         log.warning("discretization cache entry %s is unusable (%s): rebuilding", path, err)
         return None
     mesh = Mesh(a["mesh_nodes"], a["mesh_triangles"], a["mesh_segments"],
-                a["mesh_boundary_nodes"], float(a["mesh_size"])) if "mesh_nodes" in a else None
+                a["mesh_boundary_nodes"], float(a["mesh_size"]),
+                a.get("mesh_tetrahedra", np.zeros((0, 4), dtype=np.int64))) \
+        if "mesh_nodes" in a else None
     particles = ParticleSet(a["x"], a["volume"], a["kind"], a["parent"], a["is_boundary"],
                             float(a["spacing"]), mesh)
     n, n_ghost = len(a["x"]), len(a["ghost_x"])

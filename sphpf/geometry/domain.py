@@ -9,7 +9,7 @@ is a triangulation with node indices (:func:`sphpf.geometry.meshing.mesh` builds
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -30,21 +30,29 @@ class Domain:
     name : str
         The registry name it was built by.
     dim : int
-        1 (bar) or 2.
+        1 (bar), 2 or 3 (:mod:`sphpf.geometry.solids`).
     bbox : (2, dim) float64
         Lower corner (row 0) and upper corner (row 1) of the bounding box.
     loops : tuple of Loop
         2D only: the outer loop (counter-clockwise) then the holes (clockwise); empty in 1D,
         where the boundary is the two ends ``bbox[:, 0]``.
     area : float
-        Exact area (length in 1D). For splines it is the area of the fine polyline, which
-        differs from the curve's by about 1e-6 relative.
+        Exact area (length in 1D, volume in 3D). For splines it is the area of the fine
+        polyline, which differs from the curve's by about 1e-6 relative.
     feature_size : float
         Smallest width that must be resolved: the minimum over loops of ``4 area /
         perimeter`` (the diameter of a circle, the side of a square) and of the gaps between
         loops; in 1D the length.
     inside : callable
         Exact membership of ``(n, dim)`` points, boundary included; use :meth:`contains`.
+    walls : tuple of sphpf.geometry.solids.Wall
+        3D only: the smooth pieces of the boundary (face planes, spheres).
+    signed_distance : callable or None
+        3D only: exact signed distance of ``(n, 3)`` points to the boundary, negative inside.
+    surface : callable or None
+        3D only: ``surface(spacing)``, points on the boundary about ``spacing`` apart.
+    symmetry : tuple of int
+        3D only: the walls that are symmetry planes (``octant``), not physical walls.
     """
 
     name: str
@@ -54,6 +62,10 @@ class Domain:
     area: float
     feature_size: float
     inside: Callable[[np.ndarray], np.ndarray]
+    walls: tuple = field(default=())
+    signed_distance: Callable[[np.ndarray], np.ndarray] | None = None
+    surface: Callable[[float], np.ndarray] | None = None
+    symmetry: tuple[int, ...] = ()
 
     @property
     def boundary(self) -> tuple[np.ndarray, ...]:
@@ -87,25 +99,31 @@ class Domain:
         points = _as_points(points, self.dim)
         if self.dim == 1:
             return np.abs(points - self.bbox[:, 0][None, :]).min(axis=1)
+        if self.dim == 3:
+            return np.abs(self.signed_distance(points))
         return distance_to_polylines(points, self.boundary)
 
 
 @dataclass(frozen=True, eq=False)
 class Mesh:
-    """A triangulation (or, for the bar, a 1D mesh) with node indices, not gmsh tags.
+    """A triangulation (a 1D mesh for the bar, tetrahedra in 3D) with node indices, not
+    gmsh tags.
 
     Attributes
     ----------
     nodes : (n, dim) float64
         Vertex coordinates.
     triangles : (m, 3) int64
-        Counter-clockwise vertex indices of the triangles; ``(0, 3)`` for a 1D mesh.
+        Counter-clockwise vertex indices of the triangles; ``(0, 3)`` for a 1D mesh; in 3D
+        the boundary triangles.
     segments : (s, 2) int64
         The 2-node line elements: the cells of a 1D mesh, the boundary edges of a 2D one.
     boundary_nodes : (k,) int64
         Sorted indices of the nodes on the domain boundary.
     mesh_size : float
         The target element size the mesh was generated with.
+    tetrahedra : (t, 4) int64
+        3D: the cells, positively oriented; ``(0, 4)`` in 1D and 2D.
     """
 
     nodes: np.ndarray
@@ -113,6 +131,7 @@ class Mesh:
     segments: np.ndarray
     boundary_nodes: np.ndarray
     mesh_size: float
+    tetrahedra: np.ndarray = field(default_factory=lambda: np.zeros((0, 4), dtype=np.int64))
 
     @property
     def dim(self) -> int:
@@ -167,6 +186,8 @@ def sample_boundary(domain: Domain, spacing: float) -> np.ndarray:
     require_positive(spacing, "spacing")
     if domain.dim == 1:
         return domain.bbox.copy()
+    if domain.dim == 3:
+        return domain.surface(spacing)
     points = []
     for loop in domain.loops:
         n = len(loop.polyline)

@@ -1,7 +1,7 @@
 """gmsh triangulations of a domain (gmsh is imported lazily: only meshing needs it).
 
 :func:`mesh` gives the paper's mesh-vertex particles (Fig. 7b) and the triangles whose Gauss
-points are the refinement particles (Fig. 7c).
+points are the refinement particles (Fig. 7c); in 3D, tetrahedra (OpenCASCADE solids).
 """
 
 from __future__ import annotations
@@ -54,6 +54,8 @@ def mesh(domain: Domain, mesh_size: float, structured: bool = False) -> Mesh:
         gmsh.model.add(domain.name)
         if domain.dim == 1:
             return _mesh_bar(gmsh, domain, mesh_size)
+        if domain.dim == 3:
+            return _mesh_solid(gmsh, domain, mesh_size)
         return _mesh_surface(gmsh, domain, mesh_size, structured)
     finally:
         gmsh.finalize()
@@ -127,6 +129,38 @@ def _mesh_surface(gmsh, domain: Domain, mesh_size: float, structured: bool) -> M
         boundary_nodes=np.unique(segments),
         mesh_size=float(mesh_size),
     )
+
+
+def _mesh_solid(gmsh, domain: Domain, mesh_size: float) -> Mesh:
+    """Tetrahedra of a 3D domain: its walls as OpenCASCADE solids (a box, a ball, a box with
+    a ball cut out), so the surface nodes lie on the exact sphere."""
+    occ = gmsh.model.occ
+    planes = [w for w in domain.walls if w.kind == "plane"]
+    balls = [w for w in domain.walls if w.kind == "sphere"]
+    if planes:
+        lower, upper = domain.bbox
+        volume = occ.addBox(*lower, *(upper - lower))
+        for hole in balls:  # cavities: cut out of the box
+            cut = occ.addSphere(*hole.normal_or_centre, hole.offset_or_radius)
+            (volume,) = [tag for _, tag in occ.cut([(3, volume)], [(3, cut)])[0]]
+    else:
+        (ball,) = balls
+        occ.addSphere(*ball.normal_or_centre, ball.offset_or_radius)
+    occ.synchronize()
+    gmsh.model.mesh.generate(3)
+    nodes, index_of_tag = _nodes(gmsh)
+    tetrahedra = index_of_tag[gmsh.model.mesh.getElementsByType(4)[1]].reshape(-1, 4)
+    triangles = index_of_tag[gmsh.model.mesh.getElementsByType(2)[1]].reshape(-1, 3)
+    if len(tetrahedra) == 0:
+        raise ConfigError(f"mesh_size={mesh_size}: gmsh produced no tetrahedra for "
+                          f"'{domain.name}'")
+    nodes, tetrahedra, triangles = _compress(nodes, tetrahedra, triangles)
+    edges = nodes[tetrahedra[:, 1:]] - nodes[tetrahedra[:, :1]]
+    negative = np.linalg.det(edges) < 0
+    tetrahedra[negative] = tetrahedra[negative][:, [0, 2, 1, 3]]
+    return Mesh(nodes=nodes, triangles=triangles, segments=np.zeros((0, 2), dtype=np.int64),
+                boundary_nodes=np.unique(triangles), mesh_size=float(mesh_size),
+                tetrahedra=tetrahedra)
 
 
 def _add_loop_curves(geo, loop: Loop) -> list[int]:

@@ -33,16 +33,18 @@ class Scene:
     plot: Callable | None = None  # plot(config, result_path): figures beside result.nc,
     # from sphpf.plots (drawn from the result file alone)
     resumable: bool = False  # run(config, checkpoints) checkpoints its loop and resumes
+    dims: tuple[int, ...] = (2,)  # the geometries' dimensions it runs on (runner.validate)
 
 
 SCENES: dict[str, Scene] = {
-    "peaks": Scene(peaks.PeaksScene, peaks.run, peaks.validate, ("interpolants",)),
+    "peaks": Scene(peaks.PeaksScene, peaks.run, peaks.validate, ("interpolants",), dims=(2, 3)),
     "diffusion_1d": Scene(
         diffusion_1d.Diffusion1DScene, diffusion_1d.run, diffusion_1d.validate,
-        ("interpolants", "heat"),
+        ("interpolants", "heat"), dims=(1,),
     ),
     "heat": Scene(heat.HeatScene, heat.run, heat.validate,
-                  ("geometry", "particles", "ghosts", "interpolants", "heat"), heat_plots.plot),
+                  ("geometry", "particles", "ghosts", "interpolants", "heat"), heat_plots.plot,
+                  dims=(2, 3)),
 }
 
 
