@@ -16,6 +16,13 @@ import os
 BYTES_PER_PARTICLE = 8_000
 
 
+def bytes_per_particle(h: float, dim: int) -> float:
+    """:data:`BYTES_PER_PARTICLE` scaled by the neighbours a support of ``h`` spacings holds
+    in ``dim`` against 2D (the pair arrays dominate): in 3D at h = 2.5, 65 against 21, so
+    about 3x (the same in 1D and 2D)."""
+    return BYTES_PER_PARTICLE * max(1.0, lattice_neighbours(h, dim) / lattice_neighbours(h, 2))
+
+
 def memory_limit() -> int:
     """Bytes a run may plan to use: the memory available now (Linux), else the physical."""
     try:

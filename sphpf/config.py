@@ -280,12 +280,13 @@ def check_finite(config: Config) -> None:
             fail(key, value, "must be a finite number (no nan or inf)")
 
 
-def check_particle_count(count: float, key: str, value: Any) -> None:
-    """Refuse a run that would make more particles than memory holds, before any is made."""
-    need, limit = count * BYTES_PER_PARTICLE, memory_limit()
+def check_particle_count(count: float, key: str, value: Any,
+                         per_particle: float = BYTES_PER_PARTICLE) -> None:
+    """Refuse a run that would make more particles (``per_particle`` bytes each) than fit."""
+    need, limit = count * per_particle, memory_limit()
     if need > limit:
         fail(key, value, f"it makes about {count:.3g} particles, about {need / 2**30:.3g} GiB "
-             f"at {BYTES_PER_PARTICLE // 1000} kB each, over the {limit / 2**30:.3g} GiB of "
+             f"at {per_particle / 1000:.3g} kB each, over the {limit / 2**30:.3g} GiB of "
              "memory available")
 
 
@@ -351,8 +352,9 @@ def validate_generic(config: Config, needs: tuple[str, ...]) -> Config:
               + ("" if on_geometry else " (its own structured particles): add particles=lattice"))
     if not isinstance(particles.n, int) or particles.n < 5:
         fail("particles.n", particles.n, "an integer >= 5 particles per side")
-    if not on_geometry:  # the scene's own structured particles: n per side
-        check_particle_count(float(particles.n) ** 2, "particles.n", particles.n)
+    if not on_geometry:  # the scene's own structured particles: n per side, n^2 (n^3 in 3D)
+        dim = max(2, dimension(getattr(config.geometry, "name", None)))
+        check_particle_count(float(particles.n) ** dim, "particles.n", particles.n)
     if particles.spacing is not None:
         _positive("particles.spacing", particles.spacing)
     jitter = particles.jitter
@@ -405,9 +407,8 @@ def validate_generic(config: Config, needs: tuple[str, ...]) -> Config:
 def keyed(error: ConfigError, keys: dict[str, str]) -> ConfigError:
     """``error`` with each builder parameter it names replaced by its config key.
 
-    The builders of ``sphpf.geometry`` and ``sphpf.particles`` name their parameters
-    (``hole_radius=0.5: ...``, ``spacing must be ...``); a run's message names the key
-    (``geometry.hole_radius``, ``particles.spacing``).
+    The builders name their parameters (``hole_radius=0.5: ...``, ``spacing must be ...``);
+    a run's message names the key (``geometry.hole_radius``, ``particles.spacing``).
     """
     pattern = r"(?<![\w.])(" + "|".join(map(re.escape, keys)) + r")(?=\s*(?:=|<=|:|must\b))"
     return ConfigError(re.sub(pattern, lambda m: keys[m.group(1)], str(error)))

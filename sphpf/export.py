@@ -3,7 +3,9 @@
 - ``snapshot_<k>.vtu`` (one per snapshot) and ``snapshots.pvd`` (the time series ParaView
   opens as one): the snapshot fields (psi, T, ...) as point data on the domain nodes, with a
   triangulation of the nodes that does not bridge holes or cavities (the walls recorded in
-  the result file), through meshio.
+  the result file), through meshio. In 3D (a result with ``z``): the nodes with their
+  tetrahedra where the particles are a mesh (the result's ``tetrahedra``), else one vertex
+  cell per node (a point cloud; ParaView's Delaunay 3D filter meshes it if wanted).
 - ``timeseries.csv``: every per-record series (time, solid fraction, tip distance, ...), and
   PFHub's upload layout, one two-column file per quantity: ``solid_fraction.csv``,
   ``tip_position.csv`` and, where the run records one, ``free_energy.csv``.
@@ -70,14 +72,19 @@ def write_vtu(ds: xr.Dataset, out_dir: Path) -> list[Path]:
     import meshio
 
     nodes = domain_nodes(ds)
-    points = np.column_stack([ds.x.values[nodes], ds.y.values[nodes]])
-    triangles = triangles_inside(points, wall_loops(ds))
-    points3 = np.column_stack([points, np.zeros(len(points))])  # VTK points are 3D
+    if "z" in ds.coords:
+        points3 = np.column_stack([ds.x.values[nodes], ds.y.values[nodes], ds.z.values[nodes]])
+        cells = [("tetra", ds.tetrahedra.values)] if "tetrahedra" in ds else \
+            [("vertex", np.arange(len(nodes))[:, None])]
+    else:
+        points = np.column_stack([ds.x.values[nodes], ds.y.values[nodes]])
+        cells = [("triangle", triangles_inside(points, wall_loops(ds)))]
+        points3 = np.column_stack([points, np.zeros(len(points))])  # VTK points are 3D
     fields = snapshot_fields(ds)
     times = ds.t_snapshot.values if "t_snapshot" in ds else np.arange(ds.sizes["snapshot"])
     written = []
     for k in range(ds.sizes["snapshot"]):
-        mesh = meshio.Mesh(points3, [("triangle", triangles)],
+        mesh = meshio.Mesh(points3, cells,
                            point_data={name: ds[name].values[k, nodes] for name in fields})
         path = out_dir / f"snapshot_{k:03d}.vtu"
         written.append(_replace_into(

@@ -24,3 +24,18 @@ def square_lattice(
         shift[on_edge] = 0.0
         points = points + shift
     return points
+
+
+def cube_lattice(lower: float, upper: float, n: int, jitter: float = 0.0,
+                 seed: int = 0) -> np.ndarray:
+    """``n^3`` particles on [lower, upper]^3 (x fastest), optionally jittered as
+    :func:`square_lattice` (boundary coordinates stay on the boundary)."""
+    line = np.linspace(lower, upper, n)
+    z, y, x = np.meshgrid(line, line, line, indexing="ij")
+    points = np.column_stack([x.ravel(), y.ravel(), z.ravel()])
+    if jitter > 0.0:
+        spacing = (upper - lower) / (n - 1)
+        shift = np.random.default_rng(seed).uniform(-jitter, jitter, points.shape) * spacing
+        shift[np.isclose(points, lower) | np.isclose(points, upper)] = 0.0
+        points = points + shift
+    return points

@@ -51,6 +51,12 @@ def validate(config: Config) -> Config:
     return config
 
 
+def run_dimension(config: Config, scene) -> int:
+    """The run's dimension: its geometry's, or the scene's one (``diffusion_1d``)."""
+    dim = dimension(config.geometry.name)
+    return dim if dim in scene.dims else scene.dims[0]
+
+
 def complete(path: Path, digest: str) -> bool:
     """Whether ``path`` is a finished result of the config hashed ``digest``."""
     attrs = read_attrs(path) if path.exists() else None
@@ -161,8 +167,9 @@ def run(config: Config, out_dir: str | Path) -> Path:
         kwargs["checkpoints"] = Checkpoints(
             out_dir, config.output.checkpoint_every,
             {"config_hash": digest, "config": to_yaml(config)}, resume)
-    log.info("scene %s (builds: %s), kernel %s", config.scene.name, ", ".join(scene.needs),
-             config.kernel.family)
+    dim = run_dimension(config, scene)
+    log.info("scene %s in %dD (builds: %s), kernel %s", config.scene.name, dim,
+             ", ".join(scene.needs), config.kernel.family)
     start = time.perf_counter()
     # one BLAS thread while the scene runs: Numba's threads hold the cores, and OpenBLAS
     # threads that spin after a numpy dot or matmul between two parallel kernels take a
@@ -178,6 +185,7 @@ def run(config: Config, out_dir: str | Path) -> Path:
             "sphpf_version": __version__,
             "scene": config.scene.name,
             "scene_needs": ", ".join(scene.needs),
+            "dimension": dim,
             "kernel": config.kernel.family,
             "wall_seconds": wall,
             "config": to_yaml(config),

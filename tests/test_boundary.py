@@ -15,6 +15,7 @@ from sphpf.boundary.ghosts import (
     ghost_particles,
     mean_neighbour_distance,
 )
+from sphpf.boundary.walls import wall_ghosts
 from sphpf.geometry import GEOMETRIES, shapes
 from sphpf.plots.particles import plot_particles
 
@@ -54,7 +55,9 @@ def test_ghosts_lie_outside_and_normals_point_out(name, distribution):
     domain = GEOMETRIES[name]()
     spacing = SPACING[name]
     p = build(distribution, domain, spacing)
-    ghosts = ghost_particles(p)
+    # in 3D from the domain's exact walls (sphpf.boundary.walls), in 1D and 2D from the
+    # boundary particles alone
+    ghosts = wall_ghosts(p, domain) if domain.dim == 3 else ghost_particles(p)
     assert np.array_equal(ghosts.parent, np.flatnonzero(p.is_boundary))
     assert not domain.contains(ghosts.x).any()
     parent_x = p.x[ghosts.parent]

@@ -66,7 +66,8 @@ def test_eq34_interpolation_to_other_points_in_3d(name, degree, cube):
     points, spacing = cube
     targets = np.random.default_rng(5).uniform(0.1, 0.9, (150, 3))
     interp = build(name, points, spacing, degree, targets=targets)
-    for (f, _, _), (f_exact, _, _) in zip(fields(points, degree), fields(targets, degree)):
+    pairs = zip(fields(points, degree), fields(targets, degree), strict=True)
+    for (f, _, _), (f_exact, _, _) in pairs:
         out = np.empty(len(targets))
         interpolate(f, interp.indptr, interp.indices, interp.N, out)
         np.testing.assert_allclose(out, f_exact, atol=1e-9)

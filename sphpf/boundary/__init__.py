@@ -35,6 +35,8 @@ Modules:
 - :mod:`~sphpf.boundary.distance`: steps 1-3, 5-6: distance field, normal lines, signed
   distance and its gradient
 - :mod:`~sphpf.boundary.ghosts`: ghost placement (step 6) and particle sets with ghosts
+- :mod:`~sphpf.boundary.walls`: the 3D ghosts and their maps, from a 3D domain's exact
+  walls (normals and mirror points need no distance grid there)
 - :mod:`~sphpf.boundary.maps`: the ghosts' value maps ``f_ghost = G f_domain`` of
   ``boundary.ghosts``, registered below
 """

@@ -155,13 +155,13 @@ def mirror_map(
     owner = np.concatenate(owner)
     layer = np.concatenate(layer)
     origin = boundary_x[owner]
-    keep = _own_side(origin + offsets, np.linalg.norm(offsets, axis=1), boundary_x)
+    keep = own_side(origin + offsets, np.linalg.norm(offsets, axis=1), boundary_x)
     offsets, owner, layer, origin = offsets[keep], owner[keep], layer[keep], origin[keep]
-    matrix = _interpolation_rows(origin - offsets, particles, domain_index, family, h * spacing)
+    matrix = interpolation_rows(origin - offsets, particles, domain_index, family, h * spacing)
     return GhostMap(origin + offsets, ghosts.parent[owner], normal[owner], layer, matrix)
 
 
-def _own_side(x: np.ndarray, depth: np.ndarray, boundary_x: np.ndarray,
+def own_side(x: np.ndarray, depth: np.ndarray, boundary_x: np.ndarray,
               slack: float = OWN_SIDE_SLACK) -> np.ndarray:
     """Whether each ghost at ``depth`` from its own wall is no nearer to another wall.
 
@@ -175,9 +175,10 @@ def _own_side(x: np.ndarray, depth: np.ndarray, boundary_x: np.ndarray,
     return distance >= (1.0 - slack) * depth
 
 
-def _interpolation_rows(
+def interpolation_rows(
     points: np.ndarray, particles: ParticleSet, domain_index: np.ndarray, family: str,
     radius: float, tries: int = 4, growth: float = 1.25, tolerance: float = 1e-6,
+    min_neighbours: int = MIN_MIRROR_NEIGHBOURS,
 ) -> csr_matrix:
     """Interpolation weights at ``points`` from the domain particles, as a sparse matrix.
 
@@ -193,7 +194,7 @@ def _interpolation_rows(
     for _ in range(tries):
         # A quadratic basis needs a few more neighbours than its 6 terms to be well posed.
         enough = tree.query_ball_point(points[todo], radius, return_length=True) >= \
-            MIN_MIRROR_NEIGHBOURS
+            min_neighbours
         batch = todo[enough]
         if len(batch):
             interp = build_interpolants(family, points[batch], source, radius, volume=volume,
@@ -301,7 +302,7 @@ def image_map(
         _, nearest = tree.query(images)
         keep = np.sum((images - boundary_x[nearest]) * normal[nearest], axis=1) > 0
         depth = 0.5 * np.linalg.norm(images - particles.x[sources], axis=1)
-        keep &= _own_side(images, depth, boundary_x)
+        keep &= own_side(images, depth, boundary_x)
         images, parents, normals, sources = images[keep], parents[keep], normals[keep], \
             sources[keep]
     count = len(images)

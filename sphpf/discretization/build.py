@@ -97,7 +97,7 @@ def discretize(config, spacing: float | None = None) -> Discretization:
         log.info("discretization from the cache: %s", path)
     else:
         particles = particle_set(config, domain, spacing)
-        ghosts = ghost_map(config, particles)
+        ghosts = ghost_map(config, particles, domain)
         interp = interpolants(config, particles, ghosts)
         points = np.vstack([particles.x, ghosts.x])
         weights = laplacian_weights(particles.x, points, interp, config.kernel.laplacian)

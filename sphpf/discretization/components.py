@@ -13,7 +13,8 @@ import numpy as np
 from sphpf import ConfigError
 from sphpf.approx import Interpolants, build_interpolants
 from sphpf.boundary import ghosts as ghost_placement
-from sphpf.boundary import maps
+from sphpf.boundary import maps, walls
+from sphpf.budget import bytes_per_particle
 from sphpf.config import GEOMETRY_SCHEMAS, Config, check_particle_count, fail, keyed
 from sphpf.geometry import GEOMETRIES
 from sphpf.geometry.domain import MIN_ELEMENTS_ACROSS, Domain, check_size
@@ -68,7 +69,8 @@ def check_domain(config, spacing: float | None = None,
     if size is not None:
         _check_size(domain, size, key)
     size = size or spacing or default_spacing(domain)
-    check_particle_count(PARTICLES_PER_CELL * domain.area / size**domain.dim, key, size)
+    check_particle_count(PARTICLES_PER_CELL * domain.area / size**domain.dim, key, size,
+                         bytes_per_particle(config.kernel.h, domain.dim))
     return domain
 
 
@@ -122,9 +124,12 @@ def particle_set(config, domain: Domain, spacing: float | None = None) -> Partic
         raise keyed(err, keys) from err
 
 
-def ghost_map(config, particles: ParticleSet) -> maps.GhostMap:
-    """The zero-flux ghosts of ``boundary.ghosts`` with their value map G."""
+def ghost_map(config, particles: ParticleSet, domain: Domain | None = None) -> maps.GhostMap:
+    """The zero-flux ghosts of ``boundary.ghosts`` with their value map G (in 3D from the
+    ``domain``'s exact walls, :mod:`sphpf.boundary.walls`)."""
     options = config.boundary
+    if particles.dim == 3:
+        return _wall_ghost_map(config, particles, domain)
     if options.ghosts == "parent":
         delta2 = ghost_placement.mean_neighbour_distance(particles) if options.delta2 is None \
             else options.delta2 * particles.spacing
@@ -136,6 +141,22 @@ def ghost_map(config, particles: ParticleSet) -> maps.GhostMap:
                                   corners=options.corners)
     return maps.mirror_map(particles, ghosts, config.kernel.h * particles.spacing,
                                h=options.mirror_h, corners=options.corners)
+
+
+def _wall_ghost_map(config, particles: ParticleSet, domain: Domain) -> maps.GhostMap:
+    options, support = config.boundary, config.kernel.h * particles.spacing
+    if not options.signed:
+        fail("boundary.signed", options.signed, "true only in 3D (a 3D domain's wall normals "
+             "are exact; the unsigned distance of Fig. 5 is a 2D study)")
+    if options.ghosts == "parent":
+        delta2 = ghost_placement.mean_neighbour_distance(particles) if options.delta2 is None \
+            else options.delta2 * particles.spacing
+        return maps.parent_map(particles, walls.wall_ghosts(particles, domain, delta2))
+    ghosts = walls.wall_ghosts(particles, domain)
+    if options.ghosts == "image":
+        return walls.wall_image_map(particles, domain, ghosts, support, corners=options.corners)
+    return walls.wall_mirror_map(particles, domain, ghosts, support, h=options.mirror_h,
+                                 corners=options.corners)
 
 
 def interpolants(config, particles: ParticleSet, ghosts: maps.GhostMap,

@@ -1,5 +1,6 @@
 """Figures of scene ``heat``, drawn from its result file alone: the particles with their
-ghosts and normals (``+plot=particles``, paper Figs. 5-6) and the last temperature field."""
+ghosts and normals (``+plot=particles``, paper Figs. 5-6; 2D) and the last temperature
+field (in 3D its three mid-plane slices)."""
 
 from __future__ import annotations
 
@@ -54,16 +55,28 @@ def plot_field(ds: xr.Dataset, path: Path) -> Path:
     from matplotlib.figure import Figure
 
     domain = ds.kind.values == DOMAIN
-    x, y = ds.x.values[domain], ds.y.values[domain]
+    names = ("x", "y", "z") if "z" in ds.coords else ("x", "y")
+    x = np.column_stack([ds[name].values[domain] for name in names])
     T = ds.T.values[-1, domain]
-    figure = Figure(figsize=(6, 5), dpi=120)
+    # 2D: the field; 3D: the particles within half a spacing of each mid-plane
+    if len(names) == 2:
+        slices = [((0, 1), np.ones(len(x), dtype=bool), "")]
+    else:
+        middle, half = 0.5 * (x.min(axis=0) + x.max(axis=0)), 0.5 * float(ds.spacing)
+        slices = [(tuple(a for a in range(3) if a != k), np.abs(x[:, k] - middle[k]) <= half,
+                   f"{names[k]} = {middle[k]:.3g}") for k in (2, 1, 0)]
+    figure = Figure(figsize=(6 * len(slices) if len(slices) > 1 else 6, 5), dpi=120)
     FigureCanvasAgg(figure)
-    axes = figure.add_subplot()
-    dot = max(2.0, 20000.0 / max(len(x), 1))
-    image = axes.scatter(x, y, c=T, s=dot, cmap="inferno", linewidths=0)
-    figure.colorbar(image, ax=axes, label="T")
-    axes.set_aspect("equal")
-    axes.set_title(f"T at t = {float(ds.t_snapshot[-1]):.4g} ({ds.attrs['geometry']}, "
-                   f"{ds.attrs['initial']})")
+    for column, ((a, b), rows, label) in enumerate(slices):
+        axes = figure.add_subplot(1, len(slices), column + 1)
+        dot = max(2.0, 20000.0 / max(int(rows.sum()), 1))
+        image = axes.scatter(x[rows, a], x[rows, b], c=T[rows], s=dot, cmap="inferno",
+                             linewidths=0, vmin=T.min(), vmax=T.max())
+        axes.set_aspect("equal")
+        axes.set_xlabel(names[a])
+        axes.set_ylabel(names[b])
+        axes.set_title(f"T at t = {float(ds.t_snapshot[-1]):.4g} ({ds.attrs['geometry']}, "
+                       f"{ds.attrs['initial']}){', ' + label if label else ''}", fontsize=9)
+    figure.colorbar(image, ax=figure.axes, label="T")
     save_figure(figure, path, bbox_inches="tight")
     return path

@@ -17,14 +17,20 @@ at a given dt under it.
 
 Initial fields (``scene.initial``), with their exact decay where there is one:
 
-- ``mode`` (default): the geometry's exact mode below (square or disk);
+- ``mode`` (default): the geometry's exact mode below (square, disk, box, octant, sphere);
 - ``mode_square``: ``cos(pi x'/L) cos(pi y'/L)`` on the square ``[x0, x0 + L]^2``
   (``x' = x - x0``), decaying as ``exp(-2 pi^2 D t / L^2)``;
 - ``mode_disk``: ``J0(k r)`` on the disk of radius R, ``k R = j'_{0,1} = 3.8317`` (the first
   zero of J1 = -J0'), decaying as ``exp(-k^2 D t)``;
+- ``mode_box``: ``cos(pi x'/L) cos(pi y'/L) cos(pi z'/L)`` on the box or the octant
+  ``[x0, x0 + L]^3``, decaying as ``exp(-3 pi^2 D t / L^2)``;
+- ``mode_sphere``: the spherical ``j0(k r) = sin(k r) / (k r)`` in the ball of radius R,
+  ``k R = 4.4934`` (the first positive root of ``j0' = -j1``, ``tan(kR) = kR``), decaying as
+  ``exp(-k^2 D t)``;
 - ``random``: smooth noise from ``scene.seed``, a sum of the low Fourier modes
   ``cos(p pi u + a) cos(q pi v + b)`` (``p, q <= scene.modes``, ``u, v`` the bounding box
-  coordinates in [0, 1]) with random amplitudes and phases, scaled to [0, 1].
+  coordinates in [0, 1]) with random amplitudes and phases, scaled to [0, 1] (in 3D with a
+  third factor ``cos(r pi w + c)``).
 
 The default ``t_end`` is the time at which the exact mode's amplitude is 1/e (for ``random``:
 that of the bounding box's slowest mode, ``E^2 / (pi^2 D)``, E its largest side).
@@ -33,17 +39,20 @@ that of the bounding box's slowest mode, ``E^2 / (pi^2 D)``, E its largest side)
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import logging
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 import xarray as xr
+from scipy.optimize import brentq
 from scipy.special import j0, jn_zeros
 
 from sphpf import ConfigError, NumericalError
 from sphpf.discretization.build import discretize
 from sphpf.discretization.components import check_domain
+from sphpf.geometry import dimension
 from sphpf.geometry.domain import Domain
 from sphpf.particles import DOMAIN, GHOST
 from sphpf.solvers import linear
@@ -51,9 +60,14 @@ from sphpf.stability import RANDOM_WAY_OUT, forward_euler_report
 
 log = logging.getLogger(__name__)
 
-INITIAL = ("mode", "mode_square", "mode_disk", "random")
-MODES = {"square": "mode_square", "disk": "mode_disk"}  # scene.initial=mode per geometry
+INITIAL = ("mode", "mode_square", "mode_disk", "mode_box", "mode_sphere", "random")
+# scene.initial=mode per geometry
+MODES = {"square": "mode_square", "disk": "mode_disk", "box": "mode_box", "octant": "mode_box",
+         "sphere": "mode_sphere"}
 J1_ZERO = float(jn_zeros(1, 1)[0])  # k R for J0(k r) with zero flux at r = R: 3.8317
+# k R for the spherical j0(k r) with zero flux at r = R: the first positive root of
+# tan(x) = x, 4.4934
+SPHERICAL_J1_ZERO = float(brentq(lambda x: np.tan(x) - x, 4.4, 4.6))
 
 
 @dataclass
@@ -71,6 +85,7 @@ class HeatScene:
 
 def validate(config) -> None:
     check_domain(config)  # the geometry's own parameters first, named geometry.<key>
+    # (2D or 3D: the dimension is the geometry's, and the scene's code is the same in both)
     scene = config.scene
     if not scene.diffusivity > 0:
         raise ConfigError(f"scene.diffusivity = {scene.diffusivity!r} is not allowed: must be > 0")
@@ -81,14 +96,18 @@ def validate(config) -> None:
         raise ConfigError(f"scene.initial = 'mode' is not allowed on geometry="
                           f"{config.geometry.name}: exact modes exist for {sorted(MODES)}; "
                           "use scene.initial=random")
-    needs = {"mode_square": "square", "mode_disk": "disk"}.get(scene.initial)
-    if needs is not None and config.geometry.name != needs:
+    needs = {"mode_square": ("square",), "mode_disk": ("disk",), "mode_box": ("box", "octant"),
+             "mode_sphere": ("sphere",)}.get(scene.initial)
+    if needs is not None and config.geometry.name not in needs:
         raise ConfigError(f"scene.initial = {scene.initial!r} is not allowed on geometry="
-                          f"{config.geometry.name}: it is the exact mode of geometry={needs}; "
-                          "use scene.initial=random")
+                          f"{config.geometry.name}: it is the exact mode of geometry="
+                          f"{' or '.join(needs)}; use scene.initial=random")
     if config.geometry.name == "bar":
         raise ConfigError("geometry = 'bar' is not allowed for scene=heat (a 2D scene): use "
                           "scene=diffusion_1d")
+    if config.plot.particles and dimension(config.geometry.name) == 3:
+        raise ConfigError("plot.particles = true is not allowed on a 3D geometry: the "
+                          "particles' figure is 2D (T_final.png shows 3D mid-plane slices)")
     if not isinstance(scene.modes, int) or scene.modes < 1:
         raise ConfigError(f"scene.modes = {scene.modes!r} is not allowed: an integer >= 1")
     if not isinstance(scene.snapshots, int) or scene.snapshots < 2:
@@ -136,6 +155,15 @@ def exact_mode(config, domain: Domain, x: np.ndarray):
         length = float(domain.bbox[1, 0] - x0)
         phi = np.cos(np.pi * (x[:, 0] - x0) / length) * np.cos(np.pi * (x[:, 1] - y0) / length)
         return phi, 2.0 * np.pi**2 * scene.diffusivity / length**2
+    if initial == "mode_box":
+        lower, length = domain.bbox[0], float(domain.bbox[1, 0] - domain.bbox[0, 0])
+        phi = np.prod(np.cos(np.pi * (x - lower) / length), axis=1)
+        return phi, 3.0 * np.pi**2 * scene.diffusivity / length**2
+    if initial == "mode_sphere":
+        centre = 0.5 * (domain.bbox[0] + domain.bbox[1])
+        k = SPHERICAL_J1_ZERO / (0.5 * float(domain.bbox[1, 0] - domain.bbox[0, 0]))
+        kr = k * np.linalg.norm(x - centre, axis=1)
+        return np.sinc(kr / np.pi), k**2 * scene.diffusivity  # sin(kr) / kr
     if initial == "mode_disk":
         centre = 0.5 * (domain.bbox[0] + domain.bbox[1])
         radius = 0.5 * float(domain.bbox[1, 0] - domain.bbox[0, 0])
@@ -149,6 +177,13 @@ def random_field(domain: Domain, x: np.ndarray, modes: int, seed: int) -> np.nda
     rng = np.random.default_rng(seed)
     u = (x - domain.bbox[0]) / (domain.bbox[1] - domain.bbox[0])
     field = np.zeros(len(x))
+    if x.shape[1] == 3:
+        for p, q, r in itertools.product(range(modes + 1), repeat=3):
+            if p == q == r == 0:
+                continue
+            amplitude, phase = rng.uniform(-1, 1), rng.uniform(0, 2 * np.pi, 3)
+            field += amplitude * np.prod(np.cos(np.array([p, q, r]) * np.pi * u + phase), axis=1)
+        return (field - field.min()) / (field.max() - field.min())
     for p in range(modes + 1):
         for q in range(modes + 1):
             if p == q == 0:
@@ -232,7 +267,8 @@ def dataset(config, particles, ghosts, T, times, dt, steps, report, interp, phi,
     volume = particles.volume
     T_all = np.hstack([T, (ghosts.matrix @ T.T).T])
     x = np.vstack([particles.x, ghosts.x])
-    normal = np.vstack([np.zeros((n, 2)), ghosts.normal])
+    dim = x.shape[1]
+    normal = np.vstack([np.zeros((n, dim)), ghosts.normal])
     mean = T @ volume / volume.sum()
     node = ("node",)
     snap = ("snapshot",)
@@ -266,14 +302,21 @@ def dataset(config, particles, ghosts, T, times, dt, steps, report, interp, phi,
         "normal_x": (node, normal[:, 0], {"long_name": "ghost's outward normal, x", **one}),
         "normal_y": (node, normal[:, 1], {"long_name": "ghost's outward normal, y", **one}),
     }
+    coords = {"x": (node, x[:, 0], {"long_name": "x", **one}),
+              "y": (node, x[:, 1], {"long_name": "y", **one})}
+    if dim == 3:
+        data["normal_z"] = (node, normal[:, 2], {"long_name": "ghost's outward normal, z", **one})
+        coords["z"] = (node, x[:, 2], {"long_name": "z", **one})
+        if particles.mesh is not None:  # mesh particles: their tetrahedra, for the export
+            data["tetrahedra"] = (("cell", "corner"), particles.mesh.tetrahedra,
+                                  {"long_name": "tetrahedra of the domain nodes", **one})
     if phi is not None:
         data.update(mode_variables(config, T, volume, times, phi, rate, laplacian))
     ds = xr.Dataset(
         data,
         coords={
             "t_snapshot": (snap, times, {"long_name": "time", **one}),
-            "x": (node, x[:, 0], {"long_name": "x", **one}),
-            "y": (node, x[:, 1], {"long_name": "y", **one}),
+            **coords,
             "kind": (node, np.concatenate([np.full(n, DOMAIN), np.full(g, GHOST)]).astype(
                 np.int8), {"long_name": "particle kind", "flag_values": np.array(
                     [DOMAIN, GHOST], dtype=np.int8), "flag_meanings": "domain ghost"}),
