@@ -10,7 +10,8 @@ forward Euler (:func:`sphpf.solvers.linear.forward_euler`):
 3. ``box_with_sphere_hole`` (``[-1, 1]^3``, cavity of radius 0.25 at the centre), which has
    no exact mode: the box's mode as the initial field, its projection on that mode at
    ``t = 4 / (3 pi^2)`` against the 7-point FD reference with the cavity as a staircase of
-   solid cells (32 / 64 / 128 cells a side, Richardson-extrapolated at first order).
+   solid cells (32 / 64 / 96 cells a side at a quarter of its bound, Richardson-extrapolated
+   at first order).
 
 Each amplitude is ``A(t) = sum V T phi / sum V phi^2`` (V: particle or cell volumes) over
 ``A(0)``; particles step at ``dt = auto`` (0.9 of the bound, as a run does) and at a tenth of
@@ -76,13 +77,15 @@ def sphere_mode(x):
     return np.sinc(k * np.linalg.norm(x, axis=1) / np.pi), k**2
 
 
-def fd_run(cells, lower, upper, initial, t_end, hole_radius=0.0):
+def fd_run(cells, lower, upper, initial, t_end, hole_radius=0.0, fraction=0.1):
     x, dx = cell_centres(lower, upper, cells)
     fluid = np.linalg.norm(x - 0.5 * (lower + upper), axis=1) > hole_radius
     operator = seven_point_laplacian(cells, dx, fluid)
     phi, _ = initial(x[fluid])
-    # forward Euler's bound for the 7-point operator is dx^2 / 6; a tenth of it
-    return amplitude(operator, phi, phi, np.full(len(phi), dx**3), t_end, 0.1 * dx**2 / 6)[0]
+    # forward Euler's bound for the 7-point operator is dx^2 / 6; ``fraction`` of it keeps
+    # its time error (~ rate dt / 2) below the space error
+    return amplitude(operator, phi, phi, np.full(len(phi), dx**3), t_end,
+                     fraction * dx**2 / 6)[0]
 
 
 def main() -> None:
@@ -124,8 +127,10 @@ def main() -> None:
     lines += ["", "## box_with_sphere_hole ([-1, 1]^3, cavity radius 0.25), the box mode, "
               "t = 4 / (3 pi^2)", "", "| method | resolution | A(t) | A(t) / FD limit - 1 "
               "(dt auto) | same, dt = bound / 10 |", "|---|---|---|---|---|"]
-    fd = {cells: fd_run(cells, lower, upper, initial, t_hole, 0.25) for cells in (32, 64, 128)}
-    limit = 2 * fd[128] - fd[64]  # the staircase is first order in dx
+    # a quarter of the bound there: time error ~ rate dt / 2 < 1e-4 at 64 cells and finer
+    fd = {cells: fd_run(cells, lower, upper, initial, t_hole, 0.25, fraction=0.25)
+          for cells in (32, 64, 96)}
+    limit = 3 * fd[96] - 2 * fd[64]  # the staircase is first order in dx: (96 A - 64 A') / 32
     for cells, a in fd.items():
         lines.append(f"| FD 7-point, staircase cavity | {cells}^3 cells | {a:.6f} | | "
                      f"{a / limit - 1:.3e} |")

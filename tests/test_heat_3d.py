@@ -155,3 +155,28 @@ def test_a_3d_run_names_its_dimension_and_exports_to_meshio(tmp_path):
     assert np.array_equal(mesh.point_data["T"], ds.T.values[-1, :n])
     assert np.array_equal(mesh.cells_dict["tetra"], ds.tetrahedra.values)
     assert any(p.name == "snapshots.pvd" for p in written)
+
+
+def test_the_7_point_fd_baseline_has_the_box_mode_as_an_exact_eigenvector():
+    from sphpf.solvers.fd_heat3d import cell_centres, seven_point_laplacian
+
+    x, dx = cell_centres(np.zeros(3), np.ones(3), 12)
+    matrix = seven_point_laplacian(12, dx)
+    eigenvalue = -3 * (2 - 2 * np.cos(np.pi * dx)) / dx**2  # -> -3 pi^2 at second order
+    assert np.abs(matrix @ box_mode(x) - eigenvalue * box_mode(x)).max() < 1e-10
+    assert eigenvalue == pytest.approx(-3 * np.pi**2, rel=1.1 * (np.pi * dx) ** 2 / 12)
+    # a staircase cavity: closed faces, still symmetric with rows summing to zero
+    fluid = np.linalg.norm(x - 0.5, axis=1) > 0.2
+    cavity = seven_point_laplacian(12, dx, fluid)
+    assert cavity.shape == (fluid.sum(),) * 2 and abs(cavity - cavity.T).max() == 0
+    assert np.abs(cavity @ np.ones(fluid.sum())).max() < 1e-9
+
+
+@pytest.mark.slow
+def test_peaks_3d_mls_gradient_order_rises_towards_two():
+    """benchmarks/results/peaks3d_orders.md: pairwise orders 1.24, 1.63, 1.80 (n = 21 to
+    81); here n = 41 / 61."""
+    errors = [float(peaks.run(validate(composed("scene=peaks", "geometry=box",
+                                                f"particles.n={n}", *MLS))).rel_error_gradient)
+              for n in (41, 61)]
+    assert np.log(errors[0] / errors[1]) / np.log(60 / 40) > 1.55  # measured 1.63
