@@ -52,17 +52,21 @@ def amplitude(operator, T0, phi, volume, t_end, dt):
 
 
 def particle_runs(overrides, initial, t_end=None):
-    """``(A(t_end) at dt = auto, at a tenth of the bound, particles, t_end, seconds)``."""
+    """``(A(t_end) at dt = auto, at a tenth of the bound, particles, t_end, seconds)``; the
+    amplitudes are None where the operator has modes that grow at any dt (the scene refuses
+    to run it), and the third item is then the largest real part of its spectrum."""
     start = time.perf_counter()
     config = config_of(*overrides)
     disc = discretize(config)
     operator = disc.ops.folded_laplacian()
-    bound = disc.spectrum().dt_max
+    report = disc.spectrum()
     x, volume = disc.particles.x, disc.particles.volume
+    if report.growing:
+        return None, None, report.max_real, t_end, time.perf_counter() - start
     phi, rate = initial(x)
     t_end = 1.0 / rate if t_end is None else t_end
-    auto = amplitude(operator, phi, phi, volume, t_end, 0.9 * bound)[0]
-    fine = amplitude(operator, phi, phi, volume, t_end, 0.1 * bound)[0]
+    auto = amplitude(operator, phi, phi, volume, t_end, 0.9 * report.dt_max)[0]
+    fine = amplitude(operator, phi, phi, volume, t_end, 0.1 * report.dt_max)[0]
     return auto, fine, len(x), t_end, time.perf_counter() - start
 
 
@@ -141,8 +145,12 @@ def main() -> None:
         auto, fine, n, _, sec = particle_runs(
             ["geometry=box_with_sphere_hole", "particles=mesh", "particles.spacing=0.1",
              f"kernel={kernel}", "scene.initial=random"], initial, t_hole)
-        lines.append(f"| {kernel}, mesh 0.1, mirror | {n} particles | {fine:.6f} | "
-                     f"{auto / limit - 1:.3e} | {fine / limit - 1:.3e} |")
+        if auto is None:  # the scene refuses this operator: say so instead of a number
+            lines.append(f"| {kernel}, mesh 0.1, mirror | | modes grow at any dt (max Re "
+                         f"lambda = {n:.3g}, refitted rows included) | | |")
+        else:
+            lines.append(f"| {kernel}, mesh 0.1, mirror | {n} particles | {fine:.6f} | "
+                         f"{auto / limit - 1:.3e} | {fine / limit - 1:.3e} |")
         print(lines[-1], flush=True)
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / "heat3d_references.md").write_text("\n".join(lines) + "\n")
