@@ -277,9 +277,9 @@ def test_a_spacing_of_1e_6_on_the_disk_is_refused_by_its_estimate_before_any_par
         monkeypatch.setitem(particles.DISTRIBUTIONS, name, no_particles)
     estimates = []
 
-    def spy(count, key, value):
+    def spy(count, key, value, *per_particle):
         estimates.append((count, key, value))
-        return check(count, key, value)
+        return check(count, key, value, *per_particle)
 
     check = components.check_particle_count
     monkeypatch.setattr(components, "check_particle_count", spy)
