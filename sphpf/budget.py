@@ -4,6 +4,7 @@ functions, used by the checks of :mod:`sphpf.config` and :mod:`sphpf.discretizat
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 
@@ -13,6 +14,13 @@ import os
 # peak resident memory 399 MB at 21,749 points and 463 MB at 43,836, a slope of 2.9 kB per
 # point over a ~330 MB base; 8 kB leaves room for the build's transients at larger counts.
 BYTES_PER_PARTICLE = 8_000
+
+
+def bytes_per_particle(h: float, dim: int) -> float:
+    """:data:`BYTES_PER_PARTICLE` scaled by the neighbours a support of ``h`` spacings holds
+    in ``dim`` against 2D (the pair arrays dominate): in 3D at h = 2.5, 65 against 21, so
+    about 3x (the same in 1D and 2D)."""
+    return BYTES_PER_PARTICLE * max(1.0, lattice_neighbours(h, dim) / lattice_neighbours(h, 2))
 
 
 def memory_limit() -> int:
@@ -38,6 +46,5 @@ def lattice_neighbours(h: float, dim: int) -> int:
     kernel vanishes at h, so a point at exactly h carries no weight."""
     r = int(math.floor(h))
     axis = range(-r, r + 1)
-    if dim == 1:
-        return sum(1 for i in axis if i * i < h * h)
-    return sum(1 for i in axis for j in axis if i * i + j * j < h * h)
+    return sum(1 for point in itertools.product(axis, repeat=dim)
+               if sum(i * i for i in point) < h * h)

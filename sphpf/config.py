@@ -10,19 +10,20 @@ module knows the variants' registries (their names), no scene, solver or builder
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import math
 import re
 from dataclasses import dataclass, field
 from typing import Any
 
-import yaml
 
 from sphpf import ConfigError
 from sphpf.approx import FAMILIES, phs
 from sphpf.boundary import GHOST_MODES
 from sphpf.budget import BYTES_PER_PARTICLE, basis_terms, lattice_neighbours, memory_limit
+from sphpf.geometry import dimension
 from sphpf.geometry.shapes import DEFAULT_CAVITY, DEFAULT_OUTLINE
+from sphpf.geometry.solids import SOLID_SCHEMAS
+from sphpf.identity import flatten
 from sphpf.integrators import EMBEDDED, SHU_OSHER
 from sphpf.models import MODELS
 from sphpf.operators import LAPLACIANS
@@ -159,11 +160,8 @@ class BarGeometry:
 
 
 GEOMETRY_SCHEMAS: dict[str, type] = {
-    "square": SquareGeometry,
-    "disk": DiskGeometry,
-    "square_with_hole": SquareWithHoleGeometry,
-    "spline_with_cavity": SplineWithCavityGeometry,
-    "bar": BarGeometry,
+    "square": SquareGeometry, "disk": DiskGeometry, "square_with_hole": SquareWithHoleGeometry,
+    "spline_with_cavity": SplineWithCavityGeometry, "bar": BarGeometry, **SOLID_SCHEMAS,
 }
 
 
@@ -248,10 +246,6 @@ class Config:
             self.model = MODEL_SCHEMAS["kobayashi"]()
 
 
-# How a run is carried out, not what it computes (a resumed run is the same run): unhashed
-UNHASHED = ("resume", "output.checkpoint_every", "cache.enabled", "cache.dir")  # a hit == a miss
-
-
 def fail(key: str, value: Any, allowed: str) -> None:
     raise ConfigError(f"{key} = {value!r} is not allowed: {allowed}")
 
@@ -262,20 +256,6 @@ def _positive(key: str, value: Any) -> None:
         fail(key, value, "must be a finite number > 0")
 
 
-def flatten(tree: Any, prefix: str = "") -> dict[str, Any]:
-    """Nested dicts and lists as ``{"a.b": leaf, "a.c.0": leaf}``."""
-    if dataclasses.is_dataclass(tree) and not isinstance(tree, type):
-        tree = dataclasses.asdict(tree)
-    items = tree.items() if isinstance(tree, dict) else \
-        enumerate(tree) if isinstance(tree, (list, tuple)) else None
-    if items is None:
-        return {prefix: tree}
-    flat = {}
-    for key, value in items:
-        flat.update(flatten(value, f"{prefix}.{key}" if prefix else str(key)))
-    return flat
-
-
 def check_finite(config: Config) -> None:
     """No nan or inf anywhere in the config (a nan passes every ``>`` check silently)."""
     # top-level keys first: `gamma=inf` is named as given, not as its copy kernel.gamma
@@ -284,12 +264,13 @@ def check_finite(config: Config) -> None:
             fail(key, value, "must be a finite number (no nan or inf)")
 
 
-def check_particle_count(count: float, key: str, value: Any) -> None:
-    """Refuse a run that would make more particles than memory holds, before any is made."""
-    need, limit = count * BYTES_PER_PARTICLE, memory_limit()
+def check_particle_count(count: float, key: str, value: Any,
+                         per_particle: float = BYTES_PER_PARTICLE) -> None:
+    """Refuse a run that would make more particles (``per_particle`` bytes each) than fit."""
+    need, limit = count * per_particle, memory_limit()
     if need > limit:
         fail(key, value, f"it makes about {count:.3g} particles, about {need / 2**30:.3g} GiB "
-             f"at {BYTES_PER_PARTICLE // 1000} kB each, over the {limit / 2**30:.3g} GiB of "
+             f"at {per_particle / 1000:.3g} kB each, over the {limit / 2**30:.3g} GiB of "
              "memory available")
 
 
@@ -373,8 +354,9 @@ def validate_generic(config: Config, needs: tuple[str, ...]) -> Config:
               + ("" if on_geometry else " (its own structured particles): add particles=lattice"))
     if not isinstance(particles.n, int) or particles.n < 5:
         fail("particles.n", particles.n, "an integer >= 5 particles per side")
-    if not on_geometry:  # the scene's own structured particles: n per side
-        check_particle_count(float(particles.n) ** 2, "particles.n", particles.n)
+    if not on_geometry:  # the scene's own structured particles: n per side, n^2 (n^3 in 3D)
+        dim = max(2, dimension(getattr(config.geometry, "name", None)))
+        check_particle_count(float(particles.n) ** dim, "particles.n", particles.n)
     if particles.spacing is not None:
         _positive("particles.spacing", particles.spacing)
     jitter = particles.jitter
@@ -410,7 +392,7 @@ def validate_generic(config: Config, needs: tuple[str, ...]) -> Config:
     if not isinstance(config.output.snapshots, int) or config.output.snapshots < 1:
         fail("output.snapshots", config.output.snapshots, "an integer >= 1")
     if on_geometry:
-        check_support(config, 1 if config.geometry.name == "bar" else 2)
+        check_support(config, dimension(config.geometry.name))
     for key, dt in (("dt", config.dt), ("model.dt", config.model.dt)):
         if dt not in (None, "auto", "adaptive"):
             _positive(key, dt)
@@ -428,45 +410,8 @@ def validate_generic(config: Config, needs: tuple[str, ...]) -> Config:
 def keyed(error: ConfigError, keys: dict[str, str]) -> ConfigError:
     """``error`` with each builder parameter it names replaced by its config key.
 
-    The builders of ``sphpf.geometry`` and ``sphpf.particles`` name their parameters
-    (``hole_radius=0.5: ...``, ``spacing must be ...``); a run's message names the key
-    (``geometry.hole_radius``, ``particles.spacing``).
+    The builders name their parameters (``hole_radius=0.5: ...``, ``spacing must be ...``);
+    a run's message names the key (``geometry.hole_radius``, ``particles.spacing``).
     """
     pattern = r"(?<![\w.])(" + "|".join(map(re.escape, keys)) + r")(?=\s*(?:=|<=|:|must\b))"
     return ConfigError(re.sub(pattern, lambda m: keys[m.group(1)], str(error)))
-
-
-def to_dict(config: Config) -> dict:
-    """The config as plain nested dicts (for YAML, hashing and result attributes)."""
-    return dataclasses.asdict(config)
-
-
-def to_yaml(config: Config) -> str:
-    return yaml.safe_dump(to_dict(config), sort_keys=False)
-
-
-def hashed_dict(config: Config) -> dict:
-    """The config's keys that decide what a run computes (all but :data:`UNHASHED`)."""
-    tree = to_dict(config)
-    for key in UNHASHED:
-        *parents, leaf = key.split(".")
-        node = tree
-        for parent in parents:
-            node = node.get(parent, {})
-        node.pop(leaf, None)
-    return tree
-
-
-def config_hash(config: Config) -> str:
-    """Short stable hash of the resolved config (less :data:`UNHASHED`): keys a run for
-    resuming and for skipping complete sweep members."""
-    text = yaml.safe_dump(hashed_dict(config), sort_keys=True)
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
-
-
-def differing_keys(config: Config, other: dict) -> list[str]:
-    """The dotted keys whose values differ between ``config`` and another run's config
-    (``other``: its :func:`to_dict`, e.g. read back from YAML), :data:`UNHASHED` aside."""
-    mine, theirs = flatten(hashed_dict(config)), flatten(other)
-    return sorted(key for key in set(mine) | set(theirs)
-                  if key not in UNHASHED and mine.get(key) != theirs.get(key))

@@ -14,14 +14,9 @@ import yaml
 from threadpoolctl import threadpool_limits
 
 from sphpf import ConfigError, NumericalError, RunInterrupted, __version__
-from sphpf.config import (
-    Config,
-    config_hash,
-    differing_keys,
-    fail,
-    to_yaml,
-    validate_generic,
-)
+from sphpf.config import Config, fail, validate_generic
+from sphpf.geometry import dimension
+from sphpf.identity import config_hash, differing_keys, to_yaml
 from sphpf.io import Checkpoints, checkpoint_attrs, checkpoints, load_checkpoint, read_attrs, save
 from sphpf.scenes import SCENES
 
@@ -40,8 +35,20 @@ def validate(config: Config) -> Config:
         fail("scene", name, f"one of {sorted(SCENES)}")
     scene = SCENES[name]
     validate_generic(config, scene.needs)
+    dim = dimension(config.geometry.name)
+    if dim == 3 and dim not in scene.dims:  # one line, before the scene builds anything
+        fail("geometry", config.geometry.name, f"it is 3D, and scene={name} runs in "
+             f"{' and '.join(f'{d}D' for d in scene.dims)} only (3D scenes: "
+             f"{', '.join(sorted(n for n, s in SCENES.items() if 3 in s.dims))}; the 3D phase "
+             "field, its FD baseline and the narrow band come in the next issue)")
     scene.validate(config)
     return config
+
+
+def run_dimension(config: Config, scene) -> int:
+    """The run's dimension: its geometry's, or the scene's one (``diffusion_1d``)."""
+    dim = dimension(config.geometry.name)
+    return dim if dim in scene.dims else scene.dims[0]
 
 
 def complete(path: Path, digest: str) -> bool:
@@ -154,8 +161,9 @@ def run(config: Config, out_dir: str | Path) -> Path:
         kwargs["checkpoints"] = Checkpoints(
             out_dir, config.output.checkpoint_every,
             {"config_hash": digest, "config": to_yaml(config)}, resume)
-    log.info("scene %s (builds: %s), kernel %s", config.scene.name, ", ".join(scene.needs),
-             config.kernel.family)
+    dim = run_dimension(config, scene)
+    log.info("scene %s in %dD (builds: %s), kernel %s", config.scene.name, dim,
+             ", ".join(scene.needs), config.kernel.family)
     start = time.perf_counter()
     # one BLAS thread while the scene runs: Numba's threads hold the cores, and OpenBLAS
     # threads that spin after a numpy dot or matmul between two parallel kernels take a
@@ -171,6 +179,7 @@ def run(config: Config, out_dir: str | Path) -> Path:
             "sphpf_version": __version__,
             "scene": config.scene.name,
             "scene_needs": ", ".join(scene.needs),
+            "dimension": dim,
             "kernel": config.kernel.family,
             "wall_seconds": wall,
             "config": to_yaml(config),

@@ -15,7 +15,7 @@ import pytest
 from conftest import composed
 
 from sphpf import ConfigError, NumericalError
-from sphpf.config import config_hash
+from sphpf.identity import config_hash
 from sphpf.io import Checkpoints, checkpoints, load
 from sphpf.runner import resume_state, run, validate
 

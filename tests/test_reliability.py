@@ -19,7 +19,7 @@ import yaml
 from conftest import composed
 
 from sphpf import ConfigError
-from sphpf.config import config_hash, to_yaml
+from sphpf.identity import config_hash, to_yaml
 from sphpf.io import Checkpoints, atomic_path, checkpoint_attrs, checkpoints, load
 from sphpf.runner import run, validate
 
@@ -277,9 +277,9 @@ def test_a_spacing_of_1e_6_on_the_disk_is_refused_by_its_estimate_before_any_par
         monkeypatch.setitem(particles.DISTRIBUTIONS, name, no_particles)
     estimates = []
 
-    def spy(count, key, value):
+    def spy(count, key, value, *per_particle):
         estimates.append((count, key, value))
-        return check(count, key, value)
+        return check(count, key, value, *per_particle)
 
     check = components.check_particle_count
     monkeypatch.setattr(components, "check_particle_count", spy)
