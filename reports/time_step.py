@@ -17,7 +17,6 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from sphpf.integrators import ORDER
 from sphpf.report import Report, percent, read_runs, subplots
 
 QUANTITIES = ("tip", "solid")
@@ -50,6 +49,7 @@ def run_attrs(path: str) -> dict:
         return {"heat substeps": int(a.get("heat_substeps", 1)),
                 "integrator": str(a.get("integrator", "euler")),
                 "dt mode": str(a.get("dt_mode", "fixed")),
+                "order": int(a.get("integrator_order", 1)),
                 "rejected": int(a.get("rejected_steps", 0))}
 
 
@@ -59,7 +59,6 @@ def main(dirs, time: float = 0.2) -> None:
     extra = pd.DataFrame([run_attrs(path) for path in table["result"]], index=table.index)
     table = table.join(extra)
     table["steps"] = table["steps"].astype(int)
-    table["order"] = table["integrator"].map(ORDER)
     table = table.sort_values(["order", "dt mode", "heat substeps", "dt"],
                               ascending=[True, False, True, False])
     # the runs a limit is taken from: fixed steps, one heat step a step, per integrator
@@ -76,7 +75,8 @@ def main(dirs, time: float = 0.2) -> None:
     for integrator, group in table[plain].groupby("integrator", sort=False):
         limits[integrator] = {name: richardson(group["dt"], group[f"{name} {time:g}"])
                               for name in QUANTITIES}
-    best = max(limits, key=ORDER.get) if limits else None
+    orders = dict(zip(table["integrator"], table["order"], strict=True))
+    best = max(limits, key=orders.get) if limits else None
     for name in QUANTITIES:
         reference = limits[best][name][0] if best else math.nan
         table[f"{name} error"] = table[f"{name} {time:g}"] / reference - 1.0

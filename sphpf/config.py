@@ -15,7 +15,6 @@ import re
 from dataclasses import dataclass, field
 from typing import Any
 
-
 from sphpf import ConfigError
 from sphpf.approx import FAMILIES, phs
 from sphpf.boundary import GHOST_MODES

@@ -134,7 +134,7 @@ class FixedClock:
         return {}
 
     def attrs(self) -> dict:
-        return {"dt_mode": "fixed"}
+        return {"dt_mode": "fixed", "integrator_order": ORDER[self.integrator]}
 
 
 # The step-size controller's constants (Hairer, Norsett & Wanner, Solving ODEs I, II.4):
@@ -222,7 +222,8 @@ class AdaptiveClock:
                                         for key in ("accepted", "rejected"))
 
     def attrs(self) -> dict:
-        return {"dt_mode": "adaptive", "tolerance": float(self.tolerance),
+        return {"dt_mode": "adaptive", "integrator_order": ORDER[self.integrator],
+                "tolerance": float(self.tolerance),
                 "accepted_steps": int(self.accepted), "rejected_steps": int(self.rejected),
                 "dt_smallest": float(self.smallest), "dt_largest": float(self.largest)}
 
