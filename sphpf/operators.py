@@ -30,11 +30,14 @@ from numba import njit, prange
 from sphpf.approx.linalg import lu_factor, lu_solve
 
 
-@njit(cache=True, parallel=True)
+# The weights below are built once per discretization and take milliseconds (the default
+# job's 20,805 particles: 4 and 30 ms serial), so they run serial: parallel=True compiled
+# them 3-4x slower (1-4 s of a fresh clone's first run) to save a few of those milliseconds.
+@njit(cache=True)
 def brookshaw_weights(centers, points, indptr, indices, dN, out):
     """``out[p] = 2 r_ji . grad N_ij / |r_ji|^2`` (zero for coincident points)."""
     n, dim = centers.shape
-    for i in prange(n):
+    for i in range(n):
         for p in range(indptr[i], indptr[i + 1]):
             j = indices[p]
             dot = 0.0
@@ -59,7 +62,7 @@ def _scaled_monomials(point, center, scale, mono):
             q += 1
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def corrected_brookshaw_weights(centers, points, indptr, indices, brookshaw, out):
     """Second-order consistent Laplacian weights from Brookshaw's (written into ``out``).
 
@@ -72,7 +75,7 @@ def corrected_brookshaw_weights(centers, points, indptr, indices, brookshaw, out
     """
     n, dim = centers.shape
     m = dim + dim * (dim + 1) // 2
-    for i in prange(n):
+    for i in range(n):
         start, stop = indptr[i], indptr[i + 1]
         scale = 0.0
         for p in range(start, stop):
@@ -85,8 +88,9 @@ def corrected_brookshaw_weights(centers, points, indptr, indices, brookshaw, out
             out[p] = brookshaw[p]
         if stop - start < m + 1 or scale == 0.0:
             continue
-        normal = np.zeros((m, m))
-        rhs = np.zeros((m, 1))
+        # 2-D views as every dense solve takes (linalg: one compiled layout for all callers)
+        normal = np.zeros((m, m))[:, :]
+        rhs = np.zeros((m, 1))[:, :]
         mono = np.empty(m)
         # target: sum b q_k = 0, sum b q_k q_l = 2 delta_kl, in scaled weights b = L s^2
         q = 0

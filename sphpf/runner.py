@@ -11,6 +11,7 @@ import zipfile
 from pathlib import Path
 
 import yaml
+from numba.core import event
 from threadpoolctl import threadpool_limits
 
 from sphpf import ConfigError, NumericalError, RunInterrupted, __version__
@@ -156,11 +157,18 @@ def run(config: Config, out_dir: str | Path) -> Path:
             {"config_hash": digest, "config": to_yaml(config)}, resume)
     log.info("scene %s (builds: %s), kernel %s", config.scene.name, ", ".join(scene.needs),
              config.kernel.family)
+    # Numba fires "numba:compile" around each compilation of a kernel for a signature its
+    # cache does not hold (loading from the cache fires none); a kernel's compilation
+    # compiles the kernels it calls inside its own, so the timer adds up the outermost
+    # events only: the seconds of the run spent compiling (0 with a warm cache), a part of
+    # wall_seconds and of the build / spectrum / loop seconds where it happened.
+    compile_clock = event.TimingListener()
     start = time.perf_counter()
     # one BLAS thread while the scene runs: Numba's threads hold the cores, and OpenBLAS
     # threads that spin after a numpy dot or matmul between two parallel kernels take a
     # core from them (the band run's per-step dot over 10,000+ nodes: 27 s against 12 s)
-    with threadpool_limits(limits=1, user_api="blas"):
+    with threadpool_limits(limits=1, user_api="blas"), \
+            event.install_listener("numba:compile", compile_clock):
         dataset = scene.run(config, **kwargs)
     wall = time.perf_counter() - start
     dataset.attrs.setdefault("status", "completed")  # scenes without a loop finish or raise
@@ -173,6 +181,7 @@ def run(config: Config, out_dir: str | Path) -> Path:
             "scene_needs": ", ".join(scene.needs),
             "kernel": config.kernel.family,
             "wall_seconds": wall,
+            "compile_seconds": compile_clock.duration if compile_clock.done else 0.0,
             "config": to_yaml(config),
             "config_hash": digest,
             **environment(),

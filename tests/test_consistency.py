@@ -1,5 +1,6 @@
 """Consistency of every registered family on jittered particles (30 % of the spacing)."""
 
+import numba
 import numpy as np
 import pytest
 from conftest import jittered_lattice
@@ -120,3 +121,20 @@ def test_ill_conditioning_is_refused_with_the_condition_number(jittered):
     points, spacing = jittered
     with pytest.raises(NumericalError, match=r"condition number .* exceeds kernel.max_condition"):
         build("rbf_ge", points, spacing, gamma=0.01, max_condition=1e8)
+
+
+@pytest.mark.parametrize("name", ["rbf_ge", "mls_s4"])
+def test_the_weights_do_not_depend_on_the_build_threads(name):
+    # 1,600 centers: several chunks (over_chunks) for the threads to share; one thread is
+    # one serial call over every center, the truth the threaded build must match bit for bit
+    points, spacing = jittered_lattice(40)
+    threads = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        serial = build(name, points, spacing)
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)  # every thread Numba has
+        threaded = build(name, points, spacing)
+    finally:
+        numba.set_num_threads(threads)
+    for field in ("N", "dN", "condition", "reproduction_error"):
+        assert np.array_equal(getattr(serial, field), getattr(threaded, field))

@@ -27,6 +27,8 @@ def test_result_file_contract(tmp_path, overrides, needs):
     ds = load(path)
     for key in ("sphpf_version", "scene", "kernel", "wall_seconds", "config", "config_hash"):
         assert key in ds.attrs
+    # Numba's compile seconds of the run: a part of its wall time (0 with a warm cache)
+    assert 0.0 <= ds.attrs["compile_seconds"] <= ds.attrs["wall_seconds"]
     assert ds.attrs["scene_needs"] == needs
     assert yaml.safe_load(ds.attrs["config"])["scene"]["name"] == ds.attrs["scene"]
     if ds.attrs["scene"] == "peaks":

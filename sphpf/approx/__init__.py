@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from functools import partial
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from sphpf import NumericalError
 from sphpf.approx import mls, rbf, sph
@@ -95,7 +95,9 @@ class Interpolants:
         return self.indptr.shape[0] - 1
 
 
-@njit(cache=True, parallel=True)
+# serial: a check over the pairs, milliseconds per discretization; parallel=True compiled
+# it 3x slower (1-2 s of a fresh clone's first run), as operators.brookshaw_weights
+@njit(cache=True)
 def polynomial_reproduction_error(centers, points, indptr, indices, N, dN, h, degree, out):
     """Largest error of the weights in reproducing monomials of ``degree`` (<= 2).
 
@@ -106,7 +108,7 @@ def polynomial_reproduction_error(centers, points, indptr, indices, N, dN, h, de
     (normalized SPH gradients are only used in difference form, Eq. 19).
     """
     n_centers, dim = centers.shape
-    for i in prange(n_centers):
+    for i in range(n_centers):
         worst = 0.0
         s = np.empty(dim)
         # monomial exponents handled explicitly: 1, s_k, s_k s_l

@@ -2,7 +2,10 @@
 condition estimate (Hager's method), used per center by the RBF and MLS builders.
 
 Everything works in caller-provided scratch arrays so the builders allocate nothing per
-center.
+center. The matrices (``a``, ``lu``, ``b``) are passed as 2-D views (``x[:n, :]``,
+``x[:, :]``: Numba's layout ``A``) by every caller, so that each function compiles once: a
+C-contiguous array in one caller and a view in another would compile it twice on a fresh
+clone's first run.
 """
 
 from __future__ import annotations

@@ -29,8 +29,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
+from sphpf.approx.chunks import over_chunks
 from sphpf.approx.linalg import (
     dd_lu_factor,
     dd_lu_solve,
@@ -124,96 +125,99 @@ def reduction_for(kind: int, gamma: float, degree: int) -> int:
     return 2 if degree >= 1 else 1
 
 
-CHUNK = 256  # centers per parallel task: scratch arrays are allocated once per chunk
+CHUNK = 256  # centers per thread's task: scratch arrays are allocated once per chunk
 
 
-@njit(cache=True, parallel=True)
-def _build(centers, points, indptr, indices, h, kind, gamma, degree, reduction, max_n,
-           extended_above, N, dN, condition):
-    n_centers, dim = centers.shape
+@njit(cache=True, nogil=True)  # nogil: over_chunks runs it on threads
+def _build_rows(first, last, centers, points, indptr, indices, h, kind, gamma, degree,
+                reduction, max_n, extended_above, N, dN, condition):
+    """The weights of centers ``first..last-1`` (``build``), with scratch arrays of their own."""
+    dim = centers.shape[1]
     m = poly_size(dim, degree)
-    n_chunks = (n_centers + CHUNK - 1) // CHUNK
-    for chunk in prange(n_chunks):
-        big = max_n + m
-        g_full = np.empty((big, big))
-        g_copy_full = np.empty((big, big))
-        g_lo_full = np.empty((big, big))
-        rhs_lo_full = np.empty((big, 1 + dim))
-        rhs_full = np.empty((big, 1 + dim))
-        piv_full = np.empty(big, dtype=np.int64)
-        work_full = np.empty((big, 2))
-        s = np.empty((max_n, dim))
-        p = np.empty(m)
-        dp = np.empty((dim, m))
-        for i in range(chunk * CHUNK, min(n_centers, (chunk + 1) * CHUNK)):
-            start = indptr[i]
-            n = indptr[i + 1] - start
-            size = n + m
-            g = g_full[:size, :size]
-            rhs = rhs_full[:size]
-            piv = piv_full[:size]
-            work = work_full[:size]
-            g[:, :] = 0.0
-            rhs[:, :] = 0.0
-            for a in range(n):
-                j = indices[start + a]
-                for k in range(dim):
-                    s[a, k] = (points[j, k] - centers[i, k]) / h
-            for a in range(n):
-                for b in range(a, n):
-                    r2 = 0.0
-                    for k in range(dim):
-                        d = s[a, k] - s[b, k]
-                        r2 += d * d
-                    phi, _ = radial(kind, gamma, r2, reduction)
-                    g[a, b] = phi
-                    g[b, a] = phi
-                poly_basis(s[a], degree, p)
-                for q in range(m):
-                    g[a, n + q] = p[q]
-                    g[n + q, a] = p[q]
-                # Right-hand sides at the center s = 0: phi(|s_a|) and
-                # d/ds_k phi(|s - s_a|) = (1/r dphi/dr) (s_k - s_ak) = -(1/r dphi/dr) s_ak.
+    big = max_n + m
+    g_full = np.empty((big, big))
+    g_copy_full = np.empty((big, big))
+    g_lo_full = np.empty((big, big))
+    rhs_lo_full = np.empty((big, 1 + dim))
+    rhs_full = np.empty((big, 1 + dim))
+    piv_full = np.empty(big, dtype=np.int64)
+    work_full = np.empty((big, 2))
+    s = np.empty((max_n, dim))
+    p = np.empty(m)
+    dp = np.empty((dim, m))
+    for i in range(first, last):
+        start = indptr[i]
+        n = indptr[i + 1] - start
+        size = n + m
+        g = g_full[:size, :size]
+        rhs = rhs_full[:size, :]  # a 2-D view as every dense solve takes (linalg)
+        piv = piv_full[:size]
+        work = work_full[:size]
+        g[:, :] = 0.0
+        rhs[:, :] = 0.0
+        for a in range(n):
+            j = indices[start + a]
+            for k in range(dim):
+                s[a, k] = (points[j, k] - centers[i, k]) / h
+        for a in range(n):
+            for b in range(a, n):
                 r2 = 0.0
                 for k in range(dim):
-                    r2 += s[a, k] * s[a, k]
-                phi, dphi_r = radial(kind, gamma, r2, reduction)
-                rhs[a, 0] = phi
-                for k in range(dim):
-                    rhs[a, 1 + k] = -dphi_r * s[a, k]
-            rhs[n, 0] = 1.0  # p(0) = [1, 0, ...]
-            poly_basis_gradient_at_origin(dim, degree, dp)
+                    d = s[a, k] - s[b, k]
+                    r2 += d * d
+                phi, _ = radial(kind, gamma, r2, reduction)
+                g[a, b] = phi
+                g[b, a] = phi
+            poly_basis(s[a], degree, p)
+            for q in range(m):
+                g[a, n + q] = p[q]
+                g[n + q, a] = p[q]
+            # Right-hand sides at the center s = 0: phi(|s_a|) and
+            # d/ds_k phi(|s - s_a|) = (1/r dphi/dr) (s_k - s_ak) = -(1/r dphi/dr) s_ak.
+            r2 = 0.0
             for k in range(dim):
-                for q in range(m):
-                    rhs[n + q, 1 + k] = dp[k, q]
-            g_norm = norm1(g)
-            g_copy = g_copy_full[:size, :size]
-            g_copy[:, :] = g
-            if not lu_factor(g, piv):
-                condition[i] = np.inf
-                for a in range(n):
-                    N[start + a] = np.nan
-                    for k in range(dim):
-                        dN[k, start + a] = np.nan
-                continue
-            condition[i] = g_norm * inverse_norm1_estimate(g, piv, work)
-            if condition[i] > extended_above:
-                # Too ill-conditioned for double elimination: redo it in double-double.
-                g_lo = g_lo_full[:size, :size]
-                rhs_lo = rhs_lo_full[:size]
-                g_lo[:, :] = 0.0
-                rhs_lo[:, :] = 0.0
-                dd_lu_factor(g_copy, g_lo, piv)
-                dd_lu_solve(g_copy, g_lo, piv, rhs, rhs_lo)
-                for a in range(size):
-                    for c in range(1 + dim):
-                        rhs[a, c] += rhs_lo[a, c]
-            else:
-                lu_solve(g, piv, rhs)
+                r2 += s[a, k] * s[a, k]
+            phi, dphi_r = radial(kind, gamma, r2, reduction)
+            rhs[a, 0] = phi
+            for k in range(dim):
+                rhs[a, 1 + k] = -dphi_r * s[a, k]
+        rhs[n, 0] = 1.0  # p(0) = [1, 0, ...]
+        poly_basis_gradient_at_origin(dim, degree, dp)
+        for k in range(dim):
+            for q in range(m):
+                rhs[n + q, 1 + k] = dp[k, q]
+        g_norm = norm1(g)
+        g_copy = g_copy_full[:size, :size]
+        # element by element: an array assignment's shape check compiles Numba's
+        # string formatting for its error message (2 s of a fresh clone's first run)
+        for a in range(size):
+            for b in range(size):
+                g_copy[a, b] = g[a, b]
+        if not lu_factor(g, piv):
+            condition[i] = np.inf
             for a in range(n):
-                N[start + a] = rhs[a, 0]
+                N[start + a] = np.nan
                 for k in range(dim):
-                    dN[k, start + a] = rhs[a, 1 + k] / h  # d/dx = (1/h) d/ds
+                    dN[k, start + a] = np.nan
+            continue
+        condition[i] = g_norm * inverse_norm1_estimate(g, piv, work)
+        if condition[i] > extended_above:
+            # Too ill-conditioned for double elimination: redo it in double-double.
+            g_lo = g_lo_full[:size, :size]
+            rhs_lo = rhs_lo_full[:size, :]
+            g_lo[:, :] = 0.0
+            rhs_lo[:, :] = 0.0
+            dd_lu_factor(g_copy, g_lo, piv)
+            dd_lu_solve(g_copy, g_lo, piv, rhs, rhs_lo)
+            for a in range(size):
+                for c in range(1 + dim):
+                    rhs[a, c] += rhs_lo[a, c]
+        else:
+            lu_solve(g, piv, rhs)
+        for a in range(n):
+            N[start + a] = rhs[a, 0]
+            for k in range(dim):
+                dN[k, start + a] = rhs[a, 1 + k] / h  # d/dx = (1/h) d/ds
 
 
 def build(centers, points, volume, indptr, indices, h, *, kind, gamma, degree=1,
@@ -230,6 +234,7 @@ def build(centers, points, volume, indptr, indices, h, *, kind, gamma, degree=1,
     condition = np.empty(centers.shape[0])
     counts = np.diff(indptr)
     max_n = int(counts.max()) if counts.size else 0
-    _build(centers, points, indptr, indices, float(h), kind, float(gamma), int(degree),
-           reduction_for(kind, gamma, degree), max_n, float(extended_above), N, dN, condition)
+    args = (centers, points, indptr, indices, float(h), kind, float(gamma), int(degree),
+            reduction_for(kind, gamma, degree), max_n, float(extended_above), N, dN, condition)
+    over_chunks(_build_rows, centers.shape[0], CHUNK, *args)
     return N, dN, condition
