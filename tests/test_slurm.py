@@ -193,3 +193,29 @@ def test_a_sweep_through_slurm_equals_the_local_sweep(slurm, tmp_path):
         assert (table.drop(index="4")["status"] == "completed").all()
         assert table.loc["4", "particles.n"] == 4
     assert list(tables["slurm"]["status"]) == list(tables["local"]["status"])
+
+
+# A member past its time limit. With hydra.launcher.timeout_min=1, SLURM's warning signal
+# (submitit's sbatch --signal=USR2@120) is due at once and comes at slurmctld's next check
+# (every 30 s at most): submitit ends the job then, before sphpf writes anything. The member
+# is a seed run far longer than that (t_end=100) on coarse particles.
+PAST_ITS_LIMIT = ["scene=seed", "narrow_band=off", "particles.spacing=0.1", "t_end=100",
+                  "output.plot=false", "cache.enabled=false"]
+
+
+def test_a_member_past_its_time_limit_is_reported_as_killed_by_slurm(slurm, tmp_path):
+    from sphpf.report.tables import read_runs
+
+    env = {**slurm, "PYTHONPATH": str(ROOT), "NUMBA_NUM_THREADS": "1"}
+    sweep_dir = tmp_path / "slurm"
+    start = time.perf_counter()
+    result = subprocess.run([sys.executable, "-m", "sphpf.run", "-m", *SLURM[:-1],
+                             "hydra.launcher.timeout_min=1", *PAST_ITS_LIMIT,
+                             f"hydra.sweep.dir={sweep_dir}"], cwd=tmp_path, env=env,
+                            capture_output=True, text=True, timeout=300)
+    print(f"the member past its limit ended {time.perf_counter() - start:.1f} s after submission")
+    assert result.returncode != 0
+    assert not (sweep_dir / "0" / "result.nc").exists()
+    status = read_runs(sweep_dir).set_index("run").loc["0", "status"]
+    assert status.startswith("killed by SLURM: TIMEOUT (job "), status
+    assert status.endswith("raise hydra.launcher.timeout_min (1)"), status

@@ -1,11 +1,12 @@
 """A sweep's result files as one pandas table, one row per run.
 
 A run is a directory with a ``result.nc``, or one that a refused or failed run left with
-``error.txt`` (its row carries the message in ``status``). Every row has the run's resolved
-config (flattened, dotted keys), ``method`` (the kernel family on particles, the stencil on
-the FD grid), ``status`` and ``wall_s``, and the numbers its scene records: tips, velocities
-and solid fractions at the requested times for the dendrite scenes, the errors of Eq. 95 for
-``peaks``, the errors against the exact series for ``diffusion_1d``.
+``error.txt`` (its row carries the message in ``status``), or one SLURM killed (its row says
+so: ``killed by SLURM: TIMEOUT ...``, :mod:`sphpf.report.cluster`). Every row has the run's
+resolved config (flattened, dotted keys), ``method`` (the kernel family on particles, the
+stencil on the FD grid), ``status`` and ``wall_s``, and the numbers its scene records: tips,
+velocities and solid fractions at the requested times for the dendrite scenes, the errors of
+Eq. 95 for ``peaks``, the errors against the exact series for ``diffusion_1d``.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import xarray as xr
 import yaml
 
 from sphpf.approx import FAMILIES
+from sphpf.report.cluster import slurm_end
 
 DENDRITE_SCENES = ("seed", "multi_seed", "planar")
 # the columns a dendrite study's table shows (those its runs have)
@@ -39,10 +41,12 @@ def result_files(sweep_dir: str | Path) -> list[Path]:
 
 
 def run_dirs(*sweep_dirs: str | Path) -> list[Path]:
-    """Every run directory under the sweep directories: those with a result file and those a
-    failed run left with ``error.txt``, sorted."""
+    """Every run directory under the sweep directories: those with a result file, those a
+    failed run left with ``error.txt``, and those Hydra started (``.hydra/``) whose process
+    was killed before it wrote either (by SLURM: :mod:`sphpf.report.cluster`), sorted."""
     found = {p.parent for d in sweep_dirs for name in (RESULT, "error.txt")
              for p in Path(d).rglob(name)}
+    found |= {p.parent.parent for d in sweep_dirs for p in Path(d).rglob(".hydra/hydra.yaml")}
     if not found:
         sys.exit(f"no runs under {', '.join(map(str, sweep_dirs))}: run the experiment first")
     return sorted(found)
@@ -154,7 +158,20 @@ def failed_row(run: Path) -> dict:
         except Exception:  # unresolvable interpolations: keep the raw text's keys
             config = yaml.safe_load(saved.read_text()) or {}
     error = (run / "error.txt").read_text().strip() if (run / "error.txt").is_file() else ""
-    return {"config": config, "status": error or "no result file", "wall_s": np.nan}
+    return {"config": config, "status": with_slurm_end(run, error) or "no result file",
+            "wall_s": np.nan}
+
+
+def with_slurm_end(run: Path, status: str) -> str:
+    """``status`` with what SLURM did to the run where it ended it: the reason alone for a run
+    that left nothing (``status`` empty), appended to a stop its process recorded (SLURM's
+    SIGTERM: ``interrupted ... by SIGTERM``)."""
+    if status and "SIGTERM" not in status:
+        return status
+    end = slurm_end(run)
+    if end is None or (status and not end.startswith("killed")):
+        return status
+    return f"{status} ({end})" if status else end
 
 
 def read_runs(*sweep_dirs: str | Path, times=(0.1, 0.2), reference: float | None = None,
@@ -169,7 +186,7 @@ def read_runs(*sweep_dirs: str | Path, times=(0.1, 0.2), reference: float | None
             with xr.open_dataset(path) as ds:
                 config = yaml.safe_load(ds.attrs["config"])
                 scene = ds.attrs.get("scene", "?")
-                row = {"status": ds.attrs.get("status", "completed"),
+                row = {"status": with_slurm_end(run, ds.attrs.get("status", "completed")),
                        "wall_s": float(ds.attrs["wall_seconds"])}
                 if scene in DENDRITE_SCENES:
                     row.update(dendrite_numbers(ds, times, reference, ref_time))
