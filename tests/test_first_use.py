@@ -162,3 +162,28 @@ def test_the_refusal_of_uniform_random_particles_names_the_way_out(tmp_path):
 def test_a_refusal_of_a_derived_spacing_names_the_key_the_user_set(overrides, named):
     with pytest.raises(ConfigError, match=named):
         validate(composed(*overrides, base=()))
+
+
+@pytest.mark.parametrize("overrides,named", [
+    # a null scene.centre is the domain's centre: inside the hole of square_with_hole
+    (["geometry=square_with_hole"], r"^scene\.centre \(null: the centre of the domain's "
+     r"bounding box\) = \[3\.0, 3\.0\] is not allowed: .*set scene\.centre="),
+    (["scene.centre=[3.0, 3.2]", "geometry=square_with_hole"],
+     r"^scene\.centre = \[3\.0, 3\.2\] is not allowed: outside the domain"),
+    # the domain the user shrank, not only the seed's default radius, is named
+    (["geometry.radius=0.05"], r"^scene\.radius = 0\.1 is not allowed: .*geometry=disk.*"
+     r"larger domain \(geometry\.\*\)"),
+    (["scene=planar", "geometry=square", "geometry.length=0.3"],
+     r"^scene\.height = 0\.3 is not allowed: .*geometry=square"),
+    # the steady tip's window the user set, against the scene's default run length
+    (["scene=kr_steady_tip", "scene.velocity_window=2500"],
+     r"^scene\.velocity_window = 2500\.0 is not allowed: .*t_end \(null: the scene's 2000\)"),
+    (["scene=kr_steady_tip", "t_end=50"], r"^t_end = 50\.0 is not allowed"),
+    (["scene=kr_steady_tip", "scene.record_interval=60"],
+     r"^scene\.velocity_window = 100\.0 is not allowed: .*scene\.record_interval = 60"),
+    (["scene=pfhub_bm3", "geometry.length=10"], r"^scene\.radius = 8\.0 is not allowed: .*"
+     r"geometry\.length / 2 = 5"),
+])
+def test_a_refusal_names_the_key_the_user_set(overrides, named):
+    with pytest.raises(ConfigError, match=named):
+        validate(composed(*overrides, base=()))

@@ -118,13 +118,17 @@ def validate(config) -> None:
             fail(f"scene.{key}", value, "a number > 0")
     if scene.velocity_window < 2 * scene.record_interval:
         fail("scene.velocity_window", scene.velocity_window,
-             f">= 2 scene.record_interval ({2 * scene.record_interval:g}): a slope needs two "
-             "records")
-    t_end = config.t_end if config.t_end is not None else DEFAULT_T_END
-    if config.steps is None and t_end < scene.velocity_window + scene.record_interval:
-        fail("t_end", t_end, f">= scene.velocity_window + scene.record_interval "
-             f"({scene.velocity_window + scene.record_interval:g}): the run's end needs a "
-             "whole velocity window")
+             f">= 2 scene.record_interval (scene.record_interval = {scene.record_interval:g}): "
+             "a slope needs two records")
+    window = scene.velocity_window + scene.record_interval
+    if config.steps is None and config.t_end is not None and config.t_end < window:
+        fail("t_end", config.t_end, f">= scene.velocity_window + scene.record_interval "
+             f"({window:g}): the run's end needs a whole velocity window")
+    if config.steps is None and config.t_end is None and DEFAULT_T_END < window:
+        # the run's length is the scene's default: the window the user set is what is refused
+        fail("scene.velocity_window", scene.velocity_window, f"scene.velocity_window + "
+             f"scene.record_interval ({window:g}) must fit in the run, t_end (null: the "
+             f"scene's {DEFAULT_T_END:g}): a shorter window, or a larger t_end")
     config = resolved(config)
     pfhub_bm3.validate(config)
 

@@ -23,9 +23,13 @@ def check_initial_solid(config, domain) -> None:
         if scene.height + scene.amplitude >= top:
             raise ConfigError(f"scene.height = {scene.height!r} is not allowed: the front "
                               f"(with scene.amplitude {scene.amplitude!r}) must stay below the "
-                              f"domain's height {top:.4g}")
+                              f"domain's height {top:.4g} (geometry={domain.name}: a larger "
+                              "domain via geometry.*)")
         return
     key = "scene.centre" if scene.name == "seed" else "scene.centres"
+    if scene.name == "seed" and scene.centre is None:
+        # the centre is derived, not typed: a refusal names what the user sets to move it
+        key = "scene.centre (null: the centre of the domain's bounding box)"
     if scene.name == "seed":
         centres = [scene.centre] if scene.centre is not None else \
             [(0.5 * (domain.bbox[0] + domain.bbox[1])).tolist()]
@@ -38,12 +42,13 @@ def check_initial_solid(config, domain) -> None:
             raise ConfigError(f"{key} = {centre!r} is not allowed: an [x, y] pair") from None
         if not domain.contains(point[None, :])[0]:
             raise ConfigError(f"{key} = {point.tolist()} is not allowed: outside the domain "
-                              f"{domain.name!r}")
+                              f"(geometry={domain.name}): set scene.centre=[x, y] inside it")
         farthest = float(np.max(np.linalg.norm(corners - point, axis=1)))
         if scene.radius >= farthest:
             raise ConfigError(f"scene.radius = {scene.radius!r} is not allowed: the seed at "
-                              f"{point.tolist()} covers the whole domain {domain.name!r} "
-                              f"(its farthest point is {farthest:.4g} away)")
+                              f"{point.tolist()} covers the whole domain (geometry="
+                              f"{domain.name}, its farthest point {farthest:.4g} away): a "
+                              "smaller scene.radius or a larger domain (geometry.*)")
 
 
 def _profile(signed_distance: np.ndarray, width: float) -> np.ndarray:
