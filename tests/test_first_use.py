@@ -183,6 +183,9 @@ def test_a_refusal_of_a_derived_spacing_names_the_key_the_user_set(overrides, na
      r"^scene\.velocity_window = 100\.0 is not allowed: .*scene\.record_interval = 60"),
     (["scene=pfhub_bm3", "geometry.length=10"], r"^scene\.radius = 8\.0 is not allowed: .*"
      r"geometry\.length / 2 = 5"),
+    # a domain too large for memory at the default spacing: the geometry is named too
+    (["geometry.radius=1e9"], r"^particles\.spacing \(null: 4 model\.eps_bar\) = 0\.04 is not "
+     r"allowed: .* memory available, in the domain of geometry=disk \(area 3\.14e\+18"),
 ])
 def test_a_refusal_names_the_key_the_user_set(overrides, named):
     with pytest.raises(ConfigError, match=named):

@@ -68,7 +68,11 @@ def check_domain(config, spacing: float | None = None,
     if size is not None:
         _check_size(domain, size, key)
     size = size or spacing or default_spacing(domain)
-    check_particle_count(PARTICLES_PER_CELL * domain.area / size**domain.dim, key, size)
+    try:
+        check_particle_count(PARTICLES_PER_CELL * domain.area / size**domain.dim, key, size)
+    except ConfigError as err:  # the domain's size is as much the user's as the spacing
+        raise ConfigError(f"{err}, in the domain of geometry={domain.name} (area "
+                          f"{domain.area:.3g}: its geometry.* keys)") from err
     return domain
 
 
