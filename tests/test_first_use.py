@@ -183,6 +183,19 @@ def test_a_refusal_of_a_derived_spacing_names_the_key_the_user_set(overrides, na
      r"^scene\.velocity_window = 100\.0 is not allowed: .*scene\.record_interval = 60"),
     (["scene=pfhub_bm3", "geometry.length=10"], r"^scene\.radius = 8\.0 is not allowed: .*"
      r"geometry\.length / 2 = 5"),
+    # the user's bad geometry.length before the default seed radius checked against it
+    (["scene=pfhub_bm3", "geometry.length=-1"],
+     r"^geometry\.length must be a positive number, got -1"),
+    (["scene=kr_steady_tip", "geometry.length=0"],
+     r"^geometry\.length must be a positive number, got 0"),
+    # the band's spacing the user set, before the domain spacing derived from it
+    (["narrow_band.spacing=-1"], r"^narrow_band\.spacing = -1\.0 is not allowed"),
+    (["scene=pfhub_bm3", "narrow_band.spacing=-1"], r"^narrow_band\.spacing = -1\.0 is not"),
+    # the steady tip's heat spacing follows model.W0 when null
+    (["scene=kr_steady_tip", "model.W0=1e9"],
+     r"^particles\.spacing \(null: 1\.6 model\.W0\)=1600000000\.0 is too coarse"),
+    (["scene=kr_steady_tip", "narrow_band.rebuild_margin=1e9"],
+     r"^narrow_band\.half_width = 1\.5 is not allowed: .*narrow_band\.rebuild_margin \(1e\+09\)"),
     # a domain too large for memory at the default spacing: the geometry is named too
     (["geometry.radius=1e9"], r"^particles\.spacing \(null: 4 model\.eps_bar\) = 0\.04 is not "
      r"allowed: .* memory available, in the domain of geometry=disk \(area 3\.14e\+18"),

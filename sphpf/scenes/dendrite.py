@@ -120,7 +120,9 @@ SCHEMAS = {"seed": SeedScene, "multi_seed": MultiSeedScene, "planar": PlanarScen
 
 
 def validate(config) -> None:
-    # the geometry's own parameters first, named geometry.<key>, and the particle count
+    if band_on(config):  # the band's own keys first: a null particles.spacing follows them
+        check_band_keys(config)
+    # the geometry's own parameters, named geometry.<key>, and the particle count
     domain = check_domain(config, scene_spacing(config), spacing_source(config))
     scene = config.scene
     positive = ("height",) if scene.name == "planar" else ("radius",)
@@ -161,9 +163,9 @@ def validate(config) -> None:
 
 
 def validate_band(config) -> None:
-    """The ``narrow_band.*`` keys; a band too narrow for its interface is refused here."""
+    """The ``narrow_band.*`` keys past :func:`check_band_keys` (``validate`` checks those
+    first); a band too narrow for its interface is refused here."""
     nb = config.narrow_band
-    check_band_keys(config)
     psi_safety = nb.psi_dt_safety
     if psi_safety is not None and (isinstance(psi_safety, bool) or not isinstance(
             psi_safety, (int, float)) or not 0 < psi_safety <= 1):

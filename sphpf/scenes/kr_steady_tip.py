@@ -48,6 +48,7 @@ from scipy.special import erfcx
 from sphpf import ConfigError
 from sphpf.config import fail
 from sphpf.diagnostics import isocontour, last_crossing, tip_parabola
+from sphpf.discretization.components import check_derived_spacing, check_domain
 from sphpf.driver import probes as P
 from sphpf.scenes import pfhub_bm3
 from sphpf.scenes.pfhub_bm3 import model_params
@@ -129,6 +130,10 @@ def validate(config) -> None:
         fail("scene.velocity_window", scene.velocity_window, f"scene.velocity_window + "
              f"scene.record_interval ({window:g}) must fit in the run, t_end (null: the "
              f"scene's {DEFAULT_T_END:g}): a shorter window, or a larger t_end")
+    if config.particles.spacing is None:  # derived from model.W0: a refusal names that
+        source = f"{HEAT_SPACING_PER_W0:g} model.W0"
+        spacing = HEAT_SPACING_PER_W0 * config.model.W0
+        check_derived_spacing(config, check_domain(config, spacing, source), spacing, source)
     config = resolved(config)
     pfhub_bm3.validate(config)
 

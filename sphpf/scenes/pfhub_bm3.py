@@ -44,7 +44,7 @@ from sphpf import ConfigError
 from sphpf.config import fail
 from sphpf.diagnostics import last_crossing
 from sphpf.discretization import band
-from sphpf.discretization.components import check_derived_spacing, check_domain
+from sphpf.discretization.components import build_domain, check_derived_spacing, check_domain
 from sphpf.driver import outputs
 from sphpf.driver import probes as P
 from sphpf.driver.run import run_scene
@@ -103,6 +103,9 @@ def validate(config) -> None:
     if config.solver.name not in ("sph_pfm", "fd"):
         raise ConfigError(f"solver = {config.solver.name!r} is not allowed: one of "
                           "['sph_pfm', 'fd']")
+    build_domain(config)  # geometry.length itself first: the radius is checked against it
+    if config.narrow_band.enabled:  # the band's own keys before the spacings derived below
+        check_band_keys(config, " (in W0)")
     if not (isinstance(scene.radius, (int, float)) and 0 < scene.radius
             < 0.5 * config.geometry.length):
         raise ConfigError(f"scene.radius = {scene.radius!r} is not allowed: in (0, "
@@ -131,8 +134,7 @@ def band_spacing(config) -> float:
 def validate_band(config) -> None:
     """The ``narrow_band.*`` keys for the benchmark; a band too narrow or too coarse for the
     interface (3.107 W0 wide) is refused naming its key."""
-    nb = config.narrow_band
-    check_band_keys(config, " (in W0)")
+    nb = config.narrow_band  # check_band_keys: validate checked those first
     if nb.psi_dt_safety is not None:  # its schedule is band_schedule's, at both bounds
         fail("narrow_band.psi_dt_safety", nb.psi_dt_safety, "null for scene=pfhub_bm3 (each "
              "field steps at scene.dt_safety of its own bound)")

@@ -67,6 +67,7 @@ def check_half_width(nb, reach: float, width: float) -> None:
     needed = nb.rebuild_margin + reach / width
     if nb.half_width <= needed:
         fail("narrow_band.half_width", nb.half_width,
-             f"the band is too narrow for its interface: it must exceed the rebuild margin "
-             f"({nb.rebuild_margin:g}) plus one stencil radius ({reach:.4g} = "
-             f"{reach / width:.3g} interface widths of {width:.4g}), i.e. > {needed:.3g}")
+             f"the band is too narrow for its interface: it must exceed "
+             f"narrow_band.rebuild_margin ({nb.rebuild_margin:g}) plus one stencil radius "
+             f"({reach:.4g} = {reach / width:.3g} interface widths of {width:.4g}), i.e. > "
+             f"{needed:.3g}")
