@@ -196,6 +196,9 @@ def test_a_refusal_of_a_derived_spacing_names_the_key_the_user_set(overrides, na
      r"^particles\.spacing \(null: 1\.6 model\.W0\)=1600000000\.0 is too coarse"),
     (["scene=kr_steady_tip", "narrow_band.rebuild_margin=1e9"],
      r"^narrow_band\.half_width = 1\.5 is not allowed: .*narrow_band\.rebuild_margin \(1e\+09\)"),
+    # the band's spacing is in W0: the W0 the user set is named
+    (["scene=pfhub_bm3", "model.W0=1e9"], r"^narrow_band\.spacing = 0\.8 is not allowed: .*"
+     r"model\.W0 = 1e\+09"),
     # a domain too large for memory at the default spacing: the geometry is named too
     (["geometry.radius=1e9"], r"^particles\.spacing \(null: 4 model\.eps_bar\) = 0\.04 is not "
      r"allowed: .* memory available, in the domain of geometry=disk \(area 3\.14e\+18"),

@@ -148,7 +148,8 @@ def validate_band(config) -> None:
     if spacing > scene_spacing(config) * (1.0 + 1e-9):
         fail("narrow_band.spacing", spacing / config.model.W0,
              f"no coarser than the domain particles (particles.spacing "
-             f"{scene_spacing(config):g}): the band carries the interface's resolution")
+             f"{scene_spacing(config):g}; the band's is {spacing:g} with model.W0 = "
+             f"{config.model.W0:g}): the band carries the interface's resolution")
     check_half_width(nb, band_kernel(config).h * spacing, width)
 
 
