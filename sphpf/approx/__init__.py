@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from functools import partial
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from sphpf import NumericalError
 from sphpf.approx import mls, phs, rbf, sph
@@ -107,7 +107,9 @@ class Interpolants:
         return self.indptr.shape[0] - 1
 
 
-@njit(cache=True, parallel=True)
+# serial: a check over the pairs, milliseconds per discretization; parallel=True compiled
+# it 3x slower (1-2 s of a fresh clone's first run), as operators.brookshaw_weights
+@njit(cache=True)
 def polynomial_reproduction_error(centers, points, indptr, indices, N, dN, h, degree, out):
     """Largest error of the weights in reproducing the monomials of total degree <= ``degree``.
 
@@ -126,7 +128,7 @@ def polynomial_reproduction_error(centers, points, indptr, indices, N, dN, h, de
     n_tuples = 0
     for d in range(1, degree + 1):
         n_tuples += dim**d
-    for i in prange(n_centers):
+    for i in range(n_centers):
         s = np.empty(dim)
         gterm = np.empty(dim)
         value0 = 0.0
