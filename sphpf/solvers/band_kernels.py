@@ -155,6 +155,16 @@ def scatter(values, nodes, field):
         field[nodes[k]] = values[k]
 
 
+@njit(cache=True)
+def _stencil_laplacian(U, g, offsets, lap):
+    """The lattice stencil's ``lap U`` at key-grid node ``g`` (difference form)."""
+    U_g = U[g]
+    heat = 0.0
+    for o in range(offsets.shape[0]):
+        heat += lap[o] * (U[g + offsets[o]] - U_g)
+    return heat
+
+
 @njit(cache=True, parallel=True)
 def fine_heat_advance(U, nodes, offsets, lap, dt, diffusivity, source, share, out):
     """U on the band (KR4, or Eq. 38 with one conductivity D) at the active nodes:
@@ -162,11 +172,8 @@ def fine_heat_advance(U, nodes, offsets, lap, dt, diffusivity, source, share, ou
     (the psi step's) and ``source`` the psi change at node k."""
     for k in prange(nodes.shape[0]):
         g = nodes[k]
-        U_g = U[g]
-        heat = 0.0
-        for o in range(offsets.shape[0]):
-            heat += lap[o] * (U[g + offsets[o]] - U_g)
-        out[k] = U_g + dt * diffusivity * heat + share * source[k]
+        out[k] = U[g] + dt * diffusivity * _stencil_laplacian(U, g, offsets, lap) + \
+            share * source[k]
 
 
 @njit(cache=True, parallel=True)
@@ -177,12 +184,8 @@ def fine_heat_rkl2_stage(U, nodes, offsets, lap, dt, diffusivity, source, share,
     M(Y_0)`` with ``dt M(Y) = dt D lap Y + share source`` (:func:`fine_heat_advance`'s
     increment) and ``increment0`` = ``dt M(Y_0)``, fused: one pass as an Euler substep."""
     for k in prange(nodes.shape[0]):
-        g = nodes[k]
-        U_g = U[g]
-        heat = 0.0
-        for o in range(offsets.shape[0]):
-            heat += lap[o] * (U[g + offsets[o]] - U_g)
-        increment = dt * diffusivity * heat + share * source[k]
+        increment = dt * diffusivity * _stencil_laplacian(U, nodes[k], offsets, lap) + \
+            share * source[k]
         out[k] = (mu * current[k] + nu * previous[k] + (1.0 - mu - nu) * start[k]
                   + mu_tilde * increment + gamma_tilde * increment0[k])
 
