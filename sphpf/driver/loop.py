@@ -78,6 +78,7 @@ class _Run:
             self.last_step, self.last_t = int(arrays["last_step"]), float(arrays["last_t"])
             self.before = float(attrs.get("loop_seconds", 0.0))
         self.start = time.perf_counter() - self.before
+        self.saved = stepper.steps  # the step checkpointed last (a resumed one is on disk)
 
     def save(self) -> None:
         self.checkpoints.save(self.stepper.steps, {
@@ -91,6 +92,24 @@ class _Run:
         n = self.stepper.steps
         self.status = (f"interrupted at step {n} (t = {self.stepper.t:.5g}){how}; the "
                        f"last good state (step {self.last_step}) is saved")
+
+    def record_times(self, schedule: Schedule) -> list[float]:
+        """The times of the record steps still ahead: a fixed step reaches ``target dt`` at
+        step ``target`` exactly (``steps dt < target dt`` is ``steps < target``), an
+        adaptive one lands on it; the last is ``t_end`` for an adaptive clock."""
+        dt, done = self.stepper.dt, self.records["t"][-1] if self.records["t"] else None
+        return [min(target * dt, schedule.t_end) for target in schedule.record_steps
+                if done is None or target * dt > done]
+
+    def step_to(self, t_stop: float, stop: StopRequests) -> None:
+        """Step to ``t_stop`` or a stop request, checkpointing when one is due."""
+        stepper, checkpoints = self.stepper, self.checkpoints
+        while stepper.t < t_stop and not stop.requested:
+            if checkpoints is not None and checkpoints.due(stepper.steps) and \
+                    stepper.steps != self.saved:
+                self.save()
+                self.saved = stepper.steps
+            stepper.advance(t_stop)
 
     def record(self, snapshot: bool) -> None:
         stepper = self.stepper
@@ -130,21 +149,10 @@ def run(stepper, probes, schedule: Schedule, checkpoints: Checkpoints | None = N
     if loop.before or stepper.steps:
         log.info("resumed at step %d of %d", stepper.steps, schedule.steps)
     progress = Progress(schedule.steps)
-    saved = stepper.steps  # a resumed state is on disk already
-    recorded = loop.records["step"]
     with StopRequests() as stop:
-        for target in [s for s in schedule.record_steps if not recorded
-                       or s * stepper.dt > loop.records["t"][-1]]:
-            # the record step's time: a fixed step reaches it at step ``target`` exactly
-            # (``steps dt < target dt`` is ``steps < target``), an adaptive one lands on it
-            t_stop = min(target * stepper.dt, schedule.t_end)
+        for t_stop in loop.record_times(schedule):
             try:
-                while stepper.t < t_stop and not stop.requested:
-                    if checkpoints is not None and checkpoints.due(stepper.steps) and \
-                            stepper.steps != saved:
-                        loop.save()
-                        saved = stepper.steps
-                    stepper.advance(t_stop)
+                loop.step_to(t_stop, stop)
             except KeyboardInterrupt:  # a second Ctrl-C (or one raised in a step): the
                 # state may be torn, so no checkpoint; the records are kept (exit 130)
                 loop.end("")
