@@ -261,6 +261,17 @@ def run(config) -> xr.Dataset:
 # --------------------------------------------------------------------------- recording
 
 
+def _add_third_axis(data: dict, coords: dict, x, normal, mesh) -> None:
+    """A 3D run's z coordinate and normals, and the tetrahedra of mesh particles (for the
+    export)."""
+    one = {"units": "1"}
+    data["normal_z"] = ("node", normal[:, 2], {"long_name": "ghost's outward normal, z", **one})
+    coords["z"] = ("node", x[:, 2], {"long_name": "z", **one})
+    if mesh is not None:
+        data["tetrahedra"] = (("cell", "corner"), mesh.tetrahedra,
+                              {"long_name": "tetrahedra of the domain nodes", **one})
+
+
 def dataset(config, particles, ghosts, T, times, dt, steps, report, interp, phi, rate,
             laplacian) -> xr.Dataset:
     n, g = len(particles), len(ghosts.x)
@@ -270,8 +281,7 @@ def dataset(config, particles, ghosts, T, times, dt, steps, report, interp, phi,
     dim = x.shape[1]
     normal = np.vstack([np.zeros((n, dim)), ghosts.normal])
     mean = T @ volume / volume.sum()
-    node = ("node",)
-    snap = ("snapshot",)
+    node, snap = ("node",), ("snapshot",)
     one = {"units": "1"}
     data = {
         "T": (("snapshot", "node"), T_all, {"long_name": "temperature", **one}),
@@ -305,11 +315,7 @@ def dataset(config, particles, ghosts, T, times, dt, steps, report, interp, phi,
     coords = {"x": (node, x[:, 0], {"long_name": "x", **one}),
               "y": (node, x[:, 1], {"long_name": "y", **one})}
     if dim == 3:
-        data["normal_z"] = (node, normal[:, 2], {"long_name": "ghost's outward normal, z", **one})
-        coords["z"] = (node, x[:, 2], {"long_name": "z", **one})
-        if particles.mesh is not None:  # mesh particles: their tetrahedra, for the export
-            data["tetrahedra"] = (("cell", "corner"), particles.mesh.tetrahedra,
-                                  {"long_name": "tetrahedra of the domain nodes", **one})
+        _add_third_axis(data, coords, x, normal, particles.mesh)
     if phi is not None:
         data.update(mode_variables(config, T, volume, times, phi, rate, laplacian))
     ds = xr.Dataset(
