@@ -102,6 +102,14 @@ def run(config) -> xr.Dataset:
         "rel_error_dfdx": (relative_error(dfdx, grad[0]), "relative error of df/dx (Eq. 95)"),
         "rel_error_dfdy": (relative_error(dfdy, grad[1]), "relative error of df/dy (Eq. 95)"),
         "rel_error_f": (relative_error(f, f_approx), "relative error of f (Eq. 95)"),
+        **_build_scalars(points, interp, build_seconds, spacing),
+    }
+    return _dataset(config, scalars)
+
+
+def _build_scalars(points, interp, build_seconds: float, spacing: float) -> dict:
+    """What the build was: its time, the particles, the stencils and their conditioning."""
+    return {
         "build_seconds": (build_seconds, "wall time of neighbour search and interpolants"),
         "n_particles": (len(points), "number of particles"),
         "spacing": (spacing, "particle spacing"),
@@ -111,7 +119,6 @@ def run(config) -> xr.Dataset:
         "max_reproduction_error": (
             float(interp.reproduction_error.max()), "worst polynomial reproduction error"),
     }
-    return _dataset(config, scalars)
 
 
 def _dataset(config, scalars: dict) -> xr.Dataset:
@@ -148,14 +155,7 @@ def _dataset_3d(config, points, interp, build_seconds, spacing) -> xr.Dataset:
                                 f"relative error of the {config.kernel.laplacian} Laplacian "
                                 "(Eq. 95), inner cube"),
         "rel_error_f": (relative_error(f, f_approx), "relative error of f (Eq. 95)"),
-        "build_seconds": (build_seconds, "wall time of neighbour search and interpolants"),
-        "n_particles": (len(points), "number of particles"),
         "n_inner": (int(inner.sum()), "particles in the inner cube the errors cover"),
-        "spacing": (spacing, "particle spacing"),
-        "support_radius": (interp.h, "support radius h"),
-        "mean_neighbors": (len(interp.indices) / len(points), "mean support size"),
-        "max_condition": (float(interp.condition.max()), "largest local condition number"),
-        "max_reproduction_error": (
-            float(interp.reproduction_error.max()), "worst polynomial reproduction error"),
+        **_build_scalars(points, interp, build_seconds, spacing),
     })
     return _dataset(config, scalars)
