@@ -1,18 +1,23 @@
 """``python -m sphpf.bench``: how fast this machine runs sphpf, against what it could.
 
-One run measures, on lattice particles in a square (``sphpf.geometry.GEOMETRIES['square']``,
-``sphpf.particles.DISTRIBUTIONS['lattice']``, mirror ghosts, ``--kernel``, default MLS-S4,
-which builds 10^6 particles in minutes where near-flat RBF-GE takes far longer):
+One run measures, on lattice particles in a square (``--geometry square``, the default) or a
+cube (``--geometry box``, 3D) (``sphpf.particles.DISTRIBUTIONS['lattice']``, mirror ghosts,
+``--kernel``, default MLS-S4, which builds 10^6 particles in minutes where near-flat RBF-GE
+takes far longer):
 
 - a STREAM-style triad ``a = b + s c`` (Numba, all threads) on arrays larger than the last
   cache level: the bandwidth the steps are compared with;
 - per kind and size: ``pf`` (a phase-field step: Eq. 37 and one heat step, Eq. 38), ``heat``
-  (a heat step alone) and ``fd`` (the finite-difference baseline's step on as many cells):
+  (a heat step alone), ``matrix`` (a heat step ``T += dt L T`` by the folded Laplacian as a
+  sparse matrix, as scene ``heat`` steps in 2D and 3D) and ``fd`` (the finite-difference
+  baseline's step on as many cells: the phase field's in 2D, the 7-point heat matrix's in
+  3D, where no particle phase field exists yet, so 3D measures ``matrix`` and ``fd``):
   seconds per step (best of ``--repeats``), pair updates per second (stencil pairs per step
   over the time), the bytes a step must move at least (every array it reads or writes once,
   at its actual dtype) and that rate as a fraction of the triad's;
-- the discretization's build time per centre, the spectrum check's time (the stability
-  bound), and the peak resident memory per particle (each size in its own process);
+- the discretization's build time per centre, its neighbours per particle and the bytes
+  per particle of its interpolant set, the spectrum check's time (the stability bound), and
+  the peak resident memory per particle (each size in its own process);
 - the Numba compile time of a first step with an empty ``NUMBA_CACHE_DIR`` (a subprocess);
 - how long the memory guard takes to refuse a hostile spacing (the disk at 1e-6).
 
@@ -41,13 +46,18 @@ from sphpf import ConfigError
 from sphpf.approx import FAMILIES
 from sphpf.config import Config, DiskGeometry, KernelConfig, ParticlesConfig, SquareGeometry
 from sphpf.discretization.build import discretize
+from sphpf.geometry.solids import BoxGeometry
 from sphpf.models.kobayashi import KobayashiParams
 from sphpf.scenes.dendrite import SeedScene
+from sphpf.scenes.heat import HeatScene
 from sphpf.solvers import fd
+from sphpf.solvers.fd_heat3d import seven_point_laplacian
 from sphpf.solvers.sph_pfm import Stepper
 from sphpf.stability import forward_euler_report
 
-KINDS = ("pf", "heat", "fd")
+KINDS = ("pf", "heat", "matrix", "fd")
+#: the kinds each ``--geometry`` measures (3D: no particle phase-field step yet)
+GEOMETRY_KINDS = {"square": KINDS, "box": ("matrix", "fd")}
 TRIAD_DOUBLES = 1 << 26  # 3 arrays of 512 MiB: past any last-level cache
 
 
@@ -69,10 +79,14 @@ def triad_bandwidth(doubles: int = TRIAD_DOUBLES, repeats: int = 5) -> float:
     return 3 * 8 * doubles / best
 
 
-def bench_config(n: int, kernel: str) -> Config:
-    """The seed scene on a unit square of lattice particles, about ``n`` of them."""
-    spacing = 1.0 / (math.sqrt(n) - 1.0)
-    config = Config(scene=SeedScene(), geometry=SquareGeometry(length=1.0),
+def bench_config(n: int, kernel: str, geometry: str = "square") -> Config:
+    """The seed scene on a unit square of lattice particles, about ``n`` of them, or the heat
+    scene in the unit cube (``geometry="box"``)."""
+    if geometry == "box":
+        scene, domain, spacing = HeatScene(), BoxGeometry(length=1.0), 1.0 / (n ** (1 / 3) - 1)
+    else:
+        scene, domain, spacing = SeedScene(), SquareGeometry(length=1.0), 1.0 / (math.sqrt(n) - 1)
+    config = Config(scene=scene, geometry=domain,
                     kernel=KernelConfig(family=kernel, degree=FAMILIES[kernel].default_degree,
                                         h=FAMILIES[kernel].default_h),
                     particles=ParticlesConfig(distribution="lattice", spacing=spacing))
@@ -116,31 +130,48 @@ def particle_bytes(stepper: Stepper, kind: str) -> int:
                     stepper._rotation[:n], stepper._level) + 4 * ghosts)
 
 
-def measure_size(n: int, kinds, kernel: str, repeats: int, spectrum: bool) -> dict:
-    """Everything measured at one size (run in its own process for its peak memory)."""
-    out: dict = {"kernel": kernel}
-    params = KobayashiParams()
-    particle_kinds = [k for k in kinds if k in ("pf", "heat")]
-    if particle_kinds:  # compiled (or loaded from Numba's cache) first: the build time per
-        # centre and the memory above start are the build's; compile time is measured apart
-        discretize(bench_config(400, kernel))
-    base_rss = peak_rss()
-    if particle_kinds:
+def interpolant_bytes(ops) -> int:
+    """The bytes of a discretization's rows: pairs, gradient and Laplacian weights, ghosts."""
+    return _nbytes(ops.indptr, ops.indices, ops.dNdx, ops.dNdy, ops.laplacian,
+                   ops.ghost_indptr, ops.ghost_indices, ops.ghost_weights)
+
+
+def matrix_step(matrix, T: np.ndarray, dt: float, repeats: int) -> dict:
+    """``T += dt L T`` (scene ``heat``'s step, :func:`sphpf.solvers.linear.forward_euler`)
+    timed, with the bytes it moves at least: the matrix once, T read and written."""
+    def step():
+        T[:] = T + dt * (matrix @ T)
+
+    inner = max(3, int(2e6 // max(matrix.nnz, 1)))
+    seconds = _best(step, repeats, inner)
+    return {"size": matrix.shape[0], "seconds_per_step": seconds,
+            "pair_updates_per_second": matrix.nnz / seconds,
+            "bytes_per_step": _nbytes(matrix.data, matrix.indices, matrix.indptr) + 3 * T.nbytes}
+
+
+def measure_particles(n: int, kinds, kernel: str, repeats: int, spectrum: bool,
+                      geometry: str) -> dict:
+    """The discretization's build, its rows and the particle kinds' steps at one size."""
+    start = time.perf_counter()
+    disc = discretize(bench_config(n, kernel, geometry))
+    build = time.perf_counter() - start
+    ops = disc.ops
+    x, count = disc.particles.x, ops.n_domain
+    out = {"particles": count, "pairs": int(ops.indptr[-1]), "build_seconds": build,
+           "build_seconds_per_centre": build / count,
+           "neighbours_per_particle": ops.indptr[-1] / count,
+           "interpolant_bytes_per_particle": interpolant_bytes(ops) / count}
+    if spectrum:
         start = time.perf_counter()
-        disc = discretize(bench_config(n, kernel))
-        build = time.perf_counter() - start
-        ops = disc.ops
-        x, count = disc.particles.x, ops.n_domain
-        out.update(particles=count, pairs=int(ops.indptr[-1]), build_seconds=build,
-                   build_seconds_per_centre=build / count)
-        if spectrum:
-            start = time.perf_counter()
-            report = forward_euler_report(ops.folded_laplacian())
-            out.update(spectrum_seconds=time.perf_counter() - start,
-                       spectrum_method=report.method)
+        report = forward_euler_report(ops.folded_laplacian())
+        out.update(spectrum_seconds=time.perf_counter() - start, spectrum_method=report.method)
+    if "matrix" in kinds:
+        out["matrix"] = matrix_step(ops.folded_laplacian(), np.ones(count), 1e-9, repeats)
+    particle_kinds = [k for k in kinds if k in ("pf", "heat")]
+    if particle_kinds:
         r = np.hypot(x[:, 0] - 0.5, x[:, 1] - 0.5)
         psi0 = 0.5 * (1.0 - np.tanh((r - 0.1) / 0.02))  # a seed: every term of Eq. 37 works
-        stepper = Stepper(ops, params, psi0, np.zeros(count), 1e-6)
+        stepper = Stepper(ops, KobayashiParams(), psi0, np.zeros(count), 1e-6)
         inner = max(3, int(2e6 // max(count, 1)))
         for kind in particle_kinds:
             step = stepper.step if kind == "pf" else stepper.heat_step
@@ -148,20 +179,43 @@ def measure_size(n: int, kinds, kernel: str, repeats: int, spectrum: bool) -> di
             out[kind] = {"size": count, "seconds_per_step": seconds,
                          "pair_updates_per_second": ops.indptr[-1] / seconds,
                          "bytes_per_step": particle_bytes(stepper, kind)}
+    return out
+
+
+def measure_fd(n: int, repeats: int, geometry: str) -> dict:
+    """The finite-difference baseline's step on about ``n`` cells."""
+    if geometry == "box":
+        cells = int(round(n ** (1 / 3)))
+        return matrix_step(seven_point_laplacian(cells, 1.0 / cells), np.ones(cells**3), 1e-9,
+                           repeats)
+    cells = int(round(math.sqrt(n)))
+    dx = 1.0 / cells
+    xc = (np.arange(cells) + 0.5) * dx
+    r = np.hypot(*np.meshgrid(xc - 0.5, xc - 0.5))
+    state = fd.new_state(0.5 * (1.0 - np.tanh((r - 0.1) / 0.02)), np.zeros_like(r))
+    seconds = _best(lambda: fd.step(state, KobayashiParams(), dx, 1e-6, 9), repeats,
+                    max(3, int(2e6 // cells**2)))
+    fields = (state.psi, state.T, state.psi_new, state.T_new, state.eps2, state.flux_a,
+              state.flux_b, state.heat_coefficient)
+    # the coefficient arrays are written by one pass and read by the next: twice
+    return {"size": cells * cells, "seconds_per_step": seconds,
+            "pair_updates_per_second": 8 * cells * cells / seconds,
+            "bytes_per_step": _nbytes(*fields) + _nbytes(*fields[4:])}
+
+
+def measure_size(n: int, kinds, kernel: str, repeats: int, spectrum: bool,
+                 geometry: str = "square") -> dict:
+    """Everything measured at one size (run in its own process for its peak memory)."""
+    out: dict = {"kernel": kernel, "geometry": geometry}
+    on_particles = any(k in ("pf", "heat", "matrix") for k in kinds)
+    if on_particles:  # compiled (or loaded from Numba's cache) first: the build time per
+        # centre and the memory above start are the build's; compile time is measured apart
+        discretize(bench_config(400, kernel, geometry))
+    base_rss = peak_rss()
+    if on_particles:
+        out.update(measure_particles(n, kinds, kernel, repeats, spectrum, geometry))
     if "fd" in kinds:
-        cells = int(round(math.sqrt(n)))
-        dx = 1.0 / cells
-        xc = (np.arange(cells) + 0.5) * dx
-        r = np.hypot(*np.meshgrid(xc - 0.5, xc - 0.5))
-        state = fd.new_state(0.5 * (1.0 - np.tanh((r - 0.1) / 0.02)), np.zeros_like(r))
-        seconds = _best(lambda: fd.step(state, params, dx, 1e-6, 9), repeats,
-                        max(3, int(2e6 // cells**2)))
-        fields = (state.psi, state.T, state.psi_new, state.T_new, state.eps2, state.flux_a,
-                  state.flux_b, state.heat_coefficient)
-        # the coefficient arrays are written by one pass and read by the next: twice
-        out["fd"] = {"size": cells * cells, "seconds_per_step": seconds,
-                     "pair_updates_per_second": 8 * cells * cells / seconds,
-                     "bytes_per_step": _nbytes(*fields) + _nbytes(*fields[4:])}
+        out["fd"] = measure_fd(n, repeats, geometry)
     peak = peak_rss()
     count = out.get("particles", n)
     out.update(peak_bytes=peak, peak_bytes_per_particle=peak / count,
@@ -235,7 +289,8 @@ def finish(results: dict, triad: float) -> dict:
 def markdown(report: dict) -> str:
     lines = [f"# sphpf benchmark ({report['machine']}, {report['threads']} threads)", "",
              f"Triad bandwidth: {report['triad_bytes_per_second'] / 1e9:.2f} GB/s. Kernel "
-             f"{report['kernel']} on lattice particles in the unit square.", "",
+             f"{report['kernel']} on lattice particles in the unit "
+             f"{'cube' if report.get('geometry') == 'box' else 'square'}.", "",
              "| kind | size | s / step | ns / item-step | pair updates / s | MB / step | "
              "GB/s | of triad |", "|---|---|---|---|---|---|---|---|"]
     for size in report["sizes"].values():
@@ -248,12 +303,14 @@ def markdown(report: dict) -> str:
                     f"{1e9 * e['seconds_per_step'] / e['size']:.1f} | "
                     f"{e['pair_updates_per_second']:.3g} | {e['bytes_per_step'] / 1e6:.1f} | "
                     f"{rate / 1e9:.2f} | {100 * e['bandwidth_fraction']:.0f} % |")
-    lines += ["", "| size | particles | build s | build us / centre | spectrum s | "
-              "peak MiB | peak KiB / particle (above start) |", "|---|---|---|---|---|---|---|"]
+    lines += ["", "| size | particles | neighbours / particle | rows B / particle | build s | "
+              "build us / centre | spectrum s | peak MiB | peak KiB / particle (above start) |",
+              "|---|---|---|---|---|---|---|---|---|"]
     for label, size in report["sizes"].items():
         if "particles" in size:
             lines.append(
-                f"| {label} | {size['particles']:,} | {size['build_seconds']:.3g} | "
+                f"| {label} | {size['particles']:,} | {size['neighbours_per_particle']:.1f} | "
+                f"{size['interpolant_bytes_per_particle']:.0f} | {size['build_seconds']:.3g} | "
                 f"{1e6 * size['build_seconds_per_centre']:.1f} | "
                 f"{size.get('spectrum_seconds', math.nan):.3g} | "
                 f"{size['peak_bytes'] / 2**20:.0f} | "
@@ -274,7 +331,10 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m sphpf.bench", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--sizes", default="1e4,1e5", help="particles / cells, e.g. 1e4,1e5,1e6")
-    parser.add_argument("--kinds", default=",".join(KINDS), help="pf,heat,fd")
+    parser.add_argument("--geometry", default="square", choices=sorted(GEOMETRY_KINDS),
+                        help="square (2D) or box (the unit cube, 3D)")
+    parser.add_argument("--kinds", default=None,
+                        help="pf,heat,matrix,fd (default: all the geometry measures)")
     parser.add_argument("--kernel", default="mls_s4", help="interpolant family")
     parser.add_argument("--repeats", type=int, default=5, help="timings per step (best kept)")
     parser.add_argument("--no-spectrum", action="store_true", help="skip the spectrum check")
@@ -284,16 +344,21 @@ def main(argv=None) -> int:
                         help="elements per triad array (default: 3 x 512 MiB)")
     parser.add_argument("--worker", type=float, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
-    kinds = [k for k in args.kinds.split(",") if k]
+    allowed = GEOMETRY_KINDS[args.geometry]
+    kinds = [k for k in (args.kinds or ",".join(allowed)).split(",") if k]
+    if not set(kinds) <= set(allowed):
+        parser.error(f"--kinds {','.join(kinds)} is not allowed with --geometry "
+                     f"{args.geometry}: {', '.join(allowed)}")
     if args.worker:  # one size in this process: print its JSON
         print(json.dumps(measure_size(int(args.worker), kinds, args.kernel, args.repeats,
-                                      not args.no_spectrum)))
+                                      not args.no_spectrum, args.geometry)))
         return 0
     triad = triad_bandwidth(args.triad_doubles)
     sizes = {}
     for label in args.sizes.split(","):
         command = [sys.executable, "-m", "sphpf.bench", "--worker", label, "--kinds",
-                   ",".join(kinds), "--kernel", args.kernel, "--repeats", str(args.repeats)]
+                   ",".join(kinds), "--kernel", args.kernel, "--repeats", str(args.repeats),
+                   "--geometry", args.geometry]
         command += ["--no-spectrum"] if args.no_spectrum else []
         done = subprocess.run(command, capture_output=True, text=True)
         if done.returncode != 0:
@@ -302,6 +367,7 @@ def main(argv=None) -> int:
         print(f"size {label}: done", file=sys.stderr)
     report = {"machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} "
                          "cores", "threads": get_num_threads(), "kernel": args.kernel,
+              "geometry": args.geometry,
               "triad_bytes_per_second": triad, "sizes": finish(sizes, triad)}
     if not args.no_compile:
         report["compile"] = compile_times(args.kernel)

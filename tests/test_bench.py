@@ -7,7 +7,7 @@ from sphpf import bench
 
 
 def test_bench_writes_every_key_per_kind_and_size(tmp_path):
-    assert bench.main(["--sizes", "400", "--kinds", "pf,heat,fd", "--repeats", "1",
+    assert bench.main(["--sizes", "400", "--repeats", "1",
                        "--no-spectrum", "--no-compile", "--triad-doubles", str(1 << 20),
                        "--out", str(tmp_path)]) == 0
     report = json.loads((tmp_path / "benchmark.json").read_text())
@@ -21,3 +21,24 @@ def test_bench_writes_every_key_per_kind_and_size(tmp_path):
     assert report["refusal_seconds"] > 0  # the guard's refusal timed here, in no test
     text = (tmp_path / "benchmark.md").read_text()
     assert "| pf |" in text and "refuses the disk at spacing 1e-6" in text
+
+
+def test_bench_in_the_cube_measures_the_matrix_and_fd_steps(tmp_path):
+    """``--geometry box``: 3D rows of the cube's lattice (about 1000 particles, 10 per side)
+    and the 7-point grid of as many cells; the phase-field kinds are refused in 3D."""
+    assert bench.main(["--geometry", "box", "--sizes", "1000", "--repeats", "1",
+                       "--no-spectrum", "--no-compile", "--triad-doubles", str(1 << 20),
+                       "--out", str(tmp_path)]) == 0
+    report = json.loads((tmp_path / "benchmark.json").read_text())
+    size = report["sizes"]["1000"]
+    assert size["particles"] == 10**3 and size["fd"]["size"] == 10**3
+    assert size["neighbours_per_particle"] * size["particles"] == size["pairs"]
+    # the matrix step moves at least the folded Laplacian once and T three times
+    assert size["matrix"]["bytes_per_step"] > 3 * 8 * size["particles"]
+    assert "unit cube" in (tmp_path / "benchmark.md").read_text()
+    try:
+        bench.main(["--geometry", "box", "--kinds", "pf", "--out", str(tmp_path)])
+    except SystemExit as refusal:
+        assert refusal.code == 2  # argparse's usage error, naming the allowed kinds
+    else:
+        raise AssertionError("--kinds pf was not refused in the cube")

@@ -73,7 +73,8 @@ def check_domain(config, spacing: float | None = None,
         check_particle_count(PARTICLES_PER_CELL * domain.area / size**domain.dim, key, size,
                              bytes_per_particle(config.kernel.h, domain.dim))
     except ConfigError as err:  # the domain's size is as much the user's as the spacing
-        raise ConfigError(f"{err}, in the domain of geometry={domain.name} (area "
+        measure = "volume" if domain.dim == 3 else "area"
+        raise ConfigError(f"{err}, in the domain of geometry={domain.name} ({measure} "
                           f"{domain.area:.3g}: its geometry.* keys)") from err
     return domain
 
