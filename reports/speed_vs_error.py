@@ -1,6 +1,8 @@
 """Report of study ``speed_vs_error``: wall time (build, spectrum, time loop) against the
 error of tip(0.2) relative to the converged reference, every method a curve over its
-resolutions, the Pareto front marked.
+resolutions, the Pareto front marked. Where the sweep ran several integrators
+(``solver.integrator``), each (method, integrator) is a curve and every method's best
+integrator is named: the one that reaches the method's finest Euler error cheapest.
 
     python reports/speed_vs_error.py multirun/speed_vs_error/<date> [more sweep dirs]
         [--reference 2.1062] [--target MLS-S4] [--time 0.2]
@@ -19,6 +21,7 @@ from sphpf.report import (
     REFERENCE_TIP,
     Report,
     curves,
+    latest,
     pareto_front,
     percent,
     read_runs,
@@ -52,10 +55,58 @@ def cost_at(group, error: float) -> tuple[float, float, str]:
     return float(spacing), float(wall), f"extrapolated: order {order:.2f} in h, cost ~ h^-4"
 
 
+def label_integrators(table):
+    """``method`` with its integrator appended where the runs have several (Euler's runs
+    keep the bare name); ``base method``: the name without it."""
+    table = table.copy()
+    table["base method"] = table["method"]
+    column = "solver.integrator"
+    if column in table and table[column].nunique() > 1:
+        named = table[column] != "euler"
+        table.loc[named, "method"] = table["method"][named] + ", " + table[column][named]
+    return table
+
+
+def best_integrators(table) -> list[str]:
+    """Per method run with several integrators: the wall time each needs (:func:`cost_at`)
+    to reach the smallest |error| of the method's Euler runs, the cheapest named."""
+    column, sentences = "solver.integrator", []
+    if column not in table or table[column].nunique() < 2:
+        return sentences
+    for base, group in table.groupby("base method", sort=False):
+        euler = group[group[column] == "euler"]
+        if group[column].nunique() < 2 or not len(euler):
+            continue
+        error = float(euler["error"].abs().min())
+        costs = {name: cost_at(runs, error) for name, runs in group.groupby(column)}
+        best = min(costs, key=lambda name: (np.nan_to_num(costs[name][1], nan=np.inf)))
+        sentences.append(
+            f"{base}: to reach |error| {percent(error)[1:]} "
+            + ", ".join(f"{name} needs {wall:.3g} s at spacing {spacing:.3g} ({how})"
+                        for name, (spacing, wall, how) in costs.items())
+            + f": best {best}." + euler_time_error(group))
+    return sentences
+
+
+def euler_time_error(group) -> str:
+    """Euler's tip against the highest-order integrator's at the same spacing, the finest
+    both ran (the time error Euler's total error carries there, its spatial error apart)."""
+    column, tip = "solver.integrator", latest(group)
+    other = group[group[column] != "euler"]
+    pairs = group[group[column] == "euler"].merge(other, on="particles.spacing",
+                                                  suffixes=("", " other"))
+    if not len(pairs):
+        return ""
+    finest = pairs.loc[pairs["particles.spacing"].idxmin()]
+    return (f" Euler's time error at spacing {finest['particles.spacing']:g} (against "
+            f"{finest[column + ' other']}): {percent(finest[tip] / finest[tip + ' other'] - 1)}"
+            f"; the other's own error there: {percent(finest['error other'])}.")
+
+
 def main(dirs, reference, target, time) -> None:
     table = read_runs(*dirs, reference=reference, ref_time=time)
     table = table[table["status"] == "completed"].sort_values(["method", "particles.spacing"])
-    table = table[table["error"].notna()]
+    table = label_integrators(table[table["error"].notna()])
     report = Report(dirs[0], "Speed against error on the dendrite",
                     f"`error`: tip at t = {time:g} against {reference:g}; wall time = build + "
                     "spectrum + time loop (+ setup); one row per run. Measured on the machine "
@@ -74,7 +125,9 @@ def main(dirs, reference, target, time) -> None:
         parts = []
         for name in ("FD 9-point", "FD 5-point"):
             group = table[table["method"] == name]
-            spacing, wall, how = cost_at(group, error) if len(group) else (np.nan,) * 2 + ("",)
+            if not len(group):
+                continue
+            spacing, wall, how = cost_at(group, error)
             parts.append(f"{name} needs spacing {spacing:.3g} and {wall:.3g} s ({how}, "
                          f"{wall / run['wall_s']:.3g}x)")
         sentence = (f"{target} reaches |error| {percent(error)[1:]} at spacing "
@@ -84,7 +137,7 @@ def main(dirs, reference, target, time) -> None:
                                 table[front][["method", "particles.spacing"]].to_numpy()) + ".")
     else:
         sentence = "Pareto front: " + ", ".join(sorted(set(table[front]["method"]))) + "."
-    report.figure(figure, "speed_vs_error", sentence)
+    report.figure(figure, "speed_vs_error", " ".join([sentence, *best_integrators(table)]))
     report.write()
 
 

@@ -1,0 +1,61 @@
+"""Report speed_vs_error on runs of two integrators: the curves carry the integrator, and the
+best integrator of a method is the one whose wall time to the method's finest Euler error is
+the smaller, measured where a run reaches it and extrapolated (error ~ h^p from its finest
+runs, cost ~ h^-4) where none does, by formulas written out here."""
+
+import math
+
+import pandas as pd
+import pytest
+from conftest import report_module
+
+svr = report_module("speed_vs_error")
+
+
+def runs(method, integrator, spacings, errors, walls):
+    return pd.DataFrame({"method": method, "solver.integrator": integrator,
+                         "particles.spacing": spacings, "error": errors, "wall_s": walls,
+                         "tip 0.2": [2.1062 * (1.0 + e) for e in errors],
+                         "status": "completed"})
+
+
+def test_a_faster_integrator_at_equal_error_is_named_best():
+    # Euler's finest error is 2 %; ssprk2 reaches 1.5 % at its coarser run, in 5 s
+    table = pd.concat([runs("MLS-S4", "euler", [0.04, 0.02], [-0.04, -0.02], [2.0, 30.0]),
+                       runs("MLS-S4", "ssprk2", [0.04, 0.02], [-0.015, -0.005], [5.0, 60.0])])
+    table = svr.label_integrators(table)
+    assert sorted(set(table["method"])) == ["MLS-S4", "MLS-S4, ssprk2"]
+    (sentence,) = svr.best_integrators(table)
+    assert "euler needs 30 s at spacing 0.02 (measured)" in sentence
+    assert "ssprk2 needs 5 s at spacing 0.04 (measured)" in sentence
+    assert ": best ssprk2." in sentence
+
+
+def test_an_integrator_that_does_not_reach_the_error_is_extrapolated():
+    # ssprk2 stays above 2 %: error ~ h^p from its two runs, wall ~ h^-4 from the finer
+    table = svr.label_integrators(pd.concat([
+        runs("FD 9-point", "euler", [0.04, 0.02], [-0.04, -0.02], [1.0, 16.0]),
+        runs("FD 9-point", "ssprk2", [0.04, 0.02], [-0.09, -0.03], [2.0, 32.0])]))
+    (sentence,) = svr.best_integrators(table)
+    order = math.log(0.09 / 0.03) / math.log(2.0)
+    spacing = 0.02 * (0.02 / 0.03) ** (1.0 / order)
+    wall = 32.0 * (0.02 / spacing) ** 4
+    assert f"ssprk2 needs {wall:.3g} s at spacing {spacing:.3g} (extrapolated: order " \
+        f"{order:.2f} in h" in sentence
+    assert wall == pytest.approx(32.0 * 1.5 ** (4 / order))
+    assert ": best euler." in sentence
+
+
+def test_eulers_time_error_is_read_at_the_finest_spacing_both_ran():
+    table = pd.concat([runs("RBF-GE", "euler", [0.04, 0.02, 0.01], [-0.1, -0.05, -0.03],
+                            [1.0, 8.0, 64.0]),
+                       runs("RBF-GE", "ssprk2", [0.04, 0.02], [-0.08, -0.02], [2.0, 16.0])])
+    (sentence,) = svr.best_integrators(svr.label_integrators(table))
+    assert f"time error at spacing 0.02 (against ssprk2): {100 * (0.95 / 0.98 - 1):+.2f} %" \
+        in sentence and "the other's own error there: -2.00 %." in sentence
+
+
+def test_one_integrator_names_no_best():
+    table = svr.label_integrators(runs("MLS-S4", "euler", [0.04, 0.02], [-0.04, -0.02],
+                                       [2.0, 30.0]))
+    assert svr.best_integrators(table) == [] and set(table["method"]) == {"MLS-S4"}
