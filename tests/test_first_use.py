@@ -199,6 +199,10 @@ def test_a_refusal_of_a_derived_spacing_names_the_key_the_user_set(overrides, na
     # the band's spacing is in W0: the W0 the user set is named
     (["scene=pfhub_bm3", "model.W0=1e9"], r"^narrow_band\.spacing = 0\.8 is not allowed: .*"
      r"model\.W0 = 1e\+09"),
+    # a snapshot time that is not a number (a TypeError in a comparison before)
+    (["scene=diffusion_1d", "scene.snapshot_times=[0,bogus]"],
+     r"^scene\.snapshot_times = \[0, 'bogus'\] is not allowed: a list of finite times >= 0"),
+    (["scene=diffusion_1d", "scene.snapshot_times=[-1]"], r"^scene\.snapshot_times = \[-1\]"),
     # a domain too large for memory at the default spacing: the geometry is named too
     (["geometry.radius=1e9"], r"^particles\.spacing \(null: 4 model\.eps_bar\) = 0\.04 is not "
      r"allowed: .* memory available, in the domain of geometry=disk \(area 3\.14e\+18"),

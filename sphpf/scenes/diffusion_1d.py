@@ -25,6 +25,7 @@ same time scheme and dt.
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -68,8 +69,12 @@ def validate(config) -> None:
                           "['mirror', 'parent']")
     if not 0 < scene.dt_safety <= 1:
         raise ConfigError(f"scene.dt_safety = {scene.dt_safety!r} is not allowed: in (0, 1]")
-    if any(t < 0 for t in scene.snapshot_times):
-        raise ConfigError("scene.snapshot_times must be >= 0")
+    times = scene.snapshot_times
+    if not isinstance(times, (list, tuple)) or not times or any(
+            isinstance(t, bool) or not isinstance(t, (int, float)) or not 0 <= t < math.inf
+            for t in times):
+        raise ConfigError(f"scene.snapshot_times = {times!r} is not allowed: a list of "
+                          "finite times >= 0")
     spacing = config.particles.spacing or DEFAULT_SPACING
     if spacing * 4 > scene.length:
         raise ConfigError(f"particles.spacing = {spacing} is not allowed: the bar needs at "
