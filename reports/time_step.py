@@ -43,14 +43,23 @@ def richardson(dt, values) -> tuple[float, float]:
 
 def run_attrs(path: str) -> dict:
     """What a run recorded of its time stepping: heat substeps (``auto`` resolved), the
-    integrator, fixed or adaptive steps and, adaptive, the rejected steps."""
+    integrator, fixed or adaptive steps and, adaptive, the rejected steps, its explicit
+    bound and its Numba threads."""
     with xr.open_dataset(path) as ds:
         a = ds.attrs
         return {"heat substeps": int(a.get("heat_substeps", 1)),
                 "integrator": str(a.get("integrator", "euler")),
                 "dt mode": str(a.get("dt_mode", "fixed")),
                 "order": int(a.get("integrator_order", 1)),
-                "rejected": int(a.get("rejected_steps", 0))}
+                "rejected": int(a.get("rejected_steps", 0)),
+                "bound": float(a.get("dt_bound", math.nan)),
+                "threads": int(a.get("numba_threads", -1))}
+
+
+def relative(value: float) -> str:
+    """A relative error as a percentage, or in powers of ten below 1e-4 (an SSP method's
+    time error is 1e-6 to 1e-9 of the tip)."""
+    return percent(value) if abs(value) >= 1e-4 else f"{value:+.1e}"
 
 
 def main(dirs, time: float = 0.2) -> None:
@@ -59,6 +68,7 @@ def main(dirs, time: float = 0.2) -> None:
     extra = pd.DataFrame([run_attrs(path) for path in table["result"]], index=table.index)
     table = table.join(extra)
     table["steps"] = table["steps"].astype(int)
+    table["dt / bound"] = table["dt"] / table["bound"]
     table = table.sort_values(["order", "dt mode", "heat substeps", "dt"],
                               ascending=[True, False, True, False])
     # the runs a limit is taken from: fixed steps, one heat step a step, per integrator
@@ -69,8 +79,9 @@ def main(dirs, time: float = 0.2) -> None:
                     "step a step) give its observed order and its dt -> 0 limit "
                     "(Richardson); `error`: each run against the limit of the highest-order "
                     "integrator present (the most accurate); `dt=adaptive` runs list their "
-                    "accepted and rejected steps; wall time = build + spectrum + time loop "
-                    "(+ setup), the discretization shared through the cache.")
+                    "accepted and rejected steps; `dt / bound`: the step against the explicit "
+                    "bound; wall time = build + spectrum + time loop (+ setup), the "
+                    "discretization shared through the cache, with `threads` Numba threads.")
     limits = {}
     for integrator, group in table[plain].groupby("integrator", sort=False):
         limits[integrator] = {name: richardson(group["dt"], group[f"{name} {time:g}"])
@@ -80,10 +91,10 @@ def main(dirs, time: float = 0.2) -> None:
     for name in QUANTITIES:
         reference = limits[best][name][0] if best else math.nan
         table[f"{name} error"] = table[f"{name} {time:g}"] / reference - 1.0
-    columns = ["integrator", "dt mode", "heat substeps", "scene.dt_safety", "dt", "steps",
+    columns = ["integrator", "dt mode", "heat substeps", "dt", "dt / bound", "steps",
                "rejected", f"tip {time:g}", "tip error", f"solid {time:g}", "solid error",
-               "wall_s", "loop_s"]
-    report.table(table[[c for c in columns if c in table]])
+               "threads", "wall_s", "loop_s"]
+    report.table(table[[c for c in columns if c in table]], floatfmt=".7g")
     sentences = []
     for integrator, limit in limits.items():
         (tip0, tip_order), (solid0, solid_order) = limit["tip"], limit["solid"]
@@ -92,8 +103,8 @@ def main(dirs, time: float = 0.2) -> None:
         sentences.append(
             f"{integrator}, from {len(runs)} plain runs: tip({time:g}) -> {tip0:.6g} (observed "
             f"order {tip_order:.2f}), solid fraction -> {solid0:.6g} (order {solid_order:.2f});"
-            f" its largest dt ({coarse['dt']:.4g}) is {percent(coarse['tip error'])} in tip "
-            f"and {percent(coarse['solid error'])} in solid fraction.")
+            f" its largest dt ({coarse['dt']:.4g}) is {relative(coarse['tip error'])} in tip "
+            f"and {relative(coarse['solid error'])} in solid fraction.")
     figure, axes = subplots(1, 2, size=(5.4, 4.4))
     for (integrator, mode, substeps), group in table.groupby(
             ["integrator", "dt mode", "heat substeps"], sort=False):
