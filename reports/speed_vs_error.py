@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
+import xarray as xr
 
 from sphpf.report import (
     DENDRITE_COLUMNS,
@@ -41,24 +42,41 @@ def cost_at(group, error: float) -> tuple[float, float, str]:
     reached = group[group["error"].abs() <= error]
     if len(reached):
         best = reached.loc[reached["wall_s"].idxmin()]
-        return best["particles.spacing"], best["wall_s"], "measured"
-    finest = group.sort_values("particles.spacing").head(3)
-    if len(finest) < 2 or np.ptp(finest["particles.spacing"]) == 0:
+        return best["resolution"], best["wall_s"], "measured"
+    finest = group.sort_values("resolution").head(3)
+    if len(finest) < 2 or np.ptp(finest["resolution"]) == 0:
         return np.nan, np.nan, "too few runs"
-    order = np.polyfit(np.log(finest["particles.spacing"].to_numpy(float)),
+    order = np.polyfit(np.log(finest["resolution"].to_numpy(float)),
                        np.log(finest["error"].abs().to_numpy(float)), 1)[0]
     if order <= 0:
         return np.nan, np.nan, "not converging"
     run = finest.iloc[0]
-    spacing = run["particles.spacing"] * (error / abs(run["error"])) ** (1.0 / order)
-    wall = run["wall_s"] * (run["particles.spacing"] / spacing) ** COST_ORDER
+    spacing = run["resolution"] * (error / abs(run["error"])) ** (1.0 / order)
+    wall = run["wall_s"] * (run["resolution"] / spacing) ** COST_ORDER
     return float(spacing), float(wall), f"extrapolated: order {order:.2f} in h, cost ~ h^-4"
 
 
-def label_integrators(table):
-    """``method`` with its integrator appended where the runs have several (Euler's runs
-    keep the bare name); ``base method``: the name without it."""
+def with_resolution(table):
+    """``resolution``: the spacing psi is solved at, the band's (its result's
+    ``band_spacing``) on a narrow band, else the particles' or the FD cells'; ``band``:
+    whether the run had one."""
     table = table.copy()
+    spacings, bands = [], []
+    for path, spacing in zip(table["result"], table["particles.spacing"], strict=True):
+        with xr.open_dataset(path) as ds:
+            bands.append(ds.attrs.get("narrow_band", "off") == "on")
+            spacings.append(float(ds.attrs["band_spacing"]) if bands[-1] else float(spacing))
+    table["resolution"], table["band"] = spacings, bands
+    return table
+
+
+def label_integrators(table):
+    """``method`` with ``band`` appended for narrow-band runs and its integrator where the
+    runs have several (Euler's runs keep the bare name); ``base method``: the name with the
+    band, without the integrator."""
+    table = table.copy()
+    if "band" in table:
+        table.loc[table["band"], "method"] = table["method"][table["band"]] + ", band"
     table["base method"] = table["method"]
     column = "solver.integrator"
     if column in table and table[column].nunique() > 1:
@@ -88,39 +106,63 @@ def best_integrators(table) -> list[str]:
     return sentences
 
 
+def band_against_full(table) -> list[str]:
+    """Per narrow-band method with full-domain runs of its kernel beside it: each band run's
+    |error| and wall time against the full-domain Euler run nearest it in wall time."""
+    if "band" not in table or not table["band"].any():
+        return []
+    full = table[~table["band"]]
+    if "solver.integrator" in full:
+        full = full[full["solver.integrator"] == "euler"]
+    sentences = []
+    for name, band in table[table["band"]].groupby("method", sort=False):
+        beside = full[full["method"] == name.removesuffix(", band")]
+        if not len(beside):
+            continue
+        parts = []
+        for _, run in band.sort_values("resolution", ascending=False).iterrows():
+            near = beside.loc[(beside["wall_s"] - run["wall_s"]).abs().idxmin()]
+            parts.append(f"at {run['resolution']:g} |error| {percent(run['error'])[1:]} in "
+                         f"{run['wall_s']:.3g} s (the full domain at {near['resolution']:g}: "
+                         f"{percent(near['error'])[1:]} in {near['wall_s']:.3g} s)")
+        sentences.append(f"{name}: " + "; ".join(parts) + ".")
+    return sentences
+
+
 def euler_time_error(group) -> str:
     """Euler's tip against the highest-order integrator's at the same spacing, the finest
     both ran (the time error Euler's total error carries there, its spatial error apart)."""
     column, tip = "solver.integrator", latest(group)
     other = group[group[column] != "euler"]
-    pairs = group[group[column] == "euler"].merge(other, on="particles.spacing",
+    pairs = group[group[column] == "euler"].merge(other, on="resolution",
                                                   suffixes=("", " other"))
     if not len(pairs):
         return ""
-    finest = pairs.loc[pairs["particles.spacing"].idxmin()]
-    return (f" Euler's time error at spacing {finest['particles.spacing']:g} (against "
+    finest = pairs.loc[pairs["resolution"].idxmin()]
+    return (f" Euler's time error at spacing {finest['resolution']:g} (against "
             f"{finest[column + ' other']}): {percent(finest[tip] / finest[tip + ' other'] - 1)}"
             f"; the other's own error there: {percent(finest['error other'])}.")
 
 
 def main(dirs, reference, target, time) -> None:
     table = read_runs(*dirs, reference=reference, ref_time=time)
-    table = table[table["status"] == "completed"].sort_values(["method", "particles.spacing"])
+    table = with_resolution(table[table["status"] == "completed"])
+    table = table.sort_values(["method", "resolution"])
     table = label_integrators(table[table["error"].notna()])
     report = Report(dirs[0], "Speed against error on the dendrite",
                     f"`error`: tip at t = {time:g} against {reference:g}; wall time = build + "
                     "spectrum + time loop (+ setup); one row per run. Measured on the machine "
                     "that ran the sweep, Numba threads as each result's `numba_threads`.")
-    report.table(shown(table, ["particles.spacing", *DENDRITE_COLUMNS]))
+    report.table(shown(table, ["particles.spacing", "resolution", *DENDRITE_COLUMNS]))
     front = pareto_front(table["wall_s"], table["error"])
     figure, axes = subplots(1, 2, size=(6.0, 4.6))
     curves(axes[0, 0], table, "wall_s", "error", front=front)
     axes[0, 0].set_title(f"|tip({time:g}) error| against wall time")
-    curves(axes[0, 1], table, "particles.spacing", "loop_s")
+    curves(axes[0, 1], table, "resolution", "loop_s")
     axes[0, 1].set_title("time-loop seconds against spacing")
     goal = table[table["method"] == target]
     if len(goal):
-        run = goal.loc[goal["particles.spacing"].idxmin()]
+        run = goal.loc[goal["resolution"].idxmin()]
         error = abs(run["error"])
         parts = []
         for name in ("FD 9-point", "FD 5-point"):
@@ -131,13 +173,14 @@ def main(dirs, reference, target, time) -> None:
             parts.append(f"{name} needs spacing {spacing:.3g} and {wall:.3g} s ({how}, "
                          f"{wall / run['wall_s']:.3g}x)")
         sentence = (f"{target} reaches |error| {percent(error)[1:]} at spacing "
-                    f"{run['particles.spacing']:g} in {run['wall_s']:.3g} s; to match it "
+                    f"{run['resolution']:g} in {run['wall_s']:.3g} s; to match it "
                     + "; ".join(parts) + ". Pareto front: "
                     + ", ".join(f"{m} at {s:g}" for m, s in
-                                table[front][["method", "particles.spacing"]].to_numpy()) + ".")
+                                table[front][["method", "resolution"]].to_numpy()) + ".")
     else:
         sentence = "Pareto front: " + ", ".join(sorted(set(table[front]["method"]))) + "."
-    report.figure(figure, "speed_vs_error", " ".join([sentence, *best_integrators(table)]))
+    report.figure(figure, "speed_vs_error", " ".join([sentence, *best_integrators(table),
+                                                       *band_against_full(table)]))
     report.write()
 
 

@@ -14,7 +14,8 @@ svr = report_module("speed_vs_error")
 
 def runs(method, integrator, spacings, errors, walls):
     return pd.DataFrame({"method": method, "solver.integrator": integrator,
-                         "particles.spacing": spacings, "error": errors, "wall_s": walls,
+                         "particles.spacing": spacings, "resolution": spacings,
+                         "error": errors, "wall_s": walls,
                          "tip 0.2": [2.1062 * (1.0 + e) for e in errors],
                          "status": "completed"})
 
@@ -59,3 +60,15 @@ def test_one_integrator_names_no_best():
     table = svr.label_integrators(runs("MLS-S4", "euler", [0.04, 0.02], [-0.04, -0.02],
                                        [2.0, 30.0]))
     assert svr.best_integrators(table) == [] and set(table["method"]) == {"MLS-S4"}
+
+
+def test_a_band_run_is_set_beside_the_full_run_nearest_in_wall_time():
+    full = runs("MLS-S4", "euler", [0.04, 0.025], [-0.05, -0.01], [10.0, 40.0])
+    band = runs("MLS-S4", "euler", [0.02, 0.01], [-0.011, 0.0003], [15.0, 80.0])
+    full["band"], band["band"] = False, True
+    table = svr.label_integrators(pd.concat([full, band], ignore_index=True))
+    assert set(table["method"]) == {"MLS-S4", "MLS-S4, band"}
+    (sentence,) = svr.band_against_full(table)
+    assert sentence == ("MLS-S4, band: at 0.02 |error| 1.10 % in 15 s (the full domain at "
+                        "0.04: 5.00 % in 10 s); at 0.01 |error| 0.03 % in 80 s (the full "
+                        "domain at 0.025: 1.00 % in 40 s).")
