@@ -254,3 +254,55 @@ def explicit_dt_limits(
             + reaction_decay_rate(params))
     return {"heat": heat, "phase_field": 2.0 * params.tau_min / rate,
             "feedback": 2.0 / feedback}
+
+
+# --- three dimensions: the cubic anisotropy in the flux form of (KR3) -------------------------
+#
+# (KR1c) ``a(n) = 1 - 3 eps4 + 4 eps4 (n_x^4 + n_y^4 + n_z^4)`` (Karma & Rappel 1996 and
+# 1998, their 3D form), n in the crystal's frame. In the plane n_z = 0 it is (KR1) with
+# mode 4: n_x^4 + n_y^4 = (3 + cos 4 theta) / 4. The derivative terms of (KR3) are the divergence of
+# ``A = |grad phi|^2 W dW/d(grad phi)``; with p = grad phi, q = |p|^2 and S = sum p_i^4,
+# ``A_j = 16 eps4 W0 W (p_j^3 - p_j S / q) / q`` (in 2D: -W W' phi_y, W W' phi_x).
+
+#: Extremes of (KR1c): ``a`` is largest along <100> (1 + eps4), smallest along <111>
+#: (1 - 5 eps4 / 3), and 1 - eps4 along <110>.
+CUBIC_A_MIN_FACTOR = 5.0 / 3.0
+
+#: ``max |A| / (eps4 W0 W |grad phi|)`` over directions: 16 max |n^3 - n sum n_i^4| = 4.49
+#: (sampled on the sphere; 4 in a plane, the 2D ``W'_max / (eps4 W0)``), rounded up.
+CUBIC_FLUX_FACTOR = 4.5
+
+
+@numba.njit(cache=True, inline="always")
+def cubic_anisotropy(p0, p1, p2, eps4, W0):
+    """``W(n)`` of (KR1c) and the crystal-frame flux ``A`` of the derivative terms at one
+    point, from the gradient ``(p0, p1, p2)`` in the crystal's frame. A zero gradient takes
+    n = (1, 0, 0) (the 2D solvers' atan2(0, 0) = 0) and A = 0."""
+    q = p0 * p0 + p1 * p1 + p2 * p2
+    if q == 0.0:
+        return W0 * (1.0 + eps4), 0.0, 0.0, 0.0
+    s = p0 * p0 * p0 * p0 + p1 * p1 * p1 * p1 + p2 * p2 * p2 * p2
+    W = W0 * (1.0 - 3.0 * eps4 + 4.0 * eps4 * s / (q * q))
+    c = 16.0 * eps4 * W0 * W / q
+    ratio = s / q
+    return W, c * p0 * (p0 * p0 - ratio), c * p1 * (p1 * p1 - ratio), c * p2 * (p2 * p2 - ratio)
+
+
+def tau_min_cubic(params: KarmaRappelParams) -> float:
+    """Smallest ``tau(n) = tau0 a(n)^2`` of (KR1c): ``tau0 (1 - 5 eps4 / 3)^2`` (<111>)."""
+    return params.tau0 * (1.0 - CUBIC_A_MIN_FACTOR * params.eps4) ** 2
+
+
+def explicit_dt_limits_cubic(params: KarmaRappelParams, laplacian_radius: float,
+                             gradient_radius: float) -> dict[str, float]:
+    """:func:`explicit_dt_limits` for (KR1c) in 3D: the same rates over the smallest
+    ``tau(n)`` of the cubic form (:func:`tau_min_cubic`). ``W_max`` is W0 (1 + eps4) in both;
+    the 2D term ``2 W_max W'_max gradient_radius^2`` takes ``W'_max = 4.5 eps4 W0``
+    (:data:`CUBIC_FLUX_FACTOR`: ``|A| <= 4.5 eps4 W0 W |grad phi|``, 4 in 2D)."""
+    tau_min = tau_min_cubic(params)
+    feedback = LATENT_FACTOR * params.coupling / tau_min
+    heat = 2.0 / (laplacian_radius * params.diffusivity + feedback)
+    rate = (laplacian_radius * params.W_max**2
+            + 2.0 * params.W_max * CUBIC_FLUX_FACTOR * params.eps4 * params.W0
+            * gradient_radius**2 + reaction_decay_rate(params))
+    return {"heat": heat, "phase_field": 2.0 * tau_min / rate, "feedback": 2.0 / feedback}
