@@ -18,7 +18,9 @@ cells. The fields a method's view offers (``stepper.fields()``):
   domain), ``stepper`` (:class:`sphpf.solvers.band.BandStepper`), ``rebuilds``,
   ``heat_gained``, ``domain``, ``wall_distance``;
 - ``grid``: ``grid`` (:class:`sphpf.solvers.fd.Grid`), ``state`` (padded fields),
-  ``field`` (psi on the cells, (ny, nx)).
+  ``field`` (psi on the cells, (ny, nx));
+- ``grid3d``: the same of the 3D grid (:class:`sphpf.solvers.fd3d.Grid3`, ``field``
+  (nz, ny, nx)).
 """
 
 from __future__ import annotations
@@ -108,6 +110,8 @@ class PhaseExtreme(Probe):
 
     def grid(self, f):
         return self._of(f.field)
+
+    grid3d = grid
 
 
 class WallGap(Probe):

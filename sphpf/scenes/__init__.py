@@ -19,6 +19,7 @@ from sphpf.scenes import (
     diffusion_1d,
     heat,
     kr_steady_tip,
+    kr_steady_tip3d,
     peaks,
     pfhub_bm3,
 )
@@ -52,10 +53,11 @@ SCENES["pfhub_bm3"] = Scene(pfhub_bm3.PfhubBm3Scene, pfhub_bm3.run, pfhub_bm3.va
                        ("geometry", "particles", "ghosts", "interpolants", "heat",
                         "phase field"), resumable=True)
 
-SCENES["kr_steady_tip"] = Scene(kr_steady_tip.KrSteadyTipScene, kr_steady_tip.run,
-                                kr_steady_tip.validate,
+# 2D on the band, 3D on the FD grid (kr_steady_tip3d dispatches on the geometry's dimension)
+SCENES["kr_steady_tip"] = Scene(kr_steady_tip.KrSteadyTipScene, kr_steady_tip3d.run_any,
+                                kr_steady_tip3d.validate_any,
                                 ("geometry", "particles", "ghosts", "interpolants", "heat",
-                                 "phase field"), resumable=True)
+                                 "phase field"), resumable=True, dims=(2, 3))
 
 
 def _dendrite_plot(config, path) -> list:

@@ -99,7 +99,6 @@ def resolved(config):
 
 
 def validate(config) -> None:
-    scene = config.scene
     if not config.narrow_band.enabled:
         raise ConfigError("narrow_band = off is not allowed for scene=kr_steady_tip: the "
                           "steady tip needs a large box, affordable on the band "
@@ -113,6 +112,19 @@ def validate(config) -> None:
         fail("model.theta0", config.model.theta0,
              f"one of {list(ANGLES)}: the quarter domain's mirror walls are symmetry planes "
              "of the crystal only for these")
+    check_records(config)
+    if config.particles.spacing is None:  # derived from model.W0: a refusal names that
+        source = f"{HEAT_SPACING_PER_W0:g} model.W0"
+        spacing = HEAT_SPACING_PER_W0 * config.model.W0
+        check_derived_spacing(config, check_domain(config, spacing, source), spacing, source)
+    config = resolved(config)
+    pfhub_bm3.validate(config)
+
+
+def check_records(config) -> None:
+    """The record keys (``scene.record_interval``, ``velocity_window``, ``fit_depth``) and a
+    run long enough for one velocity window (2D and 3D alike)."""
+    scene = config.scene
     for key in ("record_interval", "velocity_window", "fit_depth"):
         value = getattr(scene, key)
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
@@ -130,12 +142,6 @@ def validate(config) -> None:
         fail("scene.velocity_window", scene.velocity_window, f"scene.velocity_window + "
              f"scene.record_interval ({window:g}) must fit in the run, t_end (null: the "
              f"scene's {DEFAULT_T_END:g}): a shorter window, or a larger t_end")
-    if config.particles.spacing is None:  # derived from model.W0: a refusal names that
-        source = f"{HEAT_SPACING_PER_W0:g} model.W0"
-        spacing = HEAT_SPACING_PER_W0 * config.model.W0
-        check_derived_spacing(config, check_domain(config, spacing, source), spacing, source)
-    config = resolved(config)
-    pfhub_bm3.validate(config)
 
 
 class TipShape:

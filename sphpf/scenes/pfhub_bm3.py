@@ -207,6 +207,7 @@ class SolidArea(P.Probe):
         return self._value(float(np.sum(0.5 * (f.psi + 1.0) * f.volume)))
 
     grid = particles
+    grid3d = particles  # the 3D grid's cell volumes: a solid volume
 
     def band(self, f):
         phi_in = f.lattice_psi[f.inside]
@@ -270,6 +271,13 @@ class AxisTip(P.Probe):
     def grid(self, f):
         wall = (9.0 * f.state.psi[1, 1:-1] - f.state.psi[2, 1:-1]) / 8.0
         return last_crossing(f.grid.x, wall, self.level)
+
+    def grid3d(self, f):
+        """The octant's x axis (y = z = 0): the wall formula in y and in z."""
+        phi = f.field
+        w = (9.0 / 8.0, -1.0 / 8.0)
+        axis = sum(w[j] * w[k] * phi[k, j, :] for j in (0, 1) for k in (0, 1))
+        return last_crossing(f.grid.axis(0), axis, self.level)
 
 
 def probes(config, band_run: bool) -> list:

@@ -1,7 +1,8 @@
 """Steppers: the methods a scene's time loop runs (:mod:`sphpf.driver.loop`), one module each,
 registered by name in :data:`METHODS`: ``particles`` (psi and T on every domain particle,
 Eqs. 37-38), ``band`` (psi on the narrow band's lattice nodes, T on the domain particles,
-paper section 3) and ``grid`` (the finite-difference baseline). Each steps both phase-field
+paper section 3), ``grid`` (the finite-difference baseline) and ``grid3d`` (its 3D
+Karma-Rappel counterpart, :mod:`sphpf.steppers.grid3d`). Each steps both phase-field
 models (its update is picked by the parameters' ``name``) and is built from the config and a
 scene's :class:`Problem`; a checkpoint's arrays (``resume=``) rebuild it in the state it
 had. Adding a method is one module here and one line in :data:`METHODS`.
@@ -12,8 +13,10 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from sphpf.geometry import dimension
 from sphpf.steppers.band import LatticeBandStepper
 from sphpf.steppers.grid import GridStepper
+from sphpf.steppers.grid3d import Grid3Stepper
 from sphpf.steppers.particles import ParticleStepper
 
 
@@ -32,14 +35,15 @@ class Problem:
     band_spacing: float | None = None
 
 
-METHODS = {"particles": ParticleStepper, "band": LatticeBandStepper, "grid": GridStepper}
+METHODS = {"particles": ParticleStepper, "band": LatticeBandStepper, "grid": GridStepper,
+           "grid3d": Grid3Stepper}
 
 
 def method_of(config, band: bool) -> str:
-    """The method a run steps by: ``solver=fd`` the grid, else the band where the scene
-    puts one (``band``), else the particles."""
+    """The method a run steps by: ``solver=fd`` the grid (``grid3d`` on a 3D geometry),
+    else the band where the scene puts one (``band``), else the particles."""
     if config.solver.name == "fd":
-        return "grid"
+        return "grid3d" if dimension(config.geometry.name) == 3 else "grid"
     return "band" if band else "particles"
 
 

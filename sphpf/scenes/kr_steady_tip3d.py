@@ -1,0 +1,143 @@
+"""Scene ``kr_steady_tip`` in 3D: a Karma-Rappel crystal grown from a spherical seed at the
+corner of the octant (``geometry=octant``; its three faces at the origin are symmetry
+planes), on the 3D finite-difference baseline (``solver=fd``, ``solver.laplacian`` 7 or 19,
+:mod:`sphpf.steppers.grid3d`), the grid number beside every 3D claim (issue 30, item 3).
+
+The case is the 2D scene's (:mod:`sphpf.scenes.kr_steady_tip`) with the cubic anisotropy
+(KR1c) of :mod:`sphpf.models.karma_rappel`: a seed ``phi = tanh((R - |x|) / (sqrt 2 W0))``
+of radius ``scene.radius`` centred on the corner, ``U = model.undercooling`` everywhere,
+cells of ``particles.spacing`` (null: 0.8 W0), to ``t_end`` (null: 2000 tau0). The crystal's
+[100] axes lie on the octant's edges (``model.theta0`` = 0 only: the faces at the origin
+are then its mirror planes).
+
+Recorded every ``scene.record_interval`` tau0: the tip along the x axis (y = z = 0, the
+last crossing of phi = 0, ``tip_phi0``, and of phi = 0.5, ``tip_phi05``; phi on the axis
+from the cells beside it by the even wall formula ``(9 phi_1 - phi_2) / 8`` in y and z),
+the solid volume ``int (phi + 1) / 2 dV``, its fraction, phi's extremes; after the run
+``tip_velocity`` (the slope of the tip positions over the last ``scene.velocity_window``
+tau0, as in 2D) and ``steady_velocity``, ``steady_velocity_change`` (V at the end, its
+change over the last tenth of the run). Not yet: the paraboloid tip radius, P and sigma*
+(issue 30, item 4), and the band in 3D (item 2: ``narrow_band`` must be off).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import xarray as xr
+
+from sphpf import ConfigError
+from sphpf.config import fail
+from sphpf.discretization.components import check_derived_spacing, check_domain
+from sphpf.driver import probes as P
+from sphpf.driver.run import run_scene
+from sphpf.geometry import dimension
+from sphpf.scenes import kr_steady_tip
+from sphpf.scenes.kr_steady_tip import DEFAULT_T_END, window_velocity
+from sphpf.scenes.pfhub_bm3 import NAMES, AxisTip, SolidArea, model_params
+from sphpf.steppers import Problem, build
+
+GRID_SPACING_PER_W0 = 0.8  # particles.spacing null: the FD cells, in W0
+
+
+def validate_any(config) -> None:
+    """The 2D scene's checks on a 2D geometry, this module's on a 3D one."""
+    if dimension(config.geometry.name) == 3:
+        validate(config)
+    else:
+        kr_steady_tip.validate(config)
+
+
+def run_any(config, checkpoints=None) -> xr.Dataset:
+    """The 2D scene's run on a 2D geometry, this module's on a 3D one."""
+    if dimension(config.geometry.name) == 3:
+        return run(config, checkpoints)
+    return kr_steady_tip.run(config, checkpoints)
+
+
+def validate(config) -> None:
+    """The 3D case's keys (module docstring), each refusal naming its key."""
+    if config.geometry.name != "octant":
+        fail("geometry", config.geometry.name, "octant for scene=kr_steady_tip in 3D (the "
+             "seed sits on the corner of its three symmetry planes)")
+    if config.solver.name != "fd":
+        fail("solver", config.solver.name, "fd for scene=kr_steady_tip in 3D (the 3D "
+             "narrow band is not built yet)")
+    if config.narrow_band.enabled:
+        raise ConfigError("narrow_band = on is not allowed for scene=kr_steady_tip in 3D: "
+                          "the 3D grid steps every cell (narrow_band=off solver=fd)")
+    if config.model.name != "karma_rappel":
+        fail("model", config.model.name, "karma_rappel (model=karma_rappel_1998)")
+    model_params(config)
+    if config.model.mode != 4:
+        fail("model.mode", config.model.mode, "4 in 3D (the cubic anisotropy, KR1c)")
+    if config.model.theta0 != 0.0:
+        fail("model.theta0", config.model.theta0, "0 in the octant (its faces at the origin "
+             "are the crystal's mirror planes only then)")
+    scene = config.scene
+    if not 0 < scene.dt_safety <= 1:
+        fail("scene.dt_safety", scene.dt_safety, "in (0, 1]")
+    if not (isinstance(scene.radius, (int, float)) and 0 < scene.radius
+            < 0.5 * config.geometry.length):
+        fail("scene.radius", scene.radius,
+             f"in (0, geometry.length / 2 = {0.5 * config.geometry.length:g})")
+    kr_steady_tip.check_records(config)
+    source = f"{GRID_SPACING_PER_W0:g} model.W0"
+    spacing = GRID_SPACING_PER_W0 * config.model.W0
+    check_derived_spacing(config, check_domain(config, spacing, source), spacing, source)
+
+
+def spacing_of(config) -> float:
+    """``particles.spacing``, or 0.8 W0 when it is null."""
+    return config.particles.spacing or GRID_SPACING_PER_W0 * config.model.W0
+
+
+def problem(config) -> Problem:
+    params = model_params(config)
+    radius = config.scene.radius
+
+    def initial(domain, points):
+        r = np.linalg.norm(points, axis=1)
+        return np.tanh((radius - r) / (math.sqrt(2.0) * params.W0)), None, params.undercooling
+
+    return Problem(params, spacing_of(config), DEFAULT_T_END, initial)
+
+
+def probes(config) -> list:
+    """The tips along the x axis, the solid volume and its fraction, phi's extremes."""
+    length = config.geometry.length
+    return [SolidArea(), SolidArea(length**3),
+            *(AxisTip(key, level, length) for key, level in
+              (("tip_phi0", 0.0), ("tip_phi05", 0.5))),
+            P.PhaseExtreme("phi_min", low=True), P.PhaseExtreme("phi_max", low=False)]
+
+
+def run(config, checkpoints=None) -> xr.Dataset:
+    """The 3D case's run (module docstring)."""
+    scene = config.scene
+    resume = checkpoints.resume[0] if checkpoints is not None and checkpoints.resume else None
+    stepper = build(config, problem(config), False, resume)
+    output = dataclasses.replace(config.output,
+                                 every=max(1, round(scene.record_interval / stepper.dt)))
+    ds, _ = run_scene(config, stepper, probes(config), DEFAULT_T_END, checkpoints,
+                      names=NAMES, headline=("tip_phi0", "solid_fraction"), snapshots=False,
+                      output=output)
+    ds = ds.assign_coords(z=("node", stepper.x[:, 2], {"long_name": "z", "units": "1"}))
+    ds["solid_area"].attrs["long_name"] = "integral of (phi + 1) / 2 over the octant (volume)"
+    t = ds["t"].values
+    velocity = window_velocity(t, ds["tip_phi0"].values, scene.velocity_window)
+    ds["tip_velocity"] = ("time", velocity,
+                          {"long_name": f"tip velocity along x: slope over the last "
+                                        f"{scene.velocity_window:g} tau0", "units": "W0 / tau0"})
+    final = float(velocity[-1])
+    earlier = float(np.interp(t[0] + 0.9 * (t[-1] - t[0]), t, velocity))
+    ds["steady_velocity"] = ((), final, {"long_name": "V over the last velocity window",
+                                         "units": "W0 / tau0"})
+    ds["steady_velocity_change"] = ((), (final - earlier) / final,
+                                    {"long_name": "(V(end) - V(0.9 of the run)) / V(end)",
+                                     "units": "1"})
+    ds.attrs.update({"coupling_lambda": float(stepper.params.coupling),
+                     "capillary_length": float(stepper.params.capillary_length)})
+    return ds

@@ -1,0 +1,166 @@
+"""The 3D finite-difference baseline (``solver=fd`` on a 3D geometry): phi and U of the
+Karma-Rappel model on a cell-centred grid of spacing ``particles.spacing`` over the domain's
+bounding box (a box or the octant: every face a mirror), explicit steps of
+:func:`sphpf.solvers.fd3d.step` (7- or 19-point Laplacian, ``solver.laplacian``) at the
+scheme's explicit bound (``dt=auto``) or a checked ``dt``. The crystal is turned by
+``model.theta0`` about z (:func:`sphpf.solvers.fd3d.crystal_rotation`)."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sphpf import ConfigError, NumericalError
+from sphpf.discretization.components import build_domain
+from sphpf.integrators import Stages, fixed_dt, run_clock
+from sphpf.solvers import fd3d
+from sphpf.solvers.sph_pfm import PHASE_RANGE
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class Grid3Fields:
+    """The 3D grid's view for probes (:mod:`sphpf.driver.probes`): ``field`` is phi on the
+    cells, ``(nz, ny, nx)``, ``state`` the padded fields."""
+
+    params: object
+    x: np.ndarray
+    volume: np.ndarray
+    psi: np.ndarray
+    T: np.ndarray
+    grid: fd3d.Grid3
+    state: fd3d.State3
+    field: np.ndarray
+    domain: object
+    kind: str = "grid3d"
+    cache: dict = field(default_factory=dict)
+
+
+class Grid3Stepper:
+    """phi and U on the 3D grid's cells (the stepper protocol of :mod:`sphpf.driver.loop`)."""
+
+    kind = "grid3d"
+    step_errors = ()
+
+    def __init__(self, config, problem, resume: dict | None = None):
+        params = self.params = problem.params
+        if getattr(params, "name", None) != "karma_rappel":
+            raise ConfigError(f"model = {params.name!r} is not allowed for solver=fd in 3D: "
+                              "the 3D grid steps the Karma-Rappel model (model=karma_rappel)")
+        self.laplacian, self.integrator = config.solver.laplacian, config.solver.integrator
+        fd3d.check_laplacian(self.laplacian)
+        self.domain = build_domain(config)
+        self.dx = dx = problem.spacing
+        lower, upper = self.domain.bbox
+        counts = [int(round((upper[k] - lower[k]) / dx)) for k in range(3)]
+        self.grid = fd3d.Grid3(*counts, dx, tuple(float(v) for v in lower))
+        self.x = self.grid.centres()
+        phi0, _, U0 = problem.initial(self.domain, self.x)
+        self.rotation = fd3d.crystal_rotation(params.theta0)
+        self.fd_state = fd3d.new_state(phi0.reshape(self.grid.shape),
+                                       np.full(self.grid.shape, U0))
+        self.unit = fd3d.ones_like(self.fd_state)
+        self._set_up_clock(config, resume)
+        # the blow-up guard's U range: the latent heat moves U by at most |dphi| / 2 <= 1
+        self.U_range = (U0 - 2.0, U0 + 2.0)
+        self.volume = np.full(len(self.x), dx**3)
+        self._attrs.update({"solver": "fd", "fd_laplacian": int(self.laplacian),
+                            "cells": int(np.prod(counts)), "integrator": self.integrator})
+        log.info("%d x %d x %d cells of %g, dt = %.4g (bound %.4g)", *counts, dx, self.dt,
+                 self._attrs["dt_bound"])
+
+    def _set_up_clock(self, config, resume) -> None:
+        """dt (``auto``: ``scene.dt_safety`` of the bound), the clock, the Euler stages;
+        ``resume``: a checkpoint's fields and step."""
+        limits = fd3d.stable_dt(self.params, self.dx, self.laplacian)
+        dt = fixed_dt(config)
+        self.dt = config.scene.dt_safety * limits["dt_max"] if dt == "auto" else float(dt)
+        state = self.fd_state
+        if resume is not None:
+            self.dt = float(resume["dt"])
+            state.phi[:], state.U[:] = resume["psi"], resume["T"]
+            state.step = int(resume["step"])
+        self.clock = run_clock(config, self.dt, resume)
+        self.step_dt = self.dt
+        self.step_errors = (NumericalError,) if self.clock.adaptive else ()
+        self.stages = Stages(self._euler, lambda: [self.fd_state.phi, self.fd_state.U],
+                             self._fill_ghosts, self._set_dt)
+        state.t = self.t
+        try:
+            fd3d.check_dt(self.params, self.dx, self.dt, self.laplacian)
+        except ConfigError as err:
+            raise ConfigError(str(err).replace("take dt <", "use dt=auto or dt <")) from err
+        self._attrs = {"dt_bound": float(limits["dt_max"])}
+
+    @property
+    def steps(self) -> int:
+        return self.fd_state.step
+
+    @property
+    def t(self) -> float:
+        return self.clock.time(self.fd_state.step, self.dt)
+
+    def attrs(self) -> dict:
+        return {**self._attrs, **self.clock.attrs()}
+
+    def advance(self, t_stop: float = np.inf) -> None:
+        """One step of the integrator (of the clock's length, not past ``t_stop``)."""
+        state = self.fd_state
+        start = state.step
+        self.clock.step(self.stages, t_stop)
+        state.step = start + 1
+        state.t = self.t
+
+    def _set_dt(self, dt: float) -> None:
+        self.step_dt = dt
+
+    def _euler(self) -> None:
+        fd3d.step(self.fd_state, self.params, self.dx, self.step_dt, self.laplacian,
+                  self.rotation, self.unit)
+
+    def _fill_ghosts(self) -> None:
+        fd3d.fill_mirror_ghosts(self.fd_state.phi)
+        fd3d.fill_mirror_ghosts(self.fd_state.U)
+
+    def state(self) -> dict[str, np.ndarray]:
+        state = self.fd_state
+        return {"psi": state.phi, "T": state.U, "step": np.array(state.step),
+                "dt": np.array(self.dt), **self.clock.state()}
+
+    def fields(self) -> Grid3Fields:
+        phi = self.fd_state.phi_interior
+        return Grid3Fields(self.params, self.x, self.volume, phi.ravel(),
+                           self.fd_state.U_interior.ravel(), self.grid, self.fd_state, phi,
+                           self.domain)
+
+    def keep(self) -> dict[str, np.ndarray]:
+        return {"psi": self.fd_state.phi_interior.ravel().copy(),
+                "T": self.fd_state.U_interior.ravel().copy()}
+
+    def snapshot(self, kept: dict) -> dict[str, np.ndarray]:
+        return kept
+
+    def final_fields(self, kept: dict) -> Grid3Fields:
+        view = self.fields()
+        view.psi, view.T = kept["psi"], kept["T"]
+        view.field = kept["psi"].reshape(self.grid.shape)
+        return view
+
+    def blow_up(self) -> str | None:
+        """The worst cell (a non-finite value first) outside phi's or U's range, or None."""
+        phi, U = self.fd_state.phi_interior, self.fd_state.U_interior
+        low, high = PHASE_RANGE[self.params.name]
+        with np.errstate(invalid="ignore"):
+            excess = np.maximum.reduce([low - phi, phi - high, self.U_range[0] - U,
+                                        U - self.U_range[1]])
+        excess = np.where(np.isfinite(phi) & np.isfinite(U), excess, np.inf)
+        if not np.any(excess > 0):
+            return None
+        k, j, i = np.unravel_index(np.argmax(excess), excess.shape)
+        x, y, z = (self.grid.axis(a)[n] for a, n in enumerate((i, j, k)))
+        return (f"phi = {phi[k, j, i]:.6g}, U = {U[k, j, i]:.6g} at cell (i={i}, j={j}, "
+                f"k={k}), x = {x:.6g}, y = {y:.6g}, z = {z:.6g} (phi must stay in "
+                f"{(low, high)}, U in [{self.U_range[0]:.6g}, {self.U_range[1]:.6g}])")
