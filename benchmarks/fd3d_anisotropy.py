@@ -72,13 +72,13 @@ def equilibrate(laplacian: int, eps4: float, rotation_degrees: float, dx: float)
     for t_fit in (T_CHECK, T_END):
         while state.step * dt < t_fit:
             fd3d.step(state, params, dx, dt, laplacian, rotation, unit)
-        fits[t_fit] = crystal_shape.effective_eps4(state.phi_interior, grid.origin, dx,
+        fits[t_fit] = crystal_shape.effective_eps4(state.psi_interior, grid.origin, dx,
                                                    rotation=rotation)
     return {"laplacian": laplacian, "input_eps4": eps4, "rotation": rotation_degrees,
             "dx": dx, "eps4": fits[T_END]["eps4"],
             "drift": fits[T_END]["eps4"] - fits[T_CHECK]["eps4"], "R": fits[T_END]["R"],
             "r100": fits[T_END]["r100"], "r110": fits[T_END]["r110"],
-            "r111": fits[T_END]["r111"], "U_spread": float(np.ptp(state.U_interior)),
+            "r111": fits[T_END]["r111"], "U_spread": float(np.ptp(state.T_interior)),
             "cells": grid.nx * grid.ny * grid.nz, "steps": state.step, "dt": dt,
             "seconds": time.perf_counter() - start}
 

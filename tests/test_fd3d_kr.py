@@ -49,8 +49,8 @@ def test_a_field_uniform_along_z_steps_as_the_2d_baseline(points_2d, points_3d,
     state3 = fd3d.run(params, grid, phi3, np.full(grid.shape, params.undercooling), dt, 60,
                       points_3d)
     assert np.abs(state2.psi_interior - phi2).max() > 0.3  # the seed did grow
-    assert np.abs(state3.phi_interior - state2.psi_interior[None]).max() < 1e-12
-    assert np.abs(state3.U_interior - state2.T_interior[None]).max() < 1e-12
+    assert np.abs(state3.psi_interior - state2.psi_interior[None]).max() < 1e-12
+    assert np.abs(state3.T_interior - state2.T_interior[None]).max() < 1e-12
 
 
 @pytest.mark.parametrize("laplacian", [7, 19])
@@ -68,7 +68,7 @@ def test_planar_front_at_melting_is_the_equilibrium_profile_at_second_order(lapl
         dt = 0.9 * fd3d.stable_dt(params, dx, laplacian)["dt_max"]
         state = fd3d.run(params, grid, np.broadcast_to(profile[:, None, None], grid.shape),
                          np.zeros(grid.shape), dt, int(round(5.0 / dt)), laplacian)
-        phi = state.phi_interior
+        phi = state.psi_interior
         assert np.ptp(phi, axis=(1, 2)).max() == 0.0  # planar: every column alike
         errors.append(np.abs(phi[:, 1, 1] - profile).max())
         k = int(np.flatnonzero((phi[:-1, 1, 1] > 0) & (phi[1:, 1, 1] <= 0))[0])
@@ -96,9 +96,9 @@ def test_the_octant_step_commutes_with_a_permutation_of_the_axes(laplacian):
     a = fd3d.run(GROWTH, grid, phi0, U0, dt, 80, laplacian)
     b = fd3d.run(GROWTH, grid, np.ascontiguousarray(phi0.transpose(2, 1, 0)), U0, dt, 80,
                  laplacian)
-    assert np.abs(a.phi_interior - phi0).max() > 0.3
-    assert np.abs(b.phi_interior.transpose(2, 1, 0) - a.phi_interior).max() < 1e-12
-    assert np.abs(b.U_interior.transpose(2, 1, 0) - a.U_interior).max() < 1e-12
+    assert np.abs(a.psi_interior - phi0).max() > 0.3
+    assert np.abs(b.psi_interior.transpose(2, 1, 0) - a.psi_interior).max() < 1e-12
+    assert np.abs(b.T_interior.transpose(2, 1, 0) - a.T_interior).max() < 1e-12
 
 
 def test_u_minus_half_phi_is_conserved_by_the_mirrored_grid():
@@ -110,8 +110,8 @@ def test_u_minus_half_phi_is_conserved_by_the_mirrored_grid():
     dt = 0.9 * fd3d.stable_dt(GROWTH, grid.dx, 19)["dt_max"]
     state = fd3d.run(GROWTH, grid, phi0, U0, dt, 200, 19)
     before = np.sum(U0 - 0.5 * phi0)
-    after = np.sum(state.U_interior - 0.5 * state.phi_interior)
-    assert np.sum(state.phi_interior - phi0) > 50.0  # solid grew, heat was released
+    after = np.sum(state.T_interior - 0.5 * state.psi_interior)
+    assert np.sum(state.psi_interior - phi0) > 50.0  # solid grew, heat was released
     assert after == pytest.approx(before, abs=1e-10 * abs(before))
 
 

@@ -8,6 +8,10 @@
 #   python -m sphpf.run scene=kr_steady_tip narrow_band.spacing=0.8 model.theta0=45
 # Records: tip_position, tip_radius (parabola fit), tip_velocity against time, and the
 # steady values (steady_velocity_d0_over_D, ...). The study: +experiment=kr_steady_tip.
+# In 3D, on the FD grid (cells of particles.spacing, null: 0.8 W0) of the octant, a sphere seed
+# at its corner; records tip_phi0 / tip_phi05 along x and tip_velocity (sphpf.scenes.kr_steady_tip3d):
+#   python -m sphpf.run scene=kr_steady_tip geometry=octant geometry.length=100 solver=fd
+#     solver.laplacian=19 narrow_band=off
 defaults:
   - base_kr_steady_tip
   - override /model@_global_.model: karma_rappel_1998

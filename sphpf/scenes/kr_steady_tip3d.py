@@ -29,17 +29,21 @@ import numpy as np
 import xarray as xr
 
 from sphpf import ConfigError
-from sphpf.config import fail
-from sphpf.discretization.components import check_derived_spacing, check_domain
+from sphpf.config import check_particle_count, fail, keyed
+from sphpf.discretization.components import build_domain
 from sphpf.driver import probes as P
 from sphpf.driver.run import run_scene
 from sphpf.geometry import dimension
+from sphpf.geometry.domain import check_size
 from sphpf.scenes import kr_steady_tip
 from sphpf.scenes.kr_steady_tip import DEFAULT_T_END, window_velocity
 from sphpf.scenes.pfhub_bm3 import NAMES, AxisTip, SolidArea, model_params
 from sphpf.steppers import Problem, build
 
 GRID_SPACING_PER_W0 = 0.8  # particles.spacing null: the FD cells, in W0
+# bytes a cell holds: phi, U, their next values, W^2, A (3), the ones of lap U (padded
+# float64), its centre and volume, and the copies of the last good state and the result
+GRID_BYTES_PER_CELL = 240
 
 
 def validate_any(config) -> None:
@@ -84,9 +88,21 @@ def validate(config) -> None:
         fail("scene.radius", scene.radius,
              f"in (0, geometry.length / 2 = {0.5 * config.geometry.length:g})")
     kr_steady_tip.check_records(config)
-    source = f"{GRID_SPACING_PER_W0:g} model.W0"
-    spacing = GRID_SPACING_PER_W0 * config.model.W0
-    check_derived_spacing(config, check_domain(config, spacing, source), spacing, source)
+    check_cells(config)
+
+
+def check_cells(config) -> None:
+    """A spacing too coarse for the octant, or cells that would not fit in memory, refused
+    naming ``particles.spacing`` (or what its null follows)."""
+    domain = build_domain(config)
+    spacing = spacing_of(config)
+    key = "particles.spacing" if config.particles.spacing is not None else \
+        f"particles.spacing (null: {GRID_SPACING_PER_W0:g} model.W0)"
+    try:
+        check_size(domain, spacing, "size")
+    except ConfigError as err:
+        raise keyed(err, {"size": key}) from err
+    check_particle_count(domain.area / spacing**3, key, spacing, GRID_BYTES_PER_CELL)
 
 
 def spacing_of(config) -> float:

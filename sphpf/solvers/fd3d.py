@@ -83,24 +83,27 @@ class Grid3:
 
 @dataclass
 class State3:
-    """Padded fields and the work buffers of one explicit step (no allocation per step)."""
+    """Padded fields and the work buffers of one explicit step (no allocation per step);
+    ``psi`` and ``T`` hold phi and U, as the 2D :class:`sphpf.solvers.fd.State`'s."""
 
-    phi: np.ndarray
-    U: np.ndarray
-    phi_new: np.ndarray
-    U_new: np.ndarray
+    psi: np.ndarray
+    T: np.ndarray
+    psi_new: np.ndarray
+    T_new: np.ndarray
     W2: np.ndarray
     flux: np.ndarray  # (3, nz + 2, ny + 2, nx + 2): the lab-frame A of (KR3)
     step: int = 0
     t: float = 0.0
 
     @property
-    def phi_interior(self) -> np.ndarray:
-        return self.phi[1:-1, 1:-1, 1:-1]
+    def psi_interior(self) -> np.ndarray:
+        """View of the interior phi, shape (nz, ny, nx)."""
+        return self.psi[1:-1, 1:-1, 1:-1]
 
     @property
-    def U_interior(self) -> np.ndarray:
-        return self.U[1:-1, 1:-1, 1:-1]
+    def T_interior(self) -> np.ndarray:
+        """View of the interior U, shape (nz, ny, nx)."""
+        return self.T[1:-1, 1:-1, 1:-1]
 
 
 def new_state(phi0: np.ndarray, U0: np.ndarray) -> State3:
@@ -114,7 +117,7 @@ def new_state(phi0: np.ndarray, U0: np.ndarray) -> State3:
     phi[1:-1, 1:-1, 1:-1], U[1:-1, 1:-1, 1:-1] = phi0, U0
     fill_mirror_ghosts(phi)
     fill_mirror_ghosts(U)
-    return State3(phi=phi, U=U, phi_new=phi.copy(), U_new=U.copy(), W2=np.zeros(padded),
+    return State3(psi=phi, T=U, psi_new=phi.copy(), T_new=U.copy(), W2=np.zeros(padded),
                   flux=np.zeros((3, *padded)))
 
 
@@ -268,21 +271,21 @@ def step(state: State3, params: KarmaRappelParams, dx: float, dt: float, laplaci
     """Advance ``state`` by one explicit Euler step (in place; swaps the field buffers).
     ``unit``: an all-ones array of the padded shape (:func:`ones_like`). No dt check here:
     the stepper checks it once (:func:`check_dt`)."""
-    _coefficients(state.phi, float(dx), float(params.eps4), float(params.W0), rotation,
+    _coefficients(state.psi, float(dx), float(params.eps4), float(params.W0), rotation,
                   state.W2, state.flux)
     w_face, w_edge = LAPLACIAN_WEIGHTS[laplacian]
-    _euler_update(state.phi, state.U, state.W2, state.flux, float(dx), float(dt),
+    _euler_update(state.psi, state.T, state.W2, state.flux, float(dx), float(dt),
                   float(params.tau0), float(params.W0), float(params.coupling),
-                  float(params.diffusivity), w_face, w_edge, unit, state.phi_new, state.U_new)
-    state.phi, state.phi_new = state.phi_new, state.phi
-    state.U, state.U_new = state.U_new, state.U
+                  float(params.diffusivity), w_face, w_edge, unit, state.psi_new, state.T_new)
+    state.psi, state.psi_new = state.psi_new, state.psi
+    state.T, state.T_new = state.T_new, state.T
     state.step += 1
     state.t = state.step * dt
 
 
 def ones_like(state: State3) -> np.ndarray:
     """The all-ones coefficient of U's plain Laplacian (KR4)."""
-    return np.ones_like(state.phi)
+    return np.ones_like(state.psi)
 
 
 def run(params: KarmaRappelParams, grid: Grid3, phi0: np.ndarray, U0: np.ndarray,

@@ -17,6 +17,7 @@ from sphpf.discretization.components import build_domain
 from sphpf.integrators import Stages, fixed_dt, run_clock
 from sphpf.solvers import fd3d
 from sphpf.solvers.sph_pfm import PHASE_RANGE
+from sphpf.steppers.grid import GridStepper
 
 log = logging.getLogger(__name__)
 
@@ -39,8 +40,9 @@ class Grid3Fields:
     cache: dict = field(default_factory=dict)
 
 
-class Grid3Stepper:
-    """phi and U on the 3D grid's cells (the stepper protocol of :mod:`sphpf.driver.loop`)."""
+class Grid3Stepper(GridStepper):
+    """phi and U on the 3D grid's cells (the stepper protocol of :mod:`sphpf.driver.loop`);
+    the clock, the steps and what a checkpoint or a result keeps are the 2D grid's."""
 
     kind = "grid3d"
     step_errors = ()
@@ -65,7 +67,7 @@ class Grid3Stepper:
         self.unit = fd3d.ones_like(self.fd_state)
         self._set_up_clock(config, resume)
         # the blow-up guard's U range: the latent heat moves U by at most |dphi| / 2 <= 1
-        self.U_range = (U0 - 2.0, U0 + 2.0)
+        self.T_range = (U0 - 2.0, U0 + 2.0)
         self.volume = np.full(len(self.x), dx**3)
         self._attrs.update({"solver": "fd", "fd_laplacian": int(self.laplacian),
                             "cells": int(np.prod(counts)), "integrator": self.integrator})
@@ -81,12 +83,12 @@ class Grid3Stepper:
         state = self.fd_state
         if resume is not None:
             self.dt = float(resume["dt"])
-            state.phi[:], state.U[:] = resume["psi"], resume["T"]
+            state.psi[:], state.T[:] = resume["psi"], resume["T"]
             state.step = int(resume["step"])
         self.clock = run_clock(config, self.dt, resume)
         self.step_dt = self.dt
         self.step_errors = (NumericalError,) if self.clock.adaptive else ()
-        self.stages = Stages(self._euler, lambda: [self.fd_state.phi, self.fd_state.U],
+        self.stages = Stages(self._euler, lambda: [self.fd_state.psi, self.fd_state.T],
                              self._fill_ghosts, self._set_dt)
         state.t = self.t
         try:
@@ -95,53 +97,19 @@ class Grid3Stepper:
             raise ConfigError(str(err).replace("take dt <", "use dt=auto or dt <")) from err
         self._attrs = {"dt_bound": float(limits["dt_max"])}
 
-    @property
-    def steps(self) -> int:
-        return self.fd_state.step
-
-    @property
-    def t(self) -> float:
-        return self.clock.time(self.fd_state.step, self.dt)
-
-    def attrs(self) -> dict:
-        return {**self._attrs, **self.clock.attrs()}
-
-    def advance(self, t_stop: float = np.inf) -> None:
-        """One step of the integrator (of the clock's length, not past ``t_stop``)."""
-        state = self.fd_state
-        start = state.step
-        self.clock.step(self.stages, t_stop)
-        state.step = start + 1
-        state.t = self.t
-
-    def _set_dt(self, dt: float) -> None:
-        self.step_dt = dt
-
     def _euler(self) -> None:
         fd3d.step(self.fd_state, self.params, self.dx, self.step_dt, self.laplacian,
                   self.rotation, self.unit)
 
     def _fill_ghosts(self) -> None:
-        fd3d.fill_mirror_ghosts(self.fd_state.phi)
-        fd3d.fill_mirror_ghosts(self.fd_state.U)
-
-    def state(self) -> dict[str, np.ndarray]:
-        state = self.fd_state
-        return {"psi": state.phi, "T": state.U, "step": np.array(state.step),
-                "dt": np.array(self.dt), **self.clock.state()}
+        fd3d.fill_mirror_ghosts(self.fd_state.psi)
+        fd3d.fill_mirror_ghosts(self.fd_state.T)
 
     def fields(self) -> Grid3Fields:
-        phi = self.fd_state.phi_interior
+        phi = self.fd_state.psi_interior
         return Grid3Fields(self.params, self.x, self.volume, phi.ravel(),
-                           self.fd_state.U_interior.ravel(), self.grid, self.fd_state, phi,
+                           self.fd_state.T_interior.ravel(), self.grid, self.fd_state, phi,
                            self.domain)
-
-    def keep(self) -> dict[str, np.ndarray]:
-        return {"psi": self.fd_state.phi_interior.ravel().copy(),
-                "T": self.fd_state.U_interior.ravel().copy()}
-
-    def snapshot(self, kept: dict) -> dict[str, np.ndarray]:
-        return kept
 
     def final_fields(self, kept: dict) -> Grid3Fields:
         view = self.fields()
@@ -151,11 +119,11 @@ class Grid3Stepper:
 
     def blow_up(self) -> str | None:
         """The worst cell (a non-finite value first) outside phi's or U's range, or None."""
-        phi, U = self.fd_state.phi_interior, self.fd_state.U_interior
+        phi, U = self.fd_state.psi_interior, self.fd_state.T_interior
         low, high = PHASE_RANGE[self.params.name]
         with np.errstate(invalid="ignore"):
-            excess = np.maximum.reduce([low - phi, phi - high, self.U_range[0] - U,
-                                        U - self.U_range[1]])
+            excess = np.maximum.reduce([low - phi, phi - high, self.T_range[0] - U,
+                                        U - self.T_range[1]])
         excess = np.where(np.isfinite(phi) & np.isfinite(U), excess, np.inf)
         if not np.any(excess > 0):
             return None
@@ -163,4 +131,4 @@ class Grid3Stepper:
         x, y, z = (self.grid.axis(a)[n] for a, n in enumerate((i, j, k)))
         return (f"phi = {phi[k, j, i]:.6g}, U = {U[k, j, i]:.6g} at cell (i={i}, j={j}, "
                 f"k={k}), x = {x:.6g}, y = {y:.6g}, z = {z:.6g} (phi must stay in "
-                f"{(low, high)}, U in [{self.U_range[0]:.6g}, {self.U_range[1]:.6g}])")
+                f"{(low, high)}, U in [{self.T_range[0]:.6g}, {self.T_range[1]:.6g}])")
