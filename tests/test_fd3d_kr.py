@@ -213,3 +213,29 @@ def test_a_stopped_3d_run_resumes_to_the_uninterrupted_run_bit_for_bit(tmp_path,
                  "scene.record_interval=1", "scene.radius=6", "output.checkpoint_every=5"]
     assert_stop_resumes(tmp_path, monkeypatch, "grid3d", overrides,
                         ["tip_phi0", "solid_area", "psi", "T"])
+
+
+def equilibrium_eps4(laplacian: int, dx: float, eps4: float = 0.0, R0: float = 8.0,
+                     length: float = 16.0, t_end: float = 300.0) -> float:
+    """The effective eps4 of a crystal of R0 relaxed in a closed octant (the benchmark's
+    run, benchmarks/fd3d_anisotropy.py, at half its size: stable since the octant's volume
+    is below pi R0^4 / (4 d0))."""
+    U0 = -2.0 * KarmaRappelParams(eps4=eps4, diffusivity=1.0).capillary_length / R0
+    params = KarmaRappelParams(eps4=eps4, diffusivity=1.0, undercooling=U0)
+    n = int(round(length / dx))
+    grid = fd3d.Grid3(n, n, n, dx)
+    phi0 = np.tanh((R0 - np.linalg.norm(grid.centres(), axis=1)) / math.sqrt(2.0))
+    dt = 0.9 * fd3d.stable_dt(params, dx, laplacian)["dt_max"]
+    state = fd3d.run(params, grid, phi0.reshape(grid.shape), np.full(grid.shape, U0), dt,
+                     int(math.ceil(t_end / dt)), laplacian)
+    return cs.effective_eps4(state.psi_interior, grid.origin, dx)["eps4"]
+
+
+def test_the_grids_spurious_anisotropy_vanishes_at_second_order():
+    """Without anisotropy (eps4 = 0) the continuum crystal is a sphere: the 7-point grid's
+    spurious eps4 of its equilibrium shape falls at second order in dx (0.8 to 0.4 W0), and
+    the 19-point grid's, whose O(dx^2) error is direction-free, is a tenth of it or less."""
+    coarse, fine = equilibrium_eps4(7, 0.8), equilibrium_eps4(7, 0.4)
+    assert coarse < -1e-3  # the lattice's own anisotropy, negative (bulges along <111>)
+    assert math.log2(coarse / fine) == pytest.approx(2.0, abs=0.3)
+    assert abs(equilibrium_eps4(19, 0.8)) < 0.1 * abs(coarse)
