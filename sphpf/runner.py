@@ -35,13 +35,15 @@ def validate(config: Config) -> Config:
     if name not in SCENES:
         fail("scene", name, f"one of {sorted(SCENES)}")
     scene = SCENES[name]
-    validate_generic(config, scene.needs)
-    dim = dimension(config.geometry.name)
+    # the scene's dimensions first: a 3D geometry for a 2D scene is the refusal to name,
+    # before keys that only a 3D run reads (solver.laplacian: 7 or 19 on a 3D grid)
+    dim = dimension(getattr(config.geometry, "name", None) or "square")
     if dim == 3 and dim not in scene.dims:  # one line, before the scene builds anything
         fail("geometry", config.geometry.name, f"it is 3D, and scene={name} runs in "
              f"{' and '.join(f'{d}D' for d in scene.dims)} only (3D scenes: "
              f"{', '.join(sorted(n for n, s in SCENES.items() if 3 in s.dims))}; the 3D phase "
-             "field, its FD baseline and the narrow band come in the next issue)")
+             "field runs on the FD grid in scene=kr_steady_tip, the 3D band is not built yet)")
+    validate_generic(config, scene.needs)
     scene.validate(config)
     return config
 
