@@ -17,7 +17,8 @@ estimator reads at this crystal size (the diffuse interface's own shift of the r
 
 The estimator (:func:`sphpf.crystal_shape.effective_eps4`): the phi = 0 radii along <100>,
 <110>, <111>, fitted to the Wulff radii R (1 + eps4), R (1 - eps4), R (1 - 5 eps4 / 3).
-Writes ``benchmarks/results/fd3d_anisotropy.md`` and ``.csv`` (about 5 minutes on one core):
+Writes ``benchmarks/results/fd3d_anisotropy.md`` and ``.csv`` (6.3 minutes on one core of
+this machine alone, 9.4 with it loaded; the dx = 0.4 run is two thirds of it):
 
     NUMBA_NUM_THREADS=1 python benchmarks/fd3d_anisotropy.py
 """
@@ -106,6 +107,12 @@ def table(rows: list[dict]) -> str:
             f"{r['rotation']:g} deg | {r['eps4']:.6f} | {relative(r)} | {against} | "
             f"{r['drift']:+.1e} | {r['R']:.3f} | {r['cells']} | {r['steps']} | "
             f"{r['seconds']:.0f} |")
+    coarse = next(r for r in rows if r["laplacian"] == 19 and r["dx"] == 0.8
+                  and r["input_eps4"] and r["rotation"] == 0.0)
+    limit = reference["eps4"] + (reference["eps4"] - coarse["eps4"]) / 3.0  # dx^2: 0.8, 0.4
+    lines += ["", f"The 19-point runs at dx = 0.8 and 0.4 extrapolated at second order (the "
+              f"continuum's effective eps4 for this crystal, the estimator's own bias): "
+              f"{limit:.6f} ({limit / INPUT_EPS4 - 1:+.2%} of the input)."]
     lines += ["", "Known values (issue 30): a 7-point Laplacian makes an input 0.0171 act as "
               "about 0.0136 (-21 %); a 19-point one loses about 3 %.", ""]
     return "\n".join(lines)

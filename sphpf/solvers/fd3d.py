@@ -20,8 +20,10 @@ Discretization, the 2D baseline's (:mod:`sphpf.solvers.fd`) in one more dimensio
 - explicit Euler of both from the old fields, ``tau(n) = tau0 W^2 / W0^2`` (KR1).
 
 With a field uniform along z and a rotation about z, every z term vanishes and the step is the
-2D baseline's 5-point step (7 points) to rounding: ``n_x^4 + n_y^4 = (3 + cos 4 theta) / 4``
-makes (KR1c) the 2D (KR1) with mode 4, and ``A`` the 2D cross fluxes (the tests check it).
+2D baseline's to rounding, the 7-point one its 5-point step, the 19-point one its 9-point
+step (an x-z edge pair equals the x face pair there: ``1/3 + 2/6 = 2/3`` on axes, ``1/6``
+on diagonals): ``n_x^4 + n_y^4 = (3 + cos 4 theta) / 4`` makes (KR1c) the 2D (KR1) with
+mode 4, and ``A`` the 2D cross fluxes (the tests check it).
 
 Stability: the mirrored 7-point Laplacian has ``rho <= 12 / dx^2`` (the checkerboard), the
 19-point one ``16 / (3 dx^2)`` (the mode ``(pi, pi, 0)``); the limits are those of

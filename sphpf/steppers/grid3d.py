@@ -52,6 +52,9 @@ class Grid3Stepper(GridStepper):
         if getattr(params, "name", None) != "karma_rappel":
             raise ConfigError(f"model = {params.name!r} is not allowed for solver=fd in 3D: "
                               "the 3D grid steps the Karma-Rappel model (model=karma_rappel)")
+        if params.mode != 4:
+            raise ConfigError(f"model.mode = {params.mode!r} is not allowed for solver=fd in "
+                              "3D: 4 (the cubic anisotropy, KR1c)")
         self.laplacian, self.integrator = config.solver.laplacian, config.solver.integrator
         fd3d.check_laplacian(self.laplacian)
         self.domain = build_domain(config)
