@@ -18,7 +18,7 @@ estimator reads at this crystal size (the diffuse interface's own shift of the r
 The estimator (:func:`sphpf.crystal_shape.effective_eps4`): the phi = 0 radii along <100>,
 <110>, <111>, fitted to the Wulff radii R (1 + eps4), R (1 - eps4), R (1 - 5 eps4 / 3).
 Writes ``benchmarks/results/fd3d_anisotropy.md`` and ``.csv`` (6.3 minutes on one core of
-this machine alone, 9.4 with it loaded; the dx = 0.4 run is two thirds of it):
+this shared 2-core machine at load 4, 9.4 at load 5; the dx = 0.4 run is two thirds of it):
 
     NUMBA_NUM_THREADS=1 python benchmarks/fd3d_anisotropy.py
 """
