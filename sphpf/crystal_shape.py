@@ -20,8 +20,9 @@ cells is a cubic spline of ``s = atanh(phi)`` (phi clipped to ``PHI_CLIP``; mirr
 boundaries, ``scipy.ndimage`` mode ``reflect``, which is the mirrored cell-centred grid),
 whose zero is found by Brent's method: ``s`` is linear across a planar tanh profile, the
 diffuse interface of the Karma-Rappel model, so the interpolation error is that of a
-nearly linear function (O(dx^4) and small, measured on an analytic Wulff-like shape by the
-tests), not of tanh's curvature.
+nearly linear function, not of tanh's curvature: on the analytic crystal of
+:func:`wulff_like_phi` (R = 14 W0, eps4 = 0.0171) the fitted eps4 is off by 4.5e-6 at
+dx = 0.8 W0 and 1.1e-8 at 0.4 (the tests bound it by 1e-5 and 1e-7).
 """
 
 from __future__ import annotations
