@@ -46,3 +46,31 @@ def test_a_level_that_is_not_crossed_is_refused_and_the_figure_draws():
     axes = figure.add_subplot(projection="3d")
     draw_isosurface(axes, *isosurface(field, 0.0, spacing, (lower,) * 3))
     assert len(axes.collections) == 1 and axes.get_xlim()[1] == pytest.approx(0.7, abs=0.05)
+
+
+def test_the_3d_crystals_figure_reaches_its_recorded_tip(tmp_path):
+    """A small Karma-Rappel crystal in the octant (19-point FD): the result's cells read back
+    as the grid they are, and the unfolded phi = 0 surface reaches along x as far as the
+    tip the run recorded (the probe's own interpolation along the axis), within a tenth of
+    a cell."""
+    from conftest import composed
+
+    from sphpf.io import load
+    from sphpf.plots.crystal3d import cell_field
+    from sphpf.runner import run
+
+    config = composed("scene=kr_steady_tip", "geometry=octant", "geometry.length=16",
+                      "solver=fd", "narrow_band=off", "model.undercooling=-0.45",
+                      "model.eps4=0.0171", "solver.laplacian=19", "t_end=20",
+                      "scene.velocity_window=10", "scene.record_interval=2", "scene.radius=5",
+                      "output.plot=true", base=())
+    path = run(config, tmp_path)
+    assert (tmp_path / "crystal_3d.png").exists()
+    ds = load(path)
+    field, size, lower = cell_field(ds)
+    assert field.shape == (20, 20, 20) and size == pytest.approx(0.8)
+    assert lower == pytest.approx([0.4, 0.4, 0.4])
+    whole = mirrored(field)
+    vertices, _ = isosurface(whole, 0.0, size, -(field.shape[0] - 0.5) * size * np.ones(3))
+    on_axis = np.abs(vertices[:, 1:]).max(axis=1) < 0.5 * size
+    assert vertices[on_axis, 0].max() == pytest.approx(float(ds.tip_phi0[-1]), abs=0.1 * size)

@@ -12,6 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from sphpf.plots import band as band_plots
+from sphpf.plots import crystal3d as crystal3d_plots
 from sphpf.plots import dendrite as dendrite_plots
 from sphpf.plots import heat as heat_plots
 from sphpf.scenes import (
@@ -57,7 +58,8 @@ SCENES["pfhub_bm3"] = Scene(pfhub_bm3.PfhubBm3Scene, pfhub_bm3.run, pfhub_bm3.va
 SCENES["kr_steady_tip"] = Scene(kr_steady_tip.KrSteadyTipScene, kr_steady_tip3d.run_any,
                                 kr_steady_tip3d.validate_any,
                                 ("geometry", "particles", "ghosts", "interpolants", "heat",
-                                 "phase field"), resumable=True, dims=(2, 3))
+                                 "phase field"), crystal3d_plots.plot, resumable=True,
+                                dims=(2, 3))
 
 
 def _dendrite_plot(config, path) -> list:

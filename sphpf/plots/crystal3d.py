@@ -1,0 +1,65 @@
+"""Figure of a 3D crystal (scene ``kr_steady_tip`` on a 3D geometry), drawn from the result
+file alone: ``crystal_3d.png``, the last phi = 0 surface as a shaded isosurface
+(:mod:`sphpf.plots.isosurface`), unfolded from the octant into the whole crystal, beside the
+tip position and velocity against time. A 2D result draws nothing here."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from sphpf.io import load, save_figure
+from sphpf.plots.isosurface import draw_isosurface, isosurface, mirrored
+
+
+def cell_field(ds: xr.Dataset, name: str = "psi") -> tuple[np.ndarray, float, np.ndarray]:
+    """The last snapshot of ``name`` on the result's cells as a ``[ix, iy, iz]`` array, the
+    cell size and the first cell's centre (the cells are a regular grid: their centres'
+    offsets from the lowest, divided by the size, are whole numbers)."""
+    points = np.column_stack([ds.x.values, ds.y.values, ds.z.values])
+    lower = points.min(axis=0)
+    size = float(np.min(np.diff(np.unique(points[:, 0]))))
+    index = np.rint((points - lower) / size).astype(int)
+    field = np.full(index.max(axis=0) + 1, np.nan)
+    field[index[:, 0], index[:, 1], index[:, 2]] = ds[name].values[-1]
+    if np.isnan(field).any():
+        raise ValueError("the result's cells are not a full regular grid")
+    return field, size, lower
+
+
+def plot(config, path) -> list:
+    """``crystal_3d.png`` beside a 3D result file (module docstring); nothing for 2D."""
+    if not config.output.plot:
+        return []
+    ds = load(path)
+    if "z" not in ds.coords:
+        return []
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    field, size, lower = cell_field(ds)
+    octant = config.geometry.name == "octant"
+    # the octant's first cells sit half a cell from its symmetry planes: unfolded, the
+    # whole crystal's cells run from -(n - 1/2) to n - 1/2 cells
+    whole = mirrored(field) if octant else field
+    origin = -(field.shape[0] - 0.5) * size * np.ones(3) if octant else lower
+    figure = Figure(figsize=(11, 4.8), dpi=120)
+    FigureCanvasAgg(figure)
+    surface = figure.add_subplot(1, 2, 1, projection="3d")
+    draw_isosurface(surface, *isosurface(whole, 0.0, size, origin))
+    surface.set_title(f"phi = 0 at t = {float(ds.t_snapshot[-1]):.4g} "
+                      f"({'unfolded from the octant' if octant else 'the box'})")
+    axes = figure.add_subplot(1, 2, 2)
+    axes.plot(ds.t.values, ds.tip_phi0.values, color="C0", label="tip along x")
+    axes.set(xlabel="t [tau0]", ylabel="tip position [W0]")
+    velocity = axes.twinx()
+    velocity.plot(ds.t.values, ds.tip_velocity.values, color="C1", label="tip velocity")
+    velocity.set_ylabel("V [W0 / tau0]")
+    axes.legend(loc="upper left")
+    velocity.legend(loc="lower right")
+    figure.subplots_adjust(left=0.02, right=0.92, bottom=0.1, top=0.92, wspace=0.25)
+    out = Path(path).with_name("crystal_3d.png")
+    save_figure(figure, out)
+    return [out]
