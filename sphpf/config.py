@@ -199,7 +199,7 @@ class SolverConfig:
     """``solver=sph_pfm`` (particles) or ``solver=fd`` (the finite-difference baseline)."""
 
     name: str = "sph_pfm"
-    laplacian: int = 9  # fd: 9 (isotropic 9-point) or 5 (5-point); 3D: 19 (isotropic) or 7
+    laplacian: int = 9  # fd: 9 (isotropic 9-point) or 5 (5-point); 3D: 19 / 7 (or 9 / 5)
     heat_substeps: Any = 1  # sph_pfm: heat substeps per psi step (auto: psi at its bound)
     weights: str = "float64"  # sph_pfm: the pair weights' dtype (float32: fewer bytes a step)
     bulk_tolerance: float = 1e-9  # sph_pfm: psi this close to 0 or 1 is set to it (flat bulk skips)
@@ -397,13 +397,15 @@ def validate_generic(config: Config, needs: tuple[str, ...]) -> Config:
             _positive(key, dt)
     if "adaptive" in (config.dt, config.model.dt):
         check_adaptive(config)
-    # the FD grid's stencil: 5 or 9 points in 2D, 7 or 19 in 3D (other solvers ignore it)
+    # the FD grid's stencil: 5 or 9 points in 2D; in 3D 7 or 19, or 5 / 9 for their 3D
+    # analogues 7 / 19 (sphpf.solvers.fd3d.STENCIL_3D; other solvers ignore it)
     grid3d = config.solver.name == "fd" and dimension(config.geometry.name) == 3
-    allowed = (7, 19) if grid3d else (5, 9)
-    if config.solver.laplacian not in allowed:
-        fail("solver.laplacian", config.solver.laplacian, f"{allowed[0]} or {allowed[1]}"
-             + (" (solver=fd on a 3D geometry; 5 or 9 in 2D)" if grid3d else
-                " (7 or 19: solver=fd on a 3D geometry only)"))
+    if grid3d and config.solver.laplacian not in (5, 7, 9, 19):
+        fail("solver.laplacian", config.solver.laplacian, "7 or 19 (solver=fd on a 3D "
+             "geometry; 5 and 9 name their 3D analogues 7 and 19)")
+    if not grid3d and config.solver.laplacian not in (5, 9):
+        fail("solver.laplacian", config.solver.laplacian,
+             "5 or 9 (7 or 19: solver=fd on a 3D geometry only)")
     if config.steps is not None and (not isinstance(config.steps, int) or config.steps < 0):
         fail("steps", config.steps, "an integer >= 0")
     if config.t_end is not None:

@@ -131,9 +131,8 @@ OCTANT = ["scene=kr_steady_tip", "geometry=octant", "geometry.length=20", "solve
 
 
 @pytest.mark.parametrize("overrides, message", [
-    (["solver.laplacian=9"], r"solver.laplacian = 9 is not allowed: 7 or 19 \(solver=fd on a "
-                             r"3D geometry"),
-    (["solver.laplacian=5"], "solver.laplacian = 5 is not allowed: 7 or 19"),
+    (["solver.laplacian=13"], r"solver.laplacian = 13 is not allowed: 7 or 19 \(solver=fd on "
+                              r"a 3D geometry; 5 and 9 name their 3D analogues"),
     (["solver.laplacian=19", "geometry=square"], "solver.laplacian = 19 is not allowed: 5 or 9"),
     (["solver.laplacian=19", "model.theta0=30"], "model.theta0"),
     (["solver.laplacian=19", "narrow_band=on"], "narrow_band"),
@@ -143,6 +142,21 @@ def test_bad_3d_keys_are_refused_in_one_line_naming_the_key(overrides, message):
     with pytest.raises(ConfigError, match=message) as refusal:
         validate(composed(*OCTANT, *overrides, base=()))
     assert "\n" not in str(refusal.value)
+
+
+@pytest.mark.parametrize("named, stencil", [(9, 19), (5, 7)])
+def test_the_2d_stencil_names_run_their_3d_analogues(tmp_path, named, stencil):
+    """``solver=fd`` on the octant with the FD default ``solver.laplacian`` (9), or 5, runs
+    the 19- (7-) point stencil: the same steps and tips as naming it, bit for bit."""
+    tips = {}
+    for laplacian in (named, stencil):
+        config = composed(*OCTANT, f"solver.laplacian={laplacian}", "t_end=6",
+                          "scene.velocity_window=4", "scene.record_interval=2",
+                          "scene.radius=5", base=())
+        ds = load(run(config, tmp_path / str(laplacian)))
+        assert ds.attrs["fd_laplacian"] == stencil
+        tips[laplacian] = ds["tip_phi0"].values
+    np.testing.assert_array_equal(tips[named], tips[stencil])
 
 
 def test_3d_kr_steady_tip_run_records_the_seed_radius_then_a_growing_tip(tmp_path):

@@ -130,6 +130,12 @@ def crystal_rotation(theta0: float) -> np.ndarray:
     return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
+#: the 3D stencil a ``solver.laplacian`` names: 7 and 19 themselves, and the 2D names as
+#: their analogues (5, nearest neighbours: 7; 9, the isotropic compact stencil: 19), so the
+#: FD default (9) runs a 3D geometry with the isotropic stencil
+STENCIL_3D = {5: 7, 7: 7, 9: 19, 19: 19}
+
+
 def check_laplacian(laplacian: int) -> None:
     if laplacian not in LAPLACIAN_RADIUS:
         raise ConfigError(f"solver.laplacian must be 7 or 19 in 3D, got {laplacian!r}")

@@ -55,7 +55,8 @@ class Grid3Stepper(GridStepper):
         if params.mode != 4:
             raise ConfigError(f"model.mode = {params.mode!r} is not allowed for solver=fd in "
                               "3D: 4 (the cubic anisotropy, KR1c)")
-        self.laplacian, self.integrator = config.solver.laplacian, config.solver.integrator
+        self.laplacian = fd3d.STENCIL_3D.get(config.solver.laplacian, config.solver.laplacian)
+        self.integrator = config.solver.integrator
         fd3d.check_laplacian(self.laplacian)
         self.domain = build_domain(config)
         self.dx = dx = problem.spacing
