@@ -95,7 +95,12 @@ class NarrowBandConfig:
     # equilibrium profile, 6.21 eps_bar) of psi in (tol, 1 - tol), each side
     half_width: float = 1.5
     spacing: float | None = None  # band node spacing; null: particles.spacing / 2
-    refinement: str = "lattice"  # band particles: lattice (a local lattice of `spacing`)
+    # band particles: lattice (a local lattice of `spacing`) or gauss (the Gauss points of
+    # the triangles of particles=mesh, paper section 3)
+    refinement: str = "lattice"
+    # refinement=gauss: the degree of the triangles' Gauss rule, hence points per triangle:
+    # 1 (1), 2 (3), 4 (6), 5 (7), 6 (12); a non-null `spacing` picks it instead
+    gauss_degree: int = 2
     tol: float = 1e-3  # psi in (tol, 1 - tol) is the diffuse interface
     # rebuild when psi in (tol, 1 - tol) comes within this many interface widths of the
     # active set's edge

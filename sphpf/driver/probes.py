@@ -4,7 +4,7 @@ record (:mod:`sphpf.driver.loop`). A scene chooses its probes; adding one is one
 and one line in the scene's list.
 
 A probe measures each kind of stepper it supports by a method named after the kind
-(``particles``, ``band``, ``grid``), because each method measures on its own points: the
+(``particles``, ``band``, ``gauss_band``, ``grid``), because each method measures on its own points: the
 particles with their volumes, the band on its lattice (its finer resolution), the grid on its
 cells. The fields a method's view offers (``stepper.fields()``):
 
@@ -16,6 +16,10 @@ cells. The fields a method's view offers (``stepper.fields()``):
 - ``band``: ``lattice``, ``lattice_x``, ``lattice_psi`` (the whole key grid), ``phase``
   (it on [0, 1]), ``sets`` (the band's index sets), ``inside`` (the lattice nodes in the
   domain), ``stepper`` (:class:`sphpf.solvers.band.BandStepper`), ``rebuilds``,
+  ``heat_gained``, ``domain``, ``wall_distance``;
+- ``gauss_band``: ``cloud`` (the Gauss points and their ghosts,
+  :class:`sphpf.discretization.gauss_band.GaussCloud`), ``cloud_psi`` (psi on them),
+  ``sets``, ``pairs`` (neighbour pairs for the 0.5 crossings), ``stepper``, ``rebuilds``,
   ``heat_gained``, ``domain``, ``wall_distance``;
 - ``grid``: ``grid`` (:class:`sphpf.solvers.fd.Grid`), ``state`` (padded fields),
   ``field`` (psi on the cells, (ny, nx)).
@@ -34,6 +38,7 @@ from sphpf.diagnostics import (
     solid_fraction,
     tip_distance_grid,
 )
+from sphpf.discretization import gauss_band
 from sphpf.discretization.band import band_margin
 from sphpf.driver.outputs import UNIT, contour_lines
 from sphpf.probes import RayProbe, final_contour
@@ -85,6 +90,9 @@ class SolidFraction(Probe):
         volume = f.lattice.volume[f.inside]
         return float(np.clip(f.lattice_psi[f.inside], 0.0, 1.0) @ volume / volume.sum())
 
+    def gauss_band(self, f):  # every Gauss point, by its Gauss weight
+        return solid_fraction(f.cloud_psi[:f.cloud.n], f.cloud.volume[:f.cloud.n])
+
     def grid(self, f):
         return solid_fraction(f.field, f.grid.dx**2)
 
@@ -106,6 +114,9 @@ class PhaseExtreme(Probe):
     def band(self, f):
         return self._of(f.lattice_psi[f.sets.active])
 
+    def gauss_band(self, f):
+        return self._of(f.cloud_psi[f.sets.active])
+
     def grid(self, f):
         return self._of(f.field)
 
@@ -118,7 +129,7 @@ class WallGap(Probe):
         solid = f.psi >= 0.5
         return float(f.wall_distance[solid].min()) if solid.any() else math.nan
 
-    band = particles  # psi read from the lattice onto the domain particles
+    band = gauss_band = particles  # psi read from the band onto the domain particles
 
     def grid(self, f):
         points = _grid_contour_points(f)
@@ -167,6 +178,10 @@ class TipRays(Probe):
     def band(self, f):
         return self._tips(f.lattice_x, f.lattice.spacing, f.domain, f.lattice_psi)
 
+    def gauss_band(self, f):
+        n = f.cloud.n
+        return self._tips(f.cloud.x[:n], f.cloud.spacing, f.domain, f.cloud_psi[:n])
+
     def grid(self, f):
         if self.centre is None or not np.all(np.isfinite(f.field)):
             return np.full(self.mode, math.nan)
@@ -193,15 +208,29 @@ class TipRays(Probe):
 def band_probes(latent_name: str, heat_name: str, phase_name: str = "psi = 0.5 isocontour"):
     """The band's own records: its size, rebuilds, margin and the latent heat's two sides
     (``latent_name``, ``heat_name``: the model's long names)."""
+    def size(f):
+        return len(f.sets.active)
+
+    def rebuilds(f):
+        return f.rebuilds
+
+    def released(f):
+        return f.stepper.latent_released
+
+    def gained(f):
+        return f.heat_gained()
+
     return [
         Series("band_particles", "active narrow-band nodes", dtype=np.int64,
-               band=lambda f: len(f.sets.active)),
+               band=size, gauss_band=size),
         Series("band_rebuilds", "band rebuilds so far (cumulative)", dtype=np.int64,
-               band=lambda f: f.rebuilds),
+               band=rebuilds, gauss_band=rebuilds),
         Series("band_margin", f"smallest distance from the {phase_name} to the band's edge",
-               band=lambda f: band_margin(f.lattice, f.phase, f.sets)),
-        Series("latent_released", latent_name, band=lambda f: f.stepper.latent_released),
-        Series("heat_gained", heat_name, band=lambda f: f.heat_gained()),
+               band=lambda f: band_margin(f.lattice, f.phase, f.sets),
+               gauss_band=lambda f: gauss_band.band_margin(f.cloud, f.cloud_psi, f.sets,
+                                                           f.pairs)),
+        Series("latent_released", latent_name, band=released, gauss_band=released),
+        Series("heat_gained", heat_name, band=gained, gauss_band=gained),
     ]
 
 
@@ -226,6 +255,10 @@ class Contour(Probe):
         grid_x, grid_y = lattice_axes(f.lattice)
         return contour_lines(isocontour(f.lattice_psi.reshape(f.lattice.ny, f.lattice.nx),
                                         grid_x, grid_y))
+
+    def gauss_band(self, f):  # the Gauss points, as particles
+        n = f.cloud.n
+        return final_contour(f.cloud.x[:n], f.cloud_psi[:n], f.domain, f.cloud.spacing)
 
     def grid(self, f):
         return final_contour(f.x, f.psi, f.domain, f.grid.dx)

@@ -40,7 +40,7 @@ from sphpf.driver.run import run_scene
 from sphpf.io import Checkpoints
 from sphpf.models.kobayashi import KobayashiParams
 from sphpf.scenes.seeding import check_initial_solid, initial_psi, seed_centres
-from sphpf.steppers import Problem, build
+from sphpf.steppers import BAND_KINDS, Problem, build
 from sphpf.steppers.band_keys import band_kernel, check_band_keys, check_half_width
 
 log = logging.getLogger(__name__)
@@ -225,10 +225,12 @@ def probes(config, centres: np.ndarray, band_run: bool) -> list:
             "K sum_b V_b (psi_b - psi_b^0), latent heat released on the band",
             "sum_d V_d (T_d - T_d^0) on the domain particles (latent heat plus the heat "
             "operator's drift)"),
-            P.Series("band_solid", "sum_b V_b psi_b over the lattice nodes in the domain "
+            P.Series("band_solid", "sum_b V_b psi_b over the band's nodes in the domain "
                      "(unclipped: latent_released is K times its gain)",
                      band=lambda f: float(f.lattice.volume[f.inside] @
-                                          f.lattice_psi[f.inside]))]
+                                          f.lattice_psi[f.inside]),
+                     gauss_band=lambda f: float(f.cloud.volume[:f.cloud.n] @
+                                                f.cloud_psi[:f.cloud.n]))]
     return chosen
 
 
@@ -245,7 +247,7 @@ def run(config, checkpoints: Checkpoints | None = None) -> xr.Dataset:
                  config.solver.name)
     stepper = build(config, problem(config), band_on(config), resume)
     centres = seed_centres(config, stepper.domain)
-    chosen = probes(config, centres, stepper.kind == "band")
+    chosen = probes(config, centres, stepper.kind in BAND_KINDS)
     ds, outcome = run_scene(config, stepper, chosen, DEFAULT_T_END, checkpoints, names=NAMES,
                             headline=("tip_distance_arm", "solid_fraction"),
                             snapshots=stepper.kind != "grid")

@@ -271,12 +271,11 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
             interpolate_rows(self.T, self.active, self.row_of, self.row_index,
                              self.row_weight, self.T_band)
         self.dpsi[:] = 0.0
-        advance = BAND_ADVANCE[self.params.name]
         for _ in range(self.substeps):
             if fine:
                 np.take(self.U_fine, self.active, out=self.T_band)
                 self._dpsi_before[:] = self.dpsi
-            advance(self)
+            self.advance_psi()
             scatter(self._psi_out, self.active, self.psi)
             fill_wall_ghosts(self.psi, self.ghosts, self.ghost_indptr, self.ghost_indices,
                              self.ghost_weights)
@@ -296,6 +295,11 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
             self.T, self._T_new = self._T_new, self.T
             self._fill(self.T)
         self.steps += 1
+
+    def advance_psi(self) -> None:
+        """One psi step on the active nodes (the model's, :data:`BAND_ADVANCE`): into
+        ``_psi_out``, its change added to ``dpsi``."""
+        BAND_ADVANCE[self.params.name](self)
 
     def _step_fine_heat(self, dpsi) -> None:
         """(KR4) on the active nodes over one psi step: ``fine_substeps`` explicit substeps,

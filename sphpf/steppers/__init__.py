@@ -1,8 +1,9 @@
 """Steppers: the methods a scene's time loop runs (:mod:`sphpf.driver.loop`), one module each,
 registered by name in :data:`METHODS`: ``particles`` (psi and T on every domain particle,
 Eqs. 37-38), ``band`` (psi on the narrow band's lattice nodes, T on the domain particles,
-paper section 3) and ``grid`` (the finite-difference baseline). Each steps both phase-field
-models (its update is picked by the parameters' ``name``) and is built from the config and a
+paper section 3), ``gauss_band`` (psi on the mesh's Gauss points: section 3's own band)
+and ``grid`` (the finite-difference baseline). Each steps both phase-field models (the
+Gauss band: Kobayashi's) (its update is picked by the parameters' ``name``) and is built from the config and a
 scene's :class:`Problem`; a checkpoint's arrays (``resume=``) rebuild it in the state it
 had. Adding a method is one module here and one line in :data:`METHODS`.
 """
@@ -13,6 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from sphpf.steppers.band import LatticeBandStepper
+from sphpf.steppers.gauss_band import GaussBandStepper
 from sphpf.steppers.grid import GridStepper
 from sphpf.steppers.particles import ParticleStepper
 
@@ -32,15 +34,21 @@ class Problem:
     band_spacing: float | None = None
 
 
-METHODS = {"particles": ParticleStepper, "band": LatticeBandStepper, "grid": GridStepper}
+METHODS = {"particles": ParticleStepper, "band": LatticeBandStepper,
+           "gauss_band": GaussBandStepper, "grid": GridStepper}
+#: the kinds of stepper that run a narrow band (their probes read the band's records)
+BAND_KINDS = ("band", "gauss_band")
 
 
 def method_of(config, band: bool) -> str:
     """The method a run steps by: ``solver=fd`` the grid, else the band where the scene
-    puts one (``band``), else the particles."""
+    puts one (``band``: the lattice band, or the Gauss band with
+    ``narrow_band.refinement=gauss``), else the particles."""
     if config.solver.name == "fd":
         return "grid"
-    return "band" if band else "particles"
+    if not band:
+        return "particles"
+    return "gauss_band" if config.narrow_band.refinement == "gauss" else "band"
 
 
 def build(config, problem: Problem, band: bool, resume: dict | None = None):

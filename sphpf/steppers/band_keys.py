@@ -1,4 +1,5 @@
-"""The ``narrow_band.*`` keys of the lattice band (:mod:`sphpf.steppers.band`), whichever
+"""The ``narrow_band.*`` keys of the lattice band (:mod:`sphpf.steppers.band`) and the Gauss
+band (:mod:`sphpf.steppers.gauss_band`), whichever
 scene runs it: the band's stencil kernel and the checks every band run makes before any
 step. The band's spacing is the scene's (its units are the model's).
 """
@@ -10,6 +11,11 @@ import dataclasses
 from sphpf.approx import FAMILIES
 from sphpf.config import SolverConfig, fail
 from sphpf.discretization import band_stencil
+from sphpf.discretization.gauss_band import GAUSS_DEGREES
+from sphpf.integrators import fixed_dt
+
+#: the band's refinement particles: a local lattice, or the mesh's Gauss points
+REFINEMENTS = ("lattice", "gauss")
 
 
 def band_kernel(config):
@@ -39,9 +45,10 @@ def check_band_keys(config, spacing_unit: str = "") -> None:
             fail(f"solver.{key}", value, f"{getattr(default, key)!r} with the narrow band, "
                  "which steps psi and T on its own schedule (narrow_band.psi_dt_safety); "
                  "narrow_band=off takes it")
-    if nb.refinement != "lattice":
-        fail("narrow_band.refinement", nb.refinement, "lattice (Gauss points of the mesh are "
-             "not implemented yet)")
+    if nb.refinement not in REFINEMENTS:
+        fail("narrow_band.refinement", nb.refinement, " or ".join(REFINEMENTS))
+    if nb.refinement == "gauss":
+        check_gauss_keys(config)
     for key in ("half_width", "rebuild_margin"):
         value = getattr(nb, key)
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
@@ -59,6 +66,32 @@ def check_band_keys(config, spacing_unit: str = "") -> None:
     if nb.kernel is not None and nb.kernel not in FAMILIES:
         fail("narrow_band.kernel", nb.kernel, "null (the run's kernel) or one of " +
              ", ".join(FAMILIES))
+
+
+def check_gauss_keys(config) -> None:
+    """What the Gauss band (``narrow_band.refinement=gauss``) does not take, each refused in
+    one line naming its key: it steps Kobayashi's psi by Euler at its own bound on the Gauss
+    points of ``particles=mesh``, T on the domain particles only."""
+    nb = config.narrow_band
+    refused = [
+        (config.model.name != "kobayashi", "model", config.model.name, "kobayashi (the "
+         "Karma-Rappel scenes run the lattice band: narrow_band.refinement=lattice)"),
+        (config.particles.distribution != "mesh", "particles",
+         config.particles.distribution, "mesh (its triangles hold the Gauss points)"),
+        (isinstance(nb.gauss_degree, bool) or nb.gauss_degree not in GAUSS_DEGREES,
+         "narrow_band.gauss_degree", nb.gauss_degree,
+         ", ".join(map(str, GAUSS_DEGREES)) + " (degree 3's rule has a negative weight)"),
+        (nb.fine_heat, "narrow_band.fine_heat", nb.fine_heat, "false with "
+         "narrow_band.refinement=gauss (U on the band is the lattice band's)"),
+        (nb.stencil != "plain", "narrow_band.stencil", nb.stencil, "plain with "
+         "narrow_band.refinement=gauss (the isotropic correction is a lattice stencil's)"),
+        (config.solver.integrator != "euler", "solver.integrator", config.solver.integrator,
+         "euler with narrow_band.refinement=gauss"),
+        (fixed_dt(config) != "auto", "dt", fixed_dt(config), "auto or null with "
+         "narrow_band.refinement=gauss (its step is the band operator's own bound)")]
+    for bad, key, value, allowed in refused:
+        if bad:
+            fail(key, value, allowed)
 
 
 def check_half_width(nb, reach: float, width: float) -> None:

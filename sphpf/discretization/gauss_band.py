@@ -1,0 +1,345 @@
+"""The Gauss band (paper section 3, Fig. 7 c-d, DESIGN note 10): the refinement particles are
+the physical Gauss points of the triangles of the mesh whose vertices are the domain
+particles (``particles=mesh``), all inactive at the start; those near the interface are
+active. This module holds the cloud, its wall ghosts, its index sets and its psi stencil
+rows, built for new particles only and cached by particle id.
+
+- the cloud (:func:`make_cloud`): the Gauss points of the rule of degree
+  ``narrow_band.gauss_degree`` (:data:`GAUSS_DEGREES`: points per triangle), each with its
+  Gauss weight as volume, plus wall ghosts: the image ``2 p - x`` of every point within two
+  stencil radii of a wall (``p`` its foot point on the wall), valued as its parent (the even
+  extension across the wall's tangent: zero flux, as the domain particles' image ghosts). At
+  a convex corner the quadrant beyond it gets no ghost (its stencils there are one-sided).
+- the index sets (:func:`band_sets`), the lattice band's rules on scattered points:
+  ``active``: within ``half_width`` of an interface point (psi in (tol, 1 - tol), or a 0.5
+  crossing to a neighbour); ``watch``: active points within ``rebuild_margin`` of the
+  nearest inactive point (the active set's edge; a wall is no edge: ghosts are never
+  inactive points); the rebuild predicate is the paper's: some watch point has psi in
+  (tol, 1 - tol). The coefficient set (where eps^2 and the anisotropy products are
+  evaluated) is the active points and every point their stencils read, a ghost read as its
+  parent (:func:`coefficient_set`).
+- the stencil rows (:func:`ensure_stencil_rows`): the band kernel family's interpolants
+  (Eq. 19's gradient weights, the Laplacian weights of ``kernel.laplacian``) of a point over
+  the cloud and its ghosts within ``kernel.h`` mean spacings; a near-flat RBF row whose
+  spread exceeds ``kernel.max_spread`` is refitted with gamma moved away from the flat limit,
+  as on the domain particles (:mod:`sphpf.discretization.refit`). A row depends on its point
+  alone (the neighbour search and the local solve are per point), so a row is the same
+  whichever rebuild builds it: a resumed run builds its rows in one batch, bit for bit.
+  Each row also stores its Gershgorin measure ``|L_ii| + sum_j |L_ij|`` (the difference
+  form's diagonal and off-diagonal weights), which bounds the spectral radius of any active
+  operator made of such rows (the step's bound, :mod:`sphpf.steppers.gauss_band`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.spatial import cKDTree
+
+from sphpf import ConfigError, NumericalError
+from sphpf.approx import FAMILIES, build_interpolants
+from sphpf.geometry.curves import closest_on_polylines
+from sphpf.operators import laplacian_weights
+from sphpf.particles import refinement_particles
+
+#: gmsh's triangle rules "Gauss<degree>" with positive weights, and their points per
+#: triangle (degree 3's rule has a negative weight: no volume)
+GAUSS_DEGREES = {1: 1, 2: 3, 4: 6, 5: 7, 6: 12}
+#: ``narrow_band.spacing`` picks the degree whose mean spacing is within this fraction of it
+SPACING_MATCH = 0.1
+#: neighbours closer than this many mean spacings share a 0.5 crossing (a sharp seed)
+CROSSING_REACH = 1.5
+
+
+def mean_spacings(mesh) -> dict[int, float]:
+    """Each degree's mean spacing on ``mesh``: ``sqrt(area / points)`` (a lattice's spacing
+    at the same density; :func:`sphpf.particles.refinement_particles`' ``spacing``)."""
+    a, b, c = (mesh.nodes[mesh.triangles[:, k]] for k in range(3))
+    u, v = b - a, c - a
+    area = 0.5 * np.abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]).sum()
+    count = len(mesh.triangles)
+    return {d: math.sqrt(area / (count * p)) for d, p in GAUSS_DEGREES.items()}
+
+
+def pick_degree(mesh, spacing: float | None, degree: int) -> int:
+    """``narrow_band.gauss_degree`` when ``narrow_band.spacing`` is null, else the degree
+    whose mean spacing is within :data:`SPACING_MATCH` of it (refused, listing them, if
+    none is)."""
+    if spacing is None:
+        return degree
+    available = mean_spacings(mesh)
+    close = {d: abs(s / spacing - 1.0) for d, s in available.items()
+             if abs(s / spacing - 1.0) <= SPACING_MATCH}
+    if not close:
+        listed = ", ".join(f"{s:.4g} (degree {d})" for d, s in available.items())
+        raise ConfigError(
+            f"narrow_band.spacing = {spacing!r} is not allowed with narrow_band.refinement="
+            f"gauss: the Gauss points of this mesh (size {mesh.mesh_size:g}) have mean "
+            f"spacings {listed}; set one of them, or null and narrow_band.gauss_degree")
+    return min(close, key=close.get)
+
+
+@dataclass(frozen=True)
+class GaussCloud:
+    """The refinement particles and their wall ghosts: ``x[:n]`` the Gauss points (volume:
+    their Gauss weights), ``x[n:]`` the ghosts, ghost ``k`` valued as cloud point
+    ``ghost_parent[k]``; ``spacing`` the mean spacing, ``degree`` the rule's."""
+
+    x: np.ndarray
+    volume: np.ndarray
+    n: int
+    ghost_parent: np.ndarray
+    spacing: float
+    degree: int
+
+    @property
+    def size(self) -> int:
+        return len(self.x)
+
+    @property
+    def ghost_ids(self) -> np.ndarray:
+        return np.arange(self.n, self.size, dtype=np.int64)
+
+    def ghost_map(self) -> sp.csr_matrix:
+        """``psi[ghost_ids] = ghost_map @ psi``: each ghost its parent's value."""
+        count = len(self.ghost_parent)
+        return sp.csr_matrix((np.ones(count), (np.arange(count), self.ghost_parent)),
+                             shape=(count, self.size))
+
+    def points(self, ids=None) -> np.ndarray:
+        return self.x if ids is None else self.x[np.asarray(ids)]
+
+    def parent_of(self, ids: np.ndarray) -> np.ndarray:
+        """Each id, a ghost's as its parent's."""
+        ids = np.asarray(ids)
+        return np.where(ids < self.n, ids, self.ghost_parent[np.maximum(ids - self.n, 0)])
+
+
+def make_cloud(mesh, domain, degree: int, reach: float) -> GaussCloud:
+    """The Gauss points of ``mesh`` at ``degree`` with ghosts out to ``reach`` past the
+    walls (module docstring)."""
+    if degree not in GAUSS_DEGREES:
+        raise ConfigError(f"narrow_band.gauss_degree = {degree!r} is not allowed: one of "
+                          f"{', '.join(map(str, GAUSS_DEGREES))} (degree 3's rule has a "
+                          "negative weight)")
+    cloud = refinement_particles(mesh, degree)
+    x = cloud.x
+    near = np.flatnonzero(domain.distance_to_boundary(x) < reach)
+    image = 2.0 * closest_on_polylines(x[near], domain.boundary) - x[near]
+    # an image inside the domain (a feature thinner than the reach) would double a point
+    outside = ~domain.contains(image)
+    parent = near[outside]
+    return GaussCloud(np.vstack([x, image[outside]]),
+                      np.concatenate([cloud.volume, cloud.volume[parent]]), len(x),
+                      parent.astype(np.int64), float(cloud.spacing), int(degree))
+
+
+def crossing_pairs(cloud: GaussCloud) -> np.ndarray:
+    """Pairs of cloud points closer than :data:`CROSSING_REACH` mean spacings, (p, 2)."""
+    tree = cKDTree(cloud.x[:cloud.n])
+    return tree.query_pairs(CROSSING_REACH * cloud.spacing, output_type="ndarray")
+
+
+# --------------------------------------------------------------------------- index sets
+
+
+@dataclass(frozen=True)
+class GaussSets:
+    """One band's index sets (cloud ids, ascending) and each active point's distance to
+    the nearest inactive one (``edge_distance``, aligned with ``active``)."""
+
+    active: np.ndarray
+    coefficient: np.ndarray
+    watch: np.ndarray
+    edge_distance: np.ndarray
+    new: np.ndarray
+
+
+def interface_points(cloud: GaussCloud, psi: np.ndarray, tol: float, pairs: np.ndarray,
+                     level: float | None = None) -> np.ndarray:
+    """Cloud points with psi in (tol, 1 - tol) (none with ``level``), or at a ``level``
+    (default 0.5) crossing to a pair neighbour."""
+    values = psi[:cloud.n]
+    mask = (values > tol) & (values < 1.0 - tol) if level is None else \
+        np.zeros(cloud.n, bool)
+    solid = values >= (0.5 if level is None else level)
+    cross = pairs[solid[pairs[:, 0]] != solid[pairs[:, 1]]]
+    mask[cross.ravel()] = True
+    return np.flatnonzero(mask)
+
+
+def _within(x: np.ndarray, centres: np.ndarray, reach: float) -> np.ndarray:
+    """The ids of ``x`` in the bounding box of ``centres`` grown by ``reach``."""
+    lower, upper = centres.min(axis=0) - reach, centres.max(axis=0) + reach
+    return np.flatnonzero(np.all((x >= lower) & (x <= upper), axis=1))
+
+
+def band_sets(cloud: GaussCloud, psi: np.ndarray, tol: float, pairs: np.ndarray,
+              half_width: float, margin: float,
+              previous: np.ndarray | None = None) -> GaussSets:
+    """The band around psi's interface (module docstring; widths in coordinate units). The
+    coefficient set is left empty: it follows from the active points' stencil rows
+    (:func:`coefficient_set`)."""
+    interface = interface_points(cloud, psi, tol, pairs)
+    if not len(interface):
+        raise NumericalError("the narrow band found no interface: psi has no value in "
+                             f"(narrow_band.tol, 1 - narrow_band.tol) = ({tol:g}, {1 - tol:g})")
+    x = cloud.x[:cloud.n]
+    centres = x[interface]
+    near = _within(x, centres, half_width + margin + 2.0 * cloud.spacing)
+    distance, _ = cKDTree(centres).query(x[near], distance_upper_bound=half_width *
+                                         (1.0 + 1e-10))
+    is_active = np.zeros(cloud.n, bool)
+    is_active[near[np.isfinite(distance)]] = True
+    active = np.flatnonzero(is_active)
+    outside = near[~is_active[near]]
+    if len(outside):  # the nearest inactive point (beyond the crop: farther than any margin)
+        edge, _ = cKDTree(x[outside]).query(x[active])
+    else:
+        edge = np.full(len(active), np.inf)
+    watch = active[edge <= margin]
+    new = active if previous is None else np.setdiff1d(active, previous, assume_unique=True)
+    return GaussSets(active, np.zeros(0, np.int64), watch, edge, new)
+
+
+def coefficient_set(cloud: GaussCloud, rows: StencilRows, active: np.ndarray) -> np.ndarray:
+    """The active points and every cloud point their rows read (a ghost as its parent)."""
+    r = rows.row_of[active]
+    if (r < 0).any():
+        raise ValueError("an active band point has no stencil row (build its rows first)")
+    mask = np.arange(rows.index.shape[1])[None, :] < rows.length[r][:, None]
+    read = cloud.parent_of(rows.index[r][mask])
+    return np.union1d(active, read)
+
+
+def with_coefficients(sets: GaussSets, coefficient: np.ndarray) -> GaussSets:
+    return GaussSets(sets.active, coefficient, sets.watch, sets.edge_distance, sets.new)
+
+
+def band_margin(cloud: GaussCloud, psi: np.ndarray, sets: GaussSets,
+                pairs: np.ndarray) -> float:
+    """Smallest distance from the psi = 0.5 crossing to the active set's edge: over the
+    active points at a 0.5 crossing, the distance to the nearest inactive point at the last
+    rebuild (nan: no crossing; 0: the crossing left the band)."""
+    crossing = interface_points(cloud, psi, 0.0, pairs, level=0.5)
+    if not len(crossing):
+        return math.nan
+    where = np.searchsorted(sets.active, crossing)
+    inside = (where < len(sets.active)) & (sets.active[np.minimum(where, len(sets.active) - 1)]
+                                           == crossing)
+    if not inside.all():
+        return 0.0
+    return float(sets.edge_distance[where].min())
+
+
+# --------------------------------------------------------------------------- stencil rows
+
+
+@dataclass
+class StencilRows:
+    """psi's stencil rows, cached by cloud id: ``row_of[i]`` is point i's row (-1: none);
+    row r reads ``index[r, :length[r]]`` (cloud ids, ghosts included, self pair excluded)
+    with weights ``dNdx``, ``dNdy`` (Eq. 19) and ``lap`` (Laplacian, difference form);
+    ``gershgorin[r] = |L_ii| + sum_j |L_ij|``; ``gamma[r]`` its RBF shape parameter."""
+
+    row_of: np.ndarray
+    index: np.ndarray = field(default_factory=lambda: np.zeros((0, 1), np.int64))
+    dNdx: np.ndarray = field(default_factory=lambda: np.zeros((0, 1)))
+    dNdy: np.ndarray = field(default_factory=lambda: np.zeros((0, 1)))
+    lap: np.ndarray = field(default_factory=lambda: np.zeros((0, 1)))
+    length: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    gershgorin: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    gamma: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    count: int = 0
+    built_seconds: float = 0.0
+
+
+def _build(kernel, cloud: GaussCloud, centres: np.ndarray, gamma: float):
+    """Interpolants and Laplacian weights of the cloud ids ``centres`` over the cloud (a
+    crop of it, in id order: the same neighbours and order as over the whole cloud)."""
+    radius = kernel.h * cloud.spacing
+    crop = _within(cloud.x, cloud.x[centres], radius * (1.0 + 1e-6))
+    points = cloud.x[crop]
+    family = FAMILIES[kernel.family]
+    interp = build_interpolants(
+        kernel.family, cloud.x[centres], points, radius, volume=cloud.volume[crop],
+        gamma=gamma if family.uses_gamma else 0.01, degree=kernel.degree, power=kernel.power,
+        max_condition=kernel.max_condition,
+        max_reproduction_error=kernel.max_reproduction_error)
+    lap = laplacian_weights(cloud.x[centres], points, interp, kernel.laplacian)
+    return interp, lap, crop[interp.indices]
+
+
+def _spread_and_bound(indptr, indices, lap, centres):
+    """Each row's spread ``sum_j |L_ij| / |L_ii|`` and Gershgorin measure, j != i."""
+    counts = np.diff(indptr)
+    own = np.repeat(centres, counts)
+    off = np.where(indices == own, 0.0, lap)
+    starts = indptr[:-1]
+    diagonal = np.abs(np.add.reduceat(off, starts)) if len(off) else np.zeros(0)
+    absolute = np.add.reduceat(np.abs(off), starts) if len(off) else np.zeros(0)
+    return absolute / np.maximum(diagonal, 1e-300), diagonal + absolute
+
+
+def ensure_stencil_rows(rows: StencilRows, cloud: GaussCloud, ids: np.ndarray,
+                        kernel) -> int:
+    """Build the rows of the cloud ids ``ids`` that have none yet; return how many. A
+    refitted row replaces its first build (a row's spread depends on its own weights)."""
+    todo = np.unique(ids[rows.row_of[ids] < 0])
+    if not todo.size:
+        return 0
+    start = time.perf_counter()
+    family = FAMILIES[kernel.family]
+    refits = family.uses_gamma and kernel.max_spread is not None
+    gamma = float(kernel.gamma) if family.uses_gamma else math.nan
+    group = np.arange(len(todo))
+    for attempt in range(kernel.refit_steps + 1 if refits else 1):
+        interp, lap, columns = _build(kernel, cloud, todo[group], gamma)
+        spread, bound = _spread_and_bound(interp.indptr, columns, lap, todo[group])
+        _store(rows, todo[group], interp.indptr, columns, interp.dN, lap, bound, gamma)
+        if not refits:
+            break
+        group = group[spread > kernel.max_spread]
+        if not len(group) or attempt == kernel.refit_steps:
+            break
+        gamma *= family.sharper
+    rows.built_seconds += time.perf_counter() - start
+    return len(todo)
+
+
+def _store(rows: StencilRows, points: np.ndarray, indptr, columns, dN, lap, bound,
+           gamma: float) -> None:
+    """Write the rows of ``points`` (CSR over cloud ids) into the padded cache, their self
+    pairs dropped; a point that has a row already (a refit) is overwritten in place."""
+    counts = np.diff(indptr)
+    keep = columns != np.repeat(points, counts)
+    kept = np.add.reduceat(keep.astype(np.int64), indptr[:-1]) if len(keep) else counts
+    fresh = rows.row_of[points] < 0
+    need = rows.count + int(fresh.sum())
+    width = int(kept.max())
+    if width > rows.index.shape[1]:
+        pad = ((0, 0), (0, width - rows.index.shape[1]))
+        rows.index, rows.dNdx, rows.dNdy, rows.lap = (np.pad(a, pad) for a in (
+            rows.index, rows.dNdx, rows.dNdy, rows.lap))
+    if need > rows.index.shape[0]:
+        extra = max(need, 2 * rows.index.shape[0], 1024) - rows.index.shape[0]
+        rows.index, rows.dNdx, rows.dNdy, rows.lap = (
+            np.pad(a, ((0, extra), (0, 0))) for a in (rows.index, rows.dNdx, rows.dNdy,
+                                                      rows.lap))
+        rows.length, rows.gershgorin, rows.gamma = (np.pad(a, (0, extra)) for a in (
+            rows.length, rows.gershgorin, rows.gamma))
+    rows.row_of[points[fresh]] = np.arange(rows.count, need)
+    rows.count = need
+    r = rows.row_of[points]
+    rows.index[r], rows.dNdx[r], rows.dNdy[r], rows.lap[r] = 0, 0.0, 0.0, 0.0
+    slot = np.repeat(r, kept)
+    column = np.arange(int(kept.sum())) - np.repeat(np.cumsum(kept) - kept, kept)
+    rows.index[slot, column] = columns[keep]
+    rows.dNdx[slot, column] = dN[0][keep]
+    rows.dNdy[slot, column] = dN[1][keep]
+    rows.lap[slot, column] = lap[keep]
+    rows.length[r], rows.gershgorin[r], rows.gamma[r] = kept, bound, gamma

@@ -1,0 +1,119 @@
+"""The Gauss band's steps (paper section 3): psi on the active refinement particles (the
+mesh's Gauss points, :mod:`sphpf.discretization.gauss_band`), T on the domain particles
+everywhere. It is the lattice band's stepper (:class:`sphpf.solvers.band.BandStepper`:
+Eq. 34 to the band, the heat sweep, the latent heat back through the transposed rows, the
+rebuild predicate, the state) with psi's operator per point instead of one shared lattice
+stencil: each point's cached row (neighbour ids, Eq. 19's weights, the Laplacian weights),
+read by the Numba kernels below (pure functions over the padded row arrays).
+
+One psi step (Eq. 37, DESIGN notes 2-3): ``coef = (eps^2, a, b)`` on the coefficient set
+(the active points and every point their rows read) from each row's gradient; at a ghost its
+parent's (as the domain particles' ghost maps copy them); then
+
+    psi_i += dt / tau [ sum_j (c_i + c_j)/2 L_ij (psi_j - psi_i)
+                        - sum_j (a_j - a_i) dN_ij/dx + sum_j (b_j - b_i) dN_ij/dy + f(psi, T) ]
+
+on the active points, and the ghosts take their parents' psi (zero flux). Kobayashi's model
+only (the Karma-Rappel scenes run the lattice band).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from sphpf.models.kobayashi import T_EQ, anisotropy_of_gradient, phase_field_increment
+from sphpf.solvers.band import BandStepper
+
+
+@njit(cache=True, parallel=True)
+def row_coefficients(psi, nodes, row_of, index, length, dNdx, dNdy, eps_bar, delta, mode,
+                     rotation, coef):
+    """``coef[g] = (eps^2, eps eps' psi_y, eps eps' psi_x)`` at ``nodes`` (Eqs. 19, 26-27),
+    each from its own row."""
+    for k in prange(nodes.shape[0]):
+        g = nodes[k]
+        r = row_of[g]
+        gx = 0.0
+        gy = 0.0
+        psi_g = psi[g]
+        for m in range(length[r]):
+            d = psi[index[r, m]] - psi_g
+            gx += d * dNdx[r, m]
+            gy += d * dNdy[r, m]
+        eps, deps = anisotropy_of_gradient(gx, gy, eps_bar, delta, mode, rotation[g, 0],
+                                           rotation[g, 1])
+        coef[g, 0] = eps * eps
+        coef[g, 1] = eps * deps * gy
+        coef[g, 2] = eps * deps * gx
+
+
+@njit(cache=True)
+def copy_parent_rows(coef, ghosts, parent):
+    """``coef[ghosts[k]] = coef[parent[k]]`` (the three values of each)."""
+    for k in range(ghosts.shape[0]):
+        for c in range(3):
+            coef[ghosts[k], c] = coef[parent[k], c]
+
+
+@njit(cache=True, parallel=True)
+def row_advance(psi, T_band, nodes, row_of, index, length, dNdx, dNdy, lap, coef, dt, tau,
+                alpha, gamma0, psi_out, dpsi):
+    """One Euler step of Eq. 37 at the active points: ``psi_out[k]``, ``dpsi[k] +=``."""
+    for k in prange(nodes.shape[0]):
+        g = nodes[k]
+        r = row_of[g]
+        psi_g = psi[g]
+        c_g, a_g, b_g = coef[g, 0], coef[g, 1], coef[g, 2]
+        diffusion = 0.0
+        cross = 0.0
+        for m in range(length[r]):
+            j = index[r, m]
+            diffusion += 0.5 * (c_g + coef[j, 0]) * lap[r, m] * (psi[j] - psi_g)
+            cross += -(coef[j, 1] - a_g) * dNdx[r, m] + (coef[j, 2] - b_g) * dNdy[r, m]
+        increment = phase_field_increment(diffusion, cross, psi_g, T_band[k], dt, tau, alpha,
+                                          gamma0, T_EQ)
+        psi_out[k] = psi_g + increment
+        dpsi[k] += increment
+
+
+class EmptyStencil:
+    """The lattice stencil's fields, empty: the Gauss band's rows are per point."""
+
+    offsets = np.zeros(0, np.int64)
+    dNdx = dNdy = laplacian = np.zeros(0)
+
+
+class GaussBandSolver(BandStepper):
+    """psi on the cloud's active points, T on the domain particles (module docstring).
+
+    ``psi`` holds the cloud and its ghosts (``cloud.size``), ``theta0`` per entry,
+    ``cloud_volume`` their Gauss weights (the ghosts' are never read: they are not stepped).
+    """
+
+    def __init__(self, ops, params, psi, theta0, T0, volume, cloud, dt_psi, substeps,
+                 psi_to_domain, tol, heat_substeps=1):
+        super().__init__(ops, params, psi, theta0, T0, volume, EmptyStencil(), cloud.volume,
+                         dt_psi, substeps, psi_to_domain, tol, heat_substeps)
+        self.ghost_parent = np.ascontiguousarray(cloud.ghost_parent, dtype=np.int64)
+        self.all_ghosts = cloud.ghost_ids
+        self.stencil_rows = None
+
+    def set_stencil_rows(self, rows) -> None:
+        """The cached stencil rows (a ``gauss_band.StencilRows``, possibly grown)."""
+        if (rows.row_of[self.coefficient] < 0).any():
+            raise ValueError("a coefficient point of the band has no stencil row")
+        self.stencil_rows = (rows.row_of, rows.index, rows.length, rows.dNdx, rows.dNdy,
+                             rows.lap)
+
+    def advance_psi(self) -> None:
+        """Eq. 37's coefficients on the coefficient set (ghosts: their parents'), then one
+        psi step on the active points."""
+        p = self.params
+        row_of, index, length, dNdx, dNdy, lap = self.stencil_rows
+        row_coefficients(self.psi, self.coefficient, row_of, index, length, dNdx, dNdy,
+                         p.eps_bar, p.delta, int(p.mode), self._rotation, self._coef)
+        copy_parent_rows(self._coef, self.all_ghosts, self.ghost_parent)
+        row_advance(self.psi, self.T_band, self.active, row_of, index, length, dNdx, dNdy,
+                    lap, self._coef, self.dt_psi, p.tau, p.alpha, p.gamma0, self._psi_out,
+                    self.dpsi)

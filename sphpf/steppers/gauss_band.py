@@ -1,0 +1,336 @@
+"""The Gauss band (``narrow_band.refinement=gauss``, paper section 3, Fig. 7 c-d): psi on the
+refinement particles at the Gauss points of the triangles of ``particles=mesh``
+(:mod:`sphpf.discretization.gauss_band`), T on the mesh vertices (the domain particles)
+everywhere, by :class:`sphpf.solvers.gauss_band.GaussBandSolver`.
+
+The five steps of section 3 as the lattice band takes them (:mod:`sphpf.steppers.band`):
+(1) the index sets around the diffuse interface and (2) the active points, activated and
+retired by the same rules (``half_width``, ``tol``, ``rebuild_margin``); (3) T at the
+active points by Eq. 34 from the domain particles (MLS-S4 rows, ghosts folded in, each row
+summing to 1: :mod:`sphpf.discretization.band_rows`, cached by point id); (4) psi stepped on
+the active points with the band kernel family's interpolants (``narrow_band.kernel``, any
+registered family), built at a rebuild for the points new to the band only and cached by
+point id; (5) T stepped on the domain particles with the band's latent heat brought back
+through the transposed Eq. 34 rows, so that the heat the domain gains equals
+``K sum_b V_b dpsi_b`` (V_b: the Gauss weights) to round-off. psi on the domain particles
+(the paper's shared particles: Eq. 32's conductivity, the snapshots) is read from the band
+by MLS-S4 rows built once.
+
+The time step is the active operator's own bound, kept a guarantee on a growing set: each
+stencil row stores its Gershgorin measure ``|L_ii| + sum_j |L_ij|``, and the largest over a
+set of rows bounds the spectral radius of any operator made of them (every eigenvalue lies
+in a disc of some row). The bound psi's step is chosen under (``rho``) starts at
+``BOUND_ALLOWANCE`` times the largest measure over the first band's rows and a sample of
+``SAMPLE_ROWS`` rows across the cloud, and is checked at each rebuild against the rows it
+built (milliseconds: the measures come with the rows): a larger one raises ``rho`` and
+sub-cycles psi within the unchanged heat step (``substeps``), so the clock and the records
+keep their times. Eq. 37's bound from ``rho`` is :func:`sphpf.solvers.band.psi_dt_bound`
+(the lattice band's formula); the heat step is the domain particles' bound, as the lattice
+band's. Not screened: modes of the band operator that grow at any dt (Gershgorin bounds
+the radius, not the real parts); the domain particles' spectrum is screened as always.
+
+A checkpoint holds the solver's state (psi on the cloud and its ghosts, T, the steps, the
+latent heat), ``rho``, the index sets and the ids that have stencil and Eq. 34 rows (built
+again in one batch on resume: a row depends on its point alone) and the rebuild log.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from sphpf import ConfigError, NumericalError
+from sphpf.approx import build_interpolants
+from sphpf.discretization import band, band_rows
+from sphpf.discretization import gauss_band as gb
+from sphpf.driver.schedule import run_time
+from sphpf.integrators import Stages, run_clock
+from sphpf.io import pack, unpack
+from sphpf.solvers.band import band_bounds, psi_dt_bound
+from sphpf.solvers.gauss_band import GaussBandSolver
+from sphpf.solvers.sph_pfm import PHASE_RANGE, growth_horizon, step_bounds
+from sphpf.stability import RANDOM_WAY_OUT
+from sphpf.steppers.band_keys import band_kernel, check_half_width
+from sphpf.steppers.particles import discretized
+
+log = logging.getLogger(__name__)
+
+#: the sets a checkpoint holds, as ``gauss.<name>``
+SETS = ("active", "coefficient", "watch", "edge_distance", "new")
+#: stencil rows built at the start across the cloud (every n / SAMPLE_ROWS-th point), so
+#: that the first bound has seen the cloud's kinds of neighbourhoods, walls included
+SAMPLE_ROWS = 4000
+#: rho over the largest Gershgorin measure seen: a later row up to this much larger
+#: changes nothing
+BOUND_ALLOWANCE = 1.1
+#: psi on the domain particles from the cloud: MLS-S4 within this many mean spacings
+DOMAIN_PSI_H = 2.5
+
+
+@dataclass
+class GaussBandFields:
+    """The Gauss band's view for probes (:mod:`sphpf.driver.probes`)."""
+
+    params: object
+    x: np.ndarray
+    volume: np.ndarray
+    psi: np.ndarray
+    T: np.ndarray
+    cloud: gb.GaussCloud
+    cloud_psi: np.ndarray
+    sets: gb.GaussSets
+    pairs: np.ndarray
+    stepper: GaussBandSolver
+    rebuilds: int
+    heat_gained: object
+    domain: object
+    wall_distance: np.ndarray
+    kind: str = "gauss_band"
+    cache: dict = field(default_factory=dict)
+
+
+class GaussBandStepper:
+    """psi on the mesh's Gauss points, T on its vertices (module docstring)."""
+
+    kind = "gauss_band"
+    step_errors = (NumericalError,)
+
+    def __init__(self, config, problem, resume: dict | None = None):
+        params = self.params = problem.params
+        nb = self.nb = config.narrow_band
+        disc, build_seconds = discretized(self, config, problem)
+        clock = time.perf_counter()
+        cloud = self.cloud = self._cloud(config, disc)
+        width = band.interface_width(params.eps_bar)
+        check_half_width(nb, self.kernel.h * cloud.spacing, width)
+        self.widths = (nb.half_width * width, nb.rebuild_margin * width)
+        self.pairs = gb.crossing_pairs(cloud)
+        spectrum = disc.spectrum(growth_horizon(params, run_time(config, problem.t_end)))
+        self.bounds = step_bounds(disc.ops, params, spectrum)
+        if self.bounds.growing:
+            raise NumericalError(f"the domain particles' Laplacian (max Re(lambda) = "
+                                 f"{self.bounds.max_real:.3g}) has modes that grow at any dt: "
+                                 f"choose another kernel or kernel.h ({RANDOM_WAY_OUT})")
+        self.rows = gb.StencilRows(np.full(cloud.n, -1, dtype=np.int64))
+        self.transfer_rows, self.transfer = band_rows.transfer_rows(cloud, disc)
+        psi0, theta0 = self._initial(problem)
+        self.sets = self._first_sets(psi0, resume)
+        self.safety = config.scene.dt_safety if nb.psi_dt_safety is None else nb.psi_dt_safety
+        if resume is None:
+            self.rho = BOUND_ALLOWANCE * float(self.rows.gershgorin[:self.rows.count].max())
+            dt_psi, _, substeps = band_bounds(2.0 / self.rho, self.bounds.heat, params,
+                                              config.scene.dt_safety, nb.psi_dt_safety)
+        else:
+            self.rho = float(resume["gauss_rho"])
+            dt_psi, substeps = float(resume["dt_psi"]), int(resume["substeps"])
+        self._start(disc, psi0, theta0, dt_psi, substeps, resume)
+        self.integrator = config.solver.integrator
+        self.clock = run_clock(config, self.solver.dt, resume)
+        solver = self.solver
+        self.stages = Stages(solver.step, lambda: [solver.psi, solver.T], solver.refill,
+                             self._set_dt, lambda: [solver.latent_released],
+                             self._set_latent, lambda arrays: arrays)
+        self.attrs_built = {
+            "dt_bound": float(min(psi_dt_bound(2.0 / self.rho, params), self.bounds.heat)),
+            "heat_dt_bound": float(self.bounds.heat), "solver": "sph_pfm",
+            "narrow_band": "on", "band_refinement": "gauss", "gauss_degree": cloud.degree,
+            "band_spacing": cloud.spacing, "refinement_particles": int(cloud.n),
+            "refinement_ghosts": int(cloud.size - cloud.n),
+            "particle_spacing": float(disc.particles.spacing), "particles": int(self.n),
+            "band_kernel": self.kernel.family, "band_stencil": "gauss",
+            "build_seconds": build_seconds, "spectrum_seconds": time.perf_counter() - clock,
+            "growth_screen": float(spectrum.resolution), "integrator": self.integrator,
+            **disc.refit_attrs(config.kernel.gamma)}
+        log.info("%d domain particles (T); %d Gauss points of degree %d (mean spacing %.4g), "
+                 "%d ghosts; band %s rows, rho <= %.4g: dt_psi = %.4g x %d substeps, heat dt "
+                 "< %.4g", self.n, cloud.n, cloud.degree, cloud.spacing, cloud.size - cloud.n,
+                 self.kernel.family, self.rho, solver.dt_psi, solver.substeps,
+                 self.bounds.heat)
+
+    def _cloud(self, config, disc) -> gb.GaussCloud:
+        """The Gauss points of the domain particles' mesh, at ``narrow_band.gauss_degree`` or
+        the degree ``narrow_band.spacing`` picks, with ghosts two stencil radii deep."""
+        mesh = disc.particles.mesh
+        if mesh is None:
+            raise ConfigError(f"particles = {config.particles.distribution!r} is not allowed "
+                              "with narrow_band.refinement=gauss: particles=mesh (its "
+                              "triangles hold the Gauss points)")
+        self.kernel = band_kernel(config)
+        degree = gb.pick_degree(mesh, self.nb.spacing, self.nb.gauss_degree)
+        reach = 2.0 * self.kernel.h * gb.mean_spacings(mesh)[degree]
+        return gb.make_cloud(mesh, disc.domain, degree, reach)
+
+    def _initial(self, problem):
+        """psi and theta0 on the cloud, each ghost its parent's; T is the scene's."""
+        cloud = self.cloud
+        psi0, theta0, self.T0 = problem.initial(self.disc.domain, cloud.x[:cloud.n])
+        parent = cloud.parent_of(np.arange(cloud.size))
+        theta0 = np.full(cloud.size, self.params.theta0) if theta0 is None else \
+            np.asarray(theta0, dtype=float)[parent]
+        return np.asarray(psi0, dtype=float)[parent], theta0
+
+    def _first_sets(self, psi0, resume) -> gb.GaussSets:
+        """The first band (psi0's) or the checkpoint's, with their rows (and the sample's)."""
+        if resume is not None:
+            self.rows_for(resume["rows_nodes"])
+            self.transfer(resume["transfer_nodes"])
+            return gb.GaussSets(**{key: resume[f"gauss.{key}"] for key in SETS})
+        n = self.cloud.n
+        self.rows_for(np.arange(0, n, max(1, n // SAMPLE_ROWS)))
+        sets, _ = self._band(psi0, None)
+        return sets
+
+    def rows_for(self, ids) -> int:
+        return gb.ensure_stencil_rows(self.rows, self.cloud, np.asarray(ids, np.int64),
+                                      self.kernel)
+
+    def _band(self, psi, previous) -> tuple[gb.GaussSets, int]:
+        """The sets around ``psi``'s interface with every row they need; rows built."""
+        sets = gb.band_sets(self.cloud, psi, self.nb.tol, self.pairs, *self.widths, previous)
+        added = self.rows_for(sets.new)
+        coefficient = gb.coefficient_set(self.cloud, self.rows, sets.active)
+        added += self.rows_for(coefficient)
+        self.transfer(sets.active)
+        return gb.with_coefficients(sets, coefficient), added
+
+    def _start(self, disc, psi0, theta0, dt_psi, substeps, resume) -> None:
+        """psi on the domain particles' rows, the solver on the first band."""
+        cloud = self.cloud
+        interp = build_interpolants("mls_s4", self.x, cloud.x, DOMAIN_PSI_H * cloud.spacing)
+        to_domain = sp.csr_matrix((interp.N, interp.indices, interp.indptr),
+                                  shape=(self.n, cloud.size))
+        solver = self.solver = GaussBandSolver(
+            disc.ops, self.params, psi0, theta0, np.full(self.n, self.T0),
+            disc.particles.volume, cloud, dt_psi, substeps, to_domain, self.nb.tol)
+        self.heat0 = float(disc.particles.volume @ solver.T[:self.n])
+        self.rebuild_log = {"step": [], "added": [], "size": [], "seconds": []}
+        if resume is not None:
+            solver.restore(resume)
+            self.rebuild_log.update(unpack("rebuild", resume))
+        self._set_band()
+        solver.update_domain_psi()
+        self.volume = disc.particles.volume
+        self.lattice_x = cloud.x[:cloud.n]  # the band's node positions (snapshots)
+        self._wall_distance = None
+
+    def _set_band(self) -> None:
+        sets = self.sets
+        self.solver.set_band(sets.active, sets.coefficient, sets.watch, self.transfer_rows,
+                             (self.cloud.ghost_ids, self.cloud.ghost_map()))
+        self.solver.set_stencil_rows(self.rows)
+
+    @property
+    def steps(self) -> int:
+        return self.solver.steps
+
+    @property
+    def dt(self) -> float:
+        return self.clock.schedule_dt(self.solver.dt)
+
+    @property
+    def t(self) -> float:
+        return self.clock.time(self.solver.steps, self.solver.dt)
+
+    def advance(self, t_stop: float = np.inf) -> None:
+        """One Euler step (not past ``t_stop``), then a rebuild if the band is due one."""
+        start = self.solver.steps
+        self.clock.step(self.stages, t_stop)
+        self.solver.steps = start + 1
+        if self.solver.needs_rebuild():
+            self.rebuild()
+
+    def _set_dt(self, dt: float) -> None:
+        solver = self.solver
+        solver.dt, solver.dt_psi = dt, dt / solver.substeps
+
+    def _set_latent(self, values) -> None:
+        self.solver.latent_released = values[0]
+
+    def rebuild(self) -> None:
+        """The band rebuilt around psi from the active set: the sets, the rows of the points
+        new to it, the bound checked against them; the log gains (step, rows added, active
+        points, seconds)."""
+        began = time.perf_counter()
+        before = self.rows.count
+        self.sets, added = self._band(self.solver.psi, self.sets.active)
+        if self.rows.count > before:
+            self._keep_bound(float(self.rows.gershgorin[before:self.rows.count].max()))
+        self._set_band()
+        for key, value in zip(self.rebuild_log, (self.solver.steps, added,
+                                                 len(self.sets.active),
+                                                 time.perf_counter() - began), strict=True):
+            self.rebuild_log[key].append(value)
+
+    def _keep_bound(self, worst: float) -> None:
+        """A row above ``rho``: ``rho`` raised, psi sub-cycled under it (module docstring)."""
+        if worst <= self.rho:
+            return
+        self.rho = BOUND_ALLOWANCE * worst
+        bound = self.safety * psi_dt_bound(2.0 / self.rho, self.params)
+        solver = self.solver
+        substeps = max(solver.substeps, math.ceil(solver.dt / bound - 1e-12))
+        solver.substeps, solver.dt_psi = substeps, solver.dt / substeps
+        log.info("step %d: a band row's Gershgorin measure %.4g: psi in %d substeps of %.4g",
+                 solver.steps, worst, substeps, solver.dt_psi)
+
+    def state(self) -> dict[str, np.ndarray]:
+        return {**self.solver.state(), **self.clock.state(), "gauss_rho": np.array(self.rho),
+                "rows_nodes": np.flatnonzero(self.rows.row_of >= 0),
+                "transfer_nodes": np.flatnonzero(self.transfer_rows.row_of >= 0),
+                **{f"gauss.{key}": getattr(self.sets, key) for key in SETS},
+                **pack("rebuild", self.rebuild_log)}
+
+    def heat_gained(self) -> float:
+        """``sum_d V_d (T_d - T_d^0)``: the latent heat plus the heat operator's drift."""
+        return float(self.volume @ self.solver.T[:self.n]) - self.heat0
+
+    def fields(self) -> GaussBandFields:
+        solver = self.solver
+        if self._wall_distance is None:
+            self._wall_distance = self.disc.domain.distance_to_boundary(self.x)
+        return GaussBandFields(self.params, self.x, self.volume, solver.update_domain_psi(),
+                               solver.T[:self.n], self.cloud, solver.psi, self.sets,
+                               self.pairs, solver, len(self.rebuild_log["step"]),
+                               self.heat_gained, self.disc.domain, self._wall_distance)
+
+    def keep(self) -> dict[str, np.ndarray]:
+        solver = self.solver
+        return {"psi": solver.psi_d[:self.n].copy(), "T": solver.T[:self.n].copy(),
+                "cloud_psi": solver.psi.copy(), "active": self.sets.active.copy()}
+
+    def snapshot(self, kept: dict) -> dict[str, np.ndarray]:
+        """psi and T on the domain particles, the band's active points and their psi."""
+        return {"psi": kept["psi"], "T": kept["T"], "band_ids": kept["active"],
+                "band_psi": kept["cloud_psi"][kept["active"]]}
+
+    def final_fields(self, kept: dict) -> GaussBandFields:
+        view = self.fields()
+        view.psi, view.T, view.cloud_psi = kept["psi"], kept["T"], kept["cloud_psi"]
+        return view
+
+    def attrs(self) -> dict:
+        return {**self.attrs_built, **self.clock.attrs(),
+                "band_psi_dt_bound": float(psi_dt_bound(2.0 / self.rho, self.params)),
+                "band_dt_psi": float(self.solver.dt_psi),
+                "band_substeps": int(self.solver.substeps),
+                "heat_substeps": int(self.solver.heat_substeps),
+                "band_rebuild_seconds": float(sum(self.rebuild_log["seconds"])),
+                "band_stencil_rows": int(self.rows.count),
+                "band_stencil_rows_seconds": float(self.rows.built_seconds),
+                "band_rows_built": int(self.transfer_rows.count),
+                "band_rows_seconds": float(self.transfer_rows.built_seconds)}
+
+    def blow_up(self) -> str | None:
+        low_high = PHASE_RANGE[self.params.name]
+        bad = self.solver.first_bad(low_high)
+        if bad == -1:
+            return None
+        where = (f"Gauss point {bad}, x = {self.cloud.x[bad].round(4).tolist()}, psi = "
+                 f"{self.solver.psi[bad]:.4g}" if bad >= 0 else
+                 f"particle {-2 - bad}, T = {self.solver.T[-2 - bad]:.4g}")
+        return f"{where}; psi must stay in {low_high}"

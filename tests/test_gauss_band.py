@@ -1,0 +1,323 @@
+"""The Gauss band (``narrow_band.refinement=gauss``, paper section 3): its Gauss points cover
+the mesh, its ghosts mirror the walls, its rows are exact where their family is and do not
+depend on the batch that builds them, its sets are the lattice band's rules (against a brute
+force search), the latent heat comes back exactly, its step bound holds on the active
+operator, a run agrees with the lattice band at the same spacing, a stopped run resumes bit
+for bit, a seed next to a cavity runs, and what it does not take is refused naming the key."""
+
+import dataclasses
+import os
+import signal
+
+import numpy as np
+import pytest
+from conftest import composed
+
+from sphpf import ConfigError
+from sphpf.discretization import band_rows
+from sphpf.discretization import gauss_band as gb
+from sphpf.geometry import meshing, shapes
+from sphpf.io import load
+from sphpf.particles import gauss_points
+from sphpf.runner import RunInterrupted, run, validate
+from sphpf.solvers.band import psi_dt_bound
+from sphpf.solvers.band_kernels import DEPOSIT_CHUNKS, deposit_latent, interpolate_rows
+from sphpf.steppers import METHODS
+from sphpf.steppers.band_keys import band_kernel
+from sphpf.steppers.gauss_band import GaussBandStepper
+
+# a seed in a square of side 2 (its arms clear of the walls to t = 0.02): T on mesh
+# vertices at 0.04, psi on the Gauss points of degree 2 (mean spacing 0.0151)
+SMALL = ["scene=seed", "geometry=square", "geometry.length=2.0", "particles=mesh",
+         "particles.spacing=0.04", "kernel=mls_s4", "t_end=0.02", "output.every=20",
+         "output.plot=false"]
+GAUSS = ["narrow_band=gauss"]
+
+
+@pytest.fixture(scope="module")
+def cache_dir(tmp_path_factory):
+    """One discretization cache for the module: the domain particles' spectrum once."""
+    return str(tmp_path_factory.mktemp("cache"))
+
+
+@pytest.fixture(scope="module")
+def stepper(cache_dir):
+    from sphpf.scenes.dendrite import problem
+
+    config = validate(composed(*SMALL, *GAUSS, "cache.enabled=true",
+                               f"cache.dir={cache_dir}"))
+    return GaussBandStepper(config, problem(config))
+
+
+def quadratic(x):
+    return 1.0 + 2.0 * x[:, 0] - x[:, 1] + 0.5 * x[:, 0] ** 2 + x[:, 0] * x[:, 1] - \
+        0.7 * x[:, 1] ** 2
+
+
+def test_gauss_points_cover_the_mesh_and_ghosts_mirror_the_walls():
+    domain = shapes.square(1.0)
+    mesh = meshing.mesh(domain, 0.05)
+    cloud = gb.make_cloud(mesh, domain, 2, 0.1)
+    a, b, c = (mesh.nodes[mesh.triangles[:, k]] for k in range(3))
+    u, v = b - a, c - a
+    area = 0.5 * np.abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]).sum()
+    assert cloud.volume[:cloud.n].sum() == pytest.approx(1.0, rel=1e-12)
+    assert area == pytest.approx(1.0, rel=1e-12)
+    assert cloud.spacing == pytest.approx(gb.mean_spacings(mesh)[2], rel=1e-12)
+    ghosts = cloud.x[cloud.n:]
+    parents = cloud.x[cloud.ghost_parent]
+    assert len(ghosts) > 0 and not domain.contains(ghosts).any()
+    # the image across a straight wall: as far outside as its parent is inside
+    np.testing.assert_allclose(domain.distance_to_boundary(ghosts),
+                               domain.distance_to_boundary(parents), rtol=1e-10)
+    assert domain.distance_to_boundary(parents).max() < 0.1
+    psi = np.arange(cloud.size, dtype=float)
+    ghost_values = cloud.ghost_map() @ psi
+    np.testing.assert_array_equal(ghost_values, cloud.ghost_parent.astype(float))
+
+
+@pytest.mark.parametrize("degree,points", [(1, 1), (2, 3), (4, 6)])
+def test_a_band_spacing_picks_the_degree_or_lists_them(degree, points):
+    mesh = meshing.mesh(shapes.square(1.0), 0.05)
+    spacings = gb.mean_spacings(mesh)
+    assert gb.pick_degree(mesh, 1.05 * spacings[degree], 5) == degree
+    assert gb.pick_degree(mesh, None, degree) == degree
+    x, _, _ = gauss_points(mesh, degree)
+    assert len(x) == points * len(mesh.triangles)
+    with pytest.raises(ConfigError, match=r"narrow_band.spacing = 0.5 .*mean spacings"):
+        gb.pick_degree(mesh, 0.5, 2)
+
+
+def kernel_of(family, **overrides):
+    config = composed(*SMALL, *GAUSS, f"narrow_band.kernel={family}")
+    return dataclasses.replace(band_kernel(config), **overrides)
+
+
+@pytest.mark.parametrize("family", ["mls_s4", "rbf_ge"])
+def test_stencil_rows_are_exact_on_quadratics_and_the_same_in_any_batch(family):
+    domain = shapes.square(1.0)
+    cloud = gb.make_cloud(meshing.mesh(domain, 0.05), domain, 2, 0.15)
+    kernel = kernel_of(family, degree=2)
+    interior = np.flatnonzero(domain.distance_to_boundary(cloud.x[:cloud.n]) > 0.1)
+    ids = interior[::7]
+    one = gb.StencilRows(np.full(cloud.n, -1, dtype=np.int64))
+    assert gb.ensure_stencil_rows(one, cloud, ids, kernel) == len(ids)
+    assert gb.ensure_stencil_rows(one, cloud, ids, kernel) == 0  # cached by point id
+    f = quadratic(cloud.x)
+    r = one.row_of[ids]
+    width = np.arange(one.index.shape[1])[None, :] < one.length[r][:, None]
+    difference = np.where(width, f[one.index[r]] - f[ids][:, None], 0.0)
+    x, y = cloud.x[ids, 0], cloud.x[ids, 1]
+    gx = (difference * one.dNdx[r]).sum(axis=1)
+    gy = (difference * one.dNdy[r]).sum(axis=1)
+    lap = (difference * one.lap[r]).sum(axis=1)
+    tol = 1e-6 if family == "mls_s4" else 2e-3  # RBF-GE: quadratic augmentation, near flat
+    np.testing.assert_allclose(gx, 2.0 + x + y, atol=tol * 5)
+    np.testing.assert_allclose(gy, -1.0 + x - 1.4 * y, atol=tol * 5)
+    np.testing.assert_allclose(lap, 1.0 - 1.4, atol=tol * 50)
+    # the same rows built in two other batches: equal bit for bit (a resume's premise)
+    two = gb.StencilRows(np.full(cloud.n, -1, dtype=np.int64))
+    gb.ensure_stencil_rows(two, cloud, ids[1::2], kernel)
+    gb.ensure_stencil_rows(two, cloud, ids, kernel)
+    s = two.row_of[ids]
+    for name in ("index", "dNdx", "dNdy", "lap"):
+        a, b = getattr(one, name)[r], getattr(two, name)[s]
+        common = min(a.shape[1], b.shape[1])
+        assert np.array_equal(a[:, :common], b[:, :common]), name
+    assert np.array_equal(one.length[r], two.length[s])
+    assert np.array_equal(one.gershgorin[r], two.gershgorin[s])
+
+
+def test_band_sets_match_a_brute_force_search():
+    domain = shapes.square(1.0)
+    cloud = gb.make_cloud(meshing.mesh(domain, 0.05), domain, 2, 0.15)
+    x = cloud.x[:cloud.n]
+    radius = np.linalg.norm(x - 0.5, axis=1)
+    psi = np.concatenate([0.5 * (1 - np.tanh((radius - 0.2) / 0.02)), np.zeros(cloud.size -
+                                                                                 cloud.n)])
+    psi[cloud.n:] = psi[cloud.ghost_parent]
+    pairs = gb.crossing_pairs(cloud)
+    sets = gb.band_sets(cloud, psi, 1e-3, pairs, 0.06, 0.03)
+    interface = np.flatnonzero((psi[:cloud.n] > 1e-3) & (psi[:cloud.n] < 1 - 1e-3))
+    solid = psi[:cloud.n] >= 0.5
+    crossing = pairs[solid[pairs[:, 0]] != solid[pairs[:, 1]]].ravel()
+    interface = np.union1d(interface, crossing)
+    distance = np.linalg.norm(x[:, None, :] - x[None, interface, :], axis=2).min(axis=1)
+    assert np.array_equal(sets.active, np.flatnonzero(distance <= 0.06))
+    inactive = np.setdiff1d(np.arange(cloud.n), sets.active)
+    edge = np.linalg.norm(x[sets.active, None, :] - x[None, inactive, :], axis=2).min(axis=1)
+    np.testing.assert_allclose(sets.edge_distance, edge, rtol=1e-12)
+    assert np.array_equal(sets.watch, sets.active[edge <= 0.03]) and len(sets.watch) > 10
+
+
+def test_latent_heat_returns_to_the_domain_exactly(stepper):
+    """sum_d V_d dT_d = K sum_b V_b dpsi_b to round-off over the Gauss weights."""
+    disc, cloud, active = stepper.disc, stepper.cloud, stepper.sets.active
+    rows = stepper.transfer_rows
+    n = len(disc.particles)
+    dpsi = np.random.default_rng(0).uniform(-0.2, 1.0, len(active))
+    dT = np.zeros(n)
+    K = 1.8
+    deposited = deposit_latent(dpsi, active, rows.row_of, rows.index, rows.weight, K,
+                               cloud.volume, 1.0 / disc.particles.volume, dT,
+                               np.zeros((DEPOSIT_CHUNKS, n)))
+    released = K * cloud.volume[active] @ dpsi
+    assert abs(disc.particles.volume @ dT - released) < 1e-13 * abs(released)
+    assert deposited == pytest.approx(released, rel=1e-13)
+    # Eq. 34 with the same rows is exact on a linear temperature
+    T = disc.particles.x @ np.array([0.3, -0.7]) + 1.0
+    out = np.empty(len(active))
+    interpolate_rows(T, active, rows.row_of, rows.index, rows.weight, out)
+    assert np.abs(out - (cloud.x[active] @ np.array([0.3, -0.7]) + 1.0)).max() < 1e-8
+
+
+def test_the_step_bound_holds_on_the_active_operator(stepper):
+    """Every eigenvalue of the active points' Laplacian (ghosts folded onto their parents,
+    the inactive points' columns dropped) within the Gershgorin rho the step is chosen
+    under, and psi's step within its bound from rho."""
+    import scipy.sparse as sp
+
+    rows, cloud, active = stepper.rows, stepper.cloud, stepper.sets.active
+    r = rows.row_of[active]
+    width = np.arange(rows.index.shape[1])[None, :] < rows.length[r][:, None]
+    i = np.repeat(np.arange(len(active)), rows.length[r])
+    j = cloud.parent_of(rows.index[r][width])
+    w = rows.lap[r][width]
+    position = np.full(cloud.n, -1)
+    position[active] = np.arange(len(active))
+    L = sp.coo_matrix((w, (i, position[j].clip(0))), shape=(len(active),) * 2).toarray()
+    L[i[position[j] < 0], 0] -= w[position[j] < 0]  # dropped columns: not stepped
+    L -= np.diag(np.bincount(i, weights=w, minlength=len(active)))  # difference form
+    eig = np.linalg.eigvals(L)
+    assert np.abs(eig).max() <= rows.gershgorin[r].max() <= stepper.rho
+    assert stepper.solver.dt_psi <= 0.9 * psi_dt_bound(2.0 / stepper.rho, stepper.params) * \
+        (1 + 1e-12)
+
+
+def test_a_larger_row_sub_cycles_psi_within_the_same_step(stepper):
+    solver = stepper.solver
+    saved = stepper.rho, solver.substeps, solver.dt_psi, solver.dt
+    try:
+        stepper._keep_bound(3.0 * stepper.rho)
+        assert solver.dt == saved[3]  # the clock's step is untouched
+        assert solver.substeps > saved[1]
+        assert solver.dt_psi * solver.substeps == pytest.approx(solver.dt, rel=1e-15)
+        assert solver.dt_psi <= 0.9 * psi_dt_bound(2.0 / stepper.rho, stepper.params)
+    finally:
+        stepper.rho, solver.substeps, solver.dt_psi = saved[:3]
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory, cache_dir):
+    """A Gauss band run and a lattice band run at the Gauss points' mean spacing."""
+    cache = ["cache.enabled=true", f"cache.dir={cache_dir}"]
+    tanh = "scene.width=0.0282843"  # a resolved seed: no staircase of the first sampling
+    gauss = load(run(composed(*SMALL, *GAUSS, *cache, tanh), tmp_path_factory.mktemp("g")))
+    lattice = load(run(composed(*SMALL, *cache, tanh, "narrow_band=on",
+                                "narrow_band.kernel=mls_s4", "narrow_band.spacing=0.0151",
+                                "narrow_band.stencil=isotropic"),
+                       tmp_path_factory.mktemp("l")))
+    return gauss, lattice
+
+
+def test_a_gauss_band_run_agrees_with_the_lattice_band(runs):
+    gauss, lattice = runs
+    assert gauss.attrs["band_refinement"] == "gauss"
+    assert gauss.band_rebuilds.values[-1] >= 3
+    # measured at t = 0.02 against the isotropic lattice band at the same spacing: tip
+    # -0.43 %, solid fraction -0.61 % (the lattice band's own: +0.5 % from 0.0151 to 0.0075)
+    tip, tip_lattice = gauss.tip_distance.values[-1], lattice.tip_distance.values[-1]
+    assert tip == pytest.approx(tip_lattice, rel=7e-3)
+    assert gauss.solid_fraction.values[-1] == pytest.approx(lattice.solid_fraction.values[-1],
+                                                            rel=1.2e-2)
+    assert gauss.band_margin.values.min() > 0.05
+
+
+def test_the_gauss_band_releases_exactly_the_latent_heat_it_books(runs):
+    gauss, _ = runs
+    released = gauss.latent_released.values
+    gained = 1.8 * (gauss.band_solid.values - gauss.band_solid.values[0])
+    assert released[-1] > 0.1
+    assert np.abs(released - gained).max() < 1e-12 * released[-1]
+    # the domain particles received it, up to the heat operator's drift (7e-8 measured)
+    assert abs(gauss.heat_gained.values[-1] - released[-1]) < 1e-5 * released[-1]
+
+
+STOP_AT = 33  # between the rebuilds at steps 25 and 49, and between checkpoints
+
+
+def test_a_stopped_gauss_band_run_resumes_bit_for_bit(tmp_path, monkeypatch, cache_dir):
+    overrides = [*SMALL, *GAUSS, "steps=70", "output.every=10", "output.checkpoint_every=10",
+                 "cache.enabled=true", f"cache.dir={cache_dir}"]
+    reference = load(run(composed(*overrides), tmp_path / "reference"))
+    cls = METHODS["gauss_band"]
+    advance = cls.advance
+
+    def advance_then_stop(self, *args):
+        advance(self, *args)
+        if self.steps == STOP_AT:
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    with monkeypatch.context() as patch:
+        patch.setattr(cls, "advance", advance_then_stop)
+        with pytest.raises(RunInterrupted, match=f"interrupted at step {STOP_AT} "):
+            run(composed(*overrides), tmp_path / "stopped")
+    resumed = load(run(composed(*overrides, "resume=true"), tmp_path / "stopped"))
+    assert resumed.attrs["resumed_from_step"] == STOP_AT
+    rebuilds = reference.rebuild_step.values
+    assert (rebuilds < STOP_AT).any() and (rebuilds > STOP_AT).any()
+    for name in [*reference.data_vars, *reference.coords]:
+        if name in ("elapsed", "rebuild_seconds"):
+            continue
+        a, b = reference[name].values, resumed[name].values
+        assert np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), name
+    for key in ("steps", "band_dt_psi", "band_substeps", "band_stencil_rows"):
+        assert reference.attrs[key] == resumed.attrs[key], key
+
+
+def test_a_seed_next_to_the_cavity_runs(tmp_path):
+    """square_with_hole, the seed 0.05 from the hole: band points read ghosts inside the
+    hole, psi stays in range, the latent heat balance holds."""
+    ds = load(run(composed(
+        "scene=seed", "geometry=square_with_hole", "geometry.length=2.0",
+        "geometry.hole_radius=0.3", "scene.centre=[1.0,1.45]", "particles=mesh",
+        "particles.spacing=0.04", "kernel=mls_s4", "t_end=0.01", "output.every=20",
+        "output.plot=false", *GAUSS), tmp_path))
+    assert ds.attrs["status"] == "completed"
+    assert ds.attrs["refinement_ghosts"] > 0
+    assert ds.wall_gap.values[0] > 0.04 and ds.wall_gap.values[-1] < 0.01  # at the wall
+    assert -0.1 < ds.psi_min.values.min() and ds.psi_max.values.max() < 1.1
+    released = ds.latent_released.values
+    gained = 1.8 * (ds.band_solid.values - ds.band_solid.values[0])
+    assert np.abs(released - gained).max() < 1e-12 * released[-1]
+
+
+@pytest.mark.parametrize("override,key", [
+    ("narrow_band.fine_heat=true", "narrow_band.fine_heat"),
+    ("narrow_band.stencil=isotropic", "narrow_band.stencil"),
+    ("solver.integrator=ssprk2", "solver.integrator"),
+    ("dt=0.0001", "dt"),
+    ("particles=lattice", "particles"),
+    ("narrow_band.gauss_degree=3", "narrow_band.gauss_degree")])
+def test_what_the_gauss_band_does_not_take_is_refused_naming_the_key(override, key):
+    with pytest.raises(ConfigError, match=f"^{key} = .*refinement=gauss|^{key} = "):
+        validate(composed(*SMALL, *GAUSS, override))
+
+
+def test_karma_rappel_is_refused_on_the_gauss_band():
+    with pytest.raises(ConfigError, match="^model = 'karma_rappel' is not allowed"):
+        validate(composed("scene=pfhub_bm3", "narrow_band=on", "narrow_band.refinement=gauss",
+                          "particles=mesh"))
+
+
+def test_a_band_spacing_no_degree_has_is_refused_before_a_step(tmp_path):
+    with pytest.raises(ConfigError, match="narrow_band.spacing = 0.02 .* mean spacings"):
+        run(composed(*SMALL, *GAUSS, "narrow_band.spacing=0.02"), tmp_path)
+
+
+def test_band_rows_take_the_cloud_as_the_lattice_does(stepper):
+    """Eq. 34's row cache is keyed by cloud id (the lattice's code, a duck-typed cloud)."""
+    rows, transfer = band_rows.transfer_rows(stepper.cloud, stepper.disc)
+    ids = stepper.sets.active[:50]
+    assert transfer(ids) == 50 and transfer(ids) == 0
+    assert np.allclose(rows.weight[rows.row_of[ids]].sum(axis=1), 1.0, rtol=1e-14)
