@@ -70,6 +70,7 @@ from threadpoolctl import threadpool_limits
 RANDOM_WAY_OUT = ("uniform random particles: particles=relaxed, which spreads them by "
                   "particles.relax=10 iterations")
 DENSE_LIMIT = 4000  # up to this many unknowns the full spectrum is computed
+RADIUS_DENSE_LIMIT = 200  # spectral_radius's: above, ARPACK's largest Ritz values
 LARGEST_K, LARGEST_TOL = 4, 1e-2  # Ritz values for dt_max (module docstring, part 1)
 RESOLUTION = 1e-4  # growth-screen accuracy relative to the spectral radius (part 2), finest
 COARSEST_RESOLUTION = 1e-3  # the coarsest a run's horizon sets (docstring, Resolution)
@@ -248,6 +249,23 @@ def _sparse_spectrum(m: sp.csr_matrix, growth_tolerance: float, horizon: float |
     if np.linalg.norm(image) <= growth_tolerance * radius * np.sqrt(n):
         rightmost = np.append(rightmost, image.mean())
     return np.concatenate([largest, rightmost]), radius, resolution
+
+
+def spectral_radius(matrix: sp.spmatrix) -> float:
+    """The largest ``|lambda|`` of ``matrix``: its full spectrum up to ``RADIUS_DENSE_LIMIT``
+    unknowns, else the largest-magnitude Ritz values of part 1 of the module docstring
+    (within ~0.05 % of the converged ones, from inside: callers keep a safety factor), as
+    :func:`forward_euler_report` takes them, without the growth screen (~30 ms at 30,000
+    unknowns, where a dense spectrum of 3,000 takes seconds)."""
+    n = matrix.shape[0]
+    if n <= RADIUS_DENSE_LIMIT:
+        dense = matrix.toarray() if sp.issparse(matrix) else np.asarray(matrix)
+        return float(np.abs(np.linalg.eigvals(dense)).max()) if n else 0.0
+    with threadpool_limits(limits=1, user_api="blas"):
+        v0 = np.random.default_rng(0).standard_normal(n)
+        largest = _arpack(sp.csr_matrix(matrix, dtype=float), "LM", LARGEST_TOL, v0,
+                          k=LARGEST_K)
+    return float(np.max(np.abs(largest)))
 
 
 def forward_euler_report(matrix: sp.spmatrix, growth_tolerance: float = 1e-9,

@@ -121,7 +121,7 @@ def rebuilds_per_step(ds):
 
 @pytest.mark.parametrize("key, value", [("narrow_band.half_width", 0.6),
                                         ("narrow_band.spacing", 0.04),
-                                        ("narrow_band.refinement", "gauss"),
+                                        ("narrow_band.refinement", "voronoi"),
                                         ("narrow_band.psi_dt_safety", 0),
                                         ("narrow_band.psi_dt_safety", 1.5),
                                         ("narrow_band.kernel", "rbf_gauss"),

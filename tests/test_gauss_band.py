@@ -172,29 +172,27 @@ def test_latent_heat_returns_to_the_domain_exactly(stepper):
 
 
 def test_the_step_bound_holds_on_the_active_operator(stepper):
-    """Every eigenvalue of the active points' Laplacian (ghosts folded onto their parents,
-    the inactive points' columns dropped) within the Gershgorin rho the step is chosen
-    under, and psi's step within its bound from rho."""
-    import scipy.sparse as sp
-
+    """The active points' Laplacian assembled independently (dense, from the rows: ghosts
+    as their parents, the inactive points' columns dropped): its spectral radius within the
+    rho the step is chosen under, and within every row's Gershgorin measure."""
     rows, cloud, active = stepper.rows, stepper.cloud, stepper.sets.active
-    r = rows.row_of[active]
-    width = np.arange(rows.index.shape[1])[None, :] < rows.length[r][:, None]
-    i = np.repeat(np.arange(len(active)), rows.length[r])
-    j = cloud.parent_of(rows.index[r][width])
-    w = rows.lap[r][width]
-    position = np.full(cloud.n, -1)
-    position[active] = np.arange(len(active))
-    L = sp.coo_matrix((w, (i, position[j].clip(0))), shape=(len(active),) * 2).toarray()
-    L[i[position[j] < 0], 0] -= w[position[j] < 0]  # dropped columns: not stepped
-    L -= np.diag(np.bincount(i, weights=w, minlength=len(active)))  # difference form
-    eig = np.linalg.eigvals(L)
-    assert np.abs(eig).max() <= rows.gershgorin[r].max() <= stepper.rho
+    position = {point: k for k, point in enumerate(active)}
+    L = np.zeros((len(active), len(active)))
+    for k, point in enumerate(active):
+        r = rows.row_of[point]
+        for m in range(rows.length[r]):
+            j = int(cloud.parent_of(np.array([rows.index[r, m]]))[0])
+            L[k, k] -= rows.lap[r, m]
+            if j in position:
+                L[k, position[j]] += rows.lap[r, m]
+    radius = np.abs(np.linalg.eigvals(L)).max()
+    assert radius <= stepper.rho <= 1.1 * radius * (1 + 1e-9)
+    assert radius <= rows.gershgorin[rows.row_of[active]].max()
     assert stepper.solver.dt_psi <= 0.9 * psi_dt_bound(2.0 / stepper.rho, stepper.params) * \
         (1 + 1e-12)
 
 
-def test_a_larger_row_sub_cycles_psi_within_the_same_step(stepper):
+def test_a_larger_radius_sub_cycles_psi_within_the_same_step(stepper):
     solver = stepper.solver
     saved = stepper.rho, solver.substeps, solver.dt_psi, solver.dt
     try:
@@ -224,12 +222,14 @@ def test_a_gauss_band_run_agrees_with_the_lattice_band(runs):
     gauss, lattice = runs
     assert gauss.attrs["band_refinement"] == "gauss"
     assert gauss.band_rebuilds.values[-1] >= 3
-    # measured at t = 0.02 against the isotropic lattice band at the same spacing: tip
-    # -0.43 %, solid fraction -0.61 % (the lattice band's own: +0.5 % from 0.0151 to 0.0075)
+    # measured at t = 0.02 against the isotropic lattice band at the same spacing and about
+    # the same psi step (1.08e-4 against 1.13e-4): tip -0.89 %, solid fraction -1.4 % (the
+    # lattice band's own from 0.0151 to 0.0075: +1.1 % and +1.9 %; halving both psi steps
+    # moves each by +0.7 %)
     tip, tip_lattice = gauss.tip_distance.values[-1], lattice.tip_distance.values[-1]
-    assert tip == pytest.approx(tip_lattice, rel=7e-3)
+    assert tip == pytest.approx(tip_lattice, rel=1.2e-2)
     assert gauss.solid_fraction.values[-1] == pytest.approx(lattice.solid_fraction.values[-1],
-                                                            rel=1.2e-2)
+                                                            rel=2e-2)
     assert gauss.band_margin.values.min() > 0.05
 
 

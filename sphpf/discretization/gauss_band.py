@@ -216,6 +216,25 @@ def coefficient_set(cloud: GaussCloud, rows: StencilRows, active: np.ndarray) ->
     return np.union1d(active, read)
 
 
+def active_operator(cloud: GaussCloud, rows: StencilRows, active: np.ndarray) -> sp.csr_matrix:
+    """The unit Laplacian psi's step applies on the active points (difference form, ghosts
+    folded onto their parents, the inactive points' columns dropped: they are not
+    stepped), assembled from the cached rows: the matrix whose spectral radius bounds the
+    step (:mod:`sphpf.steppers.gauss_band`)."""
+    r = rows.row_of[active]
+    mask = np.arange(rows.index.shape[1])[None, :] < rows.length[r][:, None]
+    i = np.repeat(np.arange(len(active)), rows.length[r])
+    j = cloud.parent_of(rows.index[r][mask])
+    w = rows.lap[r][mask]
+    position = np.full(cloud.n, -1, dtype=np.int64)
+    position[active] = np.arange(len(active))
+    column = position[j]
+    stepped = column >= 0
+    size = len(active)
+    off = sp.csr_matrix((w[stepped], (i[stepped], column[stepped])), shape=(size, size))
+    return (off - sp.diags(np.bincount(i, weights=w, minlength=size))).tocsr()
+
+
 def with_coefficients(sets: GaussSets, coefficient: np.ndarray) -> GaussSets:
     return GaussSets(sets.active, coefficient, sets.watch, sets.edge_distance, sets.new)
 

@@ -16,21 +16,25 @@ through the transposed Eq. 34 rows, so that the heat the domain gains equals
 (the paper's shared particles: Eq. 32's conductivity, the snapshots) is read from the band
 by MLS-S4 rows built once.
 
-The time step is the active operator's own bound, kept a guarantee on a growing set: each
-stencil row stores its Gershgorin measure ``|L_ii| + sum_j |L_ij|``, and the largest over a
-set of rows bounds the spectral radius of any operator made of them (every eigenvalue lies
-in a disc of some row). The bound psi's step is chosen under (``rho``) starts at
-``BOUND_ALLOWANCE`` times the largest measure over the first band's rows and a sample of
-``SAMPLE_ROWS`` rows across the cloud, and is checked at each rebuild against the rows it
-built (milliseconds: the measures come with the rows): a larger one raises ``rho`` and
-sub-cycles psi within the unchanged heat step (``substeps``), so the clock and the records
-keep their times. Eq. 37's bound from ``rho`` is :func:`sphpf.solvers.band.psi_dt_bound`
-(the lattice band's formula); the heat step is the domain particles' bound, as the lattice
-band's. Not screened: modes of the band operator that grow at any dt (Gershgorin bounds
-the radius, not the real parts); the domain particles' spectrum is screened as always.
+The time step is the active operator's own bound, kept a guarantee at every rebuild: the
+unit Laplacian psi's step applies on the active points (:func:`sphpf.discretization.
+gauss_band.active_operator`, assembled from the cached rows in ~10 ms) has its spectral
+radius measured by the existing stability code (:func:`sphpf.stability.spectral_radius`:
+ARPACK's largest-magnitude Ritz values, ~30 ms at 30,000 active points, as the domain
+particles' bound takes them) for the first band and again for each rebuilt one. The bound
+psi's step is chosen under (``rho``) is ``BOUND_ALLOWANCE`` times the first band's radius;
+a rebuilt band whose radius exceeds it raises ``rho`` and sub-cycles psi within the
+unchanged heat step (``substeps``), so the clock and the records keep their times and the
+step is under the bound of every band it is applied on. Eq. 37's bound from ``rho`` is
+:func:`sphpf.solvers.band.psi_dt_bound` (the lattice band's formula); the heat step is the
+domain particles' bound, as the lattice band's. Each row also stores its Gershgorin measure
+``|L_ii| + sum_j |L_ij|``, a bound on any such radius that needs no eigensolve but is 1.7x
+the measured radius for MLS-S4 (1.9x for RBF-GE) on the Gauss points of degree 2: the
+largest is reported (``band_gershgorin_rho``). Not screened: modes of the band operator
+that grow at any dt (the domain particles' spectrum is screened as always).
 
 A checkpoint holds the solver's state (psi on the cloud and its ghosts, T, the steps, the
-latent heat), ``rho``, the index sets and the ids that have stencil and Eq. 34 rows (built
+latent heat, psi's substeps), ``rho``, the index sets and the ids that have stencil and Eq. 34 rows (built
 again in one batch on resume: a row depends on its point alone) and the rebuild log.
 """
 
@@ -54,7 +58,7 @@ from sphpf.io import pack, unpack
 from sphpf.solvers.band import band_bounds, psi_dt_bound
 from sphpf.solvers.gauss_band import GaussBandSolver
 from sphpf.solvers.sph_pfm import PHASE_RANGE, growth_horizon, step_bounds
-from sphpf.stability import RANDOM_WAY_OUT
+from sphpf.stability import RANDOM_WAY_OUT, spectral_radius
 from sphpf.steppers.band_keys import band_kernel, check_half_width
 from sphpf.steppers.particles import discretized
 
@@ -62,10 +66,7 @@ log = logging.getLogger(__name__)
 
 #: the sets a checkpoint holds, as ``gauss.<name>``
 SETS = ("active", "coefficient", "watch", "edge_distance", "new")
-#: stencil rows built at the start across the cloud (every n / SAMPLE_ROWS-th point), so
-#: that the first bound has seen the cloud's kinds of neighbourhoods, walls included
-SAMPLE_ROWS = 4000
-#: rho over the largest Gershgorin measure seen: a later row up to this much larger
+#: rho over the first band's spectral radius: a later band's up to this much larger
 #: changes nothing
 BOUND_ALLOWANCE = 1.1
 #: psi on the domain particles from the cloud: MLS-S4 within this many mean spacings
@@ -122,7 +123,7 @@ class GaussBandStepper:
         self.sets = self._first_sets(psi0, resume)
         self.safety = config.scene.dt_safety if nb.psi_dt_safety is None else nb.psi_dt_safety
         if resume is None:
-            self.rho = BOUND_ALLOWANCE * float(self.rows.gershgorin[:self.rows.count].max())
+            self.rho = BOUND_ALLOWANCE * self._radius()
             dt_psi, _, substeps = band_bounds(2.0 / self.rho, self.bounds.heat, params,
                                               config.scene.dt_safety, nb.psi_dt_safety)
         else:
@@ -175,13 +176,11 @@ class GaussBandStepper:
         return np.asarray(psi0, dtype=float)[parent], theta0
 
     def _first_sets(self, psi0, resume) -> gb.GaussSets:
-        """The first band (psi0's) or the checkpoint's, with their rows (and the sample's)."""
+        """The first band (psi0's) or the checkpoint's, with their rows."""
         if resume is not None:
             self.rows_for(resume["rows_nodes"])
             self.transfer(resume["transfer_nodes"])
             return gb.GaussSets(**{key: resume[f"gauss.{key}"] for key in SETS})
-        n = self.cloud.n
-        self.rows_for(np.arange(0, n, max(1, n // SAMPLE_ROWS)))
         sets, _ = self._band(psi0, None)
         return sets
 
@@ -256,27 +255,30 @@ class GaussBandStepper:
         new to it, the bound checked against them; the log gains (step, rows added, active
         points, seconds)."""
         began = time.perf_counter()
-        before = self.rows.count
         self.sets, added = self._band(self.solver.psi, self.sets.active)
-        if self.rows.count > before:
-            self._keep_bound(float(self.rows.gershgorin[before:self.rows.count].max()))
+        self._keep_bound(self._radius())
         self._set_band()
         for key, value in zip(self.rebuild_log, (self.solver.steps, added,
                                                  len(self.sets.active),
                                                  time.perf_counter() - began), strict=True):
             self.rebuild_log[key].append(value)
 
-    def _keep_bound(self, worst: float) -> None:
-        """A row above ``rho``: ``rho`` raised, psi sub-cycled under it (module docstring)."""
-        if worst <= self.rho:
+    def _radius(self) -> float:
+        """The spectral radius of the active points' unit Laplacian (module docstring)."""
+        return spectral_radius(gb.active_operator(self.cloud, self.rows, self.sets.active))
+
+    def _keep_bound(self, radius: float) -> None:
+        """A band's radius above ``rho``: ``rho`` raised, psi sub-cycled under it (module
+        docstring)."""
+        if radius <= self.rho:
             return
-        self.rho = BOUND_ALLOWANCE * worst
+        self.rho = BOUND_ALLOWANCE * radius
         bound = self.safety * psi_dt_bound(2.0 / self.rho, self.params)
         solver = self.solver
         substeps = max(solver.substeps, math.ceil(solver.dt / bound - 1e-12))
         solver.substeps, solver.dt_psi = substeps, solver.dt / substeps
-        log.info("step %d: a band row's Gershgorin measure %.4g: psi in %d substeps of %.4g",
-                 solver.steps, worst, substeps, solver.dt_psi)
+        log.info("step %d: the band's spectral radius %.4g: psi in %d substeps of %.4g",
+                 solver.steps, radius, substeps, solver.dt_psi)
 
     def state(self) -> dict[str, np.ndarray]:
         return {**self.solver.state(), **self.clock.state(), "gauss_rho": np.array(self.rho),
@@ -316,6 +318,8 @@ class GaussBandStepper:
     def attrs(self) -> dict:
         return {**self.attrs_built, **self.clock.attrs(),
                 "band_psi_dt_bound": float(psi_dt_bound(2.0 / self.rho, self.params)),
+                "band_rho": float(self.rho),
+                "band_gershgorin_rho": float(self.rows.gershgorin[:self.rows.count].max()),
                 "band_dt_psi": float(self.solver.dt_psi),
                 "band_substeps": int(self.solver.substeps),
                 "heat_substeps": int(self.solver.heat_substeps),
