@@ -212,8 +212,10 @@ def coefficient_set(cloud: GaussCloud, rows: StencilRows, active: np.ndarray) ->
     if (r < 0).any():
         raise ValueError("an active band point has no stencil row (build its rows first)")
     mask = np.arange(rows.index.shape[1])[None, :] < rows.length[r][:, None]
-    read = cloud.parent_of(rows.index[r][mask])
-    return np.union1d(active, read)
+    read = np.zeros(cloud.n, bool)
+    read[cloud.parent_of(rows.index[r][mask])] = True
+    read[active] = True
+    return np.flatnonzero(read)
 
 
 def active_operator(cloud: GaussCloud, rows: StencilRows, active: np.ndarray) -> sp.csr_matrix:

@@ -256,9 +256,14 @@ class Contour(Probe):
         return contour_lines(isocontour(f.lattice_psi.reshape(f.lattice.ny, f.lattice.nx),
                                         grid_x, grid_y))
 
-    def gauss_band(self, f):  # the Gauss points, as particles
+    def gauss_band(self, f):
+        """The Gauss points as particles, on a grid of their mean spacing: the active ones
+        and the solid (the liquid beyond the band reads 0 as outside the points' hull)."""
         n = f.cloud.n
-        return final_contour(f.cloud.x[:n], f.cloud_psi[:n], f.domain, f.cloud.spacing)
+        keep = f.cloud_psi[:n] >= 0.5
+        keep[f.sets.active] = True
+        return final_contour(f.cloud.x[:n][keep], f.cloud_psi[:n][keep], f.domain,
+                             2.0 * f.cloud.spacing)
 
     def grid(self, f):
         return final_contour(f.x, f.psi, f.domain, f.grid.dx)
