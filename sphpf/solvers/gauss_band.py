@@ -22,8 +22,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from sphpf.models.kobayashi import T_EQ, anisotropy_of_gradient, phase_field_increment
+from sphpf.models.kobayashi import T_EQ, phase_field_increment
 from sphpf.solvers.band import BandStepper
+from sphpf.solvers.sph_pfm_kernels import _coefficient_row
 
 
 @njit(cache=True, parallel=True)
@@ -41,11 +42,7 @@ def row_coefficients(psi, nodes, row_of, index, length, dNdx, dNdy, eps_bar, del
             d = psi[index[r, m]] - psi_g
             gx += d * dNdx[r, m]
             gy += d * dNdy[r, m]
-        eps, deps = anisotropy_of_gradient(gx, gy, eps_bar, delta, mode, rotation[g, 0],
-                                           rotation[g, 1])
-        coef[g, 0] = eps * eps
-        coef[g, 1] = eps * deps * gy
-        coef[g, 2] = eps * deps * gx
+        _coefficient_row(gx, gy, eps_bar, delta, mode, rotation, g, coef)
 
 
 @njit(cache=True)
@@ -87,8 +84,9 @@ class EmptyStencil:
 class GaussBandSolver(BandStepper):
     """psi on the cloud's active points, T on the domain particles (module docstring).
 
-    ``psi`` holds the cloud and its ghosts (``cloud.size``), ``theta0`` per entry,
-    ``cloud_volume`` their Gauss weights (the ghosts' are never read: they are not stepped).
+    ``psi`` holds the cloud and its ghosts (``cloud.size``), ``theta0`` per entry; the band
+    volumes are ``cloud.volume``, the Gauss weights (the ghosts' are never read: they are
+    not stepped).
     """
 
     def __init__(self, ops, params, psi, theta0, T0, volume, cloud, dt_psi, substeps,

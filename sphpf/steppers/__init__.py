@@ -1,11 +1,11 @@
 """Steppers: the methods a scene's time loop runs (:mod:`sphpf.driver.loop`), one module each,
 registered by name in :data:`METHODS`: ``particles`` (psi and T on every domain particle,
 Eqs. 37-38), ``band`` (psi on the narrow band's lattice nodes, T on the domain particles,
-paper section 3), ``gauss_band`` (psi on the mesh's Gauss points: section 3's own band)
-and ``grid`` (the finite-difference baseline). Each steps both phase-field models (the
-Gauss band: Kobayashi's) (its update is picked by the parameters' ``name``) and is built from the config and a
-scene's :class:`Problem`; a checkpoint's arrays (``resume=``) rebuild it in the state it
-had. Adding a method is one module here and one line in :data:`METHODS`.
+paper section 3), ``gauss_band`` (psi on the mesh's Gauss points: section 3's own band,
+Kobayashi's model only) and ``grid`` (the finite-difference baseline). Each steps both
+phase-field models (its update is picked by the parameters' ``name``) and is built from the
+config and a scene's :class:`Problem`; a checkpoint's arrays (``resume=``) rebuild it in the
+state it had. Adding a method is one module here and one line in :data:`METHODS`.
 """
 
 from __future__ import annotations
