@@ -146,6 +146,7 @@ def test_band_sets_match_a_brute_force_search():
     assert np.array_equal(sets.active, np.flatnonzero(distance <= 0.06))
     inactive = np.setdiff1d(np.arange(cloud.n), sets.active)
     edge = np.linalg.norm(x[sets.active, None, :] - x[None, inactive, :], axis=2).min(axis=1)
+    edge[edge > 0.06 + 0.03] = np.inf  # beyond half_width + margin: not measured
     np.testing.assert_allclose(sets.edge_distance, edge, rtol=1e-12)
     assert np.array_equal(sets.watch, sets.active[edge <= 0.03]) and len(sets.watch) > 10
 

@@ -150,7 +150,8 @@ def crossing_pairs(cloud: GaussCloud) -> np.ndarray:
 @dataclass(frozen=True)
 class GaussSets:
     """One band's index sets (cloud ids, ascending) and each active point's distance to
-    the nearest inactive one (``edge_distance``, aligned with ``active``)."""
+    the nearest inactive one (``edge_distance``, aligned with ``active``; inf beyond
+    half_width + margin)."""
 
     active: np.ndarray
     coefficient: np.ndarray
@@ -197,10 +198,10 @@ def band_sets(cloud: GaussCloud, psi: np.ndarray, tol: float, pairs: np.ndarray,
     is_active[near[np.isfinite(distance)]] = True
     active = np.flatnonzero(is_active)
     outside = near[~is_active[near]]
-    if len(outside):  # the nearest inactive point (beyond the crop: farther than any margin)
-        edge, _ = cKDTree(x[outside]).query(x[active])
-    else:
-        edge = np.full(len(active), np.inf)
+    # the nearest inactive point, where it is within half_width + margin (beyond: inf, no
+    # watch point and no margin to report; the crop's border lies farther)
+    edge = cKDTree(x[outside]).query(x[active], distance_upper_bound=half_width + margin)[0] \
+        if len(outside) else np.full(len(active), np.inf)
     watch = active[edge <= margin]
     new = active if previous is None else np.setdiff1d(active, previous, assume_unique=True)
     return GaussSets(active, np.zeros(0, np.int64), watch, edge, new)
@@ -222,19 +223,29 @@ def active_operator(cloud: GaussCloud, rows: StencilRows, active: np.ndarray) ->
     """The unit Laplacian psi's step applies on the active points (difference form, ghosts
     folded onto their parents, the inactive points' columns dropped: they are not
     stepped), assembled from the cached rows: the matrix whose spectral radius bounds the
-    step (:mod:`sphpf.steppers.gauss_band`)."""
+    step (:mod:`sphpf.steppers.gauss_band`). Each row is its diagonal then its stepped
+    neighbours in row order (a parent read twice stays two entries: their sum is the
+    matrix's), written straight into CSR."""
     r = rows.row_of[active]
     mask = np.arange(rows.index.shape[1])[None, :] < rows.length[r][:, None]
-    i = np.repeat(np.arange(len(active)), rows.length[r])
-    j = cloud.parent_of(rows.index[r][mask])
-    w = rows.lap[r][mask]
-    position = np.full(cloud.n, -1, dtype=np.int64)
-    position[active] = np.arange(len(active))
-    column = position[j]
-    stepped = column >= 0
     size = len(active)
-    off = sp.csr_matrix((w[stepped], (i[stepped], column[stepped])), shape=(size, size))
-    return (off - sp.diags(np.bincount(i, weights=w, minlength=size))).tocsr()
+    w = rows.lap[r][mask]
+    i = np.repeat(np.arange(size), rows.length[r])
+    position = np.full(cloud.n, -1, dtype=np.int64)
+    position[active] = np.arange(size)
+    column = position[cloud.parent_of(rows.index[r][mask])]
+    stepped = column >= 0
+    per_row = np.bincount(i[stepped], minlength=size) + 1
+    indptr = np.concatenate([[0], np.cumsum(per_row)])
+    indices = np.empty(indptr[-1], dtype=np.int64)
+    data = np.empty(indptr[-1])
+    diagonal = indptr[:-1]
+    indices[diagonal] = np.arange(size)
+    data[diagonal] = -np.bincount(i, weights=w, minlength=size)
+    slots = np.ones(indptr[-1], bool)
+    slots[diagonal] = False
+    indices[slots], data[slots] = column[stepped], w[stepped]
+    return sp.csr_matrix((data, indices, indptr), shape=(size, size))
 
 
 def with_coefficients(sets: GaussSets, coefficient: np.ndarray) -> GaussSets:
