@@ -101,6 +101,10 @@ class NarrowBandConfig:
     # refinement=gauss: the degree of the triangles' Gauss rule, hence points per triangle:
     # 1 (1), 2 (3), 4 (6), 5 (7), 6 (12); a non-null `spacing` picks it instead
     gauss_degree: int = 2
+    # refinement=gauss: the latent heat's way to the domain particles: transfer (the band's
+    # K V_b dpsi_b through the transposed Eq. 34 rows, conservative) or shared (the paper's
+    # shared domain particles: each its K dpsi_d, psi_d read off the band)
+    coupling: str = "transfer"
     tol: float = 1e-3  # psi in (tol, 1 - tol) is the diffuse interface
     # rebuild when psi in (tol, 1 - tol) comes within this many interface widths of the
     # active set's edge

@@ -244,6 +244,22 @@ def test_the_gauss_band_releases_exactly_the_latent_heat_it_books(runs):
     assert abs(gauss.heat_gained.values[-1] - released[-1]) < 1e-5 * released[-1]
 
 
+def test_the_shared_coupling_gives_each_domain_particle_its_own_latent_heat(tmp_path,
+                                                                           cache_dir):
+    """coupling=shared (the paper's shared domain particles): the heat the domain particles
+    gain is K sum_d V_d (psi_d(t) - psi_d(0)) with psi_d read off the band (telescoping
+    Eq. 38 at each particle), up to the heat operator's drift. Measured: that also equals
+    the band's K sum_b V_b dpsi_b to 2e-14 here (the MLS rows' column sums, weighed by the
+    lumped volumes, are the Gauss weights to 6e-11 on this mesh: not by construction)."""
+    ds = load(run(composed(*SMALL, *GAUSS, "narrow_band.coupling=shared", "cache.enabled=true",
+                           f"cache.dir={cache_dir}"), tmp_path))
+    assert ds.attrs["band_coupling"] == "shared"
+    own = 1.8 * ds.volume.values @ (ds.psi.values[-1] - ds.psi.values[0])
+    assert own > 0.1 and ds.t_snapshot.values[0] == 0.0
+    assert ds.heat_gained.values[-1] == pytest.approx(own, rel=1e-5)
+    assert ds.latent_released.values[-1] == pytest.approx(own, rel=1e-6)
+
+
 STOP_AT = 33  # between the rebuilds at steps 25 and 49, and between checkpoints
 
 
@@ -299,10 +315,16 @@ def test_a_seed_next_to_the_cavity_runs(tmp_path):
     ("solver.integrator=ssprk2", "solver.integrator"),
     ("dt=0.0001", "dt"),
     ("particles=lattice", "particles"),
-    ("narrow_band.gauss_degree=3", "narrow_band.gauss_degree")])
+    ("narrow_band.gauss_degree=3", "narrow_band.gauss_degree"),
+    ("narrow_band.coupling=nearest", "narrow_band.coupling")])
 def test_what_the_gauss_band_does_not_take_is_refused_naming_the_key(override, key):
     with pytest.raises(ConfigError, match=f"^{key} = .*refinement=gauss|^{key} = "):
         validate(composed(*SMALL, *GAUSS, override))
+
+
+def test_the_shared_coupling_is_refused_on_the_lattice_band():
+    with pytest.raises(ConfigError, match="^narrow_band.coupling = 'shared' is not allowed"):
+        validate(composed(*SMALL, "narrow_band=on", "narrow_band.coupling=shared"))
 
 
 def test_karma_rappel_is_refused_on_the_gauss_band():

@@ -288,13 +288,17 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
         for substep in range(self.heat_substeps):
             BAND_HEAT[self.params.name](self, dt_heat)
             if substep == 0:  # the step's whole latent heat, once (Eq. 38 / KR4)
-                self.latent_released += deposit_latent(
-                    self.dpsi, self.active, self.row_of, self.row_index, self.row_weight,
-                    self.latent, self.band_volume, self.inverse_volume, self._T_new,
-                    self._deposit)
+                self.latent_released += self.deposit_latent_heat(self._T_new)
             self.T, self._T_new = self._T_new, self.T
             self._fill(self.T)
         self.steps += 1
+
+    def deposit_latent_heat(self, T: np.ndarray) -> float:
+        """The step's latent heat into the domain particles' ``T`` through the transposed
+        Eq. 34 rows (conservative); returns ``K sum_b V_b dpsi_b``."""
+        return deposit_latent(self.dpsi, self.active, self.row_of, self.row_index,
+                              self.row_weight, self.latent, self.band_volume,
+                              self.inverse_volume, T, self._deposit)
 
     def advance_psi(self) -> None:
         """One psi step on the active nodes (the model's, :data:`BAND_ADVANCE`): into

@@ -90,12 +90,32 @@ class GaussBandSolver(BandStepper):
     """
 
     def __init__(self, ops, params, psi, theta0, T0, volume, cloud, dt_psi, substeps,
-                 psi_to_domain, tol, heat_substeps=1):
+                 psi_to_domain, tol, heat_substeps=1, shared=False):
         super().__init__(ops, params, psi, theta0, T0, volume, EmptyStencil(), cloud.volume,
                          dt_psi, substeps, psi_to_domain, tol, heat_substeps)
         self.ghost_parent = np.ascontiguousarray(cloud.ghost_parent, dtype=np.int64)
         self.all_ghosts = cloud.ghost_ids
         self.stencil_rows = None
+        # narrow_band.coupling=shared: psi on the domain particles at the last step
+        self.shared = bool(shared)
+        self._shared_psi = psi_to_domain @ self.psi if self.shared else None
+
+    def deposit_latent_heat(self, T: np.ndarray) -> float:
+        """``coupling=transfer``: the lattice band's (the transposed Eq. 34 rows). ``shared``
+        (the paper's shared domain particles): each domain particle's own Eq. 38 latent term
+        ``K (psi_d^{n+1} - psi_d^n)``, psi_d read off the band (MLS-S4 rows), which does not
+        conserve the band's ``K sum_b V_b dpsi_b`` (returned, as the record of it)."""
+        if not self.shared:
+            return super().deposit_latent_heat(T)
+        now = self.psi_to_domain @ self.psi
+        T[:len(now)] += self.latent * (now - self._shared_psi)
+        self._shared_psi = now
+        return self.latent * float(self.band_volume[self.active] @ self.dpsi)
+
+    def restore(self, state) -> None:
+        super().restore(state)
+        if self.shared:
+            self._shared_psi = self.psi_to_domain @ self.psi
 
     def set_stencil_rows(self, rows) -> None:
         """The cached stencil rows (a ``gauss_band.StencilRows``, possibly grown)."""

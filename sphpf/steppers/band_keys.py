@@ -16,6 +16,8 @@ from sphpf.integrators import fixed_dt
 
 #: the band's refinement particles: a local lattice, or the mesh's Gauss points
 REFINEMENTS = ("lattice", "gauss")
+#: the Gauss band's latent heat to the domain particles (the lattice band's: transfer)
+COUPLINGS = ("transfer", "shared")
 
 
 def band_kernel(config):
@@ -49,6 +51,10 @@ def check_band_keys(config, spacing_unit: str = "") -> None:
         fail("narrow_band.refinement", nb.refinement, " or ".join(REFINEMENTS))
     if nb.refinement == "gauss":
         check_gauss_keys(config)
+    if nb.coupling not in COUPLINGS or (nb.coupling != "transfer" and
+                                        nb.refinement != "gauss"):
+        fail("narrow_band.coupling", nb.coupling, "transfer, or shared with "
+             "narrow_band.refinement=gauss")
     for key in ("half_width", "rebuild_margin"):
         value = getattr(nb, key)
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:

@@ -12,9 +12,11 @@ the active points with the band kernel family's interpolants (``narrow_band.kern
 registered family), built at a rebuild for the points new to the band only and cached by
 point id; (5) T stepped on the domain particles with the band's latent heat brought back
 through the transposed Eq. 34 rows, so that the heat the domain gains equals
-``K sum_b V_b dpsi_b`` (V_b: the Gauss weights) to round-off. psi on the domain particles
-(the paper's shared particles: Eq. 32's conductivity, the snapshots) is read from the band
-by MLS-S4 rows built once.
+``K sum_b V_b dpsi_b`` (V_b: the Gauss weights) to round-off (``narrow_band.coupling=
+transfer``). psi on the domain particles (Eq. 32's conductivity, the snapshots) is read from
+the band by MLS-S4 rows built once; with ``coupling=shared`` (the paper's shared domain
+particles) each domain particle takes its latent heat from the change of that psi instead,
+which does not conserve the band's.
 
 The time step is the active operator's own bound, kept a guarantee at every rebuild: the
 unit Laplacian psi's step applies on the active points (:func:`sphpf.discretization.
@@ -140,6 +142,7 @@ class GaussBandStepper:
             "dt_bound": float(min(psi_dt_bound(2.0 / self.rho, params), self.bounds.heat)),
             "heat_dt_bound": float(self.bounds.heat), "solver": "sph_pfm",
             "narrow_band": "on", "band_refinement": "gauss", "gauss_degree": cloud.degree,
+            "band_coupling": nb.coupling,
             "band_spacing": cloud.spacing, "refinement_particles": int(cloud.n),
             "refinement_ghosts": int(cloud.size - cloud.n),
             "particle_spacing": float(disc.particles.spacing), "particles": int(self.n),
@@ -205,7 +208,8 @@ class GaussBandStepper:
                                   shape=(self.n, cloud.size))
         solver = self.solver = GaussBandSolver(
             disc.ops, self.params, psi0, theta0, np.full(self.n, self.T0),
-            disc.particles.volume, cloud, dt_psi, substeps, to_domain, self.nb.tol)
+            disc.particles.volume, cloud, dt_psi, substeps, to_domain, self.nb.tol,
+            shared=self.nb.coupling == "shared")
         self.heat0 = float(disc.particles.volume @ solver.T[:self.n])
         self.rebuild_log = {"step": [], "added": [], "size": [], "seconds": []}
         if resume is not None:
