@@ -271,12 +271,11 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
             interpolate_rows(self.T, self.active, self.row_of, self.row_index,
                              self.row_weight, self.T_band)
         self.dpsi[:] = 0.0
-        advance = BAND_ADVANCE[self.params.name]
         for _ in range(self.substeps):
             if fine:
                 np.take(self.U_fine, self.active, out=self.T_band)
                 self._dpsi_before[:] = self.dpsi
-            advance(self)
+            self.advance_psi()
             scatter(self._psi_out, self.active, self.psi)
             fill_wall_ghosts(self.psi, self.ghosts, self.ghost_indptr, self.ghost_indices,
                              self.ghost_weights)
@@ -289,13 +288,22 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
         for substep in range(self.heat_substeps):
             BAND_HEAT[self.params.name](self, dt_heat)
             if substep == 0:  # the step's whole latent heat, once (Eq. 38 / KR4)
-                self.latent_released += deposit_latent(
-                    self.dpsi, self.active, self.row_of, self.row_index, self.row_weight,
-                    self.latent, self.band_volume, self.inverse_volume, self._T_new,
-                    self._deposit)
+                self.latent_released += self.deposit_latent_heat(self._T_new)
             self.T, self._T_new = self._T_new, self.T
             self._fill(self.T)
         self.steps += 1
+
+    def deposit_latent_heat(self, T: np.ndarray) -> float:
+        """The step's latent heat into the domain particles' ``T`` through the transposed
+        Eq. 34 rows (conservative); returns ``K sum_b V_b dpsi_b``."""
+        return deposit_latent(self.dpsi, self.active, self.row_of, self.row_index,
+                              self.row_weight, self.latent, self.band_volume,
+                              self.inverse_volume, T, self._deposit)
+
+    def advance_psi(self) -> None:
+        """One psi step on the active nodes (the model's, :data:`BAND_ADVANCE`): into
+        ``_psi_out``, its change added to ``dpsi``."""
+        BAND_ADVANCE[self.params.name](self)
 
     def _step_fine_heat(self, dpsi) -> None:
         """(KR4) on the active nodes over one psi step: ``fine_substeps`` explicit substeps,

@@ -1,7 +1,8 @@
 """Steppers: the methods a scene's time loop runs (:mod:`sphpf.driver.loop`), one module each,
 registered by name in :data:`METHODS`: ``particles`` (psi and T on every domain particle,
 Eqs. 37-38), ``band`` (psi on the narrow band's lattice nodes, T on the domain particles,
-paper section 3), ``grid`` (the finite-difference baseline) and ``grid3d`` (its 3D
+paper section 3), ``gauss_band`` (psi on the mesh's Gauss points: section 3's own band,
+Kobayashi's model only), ``grid`` (the finite-difference baseline) and ``grid3d`` (its 3D
 Karma-Rappel counterpart, :mod:`sphpf.steppers.grid3d`). Each steps both phase-field
 models (its update is picked by the parameters' ``name``) and is built from the config and a
 scene's :class:`Problem`; a checkpoint's arrays (``resume=``) rebuild it in the state it
@@ -15,6 +16,7 @@ from dataclasses import dataclass
 
 from sphpf.geometry import dimension
 from sphpf.steppers.band import LatticeBandStepper
+from sphpf.steppers.gauss_band import GaussBandStepper
 from sphpf.steppers.grid import GridStepper
 from sphpf.steppers.grid3d import Grid3Stepper
 from sphpf.steppers.particles import ParticleStepper
@@ -35,16 +37,21 @@ class Problem:
     band_spacing: float | None = None
 
 
-METHODS = {"particles": ParticleStepper, "band": LatticeBandStepper, "grid": GridStepper,
-           "grid3d": Grid3Stepper}
+METHODS = {"particles": ParticleStepper, "band": LatticeBandStepper,
+           "gauss_band": GaussBandStepper, "grid": GridStepper, "grid3d": Grid3Stepper}
+#: the kinds of stepper that run a narrow band (their probes read the band's records)
+BAND_KINDS = ("band", "gauss_band")
 
 
 def method_of(config, band: bool) -> str:
     """The method a run steps by: ``solver=fd`` the grid (``grid3d`` on a 3D geometry),
-    else the band where the scene puts one (``band``), else the particles."""
+    else the band where the scene puts one (``band``: the lattice band, or the Gauss band
+    with ``narrow_band.refinement=gauss``), else the particles."""
     if config.solver.name == "fd":
         return "grid3d" if dimension(config.geometry.name) == 3 else "grid"
-    return "band" if band else "particles"
+    if not band:
+        return "particles"
+    return "gauss_band" if config.narrow_band.refinement == "gauss" else "band"
 
 
 def build(config, problem: Problem, band: bool, resume: dict | None = None):
