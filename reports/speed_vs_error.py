@@ -56,27 +56,34 @@ def cost_at(group, error: float) -> tuple[float, float, str]:
     return float(spacing), float(wall), f"extrapolated: order {order:.2f} in h, cost ~ h^-4"
 
 
+#: a narrow band's name in the method's label, by its result's ``band_refinement``
+BAND_NAMES = {"lattice": "band", "gauss": "Gauss band"}
+
+
 def with_resolution(table):
     """``resolution``: the spacing psi is solved at, the band's (its result's
-    ``band_spacing``) on a narrow band, else the particles' or the FD cells'; ``band``:
-    whether the run had one."""
+    ``band_spacing``; a Gauss band's mean) on a narrow band, else the particles' or the FD
+    cells'; ``band``: whether the run had one; ``band name``: which (:data:`BAND_NAMES`)."""
     table = table.copy()
-    spacings, bands = [], []
+    spacings, names = [], []
     for path, spacing in zip(table["result"], table["particles.spacing"], strict=True):
         with xr.open_dataset(path) as ds:
-            bands.append(ds.attrs.get("narrow_band", "off") == "on")
-            spacings.append(float(ds.attrs["band_spacing"]) if bands[-1] else float(spacing))
-    table["resolution"], table["band"] = spacings, bands
+            band = ds.attrs.get("narrow_band", "off") == "on"
+            names.append(BAND_NAMES[ds.attrs.get("band_refinement", "lattice")] if band else "")
+            spacings.append(float(ds.attrs["band_spacing"]) if band else float(spacing))
+    table["resolution"], table["band name"] = spacings, names
+    table["band"] = table["band name"] != ""
     return table
 
 
 def label_integrators(table):
-    """``method`` with ``band`` appended for narrow-band runs and its integrator where the
-    runs have several (Euler's runs keep the bare name); ``base method``: the name with the
-    band, without the integrator."""
+    """``method`` with its band's name appended for narrow-band runs and its integrator
+    where the runs have several (Euler's runs keep the bare name); ``base method``: the
+    name with the band, without the integrator."""
     table = table.copy()
     if "band" in table:
-        table.loc[table["band"], "method"] = table["method"][table["band"]] + ", band"
+        names = table["band name"] if "band name" in table else "band"
+        table.loc[table["band"], "method"] = (table["method"] + ", " + names)[table["band"]]
     table["base method"] = table["method"]
     column = "solver.integrator"
     if column in table and table[column].nunique() > 1:
@@ -116,7 +123,7 @@ def band_against_full(table) -> list[str]:
         full = full[full["solver.integrator"] == "euler"]
     sentences = []
     for name, band in table[table["band"]].groupby("method", sort=False):
-        beside = full[full["method"] == name.removesuffix(", band")]
+        beside = full[full["method"] == name.rsplit(", ", 1)[0]]
         if not len(beside):
             continue
         parts = []

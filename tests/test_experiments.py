@@ -18,6 +18,10 @@ SMOKE = {"peaks": ["particles.n=11"], "diffusion_1d": ["t_end=10"],
          "seed": SMALL_DENDRITE, "multi_seed": SMALL_DENDRITE, "planar": SMALL_DENDRITE,
          "pfhub_bm3": ["geometry.length=48", "t_end=20"],
          "kr_steady_tip": ["geometry.length=40", "t_end=30", "scene.velocity_window=20"]}
+# per study whose sweep's first job is a particle run on speed_vs_error's 6 x 6 square: the
+# square shrunk (its first job would take 20 s even at the smoke spacing)
+SMOKE_STUDY = {name: ["geometry.length=1.2"] for name in
+               ("speed_vs_error_integrators", "speed_vs_error_bands")}
 STUDIES = {"approximation", "diffusion_1d", "shape_parameter", "kernels", "grid_anisotropy",
            "particle_distribution", "pf_parameters", "multi_seed", "irregular_domain",
            "speed_vs_error", "time_step"}
@@ -39,7 +43,8 @@ def test_experiment_composes_and_runs_at_smoke_size(name, tmp_path):
         scene = cfg.scene.name
         # one job of the sweep: the first value of every swept key, at smoke size
         first = [f"{key}={str(values).split(',')[0]}" for key, values in sweep.items()]
-        overrides = [f"+experiment={name}", *first, *SMOKE.get(scene, [])]
+        overrides = [f"+experiment={name}", *first, *SMOKE.get(scene, []),
+                     *SMOKE_STUDY.get(name, [])]
         cfg = compose(config_name="config", overrides=overrides)
     if name in STUDIES:  # the paper's studies put psi on every particle, as measured
         assert not cfg.narrow_band.enabled
