@@ -140,9 +140,9 @@ class GridStepper:
         view.field = kept["psi"].reshape(self.grid.ny, self.grid.nx)
         return view
 
-    def blow_up(self) -> str | None:
-        """The worst cell (a non-finite value first) outside the phase's range or the T
-        range, or None."""
+    def worst_cell(self) -> tuple | None:
+        """The index of the worst cell (a non-finite value first) outside the phase's range
+        or the T range, or None (the 2D and 3D grids' blow-up guard alike)."""
         psi, T = self.fd_state.psi_interior, self.fd_state.T_interior
         low, high = PHASE_RANGE[self.params.name]
         with np.errstate(invalid="ignore"):
@@ -151,7 +151,16 @@ class GridStepper:
         excess = np.where(np.isfinite(psi) & np.isfinite(T), excess, np.inf)
         if not np.any(excess > 0):
             return None
-        j, i = np.unravel_index(np.argmax(excess), excess.shape)
+        return np.unravel_index(np.argmax(excess), excess.shape)
+
+    def blow_up(self) -> str | None:
+        """The worst cell (:meth:`worst_cell`) described, or None."""
+        worst = self.worst_cell()
+        if worst is None:
+            return None
+        j, i = worst
+        psi, T = self.fd_state.psi_interior, self.fd_state.T_interior
+        low, high = PHASE_RANGE[self.params.name]
         phase, heat = SYMBOLS[self.params.name]
         return (f"{phase} = {psi[j, i]:.6g}, {heat} = {T[j, i]:.6g} at cell (i={i}, j={j}), "
                 f"x = {self.grid.x[i]:.6g}, y = {self.grid.y[j]:.6g} ({phase} must stay in "

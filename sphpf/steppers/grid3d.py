@@ -123,15 +123,12 @@ class Grid3Stepper(GridStepper):
 
     def blow_up(self) -> str | None:
         """The worst cell (a non-finite value first) outside phi's or U's range, or None."""
+        worst = self.worst_cell()
+        if worst is None:
+            return None
+        k, j, i = worst
         phi, U = self.fd_state.psi_interior, self.fd_state.T_interior
         low, high = PHASE_RANGE[self.params.name]
-        with np.errstate(invalid="ignore"):
-            excess = np.maximum.reduce([low - phi, phi - high, self.T_range[0] - U,
-                                        U - self.T_range[1]])
-        excess = np.where(np.isfinite(phi) & np.isfinite(U), excess, np.inf)
-        if not np.any(excess > 0):
-            return None
-        k, j, i = np.unravel_index(np.argmax(excess), excess.shape)
         x, y, z = (self.grid.axis(a)[n] for a, n in enumerate((i, j, k)))
         return (f"phi = {phi[k, j, i]:.6g}, U = {U[k, j, i]:.6g} at cell (i={i}, j={j}, "
                 f"k={k}), x = {x:.6g}, y = {y:.6g}, z = {z:.6g} (phi must stay in "
