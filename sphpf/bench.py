@@ -131,7 +131,9 @@ def particle_bytes(stepper: Stepper, kind: str) -> int:
 
 
 def interpolant_bytes(ops) -> int:
-    """The bytes of a discretization's rows: pairs, gradient and Laplacian weights, ghosts."""
+    """The bytes of a discretization's rows as the flat operators store them: pairs, the x
+    and y gradient weights, the Laplacian weights, ghosts (in 3D too: the z weights, which
+    a 3D phase field would add, are not kept yet)."""
     return _nbytes(ops.indptr, ops.indices, ops.dNdx, ops.dNdy, ops.laplacian,
                    ops.ghost_indptr, ops.ghost_indices, ops.ghost_weights)
 
@@ -161,12 +163,15 @@ def measure_particles(n: int, kinds, kernel: str, repeats: int, spectrum: bool,
            "build_seconds_per_centre": build / count,
            "neighbours_per_particle": ops.indptr[-1] / count,
            "interpolant_bytes_per_particle": interpolant_bytes(ops) / count}
-    if spectrum:
+    laplacian = None
+    if spectrum:  # the fold timed with the spectrum, as a run pays it
         start = time.perf_counter()
-        report = forward_euler_report(ops.folded_laplacian())
+        laplacian = ops.folded_laplacian()
+        report = forward_euler_report(laplacian)
         out.update(spectrum_seconds=time.perf_counter() - start, spectrum_method=report.method)
     if "matrix" in kinds:
-        out["matrix"] = matrix_step(ops.folded_laplacian(), np.ones(count), 1e-9, repeats)
+        laplacian = ops.folded_laplacian() if laplacian is None else laplacian
+        out["matrix"] = matrix_step(laplacian, np.ones(count), 1e-9, repeats)
     particle_kinds = [k for k in kinds if k in ("pf", "heat")]
     if particle_kinds:
         r = np.hypot(x[:, 0] - 0.5, x[:, 1] - 0.5)
