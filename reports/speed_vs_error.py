@@ -76,7 +76,7 @@ def with_resolution(table):
     return table
 
 
-def label_integrators(table):
+def label_runs(table):
     """``method`` with its band's name appended for narrow-band runs and its integrator
     where the runs have several (Euler's runs keep the bare name); ``base method``: the
     name with the band, without the integrator."""
@@ -155,7 +155,7 @@ def main(dirs, reference, target, time) -> None:
     table = read_runs(*dirs, reference=reference, ref_time=time)
     table = with_resolution(table[table["status"] == "completed"])
     table = table.sort_values(["method", "resolution"])
-    table = label_integrators(table[table["error"].notna()])
+    table = label_runs(table[table["error"].notna()])
     report = Report(dirs[0], "Speed against error on the dendrite",
                     f"`error`: tip at t = {time:g} against {reference:g}; wall time = build + "
                     "spectrum + time loop (+ setup); one row per run. Measured on the machine "

@@ -24,7 +24,7 @@ def test_a_faster_integrator_at_equal_error_is_named_best():
     # Euler's finest error is 2 %; ssprk2 reaches 1.5 % at its coarser run, in 5 s
     table = pd.concat([runs("MLS-S4", "euler", [0.04, 0.02], [-0.04, -0.02], [2.0, 30.0]),
                        runs("MLS-S4", "ssprk2", [0.04, 0.02], [-0.015, -0.005], [5.0, 60.0])])
-    table = svr.label_integrators(table)
+    table = svr.label_runs(table)
     assert sorted(set(table["method"])) == ["MLS-S4", "MLS-S4, ssprk2"]
     (sentence,) = svr.best_integrators(table)
     assert "euler needs 30 s at spacing 0.02 (measured)" in sentence
@@ -34,7 +34,7 @@ def test_a_faster_integrator_at_equal_error_is_named_best():
 
 def test_an_integrator_that_does_not_reach_the_error_is_extrapolated():
     # ssprk2 stays above 2 %: error ~ h^p from its two runs, wall ~ h^-4 from the finer
-    table = svr.label_integrators(pd.concat([
+    table = svr.label_runs(pd.concat([
         runs("FD 9-point", "euler", [0.04, 0.02], [-0.04, -0.02], [1.0, 16.0]),
         runs("FD 9-point", "ssprk2", [0.04, 0.02], [-0.09, -0.03], [2.0, 32.0])]))
     (sentence,) = svr.best_integrators(table)
@@ -51,13 +51,13 @@ def test_eulers_time_error_is_read_at_the_finest_spacing_both_ran():
     table = pd.concat([runs("RBF-GE", "euler", [0.04, 0.02, 0.01], [-0.1, -0.05, -0.03],
                             [1.0, 8.0, 64.0]),
                        runs("RBF-GE", "ssprk2", [0.04, 0.02], [-0.08, -0.02], [2.0, 16.0])])
-    (sentence,) = svr.best_integrators(svr.label_integrators(table))
+    (sentence,) = svr.best_integrators(svr.label_runs(table))
     assert f"time error at spacing 0.02 (against ssprk2): {100 * (0.95 / 0.98 - 1):+.2f} %" \
         in sentence and "the other's own error there: -2.00 %." in sentence
 
 
 def test_one_integrator_names_no_best():
-    table = svr.label_integrators(runs("MLS-S4", "euler", [0.04, 0.02], [-0.04, -0.02],
+    table = svr.label_runs(runs("MLS-S4", "euler", [0.04, 0.02], [-0.04, -0.02],
                                        [2.0, 30.0]))
     assert svr.best_integrators(table) == [] and set(table["method"]) == {"MLS-S4"}
 
@@ -66,7 +66,7 @@ def test_a_band_run_is_set_beside_the_full_run_nearest_in_wall_time():
     full = runs("MLS-S4", "euler", [0.04, 0.025], [-0.05, -0.01], [10.0, 40.0])
     band = runs("MLS-S4", "euler", [0.02, 0.01], [-0.011, 0.0003], [15.0, 80.0])
     full["band"], band["band"] = False, True
-    table = svr.label_integrators(pd.concat([full, band], ignore_index=True))
+    table = svr.label_runs(pd.concat([full, band], ignore_index=True))
     assert set(table["method"]) == {"MLS-S4", "MLS-S4, band"}
     (sentence,) = svr.band_against_full(table)
     assert sentence == ("MLS-S4, band: at 0.02 |error| 1.10 % in 15 s (the full domain at "
