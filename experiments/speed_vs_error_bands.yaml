@@ -9,8 +9,10 @@
 # spacing, so each curve sits beside the full-domain runs of speed_vs_error (or of
 # speed_vs_error_integrators) at the same psi spacing: give both sweep directories.
 #   python -m sphpf.run +experiment=speed_vs_error_bands
+#   python -m sphpf.run +experiment=speed_vs_error_bands narrow_band=gauss particles=mesh \
+#       narrow_band.spacing=null narrow_band.gauss_degree=2,4   # the Gauss band (0.0151, 0.0107)
 #   python reports/speed_vs_error_bands.py multirun/speed_vs_error_bands/<date> \
-#       multirun/speed_vs_error_integrators/<date>
+#       [multirun/speed_vs_error_bands/<gauss date>] multirun/speed_vs_error_integrators/<date>
 defaults:
   - speed_vs_error
   - _self_
