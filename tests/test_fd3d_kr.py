@@ -253,3 +253,19 @@ def test_the_grids_spurious_anisotropy_vanishes_at_second_order():
     assert coarse < -1e-3  # the lattice's own anisotropy, negative (bulges along <111>)
     assert math.log2(coarse / fine) == pytest.approx(2.0, abs=0.3)
     assert abs(equilibrium_eps4(19, 0.8)) < 0.1 * abs(coarse)
+
+
+@pytest.mark.parametrize("rho", [6.0, 10.0])
+def test_the_tip_radius_of_an_exact_paraboloid_is_read_off_its_symmetry_plane(rho):
+    """phi = tanh((x0 - x - (y^2 + z^2) / (2 rho)) / (sqrt 2 W0)) on the octant's cells
+    (0.8 W0): the probe's parabola fit to the plane z = 0 returns rho within 1 %, as the
+    2D fit does on its contour."""
+    from types import SimpleNamespace
+
+    from sphpf.scenes.kr_steady_tip3d import TipRadius
+
+    grid = fd3d.Grid3(50, 50, 50, 0.8)
+    z, y, x = np.meshgrid(grid.axis(2), grid.axis(1), grid.axis(0), indexing="ij")
+    field = np.tanh((30.0 - x - (y**2 + z**2) / (2.0 * rho)) / math.sqrt(2.0))
+    radius = TipRadius(depth=4.0)(SimpleNamespace(kind="grid3d", field=field, grid=grid))
+    assert radius == pytest.approx(rho, rel=0.01)

@@ -15,9 +15,10 @@ last crossing of phi = 0, ``tip_phi0``, and of phi = 0.5, ``tip_phi05``; phi on 
 from the cells beside it by the even wall formula ``(9 phi_1 - phi_2) / 8`` in y and z),
 the solid volume ``int (phi + 1) / 2 dV``, its fraction, phi's extremes; after the run
 ``tip_velocity`` (the slope of the tip positions over the last ``scene.velocity_window``
-tau0, as in 2D) and ``steady_velocity``, ``steady_velocity_change`` (V at the end, its
-change over the last tenth of the run). Not yet: the paraboloid tip radius, P and sigma*
-(issue 30, item 4), and the band in 3D (item 2: ``narrow_band`` must be off).
+tau0, as in 2D); every record the tip's radius (``tip_radius``, :class:`TipRadius`: the
+parabola fit to the symmetry plane's phi = 0 contour within ``scene.fit_depth`` W0); after
+the run :func:`steady_tip`'s V, its change, rho, P and sigma*. Not yet: the band in 3D
+(item 2: ``narrow_band`` must be off).
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ import xarray as xr
 
 from sphpf import ConfigError
 from sphpf.config import check_particle_count, fail, keyed
+from sphpf.diagnostics import isocontour, last_crossing, tip_parabola
 from sphpf.discretization.components import build_domain
 from sphpf.driver import probes as P
 from sphpf.driver.run import run_scene
@@ -121,13 +123,63 @@ def problem(config) -> Problem:
     return Problem(params, spacing_of(config), DEFAULT_T_END, initial)
 
 
+class TipRadius(P.Probe):
+    """The tip's radius: the parabola ``x = x0 - y^2 / (2 rho)`` fitted
+    (:func:`sphpf.diagnostics.tip_parabola`, as in 2D) to the phi = 0 contour of the
+    symmetry plane z = 0 within ``depth`` W0 of the tip. The plane's values come from the two
+    cell layers beside it by the wall formula ``(9 phi_1 - phi_2) / 8``, mirrored across
+    y = 0 so the contour crosses the axis. The cubic crystal's [100] tip is symmetric under
+    y <-> z, so its cross-sections in the planes z = 0 and y = 0 are the same and this is
+    the paraboloid's radius along both."""
+
+    name, units = "tip_radius", "W0"
+    long_name = "tip radius of the parabola fit to the phi = 0 contour of the plane z = 0"
+
+    def __init__(self, depth: float):
+        self.depth = depth
+
+    def grid3d(self, f):
+        phi = f.field  # [z, y, x]
+        plane = (9.0 * phi[0] - phi[1]) / 8.0  # [y, x] on z = 0
+        x, y = f.grid.axis(0), f.grid.axis(1)
+        tip = last_crossing(x, (9.0 * plane[0] - plane[1]) / 8.0, 0.0)
+        if not math.isfinite(tip):
+            return math.nan
+        lines = isocontour(np.vstack([plane[::-1], plane]), x,
+                           np.concatenate([-y[::-1], y]), 0.0)
+        return tip_parabola(lines, 0.0, tip, self.depth)[0]
+
+
 def probes(config) -> list:
-    """The tips along the x axis, the solid volume and its fraction, phi's extremes."""
+    """The tips along the x axis and the tip's radius, the solid volume and its fraction,
+    phi's extremes."""
     length = config.geometry.length
     return [SolidArea(), SolidArea(length**3),
             *(AxisTip(key, level, length) for key, level in
-              (("tip_phi0", 0.0), ("tip_phi05", 0.5))),
+              (("tip_phi0", 0.0), ("tip_phi05", 0.5))), TipRadius(config.scene.fit_depth),
             P.PhaseExtreme("phi_min", low=True), P.PhaseExtreme("phi_max", low=False)]
+
+
+def steady_tip(t, velocity, radius, window: float, params) -> dict:
+    """The run's steady tip: V at the end and its change over the last tenth of the run, the
+    last window's mean tip radius rho, the Peclet number ``P = rho V / (2 D)`` and the
+    selection constant ``sigma* = 2 D d0 / (rho^2 V)`` (Karma & Rappel, PRL 77, 4050, 1996,
+    Table I at Delta = 0.45: P = 0.312, sigma* = 0.063 from their phase field)."""
+    final = float(velocity[-1])
+    earlier = float(np.interp(t[0] + 0.9 * (t[-1] - t[0]), t, velocity))
+    last = t >= t[-1] - window
+    rho = float(np.nanmean(radius[last])) if np.isfinite(radius[last]).any() else math.nan
+    diffusivity, d0 = params.diffusivity, params.capillary_length
+    return {
+        "steady_velocity": (final, "V over the last velocity window", "W0 / tau0"),
+        "steady_velocity_change": ((final - earlier) / final,
+                                   "(V(end) - V(0.9 of the run)) / V(end)", "1"),
+        "steady_tip_radius": (rho, "mean tip radius over the last velocity window", "W0"),
+        "steady_peclet": (rho * final / (2.0 * diffusivity),
+                          "rho V / (2 D) (Karma & Rappel 1996 at Delta 0.45: 0.312)", "1"),
+        "steady_sigma": (2.0 * diffusivity * d0 / (rho**2 * final),
+                         "2 D d0 / (rho^2 V) (Karma & Rappel 1996 at Delta 0.45: 0.063)", "1"),
+    }
 
 
 def run(config, checkpoints=None) -> xr.Dataset:
@@ -147,13 +199,10 @@ def run(config, checkpoints=None) -> xr.Dataset:
     ds["tip_velocity"] = ("time", velocity,
                           {"long_name": f"tip velocity along x: slope over the last "
                                         f"{scene.velocity_window:g} tau0", "units": "W0 / tau0"})
-    final = float(velocity[-1])
-    earlier = float(np.interp(t[0] + 0.9 * (t[-1] - t[0]), t, velocity))
-    ds["steady_velocity"] = ((), final, {"long_name": "V over the last velocity window",
-                                         "units": "W0 / tau0"})
-    ds["steady_velocity_change"] = ((), (final - earlier) / final,
-                                    {"long_name": "(V(end) - V(0.9 of the run)) / V(end)",
-                                     "units": "1"})
+    for name, (value, long_name, units) in steady_tip(t, velocity, ds["tip_radius"].values,
+                                                       scene.velocity_window,
+                                                       stepper.params).items():
+        ds[name] = ((), value, {"long_name": long_name, "units": units})
     ds.attrs.update({"coupling_lambda": float(stepper.params.coupling),
                      "capillary_length": float(stepper.params.capillary_length)})
     return ds
