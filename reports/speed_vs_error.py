@@ -151,6 +151,33 @@ def euler_time_error(group) -> str:
             f"; the other's own error there: {percent(finest['error other'])}.")
 
 
+#: the |tip(0.2) error| levels the report names the cheapest run for
+ERROR_LEVELS = (0.01, 0.005, 0.0025)
+
+
+def cheapest_at_levels(table, levels=ERROR_LEVELS, baseline: str = "FD 9-point") -> list[str]:
+    """Per error level: the cheapest run (wall time) of any method within it, measured, and
+    what ``baseline`` needs for it (:func:`cost_at`: measured, or extrapolated with its
+    observed order and labelled so), as a factor of the cheapest run's time."""
+    sentences = []
+    fd = table[table["method"] == baseline]
+    for level in levels:
+        within = table[table["error"].abs() <= level]
+        if not len(within):
+            sentences.append(f"No run is within {percent(level)[1:]}.")
+            continue
+        best = within.loc[within["wall_s"].idxmin()]
+        sentence = (f"Within {percent(level)[1:]} the cheapest run is {best['method']} at "
+                    f"{best['resolution']:g} ({best['wall_s']:.3g} s, error "
+                    f"{percent(best['error'])})")
+        if len(fd):
+            spacing, wall, how = cost_at(fd, level)
+            sentence += (f"; {baseline} needs spacing {spacing:.3g} and {wall:.3g} s "
+                         f"({how}: {wall / best['wall_s']:.3g}x)")
+        sentences.append(sentence + ".")
+    return sentences
+
+
 def main(dirs, reference, target, time) -> None:
     table = read_runs(*dirs, reference=reference, ref_time=time)
     table = with_resolution(table[table["status"] == "completed"])
@@ -186,7 +213,8 @@ def main(dirs, reference, target, time) -> None:
                                 table[front][["method", "resolution"]].to_numpy()) + ".")
     else:
         sentence = "Pareto front: " + ", ".join(sorted(set(table[front]["method"]))) + "."
-    report.figure(figure, "speed_vs_error", " ".join([sentence, *best_integrators(table),
+    report.figure(figure, "speed_vs_error", " ".join([sentence, *cheapest_at_levels(table),
+                                                       *best_integrators(table),
                                                        *band_against_full(table)]))
     report.write()
 

@@ -72,3 +72,19 @@ def test_a_band_run_is_set_beside_the_full_run_nearest_in_wall_time():
     assert sentence == ("MLS-S4, band: at 0.02 |error| 1.10 % in 15 s (the full domain at "
                         "0.04: 5.00 % in 10 s); at 0.01 |error| 0.03 % in 80 s (the full "
                         "domain at 0.025: 1.00 % in 40 s).")
+
+
+def test_the_cheapest_run_within_each_error_level_is_named_with_fds_factor():
+    table = svr.label_runs(pd.concat([
+        runs("MLS-S4", "euler", [0.04, 0.02], [-0.008, -0.002], [10.0, 40.0]),
+        runs("FD 9-point", "euler", [0.04, 0.02], [-0.04, -0.01], [1.0, 16.0])]))
+    one, half, quarter = svr.cheapest_at_levels(table, (0.01, 0.005, 0.001))
+    # within 1 %: FD's own 0.02 run (16 s) is more expensive than MLS-S4's 0.04 run (10 s)
+    assert one == ("Within 1.00 % the cheapest run is MLS-S4 at 0.04 (10 s, error -0.80 %); "
+                   "FD 9-point needs spacing 0.02 and 16 s (measured: 1.6x).")
+    order = 2.0  # FD's errors 4 % -> 1 % at halved spacing
+    spacing = 0.02 * 0.5 ** (1.0 / order)
+    assert half.startswith("Within 0.50 % the cheapest run is MLS-S4 at 0.02 (40 s")
+    assert f"needs spacing {spacing:.3g} and {16.0 * (0.02 / spacing) ** 4:.3g} s " \
+        f"(extrapolated: order {order:.2f} in h" in half
+    assert quarter == "No run is within 0.10 %."
