@@ -4,6 +4,7 @@ asserted: speed is what the benchmark shows, not what a test checks)."""
 import json
 
 from sphpf import bench
+from sphpf.budget import lattice_neighbours
 
 
 def test_bench_writes_every_key_per_kind_and_size(tmp_path):
@@ -32,7 +33,10 @@ def test_bench_in_the_cube_measures_the_matrix_and_fd_steps(tmp_path):
     report = json.loads((tmp_path / "benchmark.json").read_text())
     size = report["sizes"]["1000"]
     assert size["particles"] == 10**3 and size["fd"]["size"] == 10**3
-    assert size["neighbours_per_particle"] * size["particles"] == size["pairs"]
+    # mirror ghosts complete every particle's support: each holds the lattice points strictly
+    # inside MLS-S4's radius (2.5 spacings), counted by brute force
+    assert size["neighbours_per_particle"] == lattice_neighbours(
+        bench.FAMILIES["mls_s4"].default_h, 3) == 81
     # the matrix step moves at least the folded Laplacian once and T three times
     assert size["matrix"]["bytes_per_step"] > 3 * 8 * size["particles"]
     assert "unit cube" in (tmp_path / "benchmark.md").read_text()

@@ -31,7 +31,7 @@ import xarray as xr
 
 from sphpf import ConfigError
 from sphpf.config import check_particle_count, fail, keyed
-from sphpf.diagnostics import isocontour, last_crossing, tip_parabola
+from sphpf.diagnostics import isocontour, tip_parabola
 from sphpf.discretization.components import build_domain
 from sphpf.driver import probes as P
 from sphpf.driver.run import run_scene
@@ -137,12 +137,13 @@ class TipRadius(P.Probe):
 
     def __init__(self, depth: float):
         self.depth = depth
+        self._tip = AxisTip("tip_phi0", 0.0, math.inf)  # the tip on the x axis, as recorded
 
     def grid3d(self, f):
         phi = f.field  # [z, y, x]
         plane = (9.0 * phi[0] - phi[1]) / 8.0  # [y, x] on z = 0
         x, y = f.grid.axis(0), f.grid.axis(1)
-        tip = last_crossing(x, (9.0 * plane[0] - plane[1]) / 8.0, 0.0)
+        tip = self._tip.grid3d(f)
         if not math.isfinite(tip):
             return math.nan
         lines = isocontour(np.vstack([plane[::-1], plane]), x,
