@@ -245,14 +245,21 @@ def equilibrium_eps4(laplacian: int, dx: float, eps4: float = 0.0, R0: float = 8
     return cs.effective_eps4(state.psi_interior, grid.origin, dx)["eps4"]
 
 
-def test_the_grids_spurious_anisotropy_vanishes_at_second_order():
-    """Without anisotropy (eps4 = 0) the continuum crystal is a sphere: the 7-point grid's
-    spurious eps4 of its equilibrium shape falls at second order in dx (0.8 to 0.4 W0), and
-    the 19-point grid's, whose O(dx^2) error is direction-free, is a tenth of it or less."""
-    coarse, fine = equilibrium_eps4(7, 0.8), equilibrium_eps4(7, 0.4)
-    assert coarse < -1e-3  # the lattice's own anisotropy, negative (bulges along <111>)
-    assert math.log2(coarse / fine) == pytest.approx(2.0, abs=0.3)
+def test_the_19_point_grid_has_a_tenth_of_the_7_point_grids_spurious_anisotropy():
+    """Without anisotropy (eps4 = 0) the continuum crystal is a sphere: at 0.8 W0 the 7-point
+    grid's equilibrium shape bulges along <111> (a negative spurious eps4), and the
+    19-point grid's, whose O(dx^2) error is direction-free, is a tenth of it or less."""
+    coarse = equilibrium_eps4(7, 0.8)
+    assert coarse < -1e-3
     assert abs(equilibrium_eps4(19, 0.8)) < 0.1 * abs(coarse)
+
+
+@pytest.mark.slow
+def test_the_grids_spurious_anisotropy_vanishes_at_second_order():
+    """The 7-point grid's spurious eps4 falls at second order in dx (0.8 to 0.4 W0): it is
+    the grid's, not the estimator's (the 0.4 W0 run is 32 times the 0.8 one's work)."""
+    coarse, fine = equilibrium_eps4(7, 0.8), equilibrium_eps4(7, 0.4)
+    assert math.log2(coarse / fine) == pytest.approx(2.0, abs=0.3)
 
 
 @pytest.mark.parametrize("rho", [6.0, 10.0])

@@ -195,11 +195,16 @@ def test_a_sweep_through_slurm_equals_the_local_sweep(slurm, tmp_path):
     assert list(tables["slurm"]["status"]) == list(tables["local"]["status"])
 
 
-# A member past its time limit. With hydra.launcher.timeout_min=1, SLURM's warning signal
-# (submitit's sbatch --signal=USR2@120) is due at once and comes at slurmctld's next check
-# (every 30 s at most): submitit ends the job then, before sphpf writes anything. The member
-# is a seed run far longer than that (t_end=100) on coarse particles.
-PAST_ITS_LIMIT = ["scene=seed", "narrow_band=off", "particles.spacing=0.1", "t_end=100",
+# A member past its time limit. With hydra.launcher.timeout_min=1 and signal_delay_s=45,
+# SLURM's warning signal (submitit's sbatch --signal=USR2@45) is due 15 s into the job and
+# comes at slurmctld's next check (every 30 s at most): submitit ends the job then, before
+# sphpf writes anything, writing its result file. Not at once (the launcher's default delay,
+# 120 s, is longer than the limit): a signal that lands before submitit has installed its
+# handler kills the job without that file, and with accounting off (this cluster has no
+# slurmdbd) submitit cannot see the job end and waits for ever. The member is a seed run far
+# longer than that (t_end=100) on coarse particles.
+PAST_ITS_LIMIT = ["hydra.launcher.timeout_min=1", "hydra.launcher.signal_delay_s=45",
+                  "scene=seed", "narrow_band=off", "particles.spacing=0.1", "t_end=100",
                   "output.plot=false", "cache.enabled=false"]
 
 
@@ -209,10 +214,16 @@ def test_a_member_past_its_time_limit_is_reported_as_killed_by_slurm(slurm, tmp_
     env = {**slurm, "PYTHONPATH": str(ROOT), "NUMBA_NUM_THREADS": "1"}
     sweep_dir = tmp_path / "slurm"
     start = time.perf_counter()
-    result = subprocess.run([sys.executable, "-m", "sphpf.run", "-m", *SLURM[:-1],
-                             "hydra.launcher.timeout_min=1", *PAST_ITS_LIMIT,
-                             f"hydra.sweep.dir={sweep_dir}"], cwd=tmp_path, env=env,
-                            capture_output=True, text=True, timeout=300)
+    try:
+        result = subprocess.run([sys.executable, "-m", "sphpf.run", "-m", *SLURM[:-1],
+                                 *PAST_ITS_LIMIT, f"hydra.sweep.dir={sweep_dir}"],
+                                cwd=tmp_path, env=env, capture_output=True, text=True,
+                                timeout=300)
+    except subprocess.TimeoutExpired:  # what the job's own logs say, to tell why
+        logs = sorted((sweep_dir / ".submitit").rglob("*.*"))
+        pytest.fail("the launcher still waits 300 s after submission; the job's logs:\n" +
+                    "\n".join(f"{log.name}: {log.read_text()[-1500:]}" for log in logs
+                               if log.suffix in (".out", ".err")))
     print(f"the member past its limit ended {time.perf_counter() - start:.1f} s after submission")
     assert result.returncode != 0
     assert not (sweep_dir / "0" / "result.nc").exists()
