@@ -253,7 +253,8 @@ class ParticleOperators:
 
     Rows ``indptr`` run over the ``n_domain`` domain particles; ``indices`` address all
     points (domain then ghosts). ``ghost_*`` is the CSR map G (n_ghost x n_domain) giving
-    each ghost's value from domain values.
+    each ghost's value from domain values. ``dNdz``: the third derivative's weights of a
+    3D discretization (None in 2D, whose solvers read ``dNdx``, ``dNdy`` only).
     """
 
     n_domain: int
@@ -265,6 +266,16 @@ class ParticleOperators:
     ghost_indptr: np.ndarray
     ghost_indices: np.ndarray
     ghost_weights: np.ndarray
+    dNdz: np.ndarray | None = None
+
+    @property
+    def dim(self) -> int:
+        return 2 if self.dNdz is None else 3
+
+    def derivatives(self) -> tuple[np.ndarray, ...]:
+        """The first-derivative weights, one array per axis (``dNdx, dNdy[, dNdz]``)."""
+        return (self.dNdx, self.dNdy) if self.dNdz is None else \
+            (self.dNdx, self.dNdy, self.dNdz)
 
     @property
     def n_points(self) -> int:

@@ -109,7 +109,8 @@ def discretize(config, spacing: float | None = None) -> Discretization:
     ops = ParticleOperators(
         len(particles), interp.indptr, interp.indices, np.ascontiguousarray(interp.dN[0]),
         np.ascontiguousarray(interp.dN[1]), weights, g.indptr.astype(np.int64),
-        g.indices.astype(np.int64), np.ascontiguousarray(g.data, dtype=np.float64))
+        g.indices.astype(np.int64), np.ascontiguousarray(g.data, dtype=np.float64),
+        np.ascontiguousarray(interp.dN[2]) if particles.dim == 3 else None)
     status = "off" if path is None else ("hit" if stored is not None else "miss")
     disc = Discretization(domain, particles, ghosts, interp, ops, gamma, key, status, path)
     refits = disc.refit_attrs(config.kernel.gamma)
