@@ -136,7 +136,7 @@ OCTANT = ["scene=kr_steady_tip", "geometry=octant", "geometry.length=20", "solve
     (["solver.laplacian=19", "geometry=square"], "solver.laplacian = 19 is not allowed: 5 or 9"),
     (["solver.laplacian=19", "model.theta0=30"], "model.theta0"),
     (["solver.laplacian=19", "narrow_band=on"], "narrow_band"),
-    (["solver=sph_pfm"], "solver = 'sph_pfm' is not allowed: fd"),
+    (["solver=sph_pfm", "particles=random"], "particles = 'random' is not allowed: lattice"),
 ])
 def test_bad_3d_keys_are_refused_in_one_line_naming_the_key(overrides, message):
     with pytest.raises(ConfigError, match=message) as refusal:

@@ -1,7 +1,9 @@
 """Scene ``kr_steady_tip`` in 3D: a Karma-Rappel crystal grown from a spherical seed at the
 corner of the octant (``geometry=octant``; its three faces at the origin are symmetry
 planes), on the 3D finite-difference baseline (``solver=fd``, ``solver.laplacian`` 7 or 19,
-:mod:`sphpf.steppers.grid3d`), the grid number beside every 3D claim (issue 30, item 3).
+:mod:`sphpf.steppers.grid3d`), the grid number beside every 3D claim (issue 30, item 3), or
+on the octant's lattice particles (``solver=sph_pfm particles=lattice``, every particle
+stepped: :mod:`sphpf.solvers.sph_pfm3d` through :mod:`sphpf.steppers.particles`).
 
 The case is the 2D scene's (:mod:`sphpf.scenes.kr_steady_tip`) with the cubic anisotropy
 (KR1c) of :mod:`sphpf.models.karma_rappel`: a seed ``phi = tanh((R - |x|) / (sqrt 2 W0))``
@@ -17,8 +19,9 @@ the solid volume ``int (phi + 1) / 2 dV``, its fraction, phi's extremes; after t
 ``tip_velocity`` (the slope of the tip positions over the last ``scene.velocity_window``
 tau0, as in 2D); every record the tip's radius (``tip_radius``, :class:`TipRadius`: the
 parabola fit to the symmetry plane's phi = 0 contour within ``scene.fit_depth`` W0); after
-the run :func:`steady_tip`'s V, its change, rho, P and sigma*. Not yet: the band in 3D
-(item 2: ``narrow_band`` must be off).
+the run :func:`steady_tip`'s V, its change, rho, P and sigma*. On particles the axis and
+the plane z = 0 hold particles: the tip and the radius read them directly. Not yet: the
+band in 3D (item 2: ``narrow_band`` must be off).
 """
 
 from __future__ import annotations
@@ -41,6 +44,7 @@ from sphpf.scenes import kr_steady_tip
 from sphpf.scenes.kr_steady_tip import DEFAULT_T_END, window_velocity
 from sphpf.scenes.pfhub_bm3 import NAMES, AxisTip, SolidArea, model_params
 from sphpf.steppers import Problem, build
+from sphpf.steppers.particles import check_3d
 
 GRID_SPACING_PER_W0 = 0.8  # particles.spacing null: the FD cells, in W0
 # bytes a cell holds: phi, U, their next values, W^2, A (3), the ones of lap U (padded
@@ -68,12 +72,13 @@ def validate(config) -> None:
     if config.geometry.name != "octant":
         fail("geometry", config.geometry.name, "octant for scene=kr_steady_tip in 3D (the "
              "seed sits on the corner of its three symmetry planes)")
-    if config.solver.name != "fd":
-        fail("solver", config.solver.name, "fd for scene=kr_steady_tip in 3D (the 3D "
-             "narrow band is not built yet)")
     if config.narrow_band.enabled:
         raise ConfigError("narrow_band = on is not allowed for scene=kr_steady_tip in 3D: "
-                          "the 3D grid steps every cell (narrow_band=off solver=fd)")
+                          "the 3D narrow band is not built yet (narrow_band=off: every cell "
+                          "or particle is stepped)")
+    if config.solver.name == "sph_pfm" and config.particles.distribution != "lattice":
+        fail("particles", config.particles.distribution, "lattice for scene=kr_steady_tip "
+             "on 3D particles (the tip's radius reads the plane z = 0's particles as a grid)")
     if config.model.name != "karma_rappel":
         fail("model", config.model.name, "karma_rappel (model=karma_rappel_1998)")
     model_params(config)
@@ -82,6 +87,8 @@ def validate(config) -> None:
     if config.model.theta0 != 0.0:
         fail("model.theta0", config.model.theta0, "0 in the octant (its faces at the origin "
              "are the crystal's mirror planes only then)")
+    if config.solver.name == "sph_pfm":
+        check_3d(config, model_params(config), build_domain(config))
     scene = config.scene
     if not 0 < scene.dt_safety <= 1:
         fail("scene.dt_safety", scene.dt_safety, "in (0, 1]")
@@ -90,7 +97,8 @@ def validate(config) -> None:
         fail("scene.radius", scene.radius,
              f"in (0, geometry.length / 2 = {0.5 * config.geometry.length:g})")
     kr_steady_tip.check_records(config)
-    check_cells(config)
+    if config.solver.name == "fd":
+        check_cells(config)
 
 
 def check_cells(config) -> None:
@@ -138,6 +146,7 @@ class TipRadius(P.Probe):
     def __init__(self, depth: float):
         self.depth = depth
         self._tip = AxisTip("tip_phi0", 0.0, math.inf)  # the tip on the x axis, as recorded
+        self._plane = None  # particles: the plane z = 0's particles and their grid indices
 
     def grid3d(self, f):
         phi = f.field  # [z, y, x]
@@ -148,6 +157,26 @@ class TipRadius(P.Probe):
             return math.nan
         lines = isocontour(np.vstack([plane[::-1], plane]), x,
                            np.concatenate([-y[::-1], y]), 0.0)
+        return tip_parabola(lines, 0.0, tip, self.depth)[0]
+
+    def particles(self, f):
+        """The lattice particles on the plane z = 0 (on it: no wall formula), mirrored
+        across y = 0 (its row y = 0 once)."""
+        if self._plane is None:
+            on_plane = np.flatnonzero(np.abs(f.x[:, 2]) < 1e-6 * f.spacing)
+            i, j = (np.round(f.x[on_plane, k] / f.spacing).astype(int) for k in (0, 1))
+            i, j = i - i.min(), j - j.min()
+            x = f.x[on_plane, 0].min() + np.arange(i.max() + 1) * f.spacing
+            y = f.x[on_plane, 1].min() + np.arange(j.max() + 1) * f.spacing
+            self._plane = (on_plane, j, i, x, y)
+        on_plane, j, i, x, y = self._plane
+        tip = self._tip.particles(f)
+        if not math.isfinite(tip):
+            return math.nan
+        plane = np.full((len(y), len(x)), np.nan)
+        plane[j, i] = f.psi[on_plane]
+        lines = isocontour(np.vstack([plane[:0:-1], plane]), x,
+                           np.concatenate([-y[:0:-1], y]), 0.0)
         return tip_parabola(lines, 0.0, tip, self.depth)[0]
 
 

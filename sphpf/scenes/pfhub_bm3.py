@@ -257,8 +257,9 @@ class AxisTip(P.Probe):
         self._axis = None
 
     def particles(self, f):
+        """The particles on the axis (y = 0; in 3D y = z = 0, the octant's x axis)."""
         if self._axis is None:
-            on_axis = np.flatnonzero(np.abs(f.x[:, 1]) < 1e-6 * f.spacing)
+            on_axis = np.flatnonzero(np.abs(f.x[:, 1:]).max(axis=1) < 1e-6 * f.spacing)
             self._axis = on_axis[np.argsort(f.x[on_axis, 0])]
         return last_crossing(f.x[self._axis, 0], f.psi[self._axis], self.level)
 

@@ -1,6 +1,8 @@
 """The full-domain particle method: psi and T on every domain particle (Eqs. 37-38, or the
 Karma-Rappel model's KR3-KR4), stepped by :class:`sphpf.solvers.sph_pfm.Stepper` at its
-operator's stability bound (``dt=auto``) or a checked ``dt``."""
+operator's stability bound (``dt=auto``) or a checked ``dt``; on a 3D geometry phi and U
+of the Karma-Rappel model with the cubic anisotropy (KR1c), stepped by
+:class:`sphpf.solvers.sph_pfm3d.Stepper3D` (:func:`check_3d`: what 3D takes)."""
 
 from __future__ import annotations
 
@@ -12,9 +14,11 @@ import numpy as np
 import scipy.sparse as sp
 
 from sphpf import NumericalError
+from sphpf.config import fail
 from sphpf.discretization.build import discretize
 from sphpf.driver.schedule import run_time
 from sphpf.integrators import Stages, fixed_dt, run_clock
+from sphpf.solvers.fd3d import crystal_rotation
 from sphpf.solvers.sph_pfm import (
     PHASE_RANGE,
     Stepper,
@@ -22,6 +26,7 @@ from sphpf.solvers.sph_pfm import (
     growth_horizon,
     step_bounds,
 )
+from sphpf.solvers.sph_pfm3d import AXIS_PLANE_DOMAINS, Stepper3D, flux_signs, step_bounds3d
 
 log = logging.getLogger(__name__)
 
@@ -45,6 +50,23 @@ def discretized(stepper, config, problem):
     disc = stepper.disc = discretize(config, problem.spacing)
     stepper.x, stepper.n, stepper.domain = disc.particles.x, len(disc.particles), disc.domain
     return disc, time.perf_counter() - clock
+
+
+def check_3d(config, params, domain) -> None:
+    """What the 3D particle step takes, each refusal naming its key: the Karma-Rappel model
+    with the cubic anisotropy, one heat step per step in float64, walls on axis planes."""
+    if params.name != "karma_rappel":
+        fail("model", params.name, "karma_rappel on 3D particles (model=karma_rappel_1998; "
+             "Kobayashi's model is 2D only)")
+    if params.mode != 4:
+        fail("model.mode", params.mode, "4 on 3D particles (the cubic anisotropy, KR1c)")
+    if config.solver.heat_substeps != 1:
+        fail("solver.heat_substeps", config.solver.heat_substeps, "1 on 3D particles")
+    if config.solver.weights != "float64":
+        fail("solver.weights", config.solver.weights, "float64 on 3D particles")
+    if domain.name not in AXIS_PLANE_DOMAINS:
+        fail("geometry", domain.name, f"one of {AXIS_PLANE_DOMAINS} for the phase field on "
+             "3D particles (walls on axis planes: the flux's ghost signs)")
 
 
 @dataclass
@@ -76,8 +98,12 @@ class ParticleStepper:
         disc, build_seconds = discretized(self, config, problem)
         clock = time.perf_counter()
         psi0, theta0, T0 = problem.initial(disc.domain, self.x)
+        three_d = disc.ops.dim == 3
+        if three_d:
+            check_3d(config, params, disc.domain)
         spectrum = disc.spectrum(growth_horizon(params, run_time(config, problem.t_end)))
-        bounds = step_bounds(disc.ops, params, spectrum)
+        bounds = step_bounds3d(params, spectrum) if three_d else \
+            step_bounds(disc.ops, params, spectrum)
         spectrum_seconds = time.perf_counter() - clock
         log.info("%d particles, %d ghosts; %s", self.n, disc.ops.n_points - self.n,
                  bounds.describe())
@@ -85,8 +111,14 @@ class ParticleStepper:
         if resume is not None:  # the checkpoint's dt (the spectrum may differ in last bits)
             dt = float(resume["dt"])
         log.info("dt = %.4g with %d heat substeps of %.4g", dt, substeps, dt / substeps)
-        self.solver = Stepper(disc.ops, params, psi0, np.full(self.n, T0), dt, theta0,
-                              substeps, config.solver.weights, config.solver.bulk_tolerance)
+        if three_d:
+            self.solver = Stepper3D(disc.ops, params, psi0, np.full(self.n, T0), dt,
+                                    crystal_rotation(params.theta0),
+                                    flux_signs(disc.ghosts.x, disc.domain.bbox),
+                                    config.solver.bulk_tolerance)
+        else:
+            self.solver = Stepper(disc.ops, params, psi0, np.full(self.n, T0), dt, theta0,
+                                  substeps, config.solver.weights, config.solver.bulk_tolerance)
         if resume is not None:
             self.solver.restore(resume)
         self.integrator = config.solver.integrator
@@ -149,7 +181,7 @@ class ParticleStepper:
             ops = self.disc.ops
             shape = (self.n, ops.n_points)
             matrices = [sp.csr_matrix((w, ops.indices, ops.indptr), shape=shape)
-                        for w in (ops.dNdx, ops.dNdy)]
+                        for w in ops.derivatives()]
             self._gradient = [(g, np.asarray(g.sum(axis=1)).ravel()) for g in matrices]
         psi = self.solver.psi
         return [g @ psi - row_sum * psi[:self.n] for g, row_sum in self._gradient]
