@@ -1,0 +1,177 @@
+"""The anisotropy of the Karma-Rappel model on 3D particles (issue 30, item 5, its particle part):
+the effective eps4 of an equilibrium crystal on the octant's lattice particles (MLS-S4, mirror
+ghosts, :mod:`sphpf.solvers.sph_pfm3d`) at spacing 0.8 W0, at input eps4 = 0.0171 and at 0
+(the spurious anisotropy), beside the 7- and 19-point grids of the same crystal, run to the
+same times.
+
+The run is :mod:`benchmarks.fd3d_anisotropy`'s: a sphere of R0 at the corner of the octant
+[0, L]^3, U0 = -2 d0 / R0 (its equilibrium), D = 1, W0 = tau0 = 1, explicit Euler at 0.9 of
+each method's bound, the fit at ``t_check`` and ``t_end`` (their difference: the drift). The
+particles go through the scene's own stepper (``scene=kr_steady_tip geometry=octant
+solver=sph_pfm``, the config composed as ``python -m sphpf.run`` composes it).
+
+The estimator (:func:`sphpf.crystal_shape.effective_eps4`) reads a cell-centred grid; the
+lattice's nodes sit on the mirror planes (x_i = i s), so the nodes' field is mirrored across
+them first (each plane's node once): the whole crystal on cells centred at -(n - 1) s ...
+(n - 1) s, its centre at the origin.
+
+    NUMBA_NUM_THREADS=1 python benchmarks/particles3d_anisotropy.py [R0 L t_check t_end]
+
+(defaults 16 32 300 400: the FD benchmark's crystal, a quarter of its run; the particles'
+step is ~100x the grid's per point, so its 1600 tau0 would take about half an hour a case on
+one core). Writes ``benchmarks/results/particles3d_anisotropy_R<R0>.md`` and ``.csv``.
+
+Measured (R0 = 16, to t = 400, load 5 on this 2-core machine; 68921 particles, 4.5 and 4.8
+minutes a case): effective eps4 0.018497 at input 0.0171 (+8.2 %; drift from t = 300
++5.5e-5), spurious 0.001385 at 0; the grids at the same times 0.013576 (7-point, -20.6 %) and
+0.016648 (19-point, -2.6 %), within 0.03 points of their t = 1600 values in
+``fd3d_anisotropy.md``. The issue's targets (within 1 %, spurious < 1e-4) are not met: with
+eps4 = 0 only the Laplacian weights act on phi, so the spurious part is the MLS-S4 lattice
+Laplacian's own (its O(s^2) error is not direction-free, as the 7-point one's is not, of the
+opposite sign). The small crystal (8 16 200 300, 9261 particles, 20 s a case): +6.7 %,
+spurious 0.0012. The node-to-cell mirroring reads an analytic crystal
+(:func:`sphpf.crystal_shape.wulff_like_phi`, R = 8 on the 0.8 lattice) as eps4 = -5e-7 at 0
+and 0.017093 at 0.0171.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from hydra import compose, initialize_config_dir
+
+import sphpf.run as entry
+from sphpf import crystal_shape
+from sphpf.models.karma_rappel import KarmaRappelParams
+from sphpf.scenes.kr_steady_tip3d import problem
+from sphpf.solvers import fd3d
+from sphpf.steppers import build
+
+RESULTS = Path(__file__).parent / "results"
+D, DX, DT_SAFETY = 1.0, 0.8, 0.9
+INPUT_EPS4 = 0.0171
+# (method, input eps4): particles, and the grids of the FD benchmark at the same times
+CASES = [("particles", INPUT_EPS4), ("particles", 0.0), ("fd7", INPUT_EPS4), ("fd7", 0.0),
+         ("fd19", INPUT_EPS4), ("fd19", 0.0)]
+
+
+def equilibrium_undercooling(eps4: float, R0: float) -> float:
+    return -2.0 * KarmaRappelParams(eps4=eps4, diffusivity=D).capillary_length / R0
+
+
+def mirrored(phi_nodes: np.ndarray) -> np.ndarray:
+    """The nodes' field ``[k, j, i]`` at ``(i, j, k) s`` mirrored across the three planes at
+    the origin (each plane's nodes once)."""
+    for axis in range(3):
+        flipped = np.flip(np.take(phi_nodes, range(1, phi_nodes.shape[axis]), axis=axis), axis)
+        phi_nodes = np.concatenate([flipped, phi_nodes], axis=axis)
+    return phi_nodes
+
+
+def particle_fit(stepper) -> dict:
+    """The estimator on the lattice particles' phi (nodes ``x = (i, j, k) s``)."""
+    x, phi = stepper.x, stepper.solver.psi[:stepper.n]
+    index = np.round(x / DX).astype(int)
+    n = index.max(axis=0) + 1
+    nodes = np.full(n[::-1], np.nan)
+    nodes[index[:, 2], index[:, 1], index[:, 0]] = phi
+    full = mirrored(nodes)
+    origin = -(n - 0.5) * DX  # cell i' of the mirrored grid centred at (i' - (n - 1)) s
+    return crystal_shape.effective_eps4(full, origin, DX)
+
+
+def run_particles(eps4: float, R0: float, length: float, times) -> tuple[list, dict]:
+    overrides = ["scene=kr_steady_tip", "geometry=octant", f"geometry.length={length:g}",
+                 f"scene.radius={R0:g}", "solver=sph_pfm", "particles=lattice", "kernel=mls_s4",
+                 "narrow_band=off", f"particles.spacing={DX:g}", f"model.eps4={eps4:g}",
+                 f"model.diffusivity={D:g}",
+                 f"model.undercooling={equilibrium_undercooling(eps4, R0)!r}",
+                 f"scene.dt_safety={DT_SAFETY:g}", "cache.enabled=false"]
+    with initialize_config_dir(config_dir=str(entry.CONF_DIR), version_base="1.3"):
+        config = entry.to_config(compose(config_name="config", overrides=overrides))
+    stepper = build(config, problem(config), False)
+    fits = []
+    for t_fit in times:
+        while stepper.t < t_fit - 1e-9:
+            stepper.advance()
+        fits.append(particle_fit(stepper))
+    return fits, {"points": stepper.n, "steps": stepper.steps, "dt": stepper.dt}
+
+
+def run_grid(laplacian: int, eps4: float, R0: float, length: float, times) -> tuple[list, dict]:
+    params = KarmaRappelParams(eps4=eps4, diffusivity=D,
+                               undercooling=equilibrium_undercooling(eps4, R0))
+    n = int(round(length / DX))
+    grid = fd3d.Grid3(n, n, n, DX)
+    phi0 = np.tanh((R0 - np.linalg.norm(grid.centres(), axis=1)) / math.sqrt(2.0))
+    state = fd3d.new_state(phi0.reshape(grid.shape), np.full(grid.shape, params.undercooling))
+    unit, rotation = fd3d.ones_like(state), fd3d.crystal_rotation(0.0)
+    dt = DT_SAFETY * fd3d.stable_dt(params, DX, laplacian)["dt_max"]
+    fits = []
+    for t_fit in times:
+        while state.step * dt < t_fit:
+            fd3d.step(state, params, DX, dt, laplacian, rotation, unit)
+        fits.append(crystal_shape.effective_eps4(state.psi_interior, grid.origin, DX))
+    return fits, {"points": n**3, "steps": state.step, "dt": dt}
+
+
+def measure(method: str, eps4: float, R0: float, length: float, times) -> dict:
+    start = time.perf_counter()
+    if method == "particles":
+        (check, end), counts = run_particles(eps4, R0, length, times)
+    else:
+        (check, end), counts = run_grid(int(method[2:]), eps4, R0, length, times)
+    return {"method": method, "input_eps4": eps4, "dx": DX, "eps4": end["eps4"],
+            "drift": end["eps4"] - check["eps4"], "R": end["R"], "r100": end["r100"],
+            "r110": end["r110"], "r111": end["r111"], **counts,
+            "seconds": time.perf_counter() - start}
+
+
+def relative(row: dict) -> str:
+    return f"{row['eps4'] / row['input_eps4'] - 1:+.2%}" if row["input_eps4"] else ""
+
+
+def table(rows: list[dict], R0: float, length: float, times, load: str) -> str:
+    lines = [
+        "# Anisotropy of the Karma-Rappel model on 3D particles (equilibrium crystal)", "",
+        f"`NUMBA_NUM_THREADS=1 python benchmarks/particles3d_anisotropy.py {R0:g} {length:g} "
+        f"{times[0]:g} {times[1]:g}`: a crystal of R0 = {R0:g} W0 at the corner of the octant "
+        f"[0, {length:g}]^3 relaxed towards its Wulff shape to t = {times[1]:g} tau0 (D = 1, "
+        "U0 = -2 d0 / R0), lattice particles (MLS-S4, mirror ghosts) beside the 7- and "
+        f"19-point grids, all at 0.8 W0; drift: eps4({times[1]:g}) - eps4({times[0]:g}). "
+        f"Load average during the runs: {load}.", "",
+        "| method | input eps4 | effective eps4 | effective / input - 1 | drift | R / W0 | "
+        "points | steps | dt | seconds |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['method']} | {r['input_eps4']:g} | {r['eps4']:.6f} | "
+                     f"{relative(r)} | {r['drift']:+.1e} | {r['R']:.3f} | {r['points']} | "
+                     f"{r['steps']} | {r['dt']:.4f} | {r['seconds']:.0f} |")
+    return "\n".join(lines + [""])
+
+
+def main(argv: list[str]) -> None:
+    R0, length, t_check, t_end = (float(v) for v in (argv or ["16", "32", "300", "400"]))
+    times = (t_check, t_end)
+    rows = []
+    for method, eps4 in CASES:
+        rows.append(measure(method, eps4, R0, length, times))
+        r = rows[-1]
+        print(f"{method} eps4 {eps4:g}: effective {r['eps4']:.6f} {relative(r)} (drift "
+              f"{r['drift']:+.1e}, {r['steps']} steps, {r['seconds']:.0f} s)", flush=True)
+    load = " ".join(Path("/proc/loadavg").read_text().split()[:3])
+    RESULTS.mkdir(exist_ok=True)
+    stem = f"particles3d_anisotropy_R{R0:g}"
+    (RESULTS / f"{stem}.md").write_text(table(rows, R0, length, times, load))
+    with open(RESULTS / f"{stem}.csv", "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
