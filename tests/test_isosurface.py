@@ -36,6 +36,13 @@ def test_the_octant_unfolds_into_the_whole_crystal():
     np.testing.assert_array_equal(mirrored(whole[20:, 20:, 20:]), whole)
 
 
+def test_nodes_on_the_octants_planes_unfold_with_each_plane_once():
+    nodes = (np.arange(41) - 20) * 0.05  # lattice particles: nodes on the planes x, y, z = 0
+    x, y, z = np.meshgrid(nodes, nodes, nodes, indexing="ij")
+    whole = np.sqrt(x**2 + 2 * y**2 + 3 * z**2) - 0.7
+    np.testing.assert_array_equal(mirrored(whole[20:, 20:, 20:], on_planes=True), whole)
+
+
 def test_a_level_that_is_not_crossed_is_refused_and_the_figure_draws():
     field, spacing, lower = sphere_field(21)
     with pytest.raises(ValueError, match="level 5 is not crossed"):

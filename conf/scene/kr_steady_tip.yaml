@@ -14,7 +14,7 @@
 #     solver.laplacian=19 narrow_band=off
 # or on the octant's lattice particles (MLS-S4, every particle stepped, sphpf.solvers.sph_pfm3d):
 #   python -m sphpf.run scene=kr_steady_tip geometry=octant geometry.length=16 scene.radius=5
-#     solver=sph_pfm narrow_band=off t_end=10
+#     solver=sph_pfm narrow_band=off t_end=10 scene.velocity_window=4 scene.record_interval=1
 defaults:
   - base_kr_steady_tip
   - override /model@_global_.model: karma_rappel_1998

@@ -42,9 +42,12 @@ def plot(config, path) -> list:
     field, size, lower = cell_field(ds)
     octant = config.geometry.name == "octant"
     # the octant's first cells sit half a cell from its symmetry planes: unfolded, the
-    # whole crystal's cells run from -(n - 1/2) to n - 1/2 cells
-    whole = mirrored(field) if octant else field
-    origin = -(field.shape[0] - 0.5) * size * np.ones(3) if octant else lower
+    # whole crystal's cells run from -(n - 1/2) to n - 1/2 cells; lattice particles' first
+    # nodes sit on the planes: unfolded, from -(n - 1) to n - 1 spacings
+    on_planes = octant and bool(np.all(np.abs(lower) < 1e-9 * size))
+    whole = mirrored(field, on_planes) if octant else field
+    first = field.shape[0] - (1.0 if on_planes else 0.5)
+    origin = -first * size * np.ones(3) if octant else lower
     figure = Figure(figsize=(11, 4.8), dpi=120)
     FigureCanvasAgg(figure)
     surface = figure.add_subplot(1, 2, 1, projection="3d")

@@ -37,11 +37,13 @@ def surface_area(vertices: np.ndarray, faces: np.ndarray) -> float:
     return float(0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1).sum())
 
 
-def mirrored(field: np.ndarray) -> np.ndarray:
+def mirrored(field: np.ndarray, on_planes: bool = False) -> np.ndarray:
     """A field on the octant's cells (``[ix, iy, iz]``, cell 0 next to each symmetry plane)
-    unfolded across the three planes: the whole crystal, twice the cells a side."""
+    unfolded across the three planes: the whole crystal, twice the cells a side.
+    ``on_planes``: the points of index 0 lie on the planes (lattice particles), kept once."""
     for axis in range(3):
-        field = np.concatenate([np.flip(field, axis=axis), field], axis=axis)
+        outer = np.take(field, range(1, field.shape[axis]), axis=axis) if on_planes else field
+        field = np.concatenate([np.flip(outer, axis=axis), field], axis=axis)
     return field
 
 
