@@ -15,11 +15,12 @@ lattice's nodes sit on the mirror planes (x_i = i s), so the nodes' field is mir
 them first (each plane's node once): the whole crystal on cells centred at -(n - 1) s ...
 (n - 1) s, its centre at the origin.
 
-    NUMBA_NUM_THREADS=1 python benchmarks/particles3d_anisotropy.py [R0 L t_check t_end]
+    NUMBA_NUM_THREADS=1 python benchmarks/particles3d_anisotropy.py [R0 L t_check t_end [keys]]
 
 (defaults 16 32 300 400: the FD benchmark's crystal, a quarter of its run; the particles'
 step is ~100x the grid's per point, so its 1600 tau0 would take about half an hour a case on
-one core). Writes ``benchmarks/results/particles3d_anisotropy_R<R0>.md`` and ``.csv``.
+one core; ``keys``: kernel keys, e.g. ``kernel.h=3.5``: the particles' runs alone with
+them). Writes ``benchmarks/results/particles3d_anisotropy_R<R0>[_<keys>].md`` and ``.csv``.
 
 Measured (R0 = 16, to t = 400, load 5 on this 2-core machine; 68921 particles, 4.5 and 4.8
 minutes a case): effective eps4 0.018497 at input 0.0171 (+8.2 %; drift from t = 300
@@ -29,7 +30,13 @@ minutes a case): effective eps4 0.018497 at input 0.0171 (+8.2 %; drift from t =
 eps4 = 0 only the Laplacian weights act on phi, so the spurious part is the MLS-S4 lattice
 Laplacian's own (its O(s^2) error is not direction-free, as the 7-point one's is not, of the
 opposite sign). The small crystal (8 16 200 300, 9261 particles, 20 s a case): +6.7 %,
-spurious 0.0012. The node-to-cell mirroring reads an analytic crystal
+spurious 0.0012. The spurious eps4 of that small crystal by kernel (R0 = 8, t = 300): MLS-S4
+at kernel.h 2.0 / 2.5 / 2.75 / 3.0 / 3.5: -0.0037 / +0.0012 / +0.00055 / -0.00029 / -0.00010;
+RBF-PHS -0.00038, SPH Wendland -0.00062 (the 19-point grid -0.00016): the lattice stencil's
+shells set its sign and size. With kernel.h = 3.5 the R0 = 16 crystal (the command with
+``kernel.h=3.5``, 5.3 and 5.0 minutes a case at load 4): effective 0.016684 (-2.43 %, drift
++5.1e-5), spurious -0.000044 (below the 1e-4 target; the 1 % one is still missed, as by the
+19-point grid's -2.6 % at this spacing). The node-to-cell mirroring reads an analytic crystal
 (:func:`sphpf.crystal_shape.wulff_like_phi`, R = 8 on the 0.8 lattice) as eps4 = -5e-7 at 0
 and 0.017093 at 0.0171.
 """
@@ -85,13 +92,15 @@ def particle_fit(stepper) -> dict:
     return crystal_shape.effective_eps4(full, origin, DX)
 
 
-def run_particles(eps4: float, R0: float, length: float, times) -> tuple[list, dict]:
+def run_particles(eps4: float, R0: float, length: float, times,
+                  kernel: tuple[str, ...] = ()) -> tuple[list, dict]:
+    """``kernel``: overrides of the kernel keys (the default: MLS-S4, the scene's)."""
     overrides = ["scene=kr_steady_tip", "geometry=octant", f"geometry.length={length:g}",
                  f"scene.radius={R0:g}", "solver=sph_pfm", "particles=lattice", "kernel=mls_s4",
                  "narrow_band=off", f"particles.spacing={DX:g}", f"model.eps4={eps4:g}",
                  f"model.diffusivity={D:g}",
                  f"model.undercooling={equilibrium_undercooling(eps4, R0)!r}",
-                 f"scene.dt_safety={DT_SAFETY:g}", "cache.enabled=false"]
+                 f"scene.dt_safety={DT_SAFETY:g}", "cache.enabled=false", *kernel]
     with initialize_config_dir(config_dir=str(entry.CONF_DIR), version_base="1.3"):
         config = entry.to_config(compose(config_name="config", overrides=overrides))
     stepper = build(config, problem(config), False)
@@ -120,10 +129,11 @@ def run_grid(laplacian: int, eps4: float, R0: float, length: float, times) -> tu
     return fits, {"points": n**3, "steps": state.step, "dt": dt}
 
 
-def measure(method: str, eps4: float, R0: float, length: float, times) -> dict:
+def measure(method: str, eps4: float, R0: float, length: float, times,
+            kernel: tuple[str, ...] = ()) -> dict:
     start = time.perf_counter()
     if method == "particles":
-        (check, end), counts = run_particles(eps4, R0, length, times)
+        (check, end), counts = run_particles(eps4, R0, length, times, kernel)
     else:
         (check, end), counts = run_grid(int(method[2:]), eps4, R0, length, times)
     return {"method": method, "input_eps4": eps4, "dx": DX, "eps4": end["eps4"],
@@ -136,11 +146,13 @@ def relative(row: dict) -> str:
     return f"{row['eps4'] / row['input_eps4'] - 1:+.2%}" if row["input_eps4"] else ""
 
 
-def table(rows: list[dict], R0: float, length: float, times, load: str) -> str:
+def table(rows: list[dict], R0: float, length: float, times, load: str,
+          kernel: tuple[str, ...] = ()) -> str:
     lines = [
         "# Anisotropy of the Karma-Rappel model on 3D particles (equilibrium crystal)", "",
         f"`NUMBA_NUM_THREADS=1 python benchmarks/particles3d_anisotropy.py {R0:g} {length:g} "
-        f"{times[0]:g} {times[1]:g}`: a crystal of R0 = {R0:g} W0 at the corner of the octant "
+        f"{times[0]:g} {times[1]:g}{''.join(' ' + k for k in kernel)}`: a crystal of R0 = "
+        f"{R0:g} W0 at the corner of the octant "
         f"[0, {length:g}]^3 relaxed towards its Wulff shape to t = {times[1]:g} tau0 (D = 1, "
         "U0 = -2 d0 / R0), lattice particles (MLS-S4, mirror ghosts) beside the 7- and "
         f"19-point grids, all at 0.8 W0; drift: eps4({times[1]:g}) - eps4({times[0]:g}). "
@@ -155,18 +167,20 @@ def table(rows: list[dict], R0: float, length: float, times, load: str) -> str:
 
 
 def main(argv: list[str]) -> None:
-    R0, length, t_check, t_end = (float(v) for v in (argv or ["16", "32", "300", "400"]))
+    R0, length, t_check, t_end = (float(v) for v in (argv[:4] or ["16", "32", "300", "400"]))
+    kernel = tuple(argv[4:])  # kernel overrides of the particles' runs (kernel.h=3.5)
     times = (t_check, t_end)
+    cases = CASES if not kernel else [c for c in CASES if c[0] == "particles"]
     rows = []
-    for method, eps4 in CASES:
-        rows.append(measure(method, eps4, R0, length, times))
+    for method, eps4 in cases:
+        rows.append(measure(method, eps4, R0, length, times, kernel))
         r = rows[-1]
         print(f"{method} eps4 {eps4:g}: effective {r['eps4']:.6f} {relative(r)} (drift "
               f"{r['drift']:+.1e}, {r['steps']} steps, {r['seconds']:.0f} s)", flush=True)
     load = " ".join(Path("/proc/loadavg").read_text().split()[:3])
     RESULTS.mkdir(exist_ok=True)
-    stem = f"particles3d_anisotropy_R{R0:g}"
-    (RESULTS / f"{stem}.md").write_text(table(rows, R0, length, times, load))
+    stem = f"particles3d_anisotropy_R{R0:g}" + "".join(f"_{k}" for k in kernel)
+    (RESULTS / f"{stem}.md").write_text(table(rows, R0, length, times, load, kernel))
     with open(RESULTS / f"{stem}.csv", "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
         writer.writeheader()

@@ -19,8 +19,9 @@ the flux ``A`` is a vector whose normal component is odd across a wall (as the g
 component, -1 along each axis the ghost lies beyond the domain's box (walls that are axis
 planes: the box and the octant; :func:`flux_signs`).
 
-The kernels are Numba over arrays (``cache=True``, float64, one signature each), serial
-loops over particles parallel over ``prange``, writing into preallocated buffers.
+The kernels are Numba over arrays (``cache=True``, float64, one signature each), loops over
+the particles (``prange``) writing into preallocated buffers. No bulk shortcut (the 2D
+solver's level rows and blocks): every particle takes the full sums each step.
 """
 
 from __future__ import annotations
