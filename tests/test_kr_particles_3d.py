@@ -49,7 +49,10 @@ def test_the_particles_tip_follows_the_19_point_grids_of_the_same_case(tmp_path)
     and 2.8 %; the grid's second-order extrapolation (11.945, 0.533) sits within 0.2 % and
     0.5 % of the particles' 0.4 W0 values, so the 0.8 W0 difference is the grid's own error
     there (-2.8 %, -3.5 %). The tolerances, 4 % on the tip and 6 % on V, hold that error with
-    a third to spare; a particle method off by a resolution error of its own beyond it fails.
+    a third to spare. The particles' tip must also lie within 0.5 % of their own 0.4 W0 value
+    (measured 0.16 %): the tip runs along the walls y = 0 and z = 0, where the flux's ghost
+    signs act; with even flux ghosts (its normal component not reversed) the tip at t = 10
+    is 11.681 (-2.3 %), which would still pass the comparison with the coarse grid.
     (9261 particles, 155 steps, 5.5 s; 8000 cells, 104 steps, 3.9 s; at 0.4: 68921
     particles, 588 steps, 79 s; 64000 cells, 381 steps, 5.9 s; one Numba thread.)"""
     particles = result(tmp_path, "particles", *PARTICLES)
@@ -60,6 +63,7 @@ def test_the_particles_tip_follows_the_19_point_grids_of_the_same_case(tmp_path)
     assert tip_p == pytest.approx(tip_f, rel=0.04)
     assert (tip_p - start_p) / 4.0 == pytest.approx((tip_f - start_f) / 4.0, rel=0.06)
     assert tip_p > tip_f  # the grid lags at 0.8 W0 (its extrapolated limit: particles')
+    assert tip_p == pytest.approx(11.962, rel=0.005)  # the particles' own 0.4 W0 tip
     assert float(particles.tip_phi0[0]) == pytest.approx(5.0, abs=0.02)  # the seed's radius
     assert np.all(np.diff(particles.tip_phi0.values) > 0)
 
