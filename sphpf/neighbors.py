@@ -6,7 +6,10 @@ sorted ascending so that sums over a row are reproducible.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from scipy.ndimage import maximum_filter1d
 from scipy.spatial import cKDTree
 
 _MISSING = np.iinfo(np.int64).max
@@ -81,3 +84,43 @@ def _chunk_neighbors(tree, centers, cap, k, n_points):
     index[~found] = _MISSING
     index.sort(axis=1)
     return (found.sum(axis=1), index[index != _MISSING]), k
+
+
+class CellGrid:
+    """Points binned into square cells of side ``size``, for the ids near a few points
+    without a pass over all of them: :meth:`near` gathers the cells within reach, so its
+    cost follows the points it is asked about, not the whole set (the Gauss band's
+    rebuilds: the rows of the points new to the band, issue 28)."""
+
+    def __init__(self, points: np.ndarray, size: float):
+        points = np.asarray(points, dtype=np.float64)
+        if points.ndim != 2 or points.shape[1] != 2:
+            raise ValueError("a cell grid bins (n, 2) points")
+        self.size = float(size)
+        self.origin = points.min(axis=0)
+        cell = np.floor((points - self.origin) / self.size).astype(np.int64)
+        self.shape = cell.max(axis=0) + 1
+        key = cell[:, 0] * self.shape[1] + cell[:, 1]
+        self.order = np.argsort(key, kind="stable")  # point ids cell by cell
+        self.start = np.searchsorted(key[self.order], np.arange(self.shape.prod() + 1))
+
+    def near(self, points: np.ndarray, distance: float) -> np.ndarray:
+        """Ascending ids of a superset of the points within ``distance`` of ``points``: every
+        point of the cells up to ``floor(distance / size) + 1`` cells away in each axis
+        (two points that close differ by at most that many cells): the cells of ``points``
+        marked on the grid, the marks widened along each axis, the marked cells' points."""
+        reach = int(math.floor(distance / self.size * (1.0 + 1e-9))) + 1
+        cell = np.floor((np.asarray(points, dtype=np.float64) - self.origin) /
+                        self.size).astype(np.int64)
+        # a point off the grid reaches the grid's cells from the nearest border cell or less
+        outside = np.any((cell < -reach) | (cell >= self.shape + reach), axis=1)
+        cell = np.clip(cell[~outside], 0, self.shape - 1)
+        marked = np.zeros(tuple(self.shape), np.uint8)
+        marked[cell[:, 0], cell[:, 1]] = 1
+        for axis in (0, 1):
+            marked = maximum_filter1d(marked, 2 * reach + 1, axis=axis, mode="constant")
+        keys = np.flatnonzero(marked)
+        first, last = self.start[keys], self.start[keys + 1]
+        counts = last - first
+        slots = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+        return np.sort(self.order[np.repeat(first, counts) + slots])

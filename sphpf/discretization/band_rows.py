@@ -14,6 +14,7 @@ import scipy.sparse as sp
 
 from sphpf.approx import build_interpolants
 from sphpf.discretization.band import Lattice
+from sphpf.neighbors import CellGrid
 
 #: Eq. 34's family for T at band nodes: MLS-S4 (as the tip probes), whose rows at points
 #: between particles stay close to positive; near-flat RBF rows can oscillate there
@@ -42,26 +43,33 @@ def transfer_rows(lattice: Lattice, disc):
                                    disc.particles.volume[disc.ghosts.parent]])
     ghost_matrix = disc.ops.ghost_map()
     rows = TransferRows(np.full(lattice.size, -1, dtype=np.int64))
+    grid = CellGrid(points, TRANSFER_H * disc.particles.spacing)
 
     def transfer(ids) -> int:
         return ensure_rows(rows, lattice, ids, disc.particles.x, points, ghost_matrix,
-                           point_volume, disc.particles.spacing)
+                           point_volume, disc.particles.spacing, grid)
 
     return rows, transfer
 
 
 def ensure_rows(rows: TransferRows, lattice: Lattice, ids: np.ndarray, domain_x: np.ndarray,
                 points: np.ndarray, ghost_matrix: sp.csr_matrix, volume: np.ndarray,
-                spacing: float) -> int:
-    """Build the rows of the nodes ``ids`` that have none yet; return how many were built."""
+                spacing: float, grid: CellGrid | None = None) -> int:
+    """Build the rows of the nodes ``ids`` that have none yet; return how many were built.
+    With ``grid`` (a :class:`sphpf.neighbors.CellGrid` of ``points``) the neighbour search
+    runs over the points near the nodes only (ascending ids: the same neighbours in the same
+    order, so the same rows bit for bit), so its cost follows the nodes, not the domain."""
     todo = ids[rows.row_of[ids] < 0]
     if not todo.size:
         return 0
     start = time.perf_counter()
     n = len(domain_x)
-    interp = build_interpolants(TRANSFER_FAMILY, lattice.points(todo), points,
-                                TRANSFER_H * spacing, volume=volume)
-    full = sp.csr_matrix((interp.N, interp.indices, interp.indptr),
+    radius = TRANSFER_H * spacing
+    near = np.arange(len(points)) if grid is None else \
+        grid.near(lattice.points(todo), radius * (1.0 + 1e-6))
+    interp = build_interpolants(TRANSFER_FAMILY, lattice.points(todo), points[near],
+                                radius, volume=volume[near])
+    full = sp.csr_matrix((interp.N, near[interp.indices], interp.indptr),
                          shape=(len(todo), points.shape[0]))
     folded = (full[:, :n] + full[:, n:] @ ghost_matrix).tocsr()
     folded.eliminate_zeros()

@@ -43,6 +43,7 @@ from scipy.spatial import cKDTree
 from sphpf import ConfigError, NumericalError
 from sphpf.approx import FAMILIES, build_interpolants
 from sphpf.geometry.curves import closest_on_polylines
+from sphpf.neighbors import CellGrid
 from sphpf.operators import laplacian_weights
 from sphpf.particles import refinement_particles
 
@@ -173,33 +174,31 @@ def interface_points(cloud: GaussCloud, psi: np.ndarray, tol: float, pairs: np.n
     return np.flatnonzero(mask)
 
 
-def _within(x: np.ndarray, centres: np.ndarray, reach: float) -> np.ndarray:
-    """The ids of ``x`` in the bounding box of ``centres`` grown by ``reach``."""
-    lower, upper = centres.min(axis=0) - reach, centres.max(axis=0) + reach
-    return np.flatnonzero(np.all((x >= lower) & (x <= upper), axis=1))
-
-
 def band_sets(cloud: GaussCloud, psi: np.ndarray, tol: float, pairs: np.ndarray,
-              half_width: float, margin: float,
-              previous: np.ndarray | None = None) -> GaussSets:
+              half_width: float, margin: float, previous: np.ndarray | None = None,
+              grid: CellGrid | None = None) -> GaussSets:
     """The band around psi's interface (module docstring; widths in coordinate units). The
     coefficient set is left empty: it follows from the active points' stencil rows
-    (:func:`coefficient_set`)."""
+    (:func:`coefficient_set`). ``grid``: the cells of ``cloud.x[:cloud.n]`` (built here if
+    None); the searches run over the points of the cells near the band only (supersets of
+    the points each needs, so the sets are those of a search over the whole cloud)."""
     interface = interface_points(cloud, psi, tol, pairs)
     if not len(interface):
         raise NumericalError("the narrow band found no interface: psi has no value in "
                              f"(narrow_band.tol, 1 - narrow_band.tol) = ({tol:g}, {1 - tol:g})")
     x = cloud.x[:cloud.n]
+    grid = CellGrid(x, margin) if grid is None else grid
     centres = x[interface]
-    near = _within(x, centres, half_width + margin + 2.0 * cloud.spacing)
-    distance, _ = cKDTree(centres).query(x[near], distance_upper_bound=half_width *
-                                         (1.0 + 1e-10))
+    reach = half_width * (1.0 + 1e-10)
+    near = grid.near(centres, reach)
+    distance, _ = cKDTree(centres).query(x[near], distance_upper_bound=reach)
     is_active = np.zeros(cloud.n, bool)
     is_active[near[np.isfinite(distance)]] = True
     active = np.flatnonzero(is_active)
-    outside = near[~is_active[near]]
+    around = grid.near(x[active], half_width + margin)
+    outside = around[~is_active[around]]
     # the nearest inactive point, where it is within half_width + margin (beyond: inf, no
-    # watch point and no margin to report; the crop's border lies farther)
+    # watch point and no margin to report)
     edge = cKDTree(x[outside]).query(x[active], distance_upper_bound=half_width + margin)[0] \
         if len(outside) else np.full(len(active), np.inf)
     watch = active[edge <= margin]
@@ -288,13 +287,15 @@ class StencilRows:
     gamma: np.ndarray = field(default_factory=lambda: np.zeros(0))
     count: int = 0
     built_seconds: float = 0.0
+    grid: CellGrid | None = None  # the cloud's cells (the crops of :func:`_build`), lazily
 
 
-def _build(kernel, cloud: GaussCloud, centres: np.ndarray, gamma: float):
-    """Interpolants and Laplacian weights of the cloud ids ``centres`` over the cloud (a
-    crop of it, in id order: the same neighbours and order as over the whole cloud)."""
+def _build(kernel, cloud: GaussCloud, centres: np.ndarray, gamma: float, grid: CellGrid):
+    """Interpolants and Laplacian weights of the cloud ids ``centres`` over the cloud (the
+    points of the cells near them, in id order: the same neighbours and order as over the
+    whole cloud, at a cost that follows the centres)."""
     radius = kernel.h * cloud.spacing
-    crop = _within(cloud.x, cloud.x[centres], radius * (1.0 + 1e-6))
+    crop = grid.near(cloud.x[centres], radius * (1.0 + 1e-6))
     points = cloud.x[crop]
     family = FAMILIES[kernel.family]
     interp = build_interpolants(
@@ -325,12 +326,14 @@ def ensure_stencil_rows(rows: StencilRows, cloud: GaussCloud, ids: np.ndarray,
     if not todo.size:
         return 0
     start = time.perf_counter()
+    if rows.grid is None:
+        rows.grid = CellGrid(cloud.x, kernel.h * cloud.spacing)
     family = FAMILIES[kernel.family]
     refits = family.uses_gamma and kernel.max_spread is not None
     gamma = float(kernel.gamma) if family.uses_gamma else math.nan
     group = np.arange(len(todo))
     for attempt in range(kernel.refit_steps + 1 if refits else 1):
-        interp, lap, columns = _build(kernel, cloud, todo[group], gamma)
+        interp, lap, columns = _build(kernel, cloud, todo[group], gamma, rows.grid)
         spread, bound = _spread_and_bound(interp.indptr, columns, lap, todo[group])
         _store(rows, todo[group], interp.indptr, columns, interp.dN, lap, bound, gamma)
         if not refits:

@@ -58,6 +58,7 @@ from sphpf.discretization import gauss_band as gb
 from sphpf.driver.schedule import run_time
 from sphpf.integrators import Stages, run_clock
 from sphpf.io import pack, unpack
+from sphpf.neighbors import CellGrid
 from sphpf.solvers.band import band_bounds, psi_dt_bound
 from sphpf.solvers.gauss_band import GaussBandSolver
 from sphpf.solvers.sph_pfm import PHASE_RANGE, growth_horizon, step_bounds
@@ -113,6 +114,7 @@ class GaussBandStepper:
         width = band.interface_width(params.eps_bar)
         check_half_width(nb, self.kernel.h * cloud.spacing, width)
         self.widths = (nb.half_width * width, nb.rebuild_margin * width)
+        self.set_grid = CellGrid(cloud.x[:cloud.n], self.widths[1])
         self.pairs = gb.crossing_pairs(cloud)
         spectrum = disc.spectrum(growth_horizon(params, run_time(config, problem.t_end)))
         self.bounds = step_bounds(disc.ops, params, spectrum)
@@ -194,7 +196,8 @@ class GaussBandStepper:
 
     def _band(self, psi, previous) -> tuple[gb.GaussSets, int]:
         """The sets around ``psi``'s interface with every row they need; rows built."""
-        sets = gb.band_sets(self.cloud, psi, self.nb.tol, self.pairs, *self.widths, previous)
+        sets = gb.band_sets(self.cloud, psi, self.nb.tol, self.pairs, *self.widths, previous,
+                            self.set_grid)
         added = self.rows_for(sets.new)
         coefficient = gb.coefficient_set(self.cloud, self.rows, sets.active)
         added += self.rows_for(coefficient)
