@@ -43,7 +43,9 @@ def transfer_rows(lattice: Lattice, disc):
                                    disc.particles.volume[disc.ghosts.parent]])
     ghost_matrix = disc.ops.ghost_map()
     rows = TransferRows(np.full(lattice.size, -1, dtype=np.int64))
-    grid = CellGrid(points, TRANSFER_H * disc.particles.spacing)
+    # cells a hair wider than the support radius: a crop is a node's cell and the eight
+    # around it
+    grid = CellGrid(points, 1.001 * TRANSFER_H * disc.particles.spacing)
 
     def transfer(ids) -> int:
         return ensure_rows(rows, lattice, ids, disc.particles.x, points, ghost_matrix,

@@ -54,6 +54,9 @@ GAUSS_DEGREES = {1: 1, 2: 3, 4: 6, 5: 7, 6: 12}
 SPACING_MATCH = 0.1
 #: neighbours closer than this many mean spacings share a 0.5 crossing (a sharp seed)
 CROSSING_REACH = 1.5
+#: a crop's cells are this much wider than the reach they serve (a reach just under a whole
+#: number of cells: no cell more than needed, :class:`sphpf.neighbors.CellGrid`)
+CELL_OVER_REACH = 1.001
 
 
 def mean_spacings(mesh) -> dict[int, float]:
@@ -174,6 +177,12 @@ def interface_points(cloud: GaussCloud, psi: np.ndarray, tol: float, pairs: np.n
     return np.flatnonzero(mask)
 
 
+def set_grid(cloud: GaussCloud, half_width: float) -> CellGrid:
+    """The cells :func:`band_sets` searches by: a third of ``half_width`` a side, so that
+    the points within half_width of the interface lie within three cells of it."""
+    return CellGrid(cloud.x[:cloud.n], CELL_OVER_REACH * half_width / 3.0)
+
+
 def band_sets(cloud: GaussCloud, psi: np.ndarray, tol: float, pairs: np.ndarray,
               half_width: float, margin: float, previous: np.ndarray | None = None,
               grid: CellGrid | None = None) -> GaussSets:
@@ -187,7 +196,7 @@ def band_sets(cloud: GaussCloud, psi: np.ndarray, tol: float, pairs: np.ndarray,
         raise NumericalError("the narrow band found no interface: psi has no value in "
                              f"(narrow_band.tol, 1 - narrow_band.tol) = ({tol:g}, {1 - tol:g})")
     x = cloud.x[:cloud.n]
-    grid = CellGrid(x, margin) if grid is None else grid
+    grid = set_grid(cloud, half_width) if grid is None else grid
     centres = x[interface]
     reach = half_width * (1.0 + 1e-10)
     near = grid.near(centres, reach)
@@ -278,7 +287,9 @@ class StencilRows:
     ``gershgorin[r] = |L_ii| + sum_j |L_ij|``; ``gamma[r]`` its RBF shape parameter."""
 
     row_of: np.ndarray
-    index: np.ndarray = field(default_factory=lambda: np.zeros((0, 1), np.int64))
+    # int32 ids (a cloud of fewer than 2^31 points): the psi step streams every active
+    # row, and the step reads this array itself, not a copy made at each rebuild
+    index: np.ndarray = field(default_factory=lambda: np.zeros((0, 1), np.int32))
     dNdx: np.ndarray = field(default_factory=lambda: np.zeros((0, 1)))
     dNdy: np.ndarray = field(default_factory=lambda: np.zeros((0, 1)))
     lap: np.ndarray = field(default_factory=lambda: np.zeros((0, 1)))
@@ -325,9 +336,13 @@ def ensure_stencil_rows(rows: StencilRows, cloud: GaussCloud, ids: np.ndarray,
     todo = np.unique(ids[rows.row_of[ids] < 0])
     if not todo.size:
         return 0
+    if cloud.size >= 2**31:
+        raise ValueError("a Gauss band of 2^31 points or more does not fit int32 row ids")
     start = time.perf_counter()
     if rows.grid is None:
-        rows.grid = CellGrid(cloud.x, kernel.h * cloud.spacing)
+        # cells a hair wider than the support radius: a crop is a centre's cell and the
+        # eight around it
+        rows.grid = CellGrid(cloud.x, CELL_OVER_REACH * kernel.h * cloud.spacing)
     family = FAMILIES[kernel.family]
     refits = family.uses_gamma and kernel.max_spread is not None
     gamma = float(kernel.gamma) if family.uses_gamma else math.nan

@@ -121,9 +121,10 @@ class GaussBandSolver(BandStepper):
         """The cached stencil rows (a ``gauss_band.StencilRows``, possibly grown)."""
         if (rows.row_of[self.coefficient] < 0).any():
             raise ValueError("a coefficient point of the band has no stencil row")
-        # both passes stream every active row: int32 ids cut a quarter of their bytes
-        index = rows.index.astype(np.int32 if rows.row_of.shape[0] < 2**31 else np.int64)
-        self.stencil_rows = (rows.row_of, index, rows.length, rows.dNdx, rows.dNdy, rows.lap)
+        # the rows' own arrays (their ids int32: both passes stream every active row), not a
+        # copy: a rebuild's cost follows the rows it adds, not all the rows built so far
+        self.stencil_rows = (rows.row_of, rows.index, rows.length, rows.dNdx, rows.dNdy,
+                             rows.lap)
 
     def advance_psi(self) -> None:
         """Eq. 37's coefficients on the coefficient set (ghosts: their parents'), then one

@@ -58,7 +58,6 @@ from sphpf.discretization import gauss_band as gb
 from sphpf.driver.schedule import run_time
 from sphpf.integrators import Stages, run_clock
 from sphpf.io import pack, unpack
-from sphpf.neighbors import CellGrid
 from sphpf.solvers.band import band_bounds, psi_dt_bound
 from sphpf.solvers.gauss_band import GaussBandSolver
 from sphpf.solvers.sph_pfm import PHASE_RANGE, growth_horizon, step_bounds
@@ -114,8 +113,9 @@ class GaussBandStepper:
         width = band.interface_width(params.eps_bar)
         check_half_width(nb, self.kernel.h * cloud.spacing, width)
         self.widths = (nb.half_width * width, nb.rebuild_margin * width)
-        self.set_grid = CellGrid(cloud.x[:cloud.n], self.widths[1])
+        self.set_grid = gb.set_grid(cloud, self.widths[0])
         self.pairs = gb.crossing_pairs(cloud)
+        self.ghosts = (cloud.ghost_ids, cloud.ghost_map())  # the same for every band
         spectrum = disc.spectrum(growth_horizon(params, run_time(config, problem.t_end)))
         self.bounds = step_bounds(disc.ops, params, spectrum)
         if self.bounds.growing:
@@ -228,7 +228,7 @@ class GaussBandStepper:
     def _set_band(self) -> None:
         sets = self.sets
         self.solver.set_band(sets.active, sets.coefficient, sets.watch, self.transfer_rows,
-                             (self.cloud.ghost_ids, self.cloud.ghost_map()))
+                             self.ghosts)
         self.solver.set_stencil_rows(self.rows)
 
     @property
