@@ -57,6 +57,9 @@ def run_case(code: Path, overrides: list[str], out: Path, caches: dict) -> dict:
     if "rebuild_seconds" in ds:
         row["rebuilds"] = {name: ds[f"rebuild_{name}"].values.tolist()
                            for name in ("step", "added", "size", "seconds")}
+        # the rebuilds' seconds in the rows and in the bound (absent before issue 28)
+        row["parts"] = {part: float(ds.attrs.get(f"band_rebuild_{part}_seconds", np.nan))
+                        for part in ("rows", "bound")}
     return row
 
 
@@ -94,6 +97,7 @@ def measure(code: Path, label: str, repeats: int, out: Path) -> dict:
     gauss = min(runs["gauss"], key=lambda r: r["wall_s"])
     seconds = np.asarray(gauss["rebuilds"]["seconds"])
     summary["gauss"].update(rebuilds=gauss["rebuilds"], fit=fit(gauss["rebuilds"]),
+                            parts=gauss["parts"],
                             rebuild_s=float(seconds.sum()),
                             rebuild_share=float(seconds.sum() / gauss["loop_s"]))
     summary["ratio"] = summary["gauss"]["wall_s"] / summary["lattice"]["wall_s"]
@@ -122,6 +126,14 @@ def report(out: Path) -> Path:
             f"{min(g['loops_s']):.1f} | {min(lat['loops_s']):.1f} | "
             f"{len(g['rebuilds']['seconds'])} | {g['rebuild_s']:.2f} | "
             f"{100 * g['rebuild_share']:.1f} % | {min(loads):.1f}-{max(loads):.1f} |")
+    split = [f"{r['label']}: rows (stencil and Eq. 34) {r['gauss']['parts']['rows']:.2f} s, "
+             f"the bound's measurement {r['gauss']['parts']['bound']:.2f} s, the rest (sets, "
+             "coefficient set, the solver's band) "
+             f"{r['gauss']['rebuild_s'] - sum(r['gauss']['parts'].values()):.2f} s"
+             for r in results if "parts" in r["gauss"]
+             and not np.isnan(r["gauss"]["parts"]["rows"])]
+    if split:
+        lines += ["", "Of the Gauss run's rebuild seconds: " + "; ".join(split) + "."]
     lines += ["", "tip(0.2) with all digits: " + "; ".join(
         f"{r['label']}: Gauss {r['gauss']['tip']!r}, lattice {r['lattice']['tip']!r}"
         for r in results) + ".", "",

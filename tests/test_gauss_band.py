@@ -18,6 +18,7 @@ from sphpf.discretization import band_rows
 from sphpf.discretization import gauss_band as gb
 from sphpf.geometry import meshing, shapes
 from sphpf.io import load
+from sphpf.neighbors import CellGrid
 from sphpf.particles import gauss_points
 from sphpf.runner import RunInterrupted, run, validate
 from sphpf.solvers.band import psi_dt_bound
@@ -149,6 +150,52 @@ def test_band_sets_match_a_brute_force_search():
     edge[edge > 0.06 + 0.03] = np.inf  # beyond half_width + margin: not measured
     np.testing.assert_allclose(sets.edge_distance, edge, rtol=1e-12)
     assert np.array_equal(sets.watch, sets.active[edge <= 0.03]) and len(sets.watch) > 10
+
+
+def test_rebuilt_bands_equal_a_search_over_the_whole_cloud(cache_dir):
+    """After three rebuilds, whose searches ran over the cells near their points only: the
+    sets equal those of a search over the whole cloud (one cell), and every cached stencil
+    and Eq. 34 row equals the row built in one batch over all points, bit for bit; the step
+    reads the cache's own arrays, not a copy of an earlier band's."""
+    from sphpf.scenes.dendrite import problem
+
+    config = validate(composed(*SMALL, *GAUSS, "cache.enabled=true", f"cache.dir={cache_dir}"))
+    stepper = GaussBandStepper(config, problem(config))
+    while len(stepper.rebuild_log["step"]) < 3:
+        previous = stepper.sets.active  # the band before the step's rebuild, if it has one
+        stepper.advance()
+    cloud, whole = stepper.cloud, 10.0 * np.ptp(stepper.cloud.x)  # one cell holds them all
+    sets = stepper.sets  # the third rebuild's, from psi as it is now
+    scratch = gb.band_sets(cloud, stepper.solver.psi, config.narrow_band.tol, stepper.pairs,
+                           *stepper.widths, previous, CellGrid(cloud.x[:cloud.n], whole))
+    for name in ("active", "watch", "edge_distance", "new"):
+        assert np.array_equal(getattr(sets, name), getattr(scratch, name)), name
+    rows = stepper.rows
+    built = np.flatnonzero(rows.row_of >= 0)
+    assert len(built) > len(sets.active) and len(sets.new) > 0
+    one = gb.StencilRows(np.full(cloud.n, -1, dtype=np.int64), grid=CellGrid(cloud.x, whole))
+    gb.ensure_stencil_rows(one, cloud, built, stepper.kernel)
+    r, s = rows.row_of[built], one.row_of[built]
+    for name in ("index", "dNdx", "dNdy", "lap"):
+        a, b = getattr(rows, name)[r], getattr(one, name)[s]
+        common = min(a.shape[1], b.shape[1])
+        assert np.array_equal(a[:, :common], b[:, :common]), name
+        assert not a[:, common:].any() and not b[:, common:].any(), name
+    for name in ("length", "gershgorin", "gamma"):
+        assert np.array_equal(getattr(rows, name)[r], getattr(one, name)[s], equal_nan=True), name
+    assert np.array_equal(gb.coefficient_set(cloud, rows, sets.active), sets.coefficient)
+    disc, transfer = stepper.disc, stepper.transfer_rows
+    points = np.vstack([disc.particles.x, disc.ghosts.x])
+    volume = np.concatenate([disc.particles.volume, disc.particles.volume[disc.ghosts.parent]])
+    full = band_rows.TransferRows(np.full(cloud.size, -1, dtype=np.int64))
+    ids = np.flatnonzero(transfer.row_of >= 0)
+    band_rows.ensure_rows(full, cloud, ids, disc.particles.x, points, disc.ops.ghost_map(),
+                          volume, disc.particles.spacing)  # no grid: over all points
+    for name in ("index", "weight"):
+        a, b = getattr(transfer, name)[transfer.row_of[ids]], getattr(full, name)[full.row_of[ids]]
+        assert a.shape == b.shape and np.array_equal(a, b), name
+    solver_rows = stepper.solver.stencil_rows
+    assert solver_rows[1] is rows.index and solver_rows[5] is rows.lap
 
 
 def test_latent_heat_returns_to_the_domain_exactly(stepper):

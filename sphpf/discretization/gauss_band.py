@@ -28,6 +28,12 @@ rows, built for new particles only and cached by particle id.
   Each row also stores its Gershgorin measure ``|L_ii| + sum_j |L_ij|`` (the difference
   form's diagonal and off-diagonal weights), which bounds the spectral radius of any active
   operator made of such rows (the step's bound, :mod:`sphpf.steppers.gauss_band`).
+- the searches of a rebuild (issue 28) run over the points of the cells near the points
+  they are asked about (:class:`sphpf.neighbors.CellGrid`: a row's crop, the sets' active
+  candidates and their inactive neighbours), not over the whole cloud or the bounding box
+  of the interface: each cell set is a superset of what the search needs, in id order, so
+  rows and sets are those of a search over the whole cloud, bit for bit, while a row costs
+  the same whatever the band's size.
 """
 
 from __future__ import annotations
@@ -38,6 +44,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
+from numba import njit
 from scipy.spatial import cKDTree
 
 from sphpf import ConfigError, NumericalError
@@ -197,19 +204,30 @@ def band_sets(cloud: GaussCloud, psi: np.ndarray, tol: float, pairs: np.ndarray,
                              f"(narrow_band.tol, 1 - narrow_band.tol) = ({tol:g}, {1 - tol:g})")
     x = cloud.x[:cloud.n]
     grid = set_grid(cloud, half_width) if grid is None else grid
-    centres = x[interface]
     reach = half_width * (1.0 + 1e-10)
-    near = grid.near(centres, reach)
-    distance, _ = cKDTree(centres).query(x[near], distance_upper_bound=reach)
     is_active = np.zeros(cloud.n, bool)
-    is_active[near[np.isfinite(distance)]] = True
+    is_active[interface] = True  # at distance 0 from the interface
+    # the other points within half_width of the interface: among the cells near it, the
+    # distances to the interface points near them (each point's nearest is among those)
+    near = grid.near(x[interface], reach)
+    near = near[~is_active[near]]
+    if len(near):
+        around = grid.near(x[near], reach)
+        centres = around[is_active[around]]
+        distance, _ = cKDTree(x[centres]).query(x[near], distance_upper_bound=reach)
+        is_active[near[np.isfinite(distance)]] = True
     active = np.flatnonzero(is_active)
-    around = grid.near(x[active], half_width + margin)
-    outside = around[~is_active[around]]
     # the nearest inactive point, where it is within half_width + margin (beyond: inf, no
-    # watch point and no margin to report)
-    edge = cKDTree(x[outside]).query(x[active], distance_upper_bound=half_width + margin)[0] \
-        if len(outside) else np.full(len(active), np.inf)
+    # watch point and no margin to report): asked of the active points in the cells near an
+    # inactive point within that reach of the band only (the others are farther from all)
+    far = half_width + margin
+    around = grid.near(x[active], far)
+    outside = around[~is_active[around]]
+    edge = np.full(len(active), np.inf)
+    if len(outside):
+        around = grid.near(x[outside], far)
+        asked = np.searchsorted(active, around[is_active[around]])
+        edge[asked] = cKDTree(x[outside]).query(x[active[asked]], distance_upper_bound=far)[0]
     watch = active[edge <= margin]
     new = active if previous is None else np.setdiff1d(active, previous, assume_unique=True)
     return GaussSets(active, np.zeros(0, np.int64), watch, edge, new)
@@ -233,27 +251,49 @@ def active_operator(cloud: GaussCloud, rows: StencilRows, active: np.ndarray) ->
     stepped), assembled from the cached rows: the matrix whose spectral radius bounds the
     step (:mod:`sphpf.steppers.gauss_band`). Each row is its diagonal then its stepped
     neighbours in row order (a parent read twice stays two entries: their sum is the
-    matrix's), written straight into CSR."""
-    r = rows.row_of[active]
-    mask = np.arange(rows.index.shape[1])[None, :] < rows.length[r][:, None]
-    size = len(active)
-    w = rows.lap[r][mask]
-    i = np.repeat(np.arange(size), rows.length[r])
+    matrix's), written straight into CSR (:func:`_active_csr`)."""
     position = np.full(cloud.n, -1, dtype=np.int64)
-    position[active] = np.arange(size)
-    column = position[cloud.parent_of(rows.index[r][mask])]
-    stepped = column >= 0
-    per_row = np.bincount(i[stepped], minlength=size) + 1
-    indptr = np.concatenate([[0], np.cumsum(per_row)])
-    indices = np.empty(indptr[-1], dtype=np.int64)
-    data = np.empty(indptr[-1])
-    diagonal = indptr[:-1]
-    indices[diagonal] = np.arange(size)
-    data[diagonal] = -np.bincount(i, weights=w, minlength=size)
-    slots = np.ones(indptr[-1], bool)
-    slots[diagonal] = False
-    indices[slots], data[slots] = column[stepped], w[stepped]
-    return sp.csr_matrix((data, indices, indptr), shape=(size, size))
+    position[active] = np.arange(len(active))
+    indptr, indices, data = _active_csr(np.ascontiguousarray(active, dtype=np.int64),
+                                        rows.row_of, rows.index, rows.length, rows.lap,
+                                        position, cloud.ghost_parent, cloud.n)
+    return sp.csr_matrix((data, indices, indptr), shape=(len(active), len(active)))
+
+
+@njit(cache=True)
+def _active_csr(active, row_of, index, length, lap, position, ghost_parent, n):
+    """:func:`active_operator`'s CSR arrays: a pass to count each row's stepped
+    neighbours, a pass to write them (the diagonal: minus the row's weights summed in row
+    order)."""
+    size = active.shape[0]
+    indptr = np.zeros(size + 1, np.int64)
+    for k in range(size):
+        r = row_of[active[k]]
+        count = 1
+        for m in range(length[r]):
+            j = index[r, m]
+            if position[j if j < n else ghost_parent[j - n]] >= 0:
+                count += 1
+        indptr[k + 1] = indptr[k] + count
+    indices = np.empty(indptr[size], np.int64)
+    data = np.empty(indptr[size])
+    for k in range(size):
+        r = row_of[active[k]]
+        diagonal = indptr[k]
+        slot = diagonal + 1
+        total = 0.0
+        for m in range(length[r]):
+            weight = lap[r, m]
+            total += weight
+            j = index[r, m]
+            column = position[j if j < n else ghost_parent[j - n]]
+            if column >= 0:
+                indices[slot] = column
+                data[slot] = weight
+                slot += 1
+        indices[diagonal] = k
+        data[diagonal] = -total
+    return indptr, indices, data
 
 
 def with_coefficients(sets: GaussSets, coefficient: np.ndarray) -> GaussSets:

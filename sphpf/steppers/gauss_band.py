@@ -35,6 +35,16 @@ the measured radius for MLS-S4 (1.9x for RBF-GE) on the Gauss points of degree 2
 largest is reported (``band_gershgorin_rho``). Not screened: modes of the band operator
 that grow at any dt (the domain particles' spectrum is screened as always).
 
+A rebuild's cost (issue 28; ``benchmarks/gauss_band_rebuild.py``): the stencil and
+Eq. 34 rows of the points new to the band (their neighbour searches over the cells near them),
+the sets (searches over the cells around the interface and the active points), the
+coefficient set, and the bound's measurement above; the step then reads the rows' own arrays
+(no copy of all rows built so far). The measurement stays one per band and over the whole
+active operator: a radius of a non-normal operator is not bounded by its parts' radii, so a
+guarantee for the band takes the band; it and the sets' searches are the part that grows
+with the band's size (sub-microsecond to a few microseconds a point), the rows' the part
+that grows with the points added.
+
 A checkpoint holds the solver's state (psi on the cloud and its ghosts, T, the steps, the
 latent heat, psi's substeps), ``rho``, the index sets and the ids that have stencil and
 Eq. 34 rows (built again in one batch on resume: a row depends on its point alone) and the
@@ -216,6 +226,8 @@ class GaussBandStepper:
             shared=self.nb.coupling == "shared")
         self.heat0 = float(disc.particles.volume @ solver.T[:self.n])
         self.rebuild_log = {"step": [], "added": [], "size": [], "seconds": []}
+        # this process's rebuild seconds in the rows (stencil and Eq. 34) and the bound
+        self.rebuild_parts = {"rows": 0.0, "bound": 0.0}
         if resume is not None:
             solver.restore(resume)
             self.rebuild_log.update(unpack("rebuild", resume))
@@ -263,8 +275,13 @@ class GaussBandStepper:
         new to it, the bound checked against them; the log gains (step, rows added, active
         points, seconds)."""
         began = time.perf_counter()
+        rows_before = self.rows.built_seconds + self.transfer_rows.built_seconds
         self.sets, added = self._band(self.solver.psi, self.sets.active)
+        measured = time.perf_counter()
         self._keep_bound(self._radius())
+        self.rebuild_parts["bound"] += time.perf_counter() - measured
+        self.rebuild_parts["rows"] += self.rows.built_seconds + \
+            self.transfer_rows.built_seconds - rows_before
         self._set_band()
         for key, value in zip(self.rebuild_log, (self.solver.steps, added,
                                                  len(self.sets.active),
@@ -332,6 +349,8 @@ class GaussBandStepper:
                 "band_substeps": int(self.solver.substeps),
                 "heat_substeps": int(self.solver.heat_substeps),
                 "band_rebuild_seconds": float(sum(self.rebuild_log["seconds"])),
+                **{f"band_rebuild_{part}_seconds": float(seconds)
+                   for part, seconds in self.rebuild_parts.items()},
                 "band_stencil_rows": int(self.rows.count),
                 "band_stencil_rows_seconds": float(self.rows.built_seconds),
                 "band_rows_built": int(self.transfer_rows.count),
