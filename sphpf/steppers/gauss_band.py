@@ -20,7 +20,7 @@ which does not conserve the band's.
 
 The time step is the active operator's own bound, kept a guarantee at every rebuild: the
 unit Laplacian psi's step applies on the active points (:func:`sphpf.discretization.
-gauss_band.active_operator`, assembled from the cached rows in ~10 ms) has its spectral
+gauss_band.active_operator`, assembled from the cached rows) has its spectral
 radius measured by the existing stability code (:func:`sphpf.stability.spectral_radius`:
 ARPACK's largest-magnitude Ritz values, ~30 ms at 30,000 active points, as the domain
 particles' bound takes them) for the first band and again for each rebuilt one. The bound
@@ -35,15 +35,18 @@ the measured radius for MLS-S4 (1.9x for RBF-GE) on the Gauss points of degree 2
 largest is reported (``band_gershgorin_rho``). Not screened: modes of the band operator
 that grow at any dt (the domain particles' spectrum is screened as always).
 
-A rebuild's cost (issue 28; ``benchmarks/gauss_band_rebuild.py``): the stencil and
-Eq. 34 rows of the points new to the band (their neighbour searches over the cells near them),
-the sets (searches over the cells around the interface and the active points), the
-coefficient set, and the bound's measurement above; the step then reads the rows' own arrays
-(no copy of all rows built so far). The measurement stays one per band and over the whole
-active operator: a radius of a non-normal operator is not bounded by its parts' radii, so a
-guarantee for the band takes the band; it and the sets' searches are the part that grows
-with the band's size (sub-microsecond to a few microseconds a point), the rows' the part
-that grows with the points added.
+A rebuild's cost (issue 28; ``benchmarks/gauss_band_rebuild.py``): the stencil and Eq. 34
+rows of the points new to the band, their neighbour searches over the cells near them
+(:class:`sphpf.neighbors.CellGrid`), not over the cloud or the domain; the sets, their
+searches over the cells around the interface; the coefficient set; and the bound's
+measurement above; the step then reads the rows' own arrays (no copy of all rows built so
+far). The measurement stays one per band, over the whole active operator (assembled by a
+Numba kernel, ~3 ms at 45,000 points): the operator is not normal, so a band's radius is not
+bounded by the radii of its parts or of the band before, and a measured bound on the band
+takes the band (a principal submatrix's 2-norm is bounded by the whole's, and measured 1.0003
+to 1.0009 times the radius here, but a superset's measurement costs more than the band's).
+It (ARPACK, ~3 us a point) and the sets' searches (~1 us a point) are what still grows with
+the band's size; the rows grow with the points added.
 
 A checkpoint holds the solver's state (psi on the cloud and its ghosts, T, the steps, the
 latent heat, psi's substeps), ``rho``, the index sets and the ids that have stencil and
