@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from sphpf.neighbors import radius_neighbors
+from sphpf.neighbors import CellGrid, radius_neighbors
 
 
 @pytest.mark.parametrize("dim,n_points,radius", [(1, 300, 0.02), (2, 400, 0.11), (3, 500, 0.3)])
@@ -35,3 +35,20 @@ def test_self_pairs_kept_and_rows_sorted():
         row = indices[indptr[i]:indptr[i + 1]]
         assert i in row
         assert np.all(np.diff(row) > 0)
+
+
+@pytest.mark.parametrize("size,distance", [(0.05, 0.0499), (0.05, 0.05), (0.03, 0.11),
+                                           (0.2, 0.01)])
+def test_cell_grid_near_holds_every_point_within_the_distance(size, distance):
+    """CellGrid.near: ascending ids, a superset of the brute-force ball of every query point
+    (query points off the grid too), and no point of a cell beyond its reach."""
+    rng = np.random.default_rng(7)
+    points = rng.uniform(0, 1, (2000, 2))
+    grid = CellGrid(points, size)
+    queries = rng.uniform(-0.1, 1.1, (15, 2))
+    near = grid.near(queries, distance)
+    assert np.all(np.diff(near) > 0)
+    gap = np.linalg.norm(points[:, None, :] - queries[None, :, :], axis=2).min(axis=1)
+    assert np.isin(np.flatnonzero(gap <= distance), near).all()
+    reach = int(np.floor(distance / size * (1 + 1e-9))) + 1
+    assert gap[near].max() <= np.sqrt(2) * (reach + 1) * size
