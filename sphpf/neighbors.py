@@ -13,6 +13,9 @@ from scipy.ndimage import maximum_filter1d
 from scipy.spatial import cKDTree
 
 _MISSING = np.iinfo(np.int64).max
+#: a cell grid serving one reach takes cells this much wider than it: a reach just under a
+#: whole number of cells, so :meth:`CellGrid.near` gathers no ring of cells more than needed
+CELL_OVER_REACH = 1.001
 
 
 def radius_neighbors(
@@ -88,9 +91,11 @@ def _chunk_neighbors(tree, centers, cap, k, n_points):
 
 class CellGrid:
     """Points binned into square cells of side ``size``, for the ids near a few points
-    without a pass over all of them: :meth:`near` gathers the cells within reach, so its
-    cost follows the points it is asked about, not the whole set (the Gauss band's
-    rebuilds: the rows of the points new to the band, issue 28)."""
+    without a search over all of them: :meth:`near` gathers the cells within reach, so its
+    cost follows the points it is asked about and the points it returns, plus one pass over
+    the grid's cells (bytes, a few ten thousand of them for a band's reach in the disk of
+    the default job); the Gauss band's rebuilds (issue 28): the rows of the points new to
+    the band."""
 
     def __init__(self, points: np.ndarray, size: float):
         points = np.asarray(points, dtype=np.float64)

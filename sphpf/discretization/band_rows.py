@@ -14,7 +14,7 @@ import scipy.sparse as sp
 
 from sphpf.approx import build_interpolants
 from sphpf.discretization.band import Lattice
-from sphpf.neighbors import CellGrid
+from sphpf.neighbors import CELL_OVER_REACH, CellGrid
 
 #: Eq. 34's family for T at band nodes: MLS-S4 (as the tip probes), whose rows at points
 #: between particles stay close to positive; near-flat RBF rows can oscillate there
@@ -45,7 +45,7 @@ def transfer_rows(lattice: Lattice, disc):
     rows = TransferRows(np.full(lattice.size, -1, dtype=np.int64))
     # cells a hair wider than the support radius: a crop is a node's cell and the eight
     # around it
-    grid = CellGrid(points, 1.001 * TRANSFER_H * disc.particles.spacing)
+    grid = CellGrid(points, CELL_OVER_REACH * TRANSFER_H * disc.particles.spacing)
 
     def transfer(ids) -> int:
         return ensure_rows(rows, lattice, ids, disc.particles.x, points, ghost_matrix,

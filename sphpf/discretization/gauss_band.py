@@ -50,7 +50,7 @@ from scipy.spatial import cKDTree
 from sphpf import ConfigError, NumericalError
 from sphpf.approx import FAMILIES, build_interpolants
 from sphpf.geometry.curves import closest_on_polylines
-from sphpf.neighbors import CellGrid
+from sphpf.neighbors import CELL_OVER_REACH, CellGrid
 from sphpf.operators import laplacian_weights
 from sphpf.particles import refinement_particles
 
@@ -61,9 +61,6 @@ GAUSS_DEGREES = {1: 1, 2: 3, 4: 6, 5: 7, 6: 12}
 SPACING_MATCH = 0.1
 #: neighbours closer than this many mean spacings share a 0.5 crossing (a sharp seed)
 CROSSING_REACH = 1.5
-#: a crop's cells are this much wider than the reach they serve (a reach just under a whole
-#: number of cells: no cell more than needed, :class:`sphpf.neighbors.CellGrid`)
-CELL_OVER_REACH = 1.001
 
 
 def mean_spacings(mesh) -> dict[int, float]:
