@@ -396,7 +396,8 @@ def test_band_rows_take_the_cloud_as_the_lattice_does(stepper):
 def test_the_gauss_band_grows_the_same_tip_at_45_degrees(tmp_path):
     """The model is isotropic but for its own anisotropy, which turns with theta0: the tip at
     theta0 = 45 equals the tip at 0 (tanh seed, disk of radius 1.5, t = 0.1). Measured:
-    +0.11 % on the Gauss band, -1.08 % on the lattice band's plain MLS-S4 stencil (the
+    +0.11 % on the Gauss band, +0.165 % with its rows RBF-PHS's (``narrow_band.kernel=
+    rbf_phs``: r^3, degree 3), -1.08 % on the lattice band's plain MLS-S4 stencil (the
     lattice's axes), which this test tells apart."""
     base = ["geometry.radius=1.5", "geometry.centre=[1.5,1.5]", "t_end=0.1",
             "scene.width=0.0282843", "output.plot=false", "output.every=100"]
@@ -406,7 +407,10 @@ def test_the_gauss_band_grows_the_same_tip_at_45_degrees(tmp_path):
         return float(ds.tip_distance.values[-1])
 
     gauss = [tip(*GAUSS, f"model.theta0={a}", where=f"g{a}") for a in (0, 45)]
+    phs = [tip(*GAUSS, "narrow_band.kernel=rbf_phs", f"model.theta0={a}", where=f"p{a}")
+           for a in (0, 45)]
     lattice = [tip("narrow_band=on", "narrow_band.kernel=mls_s4", "narrow_band.spacing=0.02",
                    f"model.theta0={a}", where=f"l{a}") for a in (0, 45)]
     assert abs(gauss[1] / gauss[0] - 1) < 2.5e-3
+    assert abs(phs[1] / phs[0] - 1) < 2.5e-3
     assert abs(lattice[1] / lattice[0] - 1) > 5e-3
