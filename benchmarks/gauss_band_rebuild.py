@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import statistics
 import subprocess
 import sys
@@ -78,12 +79,16 @@ def fit(rebuilds: dict) -> dict:
 def measure(code: Path, label: str, repeats: int, out: Path) -> dict:
     work = Path(tempfile.mkdtemp(prefix="gauss_rebuild_"))
     caches = {"numba": str(work / "numba"), "discretization": str(work / "cache")}
-    for name, overrides in CASES.items():  # compile and fill the caches
-        run_case(code, overrides, work / f"first_{name}", caches)
     runs: dict[str, list[dict]] = {name: [] for name in CASES}
-    for repeat in range(repeats):
-        for name, overrides in CASES.items():
-            runs[name].append(run_case(code, overrides, work / f"{name}_{repeat}", caches))
+    try:
+        for name, overrides in CASES.items():  # compile and fill the caches
+            run_case(code, overrides, work / f"first_{name}", caches)
+        for repeat in range(repeats):
+            for name, overrides in CASES.items():
+                runs[name].append(run_case(code, overrides, work / f"{name}_{repeat}",
+                                           caches))
+    finally:
+        shutil.rmtree(work, ignore_errors=True)  # the runs' files and caches: scratch
     summary: dict = {"label": label, "code": str(code), "repeats": repeats,
                      "threads": os.environ.get("NUMBA_NUM_THREADS", "all"),
                      "cores": os.cpu_count()}
