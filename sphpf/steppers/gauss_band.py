@@ -20,7 +20,7 @@ which does not conserve the band's.
 
 The time step is the active operator's own bound, kept a guarantee at every rebuild: the
 unit Laplacian psi's step applies on the active points (:func:`sphpf.discretization.
-gauss_band.active_operator`, assembled from the cached rows in ~10 ms) has its spectral
+gauss_band.active_operator`, assembled from the cached rows) has its spectral
 radius measured by the existing stability code (:func:`sphpf.stability.spectral_radius`:
 ARPACK's largest-magnitude Ritz values, ~30 ms at 30,000 active points, as the domain
 particles' bound takes them) for the first band and again for each rebuilt one. The bound
@@ -34,6 +34,19 @@ domain particles' bound, as the lattice band's. Each row also stores its Gershgo
 the measured radius for MLS-S4 (1.9x for RBF-GE) on the Gauss points of degree 2: the
 largest is reported (``band_gershgorin_rho``). Not screened: modes of the band operator
 that grow at any dt (the domain particles' spectrum is screened as always).
+
+A rebuild's cost (issue 28; ``benchmarks/gauss_band_rebuild.py``): the stencil and Eq. 34
+rows of the points new to the band, their neighbour searches over the cells near them
+(:class:`sphpf.neighbors.CellGrid`), not over the cloud or the domain; the sets, their
+searches over the cells around the interface; the coefficient set; and the bound's
+measurement above; the step then reads the rows' own arrays (no copy of all rows built so
+far). The measurement stays one per band, over the whole active operator (assembled by a
+Numba kernel, ~3 ms at 45,000 points): the operator is not normal, so a band's radius is not
+bounded by the radii of its parts or of the band before, and a measured bound on the band
+takes the band (a principal submatrix's 2-norm is bounded by the whole's, and measured 1.0003
+to 1.0009 times the radius here, but a superset's measurement costs more than the band's).
+It (ARPACK, ~3 us a point) and the sets' searches (~1 us a point) are what still grows with
+the band's size; the rows grow with the points added.
 
 A checkpoint holds the solver's state (psi on the cloud and its ghosts, T, the steps, the
 latent heat, psi's substeps), ``rho``, the index sets and the ids that have stencil and
@@ -113,7 +126,9 @@ class GaussBandStepper:
         width = band.interface_width(params.eps_bar)
         check_half_width(nb, self.kernel.h * cloud.spacing, width)
         self.widths = (nb.half_width * width, nb.rebuild_margin * width)
+        self.set_grid = gb.set_grid(cloud, self.widths[0])
         self.pairs = gb.crossing_pairs(cloud)
+        self.ghosts = (cloud.ghost_ids, cloud.ghost_map())  # the same for every band
         spectrum = disc.spectrum(growth_horizon(params, run_time(config, problem.t_end)))
         self.bounds = step_bounds(disc.ops, params, spectrum)
         if self.bounds.growing:
@@ -194,7 +209,8 @@ class GaussBandStepper:
 
     def _band(self, psi, previous) -> tuple[gb.GaussSets, int]:
         """The sets around ``psi``'s interface with every row they need; rows built."""
-        sets = gb.band_sets(self.cloud, psi, self.nb.tol, self.pairs, *self.widths, previous)
+        sets = gb.band_sets(self.cloud, psi, self.nb.tol, self.pairs, *self.widths, previous,
+                            self.set_grid)
         added = self.rows_for(sets.new)
         coefficient = gb.coefficient_set(self.cloud, self.rows, sets.active)
         added += self.rows_for(coefficient)
@@ -213,6 +229,8 @@ class GaussBandStepper:
             shared=self.nb.coupling == "shared")
         self.heat0 = float(disc.particles.volume @ solver.T[:self.n])
         self.rebuild_log = {"step": [], "added": [], "size": [], "seconds": []}
+        # this process's rebuild seconds in the rows (stencil and Eq. 34) and the bound
+        self.rebuild_parts = {"rows": 0.0, "bound": 0.0}
         if resume is not None:
             solver.restore(resume)
             self.rebuild_log.update(unpack("rebuild", resume))
@@ -225,7 +243,7 @@ class GaussBandStepper:
     def _set_band(self) -> None:
         sets = self.sets
         self.solver.set_band(sets.active, sets.coefficient, sets.watch, self.transfer_rows,
-                             (self.cloud.ghost_ids, self.cloud.ghost_map()))
+                             self.ghosts)
         self.solver.set_stencil_rows(self.rows)
 
     @property
@@ -260,8 +278,13 @@ class GaussBandStepper:
         new to it, the bound checked against them; the log gains (step, rows added, active
         points, seconds)."""
         began = time.perf_counter()
+        rows_before = self.rows.built_seconds + self.transfer_rows.built_seconds
         self.sets, added = self._band(self.solver.psi, self.sets.active)
+        measured = time.perf_counter()
         self._keep_bound(self._radius())
+        self.rebuild_parts["bound"] += time.perf_counter() - measured
+        self.rebuild_parts["rows"] += self.rows.built_seconds + \
+            self.transfer_rows.built_seconds - rows_before
         self._set_band()
         for key, value in zip(self.rebuild_log, (self.solver.steps, added,
                                                  len(self.sets.active),
@@ -329,6 +352,8 @@ class GaussBandStepper:
                 "band_substeps": int(self.solver.substeps),
                 "heat_substeps": int(self.solver.heat_substeps),
                 "band_rebuild_seconds": float(sum(self.rebuild_log["seconds"])),
+                **{f"band_rebuild_{part}_seconds": float(seconds)
+                   for part, seconds in self.rebuild_parts.items()},
                 "band_stencil_rows": int(self.rows.count),
                 "band_stencil_rows_seconds": float(self.rows.built_seconds),
                 "band_rows_built": int(self.transfer_rows.count),
