@@ -14,7 +14,10 @@ On fixed particles with interpolants built once, one explicit Euler step is
 with ``L_ij`` the Laplacian weights (Brookshaw's Eq. 22 or their corrected form) and
 ``k`` Eq. 32's conductivity. Domain particles are rows ``0..n-1`` of every point array;
 ghost particles follow, their values a sparse map of domain values (``G``: parent copy,
-Eq. 90, or mirror interpolation), refreshed after every update. The kernels
+Eq. 90, or mirror interpolation), refreshed after every update: psi, T and ``c`` even
+across the wall, the anisotropic flux ``(-a, b)`` reflected (its normal component odd, as the
+FD grid's odd ghosts of ``a`` across x walls and of ``b`` across y walls;
+:func:`flux_reflection`). The kernels
 (:mod:`sphpf.solvers.sph_pfm_kernels`) are Numba, parallel over particles, and allocate
 nothing per step. With ``substeps`` the heat
 equation is sub-cycled inside each phase-field step (its bound is the tighter one).
@@ -44,6 +47,7 @@ from sphpf.solvers.sph_pfm_kernels import (
     advance_karma_rappel,
     advance_kobayashi,
     coefficients,
+    fill_ghost_coefficients,
     fill_ghost_rows,
     fill_ghosts,
     first_bad,
@@ -173,6 +177,45 @@ def choose_dt(dt, bounds: StepBounds, safety: float = 0.9, substeps: int = 1) ->
     return float(dt)
 
 
+#: Domains whose outer walls are the sides of their bounding box (a ghost beyond the box is
+#: reflected across the box's sides: :func:`flux_reflection`).
+BOX_WALLS = ("square", "square_with_hole")
+
+
+def flux_reflection(ghosts, domain) -> np.ndarray:
+    """``(g, 3)``: each ghost's reflection ``R = [[r0, r1], [r1, r2]]`` of the anisotropic flux
+    ``F = (-a, b)`` (:func:`sphpf.solvers.sph_pfm_kernels.fill_ghost_coefficients`).
+
+    Zero flux mirrors psi evenly across the wall; under a mirror the gradient, and with it the
+    flux ``eps eps' (-psi_y, psi_x)`` of a symmetric orientation, is reflected:
+    ``F(x') = (I - 2 n n^T) F(x)``, so its normal component is odd (across y = 0 with
+    theta0 = 0: psi_y odd, eps' odd, so ``a = eps eps' psi_y`` is even and
+    ``b = eps eps' psi_x`` odd; across x = 0 the other way round). Per ghost
+    (``ghosts``: a :class:`sphpf.boundary.maps.GhostMap`, ``domain`` its domain):
+
+    - beyond a side of the box of a domain in :data:`BOX_WALLS`: ``r0 = -1`` beyond an x side,
+      ``r2 = -1`` beyond a y side (both: the point image at a corner, ``-I``), ``r1 = 0``:
+      exact for the three ghost maps on the square's walls;
+    - a mirror map's corner fill (``layer`` 0, point images): ``-I``;
+    - otherwise the reflection across the tangent at the ghost's wall, ``I - 2 n n^T`` with
+      its normal ``n``: exact for a straight wall, and on a curved wall the mirror ghosts'
+      own approximation (an anisotropic field is no exact mirror image there). An image
+      map's point images at a convex corner of a domain not in :data:`BOX_WALLS` take the
+      corner's normal (no such domain is built today)."""
+    normal = np.asarray(ghosts.normal, dtype=np.float64)
+    nx, ny = normal[:, 0], normal[:, 1]
+    reflection = np.column_stack([1.0 - 2.0 * nx * nx, -2.0 * nx * ny, 1.0 - 2.0 * ny * ny])
+    reflection[np.asarray(ghosts.layer) == 0] = (-1.0, 0.0, -1.0)
+    if domain.name in BOX_WALLS:
+        lower, upper = np.asarray(domain.bbox[0], float), np.asarray(domain.bbox[1], float)
+        tolerance = 1e-9 * float(np.max(upper - lower))
+        outside = (ghosts.x < lower - tolerance) | (ghosts.x > upper + tolerance)
+        boxed = outside.any(axis=1)
+        signs = np.where(outside[boxed], -1.0, 1.0)
+        reflection[boxed] = np.column_stack([signs[:, 0], np.zeros(len(signs)), signs[:, 1]])
+    return np.ascontiguousarray(reflection)
+
+
 WEIGHT_DTYPES = {"float64": np.float64, "float32": np.float32}
 
 
@@ -187,11 +230,15 @@ class Stepper:
     ``bulk_tolerance``: a new phase-field value within it of a bulk value
     (:data:`WELLS`) is set to that value, so that the bulk stays exactly flat and its
     particles skip the phase-field sums (0: only values already equal; solver.bulk_tolerance).
+    ``reflection``: each ghost's reflection of the anisotropic flux (:func:`flux_reflection`,
+    which the driver passes); None leaves the flux even across every wall (right only where
+    the wall is far from the interface, or the products a and b vanish near it).
     """
 
     def __init__(self, ops: ParticleOperators, params: KobayashiParams | KarmaRappelParams,
                  psi0: np.ndarray, T0: np.ndarray, dt: float, theta0: np.ndarray | None = None,
-                 substeps: int = 1, weights: str = "float64", bulk_tolerance: float = 0.0):
+                 substeps: int = 1, weights: str = "float64", bulk_tolerance: float = 0.0,
+                 reflection: np.ndarray | None = None):
         n, total = ops.n_domain, ops.n_points
         self.ops, self.params, self.dt = ops, params, float(dt)
         self.substeps = int(substeps)
@@ -222,6 +269,13 @@ class Stepper:
         self._T_new = np.zeros(total)
         self._dpsi = np.zeros(n)
         self._coef = np.zeros((total, 3))
+        count = total - n
+        if reflection is None:
+            reflection = np.tile([1.0, 0.0, 1.0], (count, 1))
+        self._reflection = np.ascontiguousarray(reflection, dtype=np.float64)
+        if self._reflection.shape != (count, 3):
+            raise ValueError(f"reflection has shape {self._reflection.shape}, not the "
+                             f"ghosts' ({count}, 3)")
         self._level_coef = None  # the coefficients at a zero gradient (_coefficient_pass)
         self._level = np.zeros(total, dtype=np.uint8)  # ghosts stay 0 (coefficients)
         self._blocks = blocks_of(n, ops.indptr, self._indices)
@@ -314,7 +368,8 @@ def _coefficient_pass(stepper: Stepper, eps_bar: float, delta: float) -> tuple[f
                  eps_bar, delta, int(p.mode), stepper._rotation, low, high, blocks.size,
                  blocks.indptr, blocks.indices, blocks.reads_ghost, stepper._block_state,
                  stepper._level_coef, stepper._coef, stepper._level, stepper._block_level)
-    stepper._fill(stepper._coef)
+    fill_ghost_coefficients(stepper._coef, n, ops.ghost_indptr, ops.ghost_indices,
+                            ops.ghost_weights, stepper._reflection)
     return low, high
 
 

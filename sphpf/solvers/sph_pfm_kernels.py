@@ -49,6 +49,31 @@ def fill_ghost_rows(field, n_domain, ghost_indptr, ghost_indices, ghost_weights)
         field[n_domain + g, 2] = acc2
 
 
+@njit(cache=True, parallel=True)
+def fill_ghost_coefficients(coef, n_domain, ghost_indptr, ghost_indices, ghost_weights,
+                            reflection):
+    """:func:`fill_ghost_rows` for the coefficients ``(c, a, b)`` with the flux reflected:
+    ``c = eps^2`` is even across a wall, the anisotropic flux ``F = (-a, b)`` (the cross terms
+    are ``div F``) is a vector whose normal component is odd, so a ghost's is ``F_g = R_g G F``
+    with ``R_g = [[r0, r1], [r1, r2]] = reflection[g]`` (``I - 2 n n^T`` across its wall,
+    ``-I`` for a point image at a corner): ``a_g = r0 A - r1 B``, ``b_g = -r1 A + r2 B`` of
+    the mapped values ``A = (G a)_g``, ``B = (G b)_g``."""
+    for g in prange(ghost_indptr.shape[0] - 1):
+        acc0 = 0.0
+        acc1 = 0.0
+        acc2 = 0.0
+        for p in range(ghost_indptr[g], ghost_indptr[g + 1]):
+            j = ghost_indices[p]
+            w = ghost_weights[p]
+            acc0 += w * coef[j, 0]
+            acc1 += w * coef[j, 1]
+            acc2 += w * coef[j, 2]
+        r0, r1, r2 = reflection[g, 0], reflection[g, 1], reflection[g, 2]
+        coef[n_domain + g, 0] = acc0
+        coef[n_domain + g, 1] = r0 * acc1 - r1 * acc2
+        coef[n_domain + g, 2] = r2 * acc2 - r1 * acc1
+
+
 @njit(cache=True, inline="always")
 def _equal_row(psi, psi_i, start, end, indices):
     """Every neighbour of the row ``start:end`` holds ``psi_i``."""

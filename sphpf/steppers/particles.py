@@ -23,6 +23,7 @@ from sphpf.solvers.sph_pfm import (
     PHASE_RANGE,
     Stepper,
     choose_dt,
+    flux_reflection,
     growth_horizon,
     step_bounds,
 )
@@ -118,7 +119,8 @@ class ParticleStepper:
                                     config.solver.bulk_tolerance)
         else:
             self.solver = Stepper(disc.ops, params, psi0, np.full(self.n, T0), dt, theta0,
-                                  substeps, config.solver.weights, config.solver.bulk_tolerance)
+                                  substeps, config.solver.weights, config.solver.bulk_tolerance,
+                                  flux_reflection(disc.ghosts, disc.domain))
         if resume is not None:
             self.solver.restore(resume)
         self.integrator = config.solver.integrator
