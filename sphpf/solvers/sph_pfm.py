@@ -48,7 +48,6 @@ from sphpf.solvers.sph_pfm_kernels import (
     advance_kobayashi,
     coefficients,
     fill_ghost_coefficients,
-    fill_ghost_rows,
     fill_ghosts,
     first_bad,
     heat_substep,
@@ -287,8 +286,7 @@ class Stepper:
 
     def _fill(self, field):
         ops = self.ops
-        fill = fill_ghost_rows if field.ndim == 2 else fill_ghosts
-        fill(field, ops.n_domain, ops.ghost_indptr, ops.ghost_indices, ops.ghost_weights)
+        fill_ghosts(field, ops.n_domain, ops.ghost_indptr, ops.ghost_indices, ops.ghost_weights)
 
     def step(self) -> None:
         ops = self.ops

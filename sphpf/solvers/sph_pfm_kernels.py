@@ -30,29 +30,10 @@ def fill_ghosts(field, n_domain, ghost_indptr, ghost_indices, ghost_weights):
 
 
 @njit(cache=True, parallel=True)
-def fill_ghost_rows(field, n_domain, ghost_indptr, ghost_indices, ghost_weights):
-    """:func:`fill_ghosts` for the three values a point holds (the coefficients), each
-    mapped alike: one pass over a ghost's weights for all three (each sum in the same order
-    as its own pass would take)."""
-    for g in prange(ghost_indptr.shape[0] - 1):
-        acc0 = 0.0
-        acc1 = 0.0
-        acc2 = 0.0
-        for p in range(ghost_indptr[g], ghost_indptr[g + 1]):
-            j = ghost_indices[p]
-            w = ghost_weights[p]
-            acc0 += w * field[j, 0]
-            acc1 += w * field[j, 1]
-            acc2 += w * field[j, 2]
-        field[n_domain + g, 0] = acc0
-        field[n_domain + g, 1] = acc1
-        field[n_domain + g, 2] = acc2
-
-
-@njit(cache=True, parallel=True)
 def fill_ghost_coefficients(coef, n_domain, ghost_indptr, ghost_indices, ghost_weights,
                             reflection):
-    """:func:`fill_ghost_rows` for the coefficients ``(c, a, b)`` with the flux reflected:
+    """:func:`fill_ghosts` for the three coefficients ``(c, a, b)`` in one pass over a ghost's
+    weights (each sum in the order its own pass would take), the flux reflected:
     ``c = eps^2`` is even across a wall, the anisotropic flux ``F = (-a, b)`` (the cross terms
     are ``div F``) is a vector whose normal component is odd, so a ghost's is ``F_g = R_g G F``
     with ``R_g = [[r0, r1], [r1, r2]] = reflection[g]`` (``I - 2 n n^T`` across its wall,
