@@ -109,3 +109,19 @@ def test_reflection_on_the_square_and_a_curved_wall():
 
     assert np.allclose(apply(n), -n, atol=1e-12) and np.allclose(apply(t), t, atol=1e-12)
     assert not np.allclose(r[:, 1], 0.0)  # a curved wall mixes a and b
+
+
+def test_ghost_coefficients_reflect_the_flux_vector():
+    """``fill_ghost_coefficients``: a ghost's ``(c, a, b)`` from ``G`` with ``F = (-a, b)``
+    taken to ``R F`` (``R = I - 2 n n^T``, n at 30 degrees), ``c`` mapped alone."""
+    from sphpf.solvers.sph_pfm_kernels import fill_ghost_coefficients
+
+    coef = np.array([[2.0, 0.3, -0.7], [4.0, 1.1, 0.5], [0.0, 0.0, 0.0]])
+    n = np.array([math.cos(math.pi / 6), math.sin(math.pi / 6)])
+    R = np.eye(2) - 2.0 * np.outer(n, n)
+    reflection = np.array([[R[0, 0], R[0, 1], R[1, 1]]])
+    weights = np.array([0.25, 0.75])
+    fill_ghost_coefficients(coef, 2, np.array([0, 2]), np.array([0, 1]), weights, reflection)
+    mapped = weights @ coef[:2]
+    flux = R @ np.array([-mapped[1], mapped[2]])
+    assert coef[2] == pytest.approx([mapped[0], -flux[0], flux[1]], abs=1e-15)
