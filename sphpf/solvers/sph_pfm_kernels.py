@@ -30,10 +30,15 @@ def fill_ghosts(field, n_domain, ghost_indptr, ghost_indices, ghost_weights):
 
 
 @njit(cache=True, parallel=True)
-def fill_ghost_rows(field, n_domain, ghost_indptr, ghost_indices, ghost_weights):
-    """:func:`fill_ghosts` for the three values a point holds (the coefficients), each
-    mapped alike: one pass over a ghost's weights for all three (each sum in the same order
-    as its own pass would take)."""
+def fill_ghost_coefficients(coef, n_domain, ghost_indptr, ghost_indices, ghost_weights,
+                            reflection):
+    """:func:`fill_ghosts` for the three coefficients ``(c, a, b)`` in one pass over a ghost's
+    weights (each sum in the order its own pass would take), the flux reflected:
+    ``c = eps^2`` is even across a wall, the anisotropic flux ``F = (-a, b)`` (the cross terms
+    are ``div F``) is a vector whose normal component is odd, so a ghost's is ``F_g = R_g G F``
+    with ``R_g = [[r0, r1], [r1, r2]] = reflection[g]`` (``I - 2 n n^T`` across its wall,
+    ``-I`` for a point image at a corner): ``a_g = r0 A - r1 B``, ``b_g = -r1 A + r2 B`` of
+    the mapped values ``A = (G a)_g``, ``B = (G b)_g``."""
     for g in prange(ghost_indptr.shape[0] - 1):
         acc0 = 0.0
         acc1 = 0.0
@@ -41,12 +46,13 @@ def fill_ghost_rows(field, n_domain, ghost_indptr, ghost_indices, ghost_weights)
         for p in range(ghost_indptr[g], ghost_indptr[g + 1]):
             j = ghost_indices[p]
             w = ghost_weights[p]
-            acc0 += w * field[j, 0]
-            acc1 += w * field[j, 1]
-            acc2 += w * field[j, 2]
-        field[n_domain + g, 0] = acc0
-        field[n_domain + g, 1] = acc1
-        field[n_domain + g, 2] = acc2
+            acc0 += w * coef[j, 0]
+            acc1 += w * coef[j, 1]
+            acc2 += w * coef[j, 2]
+        r0, r1, r2 = reflection[g, 0], reflection[g, 1], reflection[g, 2]
+        coef[n_domain + g, 0] = acc0
+        coef[n_domain + g, 1] = r0 * acc1 - r1 * acc2
+        coef[n_domain + g, 2] = r2 * acc2 - r1 * acc1
 
 
 @njit(cache=True, inline="always")
