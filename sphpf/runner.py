@@ -14,7 +14,7 @@ import yaml
 from numba.core import event
 from threadpoolctl import threadpool_limits
 
-from sphpf import ConfigError, NumericalError, RunInterrupted, __version__
+from sphpf import ConfigError, NumericalError, RunInterrupted, __version__, precompile
 from sphpf.config import Config, fail, validate_generic
 from sphpf.geometry import dimension
 from sphpf.identity import config_hash, differing_keys, to_yaml
@@ -177,9 +177,15 @@ def run(config: Config, out_dir: str | Path) -> Path:
     # one BLAS thread while the scene runs: Numba's threads hold the cores, and OpenBLAS
     # threads that spin after a numpy dot or matmul between two parallel kernels take a
     # core from them (the band run's per-step dot over 10,000+ nodes: 27 s against 12 s)
-    with threadpool_limits(limits=1, user_api="blas"), \
-            event.install_listener("numba:compile", compile_clock):
-        dataset = scene.run(config, **kwargs)
+    # on a cold Numba cache, a second process compiles the default job's kernels from the
+    # loop's end while this one compiles from the build's start (sphpf.precompile)
+    worker = precompile.start()
+    try:
+        with threadpool_limits(limits=1, user_api="blas"), \
+                event.install_listener("numba:compile", compile_clock):
+            dataset = scene.run(config, **kwargs)
+    finally:
+        precompile.stop(worker)
     wall = time.perf_counter() - start
     dataset.attrs.setdefault("status", "completed")  # scenes without a loop finish or raise
     dataset.attrs.update(

@@ -2,6 +2,9 @@ import os
 
 # Multi-threaded OpenBLAS slows scipy's small dense work badly on a loaded 2-core machine.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+# no background compiler beside each test's run (sphpf.precompile): on an empty cache every
+# early test would start one; tests/test_precompile.py turns it on where it tests it
+os.environ["SPHPF_PRECOMPILE"] = "0"
 
 import importlib.util
 from pathlib import Path
