@@ -77,6 +77,44 @@ def test_gauss_points_cover_the_mesh_and_ghosts_mirror_the_walls():
     np.testing.assert_array_equal(ghost_values, cloud.ghost_parent.astype(float))
 
 
+def test_ghosts_take_the_flux_reflected_across_the_wall():
+    """Zero flux: psi even across a wall, the anisotropic flux F = (-a, b) odd in its normal
+    component. On the square's straight walls a ghost beyond an x side flips a (F_x), one
+    beyond a y side flips b (F_y), eps^2 stays; on the disk's curved wall F's component
+    along the parent-to-ghost direction flips and the tangential one stays."""
+    from sphpf.solvers.gauss_band import reflect_parent_rows, wall_reflection
+
+    domain = shapes.square(1.0)
+    cloud = gb.make_cloud(meshing.mesh(domain, 0.05), domain, 2, 0.1)
+    ghosts = cloud.x[cloud.n:]
+    beyond_x = (ghosts[:, 0] < 0) | (ghosts[:, 0] > 1)
+    beyond_y = (ghosts[:, 1] < 0) | (ghosts[:, 1] > 1)
+    assert beyond_x.any() and beyond_y.any() and not (beyond_x & beyond_y).any()
+    coef = np.zeros((cloud.size, 3))
+    coef[:cloud.n] = np.random.default_rng(0).normal(size=(cloud.n, 3))
+    reflect_parent_rows(coef, cloud.ghost_ids, cloud.ghost_parent, wall_reflection(cloud))
+    parent = coef[cloud.ghost_parent]
+    sign_a, sign_b = np.where(beyond_x, -1.0, 1.0), np.where(beyond_y, -1.0, 1.0)
+    np.testing.assert_allclose(coef[cloud.n:, 0], parent[:, 0], rtol=0, atol=0)
+    np.testing.assert_allclose(coef[cloud.n:, 1], sign_a * parent[:, 1], atol=1e-12)
+    np.testing.assert_allclose(coef[cloud.n:, 2], sign_b * parent[:, 2], atol=1e-12)
+
+    disk = shapes.disk(1.0, (0.0, 0.0))
+    cloud = gb.make_cloud(meshing.mesh(disk, 0.1), disk, 2, 0.2)
+    coef = np.zeros((cloud.size, 3))
+    coef[:cloud.n] = np.random.default_rng(1).normal(size=(cloud.n, 3))
+    reflect_parent_rows(coef, cloud.ghost_ids, cloud.ghost_parent, wall_reflection(cloud))
+    offset = cloud.x[cloud.n:] - cloud.x[cloud.ghost_parent]
+    normal = offset / np.linalg.norm(offset, axis=1, keepdims=True)
+    tangent = np.column_stack([-normal[:, 1], normal[:, 0]])
+    flux_parent = np.column_stack([-coef[cloud.ghost_parent, 1], coef[cloud.ghost_parent, 2]])
+    flux_ghost = np.column_stack([-coef[cloud.n:, 1], coef[cloud.n:, 2]])
+    np.testing.assert_allclose((flux_ghost * normal).sum(1), -(flux_parent * normal).sum(1),
+                               atol=1e-12)
+    np.testing.assert_allclose((flux_ghost * tangent).sum(1), (flux_parent * tangent).sum(1),
+                               atol=1e-12)
+
+
 @pytest.mark.parametrize("degree,points", [(1, 1), (2, 3), (4, 6)])
 def test_a_band_spacing_picks_the_degree_or_lists_them(degree, points):
     mesh = meshing.mesh(shapes.square(1.0), 0.05)

@@ -46,11 +46,31 @@ def row_coefficients(psi, nodes, row_of, index, length, dNdx, dNdy, eps_bar, del
 
 
 @njit(cache=True)
-def copy_parent_rows(coef, ghosts, parent):
-    """``coef[ghosts[k]] = coef[parent[k]]`` (the three values of each)."""
+def reflect_parent_rows(coef, ghosts, parent, reflection):
+    """Each ghost's coefficients from its parent's: ``c = eps^2`` as it is, the anisotropic
+    flux ``F = (-a, b)`` reflected across the wall, ``R F`` with ``R = [[r0, r1], [r1, r2]]``
+    (``reflection[k]``, :func:`wall_reflection`): zero flux makes psi even across the wall,
+    and with it F's normal component odd (as :func:`sphpf.solvers.sph_pfm.flux_reflection`
+    for the domain particles' ghosts)."""
     for k in range(ghosts.shape[0]):
-        for c in range(3):
-            coef[ghosts[k], c] = coef[parent[k], c]
+        g, p = ghosts[k], parent[k]
+        r0, r1, r2 = reflection[k, 0], reflection[k, 1], reflection[k, 2]
+        a, b = coef[p, 1], coef[p, 2]
+        coef[g, 0] = coef[p, 0]
+        coef[g, 1] = r0 * a - r1 * b  # -a_g = r0 (-a) + r1 b
+        coef[g, 2] = -r1 * a + r2 * b  # b_g = r1 (-a) + r2 b
+
+
+def wall_reflection(cloud) -> np.ndarray:
+    """``(ghosts, 3)``: ``I - 2 n n^T`` for each ghost, ``n`` the unit vector from its parent
+    to it (the ghost is the parent's image across the tangent at the nearest wall point:
+    exact on a straight wall, the ghosts' own approximation on a curved one)."""
+    offset = cloud.x[cloud.n:] - cloud.x[cloud.ghost_parent]
+    length = np.linalg.norm(offset, axis=1, keepdims=True)
+    normal = np.divide(offset, length, out=np.zeros_like(offset), where=length > 0)
+    nx, ny = normal[:, 0], normal[:, 1]
+    return np.ascontiguousarray(np.column_stack([1.0 - 2.0 * nx * nx, -2.0 * nx * ny,
+                                                 1.0 - 2.0 * ny * ny]))
 
 
 @njit(cache=True, parallel=True)
@@ -95,6 +115,7 @@ class GaussBandSolver(BandStepper):
                          dt_psi, substeps, psi_to_domain, tol, heat_substeps)
         self.ghost_parent = np.ascontiguousarray(cloud.ghost_parent, dtype=np.int64)
         self.all_ghosts = cloud.ghost_ids
+        self.ghost_reflection = wall_reflection(cloud)
         self.stencil_rows = None
         # narrow_band.coupling=shared: psi on the domain particles at the last step
         self.shared = bool(shared)
@@ -127,13 +148,14 @@ class GaussBandSolver(BandStepper):
                              rows.lap)
 
     def advance_psi(self) -> None:
-        """Eq. 37's coefficients on the coefficient set (ghosts: their parents'), then one
-        psi step on the active points."""
+        """Eq. 37's coefficients on the coefficient set (ghosts: their parents', the flux
+        reflected), then one psi step on the active points."""
         p = self.params
         row_of, index, length, dNdx, dNdy, lap = self.stencil_rows
         row_coefficients(self.psi, self.coefficient, row_of, index, length, dNdx, dNdy,
                          p.eps_bar, p.delta, int(p.mode), self._rotation, self._coef)
-        copy_parent_rows(self._coef, self.all_ghosts, self.ghost_parent)
+        reflect_parent_rows(self._coef, self.all_ghosts, self.ghost_parent,
+                            self.ghost_reflection)
         row_advance(self.psi, self.T_band, self.active, row_of, index, length, dNdx, dNdy,
                     lap, self._coef, self.dt_psi, p.tau, p.alpha, p.gamma0, self._psi_out,
                     self.dpsi)
