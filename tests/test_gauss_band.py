@@ -431,24 +431,36 @@ def test_band_rows_take_the_cloud_as_the_lattice_does(stepper):
     assert np.allclose(rows.weight[rows.row_of[ids]].sum(axis=1), 1.0, rtol=1e-14)
 
 
+ORIENTATION = ["geometry.radius=1.5", "geometry.centre=[1.5,1.5]", "t_end=0.1",
+               "scene.width=0.0282843", "output.plot=false", "output.every=100"]
+
+
+def tips_at_0_and_45(tmp_path, *overrides) -> list[float]:
+    """tip(0.1) at theta0 = 0 and 45 (tanh seed, disk of radius 1.5)."""
+    tips = []
+    for angle in (0, 45):
+        where = tmp_path / f"{'-'.join(overrides)}-{angle}"
+        ds = load(run(composed(*ORIENTATION, *overrides, f"model.theta0={angle}", base=()),
+                      where))
+        tips.append(float(ds.tip_distance.values[-1]))
+    return tips
+
+
 def test_the_gauss_band_grows_the_same_tip_at_45_degrees(tmp_path):
     """The model is isotropic but for its own anisotropy, which turns with theta0: the tip at
     theta0 = 45 equals the tip at 0 (tanh seed, disk of radius 1.5, t = 0.1). Measured:
-    +0.11 % on the Gauss band, +0.165 % with its rows RBF-PHS's (``narrow_band.kernel=
-    rbf_phs``: r^3, degree 3), -1.08 % on the lattice band's plain MLS-S4 stencil (the
+    +0.11 % on the Gauss band, -1.08 % on the lattice band's plain MLS-S4 stencil (the
     lattice's axes), which this test tells apart."""
-    base = ["geometry.radius=1.5", "geometry.centre=[1.5,1.5]", "t_end=0.1",
-            "scene.width=0.0282843", "output.plot=false", "output.every=100"]
-
-    def tip(*overrides, where):
-        ds = load(run(composed(*base, *overrides, base=()), tmp_path / where))
-        return float(ds.tip_distance.values[-1])
-
-    gauss = [tip(*GAUSS, f"model.theta0={a}", where=f"g{a}") for a in (0, 45)]
-    phs = [tip(*GAUSS, "narrow_band.kernel=rbf_phs", f"model.theta0={a}", where=f"p{a}")
-           for a in (0, 45)]
-    lattice = [tip("narrow_band=on", "narrow_band.kernel=mls_s4", "narrow_band.spacing=0.02",
-                   f"model.theta0={a}", where=f"l{a}") for a in (0, 45)]
+    gauss = tips_at_0_and_45(tmp_path, *GAUSS)
+    lattice = tips_at_0_and_45(tmp_path, "narrow_band=on", "narrow_band.kernel=mls_s4",
+                               "narrow_band.spacing=0.02")
     assert abs(gauss[1] / gauss[0] - 1) < 2.5e-3
-    assert abs(phs[1] / phs[0] - 1) < 2.5e-3
     assert abs(lattice[1] / lattice[0] - 1) > 5e-3
+
+
+@pytest.mark.slow
+def test_the_gauss_band_of_rbf_phs_rows_grows_the_same_tip_at_45_degrees(tmp_path):
+    """The same with the band's rows RBF-PHS's (``narrow_band.kernel=rbf_phs``: r^3, degree
+    3; 3,061 steps to t = 0.2 on the default job, the slowest band): measured +0.165 %."""
+    phs = tips_at_0_and_45(tmp_path, *GAUSS, "narrow_band.kernel=rbf_phs")
+    assert abs(phs[1] / phs[0] - 1) < 2.5e-3

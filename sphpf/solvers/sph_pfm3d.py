@@ -1,7 +1,7 @@
 """The particle step of Karma and Rappel's model in 3D (:mod:`sphpf.models.karma_rappel`,
 (KR1c), (KR3), (KR4)) on every domain particle, the 3D counterpart of the 2D particle
 solver's (:mod:`sphpf.solvers.sph_pfm`) with the flux form of the 3D grid's
-(:mod:`sphpf.solvers.fd3d`). One explicit Euler step from the old fields:
+(:mod:`sphpf.solvers.fd3d`). One explicit Euler step from the old fields::
 
     grad phi_i   = sum_j (phi_j - phi_i) grad N_ij                        (Eq. 19, 3 rows)
     W_i, A_i     = (KR1c) of R grad phi_i, A taken back to the lab: R^T A   (cubic_anisotropy)
