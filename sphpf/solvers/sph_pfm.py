@@ -218,7 +218,43 @@ def flux_reflection(ghosts, domain) -> np.ndarray:
 WEIGHT_DTYPES = {"float64": np.float64, "float32": np.float32}
 
 
-class Stepper:
+class GhostedFields:
+    """What the 2D and 3D particle steppers share: ``psi`` and ``T`` on the domain particles
+    then the ghosts (valued by the ghost map of ``ops``), ``steps`` and ``dt``: the ghosts'
+    refill, the checkpoint's state and the blow-up search."""
+
+    def _fill(self, field) -> None:
+        ops = self.ops
+        fill_ghosts(field, ops.n_domain, ops.ghost_indptr, ops.ghost_indices, ops.ghost_weights)
+
+    def refill(self) -> None:
+        """psi's and T's ghost values from their domain particles (after the state was set
+        from outside: an integrator's blend of two states)."""
+        self._fill(self.psi)
+        self._fill(self.T)
+
+    def state(self) -> dict[str, np.ndarray]:
+        """The arrays that determine every later step (domain and ghost values, the step
+        count and dt): what a checkpoint holds."""
+        return {"psi": self.psi, "T": self.T, "steps": np.array(self.steps),
+                "dt": np.array(self.dt)}
+
+    def restore(self, state: dict[str, np.ndarray]) -> None:
+        """Continue from :meth:`state` (of a stepper on the same operators)."""
+        if state["psi"].shape != self.psi.shape:
+            raise ValueError(f"a state of {state['psi'].shape[0]} points does not fit "
+                             f"{self.psi.shape[0]} points")
+        self.psi[:] = state["psi"]
+        self.T[:] = state["T"]
+        self.steps, self.dt = int(state["steps"]), float(state["dt"])
+
+    def first_bad_particle(self) -> int:
+        """Index of a particle outside the admissible range (-1 if none)."""
+        return int(first_bad(self.psi, self.T, self.ops.n_domain,
+                              *PHASE_RANGE[self.params.name]))
+
+
+class Stepper(GhostedFields):
     """Explicit Euler for (psi, T) on particles; buffers allocated once.
 
     ``theta0`` (per domain particle, radians) overrides ``params.theta0``, e.g. for several
@@ -284,10 +320,6 @@ class Stepper:
         for field in (self.psi, self.T):
             self._fill(field)
 
-    def _fill(self, field):
-        ops = self.ops
-        fill_ghosts(field, ops.n_domain, ops.ghost_indptr, ops.ghost_indices, ops.ghost_weights)
-
     def step(self) -> None:
         ops = self.ops
         n, k = ops.n_domain, self.substeps
@@ -305,27 +337,6 @@ class Stepper:
             self._fill(self.T)
         self.steps += 1
 
-    def refill(self) -> None:
-        """psi's and T's ghost values from their domain particles (after the state was set
-        from outside: an integrator's blend of two states)."""
-        self._fill(self.psi)
-        self._fill(self.T)
-
-    def state(self) -> dict[str, np.ndarray]:
-        """The arrays that determine every later step (domain and ghost values, the step
-        count and dt): what a checkpoint holds."""
-        return {"psi": self.psi, "T": self.T, "steps": np.array(self.steps),
-                "dt": np.array(self.dt)}
-
-    def restore(self, state: dict[str, np.ndarray]) -> None:
-        """Continue from :meth:`state` (of a stepper on the same operators)."""
-        if state["psi"].shape != self.psi.shape:
-            raise ValueError(f"a state of {state['psi'].shape[0]} points does not fit "
-                             f"{self.psi.shape[0]} points")
-        self.psi[:] = state["psi"]
-        self.T[:] = state["T"]
-        self.steps, self.dt = int(state["steps"]), float(state["dt"])
-
     def heat_step(self) -> None:
         """One step of the heat equation alone over ``dt`` (psi frozen, no latent heat): the
         work far from the interface, where only heat is stepped (and ``sphpf.bench``'s
@@ -337,10 +348,6 @@ class Stepper:
         self.T, self._T_new = self._T_new, self.T
         self._fill(self.T)
 
-    def first_bad_particle(self) -> int:
-        """Index of a particle outside the admissible range (-1 if none)."""
-        return int(first_bad(self.psi, self.T, self.ops.n_domain,
-                              *PHASE_RANGE[self.params.name]))
 
 
 def heat_terms(params) -> tuple[float, float, float]:

@@ -35,8 +35,8 @@ from sphpf import ConfigError
 from sphpf.models import karma_rappel
 from sphpf.models.karma_rappel import KarmaRappelParams, cubic_anisotropy
 from sphpf.operators import ParticleOperators
-from sphpf.solvers.sph_pfm import PHASE_RANGE, WELLS, StepBounds
-from sphpf.solvers.sph_pfm_kernels import _snapped_increment, fill_ghosts, first_bad
+from sphpf.solvers.sph_pfm import WELLS, GhostedFields, StepBounds
+from sphpf.solvers.sph_pfm_kernels import _snapped_increment
 from sphpf.stability import StabilityReport
 
 #: The domains whose walls are axis planes (a ghost's flux signs from its box, flux_signs).
@@ -136,7 +136,7 @@ def step_bounds3d(params: KarmaRappelParams, report: StabilityReport) -> StepBou
                       limits["feedback"])
 
 
-class Stepper3D:
+class Stepper3D(GhostedFields):
     """Explicit Euler for (phi, U) of (KR1c)-(KR4) on 3D particles; buffers allocated once.
     ``psi`` and ``T`` hold phi and U on the domain particles then the ghosts (the 2D
     :class:`sphpf.solvers.sph_pfm.Stepper`'s names, so probes and the driver read either);
@@ -163,10 +163,6 @@ class Stepper3D:
         self.steps = 0
         self.refill()
 
-    def _fill(self, field) -> None:
-        ops = self.ops
-        fill_ghosts(field, ops.n_domain, ops.ghost_indptr, ops.ghost_indices, ops.ghost_weights)
-
     def step(self) -> None:
         ops, p, n = self.ops, self.params, self.ops.n_domain
         coefficients3d(self.psi, n, ops.indptr, ops.indices, ops.dNdx, ops.dNdy, ops.dNdz,
@@ -183,24 +179,3 @@ class Stepper3D:
         self.refill()
         self.steps += 1
 
-    def refill(self) -> None:
-        """phi's and U's ghost values from their domain particles."""
-        self._fill(self.psi)
-        self._fill(self.T)
-
-    def state(self) -> dict[str, np.ndarray]:
-        """What a checkpoint holds (as the 2D stepper's)."""
-        return {"psi": self.psi, "T": self.T, "steps": np.array(self.steps),
-                "dt": np.array(self.dt)}
-
-    def restore(self, state: dict[str, np.ndarray]) -> None:
-        if state["psi"].shape != self.psi.shape:
-            raise ValueError(f"a state of {state['psi'].shape[0]} points does not fit "
-                             f"{self.psi.shape[0]} points")
-        self.psi[:], self.T[:] = state["psi"], state["T"]
-        self.steps, self.dt = int(state["steps"]), float(state["dt"])
-
-    def first_bad_particle(self) -> int:
-        """Index of a particle outside phi's range or with a non-finite U (-1 if none)."""
-        return int(first_bad(self.psi, self.T, self.ops.n_domain,
-                             *PHASE_RANGE[self.params.name]))
