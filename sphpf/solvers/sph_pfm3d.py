@@ -71,6 +71,21 @@ def fill_ghost_flux(flux, n_domain, ghost_indptr, ghost_indices, ghost_weights, 
         flux[n_domain + g, 2] = signs[g, 2] * acc2
 
 
+@njit(cache=True, inline="always")
+def crystal_flux(gx, gy, gz, R, eps4, W0):
+    """``(W^2, R^T A)`` of (KR1c) at one point from the lab-frame gradient ``(gx, gy, gz)``:
+    the gradient taken to the crystal's frame by ``R``, :func:`cubic_anisotropy` there, the
+    flux taken back to the lab. The pointwise piece of every 3D Karma-Rappel step (the
+    particles' :func:`coefficients3d`, the 3D band's)."""
+    c0 = R[0, 0] * gx + R[0, 1] * gy + R[0, 2] * gz  # crystal frame
+    c1 = R[1, 0] * gx + R[1, 1] * gy + R[1, 2] * gz
+    c2 = R[2, 0] * gx + R[2, 1] * gy + R[2, 2] * gz
+    W, a0, a1, a2 = cubic_anisotropy(c0, c1, c2, eps4, W0)
+    return (W * W, R[0, 0] * a0 + R[1, 0] * a1 + R[2, 0] * a2,  # back: R^T A
+            R[0, 1] * a0 + R[1, 1] * a1 + R[2, 1] * a2,
+            R[0, 2] * a0 + R[1, 2] * a1 + R[2, 2] * a2)
+
+
 @njit(cache=True, parallel=True)
 def coefficients3d(phi, n_domain, indptr, indices, dNdx, dNdy, dNdz, eps4, W0, rotation,
                    W2, flux):
@@ -87,14 +102,7 @@ def coefficients3d(phi, n_domain, indptr, indices, dNdx, dNdy, dNdz, eps4, W0, r
             gx += d * dNdx[p]
             gy += d * dNdy[p]
             gz += d * dNdz[p]
-        c0 = R[0, 0] * gx + R[0, 1] * gy + R[0, 2] * gz  # crystal frame
-        c1 = R[1, 0] * gx + R[1, 1] * gy + R[1, 2] * gz
-        c2 = R[2, 0] * gx + R[2, 1] * gy + R[2, 2] * gz
-        W, a0, a1, a2 = cubic_anisotropy(c0, c1, c2, eps4, W0)
-        W2[i] = W * W
-        flux[i, 0] = R[0, 0] * a0 + R[1, 0] * a1 + R[2, 0] * a2  # back: R^T A
-        flux[i, 1] = R[0, 1] * a0 + R[1, 1] * a1 + R[2, 1] * a2
-        flux[i, 2] = R[0, 2] * a0 + R[1, 2] * a1 + R[2, 2] * a2
+        W2[i], flux[i, 0], flux[i, 1], flux[i, 2] = crystal_flux(gx, gy, gz, R, eps4, W0)
 
 
 @njit(cache=True, parallel=True)
