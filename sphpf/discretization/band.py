@@ -202,13 +202,14 @@ class BandSets:
 
 
 def interface_mask(psi2d: np.ndarray, tol: float) -> np.ndarray:
-    """psi in (tol, 1 - tol), or a 0.5 crossing to a 4-neighbour."""
+    """psi in (tol, 1 - tol), or a 0.5 crossing to a 4-neighbour (in 3D, of a key grid
+    ``(nz, ny, nx)``: a 6-neighbour)."""
     mask = (psi2d > tol) & (psi2d < 1.0 - tol)
     solid = psi2d >= 0.5
-    for axis in (0, 1):
+    for axis in range(psi2d.ndim):
         change = np.diff(solid, axis=axis)
-        lo = [slice(None)] * 2
-        hi = [slice(None)] * 2
+        lo = [slice(None)] * psi2d.ndim
+        hi = [slice(None)] * psi2d.ndim
         lo[axis], hi[axis] = slice(0, -1), slice(1, None)
         mask[tuple(lo)] |= change
         mask[tuple(hi)] |= change

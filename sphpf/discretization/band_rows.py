@@ -84,6 +84,15 @@ def ensure_rows(rows: TransferRows, lattice: Lattice, ids: np.ndarray, domain_x:
     folded = sp.diags(1.0 / sums) @ folded  # rows sum to 1: exact latent-heat balance
     folded = folded.tocsr()
     folded.sort_indices()
+    store_rows(rows, todo, folded)
+    rows.built_seconds += time.perf_counter() - start
+    return len(todo)
+
+
+def store_rows(rows: TransferRows, todo: np.ndarray, folded: sp.csr_matrix) -> None:
+    """Append the rows ``folded`` (CSR, one per node of ``todo``, sorted columns) to the
+    padded cache ``rows`` and point ``row_of`` at them (the 3D band's trilinear rows are
+    stored by it too: :mod:`sphpf.discretization.band3d`)."""
     width = int(np.diff(folded.indptr).max())
     if width > rows.index.shape[1]:
         rows.index = np.pad(rows.index, ((0, 0), (0, width - rows.index.shape[1])))
@@ -102,5 +111,3 @@ def ensure_rows(rows: TransferRows, lattice: Lattice, ids: np.ndarray, domain_x:
     rows.weight[slot, column] = folded.data
     rows.row_of[todo] = np.arange(rows.count, need)
     rows.count = need
-    rows.built_seconds += time.perf_counter() - start
-    return len(todo)

@@ -52,17 +52,32 @@ def lattice_stencil(kernel, spacing: float, nx: int, kind: str = "plain") -> Ste
     the direction (:func:`isotropic`)."""
     if kind not in STENCILS:
         raise ValueError(f"stencil kind {kind!r}: one of {STENCILS}")
+    ij, dN, lap, r, gamma, spread = lattice_weights(kernel, spacing, 2)
+    dNdx, dNdy = dN[0], dN[1]
+    if kind == "isotropic":
+        dNdx, dNdy, lap = isotropic(ij, dNdx, dNdy, lap, spacing)
+    return Stencil(ij[:, 0], ij[:, 1], ij[:, 1] * nx + ij[:, 0], np.ascontiguousarray(dNdx),
+                   np.ascontiguousarray(dNdy), np.ascontiguousarray(lap), r, gamma, spread)
+
+
+def lattice_weights(kernel, spacing: float, dim: int):
+    """``(ij, dN, laplacian, radius_cells, gamma, spread)``: the kernel family's interpolant
+    of the node at the origin over the lattice nodes within ``kernel.h`` spacings in ``dim``
+    dimensions (``ij``: their integer offsets, the first axis fastest; ``dN``: one derivative
+    array per axis), refitted as :func:`lattice_stencil` says. The 2D band's stencil and the
+    3D band's (:mod:`sphpf.discretization.band_stencil3d`) are built by it."""
     family = FAMILIES[kernel.family]
     r = int(math.floor(kernel.h * (1.0 + 1e-10)))
-    di, dj = np.meshgrid(np.arange(-r, r + 1), np.arange(-r, r + 1))
-    keep = di**2 + dj**2 <= (kernel.h * (1.0 + 1e-10)) ** 2
-    patch = np.column_stack([di[keep], dj[keep]]) * spacing
-    centre = np.zeros((1, 2))
+    # the first axis fastest: in 2D np.meshgrid's default (x, y) order
+    axes = np.meshgrid(*[np.arange(-r, r + 1)] * dim, indexing="ij")[::-1]
+    keep = sum(a**2 for a in axes) <= (kernel.h * (1.0 + 1e-10)) ** 2
+    patch = np.column_stack([a[keep] for a in axes]) * spacing
+    centre = np.zeros((1, dim))
     gamma = float(kernel.gamma) if family.uses_gamma else math.nan
     for attempt in range(kernel.refit_steps + 1):
         interp = build_interpolants(
             kernel.family, centre, patch, kernel.h * spacing, volume=np.full(len(patch),
-                                                                              spacing**2),
+                                                                              spacing**dim),
             gamma=gamma if family.uses_gamma else 0.01, degree=kernel.degree, power=kernel.power,
             max_condition=kernel.max_condition,
             max_reproduction_error=kernel.max_reproduction_error)
@@ -76,11 +91,7 @@ def lattice_stencil(kernel, spacing: float, nx: int, kind: str = "plain") -> Ste
             break
         gamma *= family.sharper
     ij = np.rint(pts / spacing).astype(np.int64)
-    dNdx, dNdy = interp.dN[0], interp.dN[1]
-    if kind == "isotropic":
-        dNdx, dNdy, lap = isotropic(ij, dNdx, dNdy, lap, spacing)
-    return Stencil(ij[:, 0], ij[:, 1], ij[:, 1] * nx + ij[:, 0], np.ascontiguousarray(dNdx),
-                   np.ascontiguousarray(dNdy), np.ascontiguousarray(lap), r, gamma, spread)
+    return ij, interp.dN, lap, r, gamma, spread
 
 
 def isotropic(ij: np.ndarray, dNdx: np.ndarray, dNdy: np.ndarray, laplacian: np.ndarray,

@@ -4,7 +4,7 @@ record (:mod:`sphpf.driver.loop`). A scene chooses its probes; adding one is one
 and one line in the scene's list.
 
 A probe measures each kind of stepper it supports by a method named after the kind
-(``particles``, ``band``, ``gauss_band``, ``grid``, ``grid3d``), because each method measures
+(``particles``, ``band``, ``gauss_band``, ``grid``, ``grid3d``, ``band3d``), because each method measures
 on its own points: the particles with their volumes, the band on its lattice or Gauss points
 (its finer resolution), the grid on its cells. The fields a method's view offers
 (``stepper.fields()``):
@@ -25,7 +25,10 @@ on its own points: the particles with their volumes, the band on its lattice or 
 - ``grid``: ``grid`` (:class:`sphpf.solvers.fd.Grid`), ``state`` (padded fields),
   ``field`` (psi on the cells, (ny, nx));
 - ``grid3d``: the same of the 3D grid (:class:`sphpf.solvers.fd3d.Grid3`, ``field``
-  (nz, ny, nx)).
+  (nz, ny, nx));
+- ``band3d``: ``lattice`` (:class:`sphpf.discretization.band3d.Lattice3`),
+  ``lattice_psi`` (phi on the whole key grid), ``phase``, ``sets``, ``stepper``
+  (:class:`sphpf.solvers.band3d.Band3Stepper`), ``rebuilds``, ``heat_gained``, ``domain``.
 """
 
 from __future__ import annotations
@@ -41,7 +44,7 @@ from sphpf.diagnostics import (
     solid_fraction,
     tip_distance_grid,
 )
-from sphpf.discretization import gauss_band
+from sphpf.discretization import band3d, gauss_band
 from sphpf.discretization.band import band_margin
 from sphpf.driver.outputs import UNIT, contour_lines
 from sphpf.probes import RayProbe, final_contour
@@ -116,6 +119,8 @@ class PhaseExtreme(Probe):
 
     def band(self, f):
         return self._of(f.lattice_psi[f.sets.active])
+
+    band3d = band  # the 3D band's active nodes
 
     def gauss_band(self, f):
         return self._of(f.cloud_psi[f.sets.active])
@@ -227,15 +232,17 @@ def band_probes(latent_name: str, heat_name: str, phase_name: str = "psi = 0.5 i
 
     return [
         Series("band_particles", "active narrow-band nodes", dtype=np.int64,
-               band=size, gauss_band=size),
+               band=size, gauss_band=size, band3d=size),
         Series("band_rebuilds", "band rebuilds so far (cumulative)", dtype=np.int64,
-               band=rebuilds, gauss_band=rebuilds),
+               band=rebuilds, gauss_band=rebuilds, band3d=rebuilds),
         Series("band_margin", f"smallest distance from the {phase_name} to the band's edge",
                band=lambda f: band_margin(f.lattice, f.phase, f.sets),
                gauss_band=lambda f: gauss_band.band_margin(f.cloud, f.cloud_psi, f.sets,
-                                                           f.pairs)),
-        Series("latent_released", latent_name, band=released, gauss_band=released),
-        Series("heat_gained", heat_name, band=gained, gauss_band=gained),
+                                                           f.pairs),
+               band3d=lambda f: band3d.band_margin3(f.lattice, f.phase, f.sets)),
+        Series("latent_released", latent_name, band=released, gauss_band=released,
+               band3d=released),
+        Series("heat_gained", heat_name, band=gained, gauss_band=gained, band3d=gained),
     ]
 
 

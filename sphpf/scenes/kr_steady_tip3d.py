@@ -20,8 +20,13 @@ the solid volume ``int (phi + 1) / 2 dV``, its fraction, phi's extremes; after t
 tau0, as in 2D); every record the tip's radius (``tip_radius``, :class:`TipRadius`: the
 parabola fit to the symmetry plane's phi = 0 contour within ``scene.fit_depth`` W0); after
 the run :func:`steady_tip`'s V, its change, rho, P and sigma*. On particles the axis and
-the plane z = 0 hold particles: the tip and the radius read them directly. Not yet: the
-band in 3D (item 2: ``narrow_band`` must be off).
+the plane z = 0 hold particles: the tip and the radius read them directly.
+
+On the 3D band (``narrow_band=fine_heat`` or ``on``, ``solver=sph_pfm particles=lattice``:
+:mod:`sphpf.steppers.band3d`) phi lives on band nodes of ``narrow_band.spacing`` (null:
+0.8 W0), U on the domain particles of ``particles.spacing`` (null: twice the band's); the
+tip, the radius and the volume read the band's key grid (its nodes lie on the axis and the
+plane), and the band's own records are kept.
 """
 
 from __future__ import annotations
@@ -44,12 +49,20 @@ from sphpf.scenes import kr_steady_tip
 from sphpf.scenes.kr_steady_tip import DEFAULT_T_END, window_velocity
 from sphpf.scenes.pfhub_bm3 import NAMES, AxisTip, SolidArea, model_params
 from sphpf.steppers import Problem, build
+from sphpf.steppers.band3d import check_band3d
+from sphpf.steppers.band_keys import check_band_keys
 from sphpf.steppers.particles import check_3d
 
 GRID_SPACING_PER_W0 = 0.8  # particles.spacing null: the FD cells, in W0
 # bytes a cell holds: phi, U, their next values, W^2, A (3), the ones of lap U (padded
 # float64), its centre and volume, and the copies of the last good state and the result
 GRID_BYTES_PER_CELL = 240
+# the 3D band (narrow_band on): its nodes and the domain particles' lattice, when null
+BAND_SPACING_PER_W0 = 0.8
+HEAT_OVER_BAND = 2
+# bytes a key-grid node holds: phi, U on the band, W^2 and A (4), its volume, the kept phi,
+# its transfer row's slot and the index-set masks (the active set's arrays are a band's)
+BAND_BYTES_PER_NODE = 96
 
 
 def validate_any(config) -> None:
@@ -73,9 +86,8 @@ def validate(config) -> None:
         fail("geometry", config.geometry.name, "octant for scene=kr_steady_tip in 3D (the "
              "seed sits on the corner of its three symmetry planes)")
     if config.narrow_band.enabled:
-        raise ConfigError("narrow_band = on is not allowed for scene=kr_steady_tip in 3D: "
-                          "the 3D narrow band is not built yet (narrow_band=off: every cell "
-                          "or particle is stepped)")
+        check_band_keys(config, " (W0)")
+        check_band3d(config, model_params(config))
     if config.solver.name == "sph_pfm" and config.particles.distribution != "lattice":
         fail("particles", config.particles.distribution, "lattice for scene=kr_steady_tip "
              "on 3D particles (the tip's radius reads the plane z = 0's particles as a grid)")
@@ -89,6 +101,8 @@ def validate(config) -> None:
              "are the crystal's mirror planes only then)")
     if config.solver.name == "sph_pfm":
         check_3d(config, model_params(config), build_domain(config))
+    if config.narrow_band.enabled:
+        check_band_spacings(config)
     scene = config.scene
     if not 0 < scene.dt_safety <= 1:
         fail("scene.dt_safety", scene.dt_safety, "in (0, 1]")
@@ -116,8 +130,34 @@ def check_cells(config) -> None:
 
 
 def spacing_of(config) -> float:
-    """``particles.spacing``, or 0.8 W0 when it is null."""
-    return config.particles.spacing or GRID_SPACING_PER_W0 * config.model.W0
+    """``particles.spacing``, or 0.8 W0 when it is null (with the band: twice the band's)."""
+    if config.particles.spacing is not None:
+        return config.particles.spacing
+    if config.narrow_band.enabled:
+        return HEAT_OVER_BAND * band_spacing_of(config)
+    return GRID_SPACING_PER_W0 * config.model.W0
+
+
+def band_spacing_of(config) -> float:
+    """``narrow_band.spacing``, or 0.8 W0 when it is null."""
+    return config.narrow_band.spacing or BAND_SPACING_PER_W0 * config.model.W0
+
+
+def check_band_spacings(config) -> None:
+    """The band's lattice on the octant (edges whole numbers of band spacings) and the
+    domain particles' lattice a whole multiple of it, refused naming the key."""
+    band_spacing, spacing = band_spacing_of(config), spacing_of(config)
+    length = config.geometry.length
+    for key, value in (("narrow_band.spacing", band_spacing), ("particles.spacing", spacing)):
+        if abs(length / value - round(length / value)) > 1e-9 * length / value:
+            fail(key, value, f"a whole fraction of geometry.length = {length:g} on the 3D "
+                 "band (a lattice node on every wall)")
+    ratio = spacing / band_spacing
+    if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * ratio:
+        fail("particles.spacing", spacing, f"a whole multiple of narrow_band.spacing = "
+             f"{band_spacing:g} on the 3D band (the trilinear rows between the lattices)")
+    check_particle_count(build_domain(config).area / band_spacing**3, "narrow_band.spacing",
+                         band_spacing, BAND_BYTES_PER_NODE)
 
 
 def problem(config) -> Problem:
@@ -128,7 +168,8 @@ def problem(config) -> Problem:
         r = np.linalg.norm(points, axis=1)
         return np.tanh((radius - r) / (math.sqrt(2.0) * params.W0)), None, params.undercooling
 
-    return Problem(params, spacing_of(config), DEFAULT_T_END, initial)
+    return Problem(params, spacing_of(config), DEFAULT_T_END, initial,
+                   band_spacing_of(config) if config.narrow_band.enabled else None)
 
 
 class TipRadius(P.Probe):
@@ -179,15 +220,35 @@ class TipRadius(P.Probe):
                            np.concatenate([-y[:0:-1], y]), 0.0)
         return tip_parabola(lines, 0.0, tip, self.depth)[0]
 
+    def band3d(self, f):
+        """The 3D band's key grid on the plane z = 0 (its nodes lie on it), mirrored across
+        y = 0 (its row y = 0 once)."""
+        tip = self._tip.band3d(f)
+        if not math.isfinite(tip):
+            return math.nan
+        lattice, pad = f.lattice, f.lattice.pad
+        cx, cy = lattice.cells[0], lattice.cells[1]
+        plane = f.lattice_psi.reshape(lattice.shape)[pad, pad:pad + cy + 1, pad:pad + cx + 1]
+        x = lattice.spacing * np.arange(cx + 1) + lattice.origin[0] + pad * lattice.spacing
+        y = lattice.spacing * np.arange(cy + 1) + lattice.origin[1] + pad * lattice.spacing
+        lines = isocontour(np.vstack([plane[:0:-1], plane]), x,
+                           np.concatenate([-y[:0:-1], y]), 0.0)
+        return tip_parabola(lines, 0.0, tip, self.depth)[0]
+
 
 def probes(config) -> list:
     """The tips along the x axis and the tip's radius, the solid volume and its fraction,
-    phi's extremes."""
+    phi's extremes; on the band its own records (size, rebuilds, margin, latent heat)."""
     length = config.geometry.length
-    return [SolidArea(), SolidArea(length**3),
-            *(AxisTip(key, level, length) for key, level in
-              (("tip_phi0", 0.0), ("tip_phi05", 0.5))), TipRadius(config.scene.fit_depth),
-            P.PhaseExtreme("phi_min", low=True), P.PhaseExtreme("phi_max", low=False)]
+    chosen = [SolidArea(), SolidArea(length**3),
+              *(AxisTip(key, level, length) for key, level in
+                (("tip_phi0", 0.0), ("tip_phi05", 0.5))), TipRadius(config.scene.fit_depth),
+              P.PhaseExtreme("phi_min", low=True), P.PhaseExtreme("phi_max", low=False)]
+    if config.narrow_band.enabled:
+        chosen += P.band_probes("1/2 sum_b V_b dphi_b (the band's latent heat released)",
+                                "sum_d V_d (U_d - U_d^0) on the domain particles",
+                                "phi = 0 isosurface")
+    return chosen
 
 
 def steady_tip(t, velocity, radius, window: float, params) -> dict:
@@ -216,7 +277,7 @@ def run(config, checkpoints=None) -> xr.Dataset:
     """The 3D case's run (module docstring)."""
     scene = config.scene
     resume = checkpoints.resume[0] if checkpoints is not None and checkpoints.resume else None
-    stepper = build(config, problem(config), False, resume)
+    stepper = build(config, problem(config), config.narrow_band.enabled, resume)
     output = dataclasses.replace(config.output,
                                  every=max(1, round(scene.record_interval / stepper.dt)))
     ds, _ = run_scene(config, stepper, probes(config), DEFAULT_T_END, checkpoints,

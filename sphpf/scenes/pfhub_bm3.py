@@ -209,6 +209,9 @@ class SolidArea(P.Probe):
     grid = particles
     grid3d = particles  # the 3D grid's cell volumes: a solid volume
 
+    def band3d(self, f):  # every inside node of the 3D key grid, by its cell's volume
+        return self._value(float(f.lattice.volume @ (0.5 * (f.lattice_psi + 1.0))))
+
     def band(self, f):
         phi_in = f.lattice_psi[f.inside]
         return self._value(float(f.lattice.volume[f.inside] @ (0.5 * (phi_in + 1.0))))
@@ -272,6 +275,15 @@ class AxisTip(P.Probe):
     def grid(self, f):
         wall = (9.0 * f.state.psi[1, 1:-1] - f.state.psi[2, 1:-1]) / 8.0
         return last_crossing(f.grid.x, wall, self.level)
+
+    def band3d(self, f):
+        """The 3D band's key grid on the octant's x axis (y = z = 0: its nodes lie on it)."""
+        if self._axis is None:
+            lattice = f.lattice
+            pad = lattice.pad
+            self._axis = lattice.flat(pad + np.arange(lattice.cells[0] + 1), pad, pad)
+        return last_crossing(f.lattice.points(self._axis)[:, 0], f.lattice_psi[self._axis],
+                             self.level)
 
     def grid3d(self, f):
         """The octant's x axis (y = z = 0): the wall formula in y and in z."""

@@ -1,0 +1,293 @@
+"""The 3D narrow-band stepper (issue 30, item 2): phi of Karma and Rappel's model (KR1c, KR3)
+on the active nodes of a cubic lattice band (:mod:`sphpf.discretization.band3d`), U on the
+coarse domain particles everywhere (KR4) and, with ``fine_substeps`` > 0
+(``narrow_band.fine_heat``), on the band's nodes too. The 2D band's step
+(:mod:`sphpf.solvers.band`) in the 3D particles' flux form (:mod:`sphpf.solvers.sph_pfm3d`)::
+
+    grad phi_g   = sum_o (phi_{g+o} - phi_g) dN_o                       (Eq. 19, 3 rows)
+    W^2_g, A_g   = crystal_flux(grad phi_g)             (KR1c, at the coefficient nodes)
+    tau(n_g) dphi/dt = sum_o (W^2_g + W^2_{g+o})/2 L_o (phi_{g+o} - phi_g)
+                       + sum_o (A_{g+o} - A_g) . dN_o
+                       + phi - phi^3 - lambda U (1 - phi^2)^2             (KR3)
+
+with one lattice stencil ``(offsets, dN, L)`` shared by every node. One step of the domain
+heat (``dt``) carries ``substeps`` phi steps (``dt_psi``) or, when the domain's heat bound
+is the tighter one, ``heat_substeps`` heat substeps follow one phi step (the latent heat in
+the first):
+
+- U at the band: with U on the band, the ring nodes (:func:`sphpf.discretization.band3d.
+  ring3`) from the domain particles by the trilinear rows each heat step and the active
+  nodes' own U, stepped after each phi step with the band Laplacian (``fine_substeps``
+  substeps, each with its share of ``dphi / 2``); without it, U at the active nodes by the
+  rows, held over the substeps;
+- the domain particles: ``U_d += dt D sum_j L_dj (U_j - U_d) + 1/2 sum_b (V_b / V_d)
+  W_bd dphi_b``, the band's latent heat through the transposed rows (one-way coupling: the
+  band's U is not read back), so ``sum_d V_d dU_d = 1/2 sum_b V_b dphi_b`` to round-off.
+
+Walls: phi and U ghosts take their mirror node's value; W^2 is even and the flux A odd in
+its wall-normal component across a wall, so a coefficient ghost takes ``(W^2, S A)`` of its
+mirror node (``S`` its flux signs, :class:`sphpf.discretization.band3d.Mirrors3`).
+The kernels are Numba over the key grid's flat arrays (``cache=True``, float64, one
+signature each); the transfer, the latent deposit, U's band step and the rebuild predicate
+are the 2D band's (:mod:`sphpf.solvers.band_kernels`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from sphpf.models import karma_rappel
+from sphpf.models.karma_rappel import KarmaRappelParams
+from sphpf.operators import ParticleOperators
+from sphpf.solvers.band_kernels import (
+    DEPOSIT_CHUNKS,
+    any_diffuse,
+    deposit_latent,
+    fine_heat_advance,
+    first_bad,
+    heat_advance_uniform,
+    interpolate_rows,
+    scatter,
+)
+from sphpf.solvers.sph_pfm import WELLS, heat_terms
+from sphpf.solvers.sph_pfm3d import crystal_flux
+from sphpf.solvers.sph_pfm_kernels import fill_ghosts
+
+
+@njit(cache=True, parallel=True)
+def band_coefficients3d(phi, nodes, offsets, dNdx, dNdy, dNdz, eps4, W0, rotation, coef):
+    """``coef[g] = (W^2, A_x, A_y, A_z)`` of (KR1c) at ``nodes`` (inside coefficient nodes),
+    from Eq. 19's gradient over the shared stencil (:func:`sphpf.solvers.sph_pfm3d.
+    crystal_flux`, the particles' pointwise piece)."""
+    for k in prange(nodes.shape[0]):
+        g = nodes[k]
+        phi_g = phi[g]
+        gx = 0.0
+        gy = 0.0
+        gz = 0.0
+        for o in range(offsets.shape[0]):
+            d = phi[g + offsets[o]] - phi_g
+            gx += d * dNdx[o]
+            gy += d * dNdy[o]
+            gz += d * dNdz[o]
+        coef[g, 0], coef[g, 1], coef[g, 2], coef[g, 3] = crystal_flux(gx, gy, gz, rotation,
+                                                                      eps4, W0)
+
+
+@njit(cache=True)
+def mirror_coefficients(coef, ghosts, sources, signs):
+    """A wall ghost's ``(W^2, S A)`` from its mirror node: W^2 even, A's wall-normal
+    components odd (``signs``)."""
+    for k in range(ghosts.shape[0]):
+        g, s = ghosts[k], sources[k]
+        coef[g, 0] = coef[s, 0]
+        coef[g, 1] = signs[k, 0] * coef[s, 1]
+        coef[g, 2] = signs[k, 1] * coef[s, 2]
+        coef[g, 3] = signs[k, 2] * coef[s, 3]
+
+
+@njit(cache=True)
+def copy_mirrors(field, ghosts, sources):
+    """``field[ghosts] = field[sources]``: an even field's wall ghosts."""
+    for k in range(ghosts.shape[0]):
+        field[ghosts[k]] = field[sources[k]]
+
+
+@njit(cache=True, parallel=True)
+def band_advance3d(phi, U_band, nodes, offsets, dNdx, dNdy, dNdz, lap, coef, dt, tau0, W0,
+                   coupling, phi_out, dphi):
+    """One Euler step of (KR3) at the active nodes (module docstring): ``phi_out[k]``,
+    ``dphi[k] +=``; the pointwise update is the particles' and the 2D band's
+    (:func:`sphpf.models.karma_rappel.phase_field_increment`)."""
+    for k in prange(nodes.shape[0]):
+        g = nodes[k]
+        phi_g = phi[g]
+        c_g = coef[g, 0]
+        A0, A1, A2 = coef[g, 1], coef[g, 2], coef[g, 3]
+        diffusion = 0.0
+        div_A = 0.0
+        for o in range(offsets.shape[0]):
+            j = g + offsets[o]
+            diffusion += (c_g + coef[j, 0]) * lap[o] * (phi[j] - phi_g)
+            div_A += ((coef[j, 1] - A0) * dNdx[o] + (coef[j, 2] - A1) * dNdy[o]
+                      + (coef[j, 3] - A2) * dNdz[o])
+        increment = karma_rappel.phase_field_increment(0.5 * diffusion, div_A, phi_g,
+                                                       U_band[k], c_g, dt, tau0, W0, coupling)
+        phi_out[k] = phi_g + increment
+        dphi[k] += increment
+
+
+class Band3Stepper:
+    """phi on the key grid's active nodes, U on the domain particles (and on the band with
+    ``fine_substeps``): module docstring. ``phi`` is the whole key grid (flat), ``stencil``
+    a :class:`sphpf.discretization.band_stencil3d.Stencil3`, ``band_volume`` each node's
+    cell volume inside the box, ``volume`` the domain particles', ``rotation`` the
+    lab-to-crystal matrix; ``psi``/``T`` name phi/U as the other steppers do."""
+
+    def __init__(self, ops: ParticleOperators, params: KarmaRappelParams, phi: np.ndarray,
+                 U0: np.ndarray, volume: np.ndarray, stencil, band_volume: np.ndarray,
+                 rotation: np.ndarray, dt_psi: float, substeps: int, heat_substeps: int,
+                 fine_substeps: int, tol: float):
+        self.ops, self.params = ops, params
+        self.psi = np.ascontiguousarray(phi, dtype=np.float64)
+        self.offsets = stencil.offsets
+        self.dNdx, self.dNdy, self.dNdz = stencil.dNdx, stencil.dNdy, stencil.dNdz
+        self.lap = stencil.laplacian
+        self.rotation = np.ascontiguousarray(rotation, dtype=np.float64)
+        self.dt_psi, self.substeps = float(dt_psi), int(substeps)
+        self.heat_substeps, self.fine_substeps = int(heat_substeps), int(fine_substeps)
+        self.dt = self.dt_psi * self.substeps  # one call of step()
+        self.band_volume = np.ascontiguousarray(band_volume, dtype=np.float64)
+        self.inverse_volume = 1.0 / np.asarray(volume, dtype=np.float64)
+        low, high = WELLS[params.name]
+        self.diffuse = (low + tol * (high - low), high - tol * (high - low))
+        self.latent = heat_terms(params)[0]  # 1/2 (KR4)
+        n, total = ops.n_domain, ops.n_points
+        self.T = np.zeros(total)
+        self.T[:n] = U0
+        self._T_new = np.zeros(total)
+        self._deposit = np.zeros((DEPOSIT_CHUNKS, n))
+        self._coef = np.zeros((len(self.psi), 4))  # W^2, A per node: one cache line a read
+        self._indices = ops.indices.astype(np.int32 if total < 2**31 else np.int64)
+        self.U_fine = np.zeros(len(self.psi)) if self.fine_substeps else None
+        self.latent_released = 0.0  # 1/2 sum_b V_b dphi_b so far (the balance's left side)
+        self.steps = 0
+        self._fill(self.T)
+
+    def _fill(self, field) -> None:
+        ops = self.ops
+        fill_ghosts(field, ops.n_domain, ops.ghost_indptr, ops.ghost_indices, ops.ghost_weights)
+
+    def set_band(self, sets, lattice, rows, mirrors, ring) -> None:
+        """A new band: its index sets (the inside coefficient nodes computed, the ghosts
+        among them mirrored), the row cache, the wall mirrors, U's ring (None without U on
+        the band)."""
+        if (rows.row_of[sets.active] < 0).any():
+            raise ValueError("an active band node has no transfer row (build its rows first)")
+        self.active = np.ascontiguousarray(sets.active, dtype=np.int64)
+        self.coefficient = np.ascontiguousarray(
+            sets.coefficient[lattice.inside[sets.coefficient]], dtype=np.int64)
+        self.watch = np.ascontiguousarray(sets.watch, dtype=np.int64)
+        self.mirrors = mirrors
+        self.row_of, self.row_index, self.row_weight = rows.row_of, rows.index, rows.weight
+        if (ring is None) != (self.U_fine is None):
+            raise ValueError("U on the band needs its ring, and only it takes one")
+        if ring is not None:
+            if (rows.row_of[ring] < 0).any():
+                raise ValueError("a ring node of U on the band has no transfer row")
+            self.ring = np.ascontiguousarray(ring, dtype=np.int64)
+            self._U_ring = np.zeros(len(ring))
+        count = len(self.active)
+        self.T_band = np.zeros(count)
+        self._psi_out = np.zeros(count)
+        self.dpsi = np.zeros(count)
+        self._dpsi_before = np.zeros(count)
+        self._dpsi_step = np.zeros(count)
+        self._U_out = np.zeros(count)
+
+    def seed_fine(self, nodes: np.ndarray) -> None:
+        """U on the band at ``nodes`` (new to it) from the domain particles."""
+        values = np.empty(len(nodes))
+        interpolate_rows(self.T, np.ascontiguousarray(nodes, dtype=np.int64), self.row_of,
+                         self.row_index, self.row_weight, values)
+        self.U_fine[nodes] = values
+
+    def _mirror_fine(self) -> None:
+        copy_mirrors(self.U_fine, self.mirrors.coefficient_ghosts,
+                     self.mirrors.coefficient_sources)
+
+    def step(self) -> None:
+        fine = self.U_fine is not None
+        if fine:  # the ring from the domain particles; the active nodes keep their own U
+            interpolate_rows(self.T, self.ring, self.row_of, self.row_index, self.row_weight,
+                             self._U_ring)
+            scatter(self._U_ring, self.ring, self.U_fine)
+            self._mirror_fine()
+        else:
+            interpolate_rows(self.T, self.active, self.row_of, self.row_index,
+                             self.row_weight, self.T_band)
+        self.dpsi[:] = 0.0
+        for _ in range(self.substeps):
+            if fine:
+                np.take(self.U_fine, self.active, out=self.T_band)
+                self._dpsi_before[:] = self.dpsi
+            self.advance_psi()
+            scatter(self._psi_out, self.active, self.psi)
+            copy_mirrors(self.psi, self.mirrors.phi_ghosts, self.mirrors.phi_sources)
+            if fine:  # this phi step's change, the latent heat's source
+                np.subtract(self.dpsi, self._dpsi_before, out=self._dpsi_step)
+                self._step_fine_heat(self._dpsi_step)
+        ops = self.ops
+        dt_heat = self.dt / self.heat_substeps
+        for substep in range(self.heat_substeps):
+            heat_advance_uniform(self.T, ops.n_domain, ops.indptr, self._indices,
+                                 ops.laplacian, dt_heat, self.params.diffusivity, self._T_new)
+            if substep == 0:  # the step's whole latent heat, once (KR4)
+                self.latent_released += deposit_latent(
+                    self.dpsi, self.active, self.row_of, self.row_index, self.row_weight,
+                    self.latent, self.band_volume, self.inverse_volume, self._T_new,
+                    self._deposit)
+            self.T, self._T_new = self._T_new, self.T
+            self._fill(self.T)
+        self.steps += 1
+
+    def advance_psi(self) -> None:
+        """(KR1c)'s coefficients on the coefficient nodes (the ghosts mirrored), then one
+        (KR3) step on the active nodes into ``_psi_out``, its change added to ``dpsi``."""
+        p, m = self.params, self.mirrors
+        band_coefficients3d(self.psi, self.coefficient, self.offsets, self.dNdx, self.dNdy,
+                            self.dNdz, p.eps4, p.W0, self.rotation, self._coef)
+        mirror_coefficients(self._coef, m.coefficient_ghosts, m.coefficient_sources,
+                            m.coefficient_signs)
+        band_advance3d(self.psi, self.T_band, self.active, self.offsets, self.dNdx, self.dNdy,
+                       self.dNdz, self.lap, self._coef, self.dt_psi, p.tau0, p.W0, p.coupling,
+                       self._psi_out, self.dpsi)
+
+    def _step_fine_heat(self, dpsi) -> None:
+        """(KR4) on the active nodes over one phi step: ``fine_substeps`` explicit substeps,
+        each with its share of the step's latent heat (the 2D band's kernel)."""
+        share = self.latent / self.fine_substeps
+        dt = self.dt_psi / self.fine_substeps
+        for _ in range(self.fine_substeps):
+            fine_heat_advance(self.U_fine, self.active, self.offsets, self.lap, dt,
+                              self.params.diffusivity, dpsi, share, self._U_out)
+            scatter(self._U_out, self.active, self.U_fine)
+            self._mirror_fine()
+
+    def refill(self) -> None:
+        """Every value that follows from phi, U (the ghosts), after a restore."""
+        self._fill(self.T)
+
+    def state(self) -> dict[str, np.ndarray]:
+        """What a checkpoint needs to continue bit for bit (the index sets and rows are the
+        stepper's): phi on the whole key grid (its wall ghosts included), U with its ghosts
+        (and on the band), the step count, the time steps, the latent heat released."""
+        return {"psi": self.psi, "T": self.T, "steps": np.array(self.steps),
+                "dt_psi": np.array(self.dt_psi), "substeps": np.array(self.substeps),
+                "dt": np.array(self.dt), "heat_substeps": np.array(self.heat_substeps),
+                "fine_substeps": np.array(self.fine_substeps),
+                "latent_released": np.array(self.latent_released),
+                **({"U_fine": self.U_fine} if self.U_fine is not None else {})}
+
+    def restore(self, state: dict[str, np.ndarray]) -> None:
+        for name in ("psi", "T"):
+            if state[name].shape != getattr(self, name).shape:
+                raise ValueError(f"a state with {name} of shape {state[name].shape} does not "
+                                 f"fit {getattr(self, name).shape}")
+        self.psi[:] = state["psi"]
+        self.T[:] = state["T"]
+        self.steps = int(state["steps"])
+        self.dt_psi, self.substeps = float(state["dt_psi"]), int(state["substeps"])
+        self.dt, self.heat_substeps = float(state["dt"]), int(state["heat_substeps"])
+        self.latent_released = float(state["latent_released"])
+        if self.U_fine is not None:
+            self.U_fine[:] = state["U_fine"]
+
+    def needs_rebuild(self) -> bool:
+        return bool(any_diffuse(self.psi, self.watch, *self.diffuse))
+
+    def first_bad(self, psi_range) -> int:
+        """An active node with phi outside ``psi_range`` (its id), ``-2 - i`` for a domain
+        particle i with a non-finite U, -1 if none."""
+        return int(first_bad(self.psi, self.active, self.T, self.ops.n_domain, *psi_range))
