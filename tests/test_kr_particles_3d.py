@@ -98,7 +98,8 @@ def test_the_flux_changes_sign_across_each_wall_it_crosses():
     (["particles=random"], r"particles = 'random' is not allowed: lattice"),
     (["solver.heat_substeps=2"], r"solver.heat_substeps = 2 is not allowed: 1 on 3D"),
     (["solver.weights=float32"], r"solver.weights = 'float32' is not allowed"),
-    (["narrow_band=on"], r"narrow_band = on is not allowed .* 3D narrow band is not built"),
+    (["narrow_band=dendrite"], r"narrow_band.stencil = 'isotropic' is not allowed: plain "
+                               r"in 3D"),
 ])
 def test_what_3d_particles_do_not_take_is_refused_in_one_line(overrides, message):
     with pytest.raises(ConfigError, match=message) as refusal:

@@ -46,8 +46,9 @@ class Lattice3:
     """The dense 3D key grid (module docstring): ``shape = (nz, ny, nx)``, ``cells`` the
     box's edges in spacings (inside nodes ``0..cells`` along each axis after ``pad``
     padding nodes), ``inside`` per node, the wall ghosts ``ghost_ids`` with their mirror
-    nodes ``ghost_source`` and flux signs ``ghost_signs`` ``(g, 3)``, and each node's cell
-    volume inside the box (``spacing^3``, halved on each wall the node lies on)."""
+    nodes ``ghost_source`` and flux signs ``ghost_signs`` ``(g, 3)``, each node's cell
+    volume inside the box (``spacing^3``, halved on each wall the node lies on) and the walls
+    it lies on (``walls``, a bit per axis)."""
 
     origin: np.ndarray
     spacing: float
@@ -59,6 +60,7 @@ class Lattice3:
     ghost_source: np.ndarray
     ghost_signs: np.ndarray
     volume: np.ndarray
+    walls: np.ndarray  # (size,) uint8: bit a set where the node lies on a wall normal to axis a
 
     @property
     def size(self) -> int:
@@ -121,9 +123,10 @@ def make_lattice3(domain, spacing: float, reach_cells: float) -> Lattice3:
     ghost_signs = np.where((below | above)[ghost_ids], -1.0, 1.0)
     on_wall = (keys == 0) | (keys == cells)
     volume = np.where(inside, spacing**3 * np.prod(np.where(on_wall, 0.5, 1.0), axis=1), 0.0)
+    walls = np.where(inside, on_wall @ np.array([1, 2, 4]), 0).astype(np.uint8)
     return Lattice3(lower - pad * spacing, float(spacing), shape, cells, pad, inside,
                     ghost_ids, ghost_source.astype(np.int64), np.ascontiguousarray(ghost_signs),
-                    volume)
+                    volume, walls)
 
 
 def band_sets3(lattice: Lattice3, phase: np.ndarray, tol: float, half_width_cells: float,

@@ -85,15 +85,15 @@ def validate(config) -> None:
     if config.geometry.name != "octant":
         fail("geometry", config.geometry.name, "octant for scene=kr_steady_tip in 3D (the "
              "seed sits on the corner of its three symmetry planes)")
-    if config.narrow_band.enabled:
-        check_band_keys(config, " (W0)")
-        check_band3d(config, model_params(config))
     if config.solver.name == "sph_pfm" and config.particles.distribution != "lattice":
         fail("particles", config.particles.distribution, "lattice for scene=kr_steady_tip "
              "on 3D particles (the tip's radius reads the plane z = 0's particles as a grid)")
     if config.model.name != "karma_rappel":
         fail("model", config.model.name, "karma_rappel (model=karma_rappel_1998)")
     model_params(config)
+    if config.narrow_band.enabled:  # the 3D band's own refusals before the 2D band's keys
+        check_band3d(config, model_params(config))
+        check_band_keys(config, " (W0)")
     if config.model.mode != 4:
         fail("model.mode", config.model.mode, "4 in 3D (the cubic anisotropy, KR1c)")
     if config.model.theta0 != 0.0:

@@ -56,10 +56,16 @@ from sphpf.solvers.sph_pfm_kernels import fill_ghosts
 
 
 @njit(cache=True, parallel=True)
-def band_coefficients3d(phi, nodes, offsets, dNdx, dNdy, dNdz, eps4, W0, rotation, coef):
+def band_coefficients3d(phi, nodes, offsets, dNdx, dNdy, dNdz, walls, eps4, W0, rotation,
+                        coef):
     """``coef[g] = (W^2, A_x, A_y, A_z)`` of (KR1c) at ``nodes`` (inside coefficient nodes),
     from Eq. 19's gradient over the shared stencil (:func:`sphpf.solvers.sph_pfm3d.
-    crystal_flux`, the particles' pointwise piece)."""
+    crystal_flux`, the particles' pointwise piece). On a wall (``walls[g]``, a bit per
+    axis) the wall-normal component is 0, as phi's even extension makes it: the stencil
+    gives it to round-off only, and at a box corner, where every component vanishes, the
+    direction of a round-off gradient would set W(n) anywhere in its range (measured: W^2
+    0.98 to 1.18 among the three far corners of the axes, breaking x <-> y <-> z at 1e-6
+    in phi)."""
     for k in prange(nodes.shape[0]):
         g = nodes[k]
         phi_g = phi[g]
@@ -71,6 +77,13 @@ def band_coefficients3d(phi, nodes, offsets, dNdx, dNdy, dNdz, eps4, W0, rotatio
             gx += d * dNdx[o]
             gy += d * dNdy[o]
             gz += d * dNdz[o]
+        on_wall = walls[g]
+        if on_wall & 1:
+            gx = 0.0
+        if on_wall & 2:
+            gy = 0.0
+        if on_wall & 4:
+            gz = 0.0
         coef[g, 0], coef[g, 1], coef[g, 2], coef[g, 3] = crystal_flux(gx, gy, gz, rotation,
                                                                       eps4, W0)
 
@@ -169,6 +182,7 @@ class Band3Stepper:
         self.coefficient = np.ascontiguousarray(
             sets.coefficient[lattice.inside[sets.coefficient]], dtype=np.int64)
         self.watch = np.ascontiguousarray(sets.watch, dtype=np.int64)
+        self.walls = lattice.walls
         self.mirrors = mirrors
         self.row_of, self.row_index, self.row_weight = rows.row_of, rows.index, rows.weight
         if (ring is None) != (self.U_fine is None):
@@ -237,7 +251,7 @@ class Band3Stepper:
         (KR3) step on the active nodes into ``_psi_out``, its change added to ``dpsi``."""
         p, m = self.params, self.mirrors
         band_coefficients3d(self.psi, self.coefficient, self.offsets, self.dNdx, self.dNdy,
-                            self.dNdz, p.eps4, p.W0, self.rotation, self._coef)
+                            self.dNdz, self.walls, p.eps4, p.W0, self.rotation, self._coef)
         mirror_coefficients(self._coef, m.coefficient_ghosts, m.coefficient_sources,
                             m.coefficient_signs)
         band_advance3d(self.psi, self.T_band, self.active, self.offsets, self.dNdx, self.dNdy,

@@ -1,0 +1,177 @@
+"""The narrow band in 3D (:mod:`sphpf.steppers.band3d`, ``scene=kr_steady_tip geometry=octant
+solver=sph_pfm particles=lattice narrow_band=fine_heat``): against the all-particle run of
+test_kr_particles_3d's reduced case, the latent heat's balance through the transposed
+trilinear rows, the octant's axis permutations, the shared 3D stencil, the mirror index
+maps, checkpoint and resume, and the one-line refusals."""
+
+import math
+
+import numpy as np
+import pytest
+from conftest import composed
+
+from sphpf import ConfigError
+from sphpf.diagnostics import last_crossing
+from sphpf.discretization import band3d
+from sphpf.discretization.band_stencil3d import lattice_stencil3d, stencil_report3d
+from sphpf.geometry.solids import octant
+from sphpf.io import load
+from sphpf.runner import run, validate
+from sphpf.scenes.kr_steady_tip3d import problem
+from sphpf.solvers.band_kernels import deposit_latent
+from sphpf.steppers import build, method_of
+
+# test_kr_particles_3d's case: a corner seed of 5 W0 in a 16 W0 octant (karma_rappel_1998)
+# to t = 10 tau0
+CASE = ["scene=kr_steady_tip", "geometry=octant", "geometry.length=16", "scene.radius=5",
+        "t_end=10", "scene.record_interval=1", "scene.velocity_window=4",
+        "output.plot=false", "solver=sph_pfm", "particles=lattice", "kernel=mls_s4"]
+BAND = ["narrow_band=fine_heat", "narrow_band.spacing=0.8", "particles.spacing=1.6"]
+PARTICLES = ["narrow_band=off", "particles.spacing=0.8"]
+
+
+def tip_and_velocity(ds):
+    """The tip (phi = 0 on the x axis) at t = 10 and V = (tip(10) - tip(6)) / 4, linear
+    between records."""
+    start, end = np.interp([6.0, 10.0], ds.t.values, ds.tip_phi0.values)
+    return end, (end - start) / 4.0
+
+
+def stepper_of(*overrides, t_end: float = 10.0):
+    """The band stepper of the case, stepped to ``t_end``."""
+    config = composed(*CASE, *BAND, *overrides, base=())
+    stepper = build(config, problem(config), True)
+    while stepper.t < t_end - 1e-9:
+        stepper.advance()
+    return stepper
+
+
+def test_the_band_follows_the_all_particle_run(tmp_path):
+    """Band nodes at 0.8 W0 (phi and U, plain MLS-S4 stencil) over domain particles at
+    1.6 W0 (U) against every particle at 0.8 W0. Measured (t = 10 tau0): tip 11.9488 against
+    11.9432 (+0.05 %), V 0.5385 against 0.5355 (+0.56 %), solid volume 736.33 against 736.77
+    (-0.06 %), one rebuild (3380 -> 5812 active nodes). Without U on the band
+    (``narrow_band=on``: U at the nodes from the coarse particles) the tip is 12.426
+    (+4.0 %): the coarse particles alone are too coarse for the latent heat's field."""
+    banded = load(run(composed(*CASE, *BAND, base=()), tmp_path / "band"))
+    full = load(run(composed(*CASE, *PARTICLES, base=()), tmp_path / "particles"))
+    assert banded.attrs["status"] == "completed" and banded.attrs["narrow_band"] == "on"
+    assert banded.attrs["particles"] == 11**3 and banded.attrs["fine_heat"] == "on"
+    (tip_b, v_b), (tip_f, v_f) = tip_and_velocity(banded), tip_and_velocity(full)
+    assert tip_b == pytest.approx(tip_f, rel=0.005)
+    assert v_b == pytest.approx(v_f, rel=0.01)
+    volume_b, volume_f = (np.interp(10.0, ds.t.values, ds.solid_area.values)
+                          for ds in (banded, full))
+    assert volume_b == pytest.approx(volume_f, rel=0.01)
+    assert banded.band_rebuilds.values[-1] >= 1  # the band followed the tip
+    assert np.all(banded.band_margin.values > 0)
+    assert np.all(np.diff(banded.tip_phi0.values) > 0)
+    assert np.all(np.isfinite(banded.tip_radius.values))
+
+
+def test_the_latent_heat_returns_to_the_particles_conservatively():
+    """The band's phi change deposited through the transposed trilinear rows:
+    ``sum_d V_d dU_d = 1/2 sum_b V_b dphi_b`` to round-off (the step's own dphi, into U = 0);
+    each row is positive and sums to 1."""
+    stepper = stepper_of(t_end=3.0)
+    solver = stepper.solver
+    assert np.abs(solver.dpsi).max() > 1e-3  # the interface moved in the last step
+    U = np.zeros(solver.T.shape)
+    released = deposit_latent(solver.dpsi, solver.active, solver.row_of, solver.row_index,
+                              solver.row_weight, 0.5, solver.band_volume,
+                              solver.inverse_volume, U, np.zeros_like(solver._deposit))
+    expected = 0.5 * float(solver.band_volume[solver.active] @ solver.dpsi)
+    gained = float(stepper.volume @ U[:stepper.n])
+    assert released == pytest.approx(expected, rel=1e-13)
+    assert abs(gained - expected) < 1e-13 * np.abs(0.5 * solver.band_volume[solver.active]
+                                                    * solver.dpsi).sum()
+    rows = stepper.rows.weight[solver.row_of[solver.active]]
+    assert rows.min() >= 0.0
+    np.testing.assert_allclose(rows.sum(axis=1), 1.0, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("eps4", ["0", "0.05"])
+def test_the_band_keeps_the_octants_axis_permutations(eps4):
+    """The octant, the seed, the lattices, the shared stencil and the mirror maps are
+    unchanged by x <-> y <-> z, and so is (KR1c) with the flux odd across the walls: the
+    tips along the three axes of the key grid at t = 10 are equal to round-off."""
+    stepper = stepper_of(f"model.eps4={eps4}")
+    lattice, phi = stepper.lattice, stepper.solver.psi
+    pad, line = lattice.pad, lattice.pad + np.arange(lattice.cells[0] + 1)
+    x = lattice.spacing * (line - pad)
+    tips = [last_crossing(x, phi[lattice.flat(*keys)], 0.0)
+            for keys in ((line, pad, pad), (pad, line, pad), (pad, pad, line))]
+    assert tips[0] > 10.0  # it grew
+    assert max(tips) - min(tips) < 1e-12
+
+
+def test_the_3d_stencil_is_exact_on_quadratics_and_shared_by_the_axes():
+    """The plain MLS-S4 stencil over the sphere of 2.5 spacings: gradient and Laplacian
+    exact on every polynomial of degree <= 2, the same weights under axis permutations, a
+    stable unit Laplacian (its symbol's bound below Gershgorin's)."""
+    config = composed(*CASE, *BAND, base=())
+    stencil = lattice_stencil3d(config.kernel, 0.8, 25, 25)
+    assert len(stencil.offsets) == 81  # |o| <= 2.5: 1 + 6 + 12 + 8 + 6 + 24 + 24
+    x = 0.8 * stencil.ijk.astype(float)
+    for a in range(3):
+        for b in range(3):
+            f = x[:, a] * x[:, b]
+            assert abs(stencil.laplacian @ f - (2.0 if a == b else 0.0)) < 1e-10
+            for axis, dN in enumerate((stencil.dNdx, stencil.dNdy, stencil.dNdz)):
+                assert abs(dN @ f) < 1e-10  # zero gradient at the origin
+                assert abs(dN @ x[:, a] - (1.0 if axis == a else 0.0)) < 1e-10
+    swapped = {tuple(o): w for o, w in zip(stencil.ijk[:, [1, 2, 0]], stencil.laplacian,
+                                           strict=True)}
+    for o, w in zip(stencil.ijk, stencil.laplacian, strict=True):
+        assert swapped[tuple(o)] == pytest.approx(w, rel=1e-12, abs=1e-14)
+    report = stencil_report3d(stencil)
+    assert not report.growing and 0 < report.dt_max < math.inf
+    with pytest.raises(ValueError, match="3D band stencil kind 'isotropic'"):
+        lattice_stencil3d(config.kernel, 0.8, 25, 25, "isotropic")
+
+
+def test_the_octants_wall_ghosts_are_mirror_nodes_with_odd_normal_flux():
+    lattice = band3d.make_lattice3(octant(4.0), 1.0, 2.5)
+    assert lattice.pad == 3 and lattice.shape == (11, 11, 11)
+    keys = lattice.indices(lattice.ghost_ids) - lattice.pad
+    source = lattice.indices(lattice.ghost_source) - lattice.pad
+    expected = np.where(keys < 0, -keys, np.where(keys > 4, 8 - keys, keys))
+    np.testing.assert_array_equal(source, expected)
+    np.testing.assert_array_equal(lattice.ghost_signs, np.where(keys == expected, 1.0, -1.0))
+    assert lattice.inside[lattice.ghost_source].all()
+    assert lattice.volume.sum() == pytest.approx(4.0**3, rel=1e-14)  # walls: half cells
+
+
+def test_a_stopped_band_run_resumes_bit_for_bit(tmp_path, monkeypatch):
+    """Stopped at step 23 (before the band's rebuild near step 40) and resumed, the band's
+    records and final fields equal the uninterrupted run's."""
+    from test_integrators import assert_stop_resumes
+
+    assert_stop_resumes(tmp_path, monkeypatch, "band3d",
+                        [*CASE, *BAND, "output.checkpoint_every=5"],
+                        ["tip_phi0", "solid_area", "band_rebuilds", "latent_released",
+                         "heat_gained", "psi", "T"])
+
+
+def test_the_band_is_the_method_of_a_3d_band_run():
+    config = composed(*CASE, *BAND, base=())
+    assert method_of(config, True) == "band3d"
+    assert method_of(config, False) == "particles"
+
+
+@pytest.mark.parametrize("overrides, message", [
+    (["narrow_band=dendrite"], r"narrow_band.stencil = 'isotropic' is not allowed: plain"),
+    (["narrow_band.refinement=gauss"], r"narrow_band.refinement = 'gauss' is not allowed"),
+    (["particles=random"], r"particles = 'random' is not allowed: lattice"),
+    (["solver.integrator=ssprk2"], r"solver.integrator = 'ssprk2' is not allowed: euler"),
+    (["dt=0.05"], r"dt = 0.05 is not allowed: auto or null"),
+    (["narrow_band.fine_heat_rkl2=true"], r"narrow_band.fine_heat_rkl2 = True is not allowed"),
+    (["narrow_band.spacing=0.7"], r"narrow_band.spacing = 0.7 is not allowed: a whole "
+                                  r"fraction of geometry.length"),
+    (["particles.spacing=2"], r"particles.spacing = 2(.0)? is not allowed: a whole multiple"),
+    (["model=kobayashi"], r"model = 'kobayashi' is not allowed: karma_rappel"),
+])
+def test_what_the_3d_band_does_not_take_is_refused_in_one_line(overrides, message):
+    with pytest.raises(ConfigError, match=message) as refusal:
+        validate(composed(*CASE, *BAND, *overrides, base=()))
+    assert "\n" not in str(refusal.value)
