@@ -4,9 +4,9 @@ record (:mod:`sphpf.driver.loop`). A scene chooses its probes; adding one is one
 and one line in the scene's list.
 
 A probe measures each kind of stepper it supports by a method named after the kind
-(``particles``, ``band``, ``gauss_band``, ``grid``, ``grid3d``, ``band3d``), because each method measures
-on its own points: the particles with their volumes, the band on its lattice or Gauss points
-(its finer resolution), the grid on its cells. The fields a method's view offers
+(``particles``, ``band``, ``gauss_band``, ``grid``, ``grid3d``, ``band3d``), because each
+method measures on its own points: the particles with their volumes, the band on its lattice
+or Gauss points (its finer resolution), the grid on its cells. The fields a method's view offers
 (``stepper.fields()``):
 
 - every kind: ``params`` (the model's), ``x`` and ``volume`` (the result's nodes: domain
