@@ -170,6 +170,8 @@ def test_the_band_is_the_method_of_a_3d_band_run():
                                   r"fraction of geometry.length"),
     (["particles.spacing=2"], r"particles.spacing = 2(.0)? is not allowed: a whole multiple"),
     (["model=kobayashi"], r"model = 'kobayashi' is not allowed: karma_rappel"),
+    (["narrow_band.half_width=0.6"], r"narrow_band.half_width = 0.6 is not allowed: the band "
+                                     r"is too narrow"),
 ])
 def test_what_the_3d_band_does_not_take_is_refused_in_one_line(overrides, message):
     with pytest.raises(ConfigError, match=message) as refusal:

@@ -243,13 +243,15 @@ def particle_lattice(lattice: Lattice3, x: np.ndarray, spacing: float) -> tuple[
     count = lattice.cells // m + 1
     if np.abs(s - keys).max() > 1e-6 or len(x) != int(np.prod(count)) or \
             keys.min() < 0 or (keys > count - 1).any():
-        raise ConfigError("particles is not allowed for the 3D narrow band unless the domain "
-                          "particles are the box's lattice (particles=lattice)")
+        raise ConfigError(f"particles.spacing = {spacing:g} is not allowed for the 3D narrow "
+                          "band: the domain particles must be the box's lattice of that "
+                          "spacing (particles=lattice), the trilinear rows' cells")
     grid = np.full((count[2], count[1], count[0]), -1, dtype=np.int64)
     grid[keys[:, 2], keys[:, 1], keys[:, 0]] = np.arange(len(x))
     if (grid < 0).any():
-        raise ConfigError("particles is not allowed for the 3D narrow band unless the domain "
-                          "particles are the box's lattice (particles=lattice)")
+        raise ConfigError(f"particles.spacing = {spacing:g} is not allowed for the 3D narrow "
+                          "band: the domain particles must be the box's lattice of that "
+                          "spacing (particles=lattice), the trilinear rows' cells")
     return m, grid
 
 

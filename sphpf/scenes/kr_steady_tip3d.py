@@ -50,7 +50,7 @@ from sphpf.scenes.kr_steady_tip import DEFAULT_T_END, window_velocity
 from sphpf.scenes.pfhub_bm3 import NAMES, AxisTip, SolidArea, model_params
 from sphpf.steppers import Problem, build
 from sphpf.steppers.band3d import check_band3d
-from sphpf.steppers.band_keys import check_band_keys
+from sphpf.steppers.band_keys import band_kernel, check_band_keys, check_half_width
 from sphpf.steppers.particles import check_3d
 
 GRID_SPACING_PER_W0 = 0.8  # particles.spacing null: the FD cells, in W0
@@ -144,8 +144,9 @@ def band_spacing_of(config) -> float:
 
 
 def check_band_spacings(config) -> None:
-    """The band's lattice on the octant (edges whole numbers of band spacings) and the
-    domain particles' lattice a whole multiple of it, refused naming the key."""
+    """The band's lattice on the octant (edges whole numbers of band spacings), the domain
+    particles' lattice a whole multiple of it, the key grid's memory and a half width wider
+    than the rebuild margin plus a stencil radius, refused naming the key."""
     band_spacing, spacing = band_spacing_of(config), spacing_of(config)
     length = config.geometry.length
     for key, value in (("narrow_band.spacing", band_spacing), ("particles.spacing", spacing)):
@@ -158,6 +159,8 @@ def check_band_spacings(config) -> None:
              f"{band_spacing:g} on the 3D band (the trilinear rows between the lattices)")
     check_particle_count(build_domain(config).area / band_spacing**3, "narrow_band.spacing",
                          band_spacing, BAND_BYTES_PER_NODE)
+    check_half_width(config.narrow_band, band_kernel(config).h * band_spacing,
+                     model_params(config).interface_width)
 
 
 def problem(config) -> Problem:
