@@ -102,7 +102,7 @@ def lattice(domain: Domain, spacing: float) -> ParticleSet:
     """A square lattice clipped to the domain, with boundary particles on the curve.
 
     The lattice starts at the bounding box's lower corner. Volumes add up to the domain's
-    area, boundary particles counting half (:func:`_area_weights`).
+    area, boundary particles counting half (in 3D: half per box face, :func:`_area_weights`).
 
     Parameters
     ----------
@@ -114,16 +114,33 @@ def lattice(domain: Domain, spacing: float) -> ParticleSet:
     interior = _clear_of_boundary(domain, _lattice_points(domain, spacing), spacing)
     boundary = sample_boundary(domain, spacing)
     return _domain_particles(domain, boundary, interior,
-                             _area_weights(domain, len(boundary), len(interior)), spacing)
+                             _area_weights(domain, boundary, len(interior)), spacing)
 
 
-def _area_weights(domain: Domain, n_boundary: int, n_interior: int) -> np.ndarray:
+def _area_weights(domain: Domain, boundary: np.ndarray, n_interior: int) -> np.ndarray:
     """Volumes of boundary-then-interior particles that add up to the domain's area.
 
     A particle on the boundary curve stands for about half a cell (the rest lies outside),
     an interior one for a whole cell; the common cell size is the one that makes the total
-    exact, so volume-weighted means and solid fractions carry no bias from the boundary."""
-    weight = np.r_[np.full(n_boundary, 0.5), np.ones(n_interior)]
+    exact, so volume-weighted means and solid fractions carry no bias from the boundary.
+
+    In 3D a particle on a face of the bounding box stands for half a cell per face it lies
+    on: a quarter on an edge, an eighth at a corner (the trapezoidal rule's weights). On the
+    box and the octant these are the weights in which the mirror-ghost operators are
+    conservative, ``V^T L = 0`` (their reflected field is periodic with period 2L, where a
+    wall node appears once and an inside node twice), so the heat the latent source
+    deposits at a corner seed is the heat the field gains; with every boundary particle at
+    half, the corner's eight times too large a volume broke that by 1.4 % at t = 10 on the
+    3D band. 2D keeps half a cell for every boundary particle, corners included (its
+    golden runs; its seeds sit at corners only in the quadrant scenes, whose heat enters
+    pointwise)."""
+    weight = np.r_[np.full(len(boundary), 0.5), np.ones(n_interior)]
+    if domain.dim == 3 and len(boundary):
+        lower, upper = domain.bbox
+        tolerance = 1e-9 * float(np.max(upper - lower))
+        faces = ((np.abs(boundary - lower) <= tolerance)
+                 | (np.abs(boundary - upper) <= tolerance)).sum(axis=1)
+        weight[: len(boundary)] = np.where(faces > 0, 0.5 ** faces, 0.5)
     return weight * (domain.area / weight.sum())
 
 
@@ -219,7 +236,7 @@ def random_points(
                                   domain, spacing, relax, BOUNDARY_CLEARANCE)
         interior = points[len(boundary):]
     return _domain_particles(domain, boundary, interior,
-                             _area_weights(domain, len(boundary), len(interior)), spacing)
+                             _area_weights(domain, boundary, len(interior)), spacing)
 
 
 # --------------------------------------------------------------------------- mesh quantities

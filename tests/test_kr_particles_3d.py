@@ -109,8 +109,8 @@ def test_what_3d_particles_do_not_take_is_refused_in_one_line(overrides, message
 
 def test_a_dt_over_the_operators_bound_is_refused_naming_it(tmp_path):
     """The particles' limits come from the folded Laplacian's spectrum
-    (:func:`sphpf.solvers.sph_pfm3d.step_bounds3d`): at 0.8 W0 the heat limit is 0.0719
+    (:func:`sphpf.solvers.sph_pfm3d.step_bounds3d`): at 0.8 W0 the heat limit is 0.0717
     (the 19-point grid's 0.1077); dt = 0.08 is refused with the bound in the message."""
     with pytest.raises(ConfigError, match=r"dt = 0.08 is not allowed: above the stability "
-                                          r"bound dt < 0.07185"):
+                                          r"bound dt < 0.07165"):
         run(composed(*CASE, *PARTICLES, "dt=0.08", base=()), tmp_path)

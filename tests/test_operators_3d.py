@@ -6,6 +6,7 @@ against the fields' own derivatives at every point (domain and ghosts) as the tr
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 from conftest import composed
 
 from sphpf.discretization.build import discretize
@@ -68,3 +69,35 @@ def test_a_cubic_has_the_truncation_error_of_degree_two(box):
     spacing = 0.1
     assert 0.1 * spacing**2 < grad_error < spacing**2
     assert lap_error < 1e-9
+
+
+
+def folded_laplacian(disc):
+    """The Laplacian as a matrix on the domain particles: the operators act on differences
+    ``f_j - f_i`` (their diagonal is minus the row sum), the ghosts folded in by their map."""
+    ops, n = disc.ops, disc.ops.n_domain
+    full = sp.csr_matrix((ops.laplacian, ops.indices, ops.indptr), shape=(n, ops.n_points))
+    return (full[:, :n] + full[:, n:] @ disc.ghosts.matrix
+            - sp.diags(np.asarray(full.sum(axis=1)).ravel()))
+
+
+def test_box_volumes_are_the_trapezoid_weights_in_which_the_heat_operator_conserves(box):
+    """A lattice particle on a box face stands for half a cell per face (an eighth at a
+    corner): the trapezoidal rule, exact for the box's volume. With the mirror ghosts taking
+    their mirror particle's own value, the folded Laplacian is then conservative,
+    ``V^T L = 0`` to round-off (the reflected field is periodic with period 2L, a wall
+    particle once and an inside one twice in it). The truth is that argument; the check
+    fails with every boundary particle at half a cell (2D's rule, O(1) here) and with
+    interpolated mirror values (0.34 of the scale, the build before the change)."""
+    x, volume = box.particles.x, box.particles.volume
+    spacing = box.particles.spacing
+    lower, upper = box.domain.bbox
+    faces = ((np.abs(x - lower) < 1e-9) | (np.abs(x - upper) < 1e-9)).sum(axis=1)
+    assert np.allclose(volume, spacing**3 * 0.5**faces, rtol=1e-12, atol=0)
+    assert abs(volume.sum() - box.domain.area) < 1e-12 * box.domain.area
+    assert np.all(np.diff(box.ghosts.matrix.indptr) == 1)  # each ghost: one lattice particle
+    laplacian_matrix = folded_laplacian(box)
+    scale = np.abs(box.ops.laplacian).max() * spacing**3
+    assert np.abs(laplacian_matrix.T @ volume).max() < 1e-10 * scale
+    half = np.where(faces > 0, 0.5, 1.0) * spacing**3
+    assert np.abs(laplacian_matrix.T @ half).max() > 1e-2 * scale

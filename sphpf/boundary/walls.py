@@ -14,7 +14,9 @@ and its outward normal is the normalised sum of theirs. The three ghost kinds of
   are the layers along the normal of :func:`sphpf.boundary.maps.mirror_map`; at an edge or
   a corner of a box they fill the quarter (eighth) space outside it with the point images
   through the edge (corner), which is the even extension across both (all three) planes:
-  exact for a zero-flux field, as the 2D corner fill is.
+  exact for a zero-flux field, as the 2D corner fill is. A mirror point that is a domain
+  particle (a lattice on a box: all of them) takes that particle's value, not the
+  interpolant's there (:func:`mirror_rows`).
 - ``image``: each domain particle within the support radius of a wall reflected across it
   (a plane; for a sphere, its tangent plane at the foot), and across every pair and triple
   of box planes it is near (the edge and corner images), carrying the source's value.
@@ -35,6 +37,8 @@ from sphpf.particles import DOMAIN, ParticleSet
 
 # A boundary particle within this fraction of a spacing of a wall's surface lies on it.
 ON_WALL = 1e-6
+# A mirror point within this fraction of a spacing of a domain particle is that particle.
+COINCIDENT = 1e-9
 # A quadratic MLS basis has 10 terms in 3D (6 in 2D): twice the 2D minimum of neighbours.
 MIN_NEIGHBOURS_3D = 2 * MIN_MIRROR_NEIGHBOURS
 
@@ -89,9 +93,34 @@ def wall_mirror_map(particles: ParticleSet, domain: Domain, ghosts: Ghosts, supp
     keep = own_side(origin + offsets, np.linalg.norm(offsets, axis=1), boundary_x)
     offsets, owner, layer, origin = offsets[keep], owner[keep], layer[keep], origin[keep]
     domain_index = np.flatnonzero(particles.kind == DOMAIN)
-    matrix = interpolation_rows(origin - offsets, particles, domain_index, family, h * spacing,
-                                min_neighbours=MIN_NEIGHBOURS_3D)
+    matrix = mirror_rows(origin - offsets, particles, domain_index, family, h * spacing)
     return GhostMap(origin + offsets, ghosts.parent[owner], ghosts.normal[owner], layer, matrix)
+
+
+def mirror_rows(mirror: np.ndarray, particles: ParticleSet, domain_index: np.ndarray,
+                family: str, radius: float) -> csr_matrix:
+    """The ghosts' values from their mirror points: a domain particle's own value where one
+    sits at the mirror point (within ``COINCIDENT`` spacings), else interpolated there.
+
+    Why: on a box's lattice every mirror point is a lattice particle, and an MLS row there
+    is not that particle's value (MLS approximates, it does not interpolate), so the ghosts
+    were the even extension only to the interpolant's error, and the folded operators lost
+    the mirror symmetry that makes them conservative in the lattice's trapezoid volumes
+    (``V^T L = 0``, :func:`sphpf.particles._area_weights`). With the particle's own value
+    the extension is exact."""
+    distance, nearest = cKDTree(particles.x[domain_index]).query(mirror)
+    exact = distance <= COINCIDENT * particles.spacing
+    shape = (len(mirror), len(particles))
+    on_particle = csr_matrix((np.ones(int(exact.sum())),
+                              (np.flatnonzero(exact), domain_index[nearest[exact]])), shape=shape)
+    between = np.flatnonzero(~exact)
+    if not len(between):
+        return on_particle
+    interpolated = interpolation_rows(mirror[between], particles, domain_index, family, radius,
+                                      min_neighbours=MIN_NEIGHBOURS_3D).tocoo()
+    return on_particle + csr_matrix((interpolated.data,
+                                     (between[interpolated.row], interpolated.col)),
+                                    shape=shape)
 
 
 def wall_image_map(particles: ParticleSet, domain: Domain, ghosts: Ghosts, support: float, *,
