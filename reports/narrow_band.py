@@ -1,14 +1,19 @@
-"""Report of the narrow-band study (experiments/narrow_band.yaml): accuracy of band runs
+"""Report of the narrow-band study (experiments/narrow_band.yaml: the lattice band;
+experiments/narrow_band_gauss.yaml: the Gauss band, paper section 3): accuracy of band runs
 against full-domain runs at the band's spacing and the converged FD tip, the theta0 = 0 / 45
-degree difference, the band's own records, and the paper's Fig. 24 (band particles coloured
-by psi at several times, mode 6).
+degree difference, the band's own records, the lattice and Gauss bands side by side
+(accuracy, orientation, speed), and the paper's Fig. 24 (band particles coloured by psi at
+several times, mode 6) from each band.
 
-    python reports/narrow_band.py SWEEP_DIR [--full DIR ...] [--reference 2.1062] [--out DIR]
+    python reports/narrow_band.py SWEEP_DIR [SWEEP_DIR ...] [--full DIR ...]
+        [--reference 2.1062] [--out DIR]
 
-SWEEP_DIR holds the band runs (narrow_band=on); full runs (narrow_band=off, scene seed) are
-read from SWEEP_DIR and every --full directory. A band run is compared with the full run of
-the same kernel family, mode and theta0 whose particle spacing is the band's spacing. Writes
-narrow_band.md and narrow_band_fig24.png into DIR (default: SWEEP_DIR).
+Each SWEEP_DIR holds band runs (narrow_band=on; the lattice band or narrow_band=gauss);
+full runs (narrow_band=off, scene seed) are read from them and every --full directory. A
+band run is compared with the full run of the same kernel family, mode and theta0 whose
+particle spacing is the band's spacing. Writes narrow_band.md, narrow_band_fig24.png (the
+lattice band) and narrow_band_fig24_gauss.png (the Gauss band) into DIR (default: the first
+SWEEP_DIR).
 """
 
 from __future__ import annotations
@@ -53,10 +58,9 @@ def row_of(path: Path, ds, times=TIMES) -> dict:
            "domain": float(config["particles"]["spacing"] or 0.02),
            "band spacing": float(ds.attrs["band_spacing"]) if band else math.nan,
            "seed width": float(config["scene"].get("width", 0.0)),
-           "band stencil": (f"{ds.attrs.get('band_kernel', config['kernel']['family'])} "
-                            f"{ds.attrs['band_stencil']}, U "
-                            f"{'on band' if ds.attrs.get('fine_heat') == 'on' else 'coarse'}")
-           if band else "",
+           "refinement": ds.attrs.get("band_refinement", "lattice") if band else "",
+           "band stencil": stencil_label(ds.attrs, config) if band else "",
+           "band snapshots": int(ds.sizes.get("band_snapshot", 0)),
            "status": ds.attrs["status"], "steps": int(ds.attrs["steps"]),
            "wall_s": float(ds.attrs["wall_seconds"])}
     for t in times:
@@ -76,10 +80,20 @@ def row_of(path: Path, ds, times=TIMES) -> dict:
     return row
 
 
-def read(sweep: str, full_dirs: list[str], times=TIMES) -> tuple[pd.DataFrame, list[Path]]:
+def stencil_label(attrs, config) -> str:
+    """The band's stencil and where U lives: ``mls_s4 isotropic, U on band`` on the
+    lattice, ``rbf_ge rows (Gauss degree 2), U coarse`` on the Gauss points."""
+    family = attrs.get("band_kernel", config["kernel"]["family"])
+    heat = "on band" if attrs.get("fine_heat") == "on" else "coarse"
+    if attrs.get("band_refinement") == "gauss":
+        return f"{family} rows (Gauss degree {int(attrs['gauss_degree'])}), U {heat}"
+    return f"{family} {attrs['band_stencil']}, U {heat}"
+
+
+def read(sweeps: list[str], full_dirs: list[str], times=TIMES) -> tuple[pd.DataFrame, list[Path]]:
     """All seed results: one row each, and the paths of the band runs."""
     rows, seen = [], set()
-    for directory in [sweep, *full_dirs]:
+    for directory in [*sweeps, *full_dirs]:
         for path in result_files(directory):
             if path.resolve() in seen:
                 continue
@@ -88,7 +102,7 @@ def read(sweep: str, full_dirs: list[str], times=TIMES) -> tuple[pd.DataFrame, l
             if ds.attrs.get("scene") == "seed":
                 rows.append(row_of(path, ds, times))
     if not rows:
-        raise SystemExit(f"no scene=seed results under {sweep}")
+        raise SystemExit(f"no scene=seed results under {', '.join(sweeps)}")
     table = pd.DataFrame(rows)
     return table, [Path(p) for p in table.loc[table["band"], "path"]]
 
@@ -115,10 +129,9 @@ def compare(table: pd.DataFrame, reference: float, times=TIMES) -> pd.DataFrame:
                     bands.loc[index, f"{column} vs {label}"] = \
                         100 * (run[column] / full[column] - 1)
     fd_case = (bands["mode"] == 4) & (bands["theta0"] == 0)
-    if "tip 0.2" in bands:
-        bands["tip 0.2 vs FD"] = np.where(fd_case, 100 * (bands["tip 0.2"] / reference - 1),
-                                          math.nan)
-    return bands.sort_values(["mode", "family", "domain", "theta0"])
+    last = f"tip {times[-1]:g}"  # the reference is the converged tip at the last time
+    bands[f"{last} vs FD"] = np.where(fd_case, 100 * (bands[last] / reference - 1), math.nan)
+    return bands.sort_values(["refinement", "mode", "family", "domain", "theta0"])
 
 
 def orientation(bands: pd.DataFrame, times=TIMES) -> pd.DataFrame:
@@ -163,6 +176,58 @@ def criteria(bands: pd.DataFrame, turned: pd.DataFrame, times=TIMES) -> pd.DataF
     return pd.DataFrame(rows)
 
 
+def side_by_side(bands: pd.DataFrame, times=TIMES) -> pd.DataFrame:
+    """Mode 4, one row per band setup (refinement, domain particles, band stencil, seed):
+    the tip at the last time at theta0 = 0 against the converged FD tip, the 45 vs 0
+    difference, and the theta0 = 0 run's steps, wall and loop seconds and largest band."""
+    last = f"tip {times[-1]:g}"
+    setup = ["refinement", "method", "band stencil", "domain", "band spacing", "seed width"]
+    rows = []
+    for keys, group in bands[bands["mode"] == 4].groupby(setup):
+        by_angle = group.drop_duplicates("theta0", keep="last").set_index("theta0")
+        row = dict(zip(setup, keys, strict=True))
+        row["band spacing"] = f"{row['band spacing']:.4g}"
+        row["seed"] = "tanh" if row.pop("seed width") > 0 else "sharp"
+        row["domain particles"] = row.pop("method")
+        zero = by_angle.loc[0.0] if 0.0 in by_angle.index else None
+        rotated = by_angle.loc[45.0] if 45.0 in by_angle.index else None
+        row[f"{last} (theta0 0)"] = f"{zero[last]:.4f}" if zero is not None else ""
+        row["vs FD"] = percent(zero[f"{last} vs FD"]) if zero is not None else ""
+        row["45 vs 0"] = percent(100 * (rotated[last] / zero[last] - 1)) \
+            if zero is not None and rotated is not None else ""
+        for column, shown in (("steps", "steps"), ("wall_s", "wall s"), ("loop_s", "loop s"),
+                              ("band nodes (max)", "band points (max)")):
+            row[shown] = f"{zero[column]:.0f}" if zero is not None else ""
+        rows.append(row)
+    order = ["refinement", "domain particles", "band stencil", "domain", "band spacing", "seed"]
+    table = pd.DataFrame(rows)
+    return table[order + [c for c in table.columns if c not in order]] if len(table) else table
+
+
+def loop_ratios(bands: pd.DataFrame) -> list[str]:
+    """Each Gauss band setup's theta0 = 0 loop seconds over the lattice band's of the same
+    domain particles (method and spacing), seed and mode 4: one sentence each."""
+    zero = bands[(bands["mode"] == 4) & (bands["theta0"] == 0)]
+    lattice, gauss = zero[zero["refinement"] == "lattice"], zero[zero["refinement"] == "gauss"]
+    sentences = []
+    for _, run in gauss.iterrows():
+        match = lattice[(lattice["method"] == run["method"]) &
+                        np.isclose(lattice["domain"], run["domain"]) &
+                        np.isclose(lattice["seed width"], run["seed width"])]
+        if not len(match):
+            continue
+        base = match.iloc[-1]
+        seed = "tanh" if run["seed width"] > 0 else "sharp"
+        sentences.append(
+            f"- {run['band stencil']} ({seed} seed, {run['method']} domain particles at "
+            f"{run['domain']:g}): loop {run['loop_s']:.1f} s against the lattice band's "
+            f"{base['loop_s']:.1f} s ({run['loop_s'] / base['loop_s']:.2f}x), whole run "
+            f"{run['wall_s']:.1f} s against {base['wall_s']:.1f} s "
+            f"({run['wall_s'] / base['wall_s']:.2f}x), {run['band nodes (max)']:.0f} band "
+            f"points against {base['band nodes (max)']:.0f}.")
+    return sentences
+
+
 def rebuild_cost(paths: list[Path]) -> tuple[pd.DataFrame, str]:
     """Every rebuild of the band runs (nodes added, band size, seconds), binned by nodes
     added, and a least-squares fit ``seconds = a + b added + c size`` over all of them: a
@@ -198,13 +263,20 @@ def percent(value: float) -> str:
     return "" if not np.isfinite(value) else f"{value:+.2f} %"
 
 
-def figure24(bands: pd.DataFrame, out: Path) -> Path | None:
-    """Fig. 24: the band nodes of one mode-6 run (else any band run: RBF-GE, the finest
-    domain particles, theta0 = 0 first) coloured by psi at each band snapshot."""
-    if not len(bands):
+#: Fig. 24's file per band refinement
+FIGURE24 = {"lattice": "narrow_band_fig24.png", "gauss": "narrow_band_fig24_gauss.png"}
+
+
+def figure24(bands: pd.DataFrame, out: Path, refinement: str = "lattice") -> Path | None:
+    """Fig. 24: the band nodes of one mode-6 run of ``refinement`` (else any of its band
+    runs with snapshots: RBF-GE domain particles, the finest, theta0 = 0, the sharp seed
+    first) coloured by psi at each band snapshot."""
+    own = bands[(bands["refinement"] == refinement) & (bands["band snapshots"] > 0)]
+    if not len(own):
         return None
-    order = bands.assign(six=bands["mode"] != 6, other=bands["family"] != "rbf_ge")
-    chosen = order.sort_values(["six", "other", "domain", "theta0"]).iloc[0]
+    order = own.assign(six=own["mode"] != 6, other=own["family"] != "rbf_ge")
+    chosen = order.sort_values(["six", "other", "domain", "theta0", "seed width",
+                                "band stencil"]).iloc[0]
     ds = load(chosen["path"])
     count = ds.sizes["band_snapshot"]
     cols = min(count, 3)
@@ -223,22 +295,27 @@ def figure24(bands: pd.DataFrame, out: Path) -> Path | None:
         axis.set_xlim(extent[0], extent[1])
         axis.set_ylim(extent[2], extent[3])
         axis.set_aspect("equal")
-        axis.set_title(f"t = {float(ds.band_t[k]):.3g}: {n} band nodes", fontsize=9)
-    fig.suptitle(f"narrow band, mode {chosen['mode']}, {chosen['method']}, domain particles "
-                 f"{chosen['domain']:g}, band {chosen['band spacing']:g} (paper Fig. 24)")
+        axis.set_title(f"t = {float(ds.band_t[k]):.3g}: {n} band "
+                       f"{'points' if refinement == 'gauss' else 'nodes'}", fontsize=9)
+    band = (f"Gauss band ({chosen['band stencil'].split(',')[0]}, mean spacing "
+            f"{chosen['band spacing']:.3g})" if refinement == "gauss" else
+            f"lattice band {chosen['band spacing']:g}")
+    fig.suptitle(f"{band}, mode {chosen['mode']}, {chosen['method']} domain particles "
+                 f"{chosen['domain']:g} (paper Fig. 24)", fontsize=10)
     fig.colorbar(image, ax=axes.ravel().tolist(), label="psi", shrink=0.8)
-    path = out / "narrow_band_fig24.png"
+    path = out / FIGURE24[refinement]
     fig.savefig(path, dpi=130)
     return path
 
 
-def main(sweep: str, full_dirs: list[str], reference: float, out: str | None = None,
-         times=TIMES) -> Path:
-    table, _ = read(sweep, full_dirs, times)
+def main(sweeps: str | list[str], full_dirs: list[str], reference: float,
+         out: str | None = None, times=TIMES) -> Path:
+    sweeps = [sweeps] if isinstance(sweeps, str) else list(sweeps)
+    table, _ = read(sweeps, full_dirs, times)
     bands = compare(table, reference, times)
-    out = Path(out or sweep)
+    out = Path(out or sweeps[0])
     out.mkdir(parents=True, exist_ok=True)
-    shown = bands.drop(columns=["path", "band", "family"])
+    shown = bands.drop(columns=["path", "band", "family", "band snapshots"])
     for column in shown.columns:
         if column.endswith(("vs full", "vs full RBF-GE", "vs FD")):
             shown[column] = bands[column].map(percent)
@@ -248,16 +325,34 @@ def main(sweep: str, full_dirs: list[str], reference: float, out: str | None = N
         shown[column] = bands[column].map(lambda v: f"{v:.0f}")
     shown["rebuilds / step"] = bands["rebuilds / step"].map(lambda v: f"{v:.3f}")
     shown["latent balance"] = bands["latent balance"].map(lambda v: f"{v:.1e}")
-    fulls = table[~table["band"]].drop(columns=["path", "band", "family", "band spacing"])
+    fulls = table[~table["band"]].drop(columns=["path", "band", "family", "band spacing",
+                                                "refinement", "band snapshots"])
     fulls = fulls.dropna(axis=1, how="all")
-    text = ["# Narrow band (experiments/narrow_band.yaml)", "",
-            "Band runs (narrow_band=on: psi on lattice nodes of `band spacing`, T on the "
-            "domain particles at `domain`) against full runs at the band's spacing (`vs "
-            f"full`) and the converged FD tip {reference:g} at t = 0.2 (`vs FD`, mode 4, "
-            "theta0 = 0). `latent balance`: max |latent_released - K x band solid gained| / "
-            "released (round-off when conservative). `margin`: smallest distance of the 0.5 "
-            "isocontour to the band's edge. Times from the machine that ran the sweep.", "",
+    last = times[-1]
+    text = ["# Narrow band (experiments/narrow_band.yaml, experiments/narrow_band_gauss.yaml)",
+            "",
+            "Band runs (narrow_band=on: psi on the `lattice` band's nodes of `band spacing`, "
+            "or on the `gauss` band's points, the Gauss points of the domain particles' mesh "
+            "triangles of mean spacing `band spacing`; T on the domain particles at "
+            "`domain`) against full runs at the band's spacing (`vs full`) and the converged "
+            f"FD tip {reference:g} at t = {last:g} (`vs FD`, mode 4, theta0 = 0). `latent "
+            "balance`: max |latent_released - K x band solid gained| / released (round-off "
+            "when conservative). `margin`: smallest distance of the 0.5 isocontour to the "
+            "band's edge. Times from the machine that ran the sweep.", "",
             shown.to_markdown(index=False), ""]
+    paired = side_by_side(bands, times)
+    if len(paired):
+        text += ["## Lattice and Gauss bands side by side (mode 4)", "",
+                 f"`tip {last:g} (theta0 0)` and `vs FD`: the tip at t = {last:g} with theta0 "
+                 f"= 0 against the converged FD tip {reference:g}; `45 vs 0`: (tip at theta0 "
+                 "= 45 - tip at 0) / tip at 0; `steps`, `wall s` (the whole run: build, "
+                 "compile, loop), `loop s` (the time loop) and `band points (max)` (the most "
+                 "active band nodes or Gauss points) of the theta0 = 0 run.", "",
+                 paired.to_markdown(index=False), ""]
+        ratios = loop_ratios(bands)
+        if ratios:
+            text += ["The Gauss band against the lattice band of the same domain particles "
+                     "and seed (theta0 = 0):", "", *ratios, ""]
     turned = orientation(bands, times)
     summary = criteria(bands, turned, times)
     if len(summary):
@@ -267,20 +362,24 @@ def main(sweep: str, full_dirs: list[str], reference: float, out: str | None = N
                  "the band's spacing with RBF-GE particles (`narrow_band=off`, the default "
                  "kernel), theta0 = 0 and the default sharp seed; `largest vs full`: the same "
                  "against the full run of the band run's own kernel; `45 vs 0`: the tip "
-                 f"difference at t = {times[-1]:g} between theta0 = 45 and 0 degrees.", "",
+                 f"difference at t = {last:g} between theta0 = 45 and 0 degrees.", "",
                  summary.to_markdown(index=False), ""]
     if len(turned):
         text += ["## Orientation: theta0 = 45 against 0 degrees (band runs)", "",
                  turned.to_markdown(index=False), ""]
-    rebuilds, fit = rebuild_cost([Path(p) for p in bands["path"]])
-    if len(rebuilds):
-        text += ["## Rebuild cost against nodes added", "", rebuilds.to_markdown(index=False),
-                 "", fit, ""]
+    for refinement, name in (("lattice", "lattice band"), ("gauss", "Gauss band")):
+        own = bands[bands["refinement"] == refinement]
+        rebuilds, fit = rebuild_cost([Path(p) for p in own["path"]])
+        if len(rebuilds):
+            text += [f"## Rebuild cost against nodes added ({name})", "",
+                     rebuilds.to_markdown(index=False), "", fit, ""]
     if len(fulls):
         text += ["## Full runs read", "", fulls.to_markdown(index=False), ""]
-    picture = figure24(bands, out)
-    if picture is not None:
-        text += ["## Fig. 24", "", f"![band nodes coloured by psi]({picture.name})", ""]
+    for refinement, name in (("lattice", "lattice band nodes"), ("gauss", "Gauss points")):
+        picture = figure24(bands, out, refinement)
+        if picture is not None:
+            text += [f"## Fig. 24 ({name})", "",
+                     f"![{name} coloured by psi]({picture.name})", ""]
     path = out / "narrow_band.md"
     path.write_text("\n".join(text))
     print(path)
@@ -289,10 +388,11 @@ def main(sweep: str, full_dirs: list[str], reference: float, out: str | None = N
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("sweep", help="the narrow-band sweep directory")
+    parser.add_argument("sweeps", nargs="+",
+                        help="the narrow-band sweep directories (lattice and Gauss bands)")
     parser.add_argument("--full", nargs="*", default=[], help="directories of full runs")
     parser.add_argument("--reference", type=float, default=REFERENCE_TIP,
                         help="converged tip distance at t = 0.2 (mode 4, theta0 = 0)")
-    parser.add_argument("--out", help="directory for the report (default: SWEEP_DIR)")
+    parser.add_argument("--out", help="directory for the report (default: the first sweep)")
     arguments = parser.parse_args()
-    main(arguments.sweep, arguments.full, arguments.reference, arguments.out)
+    main(arguments.sweeps, arguments.full, arguments.reference, arguments.out)

@@ -11,7 +11,7 @@ import signal
 
 import numpy as np
 import pytest
-from conftest import composed
+from conftest import composed, report_module
 
 from sphpf import ConfigError
 from sphpf.discretization import band_rows
@@ -302,6 +302,43 @@ def runs(tmp_path_factory, cache_dir):
                                 "narrow_band.stencil=isotropic"),
                        tmp_path_factory.mktemp("l")))
     return gauss, lattice
+
+
+def test_the_report_sets_the_gauss_band_beside_the_lattice_band(tmp_path, cache_dir):
+    """reports/narrow_band.py over a lattice band sweep and a Gauss band sweep: the side by
+    side table's Gauss row (its tip against the reference, its 45 vs 0 difference, its loop
+    seconds over the lattice band's), the Gauss band's own rebuild fit and its Fig. 24."""
+    # a disk of radius 1 (SMALL's square would end the tip rays at 45 degrees in a corner)
+    small = [*SMALL[:1], "geometry=disk", "geometry.radius=1.0", "geometry.centre=[1.0,1.0]",
+             *SMALL[3:], "cache.enabled=true", f"cache.dir={cache_dir}", "output.snapshots=2"]
+    lattice = load(run(composed(*small, "narrow_band=on", "narrow_band.spacing=0.02"),
+                       tmp_path / "lattice" / "0"))
+    gauss = [load(run(composed(*small, *GAUSS, f"model.theta0={angle}"),
+                      tmp_path / "gauss" / str(k))) for k, angle in enumerate((0, 45))]
+    out = report_module("narrow_band").main(
+        [str(tmp_path / "lattice"), str(tmp_path / "gauss")], [], reference=1.0,
+        out=str(tmp_path / "report"), times=(0.02,))
+    text = out.read_text()
+
+    def tip(ds):
+        return float(np.interp(0.02, ds.t.values, ds.tip_distance.values))
+
+    assert "## Lattice and Gauss bands side by side" in text
+    gauss_rows = [line for line in text.splitlines() if line.startswith("| gauss ")]
+    lattice_rows = [line for line in text.splitlines() if line.startswith("| lattice ")]
+    assert len(gauss_rows) == 1 and len(lattice_rows) == 1
+    row = gauss_rows[0]
+    assert f"{tip(gauss[0]):.4f}" in row and f"{100 * (tip(gauss[0]) - 1):+.2f} %" in row
+    assert f"{100 * (tip(gauss[1]) / tip(gauss[0]) - 1):+.2f} %" in row
+    assert f"{int(gauss[0].band_particles.max())}" in row
+    ratio = gauss[0].attrs["loop_seconds"] / lattice.attrs["loop_seconds"]
+    assert f"({ratio:.2f}x)" in text
+    rebuilds = int(gauss[0].band_rebuilds[-1] + gauss[1].band_rebuilds[-1])
+    own = text.split("## Rebuild cost against nodes added (Gauss band)")[1]
+    assert own.split("##")[0].count(f"Least squares over all {rebuilds} rebuilds") == 1
+    assert (out.parent / "narrow_band_fig24.png").exists()
+    assert (out.parent / "narrow_band_fig24_gauss.png").exists()
+    assert "narrow_band_fig24_gauss.png" in text
 
 
 def test_a_gauss_band_run_agrees_with_the_lattice_band(runs):

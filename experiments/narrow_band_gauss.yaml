@@ -1,0 +1,36 @@
+# @package _global_
+# The narrow band study on the paper's own band (section 3, Fig. 7 c-d; narrow_band=gauss):
+# psi on the Gauss points of the disk mesh's triangles (degree 2: 3 points a triangle, mean
+# spacing 0.0151 on the mesh at 0.04), T on the mesh vertices at 0.04 (RBF-GE, the default
+# job's kernel), the section 4.3 case (model.mode = 4) to t = 0.2: the band's interpolant
+# family (narrow_band.kernel) MLS-S4, RBF-GE and RBF-PHS, theta0 = 0 and 45 degrees, the
+# default job's sharp seed and the orientation studies' tanh seed (12 runs, 45-90 s each on
+# a quiet core). The second command adds Fig. 24's picture: one mode-6 run with the band's
+# snapshots. reports/narrow_band.py sets them beside the lattice band's study
+# (experiments/narrow_band.yaml) and the converged FD tip 2.1062.
+#   python -m sphpf.run +experiment=narrow_band_gauss
+#   python -m sphpf.run +experiment=narrow_band_gauss model.mode=6 narrow_band.kernel=mls_s4 model.theta0=0 scene.width=0
+#   python reports/narrow_band.py multirun/narrow_band/<date> --gauss multirun/narrow_band_gauss/<date> ...
+defaults:
+  - override /scene: seed
+  - override /geometry: disk
+  - override /particles: mesh
+  - override /narrow_band: gauss
+
+particles:
+  spacing: 0.04
+t_end: 0.2
+output:
+  every: 100
+  snapshots: 6   # Fig. 24's panels: the band at six times
+
+hydra:
+  mode: MULTIRUN
+  sweep:
+    dir: multirun/narrow_band_gauss/${now:%Y-%m-%d_%H-%M-%S}
+  sweeper:
+    params:
+      model.mode: 4
+      narrow_band.kernel: rbf_ge,mls_s4,rbf_phs
+      scene.width: 0.0282843,0  # the orientation studies' tanh seed, and the default job's sharp
+      model.theta0: 0,45
