@@ -22,6 +22,10 @@ SMOKE = {"peaks": ["particles.n=11"], "diffusion_1d": ["t_end=10"],
 # square shrunk (its first job would take 20 s even at the smoke spacing)
 SMOKE_STUDY = {name: ["geometry.length=1.2"] for name in
                ("speed_vs_error_integrators", "speed_vs_error_bands")}
+# the Gauss band's points are the mesh's Gauss points: the smoke spacing's mesh (0.1) leaves
+# fewer than two a interface width, so the mesh stays at 0.04 on a disk of radius 1
+SMOKE_STUDY["narrow_band_gauss"] = ["particles.spacing=0.04", "geometry.radius=1.0",
+                                    "geometry.centre=[1.0,1.0]"]
 STUDIES = {"approximation", "diffusion_1d", "shape_parameter", "kernels", "grid_anisotropy",
            "particle_distribution", "pf_parameters", "multi_seed", "irregular_domain",
            "speed_vs_error", "time_step"}
