@@ -208,7 +208,8 @@ def loop_ratios(bands: pd.DataFrame) -> list[str]:
     """Each Gauss band setup's theta0 = 0 loop seconds over the lattice band's of the same
     domain particles (method and spacing), seed and mode 4: one sentence each."""
     zero = bands[(bands["mode"] == 4) & (bands["theta0"] == 0)]
-    lattice, gauss = zero[zero["refinement"] == "lattice"], zero[zero["refinement"] == "gauss"]
+    lattice = zero[zero["refinement"] == "lattice"]
+    gauss = zero[zero["refinement"] == "gauss"].sort_values(["band stencil", "seed width"])
     sentences = []
     for _, run in gauss.iterrows():
         match = lattice[(lattice["method"] == run["method"]) &
@@ -297,8 +298,8 @@ def figure24(bands: pd.DataFrame, out: Path, refinement: str = "lattice") -> Pat
         axis.set_aspect("equal")
         axis.set_title(f"t = {float(ds.band_t[k]):.3g}: {n} band "
                        f"{'points' if refinement == 'gauss' else 'nodes'}", fontsize=9)
-    band = (f"Gauss band ({chosen['band stencil'].split(',')[0]}, mean spacing "
-            f"{chosen['band spacing']:.3g})" if refinement == "gauss" else
+    band = (f"Gauss band: {chosen['band stencil'].split(',')[0]}, mean spacing "
+            f"{chosen['band spacing']:.3g}" if refinement == "gauss" else
             f"lattice band {chosen['band spacing']:g}")
     fig.suptitle(f"{band}, mode {chosen['mode']}, {chosen['method']} domain particles "
                  f"{chosen['domain']:g} (paper Fig. 24)", fontsize=10)
@@ -347,7 +348,9 @@ def main(sweeps: str | list[str], full_dirs: list[str], reference: float,
                  f"= 0 against the converged FD tip {reference:g}; `45 vs 0`: (tip at theta0 "
                  "= 45 - tip at 0) / tip at 0; `steps`, `wall s` (the whole run: build, "
                  "compile, loop), `loop s` (the time loop) and `band points (max)` (the most "
-                 "active band nodes or Gauss points) of the theta0 = 0 run.", "",
+                 "active band nodes or Gauss points) of the theta0 = 0 run. The seconds are "
+                 "each sweep's own, under the load it ran at: the two bands' speeds compare "
+                 "where they were timed side by side, in the same minutes.", "",
                  paired.to_markdown(index=False), ""]
         ratios = loop_ratios(bands)
         if ratios:

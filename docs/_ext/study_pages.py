@@ -13,6 +13,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 GENERATED = Path(__file__).resolve().parents[1] / "_generated" / "studies"
+#: studies whose runs another study's report script reads beside its own: that study's
+#: page shows the report
+REPORTED_WITH = {"narrow_band_gauss": "narrow_band"}
 
 
 def studies() -> list[str]:
@@ -37,11 +40,19 @@ def page(study: str) -> str:
              "Run it and write its report (add `hydra/launcher=local` to run its jobs in "
              "parallel):", "", "```bash", f"python -m sphpf.run +experiment={study}"]
     script = ROOT / "reports" / f"{study}.py"
-    if script.is_file():
+    other = REPORTED_WITH.get(study)
+    if other is not None:
+        lines.append(f"python reports/{other}.py multirun/{other}/<date> "
+                     f"multirun/{study}/<date>")
+    elif script.is_file():
         lines.append(f"python reports/{study}.py multirun/{study}/<date>")
     lines += ["```", ""]
     report = report_file(study)
-    if report is None:
+    if other is not None:
+        lines += [f"No report of this study is committed under its own name: "
+                  f"`reports/{other}.py` reads its runs beside the {other} study's, and "
+                  f"the {other} study's page shows the report ({{doc}}`{other}`)."]
+    elif report is None:
         lines += ["No report of this study is committed (it has not been rerun since its "
                   "report script changed)."]
     else:
