@@ -9,7 +9,9 @@
 # default job, and the same kernel's) given with --full, and with the converged FD tip 2.1062
 # (benchmarks/results/fd_study.md).
 #   python -m sphpf.run +experiment=narrow_band
-#   python reports/narrow_band.py multirun/narrow_band/<date> [--full outputs/seed/<date> ...]
+#   python reports/narrow_band.py multirun/narrow_band/<date> [multirun/narrow_band_gauss/<date> ...] [--full DIR ...]
+# (the Gauss band's runs: experiments/narrow_band_gauss.yaml); the full runs, e.g.
+#   python -m sphpf.run -m narrow_band=off particles.spacing=0.02 kernel=rbf_ge,mls_s4 model.theta0=0,45 scene.width=0,0.0282843 t_end=0.2 output.every=100
 defaults:
   - override /scene: seed
   - override /geometry: disk

@@ -4,13 +4,14 @@
 # spacing 0.0151 on the mesh at 0.04), T on the mesh vertices at 0.04 (RBF-GE, the default
 # job's kernel), the section 4.3 case (model.mode = 4) to t = 0.2: the band's interpolant
 # family (narrow_band.kernel) MLS-S4, RBF-GE and RBF-PHS, theta0 = 0 and 45 degrees, the
-# default job's sharp seed and the orientation studies' tanh seed (12 runs, 45-90 s each on
-# a quiet core). The second command adds Fig. 24's picture: one mode-6 run with the band's
-# snapshots. reports/narrow_band.py sets them beside the lattice band's study
-# (experiments/narrow_band.yaml) and the converged FD tip 2.1062.
+# default job's sharp seed and the orientation studies' tanh seed (12 runs, one thread: 40-85 s
+# each with MLS-S4 or RBF-GE rows, 130-390 s with RBF-PHS's, on a 2-core machine at load
+# 2-9). The second command adds Fig. 24's picture: one mode-6 run with the band's snapshots.
+# reports/narrow_band.py sets them beside the lattice band's study (experiments/
+# narrow_band.yaml) and the converged FD tip 2.1062.
 #   python -m sphpf.run +experiment=narrow_band_gauss
 #   python -m sphpf.run +experiment=narrow_band_gauss model.mode=6 narrow_band.kernel=mls_s4 model.theta0=0 scene.width=0
-#   python reports/narrow_band.py multirun/narrow_band/<date> --gauss multirun/narrow_band_gauss/<date> ...
+#   python reports/narrow_band.py multirun/narrow_band/<date> multirun/narrow_band_gauss/<date> multirun/narrow_band_gauss/<date of the mode-6 run> [--full DIR ...]
 defaults:
   - override /scene: seed
   - override /geometry: disk
