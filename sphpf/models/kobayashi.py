@@ -13,6 +13,17 @@ Equations (paper numbering; the typos of the printed paper are in DESIGN.md note
 - heat, Eqs. 31-32 in Kobayashi's reading (note 1):
   ``dT/dt = div(k grad T) + latent_heat dpsi/dt``, ``k = k_l (1 - psi) + k_s psi``
 
+In 3D (the FD grid, :mod:`sphpf.solvers.fd3d`) the anisotropy is cubic, the paper's Eq. 26
+with mode 4 on the sphere of normals ``n = grad psi / |grad psi|``:
+``eps(n) = eps_bar (1 - 3 delta + 4 delta (nx^4 + ny^4 + nz^4))`` in the crystal's frame
+(turned by ``theta0`` about z); for ``nz = 0``, ``nx^4 + ny^4 = (3 + cos 4 theta) / 4``
+makes it exactly the 2D ``eps_bar (1 + delta cos 4 theta)``. Eq. 29 is then written in its
+divergence form ``tau dpsi/dt = div(eps^2 grad psi + |grad psi|^2 eps deps/d(grad psi))
++ psi (1 - psi) (psi - 1/2 + m)``, whose second flux is, for ``nz = 0``, the 2D cross
+terms' ``eps eps' (-psi_y, psi_x)``: the flux of Karma and Rappel's (KR3) with ``W -> eps``
+(:func:`sphpf.models.karma_rappel.cubic_anisotropy` at ``W0 = eps_bar``,
+``eps4 = delta``); tau and the heat equation are the 2D ones.
+
 Symbols and parameter names (name: paper symbol, meaning):
 
 - ``tau``: tau, relaxation time on the left of Eq. 29
@@ -50,6 +61,7 @@ from typing import ClassVar
 import numba
 
 from sphpf import ConfigError
+from sphpf.models.karma_rappel import CUBIC_FLUX_FACTOR
 
 #: Fields the model evolves: phase field (1 solid, 0 liquid) and temperature.
 FIELDS = ("psi", "T")
@@ -278,3 +290,18 @@ def explicit_dt_limits(
     )
     phase_field = 2.0 * params.tau / rate
     return {"heat": heat, "phase_field": phase_field}
+
+
+def explicit_dt_limits_cubic(params: KobayashiParams, laplacian_radius: float,
+                             gradient_radius: float) -> dict[str, float]:
+    """:func:`explicit_dt_limits` of the 3D cubic form (module docstring): the same rates
+    with ``eps'_max`` the cubic flux's bound ``4.5 delta eps_bar``
+    (:data:`sphpf.models.karma_rappel.CUBIC_FLUX_FACTOR`: ``|A| <= 4.5 delta eps_bar eps
+    |grad psi|``, ``mode delta eps_bar = 4 delta eps_bar`` in 2D); ``eps_max`` is
+    ``eps_bar (1 + delta)`` (along <100>) in both, tau constant."""
+    heat = 2.0 / (laplacian_radius * params.conductivity_max + latent_heat_feedback(params))
+    rate = (laplacian_radius * params.eps_max**2
+            + 2.0 * params.eps_max * CUBIC_FLUX_FACTOR * params.delta * params.eps_bar
+            * gradient_radius**2
+            + 0.5 * (1.0 + params.alpha))
+    return {"heat": heat, "phase_field": 2.0 * params.tau / rate}

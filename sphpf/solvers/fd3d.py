@@ -1,5 +1,7 @@
 """The 3D finite-difference baseline of Karma and Rappel's model (:mod:`sphpf.models.karma_rappel`,
-(KR1c), (KR3), (KR4)): phi and U on a cell-centred grid of a box, every face a mirror.
+(KR1c), (KR3), (KR4)) and of Kobayashi's (:mod:`sphpf.models.kobayashi`, Eq. 26 cubic in
+3D, Eq. 29 in divergence form, Eqs. 31-32): phi and U (psi and T) on a cell-centred grid of
+a box, every face a mirror.
 
 Discretization, the 2D baseline's (:mod:`sphpf.solvers.fd`) in one more dimension:
 
@@ -19,6 +21,14 @@ Discretization, the 2D baseline's (:mod:`sphpf.solvers.fd`) in one more dimensio
 - (KR4) ``dU/dt = D lap U + 1/2 dphi/dt`` with the same stencil's plain Laplacian;
 - explicit Euler of both from the old fields, ``tau(n) = tau0 W^2 / W0^2`` (KR1).
 
+Kobayashi's model takes the same coefficient pass (:func:`_coefficients`, one function for
+both: ``W0 -> eps_bar``, ``eps4 -> delta``, so ``W2`` holds ``eps^2`` and ``flux`` the
+``|grad psi|^2 eps deps/d(grad psi)`` of Eq. 29's divergence form) and its own update
+(:func:`_euler_update_kobayashi`: tau constant, the driving force of Eq. 25, ``div(k grad
+T)`` with Eq. 32's ``k`` over the same stencil, the latent heat ``K dpsi``). :func:`step`
+picks the update by the parameters' model name (:data:`MODEL_STEPS`), :func:`stable_dt` the
+model's cubic limits (:data:`DT_LIMITS`), as the 2D :mod:`sphpf.solvers.fd` does.
+
 With a field uniform along z and a rotation about z, every z term vanishes and the step is the
 2D baseline's to rounding, the 7-point one its 5-point step, the 19-point one its 9-point
 step (an x-z edge pair equals the x face pair there: ``1/3 + 2/6 = 2/3`` on axes, ``1/6``
@@ -28,7 +38,8 @@ mode 4, and ``A`` the 2D cross fluxes (the tests check it).
 Stability: the mirrored 7-point Laplacian has ``rho <= 12 / dx^2`` (the checkerboard), the
 19-point one ``16 / (3 dx^2)`` (the mode ``(pi, pi, 0)``); the limits are those of
 :func:`sphpf.models.karma_rappel.explicit_dt_limits_cubic` at these radii and gradient radius
-``1 / dx``. Numba kernels (``cache=True``, float64, one signature each) write into
+``1 / dx`` (Kobayashi's: :func:`sphpf.models.kobayashi.explicit_dt_limits_cubic`).
+Numba kernels (``cache=True``, float64, one signature each) write into
 preallocated buffers; :func:`step` swaps them.
 """
 
@@ -42,8 +53,9 @@ import numpy as np
 from numba import prange
 
 from sphpf import ConfigError
-from sphpf.models import karma_rappel
+from sphpf.models import karma_rappel, kobayashi
 from sphpf.models.karma_rappel import KarmaRappelParams, cubic_anisotropy
+from sphpf.models.kobayashi import KobayashiParams
 
 #: Largest |eigenvalue| of each discrete Laplacian, times dx^2.
 LAPLACIAN_RADIUS = {7: 12.0, 19: 16.0 / 3.0}
@@ -94,6 +106,7 @@ class State3:
     T_new: np.ndarray
     W2: np.ndarray
     flux: np.ndarray  # (3, nz + 2, ny + 2, nx + 2): the lab-frame A of (KR3)
+    heat_coefficient: np.ndarray  # Kobayashi's k(psi) of Eq. 32 (Karma-Rappel: unused)
     step: int = 0
     t: float = 0.0
 
@@ -120,7 +133,7 @@ def new_state(phi0: np.ndarray, U0: np.ndarray) -> State3:
     fill_mirror_ghosts(phi)
     fill_mirror_ghosts(U)
     return State3(psi=phi, T=U, psi_new=phi.copy(), T_new=U.copy(), W2=np.zeros(padded),
-                  flux=np.zeros((3, *padded)))
+                  flux=np.zeros((3, *padded)), heat_coefficient=np.ones(padded))
 
 
 def crystal_rotation(theta0: float) -> np.ndarray:
@@ -141,27 +154,35 @@ def check_laplacian(laplacian: int) -> None:
         raise ConfigError(f"solver.laplacian must be 7 or 19 in 3D, got {laplacian!r}")
 
 
-def stable_dt(params: KarmaRappelParams, dx: float, laplacian: int = 19) -> dict[str, float]:
+#: Each model's explicit limits of the cubic form in 3D, by its name (``params.name``).
+DT_LIMITS = {"karma_rappel": karma_rappel.explicit_dt_limits_cubic,
+             "kobayashi": kobayashi.explicit_dt_limits_cubic}
+
+
+def stable_dt(params: KarmaRappelParams | KobayashiParams, dx: float,
+              laplacian: int = 19) -> dict[str, float]:
     """Explicit stable time steps: ``heat``, ``phase_field`` and ``dt_max`` (the smaller) of
-    :func:`sphpf.models.karma_rappel.explicit_dt_limits_cubic` at this Laplacian's radius."""
+    the model's cubic limits (:data:`DT_LIMITS`) at this Laplacian's radius."""
     check_laplacian(laplacian)
-    limits = karma_rappel.explicit_dt_limits_cubic(params, LAPLACIAN_RADIUS[laplacian] / dx**2,
-                                                   1.0 / dx)
+    limits = DT_LIMITS[params.name](params, LAPLACIAN_RADIUS[laplacian] / dx**2, 1.0 / dx)
     limits["dt_max"] = min(limits["heat"], limits["phase_field"])
     return limits
 
 
-def check_dt(params: KarmaRappelParams, dx: float, dt: float, laplacian: int) -> None:
+def check_dt(params: KarmaRappelParams | KobayashiParams, dx: float, dt: float,
+             laplacian: int) -> None:
     """Refuse a dt on or above an explicit limit of :func:`stable_dt`, naming it."""
     if not dt > 0:
         raise ConfigError(f"dt must be > 0, got {dt}")
     limits = stable_dt(params, dx, laplacian)
+    heat = f"D = {params.diffusivity:.6g}" if params.name == "karma_rappel" else \
+        f"k_max = {params.conductivity_max:.6g}"
     for key in ("heat", "phase_field"):
         if dt >= (1.0 - 1e-9) * limits[key]:
             raise ConfigError(
                 f"dt = {dt:.6g} is not below the explicit {key.replace('_', '-')} limit "
                 f"{limits[key]:.6g} of the 3D grid ({laplacian}-point Laplacian, dx = "
-                f"{dx:.6g}, D = {params.diffusivity:.6g}); take dt < {limits[key]:.6g}")
+                f"{dx:.6g}, {heat}); take dt < {limits[key]:.6g}")
 
 
 @numba.njit(cache=True)
@@ -202,7 +223,9 @@ def _odd_flux_ghosts(flux):
 
 @numba.njit(cache=True, parallel=True)
 def _coefficients(phi, dx, eps4, W0, rotation, W2, flux):
-    """``W^2`` and the lab-frame ``A`` of (KR1c)-(KR3) at every cell, with their ghosts."""
+    """``W^2`` and the lab-frame ``A`` of (KR1c)-(KR3) at every cell, with their ghosts;
+    with ``(eps4, W0) = (delta, eps_bar)`` Kobayashi's ``eps^2`` and flux (module
+    docstring)."""
     nz, ny, nx = phi.shape[0] - 2, phi.shape[1] - 2, phi.shape[2] - 2
     inv_2dx = 0.5 / dx
     R = rotation
@@ -274,17 +297,78 @@ def _euler_update(phi, U, W2, flux, dx, dt, tau0, W0, coupling, diffusivity, w_f
     fill_mirror_ghosts(U_new)
 
 
-def step(state: State3, params: KarmaRappelParams, dx: float, dt: float, laplacian: int,
-         rotation: np.ndarray, unit: np.ndarray) -> None:
-    """Advance ``state`` by one explicit Euler step (in place; swaps the field buffers).
-    ``unit``: an all-ones array of the padded shape (:func:`ones_like`). No dt check here:
-    the stepper checks it once (:func:`check_dt`)."""
+@numba.njit(cache=True, parallel=True)
+def _conductivities(psi, conductivity_liquid, conductivity_solid, k):
+    """Eq. 32's ``k(psi)`` at every cell, ghosts included (psi's are mirrored already)."""
+    for a in prange(psi.shape[0]):
+        for b in range(psi.shape[1]):
+            for c in range(psi.shape[2]):
+                k[a, b, c] = kobayashi.conductivity(psi[a, b, c], conductivity_liquid,
+                                                    conductivity_solid)
+
+
+@numba.njit(cache=True, parallel=True)
+def _euler_update_kobayashi(psi, T, eps2, flux, k, dx, dt, tau, alpha, gamma0, T_eq,
+                            latent_heat, w_face, w_edge, psi_new, T_new):
+    """One explicit Euler step of Eq. 29 in divergence form and of Eq. 31 into
+    ``psi_new``, ``T_new``: the spatial operators of :func:`_euler_update` with ``eps2`` for
+    ``W^2`` and ``k`` for U's unit coefficient, Kobayashi's pointwise increments."""
+    nz, ny, nx = psi.shape[0] - 2, psi.shape[1] - 2, psi.shape[2] - 2
+    inv_dx2 = 1.0 / (dx * dx)
+    inv_2dx = 0.5 / dx
+    for kk in prange(1, nz + 1):
+        for j in range(1, ny + 1):
+            for i in range(1, nx + 1):
+                diffusion = _div_flux(psi, eps2, kk, j, i, w_face, w_edge) * inv_dx2
+                div_A = ((flux[0, kk, j, i + 1] - flux[0, kk, j, i - 1])
+                         + (flux[1, kk, j + 1, i] - flux[1, kk, j - 1, i])
+                         + (flux[2, kk + 1, j, i] - flux[2, kk - 1, j, i])) * inv_2dx
+                dpsi = kobayashi.phase_field_increment(diffusion, div_A, psi[kk, j, i],
+                                                       T[kk, j, i], dt, tau, alpha, gamma0,
+                                                       T_eq)
+                psi_new[kk, j, i] = psi[kk, j, i] + dpsi
+                heat = _div_flux(T, k, kk, j, i, w_face, w_edge) * inv_dx2
+                T_new[kk, j, i] = T[kk, j, i] + kobayashi.temperature_increment(
+                    heat, dpsi, dt, latent_heat)
+    fill_mirror_ghosts(psi_new)
+    fill_mirror_ghosts(T_new)
+
+
+def _step_karma_rappel(state: State3, params: KarmaRappelParams, dx: float, dt: float,
+                       laplacian: int, rotation: np.ndarray, unit: np.ndarray) -> None:
     _coefficients(state.psi, float(dx), float(params.eps4), float(params.W0), rotation,
                   state.W2, state.flux)
     w_face, w_edge = LAPLACIAN_WEIGHTS[laplacian]
     _euler_update(state.psi, state.T, state.W2, state.flux, float(dx), float(dt),
                   float(params.tau0), float(params.W0), float(params.coupling),
                   float(params.diffusivity), w_face, w_edge, unit, state.psi_new, state.T_new)
+
+
+def _step_kobayashi(state: State3, params: KobayashiParams, dx: float, dt: float,
+                    laplacian: int, rotation: np.ndarray, unit: np.ndarray) -> None:
+    # eps(n) of the cubic Eq. 26 is (KR1c)'s W(n) with W0 = eps_bar, eps4 = delta
+    _coefficients(state.psi, float(dx), float(params.delta), float(params.eps_bar), rotation,
+                  state.W2, state.flux)
+    _conductivities(state.psi, float(params.conductivity_liquid),
+                    float(params.conductivity_solid), state.heat_coefficient)
+    w_face, w_edge = LAPLACIAN_WEIGHTS[laplacian]
+    _euler_update_kobayashi(state.psi, state.T, state.W2, state.flux, state.heat_coefficient,
+                            float(dx), float(dt), float(params.tau), float(params.alpha),
+                            float(params.gamma0), kobayashi.T_EQ, float(params.latent_heat),
+                            w_face, w_edge, state.psi_new, state.T_new)
+
+
+#: The update of each model, by its name (``params.name``, :data:`sphpf.models.MODELS`).
+MODEL_STEPS = {"karma_rappel": _step_karma_rappel, "kobayashi": _step_kobayashi}
+
+
+def step(state: State3, params: KarmaRappelParams | KobayashiParams, dx: float, dt: float,
+         laplacian: int, rotation: np.ndarray, unit: np.ndarray) -> None:
+    """Advance ``state`` by one explicit Euler step (in place; swaps the field buffers), by
+    the update of the parameters' model (:data:`MODEL_STEPS`). ``unit``: an all-ones array
+    of the padded shape (:func:`ones_like`, U's coefficient in (KR4)). No dt check here:
+    the stepper checks it once (:func:`check_dt`)."""
+    MODEL_STEPS[params.name](state, params, dx, dt, laplacian, rotation, unit)
     state.psi, state.psi_new = state.psi_new, state.psi
     state.T, state.T_new = state.T_new, state.T
     state.step += 1
@@ -296,7 +380,7 @@ def ones_like(state: State3) -> np.ndarray:
     return np.ones_like(state.psi)
 
 
-def run(params: KarmaRappelParams, grid: Grid3, phi0: np.ndarray, U0: np.ndarray,
+def run(params: KarmaRappelParams | KobayashiParams, grid: Grid3, phi0: np.ndarray, U0: np.ndarray,
         dt: float, steps: int, laplacian: int, rotation: np.ndarray | None = None) -> State3:
     """``steps`` explicit steps from ``(phi0, U0)`` (a plain loop for tests and benchmarks;
     runs go through the driver's ``grid3d`` stepper). ``rotation``: :func:`crystal_rotation`
