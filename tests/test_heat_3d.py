@@ -112,8 +112,8 @@ def test_peaks_in_3d_on_the_cube_lattice():
 
 
 @pytest.mark.parametrize("overrides, key", [
-    (("scene=seed", "geometry=box"), "geometry = 'box' is not allowed: it is 3D"),
-    (("scene=seed", "geometry=octant", "solver=fd"), "geometry = 'octant' is not allowed"),
+    (("scene=multi_seed", "geometry=box"), "geometry = 'box' is not allowed: it is 3D"),
+    (("scene=planar", "geometry=octant", "solver=fd"), "geometry = 'octant' is not allowed"),
     (("scene=heat", "geometry=sphere", "particles.spacing=1e-3"), "particles.spacing = 0.001"),
     (("scene=heat", "geometry=box_with_sphere_hole", "geometry.hole_radius=3"),
      "geometry.hole_radius=3.0: the hole must lie strictly inside"),

@@ -102,6 +102,9 @@ class SolidFraction(Probe):
     def grid(self, f):
         return solid_fraction(f.field, f.grid.dx**2)
 
+    def grid3d(self, f):
+        return solid_fraction(f.field, f.grid.dx**3)
+
 
 class PhaseExtreme(Probe):
     """The smallest (``low``) or largest psi on the nodes that step it: the particles, the

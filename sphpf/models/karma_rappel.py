@@ -277,9 +277,12 @@ CUBIC_FLUX_FACTOR = 4.5
 def cubic_anisotropy(p0, p1, p2, eps4, W0):
     """``W(n)`` of (KR1c) and the crystal-frame flux ``A`` of the derivative terms at one
     point, from the gradient ``(p0, p1, p2)`` in the crystal's frame. A zero gradient takes
-    n = (1, 0, 0) (the 2D solvers' atan2(0, 0) = 0) and A = 0."""
+    n = (1, 0, 0) (the 2D solvers' atan2(0, 0) = 0) and A = 0, and so does a gradient so
+    small that ``q^2`` would underflow (``q < 1e-150``: ``s / q^2`` is 0 / 0 there), which
+    Kobayashi's sharp seed leaves in its liquid (psi's tail of 1e-80 and below after a few
+    steps); above it the formula is unchanged, bit for bit."""
     q = p0 * p0 + p1 * p1 + p2 * p2
-    if q == 0.0:
+    if q < 1e-150:
         return W0 * (1.0 + eps4), 0.0, 0.0, 0.0
     s = p0 * p0 * p0 * p0 + p1 * p1 * p1 * p1 + p2 * p2 * p2 * p2
     W = W0 * (1.0 - 3.0 * eps4 + 4.0 * eps4 * s / (q * q))

@@ -1,5 +1,6 @@
-"""Figure of a 3D crystal (scene ``kr_steady_tip`` on a 3D geometry), drawn from the result
-file alone: ``crystal_3d.png``, the last phi = 0 surface as a shaded isosurface
+"""Figure of a 3D crystal (scenes ``kr_steady_tip`` and ``seed`` on a 3D geometry), drawn from
+the result file alone: ``crystal_3d.png``, the last phi = 0 surface (Kobayashi's psi = 0.5:
+:data:`INTERFACE`) as a shaded isosurface
 (:mod:`sphpf.plots.isosurface`), unfolded from the octant into the whole crystal, beside the
 tip position and velocity against time. A 2D result draws nothing here."""
 
@@ -12,6 +13,10 @@ import xarray as xr
 
 from sphpf.io import load, save_figure
 from sphpf.plots.isosurface import draw_isosurface, isosurface, mirrored
+
+#: each model's interface level, its tip series and the units of length and time
+INTERFACE = {"karma_rappel": (0.0, "tip_phi0", "W0", "tau0"),
+             "kobayashi": (0.5, "tip_100", "1", "1")}
 
 
 def cell_field(ds: xr.Dataset, name: str = "psi") -> tuple[np.ndarray, float, np.ndarray]:
@@ -39,6 +44,7 @@ def plot(config, path) -> list:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
+    level, tip, length, time = INTERFACE[config.model.name]
     field, size, lower = cell_field(ds)
     octant = config.geometry.name == "octant"
     # the octant's first cells sit half a cell from its symmetry planes: unfolded, the
@@ -51,15 +57,17 @@ def plot(config, path) -> list:
     figure = Figure(figsize=(11, 4.8), dpi=120)
     FigureCanvasAgg(figure)
     surface = figure.add_subplot(1, 2, 1, projection="3d")
-    draw_isosurface(surface, *isosurface(whole, 0.0, size, origin))
-    surface.set_title(f"phi = 0 at t = {float(ds.t_snapshot[-1]):.4g} "
+    draw_isosurface(surface, *isosurface(whole, level, size, origin))
+    surface.set_title(f"{'psi' if level else 'phi'} = {level:g} at t = "
+                      f"{float(ds.t_snapshot[-1]):.4g} "
                       f"({'unfolded from the octant' if octant else 'the box'})")
     axes = figure.add_subplot(1, 2, 2)
-    axes.plot(ds.t.values, ds.tip_phi0.values, color="C0", label="tip along x")
-    axes.set(xlabel="t [tau0]", ylabel="tip position [W0]")
+    axes.plot(ds.t.values, ds[tip].values, color="C0",
+              label="tip along x" if tip == "tip_phi0" else "tip along the crystal's [100]")
+    axes.set(xlabel=f"t [{time}]", ylabel=f"tip position [{length}]")
     velocity = axes.twinx()
     velocity.plot(ds.t.values, ds.tip_velocity.values, color="C1", label="tip velocity")
-    velocity.set_ylabel("V [W0 / tau0]")
+    velocity.set_ylabel(f"V [{length} / {time}]")
     axes.legend(loc="upper left")
     velocity.legend(loc="lower right")
     figure.subplots_adjust(left=0.02, right=0.92, bottom=0.1, top=0.92, wspace=0.25)

@@ -8,8 +8,11 @@ scene is one module, one line here and one file in ``conf/scene/``.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
+
+from sphpf.geometry import dimension
 
 from sphpf.plots import band as band_plots
 from sphpf.plots import crystal3d as crystal3d_plots
@@ -23,6 +26,7 @@ from sphpf.scenes import (
     kr_steady_tip3d,
     peaks,
     pfhub_bm3,
+    seed3d,
 )
 
 
@@ -66,8 +70,17 @@ def _dendrite_plot(config, path) -> list:
     return dendrite_plots.plot(config, path) + band_plots.plot(config, path)
 
 
-# The dendrite scenes share one module: they differ only in the initial phase field.
+def _seed_plot(config, path) -> list:
+    if dimension(config.geometry.name) == 3:
+        return crystal3d_plots.plot(config, path)
+    return _dendrite_plot(config, path)
+
+
+# The dendrite scenes share one module: they differ only in the initial phase field; seed
+# runs in 3D too (seed3d dispatches on the geometry's dimension)
 for _name, _schema in dendrite.SCHEMAS.items():
     SCENES[_name] = Scene(_schema, dendrite.run, dendrite.validate,
                           ("geometry", "particles", "ghosts", "interpolants", "heat",
                            "phase field"), _dendrite_plot, resumable=True)
+SCENES["seed"] = dataclasses.replace(SCENES["seed"], run=seed3d.run_any,
+                                     validate=seed3d.validate_any, plot=_seed_plot, dims=(2, 3))

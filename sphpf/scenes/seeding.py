@@ -51,7 +51,7 @@ def check_initial_solid(config, domain) -> None:
                               "smaller scene.radius or a larger domain (geometry.*)")
 
 
-def _profile(signed_distance: np.ndarray, width: float) -> np.ndarray:
+def phase_profile(signed_distance: np.ndarray, width: float) -> np.ndarray:
     """psi from the signed distance to the interface (< 0 inside the solid)."""
     if width <= 0.0:
         return (signed_distance < 0.0).astype(float)
@@ -104,11 +104,11 @@ def initial_psi(config, domain, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, 
             front += scene.amplitude / math.sqrt(scene.modes) * rng.normal() * \
                 np.cos(k * np.pi * (x[:, 0] - x0) / width + rng.uniform(0, 2 * np.pi))
         theta0 = np.full(len(x), math.radians(config.model.theta0))
-        return _profile(x[:, 1] - front, scene.width), np.empty((0, 2)), theta0
+        return phase_profile(x[:, 1] - front, scene.width), np.empty((0, 2)), theta0
     centres, orientations = seeds(config, domain)
     distance = np.linalg.norm(x[:, None, :] - centres[None, :, :], axis=2)
     nearest = np.argmin(distance, axis=1)
-    psi = _profile(distance.min(axis=1) - scene.radius, scene.width)
+    psi = phase_profile(distance.min(axis=1) - scene.radius, scene.width)
     return psi, centres, orientations[nearest]
 
 

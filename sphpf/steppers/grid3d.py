@@ -1,5 +1,6 @@
 """The 3D finite-difference baseline (``solver=fd`` on a 3D geometry): phi and U of the
-Karma-Rappel model on a cell-centred grid of spacing ``particles.spacing`` over the domain's
+Karma-Rappel model, or psi and T of Kobayashi's (its update picked by the parameters' name,
+:data:`sphpf.solvers.fd3d.MODEL_STEPS`), on a cell-centred grid of spacing ``particles.spacing`` over the domain's
 bounding box (a box or the octant: every face a mirror), explicit steps of
 :func:`sphpf.solvers.fd3d.step` (7- or 19-point Laplacian, ``solver.laplacian``) at the
 scheme's explicit bound (``dt=auto``) or a checked ``dt``. The crystal is turned by
@@ -18,6 +19,7 @@ from sphpf.integrators import Stages, fixed_dt, run_clock
 from sphpf.solvers import fd3d
 from sphpf.solvers.sph_pfm import PHASE_RANGE
 from sphpf.steppers.grid import GridStepper
+from sphpf.steppers.particles import SYMBOLS
 
 log = logging.getLogger(__name__)
 
@@ -49,12 +51,12 @@ class Grid3Stepper(GridStepper):
 
     def __init__(self, config, problem, resume: dict | None = None):
         params = self.params = problem.params
-        if getattr(params, "name", None) != "karma_rappel":
+        if getattr(params, "name", None) not in fd3d.MODEL_STEPS:
             raise ConfigError(f"model = {params.name!r} is not allowed for solver=fd in 3D: "
-                              "the 3D grid steps the Karma-Rappel model (model=karma_rappel)")
+                              f"one of {sorted(fd3d.MODEL_STEPS)}")
         if params.mode != 4:
             raise ConfigError(f"model.mode = {params.mode!r} is not allowed for solver=fd in "
-                              "3D: 4 (the cubic anisotropy, KR1c)")
+                              "3D: 4 (the cubic anisotropy: KR1c, Eq. 26 in 3D)")
         self.laplacian = fd3d.STENCIL_3D.get(config.solver.laplacian, config.solver.laplacian)
         self.integrator = config.solver.integrator
         fd3d.check_laplacian(self.laplacian)
@@ -70,8 +72,10 @@ class Grid3Stepper(GridStepper):
                                        np.full(self.grid.shape, U0))
         self.unit = fd3d.ones_like(self.fd_state)
         self._set_up_clock(config, resume)
-        # the blow-up guard's U range: the latent heat moves U by at most |dphi| / 2 <= 1
-        self.T_range = (U0 - 2.0, U0 + 2.0)
+        # the blow-up guard's U range: the latent heat moves U by at most |dphi| / 2 <= 1;
+        # Kobayashi's T by at most latent_heat |dpsi| (the 2D grid's slack)
+        slack = getattr(params, "latent_heat", 1.0) + 1.0
+        self.T_range = (U0 - slack, U0 + slack)
         self.volume = np.full(len(self.x), dx**3)
         self._attrs.update({"solver": "fd", "fd_laplacian": int(self.laplacian),
                             "cells": int(np.prod(counts)), "integrator": self.integrator})
@@ -129,7 +133,8 @@ class Grid3Stepper(GridStepper):
         k, j, i = worst
         phi, U = self.fd_state.psi_interior, self.fd_state.T_interior
         low, high = PHASE_RANGE[self.params.name]
+        p, u = SYMBOLS[self.params.name]
         x, y, z = (self.grid.axis(a)[n] for a, n in enumerate((i, j, k)))
-        return (f"phi = {phi[k, j, i]:.6g}, U = {U[k, j, i]:.6g} at cell (i={i}, j={j}, "
-                f"k={k}), x = {x:.6g}, y = {y:.6g}, z = {z:.6g} (phi must stay in "
-                f"{(low, high)}, U in [{self.T_range[0]:.6g}, {self.T_range[1]:.6g}])")
+        return (f"{p} = {phi[k, j, i]:.6g}, {u} = {U[k, j, i]:.6g} at cell (i={i}, j={j}, "
+                f"k={k}), x = {x:.6g}, y = {y:.6g}, z = {z:.6g} ({p} must stay in "
+                f"{(low, high)}, {u} in [{self.T_range[0]:.6g}, {self.T_range[1]:.6g}])")

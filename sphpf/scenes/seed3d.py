@@ -1,0 +1,260 @@
+"""Scene ``seed`` in 3D: Kobayashi's dendrite (:mod:`sphpf.models.kobayashi`, Eq. 26 cubic
+in 3D, Eq. 29 in divergence form) grown from a sphere of ``scene.radius`` on the 3D
+finite-difference grid (``solver=fd``, ``solver.laplacian`` 7 or 19,
+:mod:`sphpf.steppers.grid3d`): at the corner of ``geometry=octant`` (its three faces at the
+origin are symmetry planes: an eighth of the crystal) or in ``geometry=box`` (at its centre,
+or ``scene.centre``). The 2D scene (:mod:`sphpf.scenes.dendrite`) runs on a 2D geometry;
+:func:`validate_any` and :func:`run_any` dispatch on the geometry's dimension.
+
+The keys are the 2D scene's: psi sharp (``scene.width`` 0) or ``(1 - tanh(d / width)) / 2``
+of the distance ``d`` to the sphere, T at ``1 - undercooling``, cells of
+``particles.spacing`` (null: 2 eps_bar, the paper's 0.02), to ``t_end`` (null: 0.2). The
+crystal is turned by ``model.theta0`` about z (:func:`sphpf.solvers.fd3d.crystal_rotation`):
+any angle in the box; 0 or 45 degrees in the octant, the two turns for which the octant's
+faces are mirror planes of the cubic crystal ({100} at 0, {110} and (001) at 45).
+
+Recorded every ``output.every`` steps: the tips along rays from the seed's centre, each the
+last psi = 0.5 crossing of the cells' triquadratic interpolation
+(:func:`sphpf.diagnostics.padded_grid_sampler`: on a symmetry plane the even wall value, as
+``kr_steady_tip`` in 3D reads its axis) sampled every dx / 4: ``tip_x``, ``tip_y``,
+``tip_z`` along the lab axes, ``tip_100``, ``tip_110``, ``tip_111`` along the crystal's
+[100], [110] and [111] (in the lab: the rotation's transpose of them; at theta0 = 45 in the
+octant [110] is the lab's y axis); ``solid_fraction`` and ``solid_volume`` (psi clipped to
+[0, 1]; the octant's volume is an eighth of the crystal's), ``wall_gap`` (the smallest
+distance of a psi >= 0.5 cell centre to a wall: the octant's three far faces, the box's six),
+``psi_min``, ``psi_max``; after the run ``tip_velocity`` (d tip_100 / dt) and the final
+state (its VTU by ``python -m sphpf.export``, the figure ``crystal_3d.png``,
+:mod:`sphpf.plots.crystal3d`). Not yet: the band in 3D (``narrow_band=off``), Kobayashi's
+model on 3D particles (``solver=fd``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import xarray as xr
+
+from sphpf import ConfigError
+from sphpf.config import check_particle_count, fail, keyed
+from sphpf.diagnostics import padded_grid_sampler, ray_tip_3d
+from sphpf.discretization.components import build_domain
+from sphpf.driver import probes as P
+from sphpf.driver.run import run_scene
+from sphpf.geometry import dimension
+from sphpf.geometry.domain import check_size
+from sphpf.scenes import dendrite
+from sphpf.scenes.seeding import phase_profile
+from sphpf.solvers import fd3d
+from sphpf.steppers import Problem, build
+
+GEOMETRIES = ("octant", "box")
+#: the crystal turns about z (degrees) for which the octant's faces are its mirror planes
+OCTANT_THETA0 = (0.0, 45.0)
+# bytes a cell holds: psi, T, their next values, eps^2, the flux (3), k, the ones of the
+# Karma-Rappel step (padded float64), its centre and volume, the copies of the last good
+# state and the result
+GRID_BYTES_PER_CELL = 250
+#: the rays of the records: name, long name, direction in the crystal's frame (crystal) or
+#: the lab's (lab)
+RAYS = (("tip_x", "along the x axis", "lab", (1.0, 0.0, 0.0)),
+        ("tip_y", "along the y axis", "lab", (0.0, 1.0, 0.0)),
+        ("tip_z", "along the z axis", "lab", (0.0, 0.0, 1.0)),
+        ("tip_100", "along the crystal's [100]", "crystal", (1.0, 0.0, 0.0)),
+        ("tip_110", "along the crystal's [110]", "crystal", (1.0, 1.0, 0.0)),
+        ("tip_111", "along the crystal's [111]", "crystal", (1.0, 1.0, 1.0)))
+
+
+def validate_any(config) -> None:
+    """The 2D scene's checks on a 2D geometry, this module's on a 3D one."""
+    if dimension(config.geometry.name) == 3:
+        validate(config)
+    else:
+        dendrite.validate(config)
+
+
+def run_any(config, checkpoints=None) -> xr.Dataset:
+    """The 2D scene's run on a 2D geometry, this module's on a 3D one."""
+    if dimension(config.geometry.name) == 3:
+        return run(config, checkpoints)
+    return dendrite.run(config, checkpoints)
+
+
+def validate(config) -> None:
+    """The 3D case's keys (module docstring), each refusal naming its key."""
+    if config.geometry.name not in GEOMETRIES:
+        fail("geometry", config.geometry.name, f"one of {list(GEOMETRIES)} for scene=seed in "
+             "3D (walls on the grid's faces)")
+    if config.solver.name != "fd":
+        fail("solver", config.solver.name, "fd for scene=seed in 3D: Kobayashi's model runs "
+             "in 3D on the FD grid only (3D particles step the Karma-Rappel model)")
+    if config.narrow_band.enabled:
+        raise ConfigError("narrow_band = on is not allowed for scene=seed in 3D: the 3D "
+                          "narrow band is not built yet (narrow_band=off: every cell is "
+                          "stepped)")
+    if config.model.name != "kobayashi":
+        fail("model", config.model.name, "kobayashi for scene=seed")
+    params = dendrite.model_params(config)
+    if params.mode != 4:
+        fail("model.mode", config.model.mode, "4 in 3D (the cubic anisotropy, Eq. 26 in 3D)")
+    scene = config.scene
+    length = config.geometry.length
+    if config.geometry.name == "octant":
+        if config.model.theta0 not in OCTANT_THETA0:
+            fail("model.theta0", config.model.theta0, f"one of {list(OCTANT_THETA0)} degrees "
+                 "in the octant (its faces are the crystal's mirror planes only then; any "
+                 "angle with geometry=box)")
+        if scene.centre is not None:
+            fail("scene.centre", scene.centre, "null in the octant (the seed sits on its "
+                 "corner, the origin)")
+    for key in ("radius", "dt_safety", "width"):
+        value = getattr(scene, key)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            fail(f"scene.{key}", value, "a number")
+    if not 0 < scene.dt_safety <= 1:
+        fail("scene.dt_safety", scene.dt_safety, "in (0, 1]")
+    if not scene.width >= 0:
+        fail("scene.width", scene.width, ">= 0")
+    centre = seed_centre(config)
+    lower, upper = bounds(config)
+    reach = float(np.min(np.concatenate([centre - lower, upper - centre]))) \
+        if config.geometry.name == "box" else length
+    if not 0 < scene.radius < reach:
+        fail("scene.radius", scene.radius, f"in (0, {reach:g}): the seed's distance to the "
+             "nearest wall")
+    check_cells(config)
+    fd3d.check_laplacian(fd3d.STENCIL_3D.get(config.solver.laplacian, config.solver.laplacian))
+
+
+def bounds(config) -> tuple[np.ndarray, np.ndarray]:
+    """The domain's box, ``lower`` and ``upper`` corners."""
+    lower = np.zeros(3) if config.geometry.name == "octant" else \
+        np.asarray(config.geometry.origin, dtype=float)
+    return lower, lower + config.geometry.length
+
+
+def seed_centre(config) -> np.ndarray:
+    """The octant's corner, or ``scene.centre`` (null: the box's centre), refused outside."""
+    lower, upper = bounds(config)
+    if config.geometry.name == "octant":
+        return lower
+    if config.scene.centre is None:
+        return 0.5 * (lower + upper)
+    try:
+        centre = np.asarray(config.scene.centre, dtype=float).reshape(3)
+    except (TypeError, ValueError):
+        fail("scene.centre", config.scene.centre, "null or [x, y, z] in the box")
+    if not np.all((lower < centre) & (centre < upper)):
+        fail("scene.centre", config.scene.centre, f"inside the box {lower.tolist()} to "
+             f"{upper.tolist()}")
+    return centre
+
+
+def check_cells(config) -> None:
+    """A spacing too coarse for the domain, or cells that would not fit in memory, refused
+    naming ``particles.spacing`` (or what its null follows)."""
+    domain = build_domain(config)
+    spacing = dendrite.scene_spacing(config)
+    key = "particles.spacing" if config.particles.spacing is not None else \
+        f"particles.spacing (null: {dendrite.spacing_source(config)})"
+    try:
+        check_size(domain, spacing, "size")
+    except ConfigError as err:
+        raise keyed(err, {"size": key}) from err
+    check_particle_count(domain.area / spacing**3, key, spacing, GRID_BYTES_PER_CELL)
+
+
+def problem(config) -> Problem:
+    """The model, the cells' spacing, the sphere seed (module docstring)."""
+    params = dendrite.model_params(config)
+    centre, radius, width = seed_centre(config), config.scene.radius, config.scene.width
+
+    def initial(domain, points):
+        distance = np.linalg.norm(points - centre, axis=1) - radius
+        return phase_profile(distance, width), None, params.T_melt
+
+    return Problem(params, dendrite.scene_spacing(config), dendrite.DEFAULT_T_END, initial)
+
+
+def lab_direction(frame: str, direction, rotation: np.ndarray) -> np.ndarray:
+    """A ray's unit direction in the lab: a crystal one taken back by ``rotation``'s
+    transpose (:func:`sphpf.solvers.fd3d.crystal_rotation` takes lab vectors to it)."""
+    d = np.asarray(direction, dtype=float)
+    d = d / np.linalg.norm(d)
+    return rotation.T @ d if frame == "crystal" else d
+
+
+class RayTip(P.Probe):
+    """The last psi = 0.5 crossing along ``centre + r direction`` on the 3D grid's cells
+    (module docstring)."""
+
+    def __init__(self, name: str, long_name: str, centre: np.ndarray, direction: np.ndarray):
+        self.name, self.centre, self.direction = name, centre, direction
+        self.long_name = f"tip distance from the seed's centre {long_name}"
+
+    def grid3d(self, f):
+        if "sampler" not in f.cache:  # one padded copy a record, shared by the rays
+            lower = np.asarray(f.grid.origin, dtype=float)
+            f.cache["sampler"] = padded_grid_sampler(np.pad(f.field, 1, mode="edge"), lower,
+                                                     f.grid.dx)
+            f.cache["box"] = np.array([lower, lower + np.array(f.grid.shape[::-1]) * f.grid.dx])
+        return ray_tip_3d(f.cache["sampler"], self.centre, self.direction, f.cache["box"],
+                          0.25 * f.grid.dx)
+
+
+def wall_gap(octant: bool):
+    """The smallest distance of a psi >= 0.5 cell centre to a wall (the octant's far faces)."""
+
+    def measure(f):
+        solid = f.field >= 0.5
+        if not solid.any():
+            return math.nan
+        lower = np.asarray(f.grid.origin, dtype=float)
+        upper = lower + np.array(f.grid.shape[::-1]) * f.grid.dx
+        gap = math.inf
+        for axis, array_axis in ((0, 2), (1, 1), (2, 0)):
+            centres = f.grid.axis(axis)[np.flatnonzero(solid.any(
+                axis=tuple(a for a in range(3) if a != array_axis)))]
+            gap = min(gap, float(upper[axis] - centres.max()))
+            if not octant:
+                gap = min(gap, float(centres.min() - lower[axis]))
+        return gap
+
+    return measure
+
+
+def probes(config) -> list:
+    """The rays' tips, solid fraction and volume, the wall gap, psi's extremes."""
+    centre = seed_centre(config)
+    rotation = fd3d.crystal_rotation(dendrite.model_params(config).theta0)
+    octant = config.geometry.name == "octant"
+    return [*(RayTip(name, long_name, centre, lab_direction(frame, d, rotation))
+              for name, long_name, frame, d in RAYS),
+            P.SolidFraction(),
+            P.Series("solid_volume", "integral of psi clipped to [0, 1]" +
+                     (" over the octant (an eighth of the crystal's)" if octant else ""),
+                     grid3d=lambda f: float(np.clip(f.field, 0.0, 1.0).sum() * f.grid.dx**3)),
+            P.Series("wall_gap", "smallest distance of a psi >= 0.5 cell centre to a wall" +
+                     (" (the octant's far faces)" if octant else ""), grid3d=wall_gap(octant)),
+            P.PhaseExtreme("psi_min", low=True), P.PhaseExtreme("psi_max", low=False)]
+
+
+def run(config, checkpoints=None) -> xr.Dataset:
+    """The 3D case's run (module docstring)."""
+    resume = checkpoints.resume[0] if checkpoints is not None and checkpoints.resume else None
+    stepper = build(config, problem(config), False, resume)
+    chosen = probes(config)
+    ds, _ = run_scene(config, stepper, chosen, dendrite.DEFAULT_T_END, checkpoints,
+                      names=dendrite.NAMES, headline=("tip_100", "solid_fraction"),
+                      snapshots=False)
+    ds = ds.assign_coords(z=("node", stepper.x[:, 2], {"long_name": "z", "units": "1"}))
+    t = ds["t"].values
+    tip = ds["tip_100"].values
+    velocity = np.gradient(tip, t) if len(t) > 1 and np.isfinite(tip).all() else \
+        np.full(len(t), np.nan)
+    ds["tip_velocity"] = ("time", velocity, {"long_name": "d tip_100 / dt", "units": "1"})
+    for probe in chosen[:len(RAYS)]:
+        ds[probe.name].attrs["direction"] = probe.direction.tolist()
+    ds.attrs["seed_centre"] = seed_centre(config).tolist()
+    return ds
+
