@@ -8,8 +8,8 @@ name: kobayashi
 tau: 0.0003             # tau, relaxation time (Eq. 29)
 eps_bar: 0.01           # d_0, mean gradient-energy coefficient (Eq. 26)
 delta: 0.02             # A, anisotropy strength (Eq. 26)
-mode: 4                 # beta (Kobayashi's j), anisotropy mode (Eq. 26)
-theta0: 0.0             # theta_0, preferred orientation to the x axis, degrees (Eq. 26)
+mode: 4                 # beta (Kobayashi's j), anisotropy mode (Eq. 26); 4 only in 3D (cubic)
+theta0: 0.0             # theta_0, preferred orientation to the x axis, degrees (Eq. 26); in 3D the crystal's turn about z
 alpha: 0.9              # alpha, driving-force amplitude (Eq. 25)
 gamma0: 10.0            # gamma_o, driving-force steepness (Eq. 25)
 latent_heat: 1.8        # Kobayashi's K, dimensionless latent heat (Eq. 31, note 1)

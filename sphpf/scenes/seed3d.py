@@ -122,8 +122,7 @@ def validate(config) -> None:
     if not 0 < scene.radius < reach:
         fail("scene.radius", scene.radius, f"in (0, {reach:g}): the seed's distance to the "
              "nearest wall")
-    check_cells(config)
-    fd3d.check_laplacian(fd3d.STENCIL_3D.get(config.solver.laplacian, config.solver.laplacian))
+    check_cells(config)  # solver.laplacian: the generic 3D check (7 or 19, 5 and 9 named so)
 
 
 def bounds(config) -> tuple[np.ndarray, np.ndarray]:

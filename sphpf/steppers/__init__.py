@@ -3,7 +3,7 @@ registered by name in :data:`METHODS`: ``particles`` (psi and T on every domain 
 Eqs. 37-38), ``band`` (psi on the narrow band's lattice nodes, T on the domain particles,
 paper section 3), ``gauss_band`` (psi on the mesh's Gauss points: section 3's own band,
 Kobayashi's model only), ``grid`` (the finite-difference baseline) and ``grid3d`` (its 3D
-Karma-Rappel counterpart, :mod:`sphpf.steppers.grid3d`) and ``band3d`` (the cubic lattice
+counterpart, :mod:`sphpf.steppers.grid3d`) and ``band3d`` (the cubic lattice
 band of a 3D geometry, Karma-Rappel only: :mod:`sphpf.steppers.band3d`). Each steps both phase-field
 models (its update is picked by the parameters' ``name``) and is built from the config and a
 scene's :class:`Problem`; a checkpoint's arrays (``resume=``) rebuild it in the state it
