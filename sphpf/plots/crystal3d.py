@@ -14,9 +14,10 @@ import xarray as xr
 from sphpf.io import load, save_figure
 from sphpf.plots.isosurface import draw_isosurface, isosurface, mirrored
 
-#: each model's interface level, its tip series and the units of length and time
-INTERFACE = {"karma_rappel": (0.0, "tip_phi0", "W0", "tau0"),
-             "kobayashi": (0.5, "tip_100", "1", "1")}
+#: each model's interface level, its tip series and the units of length and time (none:
+#: Kobayashi's are dimensionless)
+INTERFACE = {"karma_rappel": (0.0, "tip_phi0", " [W0]", " [tau0]"),
+             "kobayashi": (0.5, "tip_100", "", "")}
 
 
 def cell_field(ds: xr.Dataset, name: str = "psi") -> tuple[np.ndarray, float, np.ndarray]:
@@ -64,10 +65,10 @@ def plot(config, path) -> list:
     axes = figure.add_subplot(1, 2, 2)
     axes.plot(ds.t.values, ds[tip].values, color="C0",
               label="tip along x" if tip == "tip_phi0" else "tip along the crystal's [100]")
-    axes.set(xlabel=f"t [{time}]", ylabel=f"tip position [{length}]")
+    axes.set(xlabel=f"t{time}", ylabel=f"tip position{length}")
     velocity = axes.twinx()
     velocity.plot(ds.t.values, ds.tip_velocity.values, color="C1", label="tip velocity")
-    velocity.set_ylabel(f"V [{length} / {time}]")
+    velocity.set_ylabel("V [W0 / tau0]" if length else "V")
     axes.legend(loc="upper left")
     velocity.legend(loc="lower right")
     figure.subplots_adjust(left=0.02, right=0.92, bottom=0.1, top=0.92, wspace=0.25)
