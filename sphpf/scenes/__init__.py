@@ -13,7 +13,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from sphpf.geometry import dimension
-
 from sphpf.plots import band as band_plots
 from sphpf.plots import crystal3d as crystal3d_plots
 from sphpf.plots import dendrite as dendrite_plots
