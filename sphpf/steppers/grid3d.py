@@ -3,8 +3,8 @@ Karma-Rappel model, or psi and T of Kobayashi's (its update picked by the parame
 :data:`sphpf.solvers.fd3d.MODEL_STEPS`), on a cell-centred grid of spacing
 ``particles.spacing`` over the domain's bounding box (a box or the octant: every face a
 mirror), explicit steps of :func:`sphpf.solvers.fd3d.step` (7- or 19-point Laplacian,
-``solver.laplacian``) at the scheme's explicit bound (``dt=auto``) or a checked ``dt``. The crystal is turned by
-``model.theta0`` about z (:func:`sphpf.solvers.fd3d.crystal_rotation`)."""
+``solver.laplacian``) at the scheme's explicit bound (``dt=auto``) or a checked ``dt``.
+The crystal is turned by ``model.theta0`` about z (:func:`sphpf.solvers.fd3d.crystal_rotation`)."""
 
 from __future__ import annotations
 
