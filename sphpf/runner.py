@@ -42,8 +42,8 @@ def validate(config: Config) -> Config:
         fail("geometry", config.geometry.name, f"it is 3D, and scene={name} runs in "
              f"{' and '.join(f'{d}D' for d in scene.dims)} only (3D scenes: "
              f"{', '.join(sorted(n for n, s in SCENES.items() if 3 in s.dims))}; the 3D phase "
-             "field runs in scene=kr_steady_tip, on the FD grid or on lattice particles, and in "
-             "scene=seed, on the FD grid; the 3D band is not built yet)")
+             "field runs in scene=kr_steady_tip, on the FD grid, on lattice particles or on the 3D "
+             "band, and in scene=seed, on the FD grid)")
     validate_generic(config, scene.needs)
     scene.validate(config)
     return config

@@ -24,8 +24,8 @@ octant [110] is the lab's y axis); ``solid_fraction`` and ``solid_volume`` (psi 
 distance of a psi >= 0.5 cell centre to a wall: the octant's three far faces, the box's six),
 ``psi_min``, ``psi_max``; after the run ``tip_velocity`` (d tip_100 / dt) and the final
 state (its VTU by ``python -m sphpf.export``, the figure ``crystal_3d.png``,
-:mod:`sphpf.plots.crystal3d`). Not yet: the band in 3D (``narrow_band=off``), Kobayashi's
-model on 3D particles (``solver=fd``).
+:mod:`sphpf.plots.crystal3d`). Not yet: Kobayashi's model on the 3D band
+(``narrow_band=off``) and on 3D particles (``solver=fd``).
 """
 
 from __future__ import annotations
@@ -90,8 +90,8 @@ def validate(config) -> None:
              "in 3D on the FD grid only (3D particles step the Karma-Rappel model)")
     if config.narrow_band.enabled:
         raise ConfigError("narrow_band = on is not allowed for scene=seed in 3D: the 3D "
-                          "narrow band is not built yet (narrow_band=off: every cell is "
-                          "stepped)")
+                          "narrow band steps the Karma-Rappel model only (narrow_band=off: "
+                          "every cell is stepped)")
     if config.model.name != "kobayashi":
         fail("model", config.model.name, "kobayashi for scene=seed")
     params = dendrite.model_params(config)
