@@ -114,18 +114,20 @@ def lattice(domain: Domain, spacing: float) -> ParticleSet:
     interior = _clear_of_boundary(domain, _lattice_points(domain, spacing), spacing)
     boundary = sample_boundary(domain, spacing)
     return _domain_particles(domain, boundary, interior,
-                             _area_weights(domain, boundary, len(interior)), spacing)
+                             _area_weights(domain, boundary, len(interior), lattice=True),
+                             spacing)
 
 
-def _area_weights(domain: Domain, boundary: np.ndarray, n_interior: int) -> np.ndarray:
+def _area_weights(domain: Domain, boundary: np.ndarray, n_interior: int,
+                  lattice: bool = False) -> np.ndarray:
     """Volumes of boundary-then-interior particles that add up to the domain's area.
 
     A particle on the boundary curve stands for about half a cell (the rest lies outside),
     an interior one for a whole cell; the common cell size is the one that makes the total
     exact, so volume-weighted means and solid fractions carry no bias from the boundary.
 
-    In 3D a particle on a face of the bounding box stands for half a cell per face it lies
-    on: a quarter on an edge, an eighth at a corner (the trapezoidal rule's weights). On the
+    On a 3D ``lattice``, a particle on a face of the bounding box stands for half a cell per
+    face it lies on: a quarter on an edge, an eighth at a corner (the trapezoidal rule's weights). On the
     box and the octant these are the weights in which the mirror-ghost operators are
     conservative, ``V^T L = 0`` (their reflected field is periodic with period 2L, where a
     wall node appears once and an inside node twice), so the heat the latent source
@@ -133,9 +135,11 @@ def _area_weights(domain: Domain, boundary: np.ndarray, n_interior: int) -> np.n
     half, the corner's eight times too large a volume broke that by 1.4 % at t = 10 on the
     3D band. 2D keeps half a cell for every boundary particle, corners included (its
     golden runs; its seeds sit at corners only in the quadrant scenes, whose heat enters
-    pointwise)."""
+    pointwise). Random interior points keep half a cell for every boundary particle: the
+    argument needs the lattice, and the octant's relaxed random particles measured the
+    heat mode's Rayleigh quotient at -0.92 % with it, -1.08 % with the face weights."""
     weight = np.r_[np.full(len(boundary), 0.5), np.ones(n_interior)]
-    if domain.dim == 3 and len(boundary):
+    if lattice and domain.dim == 3 and len(boundary):
         lower, upper = domain.bbox
         tolerance = 1e-9 * float(np.max(upper - lower))
         faces = ((np.abs(boundary - lower) <= tolerance)
