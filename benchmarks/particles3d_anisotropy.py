@@ -92,24 +92,54 @@ def particle_fit(stepper) -> dict:
     return crystal_shape.effective_eps4(full, origin, DX)
 
 
+def turned_degrees(keys: tuple[str, ...]) -> float:
+    """The crystal's turn about z in the overrides (``model.theta0=30``), degrees."""
+    values = [float(k.split("=", 1)[1]) for k in keys if k.startswith("model.theta0=")]
+    return values[-1] if values else 0.0
+
+
+def box_fit(stepper, length: float, degrees: float) -> dict:
+    """The estimator on the cube [-L, L]^3's lattice particles (nodes ``-L + (i, j, k) s``,
+    the crystal turned ``degrees`` about z at its centre): a whole grid, no mirroring."""
+    x, phi = stepper.x, stepper.solver.psi[:stepper.n]
+    index = np.round((x + length) / DX).astype(int)
+    n = index.max(axis=0) + 1
+    nodes = np.full(n[::-1], np.nan)
+    nodes[index[:, 2], index[:, 1], index[:, 0]] = phi
+    rotation = fd3d.crystal_rotation(math.radians(degrees))
+    return crystal_shape.effective_eps4(nodes, np.full(3, -length - 0.5 * DX), DX,
+                                        rotation=rotation)
+
+
 def run_particles(eps4: float, R0: float, length: float, times,
-                  kernel: tuple[str, ...] = ()) -> tuple[list, dict]:
-    """``kernel``: overrides of the kernel keys (the default: MLS-S4, the scene's)."""
-    overrides = ["scene=kr_steady_tip", "geometry=octant", f"geometry.length={length:g}",
+                  keys: tuple[str, ...] = ()) -> tuple[list, dict]:
+    """``keys``: overrides of the particles' keys (the default: MLS-S4, the scene's). A
+    crystal turned about z (``model.theta0``) has no mirror planes x = 0 and y = 0: it sits
+    at the centre of the cube [-L, L]^3 (8 octants' particles; the scene's own check, octant
+    only, is not run here)."""
+    degrees = turned_degrees(keys)
+    where = ["geometry=octant", f"geometry.length={length:g}"] if degrees == 0.0 else \
+        ["geometry=box", f"geometry.length={2 * length:g}",
+         f"geometry.origin=[{-length:g},{-length:g},{-length:g}]"]
+    overrides = ["scene=kr_steady_tip", *where,
                  f"scene.radius={R0:g}", "solver=sph_pfm", "particles=lattice", "kernel=mls_s4",
                  "narrow_band=off", f"particles.spacing={DX:g}", f"model.eps4={eps4:g}",
                  f"model.diffusivity={D:g}",
                  f"model.undercooling={equilibrium_undercooling(eps4, R0)!r}",
-                 f"scene.dt_safety={DT_SAFETY:g}", "cache.enabled=false", *kernel]
+                 f"scene.dt_safety={DT_SAFETY:g}", "cache.enabled=false", *keys]
     with initialize_config_dir(config_dir=str(entry.CONF_DIR), version_base="1.3"):
         config = entry.to_config(compose(config_name="config", overrides=overrides))
     stepper = build(config, problem(config), False)
-    fits = []
+    fits, stepping = [], 0.0
     for t_fit in times:
+        clock = time.perf_counter()
         while stepper.t < t_fit - 1e-9:
             stepper.advance()
-        fits.append(particle_fit(stepper))
-    return fits, {"points": stepper.n, "steps": stepper.steps, "dt": stepper.dt}
+        stepping += time.perf_counter() - clock
+        fits.append(particle_fit(stepper) if degrees == 0.0 else
+                    box_fit(stepper, length, degrees))
+    return fits, {"points": stepper.n, "steps": stepper.steps, "dt": stepper.dt,
+                  "rate": stepper.n * stepper.steps / stepping}
 
 
 def run_grid(laplacian: int, eps4: float, R0: float, length: float, times) -> tuple[list, dict]:
@@ -126,14 +156,14 @@ def run_grid(laplacian: int, eps4: float, R0: float, length: float, times) -> tu
         while state.step * dt < t_fit:
             fd3d.step(state, params, DX, dt, laplacian, rotation, unit)
         fits.append(crystal_shape.effective_eps4(state.psi_interior, grid.origin, DX))
-    return fits, {"points": n**3, "steps": state.step, "dt": dt}
+    return fits, {"points": n**3, "steps": state.step, "dt": dt, "rate": math.nan}
 
 
 def measure(method: str, eps4: float, R0: float, length: float, times,
-            kernel: tuple[str, ...] = ()) -> dict:
+            keys: tuple[str, ...] = ()) -> dict:
     start = time.perf_counter()
     if method == "particles":
-        (check, end), counts = run_particles(eps4, R0, length, times, kernel)
+        (check, end), counts = run_particles(eps4, R0, length, times, keys)
     else:
         (check, end), counts = run_grid(int(method[2:]), eps4, R0, length, times)
     return {"method": method, "input_eps4": eps4, "dx": DX, "eps4": end["eps4"],
@@ -147,40 +177,49 @@ def relative(row: dict) -> str:
 
 
 def table(rows: list[dict], R0: float, length: float, times, load: str,
-          kernel: tuple[str, ...] = ()) -> str:
+          keys: tuple[str, ...] = ()) -> str:
+    degrees = turned_degrees(keys)
+    where = f"the corner of the octant [0, {length:g}]^3" if degrees == 0.0 else \
+        f"the centre of the cube [-{length:g}, {length:g}]^3, turned {degrees:g} deg about z"
     lines = [
         "# Anisotropy of the Karma-Rappel model on 3D particles (equilibrium crystal)", "",
         f"`NUMBA_NUM_THREADS=1 python benchmarks/particles3d_anisotropy.py {R0:g} {length:g} "
-        f"{times[0]:g} {times[1]:g}{''.join(' ' + k for k in kernel)}`: a crystal of R0 = "
-        f"{R0:g} W0 at the corner of the octant "
-        f"[0, {length:g}]^3 relaxed towards its Wulff shape to t = {times[1]:g} tau0 (D = 1, "
-        "U0 = -2 d0 / R0), lattice particles (MLS-S4, mirror ghosts) beside the 7- and "
-        f"19-point grids, all at 0.8 W0; drift: eps4({times[1]:g}) - eps4({times[0]:g}). "
+        f"{times[0]:g} {times[1]:g}{''.join(' ' + k for k in keys)}`: a crystal of R0 = "
+        f"{R0:g} W0 at {where} relaxed towards its Wulff shape to t = {times[1]:g} tau0 (D = "
+        "1, U0 = -2 d0 / R0), lattice particles (MLS-S4, mirror ghosts; the overrides: "
+        f"{' '.join(keys) or 'none'})" + (" beside the 7- and 19-point grids" if not keys else "")
+        + f", all at 0.8 W0; drift: eps4({times[1]:g}) - eps4({times[0]:g}); particle-steps / s:"
+        " particles x steps over the stepping's seconds (one Numba thread). "
         f"Load average during the runs: {load}.", "",
         "| method | input eps4 | effective eps4 | effective / input - 1 | drift | R / W0 | "
-        "points | steps | dt | seconds |", "|---|---|---|---|---|---|---|---|---|---|"]
+        "points | steps | dt | particle-steps / s | seconds |",
+        "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
+        rate = f"{r['rate']:.3g}" if math.isfinite(r["rate"]) else ""
         lines.append(f"| {r['method']} | {r['input_eps4']:g} | {r['eps4']:.6f} | "
                      f"{relative(r)} | {r['drift']:+.1e} | {r['R']:.3f} | {r['points']} | "
-                     f"{r['steps']} | {r['dt']:.4f} | {r['seconds']:.0f} |")
+                     f"{r['steps']} | {r['dt']:.4f} | {rate} | {r['seconds']:.0f} |")
     return "\n".join(lines + [""])
 
 
 def main(argv: list[str]) -> None:
     R0, length, t_check, t_end = (float(v) for v in (argv[:4] or ["16", "32", "300", "400"]))
-    kernel = tuple(argv[4:])  # kernel overrides of the particles' runs (kernel.h=3.5)
+    keys = tuple(argv[4:])  # overrides of the particles' runs (kernel.h=3.5, solver.stencil=...)
     times = (t_check, t_end)
-    cases = CASES if not kernel else [c for c in CASES if c[0] == "particles"]
+    cases = CASES if not keys else [c for c in CASES if c[0] == "particles"]
+    if turned_degrees(keys) != 0.0:  # a turned crystal: the input eps4 alone
+        cases = [("particles", INPUT_EPS4)]
     rows = []
     for method, eps4 in cases:
-        rows.append(measure(method, eps4, R0, length, times, kernel))
+        rows.append(measure(method, eps4, R0, length, times, keys))
         r = rows[-1]
         print(f"{method} eps4 {eps4:g}: effective {r['eps4']:.6f} {relative(r)} (drift "
-              f"{r['drift']:+.1e}, {r['steps']} steps, {r['seconds']:.0f} s)", flush=True)
+              f"{r['drift']:+.1e}, {r['steps']} steps, {r['rate']:.3g} particle-steps/s, "
+              f"{r['seconds']:.0f} s)", flush=True)
     load = " ".join(Path("/proc/loadavg").read_text().split()[:3])
     RESULTS.mkdir(exist_ok=True)
-    stem = f"particles3d_anisotropy_R{R0:g}" + "".join(f"_{k}" for k in kernel)
-    (RESULTS / f"{stem}.md").write_text(table(rows, R0, length, times, load, kernel))
+    stem = f"particles3d_anisotropy_R{R0:g}" + "".join(f"_{k}" for k in keys)
+    (RESULTS / f"{stem}.md").write_text(table(rows, R0, length, times, load, keys))
     with open(RESULTS / f"{stem}.csv", "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
         writer.writeheader()

@@ -214,6 +214,9 @@ class SolverConfig:
     bulk_tolerance: float = 1e-9  # sph_pfm: psi this close to 0 or 1 is set to it (flat bulk skips)
     integrator: str = "euler"  # euler, ssprk2 or ssprk3 (sphpf.integrators), every method
     tolerance: float = 1e-4  # dt=adaptive: the largest error estimate of a step on psi, T or U
+    # sph_pfm on 3D lattice particles: the kernel's weights (plain) or moment-corrected,
+    # isotropic at O(s^2) or fourth order (sphpf.discretization.moments3d); plain in 2D
+    stencil: str = "plain"
 
 
 @dataclass
@@ -317,6 +320,9 @@ def validate_generic(config: Config, needs: tuple[str, ...]) -> Config:
     for key, allowed in (("weights", ("float64", "float32")), ("integrator", SHU_OSHER)):
         if getattr(config.solver, key) not in allowed:
             fail(f"solver.{key}", getattr(config.solver, key), " or ".join(allowed))
+    if config.solver.stencil != "plain" and dimension(getattr(config.geometry, "name", None)) != 3:
+        fail("solver.stencil", config.solver.stencil, "plain in 2D (the moment-corrected "
+             "stencils are the 3D lattice particles'; the 2D band's: narrow_band.stencil)")
     tolerance = config.solver.bulk_tolerance
     if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float)) \
             or not 0.0 <= tolerance < 0.1:

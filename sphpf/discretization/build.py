@@ -6,6 +6,7 @@ operator arrays the solvers step on.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,7 +17,7 @@ import scipy.sparse as sp
 from sphpf import ConfigError
 from sphpf.approx import Interpolants
 from sphpf.boundary.maps import GhostMap
-from sphpf.discretization import cache
+from sphpf.discretization import cache, moments3d
 from sphpf.discretization.components import (
     build_domain,
     ghost_map,
@@ -76,6 +77,28 @@ class Discretization:
         return report
 
 
+def stencil_kind(config) -> str:
+    """``solver.stencil``: the 3D particles' weights as built (plain) or moment-corrected
+    (:mod:`sphpf.discretization.moments3d`); plain where the solver has no such key."""
+    return getattr(config.solver, "stencil", "plain")
+
+
+def moment_corrected(kind: str, particles: ParticleSet, points: np.ndarray,
+                     interp: Interpolants, weights: np.ndarray):
+    """The interpolants' gradient rows and the Laplacian weights made exact on the moment
+    conditions of ``kind`` (:func:`sphpf.discretization.moments3d.corrected`), 3D lattice
+    particles only."""
+    if particles.dim != 3:
+        raise ConfigError(f"solver.stencil = {kind!r} is not allowed: plain in 2D (the "
+                          "moment-corrected stencils are the 3D lattice particles'; the 2D "
+                          "band's is narrow_band.stencil)")
+    offsets = moments3d.lattice_offsets(particles.x, points, interp.indptr, interp.indices,
+                                        particles.spacing)
+    dN, weights = moments3d.corrected(kind, offsets, interp.indptr, interp.dN, weights,
+                                      particles.spacing)
+    return dataclasses.replace(interp, dN=dN), weights
+
+
 def discretize(config, spacing: float | None = None) -> Discretization:
     """Everything the particle solver needs, from the config's geometry, particles,
     boundary and kernel (``spacing``: the scene's default particle spacing).
@@ -103,6 +126,9 @@ def discretize(config, spacing: float | None = None) -> Discretization:
         weights = laplacian_weights(particles.x, points, interp, config.kernel.laplacian)
         interp, weights, gamma = refit_oscillating_rows(config, particles, ghosts, interp,
                                                         weights, sp.csr_matrix(ghosts.matrix))
+        if stencil_kind(config) != "plain":
+            interp, weights = moment_corrected(stencil_kind(config), particles, points, interp,
+                                               weights)
         if path is not None:
             cache.store(path, key, particles, ghosts, interp, weights, gamma)
     g = sp.csr_matrix(ghosts.matrix)

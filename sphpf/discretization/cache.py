@@ -74,6 +74,9 @@ def cache_key(config, spacing: float) -> str:
         "boundary": _plain(config.boundary),
         "spacing": float(spacing),
     }
+    stencil = getattr(config.solver, "stencil", "plain")
+    if stencil != "plain":  # 3D lattice particles' corrected weights (moments3d); plain
+        inputs["stencil"] = stencil  # keys stay as they were before the key existed
     text = json.dumps(inputs, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 

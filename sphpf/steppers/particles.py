@@ -15,6 +15,7 @@ import scipy.sparse as sp
 
 from sphpf import NumericalError
 from sphpf.config import fail
+from sphpf.discretization import moments3d
 from sphpf.discretization.build import discretize
 from sphpf.driver.schedule import run_time
 from sphpf.integrators import Stages, fixed_dt, run_clock
@@ -68,6 +69,14 @@ def check_3d(config, params, domain) -> None:
     if domain.name not in AXIS_PLANE_DOMAINS:
         fail("geometry", domain.name, f"one of {AXIS_PLANE_DOMAINS} for the phase field on "
              "3D particles (walls on axis planes: the flux's ghost signs)")
+    stencil = config.solver.stencil
+    if stencil not in moments3d.STENCILS:
+        fail("solver.stencil", stencil, " or ".join(moments3d.STENCILS))
+    if stencil != "plain" and (config.particles.distribution != "lattice"
+                               or config.particles.jitter):
+        fail("solver.stencil", stencil, "plain on particles that are not a lattice (the "
+             "moment conditions need the lattice's full, symmetric rows: particles=lattice, "
+             "jitter 0)")
 
 
 @dataclass
