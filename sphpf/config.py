@@ -214,9 +214,10 @@ class SolverConfig:
     bulk_tolerance: float = 1e-9  # sph_pfm: psi this close to 0 or 1 is set to it (flat bulk skips)
     integrator: str = "euler"  # euler, ssprk2 or ssprk3 (sphpf.integrators), every method
     tolerance: float = 1e-4  # dt=adaptive: the largest error estimate of a step on psi, T or U
-    # sph_pfm on 3D lattice particles: the kernel's weights (plain) or moment-corrected,
-    # isotropic at O(s^2) or fourth order (sphpf.discretization.moments3d); plain in 2D
-    stencil: str = "plain"
+    # sph_pfm's 3D phase field on lattice particles: the kernel's weights (plain) or
+    # moment-corrected (isotropic, fourth, isotropic_lap4: sphpf.discretization.moments3d);
+    # auto: isotropic_lap4 there, plain everywhere else (2D, heat)
+    stencil: str = "auto"
 
 
 @dataclass
@@ -320,7 +321,8 @@ def validate_generic(config: Config, needs: tuple[str, ...]) -> Config:
     for key, allowed in (("weights", ("float64", "float32")), ("integrator", SHU_OSHER)):
         if getattr(config.solver, key) not in allowed:
             fail(f"solver.{key}", getattr(config.solver, key), " or ".join(allowed))
-    if config.solver.stencil != "plain" and dimension(getattr(config.geometry, "name", None)) != 3:
+    if config.solver.stencil not in ("auto", "plain") \
+            and dimension(getattr(config.geometry, "name", None)) != 3:
         fail("solver.stencil", config.solver.stencil, "plain in 2D (the moment-corrected "
              "stencils are the 3D lattice particles'; the 2D band's: narrow_band.stencil)")
     tolerance = config.solver.bulk_tolerance

@@ -25,8 +25,9 @@ OCTANT = ["scene=kr_steady_tip", "geometry=octant", "geometry.length=4", "scene.
 def octants():
     """The octant [0, 4]^3's discretization (6^3 particles, every one within 2.5 spacings
     of a wall or two or three) with each stencil."""
-    return {kind: discretize(composed(*OCTANT, f"solver.stencil={kind}", base=()))
-            for kind in ("plain", "isotropic", "fourth")}
+    config = composed(*OCTANT, base=())
+    return {kind: discretize(config, stencil=kind)
+            for kind in ("plain", "isotropic", "fourth", "isotropic_lap4")}
 
 
 def applied(disc, f):
@@ -83,9 +84,10 @@ def test_quadratics_stay_exact(octants, kind):
 
 def test_the_isotropic_rows_are_exact_on_harmonic_cubics_and_quartics(octants):
     """Re (a . x)^3 and Re (a . x)^4 with a . a = 0 (grad: 3 (a . x)^2 a; lap: 0); the
-    plain MLS-S4 rows miss them by 1e-2 of the gradient's scale."""
+    plain MLS-S4 rows miss them by 1e-2 of the gradient's scale. isotropic_lap4's gradient
+    rows are isotropic's."""
     errors = {}
-    for kind in ("plain", "isotropic"):
+    for kind in ("plain", "isotropic", "isotropic_lap4"):
         disc, worst = octants[kind], [0.0, 0.0]
         x = disc.particles.x
         for a in null_vectors(4):
@@ -96,11 +98,15 @@ def test_the_isotropic_rows_are_exact_on_harmonic_cubics_and_quartics(octants):
             worst[1] = max(worst[1], np.abs(lap).max() / np.abs(np.real((x @ a) ** 2)).max())
         errors[kind] = worst
     assert max(errors["isotropic"]) < 1e-10
+    assert errors["isotropic_lap4"][0] < 1e-10
     assert min(errors["plain"]) > 1e-3
 
 
-def test_the_fourth_order_rows_are_exact_on_every_cubic_and_quartic(octants):
-    """A random quartic (every monomial of degree <= 4) and its derivatives by hand."""
+@pytest.mark.parametrize("kind", ["fourth", "isotropic_lap4"])
+def test_the_fourth_order_rows_are_exact_on_every_cubic_and_quartic(octants, kind):
+    """A random quartic (every monomial of degree <= 4) and its derivatives by hand: the
+    fourth stencil's gradient and Laplacian, isotropic_lap4's Laplacian (its gradient misses
+    the non-harmonic cubics)."""
     rng = np.random.default_rng(3)
     terms = [(e, rng.normal()) for e in itertools.product(range(5), repeat=3) if sum(e) <= 4]
 
@@ -120,11 +126,12 @@ def test_the_fourth_order_rows_are_exact_on_every_cubic_and_quartic(octants):
             out += c * np.prod(np.arange(e[axis] - n + 1, e[axis] + 1)) * np.prod(x ** low, axis=1)
         return out
 
-    disc = octants["fourth"]
+    disc = octants[kind]
     x = disc.particles.x
     grad, _ = applied(disc, lambda p: f(p, 3))
     exact = np.stack([derivative(x, (k, 1), 3) for k in range(3)], axis=1)
-    assert np.abs(grad - exact).max() < 1e-10 * np.abs(exact).max()
+    gradient_error = np.abs(grad - exact).max() / np.abs(exact).max()
+    assert gradient_error < 1e-10 if kind == "fourth" else gradient_error > 1e-4
     _, lap = applied(disc, f)
     exact = sum(derivative(x, (k, 2)) for k in range(3))
     assert np.abs(lap - exact).max() < 1e-10 * np.abs(exact).max()
@@ -156,6 +163,17 @@ def test_the_isotropic_laplacians_symbol_is_the_same_along_100_and_111(octants):
     assert abs(small[0] - small[1]) < abs(iso[0] - iso[1])
 
 
+def test_the_3d_phase_fields_default_stencil_is_isotropic_lap4(tmp_path):
+    """``solver.stencil=auto`` (the default) resolves to isotropic_lap4 on the 3D phase
+    field's lattice particles, recorded in the result."""
+    from sphpf.io import load
+    from sphpf.runner import run
+
+    ds = load(run(composed(*OCTANT, "output.plot=false", "scene.velocity_window=0.5",
+                           "scene.record_interval=0.25", base=()), tmp_path))
+    assert ds.attrs["stencil"] == "isotropic_lap4"
+
+
 def test_the_correction_refuses_points_off_a_lattice():
     x = np.array([[0.0, 0.0, 0.0], [0.8, 0.0, 0.0], [0.0, 0.83, 0.0]])
     with pytest.raises(ConfigError, match=r"solver.stencil .* lattice particles") as refusal:
@@ -172,8 +190,8 @@ def test_a_row_too_small_for_its_conditions_is_refused():
 
 
 @pytest.mark.parametrize("overrides, message", [
-    (["solver.stencil=sixth"], r"solver.stencil = 'sixth' is not allowed: plain or isotropic "
-                               r"or fourth"),
+    (["solver.stencil=sixth"], r"solver.stencil = 'sixth' is not allowed: auto or plain or "
+                               r"isotropic or fourth or isotropic_lap4"),
     (["particles.jitter=0.1", "solver.stencil=fourth"],
      r"solver.stencil = 'fourth' is not allowed: plain on particles that are not a lattice"),
     (["geometry=square", "geometry.length=10", "solver.stencil=isotropic"],

@@ -77,12 +77,6 @@ class Discretization:
         return report
 
 
-def stencil_kind(config) -> str:
-    """``solver.stencil``: the 3D particles' weights as built (plain) or moment-corrected
-    (:mod:`sphpf.discretization.moments3d`); plain where the solver has no such key."""
-    return getattr(config.solver, "stencil", "plain")
-
-
 def moment_corrected(kind: str, particles: ParticleSet, points: np.ndarray,
                      interp: Interpolants, weights: np.ndarray):
     """The interpolants' gradient rows and the Laplacian weights made exact on the moment
@@ -99,9 +93,11 @@ def moment_corrected(kind: str, particles: ParticleSet, points: np.ndarray,
     return dataclasses.replace(interp, dN=dN), weights
 
 
-def discretize(config, spacing: float | None = None) -> Discretization:
+def discretize(config, spacing: float | None = None, stencil: str = "plain") -> Discretization:
     """Everything the particle solver needs, from the config's geometry, particles,
-    boundary and kernel (``spacing``: the scene's default particle spacing).
+    boundary and kernel (``spacing``: the scene's default particle spacing; ``stencil``: one
+    of :data:`sphpf.discretization.moments3d.STENCILS`, the caller's resolved
+    ``solver.stencil``: plain keeps the kernel's weights).
 
     With ``cache.enabled`` the result is looked up under ``cache.dir`` by
     :func:`sphpf.discretization.cache.cache_key` and stored there after a build."""
@@ -112,7 +108,7 @@ def discretize(config, spacing: float | None = None) -> Discretization:
         if not isinstance(options.dir, str) or not options.dir:
             raise ConfigError(f"cache.dir = {options.dir!r} is not allowed: a directory path")
     if options is not None and options.enabled and cache.writable(options.dir):
-        key = cache.cache_key(config, used_spacing(config, domain, spacing))
+        key = cache.cache_key(config, used_spacing(config, domain, spacing), stencil)
         path = Path(options.dir) / f"{key}.npz"
         stored = cache.load(path, key)
     if stored is not None:
@@ -126,9 +122,8 @@ def discretize(config, spacing: float | None = None) -> Discretization:
         weights = laplacian_weights(particles.x, points, interp, config.kernel.laplacian)
         interp, weights, gamma = refit_oscillating_rows(config, particles, ghosts, interp,
                                                         weights, sp.csr_matrix(ghosts.matrix))
-        if stencil_kind(config) != "plain":
-            interp, weights = moment_corrected(stencil_kind(config), particles, points, interp,
-                                               weights)
+        if stencil != "plain":
+            interp, weights = moment_corrected(stencil, particles, points, interp, weights)
         if path is not None:
             cache.store(path, key, particles, ghosts, interp, weights, gamma)
     g = sp.csr_matrix(ghosts.matrix)

@@ -62,8 +62,9 @@ def _plain(section) -> dict:
     return dataclasses.asdict(section) if dataclasses.is_dataclass(section) else dict(section)
 
 
-def cache_key(config, spacing: float) -> str:
-    """Hash of the keys a discretization depends on and of ``spacing``, the one used."""
+def cache_key(config, spacing: float, stencil: str = "plain") -> str:
+    """Hash of the keys a discretization depends on, of ``spacing``, the one used, and of
+    ``stencil``, the moment correction applied (:mod:`sphpf.discretization.moments3d`)."""
     particles = _plain(config.particles)
     inputs = {
         "format": FORMAT,
@@ -74,9 +75,8 @@ def cache_key(config, spacing: float) -> str:
         "boundary": _plain(config.boundary),
         "spacing": float(spacing),
     }
-    stencil = getattr(config.solver, "stencil", "plain")
-    if stencil != "plain":  # 3D lattice particles' corrected weights (moments3d); plain
-        inputs["stencil"] = stencil  # keys stay as they were before the key existed
+    if stencil != "plain":  # a plain stencil's key stays as it was before corrections existed
+        inputs["stencil"] = stencil
     text = json.dumps(inputs, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 

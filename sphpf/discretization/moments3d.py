@@ -24,6 +24,8 @@ The kinds (``STENCILS``):
 - ``fourth``: all cubics (gradient) and all quartics (Laplacian). With the full symmetric
   stencils of the lattice the even moments of a gradient row and the odd ones of the
   Laplacian vanish, so both become fourth order: no O(s^2) error at all, isotropic or not.
+- ``isotropic_lap4``: the gradient rows ``isotropic``'s, the Laplacian ``fourth``'s (both
+  direction-free at O(s^2)).
 
 The constant needs no condition: every operator acts on differences ``f_j - f_i``, and the
 self pair (``d = 0``) is left as it is.
@@ -38,12 +40,21 @@ from numba import njit
 
 from sphpf import ConfigError
 
-#: the 3D particles' stencils: the kernel's weights as built, isotropic at O(s^2), or fourth order
-STENCILS = ("plain", "isotropic", "fourth")
+#: ``solver.stencil=auto``'s stencil on 3D lattice particles (the measured best: module docstring)
+AUTO_3D = "isotropic_lap4"
+
+#: the 3D particles' stencils: the kernel's weights as built, isotropic at O(s^2), fourth
+#: order, or the gradient isotropic and the Laplacian fourth order (CONDITIONS)
+STENCILS = ("plain", "isotropic", "fourth", "isotropic_lap4")
 
 #: exponents (a, b, c) of the monomials x^a y^b z^c of degree 1-4, the columns of COEFFICIENTS
 MONOMIALS = np.array([e for degree in range(1, 5) for e in itertools.product(range(5), repeat=3)
                       if sum(e) == degree], dtype=np.int64)
+
+
+def resolved(stencil: str) -> str:
+    """``solver.stencil`` for the 3D phase field on lattice particles: ``auto`` is AUTO_3D."""
+    return AUTO_3D if stencil == "auto" else stencil
 
 
 def _column(exponents) -> int:
@@ -94,6 +105,7 @@ HARMONIC_QUARTICS = [_polynomial(terms) for terms in (
 CONDITIONS = {
     "isotropic": (UP_TO_QUADRATIC + HARMONIC_CUBICS, UP_TO_QUADRATIC + HARMONIC_QUARTICS),
     "fourth": (UP_TO_QUADRATIC + _monomials(3), UP_TO_QUADRATIC + _monomials(4)),
+    "isotropic_lap4": (UP_TO_QUADRATIC + HARMONIC_CUBICS, UP_TO_QUADRATIC + _monomials(4)),
 }
 
 

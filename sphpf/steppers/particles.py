@@ -18,6 +18,7 @@ from sphpf.config import fail
 from sphpf.discretization import moments3d
 from sphpf.discretization.build import discretize
 from sphpf.driver.schedule import run_time
+from sphpf.geometry import dimension
 from sphpf.integrators import Stages, fixed_dt, run_clock
 from sphpf.solvers.fd3d import crystal_rotation
 from sphpf.solvers.sph_pfm import (
@@ -49,7 +50,9 @@ def discretized(stepper, config, problem):
     """The domain particles' discretization (its ``x``, count ``n`` and ``domain`` set on
     the stepper) and its build seconds."""
     clock = time.perf_counter()
-    disc = stepper.disc = discretize(config, problem.spacing)
+    three_d = dimension(config.geometry.name) == 3  # the 3D phase field's corrected stencil
+    stencil = moments3d.resolved(config.solver.stencil) if three_d else "plain"
+    disc = stepper.disc = discretize(config, problem.spacing, stencil)
     stepper.x, stepper.n, stepper.domain = disc.particles.x, len(disc.particles), disc.domain
     return disc, time.perf_counter() - clock
 
@@ -70,8 +73,9 @@ def check_3d(config, params, domain) -> None:
         fail("geometry", domain.name, f"one of {AXIS_PLANE_DOMAINS} for the phase field on "
              "3D particles (walls on axis planes: the flux's ghost signs)")
     stencil = config.solver.stencil
-    if stencil not in moments3d.STENCILS:
-        fail("solver.stencil", stencil, " or ".join(moments3d.STENCILS))
+    if stencil not in ("auto", *moments3d.STENCILS):
+        fail("solver.stencil", stencil, " or ".join(("auto", *moments3d.STENCILS)))
+    stencil = moments3d.resolved(stencil)
     if stencil != "plain" and (config.particles.distribution != "lattice"
                                or config.particles.jitter):
         fail("solver.stencil", stencil, "plain on particles that are not a lattice (the "
@@ -146,6 +150,8 @@ class ParticleStepper:
                       "growth_screen": float(spectrum.resolution), "particles": int(self.n),
                       "integrator": self.integrator,
                       **disc.refit_attrs(config.kernel.gamma)}
+        if three_d:  # the moment correction of its weights (moments3d; 2D: the kernel's)
+            self._attrs["stencil"] = moments3d.resolved(config.solver.stencil)
 
     @property
     def steps(self) -> int:
