@@ -33,28 +33,33 @@ def tip_at(ds, times):
 
 
 def test_the_particles_tip_follows_the_19_point_grids_of_the_same_case(tmp_path):
-    """Lattice particles (MLS-S4, mirror ghosts; nodes 0, s, ..., 16 W0) against the
-    19-point FD cells (centres (i + 1/2) s) of the same spacing s, octant, seed and
-    undercooling, each at 0.9 of its own dt bound. Measured on this machine (tip of
-    phi = 0 on the x axis at t = 10 tau0; V = (tip(10) - tip(6)) / 4 tau0):
+    """Lattice particles (MLS-S4 with the default stencil, isotropic_lap4: the gradient
+    rows isotropic, the Laplacian fourth order, :mod:`sphpf.discretization.moments3d`;
+    mirror ghosts; nodes 0, s, ..., 16 W0) against the 19-point FD cells (centres (i + 1/2)
+    s) of the same spacing s, octant, seed and undercooling, each at 0.9 of its own dt
+    bound. Measured on this machine (tip of phi = 0 on the x axis at t = 10 tau0; V =
+    (tip(10) - tip(6)) / 4 tau0):
 
     ========  ==========================  ==========================  ===========
-    s (W0)    particles: tip, V, dt       FD 19-pt: tip, V, dt        difference
+    s (W0)    particles: tip, V           FD 19-pt: tip, V, dt        difference
     ========  ==========================  ==========================  ===========
-    0.8       11.943, 0.5355, 0.0647      11.610, 0.5138, 0.0970      +2.9 %, +4.2 %
-    0.4       11.962, 0.5353, 0.0170      11.861, 0.5280, 0.0263      +0.9 %, +1.4 %
+    0.8       11.875, 0.5286              11.610, 0.5138, 0.0970      +2.3 %, +2.9 %
+    0.4       11.943, 0.5337              11.861, 0.5280, 0.0263      +0.7 %, +1.1 %
     ========  ==========================  ==========================  ===========
 
-    The particles move by 0.16 % (tip) and 0.04 % (V) from 0.8 to 0.4 W0, the grid by 2.2 %
-    and 2.8 %; the grid's second-order extrapolation (11.945, 0.533) sits within 0.2 % and
-    0.5 % of the particles' 0.4 W0 values, so the 0.8 W0 difference is the grid's own error
-    there (-2.8 %, -3.5 %). The tolerances, 4 % on the tip and 6 % on V, hold that error with
-    a third to spare. The particles' tip must also lie within 0.5 % of their own 0.4 W0 value
-    (measured 0.16 %): the tip runs along the walls y = 0 and z = 0, where the flux's ghost
-    signs act; with even flux ghosts (its normal component not reversed) the tip at t = 10
-    is 11.681 (-2.3 %), which would still pass the comparison with the coarse grid.
-    (9261 particles, 155 steps, 5.5 s; 8000 cells, 104 steps, 3.9 s; at 0.4: 68921
-    particles, 588 steps, 79 s; 64000 cells, 381 steps, 5.9 s; one Numba thread.)"""
+    The grid's second-order extrapolation (11.945, 0.533) sits within 0.02 % and 0.1 % of
+    the particles' 0.4 W0 values, so the 0.8 W0 difference is mostly the grid's own error
+    there (-2.8 %, -3.5 %); the particles move by 0.57 % (tip) and 0.95 % (V) from 0.8 to
+    0.4 W0 (with MLS-S4's plain weights: 11.943, 0.5355 at 0.8 and 11.962, 0.5353 at 0.4,
+    their anisotropy 8 % too strong, ``benchmarks/particles3d_anisotropy.py``). The
+    tolerances, 4 % on the tip and 6 % on V, hold the grid's error with a third to spare.
+    The particles' tip must also lie within 1 % of their own 0.4 W0 value: the tip runs
+    along the walls y = 0 and z = 0, where the flux's ghost signs act; with even flux ghosts
+    (its normal component not reversed) the plain stencil's tip at t = 10 is 11.681
+    (-2.3 %), which would still pass the comparison with the coarse grid. (9261 particles,
+    152 steps, 9.5 s of loop at load 10; 8000 cells, 104 steps, 3.9 s; at 0.4: 68921
+    particles, 578 steps, 148 s of loop and 116 s of build at load 10; 64000 cells, 381
+    steps, 5.9 s; one Numba thread.)"""
     particles = result(tmp_path, "particles", *PARTICLES)
     fd = result(tmp_path, "fd", *FD19)
     assert particles.attrs["solver"] == "sph_pfm" and fd.attrs["solver"] == "fd"
@@ -63,7 +68,7 @@ def test_the_particles_tip_follows_the_19_point_grids_of_the_same_case(tmp_path)
     assert tip_p == pytest.approx(tip_f, rel=0.04)
     assert (tip_p - start_p) / 4.0 == pytest.approx((tip_f - start_f) / 4.0, rel=0.06)
     assert tip_p > tip_f  # the grid lags at 0.8 W0 (its extrapolated limit: particles')
-    assert tip_p == pytest.approx(11.962, rel=0.005)  # the particles' own 0.4 W0 tip
+    assert tip_p == pytest.approx(11.943, rel=0.01)  # the particles' own 0.4 W0 tip
     assert float(particles.tip_phi0[0]) == pytest.approx(5.0, abs=0.02)  # the seed's radius
     assert np.all(np.diff(particles.tip_phi0.values) > 0)
 
@@ -106,10 +111,14 @@ def test_what_3d_particles_do_not_take_is_refused_in_one_line(overrides, message
     assert "\n" not in str(refusal.value)
 
 
-def test_a_dt_over_the_operators_bound_is_refused_naming_it(tmp_path):
+@pytest.mark.parametrize("stencil, bound", [("auto", "0.07318"), ("plain", "0.07185")])
+def test_a_dt_over_the_operators_bound_is_refused_naming_it(tmp_path, stencil, bound):
     """The particles' limits come from the folded Laplacian's spectrum
-    (:func:`sphpf.solvers.sph_pfm3d.step_bounds3d`): at 0.8 W0 the heat limit is 0.0719
-    (the 19-point grid's 0.1077); dt = 0.08 is refused with the bound in the message."""
+    (:func:`sphpf.solvers.sph_pfm3d.step_bounds3d`): at 0.8 W0 the heat limit is 0.07318
+    with the default stencil (isotropic_lap4, its Laplacian fourth order) and 0.07185 with
+    MLS-S4's own weights (the 19-point grid's 0.1077); dt = 0.08 is refused with the bound
+    in the message."""
     with pytest.raises(ConfigError, match=r"dt = 0.08 is not allowed: above the stability "
-                                          r"bound dt < 0.07185"):
-        run(composed(*CASE, *PARTICLES, "dt=0.08", base=()), tmp_path)
+                                          rf"bound dt < {bound}"):
+        run(composed(*CASE, *PARTICLES, "dt=0.08", f"solver.stencil={stencil}", base=()),
+            tmp_path)
