@@ -19,26 +19,46 @@ them first (each plane's node once): the whole crystal on cells centred at -(n -
 
 (defaults 16 32 300 400: the FD benchmark's crystal, a quarter of its run; the particles'
 step is ~100x the grid's per point, so its 1600 tau0 would take about half an hour a case on
-one core; ``keys``: kernel keys, e.g. ``kernel.h=3.5``: the particles' runs alone with
-them). Writes ``benchmarks/results/particles3d_anisotropy_R<R0>[_<keys>].md`` and ``.csv``.
+one core; ``keys``: overrides of the particles' runs, e.g. ``kernel.h=3.5`` or
+``solver.stencil=plain``, the particles' runs alone with them; with ``model.theta0=30`` the
+crystal turned about z, input eps4 alone, at the centre of the cube [-L, L]^3: no mirror
+planes through it but z = 0, and the box has no half-height variant). Writes
+``benchmarks/results/particles3d_anisotropy_R<R0>[_<keys>].md`` and ``.csv``; the
+particle-steps per second are the particles times the steps over the stepping's seconds.
 
-Measured (R0 = 16, to t = 400, load 5 on this 2-core machine; 68921 particles, 4.5 and 4.8
-minutes a case): effective eps4 0.018497 at input 0.0171 (+8.2 %; drift from t = 300
-+5.5e-5), spurious 0.001385 at 0; the grids at the same times 0.013576 (7-point, -20.6 %) and
-0.016648 (19-point, -2.6 %), within 0.03 points of their t = 1600 values in
-``fd3d_anisotropy.md``. The issue's targets (within 1 %, spurious < 1e-4) are not met: with
-eps4 = 0 only the Laplacian weights act on phi, so the spurious part is the MLS-S4 lattice
-Laplacian's own (its O(s^2) error is not direction-free, as the 7-point one's is not, of the
-opposite sign). The small crystal (8 16 200 300, 9261 particles, 20 s a case): +6.7 %,
-spurious 0.0012. The spurious eps4 of that small crystal by kernel (R0 = 8, t = 300): MLS-S4
-at kernel.h 2.0 / 2.5 / 2.75 / 3.0 / 3.5: -0.0037 / +0.0012 / +0.00055 / -0.00029 / -0.00010;
-RBF-PHS -0.00038, SPH Wendland -0.00062 (the 19-point grid -0.00016): the lattice stencil's
-shells set its sign and size. With kernel.h = 3.5 the R0 = 16 crystal (the command with
-``kernel.h=3.5``, 5.3 and 5.0 minutes a case at load 4): effective 0.016684 (-2.43 %, drift
-+5.1e-5), spurious -0.000044 (below the 1e-4 target; the 1 % one is still missed, as by the
-19-point grid's -2.6 % at this spacing). The node-to-cell mirroring reads an analytic crystal
+Measured with the default stencil (``solver.stencil=auto``: isotropic_lap4, the gradient
+rows exact on the harmonic cubics, the Laplacian on all quartics,
+:mod:`sphpf.discretization.moments3d`), R0 = 16 to t = 400, load 9-11 on this 2-core
+machine (68921 particles, 16 and SPURIOUS_MIN minutes a case): effective eps4 0.016992 at
+input 0.0171 (-0.63 %, drift from t = 300 +5.2e-5), spurious SPURIOUS_R16 at 0. MLS-S4's
+own weights (``solver.stencil=plain``, before the correction existed, load 5, 4.5 and 4.8
+minutes a case): 0.018497 (+8.2 %, drift +5.5e-5), spurious 0.001385: with eps4 = 0 only the
+Laplacian weights act on phi, so the spurious part is the lattice Laplacian's own (its
+O(s^2) error is not direction-free, as the 7-point one's is not, of the opposite sign). The
+grids at the same times: 0.013576 (7-point, -20.6 %) and 0.016648 (19-point, -2.6 %),
+within 0.03 points of their t = 1600 values in ``fd3d_anisotropy.md``.
+
+The stencils on the small crystal (8 16 200 300, 9261 particles, 0.5-1.5 minutes a case at
+load 5-10), effective at 0.0171 and spurious at 0: plain +6.66 % and +0.00122; isotropic
+(both operators exact on the harmonic polynomials) -2.84 %, -0.00027; fourth (on all
+cubics and quartics) -4.09 %, -0.00033; isotropic_lap4 -1.61 %, -0.00033; isotropic at
+``kernel.h=3.5`` -5.44 %; the 19-point grid -3.80 %, -0.00016 (its 0.4 W0 run 0.016934, the
+two extrapolated at second order 0.017095: the estimator's continuum value at R0 = 8 is the
+input's too). At this resolution the interface's profile reaches k s ~ 1.5, where a
+correction at small k no longer sets the symbols: the gradient's fourth-order rows fall
+below the isotropic ones there (the effective eps4 falls with them, -2.4 points), the
+Laplacian's fourth-order rows raise it (+1.2 points); the best of the four pairs is the
+default. Turned 30 deg about z (R0 = 8 in the cube [-16, 16]^3, 68921 particles, 11
+minutes at load 9): 0.017262 (+0.95 %), 2.6 % above the same crystal unturned; the 19-point
+grid turns from 0.016450 to 0.016605 (+0.9 %) on the same crystal, the 7-point one from
+0.013361 to 0.015176 (+13.6 %); at R0 = 16 the turned crystal would take 8 octants of
+particles (531441, about 2 hours a case here), not run. MLS-S4's earlier survey of the
+spurious eps4 (R0 = 8, t = 300, plain): kernel.h 2.0 / 2.5 / 2.75 / 3.0 / 3.5: -0.0037 /
++0.0012 / +0.00055 / -0.00029 / -0.00010; RBF-PHS -0.00038, SPH Wendland -0.00062. With
+``kernel.h=3.5`` (plain) the R0 = 16 crystal: effective 0.016684 (-2.43 %, drift +5.1e-5),
+spurious -0.000044. The node-to-cell mirroring reads an analytic crystal
 (:func:`sphpf.crystal_shape.wulff_like_phi`, R = 8 on the 0.8 lattice) as eps4 = -5e-7 at 0
-and 0.017093 at 0.0171.
+and 0.017093 at 0.0171 (turned 30 deg, on the cube's nodes: 1e-6 and 0.017099).
 """
 
 from __future__ import annotations
