@@ -29,6 +29,14 @@ The kinds (``STENCILS``):
 
 The constant needs no condition: every operator acts on differences ``f_j - f_i``, and the
 self pair (``d = 0``) is left as it is.
+
+Which one: measured on the Karma-Rappel equilibrium crystal at 0.8 W0
+(``benchmarks/particles3d_anisotropy.py``, MLS-S4, kernel.h 2.5; R0 = 8, input eps4 0.0171):
+plain +6.7 %, isotropic -2.8 %, fourth -4.1 %, isotropic_lap4 -1.6 % (R0 = 16: -0.63 %,
+plain +8.2 %). At this spacing the interface's profile reaches k s ~ 1.5, past the small-k
+expansion the conditions act on; there the fourth-order gradient's symbol falls below the
+isotropic one's and lowers the effective eps4, the fourth-order Laplacian raises it, so the
+pair is ``auto``'s (AUTO_3D).
 """
 
 from __future__ import annotations
