@@ -192,6 +192,8 @@ def test_a_row_too_small_for_its_conditions_is_refused():
 @pytest.mark.parametrize("overrides, message", [
     (["solver.stencil=sixth"], r"solver.stencil = 'sixth' is not allowed: auto or plain or "
                                r"isotropic or fourth or isotropic_lap4"),
+    (["particles.jitter=0.1"],
+     r"solver.stencil = 'auto' is not allowed: plain on particles that are not a lattice"),
     (["particles.jitter=0.1", "solver.stencil=fourth"],
      r"solver.stencil = 'fourth' is not allowed: plain on particles that are not a lattice"),
     (["geometry=square", "geometry.length=10", "solver.stencil=isotropic"],

@@ -75,12 +75,11 @@ def check_3d(config, params, domain) -> None:
     stencil = config.solver.stencil
     if stencil not in ("auto", *moments3d.STENCILS):
         fail("solver.stencil", stencil, " or ".join(("auto", *moments3d.STENCILS)))
-    stencil = moments3d.resolved(stencil)
-    if stencil != "plain" and (config.particles.distribution != "lattice"
-                               or config.particles.jitter):
+    if moments3d.resolved(stencil) != "plain" and (config.particles.distribution != "lattice"
+                                                   or config.particles.jitter):
         fail("solver.stencil", stencil, "plain on particles that are not a lattice (the "
-             "moment conditions need the lattice's full, symmetric rows: particles=lattice, "
-             "jitter 0)")
+             f"moment conditions, auto's {moments3d.AUTO_3D} too, need the lattice's full, "
+             "symmetric rows: particles=lattice, jitter 0)")
 
 
 @dataclass
