@@ -29,14 +29,16 @@ particle-steps per second are the particles times the steps over the stepping's 
 Measured with the default stencil (``solver.stencil=auto``: isotropic_lap4, the gradient
 rows exact on the harmonic cubics, the Laplacian on all quartics,
 :mod:`sphpf.discretization.moments3d`), R0 = 16 to t = 400, load 9-11 on this 2-core
-machine (68921 particles, 16 and 9 minutes a case): effective eps4 0.016992 at
-input 0.0171 (-0.63 %, drift from t = 300 +5.2e-5), spurious -0.000247 at 0 (drift -2.9e-7; the target, below 1e-4, is missed: a sixth of the plain stencil's, 2.4 times the 19-point grid's). MLS-S4's
-own weights (``solver.stencil=plain``, before the correction existed, load 5, 4.5 and 4.8
-minutes a case): 0.018497 (+8.2 %, drift +5.5e-5), spurious 0.001385: with eps4 = 0 only the
-Laplacian weights act on phi, so the spurious part is the lattice Laplacian's own (its
-O(s^2) error is not direction-free, as the 7-point one's is not, of the opposite sign). The
-grids at the same times: 0.013576 (7-point, -20.6 %) and 0.016648 (19-point, -2.6 %),
-within 0.03 points of their t = 1600 values in ``fd3d_anisotropy.md``.
+machine (68921 particles, 16 and 9 minutes a case): effective eps4 0.016992 at input 0.0171
+(-0.63 %, drift from t = 300 +5.2e-5), spurious -0.000247 at 0 (drift -2.9e-7; the target,
+below 1e-4, is missed: a sixth of the plain stencil's, 2.4 times the 19-point grid's).
+``solver.stencil=isotropic`` (load 0.4-1.5, 6.4 and 3.3 minutes a case): -1.53 %, spurious
+-0.000189. MLS-S4's own weights (``solver.stencil=plain``, before the correction existed,
+load 5, 4.5 and 4.8 minutes a case): 0.018497 (+8.2 %, drift +5.5e-5), spurious 0.001385:
+with eps4 = 0 only the Laplacian weights act on phi, so the spurious part is the lattice
+Laplacian's own (its O(s^2) error is not direction-free, as the 7-point one's is not, of
+the opposite sign). The grids at the same times: 0.013576 (7-point, -20.6 %) and 0.016648
+(19-point, -2.6 %), within 0.03 points of their t = 1600 values in ``fd3d_anisotropy.md``.
 
 The stencils on the small crystal (8 16 200 300, 9261 particles, 0.5-1.5 minutes a case at
 load 5-10), effective at 0.0171 and spurious at 0: plain +6.66 % and +0.00122; isotropic
