@@ -19,26 +19,48 @@ them first (each plane's node once): the whole crystal on cells centred at -(n -
 
 (defaults 16 32 300 400: the FD benchmark's crystal, a quarter of its run; the particles'
 step is ~100x the grid's per point, so its 1600 tau0 would take about half an hour a case on
-one core; ``keys``: kernel keys, e.g. ``kernel.h=3.5``: the particles' runs alone with
-them). Writes ``benchmarks/results/particles3d_anisotropy_R<R0>[_<keys>].md`` and ``.csv``.
+one core; ``keys``: overrides of the particles' runs, e.g. ``kernel.h=3.5`` or
+``solver.stencil=plain``, the particles' runs alone with them; with ``model.theta0=30`` the
+crystal turned about z, input eps4 alone, at the centre of the cube [-L, L]^3: no mirror
+planes through it but z = 0, and the box has no half-height variant). Writes
+``benchmarks/results/particles3d_anisotropy_R<R0>[_<keys>].md`` and ``.csv``; the
+particle-steps per second are the particles times the steps over the stepping's seconds.
 
-Measured (R0 = 16, to t = 400, load 5 on this 2-core machine; 68921 particles, 4.5 and 4.8
-minutes a case): effective eps4 0.018497 at input 0.0171 (+8.2 %; drift from t = 300
-+5.5e-5), spurious 0.001385 at 0; the grids at the same times 0.013576 (7-point, -20.6 %) and
-0.016648 (19-point, -2.6 %), within 0.03 points of their t = 1600 values in
-``fd3d_anisotropy.md``. The issue's targets (within 1 %, spurious < 1e-4) are not met: with
-eps4 = 0 only the Laplacian weights act on phi, so the spurious part is the MLS-S4 lattice
-Laplacian's own (its O(s^2) error is not direction-free, as the 7-point one's is not, of the
-opposite sign). The small crystal (8 16 200 300, 9261 particles, 20 s a case): +6.7 %,
-spurious 0.0012. The spurious eps4 of that small crystal by kernel (R0 = 8, t = 300): MLS-S4
-at kernel.h 2.0 / 2.5 / 2.75 / 3.0 / 3.5: -0.0037 / +0.0012 / +0.00055 / -0.00029 / -0.00010;
-RBF-PHS -0.00038, SPH Wendland -0.00062 (the 19-point grid -0.00016): the lattice stencil's
-shells set its sign and size. With kernel.h = 3.5 the R0 = 16 crystal (the command with
-``kernel.h=3.5``, 5.3 and 5.0 minutes a case at load 4): effective 0.016684 (-2.43 %, drift
-+5.1e-5), spurious -0.000044 (below the 1e-4 target; the 1 % one is still missed, as by the
-19-point grid's -2.6 % at this spacing). The node-to-cell mirroring reads an analytic crystal
+Measured with the default stencil (``solver.stencil=auto``: isotropic_lap4, the gradient
+rows exact on the harmonic cubics, the Laplacian on all quartics,
+:mod:`sphpf.discretization.moments3d`), R0 = 16 to t = 400, load 9-11 on this 2-core
+machine (68921 particles, 16 and 9 minutes a case): effective eps4 0.016992 at input 0.0171
+(-0.63 %, drift from t = 300 +5.2e-5), spurious -0.000247 at 0 (drift -2.9e-7; the target,
+below 1e-4, is missed: a sixth of the plain stencil's, 2.4 times the 19-point grid's).
+``solver.stencil=isotropic`` (load 0.4-1.5, 6.4 and 3.3 minutes a case): -1.53 %, spurious
+-0.000189. MLS-S4's own weights (``solver.stencil=plain``, before the correction existed,
+load 5, 4.5 and 4.8 minutes a case): 0.018497 (+8.2 %, drift +5.5e-5), spurious 0.001385:
+with eps4 = 0 only the Laplacian weights act on phi, so the spurious part is the lattice
+Laplacian's own (its O(s^2) error is not direction-free, as the 7-point one's is not, of
+the opposite sign). The grids at the same times: 0.013576 (7-point, -20.6 %) and 0.016648
+(19-point, -2.6 %), within 0.03 points of their t = 1600 values in ``fd3d_anisotropy.md``.
+
+The stencils on the small crystal (8 16 200 300, 9261 particles, 0.5-1.5 minutes a case at
+load 5-10), effective at 0.0171 and spurious at 0: plain +6.66 % and +0.00122; isotropic
+(both operators exact on the harmonic polynomials) -2.84 %, -0.00027; fourth (on all
+cubics and quartics) -4.09 %, -0.00033; isotropic_lap4 -1.61 %, -0.00033; isotropic at
+``kernel.h=3.5`` -5.44 %; the 19-point grid -3.80 %, -0.00016 (its 0.4 W0 run 0.016934, the
+two extrapolated at second order 0.017095: the estimator's continuum value at R0 = 8 is the
+input's too). At this resolution the interface's profile reaches k s ~ 1.5, where a
+correction at small k no longer sets the symbols: the gradient's fourth-order rows fall
+below the isotropic ones there (the effective eps4 falls with them, -2.4 points), the
+Laplacian's fourth-order rows raise it (+1.2 points); the best of the four pairs is the
+default. Turned 30 deg about z (R0 = 8 in the cube [-16, 16]^3, 68921 particles, 11
+minutes at load 9): 0.017262 (+0.95 %), 2.6 % above the same crystal unturned; the 19-point
+grid turns from 0.016450 to 0.016605 (+0.9 %) on the same crystal, the 7-point one from
+0.013361 to 0.015176 (+13.6 %); at R0 = 16 the turned crystal would take 8 octants of
+particles (531441, about 2 hours a case here), not run. MLS-S4's earlier survey of the
+spurious eps4 (R0 = 8, t = 300, plain): kernel.h 2.0 / 2.5 / 2.75 / 3.0 / 3.5: -0.0037 /
++0.0012 / +0.00055 / -0.00029 / -0.00010; RBF-PHS -0.00038, SPH Wendland -0.00062. With
+``kernel.h=3.5`` (plain) the R0 = 16 crystal: effective 0.016684 (-2.43 %, drift +5.1e-5),
+spurious -0.000044. The node-to-cell mirroring reads an analytic crystal
 (:func:`sphpf.crystal_shape.wulff_like_phi`, R = 8 on the 0.8 lattice) as eps4 = -5e-7 at 0
-and 0.017093 at 0.0171.
+and 0.017093 at 0.0171 (turned 30 deg, on the cube's nodes: 1e-6 and 0.017099).
 """
 
 from __future__ import annotations
@@ -92,24 +114,54 @@ def particle_fit(stepper) -> dict:
     return crystal_shape.effective_eps4(full, origin, DX)
 
 
+def turned_degrees(keys: tuple[str, ...]) -> float:
+    """The crystal's turn about z in the overrides (``model.theta0=30``), degrees."""
+    values = [float(k.split("=", 1)[1]) for k in keys if k.startswith("model.theta0=")]
+    return values[-1] if values else 0.0
+
+
+def box_fit(stepper, length: float, degrees: float) -> dict:
+    """The estimator on the cube [-L, L]^3's lattice particles (nodes ``-L + (i, j, k) s``,
+    the crystal turned ``degrees`` about z at its centre): a whole grid, no mirroring."""
+    x, phi = stepper.x, stepper.solver.psi[:stepper.n]
+    index = np.round((x + length) / DX).astype(int)
+    n = index.max(axis=0) + 1
+    nodes = np.full(n[::-1], np.nan)
+    nodes[index[:, 2], index[:, 1], index[:, 0]] = phi
+    rotation = fd3d.crystal_rotation(math.radians(degrees))
+    return crystal_shape.effective_eps4(nodes, np.full(3, -length - 0.5 * DX), DX,
+                                        rotation=rotation)
+
+
 def run_particles(eps4: float, R0: float, length: float, times,
-                  kernel: tuple[str, ...] = ()) -> tuple[list, dict]:
-    """``kernel``: overrides of the kernel keys (the default: MLS-S4, the scene's)."""
-    overrides = ["scene=kr_steady_tip", "geometry=octant", f"geometry.length={length:g}",
+                  keys: tuple[str, ...] = ()) -> tuple[list, dict]:
+    """``keys``: overrides of the particles' keys (the default: MLS-S4, the scene's). A
+    crystal turned about z (``model.theta0``) has no mirror planes x = 0 and y = 0: it sits
+    at the centre of the cube [-L, L]^3 (8 octants' particles; the scene's own check, octant
+    only, is not run here)."""
+    degrees = turned_degrees(keys)
+    where = ["geometry=octant", f"geometry.length={length:g}"] if degrees == 0.0 else \
+        ["geometry=box", f"geometry.length={2 * length:g}",
+         f"geometry.origin=[{-length:g},{-length:g},{-length:g}]"]
+    overrides = ["scene=kr_steady_tip", *where,
                  f"scene.radius={R0:g}", "solver=sph_pfm", "particles=lattice", "kernel=mls_s4",
                  "narrow_band=off", f"particles.spacing={DX:g}", f"model.eps4={eps4:g}",
                  f"model.diffusivity={D:g}",
                  f"model.undercooling={equilibrium_undercooling(eps4, R0)!r}",
-                 f"scene.dt_safety={DT_SAFETY:g}", "cache.enabled=false", *kernel]
+                 f"scene.dt_safety={DT_SAFETY:g}", "cache.enabled=false", *keys]
     with initialize_config_dir(config_dir=str(entry.CONF_DIR), version_base="1.3"):
         config = entry.to_config(compose(config_name="config", overrides=overrides))
     stepper = build(config, problem(config), False)
-    fits = []
+    fits, stepping = [], 0.0
     for t_fit in times:
+        clock = time.perf_counter()
         while stepper.t < t_fit - 1e-9:
             stepper.advance()
-        fits.append(particle_fit(stepper))
-    return fits, {"points": stepper.n, "steps": stepper.steps, "dt": stepper.dt}
+        stepping += time.perf_counter() - clock
+        fits.append(particle_fit(stepper) if degrees == 0.0 else
+                    box_fit(stepper, length, degrees))
+    return fits, {"points": stepper.n, "steps": stepper.steps, "dt": stepper.dt,
+                  "rate": stepper.n * stepper.steps / stepping}
 
 
 def run_grid(laplacian: int, eps4: float, R0: float, length: float, times) -> tuple[list, dict]:
@@ -126,14 +178,14 @@ def run_grid(laplacian: int, eps4: float, R0: float, length: float, times) -> tu
         while state.step * dt < t_fit:
             fd3d.step(state, params, DX, dt, laplacian, rotation, unit)
         fits.append(crystal_shape.effective_eps4(state.psi_interior, grid.origin, DX))
-    return fits, {"points": n**3, "steps": state.step, "dt": dt}
+    return fits, {"points": n**3, "steps": state.step, "dt": dt, "rate": math.nan}
 
 
 def measure(method: str, eps4: float, R0: float, length: float, times,
-            kernel: tuple[str, ...] = ()) -> dict:
+            keys: tuple[str, ...] = ()) -> dict:
     start = time.perf_counter()
     if method == "particles":
-        (check, end), counts = run_particles(eps4, R0, length, times, kernel)
+        (check, end), counts = run_particles(eps4, R0, length, times, keys)
     else:
         (check, end), counts = run_grid(int(method[2:]), eps4, R0, length, times)
     return {"method": method, "input_eps4": eps4, "dx": DX, "eps4": end["eps4"],
@@ -147,40 +199,49 @@ def relative(row: dict) -> str:
 
 
 def table(rows: list[dict], R0: float, length: float, times, load: str,
-          kernel: tuple[str, ...] = ()) -> str:
+          keys: tuple[str, ...] = ()) -> str:
+    degrees = turned_degrees(keys)
+    where = f"the corner of the octant [0, {length:g}]^3" if degrees == 0.0 else \
+        f"the centre of the cube [-{length:g}, {length:g}]^3, turned {degrees:g} deg about z"
     lines = [
         "# Anisotropy of the Karma-Rappel model on 3D particles (equilibrium crystal)", "",
         f"`NUMBA_NUM_THREADS=1 python benchmarks/particles3d_anisotropy.py {R0:g} {length:g} "
-        f"{times[0]:g} {times[1]:g}{''.join(' ' + k for k in kernel)}`: a crystal of R0 = "
-        f"{R0:g} W0 at the corner of the octant "
-        f"[0, {length:g}]^3 relaxed towards its Wulff shape to t = {times[1]:g} tau0 (D = 1, "
-        "U0 = -2 d0 / R0), lattice particles (MLS-S4, mirror ghosts) beside the 7- and "
-        f"19-point grids, all at 0.8 W0; drift: eps4({times[1]:g}) - eps4({times[0]:g}). "
+        f"{times[0]:g} {times[1]:g}{''.join(' ' + k for k in keys)}`: a crystal of R0 = "
+        f"{R0:g} W0 at {where} relaxed towards its Wulff shape to t = {times[1]:g} tau0 (D = "
+        "1, U0 = -2 d0 / R0), lattice particles (MLS-S4, mirror ghosts; the overrides: "
+        f"{' '.join(keys) or 'none'})" + (" beside the 7- and 19-point grids" if not keys else "")
+        + f", all at 0.8 W0; drift: eps4({times[1]:g}) - eps4({times[0]:g}); particle-steps / s:"
+        " particles x steps over the stepping's seconds (one Numba thread). "
         f"Load average during the runs: {load}.", "",
         "| method | input eps4 | effective eps4 | effective / input - 1 | drift | R / W0 | "
-        "points | steps | dt | seconds |", "|---|---|---|---|---|---|---|---|---|---|"]
+        "points | steps | dt | particle-steps / s | seconds |",
+        "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
+        rate = f"{r['rate']:.3g}" if math.isfinite(r["rate"]) else ""
         lines.append(f"| {r['method']} | {r['input_eps4']:g} | {r['eps4']:.6f} | "
                      f"{relative(r)} | {r['drift']:+.1e} | {r['R']:.3f} | {r['points']} | "
-                     f"{r['steps']} | {r['dt']:.4f} | {r['seconds']:.0f} |")
+                     f"{r['steps']} | {r['dt']:.4f} | {rate} | {r['seconds']:.0f} |")
     return "\n".join(lines + [""])
 
 
 def main(argv: list[str]) -> None:
     R0, length, t_check, t_end = (float(v) for v in (argv[:4] or ["16", "32", "300", "400"]))
-    kernel = tuple(argv[4:])  # kernel overrides of the particles' runs (kernel.h=3.5)
+    keys = tuple(argv[4:])  # overrides of the particles' runs (kernel.h=3.5, solver.stencil=...)
     times = (t_check, t_end)
-    cases = CASES if not kernel else [c for c in CASES if c[0] == "particles"]
+    cases = CASES if not keys else [c for c in CASES if c[0] == "particles"]
+    if turned_degrees(keys) != 0.0:  # a turned crystal: the input eps4 alone
+        cases = [("particles", INPUT_EPS4)]
     rows = []
     for method, eps4 in cases:
-        rows.append(measure(method, eps4, R0, length, times, kernel))
+        rows.append(measure(method, eps4, R0, length, times, keys))
         r = rows[-1]
         print(f"{method} eps4 {eps4:g}: effective {r['eps4']:.6f} {relative(r)} (drift "
-              f"{r['drift']:+.1e}, {r['steps']} steps, {r['seconds']:.0f} s)", flush=True)
+              f"{r['drift']:+.1e}, {r['steps']} steps, {r['rate']:.3g} particle-steps/s, "
+              f"{r['seconds']:.0f} s)", flush=True)
     load = " ".join(Path("/proc/loadavg").read_text().split()[:3])
     RESULTS.mkdir(exist_ok=True)
-    stem = f"particles3d_anisotropy_R{R0:g}" + "".join(f"_{k}" for k in kernel)
-    (RESULTS / f"{stem}.md").write_text(table(rows, R0, length, times, load, kernel))
+    stem = f"particles3d_anisotropy_R{R0:g}" + "".join(f"_{k}" for k in keys)
+    (RESULTS / f"{stem}.md").write_text(table(rows, R0, length, times, load, keys))
     with open(RESULTS / f"{stem}.csv", "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
         writer.writeheader()

@@ -6,6 +6,7 @@ operator arrays the solvers step on.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,7 +17,7 @@ import scipy.sparse as sp
 from sphpf import ConfigError
 from sphpf.approx import Interpolants
 from sphpf.boundary.maps import GhostMap
-from sphpf.discretization import cache
+from sphpf.discretization import cache, moments3d
 from sphpf.discretization.components import (
     build_domain,
     ghost_map,
@@ -76,9 +77,27 @@ class Discretization:
         return report
 
 
-def discretize(config, spacing: float | None = None) -> Discretization:
+def moment_corrected(kind: str, particles: ParticleSet, points: np.ndarray,
+                     interp: Interpolants, weights: np.ndarray):
+    """The interpolants' gradient rows and the Laplacian weights made exact on the moment
+    conditions of ``kind`` (:func:`sphpf.discretization.moments3d.corrected`), 3D lattice
+    particles only."""
+    if particles.dim != 3:
+        raise ConfigError(f"solver.stencil = {kind!r} is not allowed: plain in 2D (the "
+                          "moment-corrected stencils are the 3D lattice particles'; the 2D "
+                          "band's is narrow_band.stencil)")
+    offsets = moments3d.lattice_offsets(particles.x, points, interp.indptr, interp.indices,
+                                        particles.spacing)
+    dN, weights = moments3d.corrected(kind, offsets, interp.indptr, interp.dN, weights,
+                                      particles.spacing)
+    return dataclasses.replace(interp, dN=dN), weights
+
+
+def discretize(config, spacing: float | None = None, stencil: str = "plain") -> Discretization:
     """Everything the particle solver needs, from the config's geometry, particles,
-    boundary and kernel (``spacing``: the scene's default particle spacing).
+    boundary and kernel (``spacing``: the scene's default particle spacing; ``stencil``: one
+    of :data:`sphpf.discretization.moments3d.STENCILS`, the caller's resolved
+    ``solver.stencil``: plain keeps the kernel's weights).
 
     With ``cache.enabled`` the result is looked up under ``cache.dir`` by
     :func:`sphpf.discretization.cache.cache_key` and stored there after a build."""
@@ -89,7 +108,7 @@ def discretize(config, spacing: float | None = None) -> Discretization:
         if not isinstance(options.dir, str) or not options.dir:
             raise ConfigError(f"cache.dir = {options.dir!r} is not allowed: a directory path")
     if options is not None and options.enabled and cache.writable(options.dir):
-        key = cache.cache_key(config, used_spacing(config, domain, spacing))
+        key = cache.cache_key(config, used_spacing(config, domain, spacing), stencil)
         path = Path(options.dir) / f"{key}.npz"
         stored = cache.load(path, key)
     if stored is not None:
@@ -103,6 +122,8 @@ def discretize(config, spacing: float | None = None) -> Discretization:
         weights = laplacian_weights(particles.x, points, interp, config.kernel.laplacian)
         interp, weights, gamma = refit_oscillating_rows(config, particles, ghosts, interp,
                                                         weights, sp.csr_matrix(ghosts.matrix))
+        if stencil != "plain":
+            interp, weights = moment_corrected(stencil, particles, points, interp, weights)
         if path is not None:
             cache.store(path, key, particles, ghosts, interp, weights, gamma)
     g = sp.csr_matrix(ghosts.matrix)
