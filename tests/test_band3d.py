@@ -46,15 +46,21 @@ def stepper_of(*overrides, t_end: float = 10.0):
     return stepper
 
 
-def test_the_band_follows_the_all_particle_run(tmp_path):
-    """Band nodes at 0.8 W0 (phi and U, plain MLS-S4 stencil) over domain particles at
-    1.6 W0 (U) against every particle at 0.8 W0. Measured (t = 10 tau0): tip 11.9488 against
-    11.9432 (+0.05 %), V 0.5385 against 0.5355 (+0.56 %), solid volume 736.33 against 736.77
-    (-0.06 %), one rebuild (3380 -> 5812 active nodes). Without U on the band
+@pytest.mark.parametrize("band_stencil, particle_stencil", [("plain", "plain"),
+                                                             ("isotropic_lap4", "auto")])
+def test_the_band_follows_the_all_particle_run(tmp_path, band_stencil, particle_stencil):
+    """Band nodes at 0.8 W0 (phi and U) over domain particles at 1.6 W0 (U) against every
+    particle at 0.8 W0, with the same stencil (MLS-S4's own weights, or the particles'
+    default moment-corrected one). Measured (t = 10 tau0): plain, tip 11.94588 against
+    11.94535 (+0.005 %), V 0.53792 against 0.53815 (-0.04 %), solid volume 736.37 against
+    736.03; isotropic_lap4, tip 11.87712 against 11.87422 (+0.02 %), V 0.53222 against
+    0.52872 (+0.66 %), volume 730.74 against 730.23. Without U on the band
     (``narrow_band=on``: U at the nodes from the coarse particles) the tip is 12.426
     (+4.0 %): the coarse particles alone are too coarse for the latent heat's field."""
-    banded = load(run(composed(*CASE, *BAND, base=()), tmp_path / "band"))
-    full = load(run(composed(*CASE, *PARTICLES, base=()), tmp_path / "particles"))
+    banded = load(run(composed(*CASE, *BAND, f"narrow_band.stencil={band_stencil}", base=()),
+                      tmp_path / "band"))
+    full = load(run(composed(*CASE, *PARTICLES, f"solver.stencil={particle_stencil}",
+                             base=()), tmp_path / "particles"))
     assert banded.attrs["status"] == "completed" and banded.attrs["narrow_band"] == "on"
     assert banded.attrs["particles"] == 11**3 and banded.attrs["fine_heat"] == "on"
     (tip_b, v_b), (tip_f, v_f) = tip_and_velocity(banded), tip_and_velocity(full)
@@ -126,8 +132,8 @@ def test_the_3d_stencil_is_exact_on_quadratics_and_shared_by_the_axes():
         assert swapped[tuple(o)] == pytest.approx(w, rel=1e-12, abs=1e-14)
     report = stencil_report3d(stencil)
     assert not report.growing and 0 < report.dt_max < math.inf
-    with pytest.raises(ValueError, match="3D band stencil kind 'isotropic'"):
-        lattice_stencil3d(config.kernel, 0.8, 25, 25, "isotropic")
+    with pytest.raises(ValueError, match="3D band stencil kind 'hexagonal'"):
+        lattice_stencil3d(config.kernel, 0.8, 25, 25, "hexagonal")
 
 
 def test_the_octants_wall_ghosts_are_mirror_nodes_with_odd_normal_flux():
@@ -160,7 +166,8 @@ def test_the_band_is_the_method_of_a_3d_band_run():
 
 
 @pytest.mark.parametrize("overrides, message", [
-    (["narrow_band=dendrite"], r"narrow_band.stencil = 'isotropic' is not allowed: plain"),
+    (["narrow_band.stencil=hexagonal"], r"narrow_band.stencil = 'hexagonal' is not allowed: "
+                                        r"plain or isotropic"),
     (["narrow_band.refinement=gauss"], r"narrow_band.refinement = 'gauss' is not allowed"),
     (["particles=random"], r"particles = 'random' is not allowed: lattice"),
     (["solver.integrator=ssprk2"], r"solver.integrator = 'ssprk2' is not allowed: euler"),

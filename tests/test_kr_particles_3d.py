@@ -103,8 +103,8 @@ def test_the_flux_changes_sign_across_each_wall_it_crosses():
     (["particles=random"], r"particles = 'random' is not allowed: lattice"),
     (["solver.heat_substeps=2"], r"solver.heat_substeps = 2 is not allowed: 1 on 3D"),
     (["solver.weights=float32"], r"solver.weights = 'float32' is not allowed"),
-    (["narrow_band=dendrite"], r"narrow_band.stencil = 'isotropic' is not allowed: plain "
-                               r"in 3D"),
+    (["narrow_band=dendrite", "narrow_band.stencil=hexagonal"],
+     r"narrow_band.stencil = 'hexagonal' is not allowed: plain or isotropic"),
 ])
 def test_what_3d_particles_do_not_take_is_refused_in_one_line(overrides, message):
     with pytest.raises(ConfigError, match=message) as refusal:
@@ -112,11 +112,11 @@ def test_what_3d_particles_do_not_take_is_refused_in_one_line(overrides, message
     assert "\n" not in str(refusal.value)
 
 
-@pytest.mark.parametrize("stencil, bound", [("auto", "0.07318"), ("plain", "0.07185")])
+@pytest.mark.parametrize("stencil, bound", [("auto", "0.07294"), ("plain", "0.07165")])
 def test_a_dt_over_the_operators_bound_is_refused_naming_it(tmp_path, stencil, bound):
     """The particles' limits come from the folded Laplacian's spectrum
-    (:func:`sphpf.solvers.sph_pfm3d.step_bounds3d`): at 0.8 W0 the heat limit is 0.07318
-    with the default stencil (isotropic_lap4, its Laplacian fourth order) and 0.07185 with
+    (:func:`sphpf.solvers.sph_pfm3d.step_bounds3d`): at 0.8 W0 the heat limit is 0.07294
+    with the default stencil (isotropic_lap4, its Laplacian fourth order) and 0.07165 with
     MLS-S4's own weights (the 19-point grid's 0.1077); dt = 0.08 is refused with the bound
     in the message."""
     with pytest.raises(ConfigError, match=r"dt = 0.08 is not allowed: above the stability "

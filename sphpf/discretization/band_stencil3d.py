@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sphpf.discretization import moments3d
 from sphpf.discretization.band_stencil import lattice_weights
 from sphpf.stability import StabilityReport, spectrum_report
 
@@ -39,10 +40,24 @@ def plain(ijk, dN, laplacian, spacing):
     return dN, laplacian
 
 
+def moment_corrected(kind: str):
+    """The weights made exact on :data:`sphpf.discretization.moments3d.CONDITIONS` [kind]
+    (the 3D lattice particles' ``solver.stencil`` corrections, applied to the band's one
+    row): ``isotropic`` direction-free at O(s^2), ``fourth`` fourth order, ``isotropic_lap4``
+    the isotropic gradient with the fourth-order Laplacian."""
+    def correct(ijk, dN, laplacian, spacing):
+        dN, laplacian = moments3d.corrected(kind, ijk.astype(np.float64),
+                                            np.array([0, len(ijk)], dtype=np.int64),
+                                            np.array(dN), laplacian, spacing)
+        return list(dN), laplacian
+    return correct
+
+
 #: the 3D band stencil's kinds: each a function ``(ijk, dN, laplacian, spacing) -> (dN,
-#: laplacian)`` of the built weights (``dN``: the three gradient rows); a new correction (an
-#: isotropic one) is one function and one line here
-KINDS = {"plain": plain}
+#: laplacian)`` of the built weights (``dN``: the three gradient rows); a new correction is
+#: one function and one line here
+KINDS = {"plain": plain,
+         **{kind: moment_corrected(kind) for kind in moments3d.STENCILS if kind != "plain"}}
 
 
 def lattice_stencil3d(kernel, spacing: float, nx: int, ny: int,

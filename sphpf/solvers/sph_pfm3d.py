@@ -53,6 +53,15 @@ def flux_signs(ghost_x: np.ndarray, bbox: np.ndarray) -> np.ndarray:
     return np.where(outside, -1.0, 1.0)
 
 
+def wall_bits(x: np.ndarray, bbox: np.ndarray) -> np.ndarray:
+    """``(n,)`` uint8: the box walls each point lies on, a bit per axis (1: x, 2: y, 4: z),
+    as the 3D band's nodes carry them (:mod:`sphpf.discretization.band3d`)."""
+    lower, upper = np.asarray(bbox[0], float), np.asarray(bbox[1], float)
+    tolerance = 1e-9 * float(np.max(upper - lower))
+    on_wall = (np.abs(x - lower) <= tolerance) | (np.abs(x - upper) <= tolerance)
+    return (on_wall @ np.array([1, 2, 4])).astype(np.uint8)
+
+
 @njit(cache=True, parallel=True)
 def fill_ghost_flux(flux, n_domain, ghost_indptr, ghost_indices, ghost_weights, signs):
     """``flux[n_domain + g, k] = signs[g, k] sum_p G_gp flux[p, k]``."""
@@ -87,10 +96,14 @@ def crystal_flux(gx, gy, gz, R, eps4, W0):
 
 
 @njit(cache=True, parallel=True)
-def coefficients3d(phi, n_domain, indptr, indices, dNdx, dNdy, dNdz, eps4, W0, rotation,
-                   W2, flux):
+def coefficients3d(phi, n_domain, indptr, indices, dNdx, dNdy, dNdz, walls, eps4, W0,
+                   rotation, W2, flux):
     """``W2[i] = W(n_i)^2`` and ``flux[i] = R^T A(R grad phi_i)`` of (KR1c) with Eq. 19's
-    gradient, at every domain particle."""
+    gradient, at every domain particle. On a wall (``walls[i]``, :func:`wall_bits`) the
+    wall-normal component is 0, as phi's even extension makes it: the mirror ghosts give it
+    to round-off only, and at a box corner, where every component vanishes, a round-off
+    gradient's direction would set W(n) anywhere in its range (the 3D band's finding; on
+    the particles, with exact mirror values, it broke x <-> y <-> z by 2e-6 in the tip)."""
     R = rotation
     for i in prange(n_domain):
         phi_i = phi[i]
@@ -102,6 +115,13 @@ def coefficients3d(phi, n_domain, indptr, indices, dNdx, dNdy, dNdz, eps4, W0, r
             gx += d * dNdx[p]
             gy += d * dNdy[p]
             gz += d * dNdz[p]
+        on_wall = walls[i]
+        if on_wall & 1:
+            gx = 0.0
+        if on_wall & 2:
+            gy = 0.0
+        if on_wall & 4:
+            gz = 0.0
         W2[i], flux[i, 0], flux[i, 1], flux[i, 2] = crystal_flux(gx, gy, gz, R, eps4, W0)
 
 
@@ -148,11 +168,12 @@ class Stepper3D(GhostedFields):
     """Explicit Euler for (phi, U) of (KR1c)-(KR4) on 3D particles; buffers allocated once.
     ``psi`` and ``T`` hold phi and U on the domain particles then the ghosts (the 2D
     :class:`sphpf.solvers.sph_pfm.Stepper`'s names, so probes and the driver read either);
-    ``rotation``: the lab-to-crystal matrix, ``signs``: :func:`flux_signs` of the ghosts."""
+    ``rotation``: the lab-to-crystal matrix, ``signs``: :func:`flux_signs` of the ghosts,
+    ``walls``: :func:`wall_bits` of the domain particles."""
 
     def __init__(self, ops: ParticleOperators, params: KarmaRappelParams, phi0: np.ndarray,
                  U0: np.ndarray, dt: float, rotation: np.ndarray, signs: np.ndarray,
-                 bulk_tolerance: float = 0.0):
+                 walls: np.ndarray, bulk_tolerance: float = 0.0):
         if ops.dNdz is None:
             raise ValueError("Stepper3D needs 3D operators (ParticleOperators.dNdz)")
         if not 0.0 <= bulk_tolerance < 0.1:
@@ -162,6 +183,7 @@ class Stepper3D(GhostedFields):
         self.ops, self.params, self.dt = ops, params, float(dt)
         self.rotation = np.ascontiguousarray(rotation, dtype=np.float64)
         self.signs = np.ascontiguousarray(signs, dtype=np.float64)
+        self.walls = np.ascontiguousarray(walls, dtype=np.uint8)
         self.bulk_tolerance = float(bulk_tolerance)
         self.psi, self.T = np.zeros(total), np.zeros(total)
         self.psi[:n], self.T[:n] = phi0, U0
@@ -174,7 +196,7 @@ class Stepper3D(GhostedFields):
     def step(self) -> None:
         ops, p, n = self.ops, self.params, self.ops.n_domain
         coefficients3d(self.psi, n, ops.indptr, ops.indices, ops.dNdx, ops.dNdy, ops.dNdz,
-                       p.eps4, p.W0, self.rotation, self._W2, self._flux)
+                       self.walls, p.eps4, p.W0, self.rotation, self._W2, self._flux)
         self._fill(self._W2)
         fill_ghost_flux(self._flux, n, ops.ghost_indptr, ops.ghost_indices, ops.ghost_weights,
                         self.signs)

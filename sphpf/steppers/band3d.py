@@ -72,7 +72,7 @@ def check_band3d(config, params) -> None:
          config.particles.distribution, "lattice for the 3D band (its U reaches the band by "
          "trilinear rows over the particles' lattice)"),
         (nb.stencil not in KINDS, "narrow_band.stencil", nb.stencil,
-         " or ".join(KINDS) + " in 3D (narrow_band=fine_heat: U on the band, plain stencil)"),
+         " or ".join(KINDS) + " in 3D"),
         (config.solver.integrator != "euler", "solver.integrator", config.solver.integrator,
          "euler on the 3D band"),
         (fixed_dt(config) != "auto", "dt", fixed_dt(config), "auto or null on the 3D band "

@@ -12,6 +12,7 @@ from sphpf.approx import FAMILIES
 from sphpf.config import SolverConfig, fail
 from sphpf.discretization import band_stencil
 from sphpf.discretization.gauss_band import GAUSS_DEGREES
+from sphpf.geometry import dimension
 from sphpf.integrators import fixed_dt
 
 #: the band's refinement particles: a local lattice, or the mesh's Gauss points
@@ -67,7 +68,8 @@ def check_band_keys(config, spacing_unit: str = "") -> None:
     for key in ("fine_heat", "fine_heat_rkl2"):
         if not isinstance(getattr(nb, key), bool):
             fail(f"narrow_band.{key}", getattr(nb, key), "true or false")
-    if nb.stencil not in band_stencil.STENCILS:
+    # 3D's kinds are the 3D band's own (band_stencil3d.KINDS, checked by check_band3d)
+    if dimension(config.geometry.name) == 2 and nb.stencil not in band_stencil.STENCILS:
         fail("narrow_band.stencil", nb.stencil, " or ".join(band_stencil.STENCILS))
     if nb.kernel is not None and nb.kernel not in FAMILIES:
         fail("narrow_band.kernel", nb.kernel, "null (the run's kernel) or one of " +

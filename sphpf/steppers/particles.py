@@ -29,7 +29,13 @@ from sphpf.solvers.sph_pfm import (
     growth_horizon,
     step_bounds,
 )
-from sphpf.solvers.sph_pfm3d import AXIS_PLANE_DOMAINS, Stepper3D, flux_signs, step_bounds3d
+from sphpf.solvers.sph_pfm3d import (
+    AXIS_PLANE_DOMAINS,
+    Stepper3D,
+    flux_signs,
+    step_bounds3d,
+    wall_bits,
+)
 
 log = logging.getLogger(__name__)
 
@@ -128,6 +134,7 @@ class ParticleStepper:
             self.solver = Stepper3D(disc.ops, params, psi0, np.full(self.n, T0), dt,
                                     crystal_rotation(params.theta0),
                                     flux_signs(disc.ghosts.x, disc.domain.bbox),
+                                    wall_bits(disc.particles.x, disc.domain.bbox),
                                     config.solver.bulk_tolerance)
         else:
             self.solver = Stepper(disc.ops, params, psi0, np.full(self.n, T0), dt, theta0,
