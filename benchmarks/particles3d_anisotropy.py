@@ -53,9 +53,11 @@ Laplacian's fourth-order rows raise it (+1.2 points); the best of the four pairs
 default. Turned 30 deg about z (R0 = 8 in the cube [-16, 16]^3, 68921 particles, 11
 minutes at load 9): 0.017262 (+0.95 %), 2.6 % above the same crystal unturned; the 19-point
 grid turns from 0.016450 to 0.016605 (+0.9 %) on the same crystal, the 7-point one from
-0.013361 to 0.015176 (+13.6 %); at R0 = 16 the turned crystal would take 8 octants of
-particles (531441, about 2 hours a case here), not run. MLS-S4's earlier survey of the
-spurious eps4 (R0 = 8, t = 300, plain): kernel.h 2.0 / 2.5 / 2.75 / 3.0 / 3.5: -0.0037 /
+0.013361 to 0.015176 (+13.6 %). At R0 = 16 (``16 24 300 400
+solver.stencil=isotropic_lap4 model.theta0=30``, the cube [-24, 24]^3, 226981 particles:
+the 32 W0 cube's 531441 would take 2 hours a case here): 0.017225 (+0.73 %), +1.44 %
+against the 24 W0 octant's unturned 0.016980 (-0.70 %, spurious -0.000249; the 19-point
+grid turns by +0.54 % at R0 = 16). MLS-S4's earlier survey of the spurious eps4 (R0 = 8, t = 300, plain): kernel.h 2.0 / 2.5 / 2.75 / 3.0 / 3.5: -0.0037 /
 +0.0012 / +0.00055 / -0.00029 / -0.00010; RBF-PHS -0.00038, SPH Wendland -0.00062. With
 ``kernel.h=3.5`` (plain) the R0 = 16 crystal: effective 0.016684 (-2.43 %, drift +5.1e-5),
 spurious -0.000044. The node-to-cell mirroring reads an analytic crystal
