@@ -42,27 +42,27 @@ the opposite sign). The grids at the same times: 0.013576 (7-point, -20.6 %) and
 
 The stencils on the small crystal (8 16 200 300, 9261 particles, 0.5-1.5 minutes a case at
 load 5-10), effective at 0.0171 and spurious at 0: plain +6.66 % and +0.00122; isotropic
-(both operators exact on the harmonic polynomials) -2.84 %, -0.00027; fourth (on all
-cubics and quartics) -4.09 %, -0.00033; isotropic_lap4 -1.61 %, -0.00033; isotropic at
+(both operators exact on the harmonic polynomials) -2.84 %, -0.00027; fourth (on all cubics
+and quartics) -4.09 %, -0.00033; isotropic_lap4 -1.61 %, -0.00033; isotropic at
 ``kernel.h=3.5`` -5.44 %; the 19-point grid -3.80 %, -0.00016 (its 0.4 W0 run 0.016934, the
 two extrapolated at second order 0.017095: the estimator's continuum value at R0 = 8 is the
 input's too). At this resolution the interface's profile reaches k s ~ 1.5, where a
 correction at small k no longer sets the symbols: the gradient's fourth-order rows fall
 below the isotropic ones there (the effective eps4 falls with them, -2.4 points), the
 Laplacian's fourth-order rows raise it (+1.2 points); the best of the four pairs is the
-default. Turned 30 deg about z (R0 = 8 in the cube [-16, 16]^3, 68921 particles, 11
-minutes at load 9): 0.017262 (+0.95 %), 2.6 % above the same crystal unturned; the 19-point
-grid turns from 0.016450 to 0.016605 (+0.9 %) on the same crystal, the 7-point one from
-0.013361 to 0.015176 (+13.6 %). At R0 = 16 (``16 24 300 400
-solver.stencil=isotropic_lap4 model.theta0=30``, the cube [-24, 24]^3, 226981 particles:
-the 32 W0 cube's 531441 would take 2 hours a case here): 0.017225 (+0.73 %), +1.44 %
-against the 24 W0 octant's unturned 0.016980 (-0.70 %, spurious -0.000249; the 19-point
-grid turns by +0.54 % at R0 = 16). MLS-S4's earlier survey of the spurious eps4 (R0 = 8, t = 300, plain): kernel.h 2.0 / 2.5 / 2.75 / 3.0 / 3.5: -0.0037 /
-+0.0012 / +0.00055 / -0.00029 / -0.00010; RBF-PHS -0.00038, SPH Wendland -0.00062. With
-``kernel.h=3.5`` (plain) the R0 = 16 crystal: effective 0.016684 (-2.43 %, drift +5.1e-5),
-spurious -0.000044. The node-to-cell mirroring reads an analytic crystal
-(:func:`sphpf.crystal_shape.wulff_like_phi`, R = 8 on the 0.8 lattice) as eps4 = -5e-7 at 0
-and 0.017093 at 0.0171 (turned 30 deg, on the cube's nodes: 1e-6 and 0.017099).
+default. Turned 30 deg about z (R0 = 8 in the cube [-16, 16]^3, 68921 particles, 11 minutes
+at load 9): 0.017262 (+0.95 %), 2.6 % above the same crystal unturned; the 19-point grid
+turns from 0.016450 to 0.016605 (+0.9 %) on the same crystal, the 7-point one from 0.013361
+to 0.015176 (+13.6 %). At R0 = 16 (``16 24 300 400 solver.stencil=isotropic_lap4
+model.theta0=30``, the cube [-24, 24]^3, 226981 particles: the 32 W0 cube's 531441 would
+take 2 hours a case here): 0.017225 (+0.73 %), +1.44 % against the 24 W0 octant's unturned
+0.016980 (-0.70 %, spurious -0.000249; the 19-point grid turns by +0.54 % at R0 = 16).
+MLS-S4's earlier survey of the spurious eps4 (R0 = 8, t = 300, plain): kernel.h 2.0 / 2.5 /
+2.75 / 3.0 / 3.5: -0.0037 / +0.0012 / +0.00055 / -0.00029 / -0.00010; RBF-PHS -0.00038, SPH
+Wendland -0.00062. With ``kernel.h=3.5`` (plain) the R0 = 16 crystal: effective 0.016684
+(-2.43 %, drift +5.1e-5), spurious -0.000044. The node-to-cell mirroring reads an analytic
+crystal (:func:`sphpf.crystal_shape.wulff_like_phi`, R = 8 on the 0.8 lattice) as eps4 =
+-5e-7 at 0 and 0.017093 at 0.0171 (turned 30 deg, on the cube's nodes: 1e-6 and 0.017099).
 """
 
 from __future__ import annotations
