@@ -55,8 +55,8 @@ def test_the_band_follows_the_all_particle_run(tmp_path, band_stencil, particle_
     11.94535 (+0.005 %), V 0.53792 against 0.53815 (-0.04 %), solid volume 736.37 against
     736.03; isotropic_lap4, tip 11.87712 against 11.87422 (+0.02 %), V 0.53222 against
     0.52872 (+0.66 %), volume 730.74 against 730.23. Without U on the band
-    (``narrow_band=on``: U at the nodes from the coarse particles) the tip is 12.426
-    (+4.0 %): the coarse particles alone are too coarse for the latent heat's field."""
+    (``narrow_band=on``: U at the nodes from the coarse particles) the plain tip is 12.203
+    (+2.2 %): the coarse particles alone are too coarse for the latent heat's field."""
     banded = load(run(composed(*CASE, *BAND, f"narrow_band.stencil={band_stencil}", base=()),
                       tmp_path / "band"))
     full = load(run(composed(*CASE, *PARTICLES, f"solver.stencil={particle_stencil}",
