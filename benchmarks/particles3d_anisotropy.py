@@ -63,6 +63,15 @@ Wendland -0.00062. With ``kernel.h=3.5`` (plain) the R0 = 16 crystal: effective 
 (-2.43 %, drift +5.1e-5), spurious -0.000044. The node-to-cell mirroring reads an analytic
 crystal (:func:`sphpf.crystal_shape.wulff_like_phi`, R = 8 on the 0.8 lattice) as eps4 =
 -5e-7 at 0 and 0.017093 at 0.0171 (turned 30 deg, on the cube's nodes: 1e-6 and 0.017099).
+
+The numbers above were measured while a mirror ghost took the MLS interpolant's value at
+its mirror point. Since a mirror ghost takes its mirror particle's own value
+(:func:`sphpf.boundary.walls.mirror_rows`) and the lattice's volumes are the trapezoid
+weights (load 2-3.5): isotropic_lap4 R0 = 8: 0.017109 (+0.05 %), spurious -0.000139;
+isotropic -1.17 %, -0.000082; fourth -2.46 %, -0.000139; plain +8.42 %, +0.001422; R0 = 16:
+0.017105 (+0.03 %), -0.000163; in the 24 W0 octant 0.017093 (-0.04 %), -0.000165; turned
+30 deg in the cube [-24, 24]^3 0.017225 as before (no mirror near it): +0.77 % against the
+24 W0 octant. A box other than 2 R0 is in the results' names (``_L24``).
 """
 
 from __future__ import annotations
@@ -242,7 +251,9 @@ def main(argv: list[str]) -> None:
               f"{r['seconds']:.0f} s)", flush=True)
     load = " ".join(Path("/proc/loadavg").read_text().split()[:3])
     RESULTS.mkdir(exist_ok=True)
-    stem = f"particles3d_anisotropy_R{R0:g}" + "".join(f"_{k}" for k in keys)
+    # a box other than the default 2 R0 (the turned crystal's partner) in the name too
+    stem = (f"particles3d_anisotropy_R{R0:g}" + ("" if length == 2 * R0 else f"_L{length:g}")
+            + "".join(f"_{k}" for k in keys))
     (RESULTS / f"{stem}.md").write_text(table(rows, R0, length, times, load, keys))
     with open(RESULTS / f"{stem}.csv", "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))

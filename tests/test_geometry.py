@@ -314,9 +314,16 @@ def test_distributions(name, distribution):
     # (h / R)^2 / 3 of the volume)
     assert p.volume.sum() == pytest.approx(domain.area, rel=1e-3 if domain.dim < 3 else 5e-3)
     if distribution != "mesh":
-        # boundary particles on the curve count half a cell, interior ones a whole cell
+        # boundary particles on the curve count half a cell, interior ones a whole cell; on
+        # a 3D lattice half a cell per box face a particle lies on (the trapezoid weights)
         inner = p.volume[~p.is_boundary]
-        assert np.allclose(p.volume[p.is_boundary], 0.5 * inner[0]) and np.ptp(inner) == 0
+        share = np.full(int(p.is_boundary.sum()), 0.5)
+        if domain.dim == 3 and distribution == "lattice":
+            lower, upper = domain.bbox
+            on_faces = ((np.abs(p.x[p.is_boundary] - lower) <= 1e-9)
+                        | (np.abs(p.x[p.is_boundary] - upper) <= 1e-9)).sum(axis=1)
+            share = np.where(on_faces > 0, 0.5**on_faces, 0.5)
+        assert np.allclose(p.volume[p.is_boundary], share * inner[0]) and np.ptp(inner) == 0
         assert inner[0] == pytest.approx(spacing**domain.dim, rel=0.1 if domain.dim < 3 else 0.2)
     # Stored in Morton order: sorting again changes nothing.
     assert np.array_equal(particles.morton_order(p.x, domain.bbox), np.arange(n))
