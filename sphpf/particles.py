@@ -127,17 +127,18 @@ def _area_weights(domain: Domain, boundary: np.ndarray, n_interior: int,
     exact, so volume-weighted means and solid fractions carry no bias from the boundary.
 
     On a 3D ``lattice``, a particle on a face of the bounding box stands for half a cell per
-    face it lies on: a quarter on an edge, an eighth at a corner (the trapezoidal rule's weights). On the
-    box and the octant these are the weights in which the mirror-ghost operators are
-    conservative, ``V^T L = 0`` (their reflected field is periodic with period 2L, where a
-    wall node appears once and an inside node twice), so the heat the latent source
-    deposits at a corner seed is the heat the field gains; with every boundary particle at
-    half, the corner's eight times too large a volume broke that by 1.4 % at t = 10 on the
-    3D band. 2D keeps half a cell for every boundary particle, corners included (its
-    golden runs; its seeds sit at corners only in the quadrant scenes, whose heat enters
-    pointwise). Random interior points keep half a cell for every boundary particle: the
-    argument needs the lattice, and the octant's relaxed random particles measured the
-    heat mode's Rayleigh quotient at -0.92 % with it, -1.08 % with the face weights."""
+    face it lies on: a quarter on an edge, an eighth at a corner (the trapezoidal rule's
+    weights). On the box and the octant these are the weights in which the mirror-ghost
+    operators are conservative, ``V^T L = 0`` (their reflected field is periodic with period
+    2L, where a wall node appears once and an inside node twice; the ghosts take their
+    mirror particle's value, :func:`sphpf.boundary.walls.mirror_rows`), so the heat the
+    latent source deposits at a corner seed is the heat the field gains: 3e-15 apart at
+    t = 10 on the 3D band, 1.4 % apart with every boundary particle at half a cell and
+    interpolated mirror values. 2D keeps half a cell for every boundary particle, corners
+    included (its golden runs; its seeds sit at corners only in the quadrant scenes, whose
+    heat enters pointwise). Random interior points keep half a cell for every boundary
+    particle: the argument needs the lattice, and the octant's relaxed random particles read
+    the heat mode's Rayleigh quotient at -0.92 % with it, -1.08 % with the face weights."""
     weight = np.r_[np.full(len(boundary), 0.5), np.ones(n_interior)]
     if lattice and domain.dim == 3 and len(boundary):
         lower, upper = domain.bbox

@@ -137,6 +137,35 @@ def band_schedule(psi_dt: float, heat_dt: float, feedback_dt: float,
     return substeps * heat_dt, 1, substeps
 
 
+def band_state(stepper) -> dict[str, np.ndarray]:
+    """A band stepper's checkpoint (2D :class:`BandStepper`, 3D
+    :class:`sphpf.solvers.band3d.Band3Stepper`): psi and T as the stepper holds them, the
+    step count, the time steps and their substeps, the latent heat released, U on the band
+    where it is stepped there."""
+    return {"psi": stepper.psi, "T": stepper.T, "steps": np.array(stepper.steps),
+            "dt_psi": np.array(stepper.dt_psi), "substeps": np.array(stepper.substeps),
+            "dt": np.array(stepper.dt), "heat_substeps": np.array(stepper.heat_substeps),
+            "latent_released": np.array(stepper.latent_released),
+            **({"U_fine": stepper.U_fine} if stepper.U_fine is not None else {})}
+
+
+def restore_band_state(stepper, state: dict[str, np.ndarray]) -> None:
+    """Continue ``stepper`` from :func:`band_state` (of a stepper on the same lattice and
+    particles; a field of another shape is refused)."""
+    for name in ("psi", "T"):
+        if state[name].shape != getattr(stepper, name).shape:
+            raise ValueError(f"a state with {name} of shape {state[name].shape} does not "
+                             f"fit {getattr(stepper, name).shape}")
+    stepper.psi[:] = state["psi"]
+    stepper.T[:] = state["T"]
+    stepper.steps = int(state["steps"])
+    stepper.dt_psi, stepper.substeps = float(state["dt_psi"]), int(state["substeps"])
+    stepper.dt, stepper.heat_substeps = float(state["dt"]), int(state["heat_substeps"])
+    stepper.latent_released = float(state["latent_released"])
+    if stepper.U_fine is not None:
+        stepper.U_fine[:] = state["U_fine"]
+
+
 class BandStepper:
     """psi on the key grid's active nodes, T on the domain particles (module docstring).
 
@@ -361,26 +390,11 @@ do, or the latent heat of a wall node would be counted twice). ``params`` picks 
         its ghosts, the step count, the time steps and the latent heat released so far.
         The index sets and Eq. 34 rows are the scene's (:meth:`set_band`); ``psi_d`` is a
         function of psi where it matters (:meth:`restore`); the rest is per-step scratch."""
-        return {"psi": self.psi, "T": self.T, "steps": np.array(self.steps),
-                "dt_psi": np.array(self.dt_psi), "substeps": np.array(self.substeps),
-                "dt": np.array(self.dt), "heat_substeps": np.array(self.heat_substeps),
-                "latent_released": np.array(self.latent_released),
-                **({"U_fine": self.U_fine} if self.U_fine is not None else {})}
+        return band_state(self)
 
     def restore(self, state: dict[str, np.ndarray]) -> None:
         """Continue from :meth:`state` (of a stepper on the same lattice and particles)."""
-        for name in ("psi", "T"):
-            if state[name].shape != getattr(self, name).shape:
-                raise ValueError(f"a state with {name} of shape {state[name].shape} does not "
-                                 f"fit {getattr(self, name).shape}")
-        self.psi[:] = state["psi"]
-        self.T[:] = state["T"]
-        self.steps = int(state["steps"])
-        self.dt_psi, self.substeps = float(state["dt_psi"]), int(state["substeps"])
-        self.dt, self.heat_substeps = float(state["dt"]), int(state["heat_substeps"])
-        self.latent_released = float(state["latent_released"])
-        if self.U_fine is not None:
-            self.U_fine[:] = state["U_fine"]
+        restore_band_state(self, state)
         # psi_d enters the step only through the conductivity: refreshed from psi after
         # every step when it varies, irrelevant when it is constant (k_l + 0 psi = k_l)
         self.update_domain_psi()

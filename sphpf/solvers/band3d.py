@@ -40,6 +40,7 @@ from numba import njit, prange
 from sphpf.models import karma_rappel
 from sphpf.models.karma_rappel import KarmaRappelParams
 from sphpf.operators import ParticleOperators
+from sphpf.solvers.band import band_state, restore_band_state
 from sphpf.solvers.band_kernels import (
     DEPOSIT_CHUNKS,
     any_diffuse,
@@ -275,28 +276,14 @@ class Band3Stepper:
 
     def state(self) -> dict[str, np.ndarray]:
         """What a checkpoint needs to continue bit for bit (the index sets and rows are the
-        stepper's): phi on the whole key grid (its wall ghosts included), U with its ghosts
-        (and on the band), the step count, the time steps, the latent heat released."""
-        return {"psi": self.psi, "T": self.T, "steps": np.array(self.steps),
-                "dt_psi": np.array(self.dt_psi), "substeps": np.array(self.substeps),
-                "dt": np.array(self.dt), "heat_substeps": np.array(self.heat_substeps),
-                "fine_substeps": np.array(self.fine_substeps),
-                "latent_released": np.array(self.latent_released),
-                **({"U_fine": self.U_fine} if self.U_fine is not None else {})}
+        stepper's): the 2D band's (:func:`sphpf.solvers.band.band_state`: phi on the whole
+        key grid with its wall ghosts, U with its ghosts and on the band, the step count,
+        the time steps, the latent heat released) and U's substeps on the band (read back
+        by the scene's stepper at a resume)."""
+        return {**band_state(self), "fine_substeps": np.array(self.fine_substeps)}
 
     def restore(self, state: dict[str, np.ndarray]) -> None:
-        for name in ("psi", "T"):
-            if state[name].shape != getattr(self, name).shape:
-                raise ValueError(f"a state with {name} of shape {state[name].shape} does not "
-                                 f"fit {getattr(self, name).shape}")
-        self.psi[:] = state["psi"]
-        self.T[:] = state["T"]
-        self.steps = int(state["steps"])
-        self.dt_psi, self.substeps = float(state["dt_psi"]), int(state["substeps"])
-        self.dt, self.heat_substeps = float(state["dt"]), int(state["heat_substeps"])
-        self.latent_released = float(state["latent_released"])
-        if self.U_fine is not None:
-            self.U_fine[:] = state["U_fine"]
+        restore_band_state(self, state)
 
     def needs_rebuild(self) -> bool:
         return bool(any_diffuse(self.psi, self.watch, *self.diffuse))
