@@ -52,7 +52,7 @@ from sphpf.solvers.band_kernels import (
     scatter,
 )
 from sphpf.solvers.sph_pfm import WELLS, heat_terms
-from sphpf.solvers.sph_pfm3d import crystal_flux
+from sphpf.solvers.sph_pfm3d import crystal_flux, wall_tangential
 from sphpf.solvers.sph_pfm_kernels import fill_ghosts
 
 
@@ -78,13 +78,7 @@ def band_coefficients3d(phi, nodes, offsets, dNdx, dNdy, dNdz, walls, eps4, W0, 
             gx += d * dNdx[o]
             gy += d * dNdy[o]
             gz += d * dNdz[o]
-        on_wall = walls[g]
-        if on_wall & 1:
-            gx = 0.0
-        if on_wall & 2:
-            gy = 0.0
-        if on_wall & 4:
-            gz = 0.0
+        gx, gy, gz = wall_tangential(gx, gy, gz, walls[g])
         coef[g, 0], coef[g, 1], coef[g, 2], coef[g, 3] = crystal_flux(gx, gy, gz, rotation,
                                                                       eps4, W0)
 

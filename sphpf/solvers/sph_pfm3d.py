@@ -62,6 +62,19 @@ def wall_bits(x: np.ndarray, bbox: np.ndarray) -> np.ndarray:
     return (on_wall @ np.array([1, 2, 4])).astype(np.uint8)
 
 
+@njit(cache=True)
+def wall_tangential(gx, gy, gz, on_wall):
+    """The gradient with its components normal to the walls ``on_wall`` (:func:`wall_bits`)
+    set to 0, as phi's even extension across them makes them."""
+    if on_wall & 1:
+        gx = 0.0
+    if on_wall & 2:
+        gy = 0.0
+    if on_wall & 4:
+        gz = 0.0
+    return gx, gy, gz
+
+
 @njit(cache=True, parallel=True)
 def fill_ghost_flux(flux, n_domain, ghost_indptr, ghost_indices, ghost_weights, signs):
     """``flux[n_domain + g, k] = signs[g, k] sum_p G_gp flux[p, k]``."""
@@ -115,13 +128,7 @@ def coefficients3d(phi, n_domain, indptr, indices, dNdx, dNdy, dNdz, walls, eps4
             gx += d * dNdx[p]
             gy += d * dNdy[p]
             gz += d * dNdz[p]
-        on_wall = walls[i]
-        if on_wall & 1:
-            gx = 0.0
-        if on_wall & 2:
-            gy = 0.0
-        if on_wall & 4:
-            gz = 0.0
+        gx, gy, gz = wall_tangential(gx, gy, gz, walls[i])
         W2[i], flux[i, 0], flux[i, 1], flux[i, 2] = crystal_flux(gx, gy, gz, R, eps4, W0)
 
 
