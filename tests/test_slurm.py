@@ -195,15 +195,17 @@ def test_a_sweep_through_slurm_equals_the_local_sweep(slurm, tmp_path):
     assert list(tables["slurm"]["status"]) == list(tables["local"]["status"])
 
 
-# A member past its time limit. With hydra.launcher.timeout_min=1 and signal_delay_s=45,
-# SLURM's warning signal (submitit's sbatch --signal=USR2@45) is due 15 s into the job and
-# comes at slurmctld's next check (every 30 s at most): submitit ends the job then, before
-# sphpf writes anything, writing its result file. Not at once (the launcher's default delay,
-# 120 s, is longer than the limit): a signal that lands before submitit has installed its
-# handler kills the job without that file, and with accounting off (this cluster has no
-# slurmdbd) submitit cannot see the job end and waits for ever. The member is a seed run far
-# longer than that (t_end=100) on coarse particles.
-PAST_ITS_LIMIT = ["hydra.launcher.timeout_min=1", "hydra.launcher.signal_delay_s=45",
+# A member past its time limit. With hydra.launcher.timeout_min=2 and signal_delay_s=20,
+# SLURM's warning signal (submitit's sbatch --signal=USR2@20) is due 100 s into the job, and
+# SLURM may send it up to 60 s early (man sbatch), so it comes 40 to 100 s in: submitit ends
+# the job then, before sphpf writes anything, writing its result file; the limit's kill
+# comes at 120 s or later. Not earlier: a signal that lands before submitit has installed
+# its handler (it does so after unpickling the task, which imports sphpf: 15 s was not
+# always enough on a loaded machine, with timeout_min=1 and signal_delay_s=45) kills the job
+# without that file, and with accounting off (this cluster has no slurmdbd) submitit cannot
+# see the job end and waits for ever. The member is a seed run far longer than that
+# (t_end=100) on coarse particles.
+PAST_ITS_LIMIT = ["hydra.launcher.timeout_min=2", "hydra.launcher.signal_delay_s=20",
                   "scene=seed", "narrow_band=off", "particles.spacing=0.1", "t_end=100",
                   "output.plot=false", "cache.enabled=false"]
 
@@ -229,4 +231,4 @@ def test_a_member_past_its_time_limit_is_reported_as_killed_by_slurm(slurm, tmp_
     assert not (sweep_dir / "0" / "result.nc").exists()
     status = read_runs(sweep_dir).set_index("run").loc["0", "status"]
     assert status.startswith("killed by SLURM: TIMEOUT (job "), status
-    assert status.endswith("raise hydra.launcher.timeout_min (1)"), status
+    assert status.endswith("raise hydra.launcher.timeout_min (2)"), status
