@@ -15,7 +15,7 @@ faces are mirror planes of the cubic crystal ({100} at 0, {110} and (001) at 45)
 
 Recorded every ``output.every`` steps: the tips along rays from the seed's centre, each the
 last psi = 0.5 crossing of the cells' triquadratic interpolation
-(:func:`sphpf.diagnostics.padded_grid_sampler`: on a symmetry plane the even wall value, as
+(:func:`padded_grid_sampler`: on a symmetry plane the even wall value, as
 ``kr_steady_tip`` in 3D reads its axis) sampled every dx / 4: ``tip_x``, ``tip_y``,
 ``tip_z`` along the lab axes, ``tip_100``, ``tip_110``, ``tip_111`` along the crystal's
 [100], [110] and [111] (in the lab: the rotation's transpose of them; at theta0 = 45 in the
@@ -37,7 +37,7 @@ import xarray as xr
 
 from sphpf import ConfigError
 from sphpf.config import check_particle_count, fail, keyed
-from sphpf.diagnostics import padded_grid_sampler, ray_tip_3d
+from sphpf.diagnostics import Sampler, last_crossing
 from sphpf.discretization.components import build_domain
 from sphpf.driver import probes as P
 from sphpf.driver.run import run_scene
@@ -64,6 +64,48 @@ RAYS = (("tip_x", "along the x axis", "lab", (1.0, 0.0, 0.0)),
         ("tip_110", "along the crystal's [110]", "crystal", (1.0, 1.0, 0.0)),
         ("tip_111", "along the crystal's [111]", "crystal", (1.0, 1.0, 1.0)))
 
+
+
+def padded_grid_sampler(padded: np.ndarray, lower: np.ndarray, dx: float) -> Sampler:
+    """Triquadratic (3-point Lagrange per axis) interpolation of a 3D cell field with one
+    mirrored ghost layer, ``padded[k, j, i]`` at ``lower + (i - 1/2, j - 1/2, k - 1/2) dx``.
+
+    Each point takes the three nodes nearest along each axis, so on a mirror face (a
+    symmetry plane, half a cell from the first cells) it reads the even wall value
+    ``(9 f_1 - f_2) / 8`` (second order: exact for ``a + b s^2``), as the octant's tips do.
+    Points must lie in the cells' box (the ghosts' centres are its outer limit).
+    """
+    lower = np.asarray(lower, dtype=float)
+    limits = np.array(padded.shape[::-1]) - 3  # the largest first node per axis (x, y, z)
+
+    def sample(points: np.ndarray) -> np.ndarray:
+        s = (np.asarray(points, dtype=float) - lower) / dx + 0.5  # padded index coordinate
+        first = np.clip(np.floor(s - 0.5).astype(int), 0, limits)
+        t = s - first  # in [0.5, 1.5] inside: the nodes sit at 0, 1, 2
+        weights = np.stack([0.5 * (t - 1.0) * (t - 2.0), -t * (t - 2.0), 0.5 * t * (t - 1.0)])
+        values = np.zeros(len(s))
+        for c in range(3):
+            for b in range(3):
+                for a in range(3):
+                    values += (weights[a, :, 0] * weights[b, :, 1] * weights[c, :, 2]
+                               * padded[first[:, 2] + c, first[:, 1] + b, first[:, 0] + a])
+        return values
+
+    return sample
+
+
+def ray_tip_3d(sampler: Sampler, centre: np.ndarray, direction: np.ndarray,
+               bounds: np.ndarray, dr: float, level: float = 0.5) -> float:
+    """The last ``level`` crossing (:func:`last_crossing`) along ``centre + r direction``
+    (a unit vector) sampled every ``dr`` to the edge of the box ``bounds = [lower, upper]``."""
+    centre = np.asarray(centre, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        reach = np.where(direction > 1e-15, (bounds[1] - centre) / direction,
+                         np.where(direction < -1e-15, (bounds[0] - centre) / direction,
+                                  np.inf))
+    length = float(max(reach.min(), 0.0))
+    r = np.linspace(0.0, length, max(int(np.ceil(length / dr)), 1) + 1)
+    return last_crossing(r, sampler(centre + r[:, None] * direction), level)
 
 def validate_any(config) -> None:
     """The 2D scene's checks on a 2D geometry, this module's on a 3D one."""

@@ -73,6 +73,7 @@ from sphpf.solvers.band_kernels import (
     interpolate_rows,
     scatter,
 )
+from sphpf.solvers.band_state import band_state, restore_band_state
 from sphpf.solvers.lattice_heat import LatticeStencil
 from sphpf.solvers.sph_pfm import WELLS, heat_terms
 from sphpf.solvers.sph_pfm_kernels import fill_ghosts
@@ -135,35 +136,6 @@ def band_schedule(psi_dt: float, heat_dt: float, feedback_dt: float,
     # 0.062 takes one sweep a step at 0.062, not two at 0.0685)
     substeps = max(1, int(math.floor(psi_dt / heat_dt * (1.0 + 1e-12))))
     return substeps * heat_dt, 1, substeps
-
-
-def band_state(stepper) -> dict[str, np.ndarray]:
-    """A band stepper's checkpoint (2D :class:`BandStepper`, 3D
-    :class:`sphpf.solvers.band3d.Band3Stepper`): psi and T as the stepper holds them, the
-    step count, the time steps and their substeps, the latent heat released, U on the band
-    where it is stepped there."""
-    return {"psi": stepper.psi, "T": stepper.T, "steps": np.array(stepper.steps),
-            "dt_psi": np.array(stepper.dt_psi), "substeps": np.array(stepper.substeps),
-            "dt": np.array(stepper.dt), "heat_substeps": np.array(stepper.heat_substeps),
-            "latent_released": np.array(stepper.latent_released),
-            **({"U_fine": stepper.U_fine} if stepper.U_fine is not None else {})}
-
-
-def restore_band_state(stepper, state: dict[str, np.ndarray]) -> None:
-    """Continue ``stepper`` from :func:`band_state` (of a stepper on the same lattice and
-    particles; a field of another shape is refused)."""
-    for name in ("psi", "T"):
-        if state[name].shape != getattr(stepper, name).shape:
-            raise ValueError(f"a state with {name} of shape {state[name].shape} does not "
-                             f"fit {getattr(stepper, name).shape}")
-    stepper.psi[:] = state["psi"]
-    stepper.T[:] = state["T"]
-    stepper.steps = int(state["steps"])
-    stepper.dt_psi, stepper.substeps = float(state["dt_psi"]), int(state["substeps"])
-    stepper.dt, stepper.heat_substeps = float(state["dt"]), int(state["heat_substeps"])
-    stepper.latent_released = float(state["latent_released"])
-    if stepper.U_fine is not None:
-        stepper.U_fine[:] = state["U_fine"]
 
 
 class BandStepper:

@@ -40,7 +40,6 @@ from numba import njit, prange
 from sphpf.models import karma_rappel
 from sphpf.models.karma_rappel import KarmaRappelParams
 from sphpf.operators import ParticleOperators
-from sphpf.solvers.band import band_state, restore_band_state
 from sphpf.solvers.band_kernels import (
     DEPOSIT_CHUNKS,
     any_diffuse,
@@ -51,6 +50,7 @@ from sphpf.solvers.band_kernels import (
     interpolate_rows,
     scatter,
 )
+from sphpf.solvers.band_state import band_state, restore_band_state
 from sphpf.solvers.sph_pfm import WELLS, heat_terms
 from sphpf.solvers.sph_pfm3d import crystal_flux, wall_tangential
 from sphpf.solvers.sph_pfm_kernels import fill_ghosts
@@ -270,7 +270,7 @@ class Band3Stepper:
 
     def state(self) -> dict[str, np.ndarray]:
         """What a checkpoint needs to continue bit for bit (the index sets and rows are the
-        stepper's): the 2D band's (:func:`sphpf.solvers.band.band_state`: phi on the whole
+        stepper's): the 2D band's (:func:`sphpf.solvers.band_state.band_state`: phi on the whole
         key grid with its wall ghosts, U with its ghosts and on the band, the step count,
         the time steps, the latent heat released) and U's substeps on the band (read back
         by the scene's stepper at a resume)."""
