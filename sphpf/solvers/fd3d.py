@@ -271,6 +271,15 @@ def _div_flux(f, c, k, j, i, w_face, w_edge):
     return 0.5 * total
 
 
+@numba.njit(cache=True)
+def _centred_divergence(flux, k, j, i):
+    """``2 dx div A`` at cell ``(k, j, i)`` by central differences of the cell fluxes (both
+    models' anisotropic term)."""
+    return ((flux[0, k, j, i + 1] - flux[0, k, j, i - 1])
+            + (flux[1, k, j + 1, i] - flux[1, k, j - 1, i])
+            + (flux[2, k + 1, j, i] - flux[2, k - 1, j, i]))
+
+
 @numba.njit(cache=True, parallel=True)
 def _euler_update(phi, U, W2, flux, dx, dt, tau0, W0, coupling, diffusivity, w_face, w_edge,
                   unit, phi_new, U_new):
@@ -283,9 +292,7 @@ def _euler_update(phi, U, W2, flux, dx, dt, tau0, W0, coupling, diffusivity, w_f
         for j in range(1, ny + 1):
             for i in range(1, nx + 1):
                 diffusion = _div_flux(phi, W2, k, j, i, w_face, w_edge) * inv_dx2
-                div_A = ((flux[0, k, j, i + 1] - flux[0, k, j, i - 1])
-                         + (flux[1, k, j + 1, i] - flux[1, k, j - 1, i])
-                         + (flux[2, k + 1, j, i] - flux[2, k - 1, j, i])) * inv_2dx
+                div_A = _centred_divergence(flux, k, j, i) * inv_2dx
                 dphi = karma_rappel.phase_field_increment(
                     diffusion, div_A, phi[k, j, i], U[k, j, i], W2[k, j, i], dt, tau0, W0,
                     coupling)
@@ -320,9 +327,7 @@ def _euler_update_kobayashi(psi, T, eps2, flux, k, dx, dt, tau, alpha, gamma0, T
         for j in range(1, ny + 1):
             for i in range(1, nx + 1):
                 diffusion = _div_flux(psi, eps2, kk, j, i, w_face, w_edge) * inv_dx2
-                div_A = ((flux[0, kk, j, i + 1] - flux[0, kk, j, i - 1])
-                         + (flux[1, kk, j + 1, i] - flux[1, kk, j - 1, i])
-                         + (flux[2, kk + 1, j, i] - flux[2, kk - 1, j, i])) * inv_2dx
+                div_A = _centred_divergence(flux, kk, j, i) * inv_2dx
                 dpsi = kobayashi.phase_field_increment(diffusion, div_A, psi[kk, j, i],
                                                        T[kk, j, i], dt, tau, alpha, gamma0,
                                                        T_eq)
