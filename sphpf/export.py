@@ -6,6 +6,9 @@
   the result file), through meshio. In 3D (a result with ``z``): the nodes with their
   tetrahedra where the particles are a mesh (the result's ``tetrahedra``), else one vertex
   cell per node (a point cloud; ParaView's Delaunay 3D filter meshes it if wanted).
+- ``phi_fine.vti`` (a 3D band's result): the band's last phi on its key grid (``phi_fine``,
+  cropped to the crystal) as VTK image data, the field ParaView contours at the band's
+  resolution (the snapshots hold the heat particles' coarser copy).
 - ``timeseries.csv``: every per-record series (time, solid fraction, tip distance, ...), and
   PFHub's upload layout, one two-column file per quantity: ``solid_fraction.csv``,
   ``tip_position.csv`` and, where the run records one, ``free_energy.csv``.
@@ -96,6 +99,31 @@ def write_vtu(ds: xr.Dataset, out_dir: Path) -> list[Path]:
     written.append(_replace_into(out_dir / "snapshots.pvd",
                                  lambda tmp: Path(tmp).write_text(collection)))
     return written
+
+
+def write_vti(ds: xr.Dataset, out_dir: Path) -> list[Path]:
+    """``phi_fine`` as VTK XML image data (one float32 point array, base64-encoded
+    with its byte count ahead of it, as VTK's ``binary`` format reads it)."""
+    import base64
+
+    field = ds["phi_fine"]
+    spacing = [float(field[f"fine_{a}"].values[1] - field[f"fine_{a}"].values[0])
+               for a in "xyz"]
+    origin = [float(field[f"fine_{a}"].values[0]) for a in "xyz"]
+    nx, ny, nz = field.shape
+    # VTK's point order runs x fastest: the [x, y, z] array in Fortran order
+    data = np.asarray(field.values, dtype="<f4").ravel(order="F").tobytes()
+    payload = base64.b64encode(np.uint32(len(data)).tobytes() + data).decode("ascii")
+    extent = f"0 {nx - 1} 0 {ny - 1} 0 {nz - 1}"
+    text = ('<?xml version="1.0"?>\n<VTKFile type="ImageData" version="0.1" '
+            'byte_order="LittleEndian" header_type="UInt32">\n'
+            f'  <ImageData WholeExtent="{extent}" Origin="{" ".join(map(repr, origin))}" '
+            f'Spacing="{" ".join(map(repr, spacing))}">\n'
+            f'    <Piece Extent="{extent}">\n      <PointData Scalars="phi">\n'
+            '        <DataArray type="Float32" Name="phi" format="binary">\n'
+            f"{payload}\n        </DataArray>\n      </PointData>\n    </Piece>\n"
+            "  </ImageData>\n</VTKFile>\n")
+    return [_replace_into(out_dir / "phi_fine.vti", lambda tmp: Path(tmp).write_text(text))]
 
 
 def time_series(ds: xr.Dataset) -> pd.DataFrame:
@@ -220,6 +248,8 @@ def export(run_dir: str | os.PathLike, out_dir: str | os.PathLike | None = None,
     if pfhub:
         return write_pfhub(ds, out)
     written = write_vtu(ds, out) if "snapshot" in ds.dims and snapshot_fields(ds) else []
+    if "phi_fine" in ds:
+        written += write_vti(ds, out)
     return written + write_csv(ds, out)
 
 

@@ -2,7 +2,9 @@
 the result file alone: ``crystal_3d.png``, the last phi = 0 surface (Kobayashi's psi = 0.5:
 :data:`INTERFACE`) as a shaded isosurface
 (:mod:`sphpf.plots.isosurface`), unfolded from the octant into the whole crystal, beside the
-tip position and velocity against time. A 2D result draws nothing here."""
+tip position and velocity against time. A 3D band's result draws the band's own last phi
+(``phi_fine``, on its key grid) rather than the coarse heat particles' copy. A 2D result
+draws nothing here."""
 
 from __future__ import annotations
 
@@ -18,6 +20,18 @@ from sphpf.plots.isosurface import draw_isosurface, isosurface, mirrored
 #: Kobayashi's are dimensionless)
 INTERFACE = {"karma_rappel": (0.0, "tip_phi0", " [W0]", " [tau0]"),
              "kobayashi": (0.5, "tip_100", "", "")}
+#: the fine field is thinned to at most this many samples a side before it is unfolded
+#: (the figure's triangles grow as its square; 0.8 W0 nodes in a 288 W0 octant are 361)
+FIGURE_SAMPLES = 96
+
+
+def fine_field(ds: xr.Dataset) -> tuple[np.ndarray, float, np.ndarray]:
+    """A 3D band's ``phi_fine`` (``[ix, iy, iz]``, its first node on the octant's planes)
+    thinned to :data:`FIGURE_SAMPLES` a side, its spacing and first node."""
+    field = ds["phi_fine"].values
+    stride = max(1, -(-max(field.shape) // FIGURE_SAMPLES))
+    spacing = float(ds["fine_x"].values[1] - ds["fine_x"].values[0])
+    return field[::stride, ::stride, ::stride], stride * spacing, np.zeros(3)
 
 
 def cell_field(ds: xr.Dataset, name: str = "psi") -> tuple[np.ndarray, float, np.ndarray]:
@@ -35,6 +49,23 @@ def cell_field(ds: xr.Dataset, name: str = "psi") -> tuple[np.ndarray, float, np
     return field, size, lower
 
 
+def draw_crystal(surface, ds: xr.Dataset, level: float, octant: bool) -> None:
+    """The result's last ``level`` surface on the 3D axes ``surface``, unfolded from the
+    octant when ``octant``, titled with its time."""
+    field, size, lower = fine_field(ds) if "phi_fine" in ds else cell_field(ds)
+    # the octant's first cells sit half a cell from its symmetry planes: unfolded, the
+    # whole crystal's cells run from -(n - 1/2) to n - 1/2 cells; lattice particles' and
+    # band nodes' first nodes sit on the planes: unfolded, from -(n - 1) to n - 1 spacings
+    on_planes = octant and bool(np.all(np.abs(lower) < 1e-9 * size))
+    whole = mirrored(field, on_planes) if octant else field
+    first = np.array(field.shape) - (1.0 if on_planes else 0.5)
+    origin = -first * size if octant else lower
+    draw_isosurface(surface, *isosurface(whole, level, size, origin))
+    surface.set_title(f"{'psi' if level else 'phi'} = {level:g} at t = "
+                      f"{float(ds.t_snapshot[-1]):.4g} "
+                      f"({'unfolded from the octant' if octant else 'the box'})")
+
+
 def plot(config, path) -> list:
     """``crystal_3d.png`` beside a 3D result file (module docstring); nothing for 2D."""
     if not config.output.plot:
@@ -46,22 +77,10 @@ def plot(config, path) -> list:
     from matplotlib.figure import Figure
 
     level, tip, length, time = INTERFACE[config.model.name]
-    field, size, lower = cell_field(ds)
     octant = config.geometry.name == "octant"
-    # the octant's first cells sit half a cell from its symmetry planes: unfolded, the
-    # whole crystal's cells run from -(n - 1/2) to n - 1/2 cells; lattice particles' first
-    # nodes sit on the planes: unfolded, from -(n - 1) to n - 1 spacings
-    on_planes = octant and bool(np.all(np.abs(lower) < 1e-9 * size))
-    whole = mirrored(field, on_planes) if octant else field
-    first = field.shape[0] - (1.0 if on_planes else 0.5)
-    origin = -first * size * np.ones(3) if octant else lower
     figure = Figure(figsize=(11, 4.8), dpi=120)
     FigureCanvasAgg(figure)
-    surface = figure.add_subplot(1, 2, 1, projection="3d")
-    draw_isosurface(surface, *isosurface(whole, level, size, origin))
-    surface.set_title(f"{'psi' if level else 'phi'} = {level:g} at t = "
-                      f"{float(ds.t_snapshot[-1]):.4g} "
-                      f"({'unfolded from the octant' if octant else 'the box'})")
+    draw_crystal(figure.add_subplot(1, 2, 1, projection="3d"), ds, level, octant)
     axes = figure.add_subplot(1, 2, 2)
     axes.plot(ds.t.values, ds[tip].values, color="C0",
               label="tip along x" if tip == "tip_phi0" else "tip along the crystal's [100]")

@@ -5,7 +5,8 @@ Reads files only (xarray, pandas, YAML); never imports the solver. A report scri
 only this package (and :mod:`sphpf.io`), so everything it needs is re-exported here.
 """
 
-from sphpf.diagnostics import tip_parabola
+from sphpf.diagnostics import isocontour, tip_parabola
+from sphpf.plots.crystal3d import draw_crystal
 from sphpf.plots.studies import contour_overlay, curves, fields, series, subplots
 from sphpf.report.document import Report, agrees, percent
 from sphpf.report.tables import (
@@ -26,6 +27,7 @@ from sphpf.report.tables import (
 )
 
 __all__ = ["DENDRITE_COLUMNS", "REFERENCE_TIP", "Report", "agrees", "at", "contour_overlay",
-           "curves", "fields", "latest", "method_label", "observed_order", "pareto_front",
+           "curves", "draw_crystal", "fields", "isocontour", "latest", "method_label",
+           "observed_order", "pareto_front",
            "percent", "read_runs", "result_files", "run_dirs", "scalar_table", "series", "shown",
            "spread", "subplots", "swept_keys", "tip_parabola"]

@@ -63,6 +63,13 @@ HEAT_OVER_BAND = 2
 # bytes a key-grid node holds: phi, U on the band, W^2 and A (4), its volume, the kept phi,
 # its transfer row's slot and the index-set masks (the active set's arrays are a band's)
 BAND_BYTES_PER_NODE = 96
+# the second tip radius reads this many fit depths: the 3D tip is no paraboloid of
+# revolution (its cross-section flattens along <100> behind the tip), so rho depends on the
+# depth fitted, and two depths show by how much
+WIDE_FIT = 2.5
+# phi of the band's key grid at the end is kept within this many nodes of the crystal
+# (phi > -1 + FINE_TOL): the figure's isosurface and the VTK export at the band's spacing
+FINE_MARGIN, FINE_TOL = 4, 1e-3
 
 
 def validate_any(config) -> None:
@@ -184,11 +191,12 @@ class TipRadius(P.Probe):
     y <-> z, so its cross-sections in the planes z = 0 and y = 0 are the same and this is
     the paraboloid's radius along both."""
 
-    name, units = "tip_radius", "W0"
-    long_name = "tip radius of the parabola fit to the phi = 0 contour of the plane z = 0"
+    units = "W0"
 
-    def __init__(self, depth: float):
-        self.depth = depth
+    def __init__(self, depth: float, name: str = "tip_radius"):
+        self.depth, self.name = depth, name
+        self.long_name = (f"tip radius of the parabola fit to the phi = 0 contour of the "
+                          f"plane z = 0 within {depth:g} W0 of the tip")
         self._tip = AxisTip("tip_phi0", 0.0, math.inf)  # the tip on the x axis, as recorded
         self._plane = None  # particles: the plane z = 0's particles and their grid indices
 
@@ -246,6 +254,7 @@ def probes(config) -> list:
     chosen = [SolidArea(), SolidArea(length**3),
               *(AxisTip(key, level, length) for key, level in
                 (("tip_phi0", 0.0), ("tip_phi05", 0.5))), TipRadius(config.scene.fit_depth),
+              TipRadius(WIDE_FIT * config.scene.fit_depth, "tip_radius_wide"),
               P.PhaseExtreme("phi_min", low=True), P.PhaseExtreme("phi_max", low=False)]
     if config.narrow_band.enabled:
         chosen += P.band_probes("1/2 sum_b V_b dphi_b (the band's latent heat released)",
@@ -276,6 +285,28 @@ def steady_tip(t, velocity, radius, window: float, params) -> dict:
     }
 
 
+def fine_phi(stepper) -> dict:
+    """The band's last phi on its key grid (nodes on the octant's planes, the band's
+    spacing) as ``phi_fine[fine_x, fine_y, fine_z]`` (float32), cropped to the crystal
+    and :data:`FINE_MARGIN` nodes around it: the result's particles hold phi at the heat
+    particles' coarser spacing only."""
+    lattice, pad = stepper.lattice, stepper.lattice.pad
+    cx, cy, cz = lattice.cells
+    field = stepper.fields().lattice_psi.reshape(lattice.shape)  # [z, y, x] with the pad
+    field = field[pad:pad + cz + 1, pad:pad + cy + 1, pad:pad + cx + 1].transpose(2, 1, 0)
+    solid = field > -1.0 + FINE_TOL
+    ends = [min(n, int(np.flatnonzero(solid.any(axis=tuple(a for a in range(3) if a != k)))
+                       .max(initial=0)) + 1 + FINE_MARGIN) for k, n in enumerate(field.shape)]
+    field = field[:ends[0], :ends[1], :ends[2]].astype(np.float32)
+    spacing = lattice.spacing
+    coords = {f"fine_{a}": (f"fine_{a}", spacing * np.arange(n), {"units": "W0"})
+              for a, n in zip("xyz", field.shape, strict=True)}
+    return {"phi_fine": xr.DataArray(field, dims=("fine_x", "fine_y", "fine_z"),
+                                     coords=coords,
+                                     attrs={"long_name": "phi at the end on the band's key "
+                                            "grid (cropped to the crystal)", "units": "1"})}
+
+
 def run(config, checkpoints=None) -> xr.Dataset:
     """The 3D case's run (module docstring)."""
     scene = config.scene
@@ -297,6 +328,8 @@ def run(config, checkpoints=None) -> xr.Dataset:
                                                        scene.velocity_window,
                                                        stepper.params).items():
         ds[name] = ((), value, {"long_name": long_name, "units": units})
+    if config.narrow_band.enabled:
+        ds = ds.assign(fine_phi(stepper))
     ds.attrs.update({"coupling_lambda": float(stepper.params.coupling),
                      "capillary_length": float(stepper.params.capillary_length)})
     return ds
