@@ -4,7 +4,7 @@
 # narrow band (issue 30, item 6; docs: scenes/kr_steady_tip, "The 3D steady tip"): the
 # Karma-Rappel model (model=karma_rappel_1998: D = 2, lambda = 3.19, d0 = 0.277 W0) with the
 # raw eps4 = 0.0171 (the band's moment-corrected stencil reads an input 0.0171 as 0.017093 on
-# the 3D anisotropy test, so calibrating would change it by 0.03 %), a 10 W0 sphere seed at
+# the 3D anisotropy test, so calibrating would change it by 0.04 %), a 10 W0 sphere seed at
 # the corner of the 288 W0 octant, phi and U on the band at 0.8 W0 (isotropic_lap4 stencil),
 # U on heat particles at 3.2 W0 everywhere, to t = 1200 tau0 (about an hour on 2 cores):
 #   python -m sphpf.run +experiment=kr_steady_tip_3d
