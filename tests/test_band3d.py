@@ -1,8 +1,9 @@
 """The narrow band in 3D (:mod:`sphpf.steppers.band3d`, ``scene=kr_steady_tip geometry=octant
 solver=sph_pfm particles=lattice narrow_band=fine_heat``): against the all-particle run of
-test_kr_particles_3d's reduced case, the latent heat's balance through the transposed
-trilinear rows, the octant's axis permutations, the shared 3D stencil, the mirror index
-maps, checkpoint and resume, and the one-line refusals."""
+test_kr_particles_3d's reduced case and on the anisotropy benchmark's equilibrium crystal,
+the latent heat's balance through the transposed trilinear rows, the octant's axis
+permutations, the shared 3D stencil, the mirror index maps, checkpoint and resume, and the
+one-line refusals."""
 
 import math
 
@@ -11,11 +12,13 @@ import pytest
 from conftest import composed
 
 from sphpf import ConfigError
+from sphpf import crystal_shape as cs
 from sphpf.diagnostics import last_crossing
 from sphpf.discretization import band3d
 from sphpf.discretization.band_stencil3d import lattice_stencil3d, stencil_report3d
 from sphpf.geometry.solids import octant
 from sphpf.io import load
+from sphpf.models.karma_rappel import KarmaRappelParams
 from sphpf.runner import run, validate
 from sphpf.scenes.kr_steady_tip3d import problem
 from sphpf.solvers.band_kernels import deposit_latent
@@ -184,3 +187,48 @@ def test_what_the_3d_band_does_not_take_is_refused_in_one_line(overrides, messag
     with pytest.raises(ConfigError, match=message) as refusal:
         validate(composed(*CASE, *BAND, *overrides, base=()))
     assert "\n" not in str(refusal.value)
+
+
+def equilibrium_fit(method_keys: list[str], eps4: float, R0: float = 4.0,
+                    length: float = 9.6, t_end: float = 20.0) -> dict:
+    """benchmarks/particles3d_anisotropy.py's crystal at a fifth of its size: a sphere of R0
+    at the octant's corner, U0 = -2 d0 / R0 (its equilibrium), D = 1, to ``t_end``; the
+    effective eps4 (:func:`sphpf.crystal_shape.effective_eps4`) of phi on the 0.8 W0 nodes
+    (the band's key grid or the particles), mirrored across the octant's three planes."""
+    U0 = -2.0 * KarmaRappelParams(eps4=eps4, diffusivity=1.0).capillary_length / R0
+    config = composed("scene=kr_steady_tip", "geometry=octant", f"geometry.length={length:g}",
+                      f"scene.radius={R0:g}", "solver=sph_pfm", "particles=lattice",
+                      "kernel=mls_s4", f"model.eps4={eps4:g}", "model.diffusivity=1",
+                      f"model.undercooling={U0!r}", *method_keys, base=())
+    band = config.narrow_band.enabled
+    stepper = build(config, problem(config), band)
+    while stepper.t < t_end - 1e-9:
+        stepper.advance()
+    if band:
+        lattice, pad = stepper.lattice, stepper.lattice.pad
+        cx, cy, cz = lattice.cells
+        nodes = stepper.solver.psi.reshape(lattice.shape)[pad:pad + cz + 1,
+                                                         pad:pad + cy + 1, pad:pad + cx + 1]
+    else:
+        keys = np.rint(stepper.x / 0.8).astype(int)
+        nodes = np.empty(keys.max(axis=0)[::-1] + 1)
+        nodes[keys[:, 2], keys[:, 1], keys[:, 0]] = stepper.solver.psi[:stepper.n]
+    n = np.array(nodes.shape)
+    whole = np.pad(nodes, [(m - 1, 0) for m in n], mode="reflect")  # each plane once
+    return cs.effective_eps4(whole, -(n[::-1] - 0.5) * 0.8, 0.8)
+
+
+def test_the_bands_effective_anisotropy_is_the_all_particle_runs():
+    """The band (phi at 0.8 W0, U at 1.6 W0 and on the band, the particles' default
+    stencil isotropic_lap4 on the band) reads the effective eps4 of every particle at 0.8
+    W0 stepped: the phi operators are the same lattice rows and U is near uniform, so what
+    the two differ by is the band's own code (its kernels, index sets, mirror maps, coarse
+    heat). Measured (R0 = 4, t = 20): band 0.01678927, particles 0.01678926 (1.4e-8 apart),
+    both -1.8 % of the input (the small crystal's; at R0 = 16, t = 400 both 0.017093,
+    benchmarks/results/band3d_anisotropy_*); the band's ``isotropic`` stencil instead:
+    0.016412 (3.8e-4 lower), U from the coarse particles alone (``narrow_band=on``):
+    1.5e-7 higher."""
+    band = equilibrium_fit([*BAND, "narrow_band.stencil=isotropic_lap4"], 0.0171)
+    full = equilibrium_fit([*PARTICLES, "solver.stencil=isotropic_lap4"], 0.0171)
+    assert abs(band["eps4"] - full["eps4"]) < 1e-6
+    assert band["eps4"] == pytest.approx(0.0171, rel=0.05)
