@@ -77,6 +77,30 @@ def test_gauss_points_cover_the_mesh_and_ghosts_mirror_the_walls():
     np.testing.assert_array_equal(ghost_values, cloud.ghost_parent.astype(float))
 
 
+def test_the_shared_band_adds_the_vertices_with_a_rule_of_degree_two():
+    """coupling=shared's cloud (the paper's shared domain particles, section 3): the Gauss
+    points and then the mesh vertices, weighed 3/4 of the Gauss weight and 1/12 of each
+    adjacent triangle: at degree 1 the triangle's exact rule of degree 2, so a quadratic
+    integrates over the unit square to its exact integral 1 + 1 - 1/2 + 1/6 + 1/4 - 0.7/3
+    (the centroids alone are of degree 1 and miss it); no ghost mirrors a wall vertex."""
+    domain = shapes.square(1.0)
+    mesh = meshing.mesh(domain, 0.05)
+    exact = 1.0 + 1.0 - 0.5 + 0.5 / 3.0 + 0.25 - 0.7 / 3.0
+    cloud = gb.make_cloud(mesh, domain, 1, 0.1, vertices=True)
+    assert (cloud.n, cloud.vertices) == (len(mesh.triangles) + len(mesh.nodes), len(mesh.nodes))
+    np.testing.assert_array_equal(cloud.x[cloud.vertex_start:cloud.n], mesh.nodes)
+    points, volume = cloud.x[:cloud.n], cloud.volume[:cloud.n]
+    assert volume.min() > 0 and volume @ quadratic(points) == pytest.approx(exact, rel=1e-13)
+    centroids = gb.make_cloud(mesh, domain, 1, 0.1)
+    n = centroids.n
+    assert abs(centroids.volume[:n] @ quadratic(centroids.x[:n]) - exact) > 1e-6
+    assert cloud.spacing == pytest.approx(np.sqrt(1.0 / cloud.n), rel=1e-12)
+    assert cloud.spacing == pytest.approx(gb.mean_spacings(mesh, True)[1], rel=1e-12)
+    wall = cloud.vertex_start + mesh.boundary_nodes
+    assert len(wall) and not np.isin(cloud.ghost_parent, wall).any()
+    assert domain.distance_to_boundary(cloud.x[cloud.n:]).min() > 0.1 * cloud.spacing
+
+
 def test_ghosts_take_the_flux_reflected_across_the_wall():
     """Zero flux: psi even across a wall, the anisotropic flux F = (-a, b) odd in its normal
     component. On the square's straight walls a ghost beyond an x side flips a (F_x), one
@@ -123,6 +147,8 @@ def test_a_band_spacing_picks_the_degree_or_lists_them(degree, points):
     assert gb.pick_degree(mesh, None, degree) == degree
     x, _, _ = gauss_points(mesh, degree)
     assert len(x) == points * len(mesh.triangles)
+    shared = gb.mean_spacings(mesh, True)
+    assert gb.pick_degree(mesh, 1.05 * shared[degree], 5, True) == degree
     with pytest.raises(ConfigError, match=r"narrow_band.spacing = 0.5 .*mean spacings"):
         gb.pick_degree(mesh, 0.5, 2)
 
@@ -368,18 +394,27 @@ def test_the_gauss_band_releases_exactly_the_latent_heat_it_books(runs):
 
 def test_the_shared_coupling_gives_each_domain_particle_its_own_latent_heat(tmp_path,
                                                                            cache_dir):
-    """coupling=shared (the paper's shared domain particles): the heat the domain particles
-    gain is K sum_d V_d (psi_d(t) - psi_d(0)) with psi_d read off the band (telescoping
-    Eq. 38 at each particle), up to the heat operator's drift. Measured: that also equals
-    the band's K sum_b V_b dpsi_b to 2e-14 here (the MLS rows' column sums, weighed by the
-    lumped volumes, are the Gauss weights to 6e-11 on this mesh: not by construction)."""
+    """coupling=shared (the paper's shared domain particles, section 3): the mesh vertices
+    are band points, and a domain particle's psi is its own band value (no re-interpolation:
+    at each band vertex of the last snapshot, exactly); the heat the domain particles gain is
+    K sum_d V_d (psi_d(t) - psi_d(0)) (telescoping Eq. 38 at each particle), up to the heat
+    operator's drift."""
     ds = load(run(composed(*SMALL, *GAUSS, "narrow_band.coupling=shared", "cache.enabled=true",
-                           f"cache.dir={cache_dir}"), tmp_path))
+                           f"cache.dir={cache_dir}", "output.snapshots=2"), tmp_path))
     assert ds.attrs["band_coupling"] == "shared"
+    assert ds.attrs["band_vertices"] == ds.sizes["node"]
     own = 1.8 * ds.volume.values @ (ds.psi.values[-1] - ds.psi.values[0])
     assert own > 0.1 and ds.t_snapshot.values[0] == 0.0
     assert ds.heat_gained.values[-1] == pytest.approx(own, rel=1e-5)
-    assert ds.latent_released.values[-1] == pytest.approx(own, rel=1e-6)
+    last = slice(int(ds.band_start.values[-1]),
+                 int(ds.band_start.values[-1] + ds.band_count.values[-1]))
+    band = dict(zip(zip(ds.band_x.values[last], ds.band_y.values[last], strict=True),
+                    ds.band_psi.values[last], strict=True))
+    mine = dict(zip(zip(ds.x.values, ds.y.values, strict=True), ds.psi.values[-1],
+                    strict=True))
+    shared = [key for key in mine if key in band]
+    assert len(shared) > 100 and all(mine[key] == band[key] for key in shared)
+    assert any(0.1 < mine[key] < 0.9 for key in shared)
 
 
 STOP_AT = 33  # between the rebuilds at steps 25 and 49, and between checkpoints

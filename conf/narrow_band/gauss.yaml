@@ -4,6 +4,7 @@
 # to the band at each rebuild, T on the mesh vertices (docs: The narrow band, "The Gauss band").
 #   python -m sphpf.run narrow_band=gauss
 #   python -m sphpf.run narrow_band=gauss narrow_band.gauss_degree=1 narrow_band.kernel=rbf_ge
+#   python -m sphpf.run narrow_band=gauss narrow_band.coupling=shared narrow_band.spacing=0.02  # degree 1 and the vertices: 0.0214
 defaults:
   - "on"
   - _self_

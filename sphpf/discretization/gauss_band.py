@@ -52,7 +52,7 @@ from sphpf.approx import FAMILIES, build_interpolants
 from sphpf.geometry.curves import closest_on_polylines
 from sphpf.neighbors import CELL_OVER_REACH, CellGrid
 from sphpf.operators import laplacian_weights
-from sphpf.particles import refinement_particles
+from sphpf.particles import lumped_volume, refinement_particles
 
 #: gmsh's triangle rules "Gauss<degree>" with positive weights, and their points per
 #: triangle (degree 3's rule has a negative weight: no volume)
@@ -63,39 +63,49 @@ SPACING_MATCH = 0.1
 CROSSING_REACH = 1.5
 
 
-def mean_spacings(mesh) -> dict[int, float]:
+def mean_spacings(mesh, vertices: bool = False) -> dict[int, float]:
     """Each degree's mean spacing on ``mesh``: ``sqrt(area / points)`` (a lattice's spacing
-    at the same density; :func:`sphpf.particles.refinement_particles`' ``spacing``)."""
+    at the same density; :func:`sphpf.particles.refinement_particles`' ``spacing``), the
+    points being the Gauss points, and with ``vertices`` the mesh vertices too (the paper's
+    shared domain particles, ``narrow_band.coupling=shared``)."""
     a, b, c = (mesh.nodes[mesh.triangles[:, k]] for k in range(3))
     u, v = b - a, c - a
     area = 0.5 * np.abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]).sum()
     count = len(mesh.triangles)
-    return {d: math.sqrt(area / (count * p)) for d, p in GAUSS_DEGREES.items()}
+    extra = len(mesh.nodes) if vertices else 0
+    return {d: math.sqrt(area / (count * p + extra)) for d, p in GAUSS_DEGREES.items()}
 
 
-def pick_degree(mesh, spacing: float | None, degree: int) -> int:
+def pick_degree(mesh, spacing: float | None, degree: int, vertices: bool = False) -> int:
     """``narrow_band.gauss_degree`` when ``narrow_band.spacing`` is null, else the degree
-    whose mean spacing is within :data:`SPACING_MATCH` of it (refused, listing them, if
-    none is)."""
+    whose mean spacing (:func:`mean_spacings`, with the vertices where ``vertices``) is
+    within :data:`SPACING_MATCH` of it (refused, listing both couplings' spacings, if none
+    is)."""
     if spacing is None:
         return degree
-    available = mean_spacings(mesh)
+    available = mean_spacings(mesh, vertices)
     close = {d: abs(s / spacing - 1.0) for d, s in available.items()
              if abs(s / spacing - 1.0) <= SPACING_MATCH}
     if not close:
-        listed = ", ".join(f"{s:.4g} (degree {d})" for d, s in available.items())
+        def listed(table):
+            return ", ".join(f"{s:.4g} (degree {d})" for d, s in table.items())
         raise ConfigError(
             f"narrow_band.spacing = {spacing!r} is not allowed with narrow_band.refinement="
-            f"gauss: the Gauss points of this mesh (size {mesh.mesh_size:g}) have mean "
-            f"spacings {listed}; set one of them, or null and narrow_band.gauss_degree")
+            f"gauss: on this mesh (size {mesh.mesh_size:g}) the band's mean spacings are "
+            f"{listed(mean_spacings(mesh))} (the Gauss points, narrow_band.coupling="
+            f"transfer) and {listed(mean_spacings(mesh, True))} (the Gauss points and the "
+            "vertices, narrow_band.coupling=shared); set one of them with its coupling, or "
+            "null and narrow_band.gauss_degree")
     return min(close, key=close.get)
 
 
 @dataclass(frozen=True)
 class GaussCloud:
-    """The refinement particles and their wall ghosts: ``x[:n]`` the Gauss points (volume:
-    their Gauss weights), ``x[n:]`` the ghosts, ghost ``k`` valued as cloud point
-    ``ghost_parent[k]``; ``spacing`` the mean spacing, ``degree`` the rule's."""
+    """The refinement particles and their wall ghosts: ``x[:n]`` the band's points (volume:
+    their quadrature weights), ``x[n:]`` the ghosts, ghost ``k`` valued as cloud point
+    ``ghost_parent[k]``; ``spacing`` the mean spacing, ``degree`` the rule's. The last
+    ``vertices`` of the points are the mesh vertices (the shared domain particles: domain
+    particle ``k`` is cloud point ``vertex_start + k``), none without them."""
 
     x: np.ndarray
     volume: np.ndarray
@@ -103,6 +113,11 @@ class GaussCloud:
     ghost_parent: np.ndarray
     spacing: float
     degree: int
+    vertices: int = 0
+
+    @property
+    def vertex_start(self) -> int:
+        return self.n - self.vertices
 
     @property
     def size(self) -> int:
@@ -127,23 +142,40 @@ class GaussCloud:
         return np.where(ids < self.n, ids, self.ghost_parent[np.maximum(ids - self.n, 0)])
 
 
-def make_cloud(mesh, domain, degree: int, reach: float) -> GaussCloud:
-    """The Gauss points of ``mesh`` at ``degree`` with ghosts out to ``reach`` past the
+def make_cloud(mesh, domain, degree: int, reach: float, vertices: bool = False) -> GaussCloud:
+    """The Gauss points of ``mesh`` at ``degree`` (with ``vertices``: then the mesh
+    vertices, the paper's shared domain particles) with ghosts out to ``reach`` past the
     walls (module docstring)."""
     if degree not in GAUSS_DEGREES:
         raise ConfigError(f"narrow_band.gauss_degree = {degree!r} is not allowed: one of "
                           f"{', '.join(map(str, GAUSS_DEGREES))} (degree 3's rule has a "
                           "negative weight)")
     cloud = refinement_particles(mesh, degree)
-    x = cloud.x
-    near = np.flatnonzero(domain.distance_to_boundary(x) < reach)
+    x, volume, spacing = cloud.x, cloud.volume, float(cloud.spacing)
+    count = 0
+    if vertices:
+        # one rule over both kinds of point: each triangle's Gauss weights times 3/4 and a
+        # twelfth of its area at each vertex (a quarter of the lumped volume). At degree 1
+        # (the centroid) this is the triangle's exact rule of degree 2 (vertices A/12,
+        # centroid 3A/4: it integrates lambda_1^2 to A/6 and lambda_1 lambda_2 to A/12);
+        # at higher degrees a positive rule of degree 1. Sums to the area either way.
+        count = len(mesh.nodes)
+        x = np.vstack([x, mesh.nodes])
+        volume = np.concatenate([0.75 * volume, 0.25 * lumped_volume(mesh)])
+        spacing = mean_spacings(mesh, True)[degree]
+    close = domain.distance_to_boundary(x) < reach
+    # a vertex on the wall is its own image: no ghost (one would sit on it, a repeated
+    # point in its neighbours' stencils)
+    if count:
+        close[len(cloud.x) + mesh.boundary_nodes] = False
+    near = np.flatnonzero(close)
     image = 2.0 * closest_on_polylines(x[near], domain.boundary) - x[near]
     # an image inside the domain (a feature thinner than the reach) would double a point
     outside = ~domain.contains(image)
     parent = near[outside]
     return GaussCloud(np.vstack([x, image[outside]]),
-                      np.concatenate([cloud.volume, cloud.volume[parent]]), len(x),
-                      parent.astype(np.int64), float(cloud.spacing), int(degree))
+                      np.concatenate([volume, volume[parent]]), len(x),
+                      parent.astype(np.int64), spacing, int(degree), count)
 
 
 def crossing_pairs(cloud: GaussCloud) -> np.ndarray:

@@ -124,8 +124,9 @@ class GaussBandSolver(BandStepper):
     def deposit_latent_heat(self, T: np.ndarray) -> float:
         """``coupling=transfer``: the lattice band's (the transposed Eq. 34 rows). ``shared``
         (the paper's shared domain particles): each domain particle's own Eq. 38 latent term
-        ``K (psi_d^{n+1} - psi_d^n)``, psi_d read off the band (MLS-S4 rows), which does not
-        conserve the band's ``K sum_b V_b dpsi_b`` (returned, as the record of it)."""
+        ``K (psi_d^{n+1} - psi_d^n)``, psi_d its own band value (``psi_to_domain`` selects
+        the vertices of the cloud), which does not conserve the band's ``K sum_b V_b
+        dpsi_b`` (returned, as the record of it)."""
         if not self.shared:
             return super().deposit_latent_heat(T)
         now = self.psi_to_domain @ self.psi

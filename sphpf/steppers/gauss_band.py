@@ -13,10 +13,16 @@ registered family), built at a rebuild for the points new to the band only and c
 point id; (5) T stepped on the domain particles with the band's latent heat brought back
 through the transposed Eq. 34 rows, so that the heat the domain gains equals
 ``K sum_b V_b dpsi_b`` (V_b: the Gauss weights) to round-off (``narrow_band.coupling=
-transfer``). psi on the domain particles (Eq. 32's conductivity, the snapshots) is read from
-the band by MLS-S4 rows built once; with ``coupling=shared`` (the paper's shared domain
-particles) each domain particle takes its latent heat from the change of that psi instead,
-which does not conserve the band's.
+transfer``); psi on the domain particles (Eq. 32's conductivity, the snapshots) is read from
+the band by MLS-S4 rows built once. ``coupling=shared`` is the paper's (section 3: "the
+domain particles that end up within the narrow band are considered as shared particles",
+their psi used directly, not re-interpolated): the mesh vertices are band points beside the
+Gauss points (:func:`sphpf.discretization.gauss_band.make_cloud`, one quadrature rule over
+both), activated by the same rules; a vertex's T is its domain particle's (an identity
+Eq. 34 row), its psi is the domain particle's, and each domain particle takes Eq. 38's
+latent heat ``K (psi_d^{n+1} - psi_d^n)`` from its own psi. That does not conserve the
+band's ``K sum_b V_b dpsi_b`` by construction (the Gauss points' change reaches T only
+through the vertices' psi).
 
 The time step is the active operator's own bound, kept a guarantee at every rebuild: the
 unit Laplacian psi's step applies on the active points (:func:`sphpf.discretization.
@@ -137,6 +143,9 @@ class GaussBandStepper:
                                  f"choose another kernel or kernel.h ({RANDOM_WAY_OUT})")
         self.rows = gb.StencilRows(np.full(cloud.n, -1, dtype=np.int64))
         self.transfer_rows, self.transfer = band_rows.transfer_rows(cloud, disc)
+        if cloud.vertices:  # a shared particle's T is its own (Eq. 34 at a vertex: itself)
+            band_rows.store_rows(self.transfer_rows, cloud.vertex_start + np.arange(
+                cloud.vertices), sp.identity(cloud.vertices, format="csr"))
         psi0, theta0 = self._initial(problem)
         self.sets = self._first_sets(psi0, resume)
         self.safety = config.scene.dt_safety if nb.psi_dt_safety is None else nb.psi_dt_safety
@@ -160,15 +169,17 @@ class GaussBandStepper:
             "narrow_band": "on", "band_refinement": "gauss", "gauss_degree": cloud.degree,
             "band_coupling": nb.coupling,
             "band_spacing": cloud.spacing, "refinement_particles": int(cloud.n),
+            "band_vertices": int(cloud.vertices),
             "refinement_ghosts": int(cloud.size - cloud.n),
             "particle_spacing": float(disc.particles.spacing), "particles": int(self.n),
             "band_kernel": self.kernel.family, "band_stencil": "gauss",
             "build_seconds": build_seconds, "spectrum_seconds": time.perf_counter() - clock,
             "growth_screen": float(spectrum.resolution), "integrator": self.integrator,
             **disc.refit_attrs(config.kernel.gamma)}
-        log.info("%d domain particles (T); %d Gauss points of degree %d (mean spacing %.4g), "
-                 "%d ghosts; band %s rows, rho <= %.4g: dt_psi = %.4g x %d substeps, heat dt "
-                 "< %.4g", self.n, cloud.n, cloud.degree, cloud.spacing, cloud.size - cloud.n,
+        log.info("%d domain particles (T); %d band points (Gauss points of degree %d, %d of "
+                 "them shared vertices; mean spacing %.4g), %d ghosts; band %s rows, rho <= "
+                 "%.4g: dt_psi = %.4g x %d substeps, heat dt < %.4g", self.n, cloud.n,
+                 cloud.degree, cloud.vertices, cloud.spacing, cloud.size - cloud.n,
                  self.kernel.family, self.rho, solver.dt_psi, solver.substeps,
                  self.bounds.heat)
 
@@ -181,9 +192,12 @@ class GaussBandStepper:
                               "with narrow_band.refinement=gauss: particles=mesh (its "
                               "triangles hold the Gauss points)")
         self.kernel = band_kernel(config)
-        degree = gb.pick_degree(mesh, self.nb.spacing, self.nb.gauss_degree)
-        reach = 2.0 * self.kernel.h * gb.mean_spacings(mesh)[degree]
-        return gb.make_cloud(mesh, disc.domain, degree, reach)
+        # the paper's shared domain particles are band particles too (section 3): with
+        # coupling=shared the cloud holds the mesh vertices beside the Gauss points
+        shared = self.nb.coupling == "shared"
+        degree = gb.pick_degree(mesh, self.nb.spacing, self.nb.gauss_degree, shared)
+        reach = 2.0 * self.kernel.h * gb.mean_spacings(mesh, shared)[degree]
+        return gb.make_cloud(mesh, disc.domain, degree, reach, shared)
 
     def _initial(self, problem):
         """psi and theta0 on the cloud, each ghost its parent's; T is the scene's."""
@@ -220,9 +234,14 @@ class GaussBandStepper:
     def _start(self, disc, psi0, theta0, dt_psi, substeps, resume) -> None:
         """psi on the domain particles' rows, the solver on the first band."""
         cloud = self.cloud
-        interp = build_interpolants("mls_s4", self.x, cloud.x, DOMAIN_PSI_H * cloud.spacing)
-        to_domain = sp.csr_matrix((interp.N, interp.indices, interp.indptr),
-                                  shape=(self.n, cloud.size))
+        if cloud.vertices:  # the shared particles' own psi (paper section 3: no re-interpolation)
+            to_domain = sp.csr_matrix((np.ones(self.n), cloud.vertex_start + np.arange(
+                self.n), np.arange(self.n + 1)), shape=(self.n, cloud.size))
+        else:
+            interp = build_interpolants("mls_s4", self.x, cloud.x,
+                                        DOMAIN_PSI_H * cloud.spacing)
+            to_domain = sp.csr_matrix((interp.N, interp.indices, interp.indptr),
+                                      shape=(self.n, cloud.size))
         solver = self.solver = GaussBandSolver(
             disc.ops, self.params, psi0, theta0, np.full(self.n, self.T0),
             disc.particles.volume, cloud, dt_psi, substeps, to_domain, self.nb.tol,
