@@ -11,6 +11,10 @@
 # narrow_band.yaml) and the converged FD tip 2.1062.
 #   python -m sphpf.run +experiment=narrow_band_gauss
 #   python -m sphpf.run +experiment=narrow_band_gauss model.mode=6 narrow_band.kernel=mls_s4 model.theta0=0 scene.width=0
+#   python -m sphpf.run +experiment=narrow_band_gauss narrow_band.coupling=shared narrow_band.spacing=0.02 narrow_band.half_width=1.6 scene.width=0.0282843
+#     (issue 28's shared band at 0.02: degree 1 and the mesh vertices, mean spacing 0.0214; the
+#     tanh seed only, the command line's scene.width replacing the sweep's; 6 runs, 17-71 s
+#     each; docs: The narrow band, "The shared band at 0.02")
 #   python reports/narrow_band.py multirun/narrow_band/<date> multirun/narrow_band_gauss/<date> multirun/narrow_band_gauss/<date of the mode-6 run> [--full DIR ...]
 defaults:
   - override /scene: seed
