@@ -420,9 +420,11 @@ def test_the_shared_coupling_gives_each_domain_particle_its_own_latent_heat(tmp_
 STOP_AT = 33  # between the rebuilds at steps 25 and 49, and between checkpoints
 
 
-def test_a_stopped_gauss_band_run_resumes_bit_for_bit(tmp_path, monkeypatch, cache_dir):
-    overrides = [*SMALL, *GAUSS, "steps=70", "output.every=10", "output.checkpoint_every=10",
-                 "cache.enabled=true", f"cache.dir={cache_dir}"]
+@pytest.mark.parametrize("coupling", [[], ["narrow_band.coupling=shared"]])
+def test_a_stopped_gauss_band_run_resumes_bit_for_bit(tmp_path, monkeypatch, cache_dir,
+                                                      coupling):
+    overrides = [*SMALL, *GAUSS, *coupling, "steps=70", "output.every=10",
+                 "output.checkpoint_every=10", "cache.enabled=true", f"cache.dir={cache_dir}"]
     reference = load(run(composed(*overrides), tmp_path / "reference"))
     cls = METHODS["gauss_band"]
     advance = cls.advance
