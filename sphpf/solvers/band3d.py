@@ -28,11 +28,14 @@ Walls: phi and U ghosts take their mirror node's value; W^2 is even and the flux
 its wall-normal component across a wall, so a coefficient ghost takes ``(W^2, S A)`` of its
 mirror node (``S`` its flux signs, :class:`sphpf.discretization.band3d.Mirrors3`).
 The kernels are Numba over the key grid's flat arrays (``cache=True``, float64, one
-signature each); the transfer, the latent deposit, U's band step and the rebuild predicate
-are the 2D band's (:mod:`sphpf.solvers.band_kernels`).
+signature each); the transfer, the latent deposit and the rebuild predicate are the 2D
+band's (:mod:`sphpf.solvers.band_kernels`); U's band step is the 2D band's with the nodes of
+a run along x innermost (:func:`fine_heat_advance3d`).
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 from numba import njit, prange
@@ -44,7 +47,6 @@ from sphpf.solvers.band_kernels import (
     DEPOSIT_CHUNKS,
     any_diffuse,
     deposit_latent,
-    fine_heat_advance,
     first_bad,
     heat_advance_uniform,
     interpolate_rows,
@@ -56,12 +58,75 @@ from sphpf.solvers.sph_pfm3d import crystal_flux, wall_tangential
 from sphpf.solvers.sph_pfm_kernels import fill_ghosts
 
 
+def runs_of(nodes: np.ndarray) -> np.ndarray:
+    """The runs of consecutive ids in the sorted ``nodes``, as ``starts`` into it (with
+    ``len(nodes)`` last): run ``r`` is ``nodes[starts[r]:starts[r + 1]]``, the nodes
+    ``nodes[starts[r]] + 0, 1, ...`` along x. :func:`fine_heat_advance3d` loops over a run's
+    nodes innermost, so that each stencil pair reads contiguous memory (SIMD; the same sums
+    in the same order per node as a loop over the pairs innermost). The phi kernels gain
+    little from it (measured: 12 % on the coefficients, none on the update: five arrays a
+    pair and runs of about 15 nodes) and keep a node a loop."""
+    nodes = np.asarray(nodes, dtype=np.int64)
+    breaks = np.flatnonzero(np.diff(nodes) != 1) + 1
+    return np.concatenate([[0], breaks, [len(nodes)]]).astype(np.int64)
+
+
+@dataclass(frozen=True)
+class HalfStencil3:
+    """A stencil's offsets paired with their opposites: entry ``p`` is the pair ``g +
+    offsets[p]``, ``g - offsets[p]`` (one of each pair, the origin left out), with the
+    gradient rows' odd part ``(dN_o - dN_{-o}) / 2`` and the Laplacian's even part ``(L_o +
+    L_{-o}) / 2``. A sum ``sum_o (f_{g+o} - f_g) dN_o`` is ``sum_p dN_p (f_{g+o_p} -
+    f_{g-o_p})`` for odd weights: half the pairs, f_g cancels."""
+
+    offsets: np.ndarray
+    dNdx: np.ndarray
+    dNdy: np.ndarray
+    dNdz: np.ndarray
+    laplacian: np.ndarray
+
+
+#: a stencil is symmetric under o -> -o when its weights' wrong-parity part is below this
+#: fraction of their largest (round-off of the fits: about 1e-16 measured)
+SYMMETRY_TOL = 1e-10
+
+
+def half_stencil(stencil) -> HalfStencil3:
+    """The :class:`HalfStencil3` of ``stencil`` (a :class:`sphpf.discretization.
+    band_stencil3d.Stencil3`); refused (ValueError) unless its gradient
+    rows are odd and its Laplacian even under ``o -> -o`` (every lattice stencil here is:
+    the lattice and the fits are centrally symmetric)."""
+    ijk = stencil.ijk
+    index = {tuple(row): o for o, row in enumerate(ijk.tolist())}
+    opposite = np.array([index.get(tuple(row), -1) for row in (-ijk).tolist()])
+    if (opposite < 0).any():
+        raise ValueError("the 3D band stencil is not centrally symmetric (an offset lacks its "
+                         "opposite)")
+    key = (ijk[:, 2], ijk[:, 1], ijk[:, 0])  # the first nonzero of (dk, dj, di) positive
+    keep = np.flatnonzero((key[0] > 0) | ((key[0] == 0) & (key[1] > 0))
+                          | ((key[0] == 0) & (key[1] == 0) & (key[2] > 0)))
+    rows = [stencil.dNdx, stencil.dNdy, stencil.dNdz]
+    scale = max(float(np.abs(np.concatenate(rows)).max()), 1e-300)
+    if any(np.abs(d + d[opposite]).max() > SYMMETRY_TOL * scale for d in rows) or \
+            np.abs(stencil.laplacian - stencil.laplacian[opposite]).max() > \
+            SYMMETRY_TOL * np.abs(stencil.laplacian).max():
+        raise ValueError("the 3D band stencil's gradient rows are not odd (or its Laplacian "
+                         "not even) under o -> -o")
+    half = opposite[keep]
+    return HalfStencil3(np.ascontiguousarray(stencil.offsets[keep]),
+                        *(np.ascontiguousarray(0.5 * (d[keep] - d[half])) for d in rows),
+                        np.ascontiguousarray(0.5 * (stencil.laplacian[keep]
+                                                    + stencil.laplacian[half])))
+
+
 @njit(cache=True, parallel=True)
 def band_coefficients3d(phi, nodes, offsets, dNdx, dNdy, dNdz, walls, eps4, W0, rotation,
                         coef):
     """``coef[g] = (W^2, A_x, A_y, A_z)`` of (KR1c) at ``nodes`` (inside coefficient nodes),
-    from Eq. 19's gradient over the shared stencil (:func:`sphpf.solvers.sph_pfm3d.
-    crystal_flux`, the particles' pointwise piece). On a wall (``walls[g]``, a bit per
+    from Eq. 19's gradient over the shared stencil's pairs (``offsets`` and the weights of
+    :func:`half_stencil`: ``sum_p dN_p (phi_{g+o} - phi_{g-o})``, Eq. 19's sum with its odd
+    weights, in half the work), then :func:`sphpf.solvers.sph_pfm3d.crystal_flux` (the
+    particles' pointwise piece). On a wall (``walls[g]``, a bit per
     axis) the wall-normal component is 0, as phi's even extension makes it: the stencil
     gives it to round-off only, and at a box corner, where every component vanishes, the
     direction of a round-off gradient would set W(n) anywhere in its range (measured: W^2
@@ -69,15 +134,14 @@ def band_coefficients3d(phi, nodes, offsets, dNdx, dNdy, dNdz, walls, eps4, W0, 
     in phi)."""
     for k in prange(nodes.shape[0]):
         g = nodes[k]
-        phi_g = phi[g]
         gx = 0.0
         gy = 0.0
         gz = 0.0
-        for o in range(offsets.shape[0]):
-            d = phi[g + offsets[o]] - phi_g
-            gx += d * dNdx[o]
-            gy += d * dNdy[o]
-            gz += d * dNdz[o]
+        for p in range(offsets.shape[0]):  # the pairs g +- o (the half stencil)
+            d = phi[g + offsets[p]] - phi[g - offsets[p]]
+            gx += d * dNdx[p]
+            gy += d * dNdy[p]
+            gz += d * dNdz[p]
         gx, gy, gz = wall_tangential(gx, gy, gz, walls[g])
         coef[g, 0], coef[g, 1], coef[g, 2], coef[g, 3] = crystal_flux(gx, gy, gz, rotation,
                                                                       eps4, W0)
@@ -105,25 +169,50 @@ def copy_mirrors(field, ghosts, sources):
 @njit(cache=True, parallel=True)
 def band_advance3d(phi, U_band, nodes, offsets, dNdx, dNdy, dNdz, lap, coef, dt, tau0, W0,
                    coupling, phi_out, dphi):
-    """One Euler step of (KR3) at the active nodes (module docstring): ``phi_out[k]``,
-    ``dphi[k] +=``; the pointwise update is the particles' and the 2D band's
+    """One Euler step of (KR3) at the active nodes (module docstring) over the half
+    stencil's pairs (as :func:`band_coefficients3d`: ``div A = sum_p dN_p . (A_{g+o} -
+    A_{g-o})``, the diffusion's two terms of a pair under their one even weight):
+    ``phi_out[k]``, ``dphi[k] +=``; the pointwise update is the particles' and the 2D band's
     (:func:`sphpf.models.karma_rappel.phase_field_increment`)."""
     for k in prange(nodes.shape[0]):
         g = nodes[k]
         phi_g = phi[g]
         c_g = coef[g, 0]
-        A0, A1, A2 = coef[g, 1], coef[g, 2], coef[g, 3]
         diffusion = 0.0
         div_A = 0.0
-        for o in range(offsets.shape[0]):
-            j = g + offsets[o]
-            diffusion += (c_g + coef[j, 0]) * lap[o] * (phi[j] - phi_g)
-            div_A += ((coef[j, 1] - A0) * dNdx[o] + (coef[j, 2] - A1) * dNdy[o]
-                      + (coef[j, 3] - A2) * dNdz[o])
+        for p in range(offsets.shape[0]):  # the pairs g +- o (the half stencil)
+            j = g + offsets[p]
+            i = g - offsets[p]
+            diffusion += lap[p] * ((c_g + coef[j, 0]) * (phi[j] - phi_g)
+                                   + (c_g + coef[i, 0]) * (phi[i] - phi_g))
+            div_A += ((coef[j, 1] - coef[i, 1]) * dNdx[p] + (coef[j, 2] - coef[i, 2]) * dNdy[p]
+                      + (coef[j, 3] - coef[i, 3]) * dNdz[p])
         increment = karma_rappel.phase_field_increment(0.5 * diffusion, div_A, phi_g,
                                                        U_band[k], c_g, dt, tau0, W0, coupling)
         phi_out[k] = phi_g + increment
         dphi[k] += increment
+
+
+@njit(cache=True, parallel=True)
+def fine_heat_advance3d(U, nodes, runs, offsets, lap, dt, diffusivity, source, share, out):
+    """U on the band (KR4) at the active nodes (in the ``runs`` of :func:`runs_of`): the 2D
+    band's :func:`sphpf.solvers.band_kernels.fine_heat_advance`, ``out[k] = U_g + dt D lap U
+    + share source_k``, over the half stencil's pairs (``offsets``, ``lap``: the even
+    Laplacian weights of :func:`half_stencil`) with the run's nodes innermost."""
+    for r in prange(runs.shape[0] - 1):
+        k0 = runs[r]
+        g0 = nodes[k0]
+        n = runs[r + 1] - k0
+        U_g = U[g0:g0 + n]
+        heat = np.zeros(n)
+        for p in range(offsets.shape[0]):  # the pairs g +- o (the half stencil)
+            U_j = U[g0 + offsets[p]:g0 + offsets[p] + n]
+            U_i = U[g0 - offsets[p]:g0 - offsets[p] + n]
+            w = lap[p]
+            for t in range(n):
+                heat[t] += w * ((U_j[t] - U_g[t]) + (U_i[t] - U_g[t]))
+        for t in range(n):
+            out[k0 + t] = U_g[t] + dt * diffusivity * heat[t] + share * source[k0 + t]
 
 
 class Band3Stepper:
@@ -140,6 +229,7 @@ class Band3Stepper:
         self.ops, self.params = ops, params
         self.psi = np.ascontiguousarray(phi, dtype=np.float64)
         self.offsets = stencil.offsets
+        self.half = half_stencil(stencil)  # the phi kernels' pairs g +- o
         self.dNdx, self.dNdy, self.dNdz = stencil.dNdx, stencil.dNdy, stencil.dNdz
         self.lap = stencil.laplacian
         self.rotation = np.ascontiguousarray(rotation, dtype=np.float64)
@@ -176,6 +266,7 @@ class Band3Stepper:
         self.active = np.ascontiguousarray(sets.active, dtype=np.int64)
         self.coefficient = np.ascontiguousarray(
             sets.coefficient[lattice.inside[sets.coefficient]], dtype=np.int64)
+        self.active_runs = runs_of(self.active)
         self.watch = np.ascontiguousarray(sets.watch, dtype=np.int64)
         self.walls = lattice.walls
         self.mirrors = mirrors
@@ -245,12 +336,13 @@ class Band3Stepper:
         """(KR1c)'s coefficients on the coefficient nodes (the ghosts mirrored), then one
         (KR3) step on the active nodes into ``_psi_out``, its change added to ``dpsi``."""
         p, m = self.params, self.mirrors
-        band_coefficients3d(self.psi, self.coefficient, self.offsets, self.dNdx, self.dNdy,
-                            self.dNdz, self.walls, p.eps4, p.W0, self.rotation, self._coef)
+        h = self.half
+        band_coefficients3d(self.psi, self.coefficient, h.offsets, h.dNdx, h.dNdy, h.dNdz,
+                            self.walls, p.eps4, p.W0, self.rotation, self._coef)
         mirror_coefficients(self._coef, m.coefficient_ghosts, m.coefficient_sources,
                             m.coefficient_signs)
-        band_advance3d(self.psi, self.T_band, self.active, self.offsets, self.dNdx, self.dNdy,
-                       self.dNdz, self.lap, self._coef, self.dt_psi, p.tau0, p.W0, p.coupling,
+        band_advance3d(self.psi, self.T_band, self.active, h.offsets, h.dNdx, h.dNdy, h.dNdz,
+                       h.laplacian, self._coef, self.dt_psi, p.tau0, p.W0, p.coupling,
                        self._psi_out, self.dpsi)
 
     def _step_fine_heat(self, dpsi) -> None:
@@ -259,8 +351,9 @@ class Band3Stepper:
         share = self.latent / self.fine_substeps
         dt = self.dt_psi / self.fine_substeps
         for _ in range(self.fine_substeps):
-            fine_heat_advance(self.U_fine, self.active, self.offsets, self.lap, dt,
-                              self.params.diffusivity, dpsi, share, self._U_out)
+            fine_heat_advance3d(self.U_fine, self.active, self.active_runs, self.half.offsets,
+                                self.half.laplacian, dt, self.params.diffusivity, dpsi, share,
+                                self._U_out)
             scatter(self._U_out, self.active, self.U_fine)
             self._mirror_fine()
 
