@@ -9,12 +9,15 @@ takes far longer):
   cache level: the bandwidth the steps are compared with;
 - per kind and size: ``pf`` (a phase-field step: Eq. 37 and one heat step, Eq. 38), ``heat``
   (a heat step alone), ``matrix`` (a heat step ``T += dt L T`` by the folded Laplacian as a
-  sparse matrix, as scene ``heat`` steps in 2D and 3D) and ``fd`` (the finite-difference
-  baseline's step on as many cells: the phase field's in 2D, the 7-point heat matrix's in
-  3D, where no particle phase field exists yet, so 3D measures ``matrix`` and ``fd``):
-  seconds per step (best of ``--repeats``), pair updates per second (stencil pairs per step
-  over the time), the bytes a step must move at least (every array it reads or writes once,
-  at its actual dtype) and that rate as a fraction of the triad's;
+  sparse matrix, as scene ``heat`` steps in 2D and 3D), ``fd`` (the finite-difference
+  baseline's phase-field step on as many cells: Kobayashi's in 2D, Karma and Rappel's
+  19-point one in 3D, :mod:`sphpf.solvers.fd3d`) and, Karma and Rappel's model on the
+  lattice bands (:mod:`sphpf.bench.band`), ``band`` (the geometry's band: the 2D band in
+  the square, the 3D band in the octant) and ``band2d`` (in 3D runs: the 2D band beside
+  the 3D one, so that one run compares them): seconds per step (best of ``--repeats``),
+  pair updates per second (stencil pairs per step over the time; the phase-field kinds
+  also node updates per second), the bytes a step must move at least (every array it reads
+  or writes once, at its actual dtype) and that rate as a fraction of the triad's;
 - the discretization's build time per centre, its neighbours per particle and the bytes
   per particle of its interpolant set, the spectrum check's time (the stability bound), and
   the peak resident memory per particle (each size in its own process);
@@ -44,6 +47,7 @@ from numba import get_num_threads, njit, prange
 
 from sphpf import ConfigError
 from sphpf.approx import FAMILIES
+from sphpf.bench.band import measure_band, measure_fd3d
 from sphpf.config import Config, DiskGeometry, KernelConfig, ParticlesConfig, SquareGeometry
 from sphpf.discretization.build import discretize
 from sphpf.geometry.solids import BoxGeometry
@@ -51,13 +55,15 @@ from sphpf.models.kobayashi import KobayashiParams
 from sphpf.scenes.dendrite import SeedScene
 from sphpf.scenes.heat import HeatScene
 from sphpf.solvers import fd
-from sphpf.solvers.fd_heat3d import seven_point_laplacian
 from sphpf.solvers.sph_pfm import Stepper
 from sphpf.stability import forward_euler_report
 
-KINDS = ("pf", "heat", "matrix", "fd")
-#: the kinds each ``--geometry`` measures (3D: no particle phase-field step yet)
-GEOMETRY_KINDS = {"square": KINDS, "box": ("matrix", "fd")}
+KINDS = ("pf", "heat", "matrix", "fd", "band", "band2d")
+#: the kinds each ``--geometry`` measures by default (3D: no particle pf step in the bench)
+GEOMETRY_KINDS = {"square": ("pf", "heat", "matrix", "fd"),
+                  "box": ("matrix", "fd", "band", "band2d")}
+#: the kinds a ``--geometry`` also takes on request (``--kinds``)
+EXTRA_KINDS = {"square": ("band",), "box": ()}
 TRIAD_DOUBLES = 1 << 26  # 3 arrays of 512 MiB: past any last-level cache
 
 
@@ -190,9 +196,7 @@ def measure_particles(n: int, kinds, kernel: str, repeats: int, spectrum: bool,
 def measure_fd(n: int, repeats: int, geometry: str) -> dict:
     """The finite-difference baseline's step on about ``n`` cells."""
     if geometry == "box":
-        cells = int(round(n ** (1 / 3)))
-        return matrix_step(seven_point_laplacian(cells, 1.0 / cells), np.ones(cells**3), 1e-9,
-                           repeats)
+        return measure_fd3d(n, repeats)
     cells = int(round(math.sqrt(n)))
     dx = 1.0 / cells
     xc = (np.arange(cells) + 0.5) * dx
@@ -221,6 +225,10 @@ def measure_size(n: int, kinds, kernel: str, repeats: int, spectrum: bool,
         out.update(measure_particles(n, kinds, kernel, repeats, spectrum, geometry))
     if "fd" in kinds:
         out["fd"] = measure_fd(n, repeats, geometry)
+    if "band" in kinds:
+        out["band"] = measure_band(n, repeats, 3 if geometry == "box" else 2)
+    if "band2d" in kinds:
+        out["band2d"] = measure_band(n, repeats, 2)
     peak = peak_rss()
     count = out.get("particles", n)
     out.update(peak_bytes=peak, peak_bytes_per_particle=peak / count,
@@ -296,18 +304,38 @@ def markdown(report: dict) -> str:
              f"Triad bandwidth: {report['triad_bytes_per_second'] / 1e9:.2f} GB/s. Kernel "
              f"{report['kernel']} on lattice particles in the unit "
              f"{'cube' if report.get('geometry') == 'box' else 'square'}.", "",
-             "| kind | size | s / step | ns / item-step | pair updates / s | MB / step | "
-             "GB/s | of triad |", "|---|---|---|---|---|---|---|---|"]
+             "| kind | size | s / step | ns / item-step | node updates / s | pair updates / s | "
+             "MB / step | GB/s | of triad |", "|---|---|---|---|---|---|---|---|---|"]
     for size in report["sizes"].values():
         for kind in KINDS:
             if kind in size:
                 e = size[kind]
                 rate = e["bytes_per_step"] / e["seconds_per_step"]
+                nodes = e.get("node_updates_per_second")
                 lines.append(
                     f"| {kind} | {e['size']:,} | {e['seconds_per_step']:.4g} | "
                     f"{1e9 * e['seconds_per_step'] / e['size']:.1f} | "
+                    f"{'' if nodes is None else f'{nodes:.3g}'} | "
                     f"{e['pair_updates_per_second']:.3g} | {e['bytes_per_step'] / 1e6:.1f} | "
-                    f"{rate / 1e9:.2f} | {100 * e['bandwidth_fraction']:.0f} % |")
+                    f"{rate / 1e9:.3g} | {100 * e['bandwidth_fraction']:.2g} % |")
+    bands = [(label, size[k]) for label, size in report["sizes"].items()
+             for k in ("band", "band2d") if k in size]
+    if bands:
+        lines += ["", "Bands (Karma-Rappel, ``sphpf.bench.band``; size: active nodes; a node "
+                  "update is one phi substep of one active node, U on the band and the coarse "
+                  "heat included):", "",
+                  "| size label | kind | active | coefficient nodes | stencil | phi substeps | "
+                  "U substeps | domain particles | seed R / box | ns / node update |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
+        for label, size in report["sizes"].items():
+            for k in ("band", "band2d"):
+                if k in size:
+                    e = size[k]
+                    lines.append(
+                        f"| {label} | {k} | {e['size']:,} | {e['coefficient_nodes']:,} | "
+                        f"{e['stencil']} | {e['substeps']} | {e['fine_substeps']} | "
+                        f"{e['domain_particles']:,} | {e['radius']:.3g} / {e['length']:g} | "
+                        f"{1e9 / e['node_updates_per_second']:.0f} |")
     lines += ["", "| size | particles | neighbours / particle | rows B / particle | build s | "
               "build us / centre | spectrum s | peak MiB | peak KiB / particle (above start) |",
               "|---|---|---|---|---|---|---|---|---|"]
@@ -349,8 +377,9 @@ def main(argv=None) -> int:
                         help="elements per triad array (default: 3 x 512 MiB)")
     parser.add_argument("--worker", type=float, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
-    allowed = GEOMETRY_KINDS[args.geometry]
-    kinds = [k for k in (args.kinds or ",".join(allowed)).split(",") if k]
+    allowed = GEOMETRY_KINDS[args.geometry] + EXTRA_KINDS[args.geometry]
+    kinds = [k for k in (args.kinds or ",".join(GEOMETRY_KINDS[args.geometry])).split(",")
+             if k]
     if not set(kinds) <= set(allowed):
         parser.error(f"--kinds {','.join(kinds)} is not allowed with --geometry "
                      f"{args.geometry}: {', '.join(allowed)}")
@@ -383,7 +412,3 @@ def main(argv=None) -> int:
     (out / "benchmark.md").write_text(markdown(report))
     print(markdown(report))
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
