@@ -4,4 +4,5 @@ import sys
 
 from sphpf.bench import main
 
-sys.exit(main())
+if __name__ == "__main__":  # not on import (the docs' autodoc imports every module)
+    sys.exit(main())

@@ -31,8 +31,10 @@ from sphpf.solvers.band_kernels import DEPOSIT_CHUNKS
 
 #: the case the band kinds scale: (band, particle) spacings in W0; active nodes at radius 5
 SPACINGS = (0.8, 1.6)
-#: about this many active nodes at seed radius 5 (3D: ~ R^2, measured 3380; 2D: ~ R)
+#: about this many active nodes at seed radius 5 after the first steps (measured: 3380 in
+#: 3D, 15,391 at R = 14.9, so ~ R^1.4 there, the band's width fixed; 2D: ~ R)
 ACTIVE_AT_5 = {3: 3380, 2: 233}
+GROWTH = {3: 1.4, 2: 1.0}
 #: the largest seed radius (2D: its box's particles grow as R^2 while its band grows as R)
 MAX_RADIUS = {3: 60.0, 2: 100.0}
 
@@ -51,8 +53,8 @@ def composed(*overrides):
 def band_case(n: int, dimension: int) -> tuple[list[str], float, float]:
     """The overrides of a band of about ``n`` active nodes, its seed radius and box edge."""
     band, particles = SPACINGS
-    power = 0.5 if dimension == 3 else 1.0
-    radius = min(max(5.0, 5.0 * (n / ACTIVE_AT_5[dimension]) ** power), MAX_RADIUS[dimension])
+    radius = min(max(5.0, 5.0 * (n / ACTIVE_AT_5[dimension]) ** (1.0 / GROWTH[dimension])),
+                 MAX_RADIUS[dimension])
     length = particles * math.ceil((3.2 * radius) / particles)
     if dimension == 3:
         scene = ["scene=kr_steady_tip", "geometry=octant"]
