@@ -48,6 +48,7 @@ from numba import get_num_threads, njit, prange
 from sphpf import ConfigError
 from sphpf.approx import FAMILIES
 from sphpf.bench.band import measure_band, measure_fd3d
+from sphpf.bench.timing import best_seconds
 from sphpf.config import Config, DiskGeometry, KernelConfig, ParticlesConfig, SquareGeometry
 from sphpf.discretization.build import discretize
 from sphpf.geometry.solids import BoxGeometry
@@ -100,17 +101,6 @@ def bench_config(n: int, kernel: str, geometry: str = "square") -> Config:
     return config
 
 
-def _best(step, repeats: int, inner: int) -> float:
-    step()  # compiled and warm
-    best = math.inf
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(inner):
-            step()
-        best = min(best, (time.perf_counter() - start) / inner)
-    return best
-
-
 def peak_rss() -> int:
     """This process's peak resident bytes (VmHWM: unlike ru_maxrss, not inherited from the
     parent across fork and exec)."""
@@ -151,7 +141,7 @@ def matrix_step(matrix, T: np.ndarray, dt: float, repeats: int) -> dict:
         T[:] = T + dt * (matrix @ T)
 
     inner = max(3, int(2e6 // max(matrix.nnz, 1)))
-    seconds = _best(step, repeats, inner)
+    seconds = best_seconds(step, repeats, inner)
     return {"size": matrix.shape[0], "seconds_per_step": seconds,
             "pair_updates_per_second": matrix.nnz / seconds,
             "bytes_per_step": _nbytes(matrix.data, matrix.indices, matrix.indptr) + 3 * T.nbytes}
@@ -186,7 +176,7 @@ def measure_particles(n: int, kinds, kernel: str, repeats: int, spectrum: bool,
         inner = max(3, int(2e6 // max(count, 1)))
         for kind in particle_kinds:
             step = stepper.step if kind == "pf" else stepper.heat_step
-            seconds = _best(step, repeats, inner)
+            seconds = best_seconds(step, repeats, inner)
             out[kind] = {"size": count, "seconds_per_step": seconds,
                          "pair_updates_per_second": ops.indptr[-1] / seconds,
                          "bytes_per_step": particle_bytes(stepper, kind)}
@@ -202,7 +192,7 @@ def measure_fd(n: int, repeats: int, geometry: str) -> dict:
     xc = (np.arange(cells) + 0.5) * dx
     r = np.hypot(*np.meshgrid(xc - 0.5, xc - 0.5))
     state = fd.new_state(0.5 * (1.0 - np.tanh((r - 0.1) / 0.02)), np.zeros_like(r))
-    seconds = _best(lambda: fd.step(state, KobayashiParams(), dx, 1e-6, 9), repeats,
+    seconds = best_seconds(lambda: fd.step(state, KobayashiParams(), dx, 1e-6, 9), repeats,
                     max(3, int(2e6 // cells**2)))
     fields = (state.psi, state.T, state.psi_new, state.T_new, state.eps2, state.flux_a,
               state.flux_b, state.heat_coefficient)

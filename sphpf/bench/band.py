@@ -25,6 +25,7 @@ import time
 
 import numpy as np
 
+from sphpf.bench.timing import best_seconds
 from sphpf.models.karma_rappel import KarmaRappelParams
 from sphpf.solvers import fd3d
 from sphpf.solvers.band_kernels import DEPOSIT_CHUNKS
@@ -100,15 +101,8 @@ def measure_band(n: int, repeats: int, dimension: int) -> dict:
     stepper = build(config, scene.problem(config), True)
     build_seconds = time.perf_counter() - start
     solver = stepper.solver
-    for _ in range(3):  # compiled and warm
-        solver.step()
     inner = max(3, int(2e6 // (81 * len(solver.active) * solver.substeps)))
-    best = math.inf
-    for _ in range(repeats):
-        began = time.perf_counter()
-        for _ in range(inner):
-            solver.step()
-        best = min(best, (time.perf_counter() - began) / inner)
+    best = best_seconds(solver.step, repeats, inner, warm=3)
     updates = len(solver.active) * solver.substeps
     return {"size": int(len(solver.active)), "seconds_per_step": best,
             "node_updates_per_second": updates / best,
@@ -135,14 +129,7 @@ def measure_fd3d(n: int, repeats: int) -> dict:
     def step():
         fd3d.step(state, params, dx, dt, 19, rotation, unit)
 
-    step()
-    inner = max(3, int(2e6 // cells**3))
-    best = math.inf
-    for _ in range(repeats):
-        began = time.perf_counter()
-        for _ in range(inner):
-            step()
-        best = min(best, (time.perf_counter() - began) / inner)
+    best = best_seconds(step, repeats, max(3, int(2e6 // cells**3)))
     # phi, U read; phi_new, U_new written; W^2 and A (4 fields) written and read; the unit
     fields = (state.psi, state.T, state.psi_new, state.T_new, unit)
     return {"size": cells**3, "seconds_per_step": best,
