@@ -153,7 +153,8 @@ def main(dirs: list[str]) -> None:
                     "particles everywhere (`heat`), the octant's side `box`. V: the slope of "
                     "the tip along x over the last 100 tau0; rho: a parabola fitted to the "
                     "phi = 0 contour of the plane z = 0 within scene.fit_depth = 4 W0 of the "
-                    "tip (`wide`: within 10 W0), averaged over the last 100 tau0; P = rho V / 2D, sigma* = 2 D d0 / "
+                    "tip (`wide`: within 10 W0), averaged over the last 100 tau0; "
+                    "P = rho V / 2D, sigma* = 2 D d0 / "
                     f"(rho^2 V). Karma & Rappel 1996, Table I: {references}. The 3D Ivantsov "
                     f"paraboloid of Delta = {undercooling:g} has P = {ivantsov:.4f}. `wall / "
                     "(D/V)`: the far wall's distance from the tip in diffusion lengths.")

@@ -1,0 +1,71 @@
+"""Study ``kr_steady_tip_3d`` (the 3D Karma-Rappel steady tip on the 3D band): the report's
+3D Ivantsov Peclet number against the exponential integral's tabulated value, the export
+of the band's final phi as VTK image data read back, and a reduced run whose early tip
+velocity is the study's."""
+
+import base64
+import math
+import re
+
+import numpy as np
+import pytest
+import xarray as xr
+from conftest import composed, report_module
+
+from sphpf.diagnostics import last_crossing
+from sphpf.export import write_vti
+from sphpf.io import load
+from sphpf.runner import run
+
+
+def test_the_3d_ivantsov_peclet_number_inverts_delta_of_p():
+    """Delta = P e^P E1(P): at P = 1, e E1(1) = 2.718281828 x 0.219383934 = 0.596347
+    (E1(1) from Abramowitz & Stegun, Table 5.1), so Delta = 0.596347 gives P = 1."""
+    report = report_module("kr_steady_tip_3d")
+    assert report.ivantsov_peclet(math.e * 0.219383934) == pytest.approx(1.0, abs=1e-8)
+    # and the paraboloid grows more slowly than the 2D parabola at the same Delta
+    assert report.ivantsov_peclet(0.45) < 1.0
+
+
+def test_the_fine_phi_exports_as_image_data_with_x_fastest(tmp_path):
+    field = np.arange(4 * 3 * 2, dtype=np.float32).reshape(4, 3, 2) / 10.0  # [x, y, z]
+    coords = {f"fine_{a}": (f"fine_{a}", 0.8 * np.arange(n))
+              for a, n in zip("xyz", field.shape, strict=True)}
+    ds = xr.Dataset({"phi_fine": (("fine_x", "fine_y", "fine_z"), field)}, coords=coords)
+    (path,) = write_vti(ds, tmp_path)
+    text = path.read_text()
+    assert 'WholeExtent="0 3 0 2 0 1"' in text and 'Spacing="0.8 0.8 0.8"' in text
+    payload = base64.b64decode(re.search(r'format="binary">\s*(\S+)\s*<', text).group(1))
+    count = int(np.frombuffer(payload[:4], "<u4")[0])
+    values = np.frombuffer(payload[4:], "<f4")
+    assert count == values.nbytes == field.nbytes
+    # VTK's point (i, j, k) is the value at i + nx (j + ny k)
+    for i, j, k in ((1, 0, 0), (0, 2, 0), (3, 1, 1)):
+        assert values[i + 4 * (j + 3 * k)] == field[i, j, k]
+
+
+# The reduced case: the study's run (experiments/kr_steady_tip_3d.yaml: band 0.8 W0 over heat
+# particles at 3.2 W0, Delta 0.45, eps4 0.0171, a 10 W0 seed) in a 48 W0 octant to t = 40
+# (the last record at 40.49), V the slope over the records from t = 20. The heat has not
+# reached the wall by then: the 96 W0 octant gives the same V to 1e-9, and the study's own V
+# over the same records (its run in the 288 W0 octant, reports/results/kr_steady_tip_3d) is
+# the reduced run's to 6e-9 (measured). The tolerance, 1e-4, fails any change of the method
+# or of its steps; the heat particles at 2.4 W0 instead of 3.2 move V by +1.0 %, the
+# all-particle run at 0.8 W0 by +4.9 %.
+REDUCED = ["+experiment=kr_steady_tip_3d", "geometry.length=48", "t_end=40",
+           "scene.velocity_window=20", "output.plot=false"]
+STUDY_V_40 = 0.18471190  # W0 / tau0: the study's slope over its records t = 20.2-40.5
+
+
+def test_reduced_run_early_velocity_matches_the_study(tmp_path):
+    ds = load(run(composed(*REDUCED, base=()), tmp_path))
+    assert ds.attrs["status"] == "completed"
+    measured = float(ds.tip_velocity.values[-1])
+    print(f"V(40) = {measured:.8f} against the study's {STUDY_V_40:.8f} "
+          f"({measured / STUDY_V_40 - 1:+.2e})")
+    assert measured == pytest.approx(STUDY_V_40, rel=1e-4)
+    # the band's final phi (phi_fine, float32) holds the tip the probe read on the key grid,
+    # to float32's rounding of phi (1e-7 of it, over a slope of about 0.5 / W0)
+    axis = ds.phi_fine.values[:, 0, 0]
+    assert last_crossing(ds.fine_x.values, axis, 0.0) == pytest.approx(
+        float(ds.tip_phi0.values[-1]), abs=1e-5)
