@@ -26,6 +26,17 @@ SMOKE_STUDY = {name: ["geometry.length=1.2"] for name in
 # fewer than two a interface width, so the mesh stays at 0.04 on a disk of radius 1
 SMOKE_STUDY["narrow_band_gauss"] = ["particles.spacing=0.04", "geometry.radius=1.0",
                                     "geometry.centre=[1.0,1.0]"]
+# the 3D study's octant must be a whole number of its heat particles' 3.2 W0 (and hold its
+# 10 W0 seed): 32 W0 to t = 10
+SMOKE_STUDY["kr_steady_tip_3d"] = ["geometry.length=32", "t_end=10", "scene.record_interval=2",
+                                   "scene.velocity_window=5"]
+
+
+def smoke_overrides(name: str, scene: str) -> list[str]:
+    """The scene's smoke overrides, a study's own replacing those of the same key."""
+    merged = {item.split("=", 1)[0]: item for item in SMOKE.get(scene, [])}
+    merged.update({item.split("=", 1)[0]: item for item in SMOKE_STUDY.get(name, [])})
+    return list(merged.values())
 STUDIES = {"approximation", "diffusion_1d", "shape_parameter", "kernels", "grid_anisotropy",
            "particle_distribution", "pf_parameters", "multi_seed", "irregular_domain",
            "speed_vs_error", "time_step"}
@@ -47,8 +58,7 @@ def test_experiment_composes_and_runs_at_smoke_size(name, tmp_path):
         scene = cfg.scene.name
         # one job of the sweep: the first value of every swept key, at smoke size
         first = [f"{key}={str(values).split(',')[0]}" for key, values in sweep.items()]
-        overrides = [f"+experiment={name}", *first, *SMOKE.get(scene, []),
-                     *SMOKE_STUDY.get(name, [])]
+        overrides = [f"+experiment={name}", *first, *smoke_overrides(name, scene)]
         cfg = compose(config_name="config", overrides=overrides)
     if name in STUDIES:  # the paper's studies put psi on every particle, as measured
         assert not cfg.narrow_band.enabled
