@@ -110,9 +110,16 @@ class NarrowBandConfig:
     # active set's edge
     rebuild_margin: float = 0.5
     # U on the band too (one conductivity): the heat equation stepped on the active nodes at
-    # the band's resolution, its ring fed from the domain particles (one-way coupling)
+    # the band's resolution, its ring fed from the domain particles (one-way coupling; in 3D
+    # see fine_heat_ring and fine_heat_feedback)
     fine_heat: bool = False
     fine_heat_rkl2: bool = False  # U on the band by RKL2 where it takes fewer stages than substeps
+    # 3D band with fine_heat: the domain particles a particle spacing inside the active set
+    # take the band's U after each heat step (two-way coupling): none, inject (the node's U)
+    # or average (the trilinear hat's volume-weighted mean)
+    fine_heat_feedback: str = "none"
+    # 3D band with fine_heat: U to the ring from the particles by trilinear or tricubic rows
+    fine_heat_ring: str = "trilinear"
     # the band's psi (and U) stencil: the kernel family's weights (plain) or corrected to an
     # isotropic leading error (isotropic: band_stencil.isotropic)
     stencil: str = "plain"

@@ -151,6 +151,81 @@ def test_the_octants_wall_ghosts_are_mirror_nodes_with_odd_normal_flux():
     assert lattice.volume.sum() == pytest.approx(4.0**3, rel=1e-14)  # walls: half cells
 
 
+def test_the_tricubic_ring_rows_are_exact_on_tensor_cubics():
+    """``narrow_band.fine_heat_ring=tricubic``: each ring row (4 particles per axis, mirror
+    particles past a wall) sums to 1 and reproduces every tensor-product cubic
+    ``x^a y^b z^c`` (a, b, c <= 3) at the nodes whose 4^3 donors lie inside the box; the
+    trilinear rows reproduce degree 1 only (the error of x^2 at such a node is
+    ``f (1 - f) S^2``, S = 3.2)."""
+    stepper = stepper_of("particles.spacing=3.2", "narrow_band.fine_heat_ring=tricubic",
+                         t_end=0.0)
+    lattice, solver, m = stepper.lattice, stepper.solver, stepper.m
+    ring = solver.ring
+    row_of, index, weight = solver._ring_rows
+    rows = weight[row_of[ring]]
+    np.testing.assert_allclose(rows.sum(axis=1), 1.0, rtol=0, atol=1e-14)
+    keys = lattice.indices(ring) - lattice.pad
+    count = lattice.cells // m  # the last particle's key along each axis
+    cell = np.minimum(keys // m, count - 1)
+    interior = ((cell >= 1) & (cell + 2 <= count)).all(axis=1)
+    assert interior.sum() > 100
+    x_node = lattice.points(ring[interior])
+    x_particle = stepper.x
+    for a, b, c in [(0, 0, 0), (1, 2, 3), (3, 3, 3), (2, 0, 1), (3, 1, 0)]:
+        f = x_particle[:, 0]**a * x_particle[:, 1]**b * x_particle[:, 2]**c
+        got = (weight[row_of[ring[interior]]] * f[index[row_of[ring[interior]]]]).sum(axis=1)
+        exact = x_node[:, 0]**a * x_node[:, 1]**b * x_node[:, 2]**c
+        np.testing.assert_allclose(got, exact, rtol=1e-11, atol=1e-9 * np.abs(exact).max())
+    linear = stepper.rows
+    f = x_particle[:, 0]**2
+    lin = (linear.weight[linear.row_of[ring[interior]]] *
+           f[linear.index[linear.row_of[ring[interior]]]]).sum(axis=1)
+    assert np.abs(lin - x_node[:, 0]**2).max() == pytest.approx(0.25 * 3.2**2, rel=1e-9)
+
+
+def test_a_tricubic_ring_brings_the_coarse_heat_band_to_the_all_particle_run(tmp_path):
+    """Heat particles at 3.2 W0 (four band spacings) under the band at 0.8 W0, against
+    every particle at 0.8 W0 (the default isotropic_lap4 stencil on both): U to the band's
+    ring by tricubic rows instead of trilinear ones takes the tip's error at t = 10 from
+    -0.27 % to -0.07 % and V's from -0.85 % to -0.03 % (measured: trilinear 11.84221,
+    0.52424; tricubic 11.86593, 0.52855; particles 11.87422, 0.52872). Feeding the band's
+    U back into the particles it covers (``fine_heat_feedback=inject``) does not: 11.84003,
+    0.52366 (docs: The narrow band, "In 3D")."""
+    coarse = [*BAND, "particles.spacing=3.2", "narrow_band.stencil=isotropic_lap4"]
+    full = tip_and_velocity(load(run(composed(*CASE, *PARTICLES, "solver.stencil=auto",
+                                              base=()), tmp_path / "particles")))
+    errors = {}
+    for ring in ("trilinear", "tricubic"):
+        ds = load(run(composed(*CASE, *coarse, f"narrow_band.fine_heat_ring={ring}",
+                               base=()), tmp_path / ring))
+        assert ds.attrs["fine_heat_ring"] == ring
+        errors[ring] = np.abs(np.subtract(tip_and_velocity(ds), full))
+    assert (errors["tricubic"] < 0.5 * errors["trilinear"]).all()
+    assert errors["tricubic"][0] < 0.002 * full[0]
+
+
+def test_the_fed_particles_take_the_bands_u_and_the_balance_books_it():
+    """``narrow_band.fine_heat_feedback``: after a step each fed particle (a particle
+    spacing or more inside the active set, none a donor of the ring) holds its node's U on
+    the band (inject) or its trilinear hat's volume mean (average), and the particles' heat
+    is the latent heat released plus what the feedback injected, to round-off."""
+    for mode in ("inject", "average"):
+        stepper = stepper_of(f"narrow_band.fine_heat_feedback={mode}", t_end=3.0)
+        solver = stepper.solver
+        fed = solver.feedback_particles
+        assert len(fed) > 10
+        fine = (solver.U_fine[solver.feedback_nodes] * solver.feedback_weights).sum(axis=1)
+        np.testing.assert_allclose(solver.T[fed], fine, rtol=0, atol=1e-15)
+        if mode == "inject":
+            np.testing.assert_array_equal(solver.feedback_nodes[:, 0],
+                                          stepper.particle_nodes[fed])
+        ring_rows = stepper.rows.row_of[solver.ring]
+        donors = np.unique(stepper.rows.index[ring_rows][stepper.rows.weight[ring_rows] > 0])
+        assert not np.isin(fed, donors).any()
+        balance = stepper.heat_gained() - solver.latent_released - solver.feedback_heat
+        assert abs(balance) < 1e-12 * solver.latent_released
+
+
 def test_a_stopped_band_run_resumes_bit_for_bit(tmp_path, monkeypatch):
     """Stopped at step 23 (before the band's rebuild near step 40) and resumed, the band's
     records and final fields equal the uninterrupted run's."""
@@ -232,3 +307,18 @@ def test_the_bands_effective_anisotropy_is_the_all_particle_runs():
     full = equilibrium_fit([*PARTICLES, "solver.stencil=isotropic_lap4"], 0.0171)
     assert abs(band["eps4"] - full["eps4"]) < 1e-6
     assert band["eps4"] == pytest.approx(0.0171, rel=0.05)
+
+
+@pytest.mark.parametrize("overrides, message", [
+    (["narrow_band.fine_heat_feedback=yes"], r"narrow_band.fine_heat_feedback = 'yes' is not "
+                                             r"allowed: none or inject or average"),
+    (["narrow_band=on", "narrow_band.fine_heat_feedback=inject"],
+     r"narrow_band.fine_heat_feedback = 'inject' is not allowed: none without "
+     r"narrow_band.fine_heat"),
+    (["narrow_band.fine_heat_ring=cubic"], r"narrow_band.fine_heat_ring = 'cubic' is not "
+                                           r"allowed: trilinear or tricubic"),
+])
+def test_the_3d_bands_coupling_keys_are_checked_in_one_line(overrides, message):
+    with pytest.raises(ConfigError, match=message) as refusal:
+        validate(composed(*CASE, *BAND, *overrides, base=()))
+    assert "\n" not in str(refusal.value)

@@ -214,6 +214,97 @@ def ring3(lattice: Lattice3, sets: BandSets) -> np.ndarray:
     return np.flatnonzero(read)
 
 
+def feedback_particles3(lattice: Lattice3, sets: BandSets, particle_nodes: np.ndarray,
+                        reach_cells: int) -> np.ndarray:
+    """The domain particles that take U back from the band (``narrow_band.
+    fine_heat_feedback``): those whose node (``particle_nodes``) has every node within
+    ``reach_cells`` along each axis active (the walls' mirror images counted, the key grid
+    mirrored about its wall nodes). With ``reach_cells`` at least one particle spacing less
+    one band spacing, no ring node lies in such a particle's trilinear cells, so the ring's
+    donors are never overwritten (explicit interpolation both ways, as on an overlapping
+    grid)."""
+    cells = lattice.cells
+    pad = lattice.pad
+    active = np.zeros(lattice.size, bool)
+    active[sets.active] = True
+    inside = active.reshape(lattice.shape)[pad:pad + cells[2] + 1, pad:pad + cells[1] + 1,
+                                           pad:pad + cells[0] + 1]
+    deep = ndimage.minimum_filter(inside.astype(np.uint8), size=2 * int(reach_cells) + 1,
+                                  mode="mirror").astype(bool)
+    k, rest = np.divmod(particle_nodes, lattice.shape[1] * lattice.shape[2])
+    j, i = np.divmod(rest, lattice.shape[2])
+    return np.flatnonzero(deep[k - pad, j - pad, i - pad])
+
+
+def feedback_rows3(lattice: Lattice3, nodes: np.ndarray, m: int,
+                   average: bool) -> tuple[np.ndarray, np.ndarray]:
+    """How the fed particles at band ``nodes`` read the band's U: ``(ids, weights)``, each
+    ``(len(nodes), k)``, ``U_d = sum_k weights[d, k] U[ids[d, k]]``. ``average``: the
+    trilinear hat of the particle spacing (``m`` band spacings) weighted by the nodes' cell
+    volumes, normalised (full weighting: the transpose of the ring's rows, the latent
+    deposit's own weights; the inside nodes only, which the walls' even extension makes the
+    whole hat's average); else the node itself (injection)."""
+    nodes = np.asarray(nodes, dtype=np.int64)
+    if not average:
+        return nodes[:, None].copy(), np.ones((len(nodes), 1))
+    d = np.arange(-(m - 1), m)
+    dk, dj, di = (a.ravel() for a in np.meshgrid(d, d, d, indexing="ij"))
+    hat = (1 - np.abs(di) / m) * (1 - np.abs(dj) / m) * (1 - np.abs(dk) / m)
+    k, rest = np.divmod(nodes, lattice.ny * lattice.nx)
+    j, i = np.divmod(rest, lattice.nx)
+    K, J, I = k[:, None] + dk, j[:, None] + dj, i[:, None] + di
+    valid = (I >= 0) & (I < lattice.nx) & (J >= 0) & (J < lattice.ny) & (K >= 0) & \
+        (K < lattice.shape[0])
+    ids = np.where(valid, lattice.flat(I, J, K), nodes[:, None])
+    weights = np.where(valid, hat * lattice.volume[ids], 0.0)
+    weights /= weights.sum(axis=1, keepdims=True)
+    return np.ascontiguousarray(ids), np.ascontiguousarray(weights)
+
+
+def tricubic_rows(lattice: Lattice3, m: int, grid: np.ndarray, n_domain: int):
+    """As :func:`trilinear_rows`, but Lagrange-cubic over the 4 particles per axis around
+    the node's cell (weights of ``f`` at -1, 0, 1, 2; a donor past a wall is its mirror
+    particle, U's even extension): the ring's interpolation to fourth order. Rows sum to 1,
+    some weights are negative (interpolation only: the latent heat keeps the trilinear
+    rows)."""
+    rows = TransferRows(np.full(lattice.size, -1, dtype=np.int64))
+    count = np.array(grid.shape[::-1])  # particles along x, y, z
+    last_cell = count - 2
+
+    def lagrange(f):
+        return np.stack([-f * (f - 1) * (f - 2) / 6, (f + 1) * (f - 1) * (f - 2) / 2,
+                         -(f + 1) * f * (f - 2) / 2, (f + 1) * f * (f - 1) / 6], axis=-1)
+
+    def transfer(ids) -> int:
+        ids = np.asarray(ids, dtype=np.int64)
+        todo = ids[rows.row_of[ids] < 0]
+        if not todo.size:
+            return 0
+        keys = lattice.indices(todo) - lattice.pad
+        cell = np.minimum(keys // m, last_cell)
+        w = lagrange((keys - cell * m) / m)  # (n, 3 axes, 4)
+        columns, weights = [], []
+        for a in range(4):
+            for b in range(4):
+                for c in range(4):
+                    shift = np.array([c, b, a]) - 1
+                    p = cell + shift
+                    p = np.where(p < 0, -p, np.where(p > count - 1, 2 * (count - 1) - p, p))
+                    columns.append(grid[p[:, 2], p[:, 1], p[:, 0]])
+                    weights.append(w[:, 0, c] * w[:, 1, b] * w[:, 2, a])
+        matrix = sp.coo_matrix((np.column_stack(weights).ravel(),
+                                (np.repeat(np.arange(len(todo)), 64),
+                                 np.column_stack(columns).ravel())),
+                               shape=(len(todo), n_domain)).tocsr()
+        matrix.sum_duplicates()
+        matrix.eliminate_zeros()
+        matrix.sort_indices()
+        store_rows(rows, todo, matrix)
+        return len(todo)
+
+    return rows, transfer
+
+
 def band_margin3(lattice: Lattice3, phase: np.ndarray, sets: BandSets) -> float:
     """Smallest distance from the phase = 0.5 isosurface to the active set's edge (0: it
     left the band), as :func:`sphpf.discretization.band.band_margin`."""

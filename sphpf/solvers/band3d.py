@@ -22,7 +22,11 @@ the first):
   rows, held over the substeps;
 - the domain particles: ``U_d += dt D sum_j L_dj (U_j - U_d) + 1/2 sum_b (V_b / V_d)
   W_bd dphi_b``, the band's latent heat through the transposed rows (one-way coupling: the
-  band's U is not read back), so ``sum_d V_d dU_d = 1/2 sum_b V_b dphi_b`` to round-off.
+  band's U is not read back), so ``sum_d V_d dU_d = 1/2 sum_b V_b dphi_b`` to round-off;
+  with :meth:`Band3Stepper.set_feedback` the particles a particle spacing inside the band
+  then take the band's U (``narrow_band.fine_heat_feedback``, the heat it moves counted in
+  ``feedback_heat``), and with :meth:`Band3Stepper.set_ring_rows` the ring reads its own
+  rows (``narrow_band.fine_heat_ring=tricubic``).
 
 Walls: phi and U ghosts take their mirror node's value; W^2 is even and the flux A odd in
 its wall-normal component across a wall, so a coefficient ghost takes ``(W^2, S A)`` of its
@@ -250,6 +254,9 @@ class Band3Stepper:
         self._indices = ops.indices.astype(np.int32 if total < 2**31 else np.int64)
         self.U_fine = np.zeros(len(self.psi)) if self.fine_substeps else None
         self.latent_released = 0.0  # 1/2 sum_b V_b dphi_b so far (the balance's left side)
+        self.feedback_particles = np.zeros(0, dtype=np.int64)  # U read back from the band
+        self.feedback_nodes = np.zeros(0, dtype=np.int64)
+        self.feedback_heat = 0.0  # sum_d V_d (U_band - U_d) injected so far
         self.steps = 0
         self._fill(self.T)
 
@@ -271,6 +278,7 @@ class Band3Stepper:
         self.walls = lattice.walls
         self.mirrors = mirrors
         self.row_of, self.row_index, self.row_weight = rows.row_of, rows.index, rows.weight
+        self._ring_rows = (self.row_of, self.row_index, self.row_weight)
         if (ring is None) != (self.U_fine is None):
             raise ValueError("U on the band needs its ring, and only it takes one")
         if ring is not None:
@@ -286,6 +294,27 @@ class Band3Stepper:
         self._dpsi_step = np.zeros(count)
         self._U_out = np.zeros(count)
 
+    def set_ring_rows(self, rows) -> None:
+        """The ring's own rows (a :class:`sphpf.discretization.band_rows.TransferRows`, e.g.
+        :func:`sphpf.discretization.band3d.tricubic_rows`) for U from the domain particles;
+        the latent heat and the new nodes' U keep the band's (trilinear) rows."""
+        if (rows.row_of[self.ring] < 0).any():
+            raise ValueError("a ring node of U on the band has no ring row")
+        self._ring_rows = (rows.row_of, rows.index, rows.weight)
+
+    def set_feedback(self, particles: np.ndarray, nodes: np.ndarray,
+                     weights: np.ndarray) -> None:
+        """The domain particles (``particles``) that take U from the band after each heat
+        step (``narrow_band.fine_heat_feedback``): ``U_d = sum_k weights[d, k]
+        U_band[nodes[d, k]]`` (active nodes; :func:`sphpf.discretization.band3d.
+        feedback_rows3`)."""
+        if self.U_fine is None and len(particles):
+            raise ValueError("U read back from the band needs U on the band")
+        self.feedback_particles = np.ascontiguousarray(particles, dtype=np.int64)
+        self.feedback_nodes = np.ascontiguousarray(nodes, dtype=np.int64)
+        self.feedback_weights = np.ascontiguousarray(weights, dtype=np.float64)
+        self._volume_fed = 1.0 / self.inverse_volume[self.feedback_particles]
+
     def seed_fine(self, nodes: np.ndarray) -> None:
         """U on the band at ``nodes`` (new to it) from the domain particles."""
         values = np.empty(len(nodes))
@@ -300,8 +329,8 @@ class Band3Stepper:
     def step(self) -> None:
         fine = self.U_fine is not None
         if fine:  # the ring from the domain particles; the active nodes keep their own U
-            interpolate_rows(self.T, self.ring, self.row_of, self.row_index, self.row_weight,
-                             self._U_ring)
+            row_of, index, weight = self._ring_rows
+            interpolate_rows(self.T, self.ring, row_of, index, weight, self._U_ring)
             scatter(self._U_ring, self.ring, self.U_fine)
             self._mirror_fine()
         else:
@@ -329,6 +358,13 @@ class Band3Stepper:
                     self.latent, self.band_volume, self.inverse_volume, self._T_new,
                     self._deposit)
             self.T, self._T_new = self._T_new, self.T
+            self._fill(self.T)
+        if len(self.feedback_particles):  # the band's U back into the particles it covers
+            fine_U = np.einsum("dk,dk->d", self.U_fine[self.feedback_nodes],
+                               self.feedback_weights)
+            self.feedback_heat += float(self._volume_fed @
+                                        (fine_U - self.T[self.feedback_particles]))
+            self.T[self.feedback_particles] = fine_U
             self._fill(self.T)
         self.steps += 1
 
@@ -367,10 +403,12 @@ class Band3Stepper:
         key grid with its wall ghosts, U with its ghosts and on the band, the step count,
         the time steps, the latent heat released) and U's substeps on the band (read back
         by the scene's stepper at a resume)."""
-        return {**band_state(self), "fine_substeps": np.array(self.fine_substeps)}
+        return {**band_state(self), "fine_substeps": np.array(self.fine_substeps),
+                "feedback_heat": np.array(self.feedback_heat)}
 
     def restore(self, state: dict[str, np.ndarray]) -> None:
         restore_band_state(self, state)
+        self.feedback_heat = float(state.get("feedback_heat", 0.0))
 
     def needs_rebuild(self) -> bool:
         return bool(any_diffuse(self.psi, self.watch, *self.diffuse))

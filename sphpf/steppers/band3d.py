@@ -2,7 +2,10 @@
 lattice band of spacing ``narrow_band.spacing`` around the interface, U on the coarse
 domain lattice particles everywhere (``particles=lattice``, a whole multiple of the band's
 spacing) and, with ``narrow_band.fine_heat``, on the band's nodes too; stepped by
-:class:`sphpf.solvers.band3d.Band3Stepper` over :mod:`sphpf.discretization.band3d`.
+:class:`sphpf.solvers.band3d.Band3Stepper` over :mod:`sphpf.discretization.band3d`. With
+U on the band, ``narrow_band.fine_heat_ring`` picks the ring's rows from the particles
+(trilinear or tricubic) and ``narrow_band.fine_heat_feedback`` feeds the band's U back
+into the particles it covers (none, inject, average; docs: The narrow band, "In 3D").
 
 The 2D lattice band's design (:mod:`sphpf.steppers.band`) in 3D: the index sets on the
 phase ``(phi + 1) / 2`` (``narrow_band.tol``, ``half_width``, ``rebuild_margin`` in
@@ -54,6 +57,15 @@ from sphpf.steppers.particles import check_3d, discretized
 
 log = logging.getLogger(__name__)
 
+#: ``narrow_band.fine_heat_feedback``: a particle takes the band's U when every node within
+#: this many particle spacings (along each axis) is active
+FEEDBACK_REACH = 1
+#: ``narrow_band.fine_heat_feedback``: none (one-way coupling), inject (a fed particle takes
+#: its node's U), average (the trilinear hat's volume-weighted mean of the band's U)
+FEEDBACKS = ("none", "inject", "average")
+#: ``narrow_band.fine_heat_ring``: the ring's rows from the particles
+RINGS = ("trilinear", "tricubic")
+
 #: the band's index sets, checkpointed as ``band.<name>``
 BAND_SETS = tuple(f.name for f in dataclasses.fields(band.BandSets))
 
@@ -78,7 +90,14 @@ def check_band3d(config, params) -> None:
         (fixed_dt(config) != "auto", "dt", fixed_dt(config), "auto or null on the 3D band "
          "(each field at its own bound)"),
         (nb.fine_heat_rkl2, "narrow_band.fine_heat_rkl2", nb.fine_heat_rkl2,
-         "false on the 3D band")]
+         "false on the 3D band"),
+        (nb.fine_heat_feedback not in FEEDBACKS, "narrow_band.fine_heat_feedback",
+         nb.fine_heat_feedback, " or ".join(FEEDBACKS)),
+        (nb.fine_heat_feedback != "none" and not nb.fine_heat,
+         "narrow_band.fine_heat_feedback", nb.fine_heat_feedback,
+         "none without narrow_band.fine_heat (it reads U on the band)"),
+        (nb.fine_heat_ring not in RINGS, "narrow_band.fine_heat_ring", nb.fine_heat_ring,
+         " or ".join(RINGS))]
     for bad, key, value, allowed in refused:
         if bad:
             fail(key, value, allowed)
@@ -147,7 +166,10 @@ class LatticeBand3Stepper:
             heat_substeps = int(resume["heat_substeps"])
             fine_substeps = int(resume["fine_substeps"])
         m, grid = band3d.particle_lattice(lattice, self.x, disc.particles.spacing)
+        self.m = m
         self.rows, self.transfer = band3d.trilinear_rows(lattice, m, grid, self.n)
+        self.ring_rows, self.ring_transfer = band3d.tricubic_rows(lattice, m, grid, self.n) \
+            if nb.fine_heat_ring == "tricubic" else (None, None)
         # a domain particle is a band node (the aligned lattices): phi there by index
         keys = np.rint((self.x - lattice.origin) / lattice.spacing).astype(np.int64)
         self.particle_nodes = lattice.flat(keys[:, 0], keys[:, 1], keys[:, 2])
@@ -163,6 +185,8 @@ class LatticeBand3Stepper:
             "band_kernel": self.kernel.family, "band_transfer": "trilinear",
             "fine_heat": "on" if nb.fine_heat else "off",
             "fine_heat_substeps": int(fine_substeps), "lattice_nodes": int(lattice.size),
+            "fine_heat_feedback": nb.fine_heat_feedback,
+            "fine_heat_ring": nb.fine_heat_ring if nb.fine_heat else "none",
             "integrator": "euler", "build_seconds": build_seconds,
             "spectrum_seconds": spectrum_seconds, "growth_screen": float(spectrum.resolution)}
         log.info("%d domain particles (U), band spacing %g: %s stencil of %d, unit-Laplacian "
@@ -198,6 +222,8 @@ class LatticeBand3Stepper:
             self.rebuild_log.update(unpack("rebuild", resume))
         solver.set_band(self.sets, lattice, self.rows, band3d.mirrors3(lattice, self.sets),
                         ring)
+        self._set_feedback()
+        self._set_ring_rows(ring)
         if ring is not None and resume is None:
             solver.seed_fine(np.concatenate([self.sets.active, ring]))
             copy_mirrors(solver.U_fine, lattice.ghost_ids, lattice.ghost_source)
@@ -238,9 +264,32 @@ class LatticeBand3Stepper:
         if ring is not None:
             solver.seed_fine(sets.new)
         self.sets = sets
+        self._set_feedback()
+        self._set_ring_rows(ring)
         for key, value in zip(self.rebuild_log, (solver.steps, added, len(sets.active),
                                                  time.perf_counter() - began), strict=True):
             self.rebuild_log[key].append(value)
+
+    def _set_ring_rows(self, ring) -> None:
+        """``narrow_band.fine_heat_ring=tricubic``: the ring's own rows (built for its new
+        nodes), read by the solver's ring interpolation instead of the trilinear ones."""
+        if self.ring_rows is None or ring is None:
+            return
+        self.ring_transfer(ring)
+        self.solver.set_ring_rows(self.ring_rows)
+
+    def _set_feedback(self) -> None:
+        """``narrow_band.fine_heat_feedback``: the particles whose node lies a particle
+        spacing (``m`` band spacings, :data:`FEEDBACK_REACH`) or more inside the active set
+        take U from the band after each heat step (:func:`sphpf.discretization.band3d.
+        feedback_particles3`)."""
+        if self.nb.fine_heat_feedback == "none":
+            return
+        reach = FEEDBACK_REACH * self.m
+        fed = band3d.feedback_particles3(self.lattice, self.sets, self.particle_nodes, reach)
+        ids, weights = band3d.feedback_rows3(self.lattice, self.particle_nodes[fed], self.m,
+                                             self.nb.fine_heat_feedback == "average")
+        self.solver.set_feedback(fed, ids, weights)
 
     def state(self) -> dict[str, np.ndarray]:
         return {**self.solver.state(),
@@ -280,7 +329,8 @@ class LatticeBand3Stepper:
     def attrs(self) -> dict:
         return {**self.attrs_built, **self.clock.attrs(),
                 "band_rebuild_seconds": float(sum(self.rebuild_log["seconds"])),
-                "band_rows_built": int(self.rows.count)}
+                "band_rows_built": int(self.rows.count),
+                "fine_heat_feedback_heat": float(self.solver.feedback_heat)}
 
     def blow_up(self) -> str | None:
         low_high = PHASE_RANGE[self.params.name]

@@ -68,6 +68,11 @@ def check_band_keys(config, spacing_unit: str = "") -> None:
     for key in ("fine_heat", "fine_heat_rkl2"):
         if not isinstance(getattr(nb, key), bool):
             fail(f"narrow_band.{key}", getattr(nb, key), "true or false")
+    if dimension(config.geometry.name) == 2:  # the 3D band's coupling keys
+        for key, default in (("fine_heat_feedback", "none"), ("fine_heat_ring", "trilinear")):
+            if getattr(nb, key) != default:
+                fail(f"narrow_band.{key}", getattr(nb, key), f"{default} in 2D (the 3D "
+                     "band's)")
     # 3D's kinds are the 3D band's own (band_stencil3d.KINDS, checked by check_band3d)
     if dimension(config.geometry.name) == 2 and nb.stencil not in band_stencil.STENCILS:
         fail("narrow_band.stencil", nb.stencil, " or ".join(band_stencil.STENCILS))
