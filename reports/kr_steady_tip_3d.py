@@ -40,7 +40,7 @@ REFERENCES = {"phase field": (0.312, 0.063), "numerical solvability": (0.324, 0.
 DEPTHS = (2.0, 4.0, 8.0, 16.0, 32.0)  # W0 behind the tip read by the parabola fits
 STEADY = 0.005  # the issue's steadiness: V changes by less than this over the last tenth
 WALL_LENGTHS = 6.0  # the issue's far-wall distance, in diffusion lengths D / V
-COLUMNS = {"band": "band", "heat": "heat", "box": "box", "t_end": "t end",
+COLUMNS = {"model.eps4": "eps4", "band": "band", "heat": "heat", "box": "box", "t_end": "t end",
            "steady_velocity": "V", "steady_velocity_change": "V change, last tenth",
            "rho": "rho", "P": "P", "P error": "P error", "sigma": "sigma*",
            "sigma error": "sigma* error", "rho_wide": "rho wide", "P_wide": "P wide",
@@ -70,6 +70,7 @@ def run_numbers(path: str) -> dict:
                "box": length, "t_end": float(t[-1]), "rho": rho, "rho_wide": rho_wide,
                "wall_lengths": (length - float(ds.tip_phi0.values[-1])) * velocity / diffusivity,
                "band_nodes": int(ds.band_particles.values[-1]),
+               "tip_end": float(ds.tip_phi0.values[-1]),
                "wall_s": float(ds.attrs["wall_seconds"]),
                "peak_GB": float(ds.attrs["peak_memory_kb"]) / 1e6}
     for suffix, radius in (("", rho), ("_wide", rho_wide)):
@@ -127,8 +128,9 @@ def verdict(row: pd.Series) -> str:
              f"the far wall {row['wall_lengths']:.2f} diffusion lengths ahead of the tip "
              f"({'at least' if row['wall_lengths'] >= WALL_LENGTHS else 'under'} 6)",
              f"{row['wall_s'] / 3600:.2f} h wall, {row['peak_GB']:.2f} GB peak"]
-    return (f"Band {row['band']:g} W0 over heat {row['heat']:g}, box {row['box']:g}, "
-            f"to t = {row['t_end']:g}: " + "; ".join(parts) + ".")
+    return (f"eps4 = {row['model.eps4']:g}, band {row['band']:g} W0 over heat "
+            f"{row['heat']:g}, box {row['box']:g}, to t = {row['t_end']:g}: "
+            + "; ".join(parts) + ".")
 
 
 def main(dirs: list[str]) -> None:
@@ -137,7 +139,7 @@ def main(dirs: list[str]) -> None:
                  | table["status"].str.startswith("interrupted")].copy()
     extra = pd.DataFrame([run_numbers(p) for p in done["result"]], index=done.index)
     done = done.drop(columns=[c for c in extra if c in done]).join(extra)
-    done = done.sort_values(["band", "box", "t_end"])
+    done = done.sort_values(["model.eps4", "band", "box", "t_end"])
     phase_field_p, phase_field_sigma = REFERENCES["phase field"]
     done["P error"] = done["P"] / phase_field_p - 1.0
     done["sigma error"] = done["sigma"] / phase_field_sigma - 1.0
@@ -146,8 +148,8 @@ def main(dirs: list[str]) -> None:
     references = "; ".join(f"{name}: P = {p}, sigma* = {s}" for name, (p, s) in
                            REFERENCES.items())
     report = Report(dirs[0], "The 3D Karma-Rappel steady tip on the narrow band",
-                    f"Delta = {undercooling:g}, eps4 = {done['model.eps4'].iloc[0]:g} "
-                    "(raw: the band's stencil reads an input 0.0171 as 0.017093 on the 3D "
+                    f"Delta = {undercooling:g}, eps4 as each row says (the study's 0.0171 "
+                    "raw: the band's stencil reads an input 0.0171 as 0.017093 on the 3D "
                     "anisotropy test), D = 2 (lambda = 3.19, d0 = 0.2770 W0), a sphere seed "
                     "at the octant's corner; phi and U on the band (`band`, W0), U on heat "
                     "particles everywhere (`heat`), the octant's side `box`. V: the slope of "
@@ -164,23 +166,23 @@ def main(dirs: list[str]) -> None:
     report.table(shown)
     report.text(" ".join(verdict(row) for _, row in done.iterrows()))
 
-    finest = done.sort_values(["band", "box"], ascending=[True, False]).iloc[0]
-    depths = depth_table(finest)
-    wide = depths[depths["depth"] == DEPTHS[-1]].set_index("plane")
-    report.text(
-        "The tip radius against the depth the parabola reads, on the final phi of the band "
-        f"{finest['band']:g} run (plane z = 0 through the x axis along [010]; y = z between "
-        "the fins, along [011]; P and sigma* with the run's steady V). The 3D tip is no "
-        "paraboloid of revolution: near the tip the fit reads the tip's own curvature, "
-        f"further back the cross-sections flatten. Read {DEPTHS[-1]:g} W0 back, P is "
-        + ", ".join(f"{wide.loc[p, 'P']:.3f} ({p})" for p in wide.index)
-        + f", against the Ivantsov {ivantsov:.3f}.\n\n"
-        + depths.to_markdown(index=False, floatfmt=".4g"))
+    for _, row in done.iterrows():
+        depths = depth_table(row)
+        wide = depths[depths["depth"] == DEPTHS[-1]].set_index("plane")
+        report.text(
+            f"eps4 = {row['model.eps4']:g}: the tip radius against the depth the parabola "
+            "reads, on the run's final phi (plane z = 0 through the x axis along [010]; "
+            "y = z between the fins, along [011]; P and sigma* with the run's steady V). "
+            "Near the tip the fit reads the tip's own curvature, deeper fits the shape "
+            f"behind it. Read {DEPTHS[-1]:g} W0 back, P is "
+            + ", ".join(f"{wide.loc[p, 'P']:.3f} ({p})" for p in wide.index)
+            + f", against the Ivantsov {ivantsov:.3f}.\n\n"
+            + depths.to_markdown(index=False, floatfmt=".4g"))
 
     figure, axes = subplots(1, 2, size=(6.0, 4.4))
     for k, (_, row) in enumerate(done.iterrows()):
         ds = load(row["result"])
-        label = f"band {row['band']:g}, box {row['box']:g}"
+        label = f"eps4 {row['model.eps4']:g}, box {row['box']:g}"
         axes[0, 0].plot(ds.t.values, ds.tip_velocity.values, color=f"C{k}", label=label)
         axes[0, 1].plot(ds.t.values, ds.tip_radius.values, color=f"C{k}", lw=0.8,
                         label=f"{label}, fit 4 W0")  # the study's fit_depth
@@ -201,18 +203,36 @@ def main(dirs: list[str]) -> None:
     report.figure(figure, "velocity_radius",
                   "V and the tip radius against time; the black lines are Karma & Rappel's "
                   "V = 2 D P / rho and rho = d0 / (sigma* P) of Table I. "
-                  + steadiness(done))
+                  + steadiness(done) + " " + trends(done))
 
     from matplotlib.figure import Figure
 
-    figure = Figure(figsize=(6.0, 5.6), dpi=120)
-    ds = load(finest["result"])
-    draw_crystal(figure.add_subplot(1, 1, 1, projection="3d"), ds, 0.0, True)
+    figure = Figure(figsize=(5.6 * len(done), 5.6), dpi=120)
+    for k, (_, row) in enumerate(done.iterrows()):
+        axes = figure.add_subplot(1, len(done), k + 1, projection="3d")
+        draw_crystal(axes, load(row["result"]), 0.0, True)
+        axes.set_title(f"eps4 = {row['model.eps4']:g}: " + axes.get_title(), fontsize=9)
     report.figure(figure, "crystal",
-                  f"The band {finest['band']:g} run's crystal at t = {finest['t_end']:g}, the "
-                  "phi = 0 surface of the band's final phi unfolded from the octant, the tip "
-                  f"along x at {float(ds.tip_phi0.values[-1]):.1f} W0.")
+                  "The runs' crystals at their end, the phi = 0 surface of the band's final "
+                  "phi unfolded from the octant (" + ", ".join(
+                      f"eps4 = {row['model.eps4']:g}: the tip along x at "
+                      f"{row['tip_end']:.1f} W0, t = {row['t_end']:g}"
+                      for _, row in done.iterrows()) + ").")
     report.write()
+
+
+def trends(done: pd.DataFrame) -> str:
+    """Which way V and rho move over each run's last tenth, and where V was slowest."""
+    parts = []
+    for _, row in done.iterrows():
+        ds = load(row["result"])
+        t, velocity, radius = ds.t.values, ds.tip_velocity.values, ds.tip_radius.values
+        late = t >= t[-1] - 0.1 * (t[-1] - t[0])
+        slowest = int(np.nanargmin(velocity))
+        parts.append(f"eps4 = {row['model.eps4']:g}: V slowest at t = {t[slowest]:.0f} "
+                     f"({velocity[slowest]:.4f}), rho {radius[late][0]:.2f} -> "
+                     f"{radius[late][-1]:.2f} W0 over the last tenth")
+    return "; ".join(parts) + "."
 
 
 def steadiness(done: pd.DataFrame) -> str:
