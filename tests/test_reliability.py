@@ -144,7 +144,12 @@ def band_difference(a, b) -> float:
 
 # ~20-35 s each on 2 loaded cores (two CLI starts and two loops): in the default suite,
 # because CI must show that a killed run resumes to the same numbers
-@pytest.mark.parametrize("solver", ["sph_pfm", "fd", "band", "kr"])
+# the band's and kr's kills in the default suite (every variable bit for bit); the particles'
+# and the grid's in the slow one (their resume is the same driver path, which the default
+# suite also takes through a real process by SIGTERM for fd and band, and in process for
+# the particles in test_integrators' stop-and-resume cases)
+@pytest.mark.parametrize("solver", [pytest.param("sph_pfm", marks=pytest.mark.slow),
+                                    pytest.param("fd", marks=pytest.mark.slow), "band", "kr"])
 def test_sigkill_then_resume_equals_an_uninterrupted_run(solver, tmp_path):
     base = () if solver == "kr" else ("geometry=square", "particles=lattice")
     reference = load(run(composed(*KILLABLE[solver], base=base), tmp_path / "ref"))
