@@ -16,6 +16,7 @@ from conftest import composed, report_module
 from sphpf import ConfigError
 from sphpf.discretization import band_rows
 from sphpf.discretization import gauss_band as gb
+from sphpf.discretization import gauss_cloud as gc
 from sphpf.geometry import meshing, shapes
 from sphpf.io import load
 from sphpf.neighbors import CellGrid
@@ -58,13 +59,13 @@ def quadratic(x):
 def test_gauss_points_cover_the_mesh_and_ghosts_mirror_the_walls():
     domain = shapes.square(1.0)
     mesh = meshing.mesh(domain, 0.05)
-    cloud = gb.make_cloud(mesh, domain, 2, 0.1)
+    cloud = gc.make_cloud(mesh, domain, 2, 0.1)
     a, b, c = (mesh.nodes[mesh.triangles[:, k]] for k in range(3))
     u, v = b - a, c - a
     area = 0.5 * np.abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]).sum()
     assert cloud.volume[:cloud.n].sum() == pytest.approx(1.0, rel=1e-12)
     assert area == pytest.approx(1.0, rel=1e-12)
-    assert cloud.spacing == pytest.approx(gb.mean_spacings(mesh)[2], rel=1e-12)
+    assert cloud.spacing == pytest.approx(gc.mean_spacings(mesh)[2], rel=1e-12)
     ghosts = cloud.x[cloud.n:]
     parents = cloud.x[cloud.ghost_parent]
     assert len(ghosts) > 0 and not domain.contains(ghosts).any()
@@ -86,16 +87,16 @@ def test_the_shared_band_adds_the_vertices_with_a_rule_of_degree_two():
     domain = shapes.square(1.0)
     mesh = meshing.mesh(domain, 0.05)
     exact = 1.0 + 1.0 - 0.5 + 0.5 / 3.0 + 0.25 - 0.7 / 3.0
-    cloud = gb.make_cloud(mesh, domain, 1, 0.1, vertices=True)
+    cloud = gc.make_cloud(mesh, domain, 1, 0.1, vertices=True)
     assert (cloud.n, cloud.vertices) == (len(mesh.triangles) + len(mesh.nodes), len(mesh.nodes))
     np.testing.assert_array_equal(cloud.x[cloud.vertex_start:cloud.n], mesh.nodes)
     points, volume = cloud.x[:cloud.n], cloud.volume[:cloud.n]
     assert volume.min() > 0 and volume @ quadratic(points) == pytest.approx(exact, rel=1e-13)
-    centroids = gb.make_cloud(mesh, domain, 1, 0.1)
+    centroids = gc.make_cloud(mesh, domain, 1, 0.1)
     n = centroids.n
     assert abs(centroids.volume[:n] @ quadratic(centroids.x[:n]) - exact) > 1e-6
     assert cloud.spacing == pytest.approx(np.sqrt(1.0 / cloud.n), rel=1e-12)
-    assert cloud.spacing == pytest.approx(gb.mean_spacings(mesh, True)[1], rel=1e-12)
+    assert cloud.spacing == pytest.approx(gc.mean_spacings(mesh, True)[1], rel=1e-12)
     wall = cloud.vertex_start + mesh.boundary_nodes
     assert len(wall) and not np.isin(cloud.ghost_parent, wall).any()
     assert domain.distance_to_boundary(cloud.x[cloud.n:]).min() > 0.1 * cloud.spacing
@@ -109,7 +110,7 @@ def test_ghosts_take_the_flux_reflected_across_the_wall():
     from sphpf.solvers.gauss_band import reflect_parent_rows, wall_reflection
 
     domain = shapes.square(1.0)
-    cloud = gb.make_cloud(meshing.mesh(domain, 0.05), domain, 2, 0.1)
+    cloud = gc.make_cloud(meshing.mesh(domain, 0.05), domain, 2, 0.1)
     ghosts = cloud.x[cloud.n:]
     beyond_x = (ghosts[:, 0] < 0) | (ghosts[:, 0] > 1)
     beyond_y = (ghosts[:, 1] < 0) | (ghosts[:, 1] > 1)
@@ -124,7 +125,7 @@ def test_ghosts_take_the_flux_reflected_across_the_wall():
     np.testing.assert_allclose(coef[cloud.n:, 2], sign_b * parent[:, 2], atol=1e-12)
 
     disk = shapes.disk(1.0, (0.0, 0.0))
-    cloud = gb.make_cloud(meshing.mesh(disk, 0.1), disk, 2, 0.2)
+    cloud = gc.make_cloud(meshing.mesh(disk, 0.1), disk, 2, 0.2)
     coef = np.zeros((cloud.size, 3))
     coef[:cloud.n] = np.random.default_rng(1).normal(size=(cloud.n, 3))
     reflect_parent_rows(coef, cloud.ghost_ids, cloud.ghost_parent, wall_reflection(cloud))
@@ -142,15 +143,15 @@ def test_ghosts_take_the_flux_reflected_across_the_wall():
 @pytest.mark.parametrize("degree,points", [(1, 1), (2, 3), (4, 6)])
 def test_a_band_spacing_picks_the_degree_or_lists_them(degree, points):
     mesh = meshing.mesh(shapes.square(1.0), 0.05)
-    spacings = gb.mean_spacings(mesh)
-    assert gb.pick_degree(mesh, 1.05 * spacings[degree], 5) == degree
-    assert gb.pick_degree(mesh, None, degree) == degree
+    spacings = gc.mean_spacings(mesh)
+    assert gc.pick_degree(mesh, 1.05 * spacings[degree], 5) == degree
+    assert gc.pick_degree(mesh, None, degree) == degree
     x, _, _ = gauss_points(mesh, degree)
     assert len(x) == points * len(mesh.triangles)
-    shared = gb.mean_spacings(mesh, True)
-    assert gb.pick_degree(mesh, 1.05 * shared[degree], 5, True) == degree
+    shared = gc.mean_spacings(mesh, True)
+    assert gc.pick_degree(mesh, 1.05 * shared[degree], 5, True) == degree
     with pytest.raises(ConfigError, match=r"narrow_band.spacing = 0.5 .*mean spacings"):
-        gb.pick_degree(mesh, 0.5, 2)
+        gc.pick_degree(mesh, 0.5, 2)
 
 
 def kernel_of(family, **overrides):
@@ -161,7 +162,7 @@ def kernel_of(family, **overrides):
 @pytest.mark.parametrize("family", ["mls_s4", "rbf_ge"])
 def test_stencil_rows_are_exact_on_quadratics_and_the_same_in_any_batch(family):
     domain = shapes.square(1.0)
-    cloud = gb.make_cloud(meshing.mesh(domain, 0.05), domain, 2, 0.15)
+    cloud = gc.make_cloud(meshing.mesh(domain, 0.05), domain, 2, 0.15)
     kernel = kernel_of(family, degree=2)
     interior = np.flatnonzero(domain.distance_to_boundary(cloud.x[:cloud.n]) > 0.1)
     ids = interior[::7]
@@ -195,7 +196,7 @@ def test_stencil_rows_are_exact_on_quadratics_and_the_same_in_any_batch(family):
 
 def test_band_sets_match_a_brute_force_search():
     domain = shapes.square(1.0)
-    cloud = gb.make_cloud(meshing.mesh(domain, 0.05), domain, 2, 0.15)
+    cloud = gc.make_cloud(meshing.mesh(domain, 0.05), domain, 2, 0.15)
     x = cloud.x[:cloud.n]
     radius = np.linalg.norm(x - 0.5, axis=1)
     psi = np.concatenate([0.5 * (1 - np.tanh((radius - 0.2) / 0.02)), np.zeros(cloud.size -

@@ -1,15 +1,10 @@
 """The Gauss band (paper section 3, Fig. 7 c-d, DESIGN note 10): the refinement particles are
 the physical Gauss points of the triangles of the mesh whose vertices are the domain
 particles (``particles=mesh``), all inactive at the start; those near the interface are
-active. This module holds the cloud, its wall ghosts, its index sets and its psi stencil
-rows, built for new particles only and cached by particle id.
+active. This module holds the band's index sets and its psi stencil rows over the cloud
+(:mod:`sphpf.discretization.gauss_cloud`: the Gauss points and their wall ghosts), rows
+built for new particles only and cached by particle id.
 
-- the cloud (:func:`make_cloud`): the Gauss points of the rule of degree
-  ``narrow_band.gauss_degree`` (:data:`GAUSS_DEGREES`: points per triangle), each with its
-  Gauss weight as volume, plus wall ghosts: the image ``2 p - x`` of every point within two
-  stencil radii of a wall (``p`` its foot point on the wall), valued as its parent (the even
-  extension across the wall's tangent: zero flux, as the domain particles' image ghosts). At
-  a convex corner the quadrant beyond it gets no ghost (its stencils there are one-sided).
 - the index sets (:func:`band_sets`), the lattice band's rules on scattered points:
   ``active``: within ``half_width`` of an interface point (psi in (tol, 1 - tol), or a 0.5
   crossing to a neighbour); ``watch``: active points within ``rebuild_margin`` of the
@@ -47,135 +42,14 @@ import scipy.sparse as sp
 from numba import njit
 from scipy.spatial import cKDTree
 
-from sphpf import ConfigError, NumericalError
+from sphpf import NumericalError
 from sphpf.approx import FAMILIES, build_interpolants
-from sphpf.geometry.curves import closest_on_polylines
+from sphpf.discretization.gauss_cloud import GaussCloud
 from sphpf.neighbors import CELL_OVER_REACH, CellGrid
 from sphpf.operators import laplacian_weights
-from sphpf.particles import lumped_volume, refinement_particles
 
-#: gmsh's triangle rules "Gauss<degree>" with positive weights, and their points per
-#: triangle (degree 3's rule has a negative weight: no volume)
-GAUSS_DEGREES = {1: 1, 2: 3, 4: 6, 5: 7, 6: 12}
-#: ``narrow_band.spacing`` picks the degree whose mean spacing is within this fraction of it
-SPACING_MATCH = 0.1
 #: neighbours closer than this many mean spacings share a 0.5 crossing (a sharp seed)
 CROSSING_REACH = 1.5
-
-
-def mean_spacings(mesh, vertices: bool = False) -> dict[int, float]:
-    """Each degree's mean spacing on ``mesh``: ``sqrt(area / points)`` (a lattice's spacing
-    at the same density; :func:`sphpf.particles.refinement_particles`' ``spacing``), the
-    points being the Gauss points, and with ``vertices`` the mesh vertices too (the paper's
-    shared domain particles, ``narrow_band.coupling=shared``)."""
-    a, b, c = (mesh.nodes[mesh.triangles[:, k]] for k in range(3))
-    u, v = b - a, c - a
-    area = 0.5 * np.abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]).sum()
-    count = len(mesh.triangles)
-    extra = len(mesh.nodes) if vertices else 0
-    return {d: math.sqrt(area / (count * p + extra)) for d, p in GAUSS_DEGREES.items()}
-
-
-def pick_degree(mesh, spacing: float | None, degree: int, vertices: bool = False) -> int:
-    """``narrow_band.gauss_degree`` when ``narrow_band.spacing`` is null, else the degree
-    whose mean spacing (:func:`mean_spacings`, with the vertices where ``vertices``) is
-    within :data:`SPACING_MATCH` of it (refused, listing both couplings' spacings, if none
-    is)."""
-    if spacing is None:
-        return degree
-    available = mean_spacings(mesh, vertices)
-    close = {d: abs(s / spacing - 1.0) for d, s in available.items()
-             if abs(s / spacing - 1.0) <= SPACING_MATCH}
-    if not close:
-        def listed(table):
-            return ", ".join(f"{s:.4g} (degree {d})" for d, s in table.items())
-        raise ConfigError(
-            f"narrow_band.spacing = {spacing!r} is not allowed with narrow_band.refinement="
-            f"gauss: on this mesh (size {mesh.mesh_size:g}) the band's mean spacings are "
-            f"{listed(mean_spacings(mesh))} (the Gauss points, narrow_band.coupling="
-            f"transfer) and {listed(mean_spacings(mesh, True))} (the Gauss points and the "
-            "vertices, narrow_band.coupling=shared); set one of them with its coupling, or "
-            "null and narrow_band.gauss_degree")
-    return min(close, key=close.get)
-
-
-@dataclass(frozen=True)
-class GaussCloud:
-    """The refinement particles and their wall ghosts: ``x[:n]`` the band's points (volume:
-    their quadrature weights), ``x[n:]`` the ghosts, ghost ``k`` valued as cloud point
-    ``ghost_parent[k]``; ``spacing`` the mean spacing, ``degree`` the rule's. The last
-    ``vertices`` of the points are the mesh vertices (the shared domain particles: domain
-    particle ``k`` is cloud point ``vertex_start + k``), none without them."""
-
-    x: np.ndarray
-    volume: np.ndarray
-    n: int
-    ghost_parent: np.ndarray
-    spacing: float
-    degree: int
-    vertices: int = 0
-
-    @property
-    def vertex_start(self) -> int:
-        return self.n - self.vertices
-
-    @property
-    def size(self) -> int:
-        return len(self.x)
-
-    @property
-    def ghost_ids(self) -> np.ndarray:
-        return np.arange(self.n, self.size, dtype=np.int64)
-
-    def ghost_map(self) -> sp.csr_matrix:
-        """``psi[ghost_ids] = ghost_map @ psi``: each ghost its parent's value."""
-        count = len(self.ghost_parent)
-        return sp.csr_matrix((np.ones(count), (np.arange(count), self.ghost_parent)),
-                             shape=(count, self.size))
-
-    def points(self, ids=None) -> np.ndarray:
-        return self.x if ids is None else self.x[np.asarray(ids)]
-
-    def parent_of(self, ids: np.ndarray) -> np.ndarray:
-        """Each id, a ghost's as its parent's."""
-        ids = np.asarray(ids)
-        return np.where(ids < self.n, ids, self.ghost_parent[np.maximum(ids - self.n, 0)])
-
-
-def make_cloud(mesh, domain, degree: int, reach: float, vertices: bool = False) -> GaussCloud:
-    """The Gauss points of ``mesh`` at ``degree`` (with ``vertices``: then the mesh
-    vertices, the paper's shared domain particles) with ghosts out to ``reach`` past the
-    walls (module docstring)."""
-    if degree not in GAUSS_DEGREES:
-        raise ConfigError(f"narrow_band.gauss_degree = {degree!r} is not allowed: one of "
-                          f"{', '.join(map(str, GAUSS_DEGREES))} (degree 3's rule has a "
-                          "negative weight)")
-    cloud = refinement_particles(mesh, degree)
-    x, volume, spacing = cloud.x, cloud.volume, float(cloud.spacing)
-    count = 0
-    if vertices:
-        # one rule over both kinds of point: each triangle's Gauss weights times 3/4 and a
-        # twelfth of its area at each vertex (a quarter of the lumped volume). At degree 1
-        # (the centroid) this is the triangle's exact rule of degree 2 (vertices A/12,
-        # centroid 3A/4: it integrates lambda_1^2 to A/6 and lambda_1 lambda_2 to A/12);
-        # at higher degrees a positive rule of degree 1. Sums to the area either way.
-        count = len(mesh.nodes)
-        x = np.vstack([x, mesh.nodes])
-        volume = np.concatenate([0.75 * volume, 0.25 * lumped_volume(mesh)])
-        spacing = mean_spacings(mesh, True)[degree]
-    close = domain.distance_to_boundary(x) < reach
-    # a vertex on the wall is its own image: no ghost (one would sit on it, a repeated
-    # point in its neighbours' stencils)
-    if count:
-        close[len(cloud.x) + mesh.boundary_nodes] = False
-    near = np.flatnonzero(close)
-    image = 2.0 * closest_on_polylines(x[near], domain.boundary) - x[near]
-    # an image inside the domain (a feature thinner than the reach) would double a point
-    outside = ~domain.contains(image)
-    parent = near[outside]
-    return GaussCloud(np.vstack([x, image[outside]]),
-                      np.concatenate([volume, volume[parent]]), len(x),
-                      parent.astype(np.int64), spacing, int(degree), count)
 
 
 def crossing_pairs(cloud: GaussCloud) -> np.ndarray:

@@ -19,7 +19,7 @@ or Gauss points (its finer resolution), the grid on its cells. The fields a meth
   domain), ``stepper`` (:class:`sphpf.solvers.band.BandStepper`), ``rebuilds``,
   ``heat_gained``, ``domain``, ``wall_distance``;
 - ``gauss_band``: ``cloud`` (the Gauss points and their ghosts,
-  :class:`sphpf.discretization.gauss_band.GaussCloud`), ``cloud_psi`` (psi on them),
+  :class:`sphpf.discretization.gauss_cloud.GaussCloud`), ``cloud_psi`` (psi on them),
   ``sets``, ``pairs`` (neighbour pairs for the 0.5 crossings), ``stepper``, ``rebuilds``,
   ``heat_gained``, ``domain``, ``wall_distance``;
 - ``grid``: ``grid`` (:class:`sphpf.solvers.fd.Grid`), ``state`` (padded fields),

@@ -165,14 +165,7 @@ class LatticeBand3Stepper:
             dt_psi, substeps = float(resume["dt_psi"]), int(resume["substeps"])
             heat_substeps = int(resume["heat_substeps"])
             fine_substeps = int(resume["fine_substeps"])
-        m, grid = band3d.particle_lattice(lattice, self.x, disc.particles.spacing)
-        self.m = m
-        self.rows, self.transfer = band3d.trilinear_rows(lattice, m, grid, self.n)
-        self.ring_rows, self.ring_transfer = band3d.tricubic_rows(lattice, m, grid, self.n) \
-            if nb.fine_heat_ring == "tricubic" else (None, None)
-        # a domain particle is a band node (the aligned lattices): phi there by index
-        keys = np.rint((self.x - lattice.origin) / lattice.spacing).astype(np.int64)
-        self.particle_nodes = lattice.flat(keys[:, 0], keys[:, 1], keys[:, 2])
+        self._transfer_rows(lattice, disc.particles.spacing)
         self._start(config, problem, resume, dt_psi, substeps, heat_substeps, fine_substeps)
         self.attrs_built = {
             "dt_bound": float(min(psi_bound, bounds.feedback)),
@@ -193,6 +186,18 @@ class LatticeBand3Stepper:
                  "dt < %.4g; dt_psi = %.4g x %d substeps, %d heat substeps, U on the band %d "
                  "substeps", self.n, lattice.spacing, nb.stencil, len(self.stencil.offsets),
                  report.dt_max, dt_psi, substeps, heat_substeps, fine_substeps)
+
+    def _transfer_rows(self, lattice, particle_spacing: float) -> None:
+        """The row caches between the particles' lattice and the band's (trilinear, and the
+        ring's tricubic ones with ``narrow_band.fine_heat_ring=tricubic``) and each domain
+        particle's band node (the aligned lattices: phi there by index)."""
+        m, grid = band3d.particle_lattice(lattice, self.x, particle_spacing)
+        self.m = m
+        self.rows, self.transfer = band3d.trilinear_rows(lattice, m, grid, self.n)
+        self.ring_rows, self.ring_transfer = band3d.tricubic_rows(lattice, m, grid, self.n) \
+            if self.nb.fine_heat_ring == "tricubic" else (None, None)
+        keys = np.rint((self.x - lattice.origin) / lattice.spacing).astype(np.int64)
+        self.particle_nodes = lattice.flat(keys[:, 0], keys[:, 1], keys[:, 2])
 
     def _start(self, config, problem, resume, dt_psi, substeps, heat_substeps,
                fine_substeps) -> None:

@@ -11,7 +11,7 @@ import dataclasses
 from sphpf.approx import FAMILIES
 from sphpf.config import SolverConfig, fail
 from sphpf.discretization import band_stencil
-from sphpf.discretization.gauss_band import GAUSS_DEGREES
+from sphpf.discretization.gauss_cloud import GAUSS_DEGREES
 from sphpf.geometry import dimension
 from sphpf.integrators import fixed_dt
 

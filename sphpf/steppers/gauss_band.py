@@ -17,7 +17,7 @@ transfer``); psi on the domain particles (Eq. 32's conductivity, the snapshots) 
 the band by MLS-S4 rows built once. ``coupling=shared`` is the paper's (section 3: "the
 domain particles that end up within the narrow band are considered as shared particles",
 their psi used directly, not re-interpolated): the mesh vertices are band points beside the
-Gauss points (:func:`sphpf.discretization.gauss_band.make_cloud`, one quadrature rule over
+Gauss points (:func:`sphpf.discretization.gauss_cloud.make_cloud`, one quadrature rule over
 both), activated by the same rules; a vertex's T is its domain particle's (an identity
 Eq. 34 row), its psi is the domain particle's, and each domain particle takes Eq. 38's
 latent heat ``K (psi_d^{n+1} - psi_d^n)`` from its own psi. That does not conserve the
@@ -74,6 +74,7 @@ from sphpf import ConfigError, NumericalError
 from sphpf.approx import build_interpolants
 from sphpf.discretization import band, band_rows
 from sphpf.discretization import gauss_band as gb
+from sphpf.discretization import gauss_cloud as gc
 from sphpf.driver.schedule import run_time
 from sphpf.integrators import Stages, run_clock
 from sphpf.io import pack, unpack
@@ -104,7 +105,7 @@ class GaussBandFields:
     volume: np.ndarray
     psi: np.ndarray
     T: np.ndarray
-    cloud: gb.GaussCloud
+    cloud: gc.GaussCloud
     cloud_psi: np.ndarray
     sets: gb.GaussSets
     pairs: np.ndarray
@@ -183,7 +184,7 @@ class GaussBandStepper:
                  self.kernel.family, self.rho, solver.dt_psi, solver.substeps,
                  self.bounds.heat)
 
-    def _cloud(self, config, disc) -> gb.GaussCloud:
+    def _cloud(self, config, disc) -> gc.GaussCloud:
         """The Gauss points of the domain particles' mesh, at ``narrow_band.gauss_degree`` or
         the degree ``narrow_band.spacing`` picks, with ghosts two stencil radii deep."""
         mesh = disc.particles.mesh
@@ -195,9 +196,9 @@ class GaussBandStepper:
         # the paper's shared domain particles are band particles too (section 3): with
         # coupling=shared the cloud holds the mesh vertices beside the Gauss points
         shared = self.nb.coupling == "shared"
-        degree = gb.pick_degree(mesh, self.nb.spacing, self.nb.gauss_degree, shared)
-        reach = 2.0 * self.kernel.h * gb.mean_spacings(mesh, shared)[degree]
-        return gb.make_cloud(mesh, disc.domain, degree, reach, shared)
+        degree = gc.pick_degree(mesh, self.nb.spacing, self.nb.gauss_degree, shared)
+        reach = 2.0 * self.kernel.h * gc.mean_spacings(mesh, shared)[degree]
+        return gc.make_cloud(mesh, disc.domain, degree, reach, shared)
 
     def _initial(self, problem):
         """psi and theta0 on the cloud, each ghost its parent's; T is the scene's."""
