@@ -26,7 +26,10 @@ On the 3D band (``narrow_band=fine_heat`` or ``on``, ``solver=sph_pfm particles=
 :mod:`sphpf.steppers.band3d`) phi lives on band nodes of ``narrow_band.spacing`` (null:
 0.8 W0), U on the domain particles of ``particles.spacing`` (null: twice the band's); the
 tip, the radius and the volume read the band's key grid (its nodes lie on the axis and the
-plane), and the band's own records are kept.
+plane), and the band's own records are kept, and at the end ``phi_fine``: the band's last
+phi on its key grid, cropped to the crystal (the figure's isosurface, ``python -m
+sphpf.export``'s ``phi_fine.vti``). Every 3D run also records ``tip_radius_wide``, the fit
+within 2.5 ``scene.fit_depth``.
 """
 
 from __future__ import annotations
@@ -64,8 +67,7 @@ HEAT_OVER_BAND = 2
 # its transfer row's slot and the index-set masks (the active set's arrays are a band's)
 BAND_BYTES_PER_NODE = 96
 # the second tip radius reads this many fit depths: the 3D tip is no paraboloid of
-# revolution (its cross-section flattens along <100> behind the tip), so rho depends on the
-# depth fitted, and two depths show by how much
+# revolution, so rho depends on the depth fitted, and two depths show by how much
 WIDE_FIT = 2.5
 # phi of the band's key grid at the end is kept within this many nodes of the crystal
 # (phi > -1 + FINE_TOL): the figure's isosurface and the VTK export at the band's spacing
