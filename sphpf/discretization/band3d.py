@@ -267,42 +267,22 @@ def tricubic_rows(lattice: Lattice3, m: int, grid: np.ndarray, n_domain: int):
     particle, U's even extension): the ring's interpolation to fourth order. Rows sum to 1,
     some weights are negative (interpolation only: the latent heat keeps the trilinear
     rows)."""
-    rows = TransferRows(np.full(lattice.size, -1, dtype=np.int64))
     count = np.array(grid.shape[::-1])  # particles along x, y, z
-    last_cell = count - 2
 
     def lagrange(f):
         return np.stack([-f * (f - 1) * (f - 2) / 6, (f + 1) * (f - 1) * (f - 2) / 2,
                          -(f + 1) * f * (f - 2) / 2, (f + 1) * f * (f - 1) / 6], axis=-1)
 
-    def transfer(ids) -> int:
-        ids = np.asarray(ids, dtype=np.int64)
-        todo = ids[rows.row_of[ids] < 0]
-        if not todo.size:
-            return 0
-        keys = lattice.indices(todo) - lattice.pad
-        cell = np.minimum(keys // m, last_cell)
-        w = lagrange((keys - cell * m) / m)  # (n, 3 axes, 4)
-        columns, weights = [], []
+    def donors(cell, fraction):
+        w = lagrange(fraction)  # (n, 3 axes, 4)
         for a in range(4):
             for b in range(4):
                 for c in range(4):
-                    shift = np.array([c, b, a]) - 1
-                    p = cell + shift
+                    p = cell + np.array([c, b, a]) - 1
                     p = np.where(p < 0, -p, np.where(p > count - 1, 2 * (count - 1) - p, p))
-                    columns.append(grid[p[:, 2], p[:, 1], p[:, 0]])
-                    weights.append(w[:, 0, c] * w[:, 1, b] * w[:, 2, a])
-        matrix = sp.coo_matrix((np.column_stack(weights).ravel(),
-                                (np.repeat(np.arange(len(todo)), 64),
-                                 np.column_stack(columns).ravel())),
-                               shape=(len(todo), n_domain)).tocsr()
-        matrix.sum_duplicates()
-        matrix.eliminate_zeros()
-        matrix.sort_indices()
-        store_rows(rows, todo, matrix)
-        return len(todo)
+                    yield p, w[:, 0, c] * w[:, 1, b] * w[:, 2, a]
 
-    return rows, transfer
+    return _cell_rows(lattice, m, grid, n_domain, donors)
 
 
 def band_margin3(lattice: Lattice3, phase: np.ndarray, sets: BandSets) -> float:
@@ -352,6 +332,20 @@ def trilinear_rows(lattice: Lattice3, m: int, grid: np.ndarray, n_domain: int):
     none yet: trilinear over the particle cell holding the node (weights ``(1 - f)`` or
     ``f`` per axis, ``f = (key mod m) / m``; a node on the far wall takes the last cell at
     ``f = 1``). Each row sums to 1 (exactly for m a power of 2)."""
+
+    def donors(cell, fraction):
+        for corner in range(8):
+            bits = np.array([(corner >> a) & 1 for a in range(3)])
+            yield cell + bits, np.prod(np.where(bits, fraction, 1.0 - fraction), axis=1)
+
+    return _cell_rows(lattice, m, grid, n_domain, donors)
+
+
+def _cell_rows(lattice: Lattice3, m: int, grid: np.ndarray, n_domain: int, donors):
+    """The row cache and ``transfer(ids)`` of a scheme over the particle cell holding each
+    node: ``donors(cell, fraction)`` yields each donor's particle keys ``(n, 3)`` and weights
+    ``(n,)`` from the cell's keys and the node's fraction ``(key mod m) / m`` along x, y, z
+    (a repeated donor, a mirror past a wall, adds up)."""
     rows = TransferRows(np.full(lattice.size, -1, dtype=np.int64))
     last_cell = np.array(grid.shape[::-1]) - 2  # along x, y, z
 
@@ -362,17 +356,15 @@ def trilinear_rows(lattice: Lattice3, m: int, grid: np.ndarray, n_domain: int):
             return 0
         keys = lattice.indices(todo) - lattice.pad
         cell = np.minimum(keys // m, last_cell)
-        fraction = (keys - cell * m) / m
         columns, weights = [], []
-        for corner in range(8):
-            bits = np.array([(corner >> a) & 1 for a in range(3)])
-            c = cell + bits
-            columns.append(grid[c[:, 2], c[:, 1], c[:, 0]])
-            weights.append(np.prod(np.where(bits, fraction, 1.0 - fraction), axis=1))
-        matrix = sp.csr_matrix((np.column_stack(weights).ravel(),
-                                (np.repeat(np.arange(len(todo)), 8),
+        for p, weight in donors(cell, (keys - cell * m) / m):
+            columns.append(grid[p[:, 2], p[:, 1], p[:, 0]])
+            weights.append(weight)
+        matrix = sp.coo_matrix((np.column_stack(weights).ravel(),
+                                (np.repeat(np.arange(len(todo)), len(weights)),
                                  np.column_stack(columns).ravel())),
-                               shape=(len(todo), n_domain))
+                               shape=(len(todo), n_domain)).tocsr()
+        matrix.sum_duplicates()
         matrix.eliminate_zeros()
         matrix.sort_indices()
         store_rows(rows, todo, matrix)
