@@ -257,6 +257,13 @@ def test_the_band_is_the_method_of_a_3d_band_run():
     (["model=kobayashi"], r"model = 'kobayashi' is not allowed: karma_rappel"),
     (["narrow_band.half_width=0.6"], r"narrow_band.half_width = 0.6 is not allowed: the band "
                                      r"is too narrow"),
+    (["narrow_band.fine_heat_feedback=yes"], r"narrow_band.fine_heat_feedback = 'yes' is not "
+                                             r"allowed: none or inject or average"),
+    (["narrow_band=on", "narrow_band.fine_heat_feedback=inject"],
+     r"narrow_band.fine_heat_feedback = 'inject' is not allowed: none without "
+     r"narrow_band.fine_heat"),
+    (["narrow_band.fine_heat_ring=cubic"], r"narrow_band.fine_heat_ring = 'cubic' is not "
+                                           r"allowed: trilinear or tricubic"),
 ])
 def test_what_the_3d_band_does_not_take_is_refused_in_one_line(overrides, message):
     with pytest.raises(ConfigError, match=message) as refusal:
@@ -309,16 +316,3 @@ def test_the_bands_effective_anisotropy_is_the_all_particle_runs():
     assert band["eps4"] == pytest.approx(0.0171, rel=0.05)
 
 
-@pytest.mark.parametrize("overrides, message", [
-    (["narrow_band.fine_heat_feedback=yes"], r"narrow_band.fine_heat_feedback = 'yes' is not "
-                                             r"allowed: none or inject or average"),
-    (["narrow_band=on", "narrow_band.fine_heat_feedback=inject"],
-     r"narrow_band.fine_heat_feedback = 'inject' is not allowed: none without "
-     r"narrow_band.fine_heat"),
-    (["narrow_band.fine_heat_ring=cubic"], r"narrow_band.fine_heat_ring = 'cubic' is not "
-                                           r"allowed: trilinear or tricubic"),
-])
-def test_the_3d_bands_coupling_keys_are_checked_in_one_line(overrides, message):
-    with pytest.raises(ConfigError, match=message) as refusal:
-        validate(composed(*CASE, *BAND, *overrides, base=()))
-    assert "\n" not in str(refusal.value)
