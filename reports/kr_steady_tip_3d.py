@@ -135,7 +135,8 @@ def verdict(row: pd.Series) -> str:
 
 def main(dirs: list[str]) -> None:
     table = read_runs(*dirs)
-    done = table[table["status"].isin(["completed", "interrupted"])
+    # completed runs, and interrupted ones with their records up to the stop
+    done = table[(table["status"] == "completed")
                  | table["status"].str.startswith("interrupted")].copy()
     extra = pd.DataFrame([run_numbers(p) for p in done["result"]], index=done.index)
     done = done.drop(columns=[c for c in extra if c in done]).join(extra)
