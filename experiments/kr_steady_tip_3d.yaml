@@ -5,8 +5,11 @@
 # Karma-Rappel model (model=karma_rappel_1998: D = 2, lambda = 3.19, d0 = 0.277 W0) with the
 # raw eps4 = 0.0171 (the band's moment-corrected stencil reads an input 0.0171 as 0.017093 on
 # the 3D anisotropy test, so calibrating would change it by 0.04 %), a 10 W0 sphere seed at
-# the corner of the 288 W0 octant, phi and U on the band at 0.8 W0 (isotropic_lap4 stencil),
-# U on heat particles at 3.2 W0 everywhere, to t = 1200 tau0 (about an hour on 2 cores):
+# the corner of an octant 384 W0 long in x and 160 W0 across (the x arm's tip ends about 7
+# diffusion lengths D/V from the far wall and the side walls; Karma and Rappel's lattice is
+# 200 x 200 x 400), phi and U on the band at 0.8 W0 (isotropic_lap4 stencil), U on heat
+# particles at 3.2 W0 everywhere, read on the band's ring by tricubic rows, to t = 2400 tau0
+# (the 288 W0 cube's run to t = 1200 had not settled; this one is about 1.5 h on 2 cores):
 #   python -m sphpf.run +experiment=kr_steady_tip_3d
 #   python reports/kr_steady_tip_3d.py multirun/kr_steady_tip_3d/<date>
 defaults:
@@ -18,17 +21,19 @@ model:
   undercooling: -0.45
   eps4: 0.0171
 geometry:
-  length: 288.0
+  length: 384.0
+  width: 160.0
 particles:
   spacing: 3.2
 narrow_band:
   spacing: 0.8
   stencil: isotropic_lap4
+  fine_heat_ring: tricubic
 scene:
   radius: 10.0
   record_interval: 5.0
   velocity_window: 100.0
-t_end: 1200.0
+t_end: 2400.0
 
 hydra:
   mode: MULTIRUN

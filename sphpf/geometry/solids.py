@@ -5,7 +5,7 @@ schemas (``geometry=<name>``, registered in ``sphpf.config.GEOMETRY_SCHEMAS``):
 - ``sphere``: the ball ``|x - c| <= R``, default the unit ball at the origin.
 - ``box_with_sphere_hole``: a box with a spherical cavity (default: side 2 centred at the
   origin, cavity of radius 0.25 at its centre).
-- ``octant``: the box ``[0, L]^3`` whose three faces at the origin are symmetry planes
+- ``octant``: the box ``[0, L] x [0, W]^2`` (``width`` W, null: L) whose three faces at the origin are symmetry planes
   (a dendrite grown from the corner fills one octant of the full one). For the zero-flux
   fields of this issue a symmetry plane and a wall are the same condition (the even
   extension), so its ghosts are those of the box; the planes are named in ``symmetry``.
@@ -115,16 +115,29 @@ def box(length: float = 1.0, origin: Sequence[float] = (0.0, 0.0, 0.0),
         name: str = "box", symmetry: tuple[int, ...] = ()) -> Domain:
     """The cube ``[x0, x0 + L] x [y0, y0 + L] x [z0, z0 + L]``."""
     require_positive(length, "length")
-    lower = _as_triple(origin, "origin")
-    upper = lower + length
-    return _solid(name, np.array([lower, upper]), box_walls(lower, upper), length**3, length,
+    return _cuboid(_as_triple(origin, "origin"), np.full(3, float(length)), length**3, name,
+                   symmetry)
+
+
+def _cuboid(lower: np.ndarray, sides: np.ndarray, volume: float, name: str,
+            symmetry: tuple[int, ...]) -> Domain:
+    upper = lower + sides
+    return _solid(name, np.array([lower, upper]), box_walls(lower, upper), volume, sides.min(),
                   lambda p: box_signed_distance(p, lower, upper),
                   lambda s: box_surface(lower, upper, s), symmetry)
 
 
-def octant(length: float = 1.0) -> Domain:
-    """``[0, L]^3`` with symmetry planes x = 0, y = 0, z = 0 (walls 0, 2, 4 of the box)."""
-    return box(length, (0.0, 0.0, 0.0), name="octant", symmetry=(0, 2, 4))
+def octant(length: float = 1.0, width: float | None = None) -> Domain:
+    """``[0, L] x [0, W]^2`` (``W`` null: ``L``, the cube) with symmetry planes x = 0,
+    y = 0, z = 0 (walls 0, 2, 4 of the box). A box longer in x than across grows the
+    x-axis arm of a corner crystal far from the walls at fewer points than the cube
+    (Karma and Rappel's 3D lattice is 200 x 200 x 400)."""
+    require_positive(length, "length")
+    if width is not None:
+        require_positive(width, "width")
+    across = float(length if width is None else width)
+    return _cuboid(np.zeros(3), np.array([float(length), across, across]),
+                   length**3 if width is None else length * across**2, "octant", (0, 2, 4))
 
 
 def sphere(radius: float = 1.0, centre: Sequence[float] = (0.0, 0.0, 0.0)) -> Domain:
@@ -207,7 +220,8 @@ class BoxWithSphereHoleGeometry:
 @dataclass
 class OctantGeometry:
     name: str = "octant"
-    length: float = 1.0  # [0, L]^3; the faces at the origin are symmetry planes
+    length: float = 1.0  # [0, L] x [0, W]^2; the faces at the origin are symmetry planes
+    width: float | None = None  # W, the extent in y and z; null: length (the cube)
     mesh_size: float | None = None
 
 

@@ -22,8 +22,9 @@ Initial fields (``scene.initial``), with their exact decay where there is one:
   (``x' = x - x0``), decaying as ``exp(-2 pi^2 D t / L^2)``;
 - ``mode_disk``: ``J0(k r)`` on the disk of radius R, ``k R = j'_{0,1} = 3.8317`` (the first
   zero of J1 = -J0'), decaying as ``exp(-k^2 D t)``;
-- ``mode_box``: ``cos(pi x'/L) cos(pi y'/L) cos(pi z'/L)`` on the box or the octant
-  ``[x0, x0 + L]^3``, decaying as ``exp(-3 pi^2 D t / L^2)``;
+- ``mode_box``: ``cos(pi x'/Lx) cos(pi y'/Ly) cos(pi z'/Lz)`` on the box or the octant
+  ``[x0, x0 + Lx] x [y0, y0 + Ly] x [z0, z0 + Lz]``, decaying as
+  ``exp(-pi^2 D (1/Lx^2 + 1/Ly^2 + 1/Lz^2) t)``;
 - ``mode_sphere``: the spherical ``j0(k r) = sin(k r) / (k r)`` in the ball of radius R,
   ``k R = 4.4934`` (the first positive root of ``j0' = -j1``, ``tan(kR) = kR``), decaying as
   ``exp(-k^2 D t)``;
@@ -156,9 +157,9 @@ def exact_mode(config, domain: Domain, x: np.ndarray):
         phi = np.cos(np.pi * (x[:, 0] - x0) / length) * np.cos(np.pi * (x[:, 1] - y0) / length)
         return phi, 2.0 * np.pi**2 * scene.diffusivity / length**2
     if initial == "mode_box":
-        lower, length = domain.bbox[0], float(domain.bbox[1, 0] - domain.bbox[0, 0])
-        phi = np.prod(np.cos(np.pi * (x - lower) / length), axis=1)
-        return phi, 3.0 * np.pi**2 * scene.diffusivity / length**2
+        lower, sides = domain.bbox[0], domain.bbox[1] - domain.bbox[0]
+        phi = np.prod(np.cos(np.pi * (x - lower) / sides), axis=1)
+        return phi, np.pi**2 * scene.diffusivity * float(np.sum(1.0 / sides**2))
     if initial == "mode_sphere":
         centre = 0.5 * (domain.bbox[0] + domain.bbox[1])
         k = SPHERICAL_J1_ZERO / (0.5 * float(domain.bbox[1, 0] - domain.bbox[0, 0]))

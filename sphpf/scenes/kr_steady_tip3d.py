@@ -115,13 +115,22 @@ def validate(config) -> None:
     scene = config.scene
     if not 0 < scene.dt_safety <= 1:
         fail("scene.dt_safety", scene.dt_safety, "in (0, 1]")
-    if not (isinstance(scene.radius, (int, float)) and 0 < scene.radius
-            < 0.5 * config.geometry.length):
+    across = min(extents(config).values())
+    if not (isinstance(scene.radius, (int, float)) and 0 < scene.radius < 0.5 * across):
         fail("scene.radius", scene.radius,
-             f"in (0, geometry.length / 2 = {0.5 * config.geometry.length:g})")
+             f"in (0, half the octant's shortest edge = {0.5 * across:g})")
     kr_steady_tip.check_records(config)
     if config.solver.name == "fd":
         check_cells(config)
+
+
+def extents(config) -> dict:
+    """The octant's edges by key: ``geometry.length`` along x, ``geometry.width`` (null:
+    the length) along y and z."""
+    geometry = config.geometry
+    width = getattr(geometry, "width", None)
+    return {"geometry.length": geometry.length,
+            "geometry.width": geometry.length if width is None else width}
 
 
 def check_cells(config) -> None:
@@ -157,11 +166,11 @@ def check_band_spacings(config) -> None:
     particles' lattice a whole multiple of it, the key grid's memory and a half width wider
     than the rebuild margin plus a stencil radius, refused naming the key."""
     band_spacing, spacing = band_spacing_of(config), spacing_of(config)
-    length = config.geometry.length
     for key, value in (("narrow_band.spacing", band_spacing), ("particles.spacing", spacing)):
-        if abs(length / value - round(length / value)) > 1e-9 * length / value:
-            fail(key, value, f"a whole fraction of geometry.length = {length:g} on the 3D "
-                 "band (a lattice node on every wall)")
+        for edge_key, edge in extents(config).items():
+            if abs(edge / value - round(edge / value)) > 1e-9 * edge / value:
+                fail(key, value, f"a whole fraction of {edge_key} = {edge:g} on the 3D band "
+                     "(a lattice node on every wall)")
     ratio = spacing / band_spacing
     if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * ratio:
         fail("particles.spacing", spacing, f"a whole multiple of narrow_band.spacing = "
@@ -253,7 +262,7 @@ def probes(config) -> list:
     """The tips along the x axis and the tip's radius, the solid volume and its fraction,
     phi's extremes; on the band its own records (size, rebuilds, margin, latent heat)."""
     length = config.geometry.length
-    chosen = [SolidArea(), SolidArea(length**3),
+    chosen = [SolidArea(), SolidArea(build_domain(config).area),
               *(AxisTip(key, level, length) for key, level in
                 (("tip_phi0", 0.0), ("tip_phi05", 0.5))), TipRadius(config.scene.fit_depth),
               TipRadius(WIDE_FIT * config.scene.fit_depth, "tip_radius_wide"),

@@ -140,7 +140,6 @@ def validate(config) -> None:
     if params.mode != 4:
         fail("model.mode", config.model.mode, "4 in 3D (the cubic anisotropy, Eq. 26 in 3D)")
     scene = config.scene
-    length = config.geometry.length
     if config.geometry.name == "octant":
         if config.model.theta0 not in OCTANT_THETA0:
             fail("model.theta0", config.model.theta0, f"one of {list(OCTANT_THETA0)} degrees "
@@ -160,7 +159,7 @@ def validate(config) -> None:
     centre = seed_centre(config)
     lower, upper = bounds(config)
     reach = float(np.min(np.concatenate([centre - lower, upper - centre]))) \
-        if config.geometry.name == "box" else length
+        if config.geometry.name == "box" else float(np.min(upper - lower))
     if not 0 < scene.radius < reach:
         fail("scene.radius", scene.radius, f"in (0, {reach:g}): the seed's distance to the "
              "nearest wall")
@@ -169,9 +168,8 @@ def validate(config) -> None:
 
 def bounds(config) -> tuple[np.ndarray, np.ndarray]:
     """The domain's box, ``lower`` and ``upper`` corners."""
-    lower = np.zeros(3) if config.geometry.name == "octant" else \
-        np.asarray(config.geometry.origin, dtype=float)
-    return lower, lower + config.geometry.length
+    lower, upper = build_domain(config).bbox
+    return np.array(lower, dtype=float), np.array(upper, dtype=float)
 
 
 def seed_centre(config) -> np.ndarray:
