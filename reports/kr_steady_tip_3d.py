@@ -1,7 +1,7 @@
 """Report of study ``kr_steady_tip_3d``: the 3D Karma-Rappel steady tip on the 3D narrow band
 against Karma & Rappel's Table I (PRL 77, 4050, 1996; Delta = 0.45): the Peclet number
 ``P = rho V / 2D`` and the selection constant ``sigma* = 2 D d0 / (rho^2 V)`` of each run,
-their drift, the far wall's distance in diffusion lengths, the cost; the tip radius against
+their drift, the nearest far wall's distance in diffusion lengths, the cost; the tip radius against
 the depth its parabola reads on the band's final phi (``phi_fine``), in the planes z = 0
 (through the fins, along [010]) and y = z (between them, along [011]); the 3D Ivantsov P of
 Delta (``Delta = P e^P E1(P)``) beside them; figures of V and rho against time and the
@@ -39,7 +39,7 @@ from sphpf.report import (
 REFERENCES = {"phase field": (0.312, 0.063), "numerical solvability": (0.324, 0.0578)}
 DEPTHS = (2.0, 4.0, 8.0, 16.0, 32.0)  # W0 behind the tip read by the parabola fits
 STEADY = 0.005  # the issue's steadiness: V changes by less than this over the last tenth
-WALL_LENGTHS = 6.0  # the issue's far-wall distance, in diffusion lengths D / V
+WALL_LENGTHS = 6.0  # the issue's far walls' distance, in diffusion lengths D / V
 COLUMNS = {"model.eps4": "eps4", "band": "band", "heat": "heat", "box": "box", "t_end": "t end",
            "steady_velocity": "V", "steady_velocity_change": "V change, last tenth",
            "rho": "rho", "P": "P", "P error": "P error", "sigma": "sigma*",
@@ -55,7 +55,7 @@ def ivantsov_peclet(undercooling: float) -> float:
 
 
 def run_numbers(path: str) -> dict:
-    """A run's steady values, the wide fit's, the far wall's distance and the cost."""
+    """A run's steady values, the wide fit's, the nearest wall's distance and the cost."""
     ds = load(path)
     config = yaml.safe_load(ds.attrs["config"])
     diffusivity, window = config["model"]["diffusivity"], config["scene"]["velocity_window"]
@@ -64,11 +64,15 @@ def run_numbers(path: str) -> dict:
     t = ds.t.values
     last = t >= t[-1] - window
     rho, rho_wide = float(ds.steady_tip_radius), float(np.nanmean(ds.tip_radius_wide[last]))
-    length = float(ds.x.max())
+    length, width = float(ds.x.max()), float(ds.y.max())
+    # the walls the x arm's tip faces: the far one ahead, x = L, and the sides y, z = W at
+    # W from its axis
+    nearest_wall = min(length - float(ds.tip_phi0.values[-1]), width)
     numbers = {"diffusivity": diffusivity, "d0": d0, "band": float(ds.attrs["band_spacing"]),
                "heat": float(ds.attrs["particle_spacing"]),
-               "box": length, "t_end": float(t[-1]), "rho": rho, "rho_wide": rho_wide,
-               "wall_lengths": (length - float(ds.tip_phi0.values[-1])) * velocity / diffusivity,
+               "box": f"{length:g}" if width == length else f"{length:g} x {width:g}",
+               "t_end": float(t[-1]), "rho": rho, "rho_wide": rho_wide,
+               "wall_lengths": nearest_wall * velocity / diffusivity,
                "band_nodes": int(ds.band_particles.values[-1]),
                "tip_end": float(ds.tip_phi0.values[-1]),
                "wall_s": float(ds.attrs["wall_seconds"]),
@@ -125,11 +129,11 @@ def verdict(row: pd.Series) -> str:
              f"V changes by {percent(row['steady_velocity_change'])} over the last tenth "
              f"({'steady' if abs(row['steady_velocity_change']) < STEADY else 'not steady'} "
              "to 0.5 %)",
-             f"the far wall {row['wall_lengths']:.2f} diffusion lengths ahead of the tip "
-             f"({'at least' if row['wall_lengths'] >= WALL_LENGTHS else 'under'} 6)",
+             f"the nearest far wall {row['wall_lengths']:.2f} diffusion lengths from the "
+             f"tip ({'at least' if row['wall_lengths'] >= WALL_LENGTHS else 'under'} 6)",
              f"{row['wall_s'] / 3600:.2f} h wall, {row['peak_GB']:.2f} GB peak"]
     return (f"eps4 = {row['model.eps4']:g}, band {row['band']:g} W0 over heat "
-            f"{row['heat']:g}, box {row['box']:g}, to t = {row['t_end']:g}: "
+            f"{row['heat']:g}, box {row['box']}, to t = {row['t_end']:g}: "
             + "; ".join(parts) + ".")
 
 
@@ -153,14 +157,16 @@ def main(dirs: list[str]) -> None:
                     "raw: the band's stencil reads an input 0.0171 as 0.017093 on the 3D "
                     "anisotropy test), D = 2 (lambda = 3.19, d0 = 0.2770 W0), a sphere seed "
                     "at the octant's corner; phi and U on the band (`band`, W0), U on heat "
-                    "particles everywhere (`heat`), the octant's side `box`. V: the slope of "
+                    "particles everywhere (`heat`), the octant's edges `box` (L, or L along x "
+                    "by W across). V: the slope of "
                     "the tip along x over the last 100 tau0; rho: a parabola fitted to the "
                     "phi = 0 contour of the plane z = 0 within scene.fit_depth = 4 W0 of the "
                     "tip (`wide`: within 10 W0), averaged over the last 100 tau0; "
                     "P = rho V / 2D, sigma* = 2 D d0 / "
                     f"(rho^2 V). Karma & Rappel 1996, Table I: {references}. The 3D Ivantsov "
                     f"paraboloid of Delta = {undercooling:g} has P = {ivantsov:.4f}. `wall / "
-                    "(D/V)`: the far wall's distance from the tip in diffusion lengths.")
+                    "(D/V)`: the distance in diffusion lengths from the tip to the nearer of "
+                    "the wall ahead (x = L) and the side walls (W from the x axis).")
     shown = done[[c for c in COLUMNS if c in done]].rename(columns=COLUMNS)
     for name in ("V change, last tenth", "P error", "sigma* error"):
         shown[name] = shown[name].map(percent)
@@ -183,7 +189,7 @@ def main(dirs: list[str]) -> None:
     figure, axes = subplots(1, 2, size=(6.0, 4.4))
     for k, (_, row) in enumerate(done.iterrows()):
         ds = load(row["result"])
-        label = f"eps4 {row['model.eps4']:g}, box {row['box']:g}"
+        label = f"eps4 {row['model.eps4']:g}, box {row['box']}"
         axes[0, 0].plot(ds.t.values, ds.tip_velocity.values, color=f"C{k}", label=label)
         axes[0, 1].plot(ds.t.values, ds.tip_radius.values, color=f"C{k}", lw=0.8,
                         label=f"{label}, fit 4 W0")  # the study's fit_depth

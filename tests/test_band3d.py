@@ -139,16 +139,20 @@ def test_the_3d_stencil_is_exact_on_quadratics_and_shared_by_the_axes():
         lattice_stencil3d(config.kernel, 0.8, 25, 25, "hexagonal")
 
 
-def test_the_octants_wall_ghosts_are_mirror_nodes_with_odd_normal_flux():
-    lattice = band3d.make_lattice3(octant(4.0), 1.0, 2.5)
-    assert lattice.pad == 3 and lattice.shape == (11, 11, 11)
+@pytest.mark.parametrize("width", [None, 3.0])
+def test_the_octants_wall_ghosts_are_mirror_nodes_with_odd_normal_flux(width):
+    """On the cube and on an octant 4 long and 3 across (``geometry.width``): each ghost is
+    its mirror node across the nearest wall, past each wall's own position."""
+    lattice = band3d.make_lattice3(octant(4.0, width), 1.0, 2.5)
+    cells = np.array([4, 4, 4] if width is None else [4, 3, 3])
+    assert lattice.pad == 3 and lattice.shape == tuple(int(c) + 7 for c in cells[::-1])
     keys = lattice.indices(lattice.ghost_ids) - lattice.pad
     source = lattice.indices(lattice.ghost_source) - lattice.pad
-    expected = np.where(keys < 0, -keys, np.where(keys > 4, 8 - keys, keys))
+    expected = np.where(keys < 0, -keys, np.where(keys > cells, 2 * cells - keys, keys))
     np.testing.assert_array_equal(source, expected)
     np.testing.assert_array_equal(lattice.ghost_signs, np.where(keys == expected, 1.0, -1.0))
     assert lattice.inside[lattice.ghost_source].all()
-    assert lattice.volume.sum() == pytest.approx(4.0**3, rel=1e-14)  # walls: half cells
+    assert lattice.volume.sum() == pytest.approx(np.prod(cells), rel=1e-14)  # walls: half
 
 
 def test_the_tricubic_ring_rows_are_exact_on_tensor_cubics():
@@ -264,6 +268,11 @@ def test_the_band_is_the_method_of_a_3d_band_run():
      r"narrow_band.fine_heat"),
     (["narrow_band.fine_heat_ring=cubic"], r"narrow_band.fine_heat_ring = 'cubic' is not "
                                            r"allowed: trilinear or tricubic"),
+    (["geometry.width=12.4"], r"narrow_band.spacing = 0.8 is not allowed: a whole fraction "
+                              r"of geometry.width = 12.4"),
+    (["geometry.width=8"], r"scene.radius = 5(.0)? is not allowed: in \(0, half the octant's "
+                           r"shortest edge = 4\)"),
+    (["geometry.width=-1"], r"geometry.width must be a positive number, got -1"),
 ])
 def test_what_the_3d_band_does_not_take_is_refused_in_one_line(overrides, message):
     with pytest.raises(ConfigError, match=message) as refusal:

@@ -27,9 +27,9 @@ SMOKE_STUDY = {name: ["geometry.length=1.2"] for name in
 SMOKE_STUDY["narrow_band_gauss"] = ["particles.spacing=0.04", "geometry.radius=1.0",
                                     "geometry.centre=[1.0,1.0]"]
 # the 3D study's octant must be a whole number of its heat particles' 3.2 W0 (and hold its
-# 10 W0 seed): 32 W0 to t = 10
-SMOKE_STUDY["kr_steady_tip_3d"] = ["geometry.length=32", "t_end=10", "scene.record_interval=2",
-                                   "scene.velocity_window=5"]
+# 10 W0 seed): the 32 W0 cube to t = 10
+SMOKE_STUDY["kr_steady_tip_3d"] = ["geometry.length=32", "geometry.width=null", "t_end=10",
+                                   "scene.record_interval=2", "scene.velocity_window=5"]
 
 
 def smoke_overrides(name: str, scene: str) -> list[str]:

@@ -82,15 +82,20 @@ def test_the_sphere_mode_with_near_flat_rbf_ge_and_its_refitted_rows():
     assert ds.attrs["refitted_rows"] > 0  # the 2D safeguard holds in 3D
 
 
-@pytest.mark.parametrize("geometry, particles", [("box", "lattice"), ("octant", "random")])
-def test_the_box_mode_decays_at_its_exact_rate(geometry, particles):
-    """cos(pi x) cos(pi y) cos(pi z), rate 3 pi^2: the operator's Rayleigh quotient within
-    1 % (the amplitude carries forward Euler's own error at 0.9 of the bound, ~ rate dt/2)."""
+@pytest.mark.parametrize("geometry, particles, spacing, width, rate", [
+    ("box", "lattice", 0.1, None, 3 * np.pi**2), ("octant", "random", 0.1, None, 3 * np.pi**2),
+    ("octant", "lattice", 0.05, 0.5, 9 * np.pi**2)])
+def test_the_box_mode_decays_at_its_exact_rate(geometry, particles, spacing, width, rate):
+    """cos(pi x / Lx) cos(pi y / Ly) cos(pi z / Lz), rate pi^2 (1/Lx^2 + 1/Ly^2 + 1/Lz^2):
+    3 pi^2 on the unit cube, 9 pi^2 on the octant 1 x 0.5 x 0.5 (``geometry.width``); the
+    operator's Rayleigh quotient within 1 % (the amplitude carries forward Euler's own error
+    at 0.9 of the bound, ~ rate dt/2: the faster mode at half the spacing keeps it)."""
     extra = ("particles.relax=10",) if particles == "random" else ()
-    ds = heat_run(f"geometry={geometry}", f"particles={particles}", "particles.spacing=0.1",
-                  *MLS, *extra)
-    assert float(ds.decay_rate_exact) == pytest.approx(3 * np.pi**2, rel=1e-12)
-    assert float(ds.decay_rate_rayleigh) == pytest.approx(3 * np.pi**2, rel=0.01)
+    extra += (f"geometry.width={width}",) if width is not None else ()
+    ds = heat_run(f"geometry={geometry}", f"particles={particles}",
+                  f"particles.spacing={spacing}", *MLS, *extra)
+    assert float(ds.decay_rate_exact) == pytest.approx(rate, rel=1e-12)
+    assert float(ds.decay_rate_rayleigh) == pytest.approx(rate, rel=0.01)
     assert abs(float(ds.amplitude_error)) < 0.04
 
 

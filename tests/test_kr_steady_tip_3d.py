@@ -52,8 +52,8 @@ def test_the_fine_phi_exports_as_image_data_with_x_fastest(tmp_path):
 # the reduced run's to 6e-9 (measured). The tolerance, 1e-4, fails any change of the method
 # or of its steps; the heat particles at 2.4 W0 instead of 3.2 move V by +1.0 %, the
 # all-particle run at 0.8 W0 by +4.9 %.
-REDUCED = ["+experiment=kr_steady_tip_3d", "geometry.length=48", "t_end=40",
-           "scene.velocity_window=20", "output.plot=false"]
+REDUCED = ["+experiment=kr_steady_tip_3d", "geometry.length=48", "geometry.width=null",
+           "t_end=40", "scene.velocity_window=20", "output.plot=false"]
 STUDY_V_40 = 0.18471190  # W0 / tau0: the study's slope over its records t = 20.2-40.5
 
 

@@ -5,10 +5,11 @@ schemas (``geometry=<name>``, registered in ``sphpf.config.GEOMETRY_SCHEMAS``):
 - ``sphere``: the ball ``|x - c| <= R``, default the unit ball at the origin.
 - ``box_with_sphere_hole``: a box with a spherical cavity (default: side 2 centred at the
   origin, cavity of radius 0.25 at its centre).
-- ``octant``: the box ``[0, L] x [0, W]^2`` (``width`` W, null: L) whose three faces at the origin are symmetry planes
-  (a dendrite grown from the corner fills one octant of the full one). For the zero-flux
-  fields of this issue a symmetry plane and a wall are the same condition (the even
-  extension), so its ghosts are those of the box; the planes are named in ``symmetry``.
+- ``octant``: the box ``[0, L] x [0, W]^2`` (``width`` W, null: L) whose three faces at
+  the origin are symmetry planes (a dendrite grown from the corner fills one octant of the
+  full one). For the zero-flux fields of this issue a symmetry plane and a wall are the
+  same condition (the even extension), so its ghosts are those of the box; the planes are
+  named in ``symmetry``.
 
 A 3D domain is the intersection of the inner sides of its walls (:class:`Wall`: a face
 plane or a sphere), each with an exact signed distance (negative inside) and outward
