@@ -27,6 +27,7 @@ from scipy.special import exp1
 from sphpf.io import load
 from sphpf.report import (
     Report,
+    axis_tip_curvature_radius,
     draw_crystal,
     isocontour,
     percent,
@@ -44,7 +45,9 @@ COLUMNS = {"model.eps4": "eps4", "band": "band", "heat": "heat", "box": "box", "
            "steady_velocity": "V", "steady_velocity_change": "V change, last tenth",
            "rho": "rho", "P": "P", "P error": "P error", "sigma": "sigma*",
            "sigma error": "sigma* error", "rho_wide": "rho wide", "P_wide": "P wide",
-           "sigma_wide": "sigma* wide", "wall_lengths": "wall / (D/V)",
+           "sigma_wide": "sigma* wide", "rho_tip": "rho tip", "P_tip": "P tip",
+           "sigma_tip": "sigma* tip", "P_tip error": "P tip error",
+           "sigma_tip error": "sigma* tip error", "wall_lengths": "wall / (D/V)",
            "band_nodes": "band nodes", "wall_s": "wall s", "peak_GB": "peak GB",
            "status": "status"}
 
@@ -72,15 +75,28 @@ def run_numbers(path: str) -> dict:
                "heat": float(ds.attrs["particle_spacing"]),
                "box": f"{length:g}" if width == length else f"{length:g} x {width:g}",
                "t_end": float(t[-1]), "rho": rho, "rho_wide": rho_wide,
+               "rho_tip": tip_curvature_radius(ds),
+               "rho_tip_diagonal": tip_curvature_radius(ds, diagonal=True),
                "wall_lengths": nearest_wall * velocity / diffusivity,
                "band_nodes": int(ds.band_particles.values[-1]),
                "tip_end": float(ds.tip_phi0.values[-1]),
                "wall_s": float(ds.attrs["wall_seconds"]),
                "peak_GB": float(ds.attrs["peak_memory_kb"]) / 1e6}
-    for suffix, radius in (("", rho), ("_wide", rho_wide)):
+    for suffix, radius in (("", rho), ("_wide", rho_wide), ("_tip", numbers["rho_tip"])):
         numbers["P" + suffix] = radius * velocity / (2.0 * diffusivity)
         numbers["sigma" + suffix] = 2.0 * diffusivity * d0 / (radius**2 * velocity)
     return numbers
+
+
+def tip_curvature_radius(ds, diagonal: bool = False) -> float:
+    """The tip's own radius of curvature on the band's final phi (``phi_fine``), from its
+    rows along x on the axis and one and two nodes off it in the plane z = 0 (``diagonal``:
+    in the plane y = z, nodes sqrt 2 spacings apart): the contour's bend over the last
+    0.1 W0 of the tip (:func:`sphpf.diagnostics.axis_tip_curvature_radius`)."""
+    field, x = ds.phi_fine.values, ds.fine_x.values  # [x, y, z]
+    step = float(x[1] - x[0]) * (math.sqrt(2.0) if diagonal else 1.0)
+    rows = [field[:, j, j if diagonal else 0] for j in range(3)]
+    return axis_tip_curvature_radius(rows, x, (0.0, step, 2.0 * step))
 
 
 def plane_lines(ds, diagonal: bool) -> list[np.ndarray]:
@@ -131,7 +147,11 @@ def verdict(row: pd.Series) -> str:
              "to 0.5 %)",
              f"the nearest far wall {row['wall_lengths']:.2f} diffusion lengths from the "
              f"tip ({'at least' if row['wall_lengths'] >= WALL_LENGTHS else 'under'} 6)",
-             f"{row['wall_s'] / 3600:.2f} h wall, {row['peak_GB']:.2f} GB peak"]
+             f"{row['wall_s'] / 3600:.2f} h wall, {row['peak_GB']:.2f} GB peak",
+             f"with the tip's own radius of curvature {row['rho_tip']:.2f} W0 (the "
+             f"diagonal plane's {row['rho_tip_diagonal']:.2f}): P = {row['P_tip']:.4f} "
+             f"({percent(row['P_tip error'])}), sigma* = {row['sigma_tip']:.4f} "
+             f"({percent(row['sigma_tip error'])})"]
     return (f"eps4 = {row['model.eps4']:g}, band {row['band']:g} W0 over heat "
             f"{row['heat']:g}, box {row['box']}, to t = {row['t_end']:g}: "
             + "; ".join(parts) + ".")
@@ -148,6 +168,8 @@ def main(dirs: list[str]) -> None:
     phase_field_p, phase_field_sigma = REFERENCES["phase field"]
     done["P error"] = done["P"] / phase_field_p - 1.0
     done["sigma error"] = done["sigma"] / phase_field_sigma - 1.0
+    done["P_tip error"] = done["P_tip"] / phase_field_p - 1.0
+    done["sigma_tip error"] = done["sigma_tip"] / phase_field_sigma - 1.0
     undercooling = -float(done["model.undercooling"].iloc[0])
     ivantsov = ivantsov_peclet(undercooling)
     references = "; ".join(f"{name}: P = {p}, sigma* = {s}" for name, (p, s) in
@@ -161,14 +183,18 @@ def main(dirs: list[str]) -> None:
                     "by W across). V: the slope of "
                     "the tip along x over the last 100 tau0; rho: a parabola fitted to the "
                     "phi = 0 contour of the plane z = 0 within scene.fit_depth = 4 W0 of the "
-                    "tip (`wide`: within 10 W0), averaged over the last 100 tau0; "
+                    "tip (`wide`: within 10 W0), averaged over the last 100 tau0; `rho "
+                    "tip`: the tip's own radius of curvature on the final phi (the contour's "
+                    "bend over the last 0.1 W0 of the tip, the planes z = 0 and y = z "
+                    "agreeing; one snapshot); "
                     "P = rho V / 2D, sigma* = 2 D d0 / "
                     f"(rho^2 V). Karma & Rappel 1996, Table I: {references}. The 3D Ivantsov "
                     f"paraboloid of Delta = {undercooling:g} has P = {ivantsov:.4f}. `wall / "
                     "(D/V)`: the distance in diffusion lengths from the tip to the nearer of "
                     "the wall ahead (x = L) and the side walls (W from the x axis).")
     shown = done[[c for c in COLUMNS if c in done]].rename(columns=COLUMNS)
-    for name in ("V change, last tenth", "P error", "sigma* error"):
+    for name in ("V change, last tenth", "P error", "sigma* error", "P tip error",
+                 "sigma* tip error"):
         shown[name] = shown[name].map(percent)
     report.table(shown)
     report.text(" ".join(verdict(row) for _, row in done.iterrows()))

@@ -409,3 +409,48 @@ def tip_parabola(
     (s0, slope), *_ = np.linalg.lstsq(basis, s[near], rcond=None)
     radius = -0.5 / slope if slope < 0 else math.nan
     return float(radius), float(s0), int(near.sum())
+
+
+
+def _cubic_crossing(x: np.ndarray, values: np.ndarray, level: float) -> float:
+    """The last ``level`` crossing of ``values`` along ``x`` on the cubic through the four
+    nodes around it (nan when it lies within a node of the ends)."""
+    linear = last_crossing(x, values, level)
+    k = int(np.searchsorted(x, linear)) - 1
+    if not math.isfinite(linear) or k < 1 or k + 2 >= len(x):
+        return math.nan
+    nodes = slice(k - 1, k + 3)
+    shift = x[k]  # the cubic in x - x_k keeps its coefficients well scaled
+    roots = np.roots(np.polyfit(x[nodes] - shift, values[nodes] - level, 3))
+    inside = [r.real + shift for r in roots if abs(r.imag) < 1e-12
+              and -1e-9 <= r.real <= x[k + 1] - shift + 1e-9]
+    return min(inside, key=lambda r: abs(r - linear)) if inside else linear
+
+
+def axis_tip_curvature_radius(rows: list[np.ndarray], x: np.ndarray,
+                              offsets: tuple[float, float, float],
+                              level: float = 0.0) -> float:
+    """Radius of curvature at the tip of the ``level`` set of a field symmetric about the x
+    axis, from three rows of it along ``x`` at the distances ``offsets`` from the axis in a
+    plane through it (a lattice's rows on the axis and one and two spacings off it, or a
+    cell grid's half a spacing, one and a half and two and a half off it).
+
+    Each row's last crossing ``s_j`` (on the cubic through the four nodes around it) samples
+    the contour ``s(y) = s_0 - y^2 / (2 rho) + c y^4`` at ``y_j``, even in y by the symmetry;
+    the three are solved for ``s_0``, ``1 / rho`` and ``c``. For rows at 0, h, 2h the
+    contour read spans a depth of ``2 h^2 / rho`` only (0.09 W0 for rho = 14 W0 at
+    h = 0.8 W0): the tip's own curvature, where a parabola fitted over a depth reads the
+    shape behind the tip too (a 3D dendrite's tip is no paraboloid, so the fitted radius
+    depends on the depth). Returns nan when a crossing is missing or the contour does not
+    bend back from the axis.
+    """
+    # phi = tanh(d / sqrt 2) across an interface: the crossings are read on artanh(phi), about
+    # linear through the interface where phi itself bends over a node or two
+    s = [_cubic_crossing(x, np.arctanh(np.clip(np.asarray(row, dtype=float), -1.0 + 1e-15,
+                                                1.0 - 1e-15)), math.atanh(level))
+         for row in rows]
+    if not all(math.isfinite(v) for v in s):
+        return math.nan
+    y = np.asarray(offsets, dtype=float)
+    _, curvature, _ = np.linalg.solve(np.column_stack([np.ones(3), -0.5 * y**2, y**4]), s)
+    return float(1.0 / curvature) if curvature > 0 else math.nan

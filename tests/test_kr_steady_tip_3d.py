@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 import xarray as xr
 from conftest import composed, report_module
+from scipy.special import erf
 
-from sphpf.diagnostics import last_crossing
+from sphpf.diagnostics import axis_tip_curvature_radius, last_crossing
 from sphpf.export import write_vti
 from sphpf.io import load
 from sphpf.runner import run
@@ -25,6 +26,35 @@ def test_the_3d_ivantsov_peclet_number_inverts_delta_of_p():
     assert report.ivantsov_peclet(math.e * 0.219383934) == pytest.approx(1.0, abs=1e-8)
     # and the paraboloid grows more slowly than the 2D parabola at the same Delta
     assert report.ivantsov_peclet(0.45) < 1.0
+
+
+@pytest.mark.parametrize("radius", [6.0, 14.1])
+@pytest.mark.parametrize("tip", [40.0, 40.3, 40.55])
+@pytest.mark.parametrize("first", [0.0, 0.4])
+def test_the_tip_curvature_radius_of_a_paraboloid_and_a_sphere(radius, tip, first):
+    """:func:`sphpf.diagnostics.axis_tip_curvature_radius` on three rows of tanh profiles
+    sampled at 0.8 W0 (from the axis, ``first`` = 0, as the band's nodes lie; or from half a
+    spacing off it, as the grid's cells), tips at three places between the nodes: every
+    level set of ``tanh((x_t - x - r^2 / (2 rho)) / sqrt 2)`` is a paraboloid of radius rho,
+    read to round-off (artanh makes the profile linear, and the contour's y^4 term is
+    solved for); a sphere of radius R leaves its y^6 term, about y^6 / (16 R^5) (measured
+    3.6e-4 of R = 6 from the axis, 1.7e-3 from half a spacing off it, 1e-5 to 3e-5 of
+    R = 14.1). A profile that is not a tanh,
+    0.999 erf(d / 1.5), still gives R within 2e-3 (measured 1.7e-3 at R = 6)."""
+    h = 0.8
+    x = np.arange(0.0, 60.0 + 1e-9, h)
+    offsets = tuple(first + j * h for j in range(3))
+    paraboloid = [np.tanh((tip - x - y**2 / (2 * radius)) / math.sqrt(2)) for y in offsets]
+    assert axis_tip_curvature_radius(paraboloid, x, offsets) == pytest.approx(radius,
+                                                                               rel=1e-11)
+    distance = [radius - np.hypot(x - (tip - radius), y) for y in offsets]
+    sphere = [np.tanh(d / math.sqrt(2)) for d in distance]
+    assert axis_tip_curvature_radius(sphere, x, offsets) == pytest.approx(
+        radius, rel=2e-3 if radius < 10 else 1e-4)
+    not_tanh = [0.999 * erf(d / 1.5) for d in distance]
+    assert axis_tip_curvature_radius(not_tanh, x, offsets) == pytest.approx(radius, rel=2e-3)
+    # three equal rows: a contour that does not bend back from the axis has no tip radius
+    assert math.isnan(axis_tip_curvature_radius(sphere[:1] * 3, x, offsets))
 
 
 def test_the_fine_phi_exports_as_image_data_with_x_fastest(tmp_path):

@@ -5,7 +5,7 @@ Reads files only (xarray, pandas, YAML); never imports the solver. A report scri
 only this package (and :mod:`sphpf.io`), so everything it needs is re-exported here.
 """
 
-from sphpf.diagnostics import isocontour, tip_parabola
+from sphpf.diagnostics import axis_tip_curvature_radius, isocontour, tip_parabola
 from sphpf.plots.crystal3d import draw_crystal
 from sphpf.plots.studies import contour_overlay, curves, fields, series, subplots
 from sphpf.report.document import Report, agrees, percent
@@ -26,8 +26,8 @@ from sphpf.report.tables import (
     swept_keys,
 )
 
-__all__ = ["DENDRITE_COLUMNS", "REFERENCE_TIP", "Report", "agrees", "at", "contour_overlay",
-           "curves", "draw_crystal", "fields", "isocontour", "latest", "method_label",
-           "observed_order", "pareto_front",
+__all__ = ["DENDRITE_COLUMNS", "REFERENCE_TIP", "Report", "agrees", "at",
+           "axis_tip_curvature_radius", "contour_overlay", "curves", "draw_crystal", "fields",
+           "isocontour", "latest", "method_label", "observed_order", "pareto_front",
            "percent", "read_runs", "result_files", "run_dirs", "scalar_table", "series", "shown",
            "spread", "subplots", "swept_keys", "tip_parabola"]
