@@ -95,6 +95,15 @@ the particles' 107 s and 87 s). Turned 30 deg (``... model.theta0=30``, the cube
 29,791 heat particles, 5.5 minutes against the particles' 13.4). The grids beside it, the
 same times: 7-point 0.013549 (-20.8 %), spurious -0.002848, turned 0.015388 (+13.6 %
 against unturned); 19-point 0.016623 (-2.8 %), -0.000101, turned 0.016729 (+0.64 %).
+
+The spurious -0.000165 is the band Laplacian's lattice anisotropy (at eps4 = 0 the gradient
+rows do not act), the planar fronts' energy varying with direction: predicted without
+stepping as -0.000170 (7-point -0.00290, 19-point -0.000080;
+``benchmarks/band3d_front_anisotropy.py``), falling as s^4. With the band's
+``narrow_band.stencil=isotropic_lap4_sextic`` (the Laplacian's sixth moments made
+direction-free too, the fronts' anisotropy -0.000032, as s^6; load 10-14): effective
+0.017257 (+0.92 %, drift +6.6e-5), spurious -0.000021 (89 s and 41 s a case); the grids
+beside it gave the same digits as before.
 """
 
 from __future__ import annotations

@@ -316,3 +316,13 @@ def test_the_bands_effective_anisotropy_is_the_all_particle_runs():
     assert band["eps4"] == pytest.approx(0.0171, rel=0.05)
 
 
+
+
+def test_the_sextic_band_stencil_cuts_the_small_crystals_spurious_anisotropy():
+    """At input eps4 = 0 the crystal's anisotropy is the lattice's alone (W = W0, A = 0:
+    only the Laplacian weights act on phi), zero in the continuum. On the crystal of R0 = 4
+    (t = 20): isotropic_lap4 -2.78e-4, isotropic_lap4_sextic (its sixth moments
+    direction-free, tests/test_band_stencil3d.py) -9.4e-5; at R0 = 16 in the benchmark
+    -1.65e-4 and -2.1e-5 (benchmarks/results/band3d_anisotropy_*)."""
+    fit = equilibrium_fit([*BAND, "narrow_band.stencil=isotropic_lap4_sextic"], 0.0)
+    assert abs(fit["eps4"]) < 1.3e-4

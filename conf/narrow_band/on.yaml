@@ -18,6 +18,6 @@ fine_heat: false     # U on the band's nodes too (Karma-Rappel scenes): docs: Th
 fine_heat_rkl2: false  # U on the band by RKL2 super-time-stepping where it takes fewer stages than Euler substeps (6 or more; docs: Time integration)
 fine_heat_feedback: none  # 3D, with fine_heat: none | inject | average: the particles a particle spacing inside the active set take the band's U (its node's, or its trilinear hat's mean) after each heat step (two-way coupling; docs: The narrow band, "In 3D")
 fine_heat_ring: trilinear  # 3D, with fine_heat: U to the band's ring from the particles by trilinear | tricubic rows (docs: The narrow band, "In 3D")
-stencil: plain       # plain (the kernel's weights) | isotropic (docs: The narrow band, "Isotropic band stencil")
+stencil: plain       # plain (the kernel's weights) | isotropic (docs: The narrow band, "Isotropic band stencil"); in 3D also fourth | isotropic_lap4 | isotropic_lap4_sextic (docs: The narrow band, "In 3D")
 psi_dt_safety: null  # psi's step as a fraction of its band bound (null: scene.dt_safety); smaller: psi substeps
 kernel: null         # the band stencil's family (null: the run's kernel; e.g. mls_s4), at its own h and degree
