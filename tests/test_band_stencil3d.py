@@ -61,9 +61,9 @@ def test_the_sextic_stencils_laplacian_is_fourth_order_with_direction_free_sixth
         stencils):
     """``sum_o w_o (o . k)^n`` of the Laplacian in lattice units over random directions k:
     ``2 |k|^2`` at n = 2, 0 at n = 4 (fourth order, as isotropic_lap4), and at n = 6 the
-    same multiple of |k|^6 for every k (``isotropic_lap4``'s varies by 1.3 over the
-    directions); the gradient rows are isotropic_lap4's; the unit Laplacian stays stable
-    at about the same step."""
+    same multiple of |k|^6 for every k, -8 (``isotropic_lap4``'s: -8 along <100>, -5.51
+    along <110>, -5.36 along <111>, 2.4 apart over the 20 directions); the gradient rows
+    are isotropic_lap4's; the unit Laplacian stays stable at about the same step."""
     new, old = stencils["isotropic_lap4_sextic"], stencils["isotropic_lap4"]
     k = np.random.default_rng(3).normal(size=(20, 3))
     k /= np.linalg.norm(k, axis=1)[:, None]
@@ -74,8 +74,8 @@ def test_the_sextic_stencils_laplacian_is_fourth_order_with_direction_free_sixth
     assert np.allclose(moments(new, 2), 2.0, atol=1e-10)
     assert np.allclose(moments(new, 4), 0.0, atol=1e-10)
     sixth = moments(new, 6)
-    assert np.ptp(sixth) < 1e-10 * abs(sixth.mean())
-    assert np.ptp(moments(old, 6)) > 1.0
+    assert np.allclose(sixth, -8.0, atol=1e-9)
+    assert np.ptp(moments(old, 6)) > 2.0
     for rows in ("dNdx", "dNdy", "dNdz"):
         assert np.array_equal(getattr(new, rows), getattr(old, rows))
     bound, before = stencil_report3d(new), stencil_report3d(old)
