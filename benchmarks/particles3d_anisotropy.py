@@ -102,8 +102,9 @@ stepping as -0.000170 (7-point -0.00290, 19-point -0.000080;
 ``benchmarks/band3d_front_anisotropy.py``), falling as s^4. With the band's
 ``narrow_band.stencil=isotropic_lap4_sextic`` (the Laplacian's sixth moments made
 direction-free too, the fronts' anisotropy -0.000032, as s^6; load 10-14): effective
-0.017257 (+0.92 %, drift +6.6e-5), spurious -0.000021 (89 s and 41 s a case); the grids
-beside it gave the same digits as before.
+0.017257 (+0.92 %, drift +6.6e-5), spurious -0.000021 (89 s and 41 s a case); turned 30
+deg 0.017304 (+0.27 % against unturned, 2057 s at load 14-24); the grids beside it, turned
+and not, gave the same digits as before.
 """
 
 from __future__ import annotations
