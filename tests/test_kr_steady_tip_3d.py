@@ -75,16 +75,17 @@ def test_the_fine_phi_exports_as_image_data_with_x_fastest(tmp_path):
 
 
 # The reduced case: the study's run (experiments/kr_steady_tip_3d.yaml: band 0.8 W0 over heat
-# particles at 3.2 W0, Delta 0.45, eps4 0.0171, a 10 W0 seed) in a 48 W0 octant to t = 40
-# (the last record at 40.49), V the slope over the records from t = 20. The heat has not
-# reached the wall by then: the 96 W0 octant gives the same V to 1e-9, and the study's own V
-# over the same records (its run in the 288 W0 octant, reports/results/kr_steady_tip_3d) is
-# the reduced run's to 6e-9 (measured). The tolerance, 1e-4, fails any change of the method
-# or of its steps; the heat particles at 2.4 W0 instead of 3.2 move V by +1.0 %, the
-# all-particle run at 0.8 W0 by +4.9 %.
+# particles at 3.2 W0 read by tricubic rows, Delta 0.45, eps4 0.0171, a 10 W0 seed) in a 48 W0
+# cube octant to t = 40 (the last record at 40.49), V the slope over the last 20 tau0.
+# The heat has not reached the wall by then: the 96 W0 octant gives the same V to 1e-9, and
+# the study's own V over the same records (its run in the 384 x 160 x 160 octant,
+# reports/results/kr_steady_tip_3d) is the reduced run's to 1e-8 (measured). The tolerance,
+# 1e-4, fails any change of the method or of its steps: the trilinear ring of the study's
+# first run gave 0.18471190 (-8.0e-4), the heat particles at 2.4 W0 instead of 3.2 move V by
+# +1.0 %, the all-particle run at 0.8 W0 by +4.9 %.
 REDUCED = ["+experiment=kr_steady_tip_3d", "geometry.length=48", "geometry.width=null",
            "t_end=40", "scene.velocity_window=20", "output.plot=false"]
-STUDY_V_40 = 0.18471190  # W0 / tau0: the study's slope over its records t = 20.2-40.5
+STUDY_V_40 = 0.18485964  # W0 / tau0: the study's slope over its records t = 25.3-40.5
 
 
 def test_reduced_run_early_velocity_matches_the_study(tmp_path):
