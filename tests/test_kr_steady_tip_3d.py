@@ -100,3 +100,9 @@ def test_reduced_run_early_velocity_matches_the_study(tmp_path):
     axis = ds.phi_fine.values[:, 0, 0]
     assert last_crossing(ds.fine_x.values, axis, 0.0) == pytest.approx(
         float(ds.tip_phi0.values[-1]), abs=1e-5)
+    # the recorded tip curvature (the key grid's plane z = 0) is the report's on phi_fine,
+    # in the plane z = 0 and in y = z (a fourfold axis: both principal curvatures equal)
+    report = report_module("kr_steady_tip_3d")
+    recorded = float(ds.tip_radius_curvature.values[-1])
+    assert report.tip_curvature_radius(ds) == pytest.approx(recorded, rel=1e-4)
+    assert report.tip_curvature_radius(ds, diagonal=True) == pytest.approx(recorded, rel=1e-3)

@@ -29,7 +29,9 @@ tip, the radius and the volume read the band's key grid (its nodes lie on the ax
 plane), and the band's own records are kept, and at the end ``phi_fine``: the band's last
 phi on its key grid, cropped to the crystal (the figure's isosurface, ``python -m
 sphpf.export``'s ``phi_fine.vti``). Every 3D run also records ``tip_radius_wide``, the fit
-within 2.5 ``scene.fit_depth``.
+within 2.5 ``scene.fit_depth``, and ``tip_radius_curvature``, the tip's own radius of
+curvature (:class:`TipCurvature`: the contour's bend over its last tenth of a W0, where a
+fitted parabola reads the shape behind the tip too).
 """
 
 from __future__ import annotations
@@ -42,7 +44,7 @@ import xarray as xr
 
 from sphpf import ConfigError
 from sphpf.config import check_particle_count, fail, keyed
-from sphpf.diagnostics import isocontour, tip_parabola
+from sphpf.diagnostics import axis_tip_curvature_radius, isocontour, tip_parabola
 from sphpf.discretization.components import build_domain
 from sphpf.driver import probes as P
 from sphpf.driver.run import run_scene
@@ -193,14 +195,48 @@ def problem(config) -> Problem:
                    band_spacing_of(config) if config.narrow_band.enabled else None)
 
 
+class PlaneZ0:
+    """phi on the symmetry plane z = 0 as ``(plane[y, x], x, y)``, per stepper kind: the
+    grid's from the two cell layers beside it by the wall formula ``(9 phi_1 - phi_2) / 8``
+    (its rows half a cell off y = 0 and on), the lattice particles' and the 3D band's key
+    grid's from their nodes on it (its first row on y = 0)."""
+
+    def __init__(self):
+        self._particles = None  # the plane z = 0's particles and their grid indices
+
+    def grid3d(self, f):
+        phi = f.field  # [z, y, x]
+        return (9.0 * phi[0] - phi[1]) / 8.0, f.grid.axis(0), f.grid.axis(1)
+
+    def particles(self, f):
+        if self._particles is None:
+            on_plane = np.flatnonzero(np.abs(f.x[:, 2]) < 1e-6 * f.spacing)
+            i, j = (np.round(f.x[on_plane, k] / f.spacing).astype(int) for k in (0, 1))
+            i, j = i - i.min(), j - j.min()
+            x = f.x[on_plane, 0].min() + np.arange(i.max() + 1) * f.spacing
+            y = f.x[on_plane, 1].min() + np.arange(j.max() + 1) * f.spacing
+            self._particles = (on_plane, j, i, x, y)
+        on_plane, j, i, x, y = self._particles
+        plane = np.full((len(y), len(x)), np.nan)
+        plane[j, i] = f.psi[on_plane]
+        return plane, x, y
+
+    def band3d(self, f):
+        lattice, pad = f.lattice, f.lattice.pad
+        cx, cy = lattice.cells[0], lattice.cells[1]
+        plane = f.lattice_psi.reshape(lattice.shape)[pad, pad:pad + cy + 1, pad:pad + cx + 1]
+        x = lattice.spacing * np.arange(cx + 1) + lattice.origin[0] + pad * lattice.spacing
+        y = lattice.spacing * np.arange(cy + 1) + lattice.origin[1] + pad * lattice.spacing
+        return plane, x, y
+
+
 class TipRadius(P.Probe):
     """The tip's radius: the parabola ``x = x0 - y^2 / (2 rho)`` fitted
     (:func:`sphpf.diagnostics.tip_parabola`, as in 2D) to the phi = 0 contour of the
-    symmetry plane z = 0 within ``depth`` W0 of the tip. The plane's values come from the two
-    cell layers beside it by the wall formula ``(9 phi_1 - phi_2) / 8``, mirrored across
-    y = 0 so the contour crosses the axis. The cubic crystal's [100] tip is symmetric under
-    y <-> z, so its cross-sections in the planes z = 0 and y = 0 are the same and this is
-    the paraboloid's radius along both."""
+    symmetry plane z = 0 (:class:`PlaneZ0`) within ``depth`` W0 of the tip, mirrored across
+    y = 0 so the contour crosses the axis (a row on y = 0 once). The cubic crystal's [100]
+    tip is symmetric under y <-> z, so its cross-sections in the planes z = 0 and y = 0 are
+    the same and this is the paraboloid's radius along both."""
 
     units = "W0"
 
@@ -209,53 +245,52 @@ class TipRadius(P.Probe):
         self.long_name = (f"tip radius of the parabola fit to the phi = 0 contour of the "
                           f"plane z = 0 within {depth:g} W0 of the tip")
         self._tip = AxisTip("tip_phi0", 0.0, math.inf)  # the tip on the x axis, as recorded
-        self._plane = None  # particles: the plane z = 0's particles and their grid indices
+        self._plane = PlaneZ0()
+
+    def _fit(self, kind: str, f) -> float:
+        tip = getattr(self._tip, kind)(f)
+        if not math.isfinite(tip):
+            return math.nan
+        plane, x, y = getattr(self._plane, kind)(f)
+        # the mirror image across y = 0; a row on the axis appears once
+        image, image_y = (plane[::-1], -y[::-1]) if y[0] > 0 else (plane[:0:-1], -y[:0:-1])
+        lines = isocontour(np.vstack([image, plane]), x, np.concatenate([image_y, y]), 0.0)
+        return tip_parabola(lines, 0.0, tip, self.depth)[0]
 
     def grid3d(self, f):
-        phi = f.field  # [z, y, x]
-        plane = (9.0 * phi[0] - phi[1]) / 8.0  # [y, x] on z = 0
-        x, y = f.grid.axis(0), f.grid.axis(1)
-        tip = self._tip.grid3d(f)
-        if not math.isfinite(tip):
-            return math.nan
-        lines = isocontour(np.vstack([plane[::-1], plane]), x,
-                           np.concatenate([-y[::-1], y]), 0.0)
-        return tip_parabola(lines, 0.0, tip, self.depth)[0]
+        return self._fit("grid3d", f)
 
     def particles(self, f):
-        """The lattice particles on the plane z = 0 (on it: no wall formula), mirrored
-        across y = 0 (its row y = 0 once)."""
-        if self._plane is None:
-            on_plane = np.flatnonzero(np.abs(f.x[:, 2]) < 1e-6 * f.spacing)
-            i, j = (np.round(f.x[on_plane, k] / f.spacing).astype(int) for k in (0, 1))
-            i, j = i - i.min(), j - j.min()
-            x = f.x[on_plane, 0].min() + np.arange(i.max() + 1) * f.spacing
-            y = f.x[on_plane, 1].min() + np.arange(j.max() + 1) * f.spacing
-            self._plane = (on_plane, j, i, x, y)
-        on_plane, j, i, x, y = self._plane
-        tip = self._tip.particles(f)
-        if not math.isfinite(tip):
-            return math.nan
-        plane = np.full((len(y), len(x)), np.nan)
-        plane[j, i] = f.psi[on_plane]
-        lines = isocontour(np.vstack([plane[:0:-1], plane]), x,
-                           np.concatenate([-y[:0:-1], y]), 0.0)
-        return tip_parabola(lines, 0.0, tip, self.depth)[0]
+        return self._fit("particles", f)
 
     def band3d(self, f):
-        """The 3D band's key grid on the plane z = 0 (its nodes lie on it), mirrored across
-        y = 0 (its row y = 0 once)."""
-        tip = self._tip.band3d(f)
-        if not math.isfinite(tip):
-            return math.nan
-        lattice, pad = f.lattice, f.lattice.pad
-        cx, cy = lattice.cells[0], lattice.cells[1]
-        plane = f.lattice_psi.reshape(lattice.shape)[pad, pad:pad + cy + 1, pad:pad + cx + 1]
-        x = lattice.spacing * np.arange(cx + 1) + lattice.origin[0] + pad * lattice.spacing
-        y = lattice.spacing * np.arange(cy + 1) + lattice.origin[1] + pad * lattice.spacing
-        lines = isocontour(np.vstack([plane[:0:-1], plane]), x,
-                           np.concatenate([-y[:0:-1], y]), 0.0)
-        return tip_parabola(lines, 0.0, tip, self.depth)[0]
+        return self._fit("band3d", f)
+
+
+class TipCurvature(P.Probe):
+    """The tip's own radius of curvature on the plane z = 0 (:class:`PlaneZ0`), from its
+    three rows nearest the axis (:func:`sphpf.diagnostics.axis_tip_curvature_radius`: the
+    contour's bend over its last tenth of a W0). A fourfold axis's two principal curvatures
+    are equal, so one plane gives both."""
+
+    name, units = "tip_radius_curvature", "W0"
+    long_name = "the tip's own radius of curvature (the phi = 0 contour's bend at the axis)"
+
+    def __init__(self):
+        self._plane = PlaneZ0()
+
+    def _radius(self, kind: str, f) -> float:
+        plane, x, y = getattr(self._plane, kind)(f)
+        return axis_tip_curvature_radius(list(plane[:3]), x, tuple(y[:3]))
+
+    def grid3d(self, f):
+        return self._radius("grid3d", f)
+
+    def particles(self, f):
+        return self._radius("particles", f)
+
+    def band3d(self, f):
+        return self._radius("band3d", f)
 
 
 def probes(config) -> list:
@@ -265,7 +300,7 @@ def probes(config) -> list:
     chosen = [SolidArea(), SolidArea(build_domain(config).area),
               *(AxisTip(key, level, length) for key, level in
                 (("tip_phi0", 0.0), ("tip_phi05", 0.5))), TipRadius(config.scene.fit_depth),
-              TipRadius(WIDE_FIT * config.scene.fit_depth, "tip_radius_wide"),
+              TipRadius(WIDE_FIT * config.scene.fit_depth, "tip_radius_wide"), TipCurvature(),
               P.PhaseExtreme("phi_min", low=True), P.PhaseExtreme("phi_max", low=False)]
     if config.narrow_band.enabled:
         chosen += P.band_probes("1/2 sum_b V_b dphi_b (the band's latent heat released)",
