@@ -120,8 +120,9 @@ OCTANT = ("scene=seed", "geometry=octant", "geometry.length=0.4", "solver=fd")
 
 
 @pytest.mark.parametrize("overrides, message", [
-    (("narrow_band=dendrite",), r"narrow_band = on is not allowed .*narrow_band=off"),
-    (("solver=sph_pfm",), r"solver = 'sph_pfm' is not allowed"),
+    (("narrow_band=dendrite",), r"narrow_band\.enabled = True is not allowed: the narrow "
+                                r"band runs with solver=sph_pfm"),
+    (("solver=sph_pfm",), r"particles = 'mesh' is not allowed: lattice for scene=seed on 3D"),
     (("model.mode=6",), r"model\.mode = 6 is not allowed: 4 in 3D"),
     (("model.theta0=30",), r"model\.theta0 = 30\.0 is not allowed"),
     (("scene.centre=[0.1,0.1,0.1]",), r"scene\.centre = \[0\.1, 0\.1, 0\.1\] is not allowed"),

@@ -4,8 +4,11 @@
 # psi on every particle (particles.spacing null = 2 x model.eps_bar, also solver=fd's grid).
 # t_end null = 0.2.
 # In 3D (geometry=octant: the seed at its corner; geometry=box: at its centre or scene.centre)
-# the scene runs Kobayashi's model with the cubic anisotropy on the 3D FD grid: solver=fd
-# (solver.laplacian 7 or 19) and narrow_band=off are required (sphpf.scenes.seed3d).
+# the scene runs Kobayashi's model with the cubic anisotropy on the 3D FD grid (solver=fd,
+# solver.laplacian 7 or 19, narrow_band=off), on every lattice particle (solver=sph_pfm
+# particles=lattice narrow_band=off) or on the 3D band (solver=sph_pfm particles=lattice
+# narrow_band=fine_heat: psi and T on band nodes, T on particles twice as coarse)
+# (sphpf.scenes.seed3d).
 defaults:
   - base_seed
   - override /narrow_band@_global_.narrow_band: dendrite

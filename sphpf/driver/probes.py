@@ -105,6 +105,9 @@ class SolidFraction(Probe):
     def grid3d(self, f):
         return solid_fraction(f.field, f.grid.dx**3)
 
+    def band3d(self, f):  # every inside node of the 3D key grid, by its cell's volume
+        return float(np.clip(f.lattice_psi, 0.0, 1.0) @ f.lattice.volume / f.lattice.volume.sum())
+
 
 class PhaseExtreme(Probe):
     """The smallest (``low``) or largest psi on the nodes that step it: the particles, the

@@ -13,7 +13,8 @@ Equations (paper numbering; the typos of the printed paper are in DESIGN.md note
 - heat, Eqs. 31-32 in Kobayashi's reading (note 1):
   ``dT/dt = div(k grad T) + latent_heat dpsi/dt``, ``k = k_l (1 - psi) + k_s psi``
 
-In 3D (the FD grid, :mod:`sphpf.solvers.fd3d`) the anisotropy is cubic, the paper's Eq. 26
+In 3D (the FD grid, :mod:`sphpf.solvers.fd3d`; the lattice particles,
+:mod:`sphpf.solvers.sph_pfm3d`) the anisotropy is cubic, the paper's Eq. 26
 with mode 4 on the sphere of normals ``n = grad psi / |grad psi|``:
 ``eps(n) = eps_bar (1 - 3 delta + 4 delta (nx^4 + ny^4 + nz^4))`` in the crystal's frame
 (turned by ``theta0`` about z); for ``nz = 0``, ``nx^4 + ny^4 = (3 + cos 4 theta) / 4``
@@ -298,10 +299,14 @@ def explicit_dt_limits_cubic(params: KobayashiParams, laplacian_radius: float,
     with ``eps'_max`` the cubic flux's bound ``4.5 delta eps_bar``
     (:data:`sphpf.models.karma_rappel.CUBIC_FLUX_FACTOR`: ``|A| <= 4.5 delta eps_bar eps
     |grad psi|``, ``mode delta eps_bar = 4 delta eps_bar`` in 2D); ``eps_max`` is
-    ``eps_bar (1 + delta)`` (along <100>) in both, tau constant."""
-    heat = 2.0 / (laplacian_radius * params.conductivity_max + latent_heat_feedback(params))
+    ``eps_bar (1 + delta)`` (along <100>) in both, tau constant. ``feedback``: ``2 / f``, the
+    latent heat's coupling alone (as :func:`sphpf.solvers.sph_pfm.step_bounds` in 2D and
+    Karma-Rappel's cubic limits), which the 3D particles' and band's schedules read."""
+    feedback = latent_heat_feedback(params)
+    heat = 2.0 / (laplacian_radius * params.conductivity_max + feedback)
     rate = (laplacian_radius * params.eps_max**2
             + 2.0 * params.eps_max * CUBIC_FLUX_FACTOR * params.delta * params.eps_bar
             * gradient_radius**2
             + 0.5 * (1.0 + params.alpha))
-    return {"heat": heat, "phase_field": 2.0 * params.tau / rate}
+    return {"heat": heat, "phase_field": 2.0 * params.tau / rate,
+            "feedback": 2.0 / feedback if feedback > 0 else math.inf}

@@ -1,14 +1,21 @@
 """Scene ``seed`` in 3D: Kobayashi's dendrite (:mod:`sphpf.models.kobayashi`, Eq. 26 cubic
 in 3D, Eq. 29 in divergence form) grown from a sphere of ``scene.radius`` on the 3D
 finite-difference grid (``solver=fd``, ``solver.laplacian`` 7 or 19,
-:mod:`sphpf.steppers.grid3d`): at the corner of ``geometry=octant`` (its three faces at the
-origin are symmetry planes: an eighth of the crystal) or in ``geometry=box`` (at its centre,
-or ``scene.centre``). The 2D scene (:mod:`sphpf.scenes.dendrite`) runs on a 2D geometry;
-:func:`validate_any` and :func:`run_any` dispatch on the geometry's dimension.
+:mod:`sphpf.steppers.grid3d`), on every lattice particle (``solver=sph_pfm
+particles=lattice narrow_band=off``: :mod:`sphpf.solvers.sph_pfm3d` through
+:mod:`sphpf.steppers.particles`) or on the 3D band (``narrow_band=fine_heat`` or ``on``:
+psi, and with ``fine_heat`` T too, on band nodes of ``narrow_band.spacing`` (null: half
+``particles.spacing``), T on the lattice particles of ``particles.spacing`` (null: 2 x 2
+eps_bar), :mod:`sphpf.steppers.band3d`; the conductivities equal): at the corner of
+``geometry=octant`` (its three faces at the origin are symmetry planes: an eighth of the
+crystal) or in ``geometry=box`` (at its centre, or ``scene.centre``). The 2D scene
+(:mod:`sphpf.scenes.dendrite`) runs on a 2D geometry; :func:`validate_any` and
+:func:`run_any` dispatch on the geometry's dimension.
 
 The keys are the 2D scene's: psi sharp (``scene.width`` 0) or ``(1 - tanh(d / width)) / 2``
-of the distance ``d`` to the sphere, T at ``1 - undercooling``, cells of
-``particles.spacing`` (null: 2 eps_bar, the paper's 0.02), to ``t_end`` (null: 0.2). The
+of the distance ``d`` to the sphere, T at ``1 - undercooling``, cells or particles of
+``particles.spacing`` (null: 2 eps_bar, the paper's 0.02; the particles' lattice a node on
+every wall: the box's edges whole numbers of it), to ``t_end`` (null: 0.2). The
 crystal is turned by ``model.theta0`` about z (:func:`sphpf.solvers.fd3d.crystal_rotation`):
 any angle in the box; 0 or 45 degrees in the octant, the two turns for which the octant's
 faces are mirror planes of the cubic crystal ({100} at 0, {110} and (001) at 45).
@@ -16,7 +23,8 @@ faces are mirror planes of the cubic crystal ({100} at 0, {110} and (001) at 45)
 Recorded every ``output.every`` steps: the tips along rays from the seed's centre, each the
 last psi = 0.5 crossing of the cells' triquadratic interpolation
 (:func:`padded_grid_sampler`: on a symmetry plane the even wall value, as
-``kr_steady_tip`` in 3D reads its axis) sampled every dx / 4: ``tip_x``, ``tip_y``,
+``kr_steady_tip`` in 3D reads its axis; the particles' and the band's nodes, which lie on
+the walls, by :func:`node_grid_sampler`) sampled every spacing / 4: ``tip_x``, ``tip_y``,
 ``tip_z`` along the lab axes, ``tip_100``, ``tip_110``, ``tip_111`` along the crystal's
 [100], [110] and [111] (in the lab: the rotation's transpose of them; at theta0 = 45 in the
 octant [110] is the lab's y axis); ``solid_fraction`` and ``solid_volume`` (psi clipped to
@@ -24,8 +32,8 @@ octant [110] is the lab's y axis); ``solid_fraction`` and ``solid_volume`` (psi 
 distance of a psi >= 0.5 cell centre to a wall: the octant's three far faces, the box's six),
 ``psi_min``, ``psi_max``; after the run ``tip_velocity`` (d tip_100 / dt) and the final
 state (its VTU by ``python -m sphpf.export``, the figure ``crystal_3d.png``,
-:mod:`sphpf.plots.crystal3d`). Not yet: Kobayashi's model on the 3D band
-(``narrow_band=off``) and on 3D particles (``solver=fd``).
+:mod:`sphpf.plots.crystal3d`); on the band its own records too (size, rebuilds, margin,
+the latent heat's two sides).
 """
 
 from __future__ import annotations
@@ -47,8 +55,13 @@ from sphpf.scenes import dendrite
 from sphpf.scenes.seeding import phase_profile
 from sphpf.solvers import fd3d
 from sphpf.steppers import Problem, build
+from sphpf.steppers.band3d import check_band3d
+from sphpf.steppers.band_keys import check_band_keys
+from sphpf.steppers.particles import check_3d
 
 GEOMETRIES = ("octant", "box")
+#: the 3D solvers of the scene: the FD grid's cells, every lattice particle stepped
+SOLVERS = ("fd", "sph_pfm")
 #: the crystal turns about z (degrees) for which the octant's faces are its mirror planes
 OCTANT_THETA0 = (0.0, 45.0)
 # bytes a cell holds: psi, T, their next values, eps^2, the flux (3), k, the ones of the
@@ -94,6 +107,35 @@ def padded_grid_sampler(padded: np.ndarray, lower: np.ndarray, dx: float) -> Sam
     return sample
 
 
+def node_grid_sampler(grid: np.ndarray, lower: np.ndarray, spacing: float) -> Sampler:
+    """:func:`padded_grid_sampler` of a field on lattice nodes ``grid[k, j, i]`` at ``lower +
+    (i, j, k) spacing`` (a node on every wall): its ghost layer the even mirror across each
+    wall (``f_{-1} = f_1``, as the particles' and the band's mirror ghosts), so that a point
+    on a wall reads its node's value and between nodes the triquadratic of the nearest
+    three per axis (the cells' sampler, half a spacing shifted)."""
+    return padded_grid_sampler(np.pad(grid, 1, mode="reflect"), lower - 0.5 * spacing,
+                               spacing)
+
+
+def lattice_sampler(x: np.ndarray, values: np.ndarray, lower: np.ndarray,
+                    spacing: float) -> Sampler:
+    """:func:`node_grid_sampler` of the lattice particles' ``values`` at ``x``."""
+    keys = np.rint((x - lower) / spacing).astype(np.int64)
+    grid = np.full(tuple(keys.max(axis=0)[::-1] + 1), np.nan)
+    grid[keys[:, 2], keys[:, 1], keys[:, 0]] = values
+    return node_grid_sampler(grid, lower, spacing)
+
+
+def band_sampler(lattice, psi: np.ndarray) -> tuple[Sampler, np.ndarray]:
+    """:func:`node_grid_sampler` of the 3D band's key grid (its inside nodes, the last
+    values of those the band has left) and the box ``[lower, upper]``."""
+    pad, (cx, cy, cz) = lattice.pad, lattice.cells
+    grid = psi.reshape(lattice.shape)[pad:pad + cz + 1, pad:pad + cy + 1, pad:pad + cx + 1]
+    lower = lattice.origin + pad * lattice.spacing
+    return (node_grid_sampler(grid, lower, lattice.spacing),
+            np.array([lower, lower + lattice.cells * lattice.spacing]))
+
+
 def ray_tip_3d(sampler: Sampler, centre: np.ndarray, direction: np.ndarray,
                bounds: np.ndarray, dr: float, level: float = 0.5) -> float:
     """The last ``level`` crossing (:func:`last_crossing`) along ``centre + r direction``
@@ -127,16 +169,23 @@ def validate(config) -> None:
     if config.geometry.name not in GEOMETRIES:
         fail("geometry", config.geometry.name, f"one of {list(GEOMETRIES)} for scene=seed in "
              "3D (walls on the grid's faces)")
-    if config.solver.name != "fd":
-        fail("solver", config.solver.name, "fd for scene=seed in 3D: Kobayashi's model runs "
-             "in 3D on the FD grid only (3D particles step the Karma-Rappel model)")
-    if config.narrow_band.enabled:
-        raise ConfigError("narrow_band = on is not allowed for scene=seed in 3D: the 3D "
-                          "narrow band steps the Karma-Rappel model only (narrow_band=off: "
-                          "every cell is stepped)")
+    if config.solver.name not in SOLVERS:
+        fail("solver", config.solver.name, f"one of {list(SOLVERS)} for scene=seed in 3D "
+             "(the FD grid, the lattice particles)")
     if config.model.name != "kobayashi":
         fail("model", config.model.name, "kobayashi for scene=seed")
     params = dendrite.model_params(config)
+    band = config.narrow_band.enabled
+    if band:  # the 3D band's own refusals before the 2D band's keys (as kr_steady_tip's)
+        check_band_keys(config)
+        check_band3d(config, params)
+        dendrite.validate_band(config)
+    particles = config.solver.name == "sph_pfm"
+    if particles and config.particles.distribution != "lattice":
+        fail("particles", config.particles.distribution, "lattice for scene=seed on 3D "
+             "particles (the tips read the particles as a node lattice)")
+    if particles:
+        check_3d(config, params, build_domain(config))
     if params.mode != 4:
         fail("model.mode", config.model.mode, "4 in 3D (the cubic anisotropy, Eq. 26 in 3D)")
     scene = config.scene
@@ -163,7 +212,12 @@ def validate(config) -> None:
     if not 0 < scene.radius < reach:
         fail("scene.radius", scene.radius, f"in (0, {reach:g}): the seed's distance to the "
              "nearest wall")
-    check_cells(config)  # solver.laplacian: the generic 3D check (7 or 19, 5 and 9 named so)
+    if particles:
+        check_lattice(config)
+        if band:
+            check_band_lattice(config)
+    else:
+        check_cells(config)  # solver.laplacian: the generic 3D check (7 or 19, 5 and 9 so)
 
 
 def bounds(config) -> tuple[np.ndarray, np.ndarray]:
@@ -203,6 +257,37 @@ def check_cells(config) -> None:
     check_particle_count(domain.area / spacing**3, key, spacing, GRID_BYTES_PER_CELL)
 
 
+def check_lattice(config) -> None:
+    """The particles' lattice on the box (a node on every wall: its edges whole numbers of
+    spacings, which the tips' node grid needs), refused naming ``particles.spacing`` (or
+    what its null follows); the discretization checks its memory."""
+    spacing = dendrite.scene_spacing(config)
+    key = "particles.spacing" if config.particles.spacing is not None else \
+        f"particles.spacing (null: {dendrite.spacing_source(config)})"
+    lower, upper = bounds(config)
+    for edge in upper - lower:
+        if abs(edge / spacing - round(edge / spacing)) > 1e-9 * edge / spacing:
+            fail(key, spacing, f"a whole fraction of the box's edges {(upper - lower).tolist()} "
+                 "on 3D particles (a lattice node on every wall)")
+
+
+def check_band_lattice(config) -> None:
+    """The band's lattice on the box (a node on every wall) with the particles' a whole
+    multiple of it (the trilinear rows between them), refused naming the key."""
+    band_spacing, spacing = dendrite.band_spacing(config), dendrite.scene_spacing(config)
+    lower, upper = bounds(config)
+    key = "narrow_band.spacing" if config.narrow_band.spacing else \
+        "narrow_band.spacing (null: half particles.spacing)"
+    for edge in upper - lower:
+        if abs(edge / band_spacing - round(edge / band_spacing)) > 1e-9 * edge / band_spacing:
+            fail(key, band_spacing, f"a whole fraction of the box's edges "
+                 f"{(upper - lower).tolist()} on the 3D band (a lattice node on every wall)")
+    ratio = spacing / band_spacing
+    if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * ratio:
+        fail("particles.spacing", spacing, f"a whole multiple of narrow_band.spacing = "
+             f"{band_spacing:g} on the 3D band (the trilinear rows between the lattices)")
+
+
 def problem(config) -> Problem:
     """The model, the cells' spacing, the sphere seed (module docstring)."""
     params = dendrite.model_params(config)
@@ -212,7 +297,8 @@ def problem(config) -> Problem:
         distance = np.linalg.norm(points - centre, axis=1) - radius
         return phase_profile(distance, width), None, params.T_melt
 
-    return Problem(params, dendrite.scene_spacing(config), dendrite.DEFAULT_T_END, initial)
+    return Problem(params, dendrite.scene_spacing(config), dendrite.DEFAULT_T_END, initial,
+                   dendrite.band_spacing(config) if config.narrow_band.enabled else None)
 
 
 def lab_direction(frame: str, direction, rotation: np.ndarray) -> np.ndarray:
@@ -230,6 +316,20 @@ class RayTip(P.Probe):
     def __init__(self, name: str, long_name: str, centre: np.ndarray, direction: np.ndarray):
         self.name, self.centre, self.direction = name, centre, direction
         self.long_name = f"tip distance from the seed's centre {long_name}"
+
+    def particles(self, f):
+        if "sampler" not in f.cache:  # one node grid a record, shared by the rays
+            lower, upper = (np.asarray(corner, dtype=float) for corner in f.domain.bbox)
+            f.cache["sampler"] = lattice_sampler(f.x, f.psi, lower, f.spacing)
+            f.cache["box"] = np.array([lower, upper])
+        return ray_tip_3d(f.cache["sampler"], self.centre, self.direction, f.cache["box"],
+                          0.25 * f.spacing)
+
+    def band3d(self, f):
+        if "sampler" not in f.cache:  # the key grid's nodes, shared by the rays
+            f.cache["sampler"], f.cache["box"] = band_sampler(f.lattice, f.lattice_psi)
+        return ray_tip_3d(f.cache["sampler"], self.centre, self.direction, f.cache["box"],
+                          0.25 * f.lattice.spacing)
 
     def grid3d(self, f):
         if "sampler" not in f.cache:  # one padded copy a record, shared by the rays
@@ -262,6 +362,28 @@ def wall_gap(octant: bool):
     return measure
 
 
+def points_wall_gap(solid: np.ndarray, domain, octant: bool) -> float:
+    """:func:`wall_gap` of the nodes ``solid`` (psi >= 0.5): their smallest distance to a
+    wall of the domain's box (the octant's far faces)."""
+    if not len(solid):
+        return math.nan
+    lower, upper = (np.asarray(corner, dtype=float) for corner in domain.bbox)
+    gap = float(np.min(upper - solid.max(axis=0)))
+    return gap if octant else min(gap, float(np.min(solid.min(axis=0) - lower)))
+
+
+def particle_wall_gap(octant: bool):
+    """:func:`points_wall_gap` of the particles."""
+    return lambda f: points_wall_gap(f.x[f.psi >= 0.5], f.domain, octant)
+
+
+def band_wall_gap(octant: bool):
+    """:func:`points_wall_gap` of the band's inside key-grid nodes."""
+    return lambda f: points_wall_gap(
+        f.lattice.points(np.flatnonzero(f.lattice.inside & (f.lattice_psi >= 0.5))),
+        f.domain, octant)
+
+
 def probes(config) -> list:
     """The rays' tips, solid fraction and volume, the wall gap, psi's extremes."""
     centre = seed_centre(config)
@@ -272,16 +394,24 @@ def probes(config) -> list:
             P.SolidFraction(),
             P.Series("solid_volume", "integral of psi clipped to [0, 1]" +
                      (" over the octant (an eighth of the crystal's)" if octant else ""),
-                     grid3d=lambda f: float(np.clip(f.field, 0.0, 1.0).sum() * f.grid.dx**3)),
-            P.Series("wall_gap", "smallest distance of a psi >= 0.5 cell centre to a wall" +
-                     (" (the octant's far faces)" if octant else ""), grid3d=wall_gap(octant)),
-            P.PhaseExtreme("psi_min", low=True), P.PhaseExtreme("psi_max", low=False)]
+                     grid3d=lambda f: float(np.clip(f.field, 0.0, 1.0).sum() * f.grid.dx**3),
+                     particles=lambda f: float(np.clip(f.psi, 0.0, 1.0) @ f.volume),
+                     band3d=lambda f: float(np.clip(f.lattice_psi, 0.0, 1.0)
+                                            @ f.lattice.volume)),
+            P.Series("wall_gap", "smallest distance of a psi >= 0.5 cell centre (or node) to "
+                     "a wall" + (" (the octant's far faces)" if octant else ""),
+                     grid3d=wall_gap(octant), particles=particle_wall_gap(octant),
+                     band3d=band_wall_gap(octant)),
+            P.PhaseExtreme("psi_min", low=True), P.PhaseExtreme("psi_max", low=False),
+            *(P.band_probes("K sum_b V_b dpsi_b (the band's latent heat released)",
+                            "sum_d V_d (T_d - T_d^0) on the domain particles",
+                            "psi = 0.5 isosurface") if config.narrow_band.enabled else ())]
 
 
 def run(config, checkpoints=None) -> xr.Dataset:
     """The 3D case's run (module docstring)."""
     resume = checkpoints.resume[0] if checkpoints is not None and checkpoints.resume else None
-    stepper = build(config, problem(config), False, resume)
+    stepper = build(config, problem(config), config.narrow_band.enabled, resume)
     chosen = probes(config)
     ds, _ = run_scene(config, stepper, chosen, dendrite.DEFAULT_T_END, checkpoints,
                       names=dendrite.NAMES, headline=("tip_100", "solid_fraction"),

@@ -28,6 +28,12 @@ the first):
   ``feedback_heat``), and with :meth:`Band3Stepper.set_ring_rows` the ring reads its own
   rows (``narrow_band.fine_heat_ring=tricubic``).
 
+Kobayashi's model (psi, T; Eq. 26 cubic in 3D, Eqs. 29, 31) takes the same passes with
+``W0 -> eps_bar``, ``eps4 -> delta`` (:data:`sphpf.solvers.sph_pfm3d.ANISOTROPY`), its own
+pointwise update (:func:`band_advance3d_kobayashi`: tau constant, Eq. 25's m(T)), the
+latent factor K for 1/2 and the one conductivity ``k_l = k_s`` for D
+(:data:`HEAT_COEFFICIENT`), as the 3D particles step it.
+
 Walls: phi and U ghosts take their mirror node's value; W^2 is even and the flux A odd in
 its wall-normal component across a wall, so a coefficient ghost takes ``(W^2, S A)`` of its
 mirror node (``S`` its flux signs, :class:`sphpf.discretization.band3d.Mirrors3`).
@@ -44,8 +50,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from sphpf.models import karma_rappel
+from sphpf.models import karma_rappel, kobayashi
 from sphpf.models.karma_rappel import KarmaRappelParams
+from sphpf.models.kobayashi import KobayashiParams
 from sphpf.operators import ParticleOperators
 from sphpf.solvers.band_kernels import (
     DEPOSIT_CHUNKS,
@@ -58,7 +65,7 @@ from sphpf.solvers.band_kernels import (
 )
 from sphpf.solvers.band_state import band_state, restore_band_state
 from sphpf.solvers.sph_pfm import WELLS, heat_terms
-from sphpf.solvers.sph_pfm3d import crystal_flux, wall_tangential
+from sphpf.solvers.sph_pfm3d import ANISOTROPY, crystal_flux, wall_tangential
 from sphpf.solvers.sph_pfm_kernels import fill_ghosts
 
 
@@ -198,6 +205,38 @@ def band_advance3d(phi, U_band, nodes, offsets, dNdx, dNdy, dNdz, lap, coef, dt,
 
 
 @njit(cache=True, parallel=True)
+def band_advance3d_kobayashi(psi, T_band, nodes, offsets, dNdx, dNdy, dNdz, lap, coef, dt, tau,
+                             alpha, gamma0, T_eq, psi_out, dpsi):
+    """One Euler step of Kobayashi's Eq. 29 in divergence form at the active nodes: the sums
+    of :func:`band_advance3d` (``coef`` holds ``eps^2`` and the lab-frame flux of the cubic
+    Eq. 26) with Kobayashi's pointwise update
+    (:func:`sphpf.models.kobayashi.phase_field_increment`, tau constant, Eq. 25's m(T))."""
+    for k in prange(nodes.shape[0]):
+        g = nodes[k]
+        psi_g = psi[g]
+        c_g = coef[g, 0]
+        diffusion = 0.0
+        div_A = 0.0
+        for p in range(offsets.shape[0]):  # the pairs g +- o (the half stencil)
+            j = g + offsets[p]
+            i = g - offsets[p]
+            diffusion += lap[p] * ((c_g + coef[j, 0]) * (psi[j] - psi_g)
+                                   + (c_g + coef[i, 0]) * (psi[i] - psi_g))
+            div_A += ((coef[j, 1] - coef[i, 1]) * dNdx[p] + (coef[j, 2] - coef[i, 2]) * dNdy[p]
+                      + (coef[j, 3] - coef[i, 3]) * dNdz[p])
+        increment = kobayashi.phase_field_increment(0.5 * diffusion, div_A, psi_g, T_band[k],
+                                                    dt, tau, alpha, gamma0, T_eq)
+        psi_out[k] = psi_g + increment
+        dpsi[k] += increment
+
+
+#: the heat equation's one coefficient on the 3D band by model: KR4's D, Kobayashi's k
+#: (Eq. 32 with k_l = k_s, which the 3D band requires: its domain sweep is uniform)
+HEAT_COEFFICIENT = {"karma_rappel": lambda p: p.diffusivity,
+                    "kobayashi": lambda p: float(p.conductivity_liquid)}
+
+
+@njit(cache=True, parallel=True)
 def fine_heat_advance3d(U, nodes, runs, offsets, lap, dt, diffusivity, source, share, out):
     """U on the band (KR4) at the active nodes (in the ``runs`` of :func:`runs_of`): the 2D
     band's :func:`sphpf.solvers.band_kernels.fine_heat_advance`, ``out[k] = U_g + dt D lap U
@@ -226,7 +265,8 @@ class Band3Stepper:
     cell volume inside the box, ``volume`` the domain particles', ``rotation`` the
     lab-to-crystal matrix; ``psi``/``T`` name phi/U as the other steppers do."""
 
-    def __init__(self, ops: ParticleOperators, params: KarmaRappelParams, phi: np.ndarray,
+    def __init__(self, ops: ParticleOperators, params: KarmaRappelParams | KobayashiParams,
+                 phi: np.ndarray,
                  U0: np.ndarray, volume: np.ndarray, stencil, band_volume: np.ndarray,
                  rotation: np.ndarray, dt_psi: float, substeps: int, heat_substeps: int,
                  fine_substeps: int, tol: float):
@@ -244,7 +284,9 @@ class Band3Stepper:
         self.inverse_volume = 1.0 / np.asarray(volume, dtype=np.float64)
         low, high = WELLS[params.name]
         self.diffuse = (low + tol * (high - low), high - tol * (high - low))
-        self.latent = heat_terms(params)[0]  # 1/2 (KR4)
+        self.latent = heat_terms(params)[0]  # 1/2 (KR4), K (Eq. 31)
+        self.diffusivity = HEAT_COEFFICIENT[params.name](params)
+        self.anisotropy = ANISOTROPY[params.name](params)  # (eps4, W0) of crystal_flux
         n, total = ops.n_domain, ops.n_points
         self.T = np.zeros(total)
         self.T[:n] = U0
@@ -351,7 +393,7 @@ class Band3Stepper:
         dt_heat = self.dt / self.heat_substeps
         for substep in range(self.heat_substeps):
             heat_advance_uniform(self.T, ops.n_domain, ops.indptr, self._indices,
-                                 ops.laplacian, dt_heat, self.params.diffusivity, self._T_new)
+                                 ops.laplacian, dt_heat, self.diffusivity, self._T_new)
             if substep == 0:  # the step's whole latent heat, once (KR4)
                 self.latent_released += deposit_latent(
                     self.dpsi, self.active, self.row_of, self.row_index, self.row_weight,
@@ -373,13 +415,20 @@ class Band3Stepper:
         (KR3) step on the active nodes into ``_psi_out``, its change added to ``dpsi``."""
         p, m = self.params, self.mirrors
         h = self.half
+        eps4, W0 = self.anisotropy
         band_coefficients3d(self.psi, self.coefficient, h.offsets, h.dNdx, h.dNdy, h.dNdz,
-                            self.walls, p.eps4, p.W0, self.rotation, self._coef)
+                            self.walls, eps4, W0, self.rotation, self._coef)
         mirror_coefficients(self._coef, m.coefficient_ghosts, m.coefficient_sources,
                             m.coefficient_signs)
-        band_advance3d(self.psi, self.T_band, self.active, h.offsets, h.dNdx, h.dNdy, h.dNdz,
-                       h.laplacian, self._coef, self.dt_psi, p.tau0, p.W0, p.coupling,
-                       self._psi_out, self.dpsi)
+        if p.name == "kobayashi":
+            band_advance3d_kobayashi(self.psi, self.T_band, self.active, h.offsets, h.dNdx,
+                                     h.dNdy, h.dNdz, h.laplacian, self._coef, self.dt_psi,
+                                     float(p.tau), float(p.alpha), float(p.gamma0),
+                                     kobayashi.T_EQ, self._psi_out, self.dpsi)
+        else:
+            band_advance3d(self.psi, self.T_band, self.active, h.offsets, h.dNdx, h.dNdy,
+                           h.dNdz, h.laplacian, self._coef, self.dt_psi, p.tau0, p.W0,
+                           p.coupling, self._psi_out, self.dpsi)
 
     def _step_fine_heat(self, dpsi) -> None:
         """(KR4) on the active nodes over one phi step: ``fine_substeps`` explicit substeps,
@@ -388,7 +437,7 @@ class Band3Stepper:
         dt = self.dt_psi / self.fine_substeps
         for _ in range(self.fine_substeps):
             fine_heat_advance3d(self.U_fine, self.active, self.active_runs, self.half.offsets,
-                                self.half.laplacian, dt, self.params.diffusivity, dpsi, share,
+                                self.half.laplacian, dt, self.diffusivity, dpsi, share,
                                 self._U_out)
             scatter(self._U_out, self.active, self.U_fine)
             self._mirror_fine()

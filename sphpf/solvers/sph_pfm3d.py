@@ -19,6 +19,21 @@ the flux ``A`` is a vector whose normal component is odd across a wall (as the g
 component, -1 along each axis the ghost lies beyond the domain's box (walls that are axis
 planes: the box and the octant; :func:`flux_signs`).
 
+Kobayashi's model (:mod:`sphpf.models.kobayashi`, Eq. 26 cubic in 3D, Eq. 29 in divergence
+form, Eqs. 31-32) takes the same coefficient pass with ``W0 -> eps_bar``, ``eps4 -> delta``
+(:func:`coefficients3d` then holds ``eps^2`` and the lab-frame ``|grad psi|^2 eps
+deps/d(grad psi)``, as the 3D grid's :func:`sphpf.solvers.fd3d._coefficients` does) and its
+own update (:func:`advance3d_kobayashi`)::
+
+    tau dpsi/dt  = sum_j (eps^2_i + eps^2_j)/2 L_ij (psi_j - psi_i)
+                   + sum_j (A_j - A_i) . grad N_ij + psi (1 - psi) (psi - 1/2 + m(T))  (Eq. 29)
+    T^{n+1}      = T^n + dt sum_j (k_i + k_j)/2 L_ij (T_j - T_i) + K (psi^{n+1} - psi^n)  (Eq. 31)
+
+with tau constant, ``m(T)`` of Eq. 25 and ``k(psi)`` of Eq. 32 (psi's ghosts give the
+ghosts' k). :class:`Stepper3D` picks the pair by the parameters' model name
+(:data:`ANISOTROPY`, :meth:`Stepper3D.step`), :func:`step_bounds3d` the model's cubic limits
+(:data:`sphpf.solvers.fd3d.DT_LIMITS`).
+
 The kernels are Numba over arrays (``cache=True``, float64, one signature each), loops over
 the particles (``prange``) writing into preallocated buffers. No bulk shortcut (the 2D
 solver's level rows and blocks): every particle takes the full sums each step.
@@ -32,15 +47,21 @@ import numpy as np
 from numba import njit, prange
 
 from sphpf import ConfigError
-from sphpf.models import karma_rappel
+from sphpf.models import karma_rappel, kobayashi
 from sphpf.models.karma_rappel import KarmaRappelParams, cubic_anisotropy
+from sphpf.models.kobayashi import KobayashiParams
 from sphpf.operators import ParticleOperators
+from sphpf.solvers.fd3d import DT_LIMITS
 from sphpf.solvers.sph_pfm import WELLS, GhostedFields, StepBounds
 from sphpf.solvers.sph_pfm_kernels import _snapped_increment
 from sphpf.stability import StabilityReport
 
 #: The domains whose walls are axis planes (a ghost's flux signs from its box, flux_signs).
 AXIS_PLANE_DOMAINS = ("box", "octant")
+#: Each model's ``(eps4, W0)`` of (KR1c) by its name: Karma-Rappel's own, Kobayashi's cubic
+#: Eq. 26 with ``eps4 = delta``, ``W0 = eps_bar`` (module docstring)
+ANISOTROPY = {"karma_rappel": lambda p: (p.eps4, p.W0),
+              "kobayashi": lambda p: (float(p.delta), float(p.eps_bar))}
 
 
 def flux_signs(ghost_x: np.ndarray, bbox: np.ndarray) -> np.ndarray:
@@ -158,27 +179,64 @@ def advance3d(phi, U, n_domain, indptr, indices, dNdx, dNdy, dNdz, lap, W2, flux
         U_new[i] = U_i + karma_rappel.temperature_increment(heat, dphi, dt, diffusivity)
 
 
-def step_bounds3d(params: KarmaRappelParams, report: StabilityReport) -> StepBounds:
+@njit(cache=True, parallel=True)
+def advance3d_kobayashi(psi, T, n_domain, indptr, indices, dNdx, dNdy, dNdz, lap, eps2, flux,
+                        dt, tau, alpha, gamma0, T_eq, latent_heat, k_liquid, k_solid, bulk_low,
+                        bulk_high, bulk_tolerance, psi_new, T_new):
+    """Eq. 29 in divergence form and Eq. 31 over ``dt`` from the old fields (module
+    docstring) into ``psi_new``, ``T_new``: :func:`advance3d`'s sums with ``eps2`` for
+    ``W^2``, Eq. 32's ``(k_i + k_j) / 2`` on T's pairs and Kobayashi's pointwise increments;
+    a new psi within ``bulk_tolerance`` of 0 or 1 is set to it (as in 2D)."""
+    for i in prange(n_domain):
+        psi_i = psi[i]
+        T_i = T[i]
+        c_i = eps2[i]
+        k_i = kobayashi.conductivity(psi_i, k_liquid, k_solid)
+        A0, A1, A2 = flux[i, 0], flux[i, 1], flux[i, 2]
+        diffusion = 0.0
+        div_A = 0.0
+        heat = 0.0
+        for p in range(indptr[i], indptr[i + 1]):
+            j = indices[p]
+            diffusion += (c_i + eps2[j]) * lap[p] * (psi[j] - psi_i)
+            div_A += ((flux[j, 0] - A0) * dNdx[p] + (flux[j, 1] - A1) * dNdy[p]
+                      + (flux[j, 2] - A2) * dNdz[p])
+            heat += (k_i + kobayashi.conductivity(psi[j], k_liquid, k_solid)) * lap[p] * \
+                (T[j] - T_i)
+        # the pairs' common 1/2 of (c_i + c_j)/2 and (k_i + k_j)/2 after the sums (exact)
+        dpsi = kobayashi.phase_field_increment(0.5 * diffusion, div_A, psi_i, T_i, dt, tau,
+                                               alpha, gamma0, T_eq)
+        dpsi = _snapped_increment(psi_i, dpsi, bulk_low, bulk_high, bulk_tolerance)
+        psi_new[i] = psi_i + dpsi
+        T_new[i] = T_i + kobayashi.temperature_increment(0.5 * heat, dpsi, dt, latent_heat)
+
+
+def step_bounds3d(params: KarmaRappelParams | KobayashiParams,
+                  report: StabilityReport) -> StepBounds:
     """The explicit limits of the 3D step from the folded unit Laplacian's spectral bound
     ``rho = 2 / report.dt_max`` (the 2D particle stepper's :func:`sphpf.solvers.sph_pfm.step_bounds`
-    with the cubic form's rates, :func:`sphpf.models.karma_rappel.explicit_dt_limits_cubic`):
-    heat ``2 / (rho D + f)``; phase field with the flux terms bounded like a Laplacian of
+    with the cubic form's rates of the model, :data:`sphpf.solvers.fd3d.DT_LIMITS`:
+    :func:`sphpf.models.karma_rappel.explicit_dt_limits_cubic`,
+    :func:`sphpf.models.kobayashi.explicit_dt_limits_cubic`): heat ``2 / (rho D + f)``
+    (Kobayashi: ``rho k_max``); phase field with the flux terms bounded like a Laplacian of
     coefficient ``W |A| / |grad phi|``, a gradient radius g with ``2 g^2 = rho``."""
     rho = 2.0 / report.dt_max if math.isfinite(report.dt_max) else 0.0
-    limits = karma_rappel.explicit_dt_limits_cubic(params, rho, math.sqrt(0.5 * rho))
+    limits = DT_LIMITS[params.name](params, rho, math.sqrt(0.5 * rho))
     return StepBounds(report.dt_max, report.growing, report.max_real, limits["heat"],
                       limits["phase_field"], min(limits["heat"], limits["phase_field"]),
                       limits["feedback"])
 
 
 class Stepper3D(GhostedFields):
-    """Explicit Euler for (phi, U) of (KR1c)-(KR4) on 3D particles; buffers allocated once.
+    """Explicit Euler for (phi, U) of (KR1c)-(KR4), or Kobayashi's (psi, T) of Eqs. 29, 31
+    with the cubic Eq. 26, on 3D particles (by ``params.name``); buffers allocated once.
     ``psi`` and ``T`` hold phi and U on the domain particles then the ghosts (the 2D
     :class:`sphpf.solvers.sph_pfm.Stepper`'s names, so probes and the driver read either);
     ``rotation``: the lab-to-crystal matrix, ``signs``: :func:`flux_signs` of the ghosts,
     ``walls``: :func:`wall_bits` of the domain particles."""
 
-    def __init__(self, ops: ParticleOperators, params: KarmaRappelParams, phi0: np.ndarray,
+    def __init__(self, ops: ParticleOperators, params: KarmaRappelParams | KobayashiParams,
+                 phi0: np.ndarray,
                  U0: np.ndarray, dt: float, rotation: np.ndarray, signs: np.ndarray,
                  walls: np.ndarray, bulk_tolerance: float = 0.0):
         if ops.dNdz is None:
@@ -202,15 +260,25 @@ class Stepper3D(GhostedFields):
 
     def step(self) -> None:
         ops, p, n = self.ops, self.params, self.ops.n_domain
+        eps4, W0 = ANISOTROPY[p.name](p)
         coefficients3d(self.psi, n, ops.indptr, ops.indices, ops.dNdx, ops.dNdy, ops.dNdz,
-                       self.walls, p.eps4, p.W0, self.rotation, self._W2, self._flux)
+                       self.walls, eps4, W0, self.rotation, self._W2, self._flux)
         self._fill(self._W2)
         fill_ghost_flux(self._flux, n, ops.ghost_indptr, ops.ghost_indices, ops.ghost_weights,
                         self.signs)
         low, high = WELLS[p.name]
-        advance3d(self.psi, self.T, n, ops.indptr, ops.indices, ops.dNdx, ops.dNdy, ops.dNdz,
-                  ops.laplacian, self._W2, self._flux, self.dt, p.tau0, p.W0, p.coupling,
-                  p.diffusivity, low, high, self.bulk_tolerance, self._psi_new, self._T_new)
+        if p.name == "kobayashi":
+            advance3d_kobayashi(self.psi, self.T, n, ops.indptr, ops.indices, ops.dNdx,
+                                ops.dNdy, ops.dNdz, ops.laplacian, self._W2, self._flux,
+                                self.dt, float(p.tau), float(p.alpha), float(p.gamma0),
+                                kobayashi.T_EQ, float(p.latent_heat),
+                                float(p.conductivity_liquid), float(p.conductivity_solid),
+                                low, high, self.bulk_tolerance, self._psi_new, self._T_new)
+        else:
+            advance3d(self.psi, self.T, n, ops.indptr, ops.indices, ops.dNdx, ops.dNdy,
+                      ops.dNdz, ops.laplacian, self._W2, self._flux, self.dt, p.tau0, p.W0,
+                      p.coupling, p.diffusivity, low, high, self.bulk_tolerance,
+                      self._psi_new, self._T_new)
         self.psi, self._psi_new = self._psi_new, self.psi
         self.T, self._T_new = self._T_new, self.T
         self.refill()

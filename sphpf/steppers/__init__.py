@@ -4,7 +4,7 @@ Eqs. 37-38), ``band`` (psi on the narrow band's lattice nodes, T on the domain p
 paper section 3), ``gauss_band`` (psi on the mesh's Gauss points: section 3's own band,
 Kobayashi's model only), ``grid`` (the finite-difference baseline) and ``grid3d`` (its 3D
 counterpart, :mod:`sphpf.steppers.grid3d`) and ``band3d`` (the cubic lattice
-band of a 3D geometry, Karma-Rappel only: :mod:`sphpf.steppers.band3d`). Each steps both phase-field
+band of a 3D geometry: :mod:`sphpf.steppers.band3d`). Each steps both phase-field
 models (its update is picked by the parameters' ``name``) and is built from the config and a
 scene's :class:`Problem`; a checkpoint's arrays (``resume=``) rebuild it in the state it
 had. Adding a method is one module here and one line in :data:`METHODS`.

@@ -1,4 +1,5 @@
-"""The 3D lattice band (issue 30, item 2): phi of the Karma-Rappel model (KR1c) on a cubic
+"""The 3D lattice band (issue 30, item 2): phi of the Karma-Rappel model (KR1c), or psi of
+Kobayashi's (Eq. 26 cubic in 3D, with T for U and its one conductivity for D), on a cubic
 lattice band of spacing ``narrow_band.spacing`` around the interface, U on the coarse
 domain lattice particles everywhere (``particles=lattice``, a whole multiple of the band's
 spacing) and, with ``narrow_band.fine_heat``, on the band's nodes too; stepped by
@@ -8,12 +9,13 @@ U on the band, ``narrow_band.fine_heat_ring`` picks the ring's rows from the par
 into the particles it covers (none, inject, average; docs: The narrow band, "In 3D").
 
 The 2D lattice band's design (:mod:`sphpf.steppers.band`) in 3D: the index sets on the
-phase ``(phi + 1) / 2`` (``narrow_band.tol``, ``half_width``, ``rebuild_margin`` in
-interface widths of ``2 sqrt 2 atanh(0.8) W0``); a rebuild when phi in (tol, 1 - tol)
+phase ``(phi + 1) / 2`` (Kobayashi's psi; ``narrow_band.tol``, ``half_width``,
+``rebuild_margin`` in interface widths of ``2 sqrt 2 atanh(0.8) W0``, Kobayashi's of
+eps_bar as in 2D); a rebuild when phi in (tol, 1 - tol)
 reaches the watch set (nodes keep their key, so a rebuild builds rows for new nodes only);
 the time steps from the band stencil's own bound (its Laplacian's Fourier symbol,
-:func:`sphpf.discretization.band_stencil3d.stencil_report3d`, in the cubic form's phase-field
-limit :func:`sphpf.models.karma_rappel.explicit_dt_limits_cubic`) and the coarse heat's
+:func:`sphpf.discretization.band_stencil3d.stencil_report3d`, in the model's cubic
+phase-field limit, :data:`sphpf.solvers.fd3d.DT_LIMITS`) and the coarse heat's
 (the domain particles' spectrum, :func:`sphpf.solvers.sph_pfm3d.step_bounds3d`), each
 field at its own bound (:func:`sphpf.solvers.band.band_schedule`); U on the band at the
 band Laplacian's bound. Explicit Euler, ``dt=auto`` only.
@@ -45,13 +47,13 @@ from sphpf.discretization.band_stencil3d import (
 from sphpf.driver.schedule import run_time
 from sphpf.integrators import FixedClock, fixed_dt
 from sphpf.io import pack, unpack
-from sphpf.models.karma_rappel import explicit_dt_limits_cubic
 from sphpf.solvers.band import band_schedule, phase_of
-from sphpf.solvers.band3d import Band3Stepper, copy_mirrors
-from sphpf.solvers.fd3d import crystal_rotation
+from sphpf.solvers.band3d import HEAT_COEFFICIENT, Band3Stepper, copy_mirrors
+from sphpf.solvers.fd3d import DT_LIMITS, crystal_rotation
 from sphpf.solvers.sph_pfm import PHASE_RANGE, growth_horizon
-from sphpf.solvers.sph_pfm3d import step_bounds3d
+from sphpf.solvers.sph_pfm3d import ANISOTROPY, step_bounds3d
 from sphpf.stability import RANDOM_WAY_OUT
+from sphpf.steppers.band import INTERFACE_WIDTH
 from sphpf.steppers.band_keys import band_kernel
 from sphpf.steppers.particles import check_3d, discretized
 
@@ -72,12 +74,18 @@ BAND_SETS = tuple(f.name for f in dataclasses.fields(band.BandSets))
 
 def check_band3d(config, params) -> None:
     """What the 3D band takes besides the 3D particles' keys, each refusal naming its key:
-    the lattice refinement, a stencil kind of :data:`sphpf.discretization.band_stencil3d.
+    a model of the 3D particles (Kobayashi's with equal conductivities), the lattice
+    refinement, a stencil kind of :data:`sphpf.discretization.band_stencil3d.
     KINDS`, explicit Euler at ``dt=auto``, U on the band by substeps (no RKL2)."""
     nb = config.narrow_band
+    uneven = params.name == "kobayashi" and \
+        params.conductivity_liquid != params.conductivity_solid
     refused = [
-        (params.name != "karma_rappel", "model", params.name, "karma_rappel on the 3D band "
-         "(model=karma_rappel_1998; Kobayashi's model is 2D only)"),
+        (params.name not in ANISOTROPY, "model", params.name,
+         f"one of {sorted(ANISOTROPY)} on the 3D band"),
+        (uneven, "model.conductivity_solid", getattr(params, "conductivity_solid", None),
+         f"model.conductivity_liquid = {getattr(params, 'conductivity_liquid', None)} on "
+         "the 3D band (its domain heat sweep and U on the band step one conductivity)"),
         (nb.refinement != "lattice", "narrow_band.refinement", nb.refinement, "lattice in 3D "
          "(the Gauss band of a 3D mesh is not built)"),
         (config.particles.distribution != "lattice", "particles",
@@ -154,11 +162,11 @@ class LatticeBand3Stepper:
                 f"kernel.h ({RANDOM_WAY_OUT})")
         spectrum_seconds = time.perf_counter() - clock
         rho = 2.0 / report.dt_max
-        psi_bound = explicit_dt_limits_cubic(params, rho, math.sqrt(0.5 * rho))["phase_field"]
+        psi_bound = DT_LIMITS[params.name](params, rho, math.sqrt(0.5 * rho))["phase_field"]
         safety = config.scene.dt_safety
         dt_psi, substeps, heat_substeps = band_schedule(psi_bound, bounds.heat,
                                                         bounds.feedback, safety)
-        fine_substeps = max(1, math.ceil(dt_psi * params.diffusivity /
+        fine_substeps = max(1, math.ceil(dt_psi * HEAT_COEFFICIENT[params.name](params) /
                                          (safety * report.dt_max) - 1e-12)) \
             if nb.fine_heat else 0
         if resume is not None:  # the steps as they were (the spectra may differ in last bits)
@@ -204,7 +212,7 @@ class LatticeBand3Stepper:
         """The band around the initial phase (or the checkpoint's), its rows, the solver."""
         params, lattice, nb, disc = self.params, self.lattice, self.nb, self.disc
         phi0, _, U0 = problem.initial(disc.domain, lattice.points())
-        width = params.interface_width
+        width = INTERFACE_WIDTH[params.name](params)
         self.cells = dict(half_width_cells=nb.half_width * width / lattice.spacing,
                           margin_cells=nb.rebuild_margin * width / lattice.spacing,
                           halo_cells=self.kernel.h)

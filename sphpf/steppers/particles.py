@@ -1,7 +1,8 @@
 """The full-domain particle method: psi and T on every domain particle (Eqs. 37-38, or the
 Karma-Rappel model's KR3-KR4), stepped by :class:`sphpf.solvers.sph_pfm.Stepper` at its
 operator's stability bound (``dt=auto``) or a checked ``dt``; on a 3D geometry phi and U
-of the Karma-Rappel model with the cubic anisotropy (KR1c), stepped by
+of the Karma-Rappel model with the cubic anisotropy (KR1c), or psi and T of Kobayashi's
+with Eq. 26's cubic form, stepped by
 :class:`sphpf.solvers.sph_pfm3d.Stepper3D` (:func:`check_3d`: what 3D takes)."""
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from sphpf.solvers.sph_pfm import (
     step_bounds,
 )
 from sphpf.solvers.sph_pfm3d import (
+    ANISOTROPY,
     AXIS_PLANE_DOMAINS,
     Stepper3D,
     flux_signs,
@@ -64,13 +66,14 @@ def discretized(stepper, config, problem):
 
 
 def check_3d(config, params, domain) -> None:
-    """What the 3D particle step takes, each refusal naming its key: the Karma-Rappel model
-    with the cubic anisotropy, one heat step per step in float64, walls on axis planes."""
-    if params.name != "karma_rappel":
-        fail("model", params.name, "karma_rappel on 3D particles (model=karma_rappel_1998; "
-             "Kobayashi's model is 2D only)")
+    """What the 3D particle step takes, each refusal naming its key: a model with the cubic
+    anisotropy (Karma-Rappel's KR1c, Kobayashi's Eq. 26 in 3D), one heat step per step in
+    float64, walls on axis planes."""
+    if params.name not in ANISOTROPY:
+        fail("model", params.name, f"one of {sorted(ANISOTROPY)} on 3D particles")
     if params.mode != 4:
-        fail("model.mode", params.mode, "4 on 3D particles (the cubic anisotropy, KR1c)")
+        fail("model.mode", params.mode, "4 on 3D particles (the cubic anisotropy: KR1c, "
+             "Eq. 26 in 3D)")
     if config.solver.heat_substeps != 1:
         fail("solver.heat_substeps", config.solver.heat_substeps, "1 on 3D particles")
     if config.solver.weights != "float64":
