@@ -77,7 +77,8 @@ def test_a_crystal_turned_45_degrees_keeps_the_x_y_mirror(tmp_path):
     the [001] arm along z still grows."""
     turned = result(tmp_path, "45", *PARTICLES, "model.theta0=45", "t_end=0.008")
     np.testing.assert_allclose(turned.tip_y.values, turned.tip_x.values, rtol=1e-12, atol=0)
-    direction = np.array(turned.tip_100.attrs["direction"])
+    direction = np.array([float(a) for a in str(turned.tip_100.attrs["direction"])
+                          .strip("[]").split(",")])  # a string in the netCDF file
     np.testing.assert_allclose(direction, [2**-0.5, 2**-0.5, 0.0], atol=1e-15)
     assert float(turned.tip_100[-1]) > float(turned.tip_x[-1])
     assert float(turned.tip_z[-1]) > 0.15
@@ -120,7 +121,7 @@ OCTANT = ["scene=seed", "geometry=octant", "geometry.length=0.4", "solver=sph_pf
     (["particles=random", "narrow_band=off"], r"particles = 'random' is not allowed: lattice"),
     (["narrow_band=off", "particles.spacing=0.03"],
      r"particles\.spacing = 0\.03 is not allowed: a whole fraction"),
-    (["narrow_band=off", "model.mode=6"], r"model\.mode = 6 is not allowed: 4 in 3D"),
+    (["narrow_band=off", "model.mode=6"], r"model\.mode = 6 is not allowed: 4 on 3D particles"),
     (["narrow_band=off", "solver.heat_substeps=2"], r"solver\.heat_substeps = 2 is not allowed"),
     (["narrow_band=fine_heat", "model.conductivity_solid=2"],
      r"model\.conductivity_solid = 2\.0 is not allowed: model\.conductivity_liquid = 1\.0"),
