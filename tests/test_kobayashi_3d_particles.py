@@ -43,7 +43,8 @@ def test_the_particles_tip_follows_the_19_point_grid_of_the_same_case(tmp_path, 
     -3.4 % from its extrapolated limit (:data:`GRID_LIMIT`), the particles' -1.1 %. The
     tolerances: the two within 4 % (the grid's error with a sixth to spare), the particles
     within 2 % of the limit, and above the grid (it lags at this spacing, as the 3D
-    Karma-Rappel particles' test finds)."""
+    Karma-Rappel particles' test finds). (9261 particles, 206 steps, 80 s whole with the
+    build at load 3; 8000 cells, 147 steps, 17 s; one Numba thread.)"""
     fd = result(tmp_path, "fd", *FD19)
     assert particles.attrs["solver"] == "sph_pfm" and fd.attrs["solver"] == "fd"
     assert particles.attrs["particles"] == 21**3
@@ -109,6 +110,10 @@ def test_the_band_follows_the_all_particle_run(tmp_path, particles):
     assert volume_b == pytest.approx(volume_p, rel=0.003)
     np.testing.assert_allclose(banded.tip_y.values, banded.tip_x.values, rtol=1e-12, atol=0)
     np.testing.assert_allclose(banded.tip_z.values, banded.tip_x.values, rtol=1e-12, atol=0)
+    # the latent heat K dpsi returns to the particles through the transposed rows: sum_d V_d
+    # (T_d - T_d^0) = K sum_b V_b dpsi_b to round-off (measured: 3e-16 of it at the end)
+    np.testing.assert_allclose(banded.heat_gained.values, banded.latent_released.values,
+                               rtol=1e-12, atol=1e-15)
     assert banded.band_rebuilds.values[-1] >= 1  # the band followed the tip
     assert np.all(banded.band_margin.values > 0)
 
