@@ -8,7 +8,10 @@ each timed: the same band size, the same ring of new points, at each R. d shrink
 that each ring adds about the same points at every R; a second series keeps R and widens d.
 
     python benchmarks/gauss_band_rebuild_scaling.py [--band transfer|shared] [--repeats 3]
-        [--out DIR]
+        [--out DIR] [--cache DIR]
+
+(``--cache``: the domain particles' discretization cached there, built once for the fresh
+steppers; it changes no rebuild.)
 
 One thread (``NUMBA_NUM_THREADS`` as given); rebuilds are the stepper's own
 (:meth:`sphpf.steppers.gauss_band.GaussBandStepper.rebuild`), split into its rows (stencil and
@@ -105,7 +108,9 @@ def main() -> None:
     parser.add_argument("--band", choices=sorted(BANDS), default="transfer")
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results")
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--cache", type=Path, default=None)
     args = parser.parse_args()
+    cache = [] if args.cache is None else ["cache.enabled=true", f"cache.dir={args.cache}"]
     from hydra import compose, initialize_config_dir
 
     import sphpf.run as entry
@@ -116,7 +121,7 @@ def main() -> None:
     # the Gauss band's default job (python -m sphpf.run narrow_band=gauss ...), composed
     with initialize_config_dir(config_dir=str(entry.CONF_DIR), version_base="1.3"):
         config = validate(entry.to_config(compose(config_name="config", overrides=[
-            "narrow_band=gauss", f"scene.width={WIDTH}", *BANDS[args.band]])))
+            "narrow_band=gauss", f"scene.width={WIDTH}", *BANDS[args.band], *cache])))
 
     def fresh():  # a stepper with no rows built beyond its first band's (the seed's)
         stepper = GaussBandStepper(config, problem(config))

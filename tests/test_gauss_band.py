@@ -18,6 +18,7 @@ from sphpf.discretization import band_rows
 from sphpf.discretization import gauss_band as gb
 from sphpf.discretization import gauss_cloud as gc
 from sphpf.geometry import meshing, shapes
+from sphpf.integrators import ORDER, ssp_step
 from sphpf.io import load
 from sphpf.neighbors import CellGrid
 from sphpf.particles import gauss_points
@@ -203,18 +204,21 @@ def test_band_sets_match_a_brute_force_search():
                                                                                  cloud.n)])
     psi[cloud.n:] = psi[cloud.ghost_parent]
     pairs = gb.crossing_pairs(cloud)
-    sets = gb.band_sets(cloud, psi, 1e-3, pairs, 0.06, 0.03)
     interface = np.flatnonzero((psi[:cloud.n] > 1e-3) & (psi[:cloud.n] < 1 - 1e-3))
     solid = psi[:cloud.n] >= 0.5
     crossing = pairs[solid[pairs[:, 0]] != solid[pairs[:, 1]]].ravel()
     interface = np.union1d(interface, crossing)
     distance = np.linalg.norm(x[:, None, :] - x[None, interface, :], axis=2).min(axis=1)
-    assert np.array_equal(sets.active, np.flatnonzero(distance <= 0.06))
-    inactive = np.setdiff1d(np.arange(cloud.n), sets.active)
-    edge = np.linalg.norm(x[sets.active, None, :] - x[None, inactive, :], axis=2).min(axis=1)
+    active = np.flatnonzero(distance <= 0.06)
+    inactive = np.setdiff1d(np.arange(cloud.n), active)
+    edge = np.linalg.norm(x[active, None, :] - x[None, inactive, :], axis=2).min(axis=1)
     edge[edge > 0.06 + 0.03] = np.inf  # beyond half_width + margin: not measured
-    np.testing.assert_allclose(sets.edge_distance, edge, rtol=1e-12)
-    assert np.array_equal(sets.watch, sets.active[edge <= 0.03]) and len(sets.watch) > 10
+    marks = gb.BandMarks(cloud, 0.06, 0.03, 1e-3, pairs)
+    for sets in (gb.band_sets(cloud, psi, 1e-3, pairs, 0.06, 0.03), marks.update(psi)[0]):
+        assert np.array_equal(sets.active, active)
+        assert np.array_equal(sets.watch, active[edge <= 0.03]) and len(sets.watch) > 10
+        assert np.array_equal(sets.interface, interface)
+    np.testing.assert_allclose(marks.edge_distances(active), edge, rtol=1e-12)
 
 
 def test_rebuilt_bands_equal_a_search_over_the_whole_cloud(cache_dir):
@@ -233,8 +237,14 @@ def test_rebuilt_bands_equal_a_search_over_the_whole_cloud(cache_dir):
     sets = stepper.sets  # the third rebuild's, from psi as it is now
     scratch = gb.band_sets(cloud, stepper.solver.psi, config.narrow_band.tol, stepper.pairs,
                            *stepper.widths, previous, CellGrid(cloud.x[:cloud.n], whole))
-    for name in ("active", "watch", "edge_distance", "new"):
+    for name in ("active", "watch", "new", "interface"):
         assert np.array_equal(getattr(sets, name), getattr(scratch, name)), name
+    # band_margin: the crossing's distance to the nearest inactive point, brute force
+    x, psi = cloud.x[:cloud.n], stepper.solver.psi
+    crossing = gb.interface_points(cloud, psi, 0.0, stepper.pairs, level=0.5)
+    inactive = np.setdiff1d(np.arange(cloud.n), sets.active)
+    edge = np.linalg.norm(x[crossing, None, :] - x[None, inactive, :], axis=2).min(axis=1)
+    assert gb.band_margin(cloud, psi, stepper.marks, stepper.pairs) == edge.min() > 0.0
     rows = stepper.rows
     built = np.flatnonzero(rows.row_of >= 0)
     assert len(built) > len(sets.active) and len(sets.new) > 0
@@ -418,6 +428,57 @@ def test_the_shared_coupling_gives_each_domain_particle_its_own_latent_heat(tmp_
     assert any(0.1 < mine[key] < 0.9 for key in shared)
 
 
+@pytest.fixture(scope="module")
+def shared_stepper(cache_dir):
+    from sphpf.scenes.dendrite import problem
+
+    config = validate(composed(*SMALL, *GAUSS, "narrow_band.coupling=shared",
+                               "solver.integrator=ssprk3", "scene.width=0.0282843",
+                               "cache.enabled=true",
+                               f"cache.dir={cache_dir}"))
+    return GaussBandStepper(config, problem(config))
+
+
+def test_ssp_steps_on_the_gauss_band_are_of_their_order(shared_stepper):
+    """solver.integrator on the shared band: from one start, 8, 16 and 32 steps of dt, dt/2,
+    dt/4 (dt the band's bound as an SSP run takes it, each stage one Euler step of psi and T,
+    one band: no rebuild falls due) against ssprk3 at dt/16; psi at
+    the active points and T on the domain particles converge at each method's order, within
+    0.25 (on the degree-1 shared band of this box: 0.99 / 1.0, 2.09 / 2.12, 3.08 / 3.20 for
+    psi / T, measured). A blend that left the shared particles' psi at the last stage's would
+    lose a stage's latent heat at every step (there T's error stayed 0.47 at every dt,
+    measured); the heat balance below telescopes Eq. 38 over the steps."""
+    stepper = shared_stepper
+    solver = stepper.solver
+    assert solver.substeps == 1  # whole stages: psi not sub-cycled within one
+    start = {key: np.array(value, copy=True) for key, value in solver.state().items()}
+    dt = solver.dt
+
+    def integrate(name, refine):
+        solver.restore({key: value.copy() for key, value in start.items()})
+        stepper.stages.set_dt(dt / refine)
+        for _ in range(8 * refine):
+            ssp_step(name, stepper.stages)
+        assert not solver.needs_rebuild()
+        return solver.psi[stepper.sets.active].copy(), solver.T[:stepper.n].copy()
+
+    try:
+        reference = integrate("ssprk3", 16)
+        volume = stepper.volume
+        psi_d0 = solver.psi_to_domain @ start["psi"]
+        gained = volume @ (reference[1] - start["T"][:stepper.n])
+        assert gained == pytest.approx(
+            1.8 * volume @ (solver.psi_to_domain @ solver.psi - psi_d0), rel=1e-6)
+        for name, order in ORDER.items():
+            errors = np.array([[np.abs(a - b).max() for a, b in zip(
+                integrate(name, refine), reference, strict=True)] for refine in (1, 2, 4)])
+            observed = np.log2(errors[1] / errors[2])
+            assert np.all(np.abs(observed - order) < 0.25), (name, errors)
+    finally:
+        solver.restore(start)
+        stepper.stages.set_dt(dt)
+
+
 STOP_AT = 33  # between the rebuilds at steps 25 and 49, and between checkpoints
 
 
@@ -472,14 +533,14 @@ def test_a_seed_next_to_the_cavity_runs(tmp_path):
 @pytest.mark.parametrize("override,key", [
     ("narrow_band.fine_heat=true", "narrow_band.fine_heat"),
     ("narrow_band.stencil=isotropic", "narrow_band.stencil"),
-    ("solver.integrator=ssprk2", "solver.integrator"),
     ("dt=0.0001", "dt"),
+    ("solver.integrator=ssprk2 dt=adaptive", "dt"),
     ("particles=lattice", "particles"),
     ("narrow_band.gauss_degree=3", "narrow_band.gauss_degree"),
     ("narrow_band.coupling=nearest", "narrow_band.coupling")])
 def test_what_the_gauss_band_does_not_take_is_refused_naming_the_key(override, key):
     with pytest.raises(ConfigError, match=f"^{key} = .*refinement=gauss|^{key} = "):
-        validate(composed(*SMALL, *GAUSS, override))
+        validate(composed(*SMALL, *GAUSS, *override.split()))
 
 
 def test_the_shared_coupling_is_refused_on_the_lattice_band():

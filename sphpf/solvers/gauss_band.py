@@ -139,6 +139,15 @@ class GaussBandSolver(BandStepper):
         if self.shared:
             self._shared_psi = self.psi_to_domain @ self.psi
 
+    def refill(self) -> None:
+        """The lattice band's, and with ``shared`` the domain particles' psi the next
+        step's latent heat starts from: an SSP blend sets psi between two Euler steps, and
+        Eq. 38's ``K (psi_d^{n+1} - psi_d^n)`` must count from the blended psi, not from the
+        last stage's (that would lose the stage's share of the heat at every step)."""
+        super().refill()
+        if self.shared:
+            self._shared_psi = self.psi_to_domain @ self.psi
+
     def set_stencil_rows(self, rows) -> None:
         """The cached stencil rows (a ``gauss_band.StencilRows``, possibly grown)."""
         if (rows.row_of[self.coefficient] < 0).any():

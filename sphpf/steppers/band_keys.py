@@ -13,7 +13,6 @@ from sphpf.config import SolverConfig, fail
 from sphpf.discretization import band_stencil
 from sphpf.discretization.gauss_cloud import GAUSS_DEGREES
 from sphpf.geometry import dimension
-from sphpf.integrators import fixed_dt
 
 #: the band's refinement particles: a local lattice, or the mesh's Gauss points
 REFINEMENTS = ("lattice", "gauss")
@@ -83,8 +82,9 @@ def check_band_keys(config, spacing_unit: str = "") -> None:
 
 def check_gauss_keys(config) -> None:
     """What the Gauss band (``narrow_band.refinement=gauss``) does not take, each refused in
-    one line naming its key: it steps Kobayashi's psi by Euler at its own bound on the Gauss
-    points of ``particles=mesh``, T on the domain particles only."""
+    one line naming its key: it steps Kobayashi's psi (by any ``solver.integrator``) at its
+    own bound on the Gauss points of ``particles=mesh``, T on the domain particles only (a
+    given ``dt`` and ``dt=adaptive`` are refused: the step is the band operator's bound)."""
     nb = config.narrow_band
     refused = [
         (config.model.name != "kobayashi", "model", config.model.name, "kobayashi (the "
@@ -98,13 +98,16 @@ def check_gauss_keys(config) -> None:
          "narrow_band.refinement=gauss (U on the band is the lattice band's)"),
         (nb.stencil != "plain", "narrow_band.stencil", nb.stencil, "plain with "
          "narrow_band.refinement=gauss (the isotropic correction is a lattice stencil's)"),
-        (config.solver.integrator != "euler", "solver.integrator", config.solver.integrator,
-         "euler with narrow_band.refinement=gauss"),
-        (fixed_dt(config) != "auto", "dt", fixed_dt(config), "auto or null with "
+        (_dt(config) not in ("auto", None), "dt", _dt(config), "auto or null with "
          "narrow_band.refinement=gauss (its step is the band operator's own bound)")]
     for bad, key, value, allowed in refused:
         if bad:
             fail(key, value, allowed)
+
+
+def _dt(config):
+    """The run's ``dt`` as given (``dt``, else ``model.dt``): ``adaptive`` included."""
+    return config.dt if config.dt is not None else config.model.dt
 
 
 def check_half_width(nb, reach: float, width: float) -> None:

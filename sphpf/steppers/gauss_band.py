@@ -41,23 +41,39 @@ the measured radius for MLS-S4 (1.9x for RBF-GE) on the Gauss points of degree 2
 largest is reported (``band_gershgorin_rho``). Not screened: modes of the band operator
 that grow at any dt (the domain particles' spectrum is screened as always).
 
-A rebuild's cost (issue 28; ``benchmarks/gauss_band_rebuild.py``): the stencil and Eq. 34
-rows of the points new to the band, their neighbour searches over the cells near them
-(:class:`sphpf.neighbors.CellGrid`), not over the cloud or the domain; the sets, their
-searches over the cells around the interface; the coefficient set; and the bound's
-measurement above; the step then reads the rows' own arrays (no copy of all rows built so
-far). The measurement stays one per band, over the whole active operator (assembled by a
-Numba kernel, ~3 ms at 45,000 points): the operator is not normal, so a band's radius is not
-bounded by the radii of its parts or of the band before, and a measured bound on the band
-takes the band (a principal submatrix's 2-norm is bounded by the whole's, and measured 1.0003
-to 1.0009 times the radius here, but a superset's measurement costs more than the band's).
-It (ARPACK, ~3 us a point) and the sets' searches (~1 us a point) are what still grows with
-the band's size; the rows grow with the points added.
+``solver.integrator``: Euler, or an SSP Runge-Kutta method (:mod:`sphpf.integrators`) whose
+stages are this stepper's Euler step on one band (a rebuild follows the whole step). Each
+stage is one Euler step of psi and T together: an SSP run starts psi unsub-cycled at the
+shorter of its two steps (:func:`sphpf.steppers.band.whole_stages`, the lattice band's), and
+a blend re-reads the shared particles' psi that Eq. 38's next latent heat counts from
+(:meth:`sphpf.solvers.gauss_band.GaussBandSolver.refill`). A rebuilt band that raises
+``rho`` sub-cycles psi within the stages and leaves the step first order in time (logged);
+the issue-28 runs on the disk never raise it.
+
+A rebuild's cost (issue 28; ``benchmarks/gauss_band_rebuild.py``,
+``benchmarks/gauss_band_rebuild_scaling.py``): the stencil and Eq. 34 rows of the points new
+to the band, their neighbour searches over the cells near them
+(:class:`sphpf.neighbors.CellGrid`), not over the cloud or the domain; the sets and the
+coefficient set as updates of the last band's (:class:`sphpf.discretization.gauss_band.
+BandMarks`: the balls of the interface points that changed and of the points that entered
+or left, the rows of those); and the bound's measurement above; the step then reads the
+rows' own arrays (no copy of all rows built so far). The measurement stays one per band,
+over the whole active operator (assembled by a Numba kernel, ~3 ms at 45,000 points): the
+operator is not normal, so a band's radius is not bounded by the radii of its parts or of
+the band before, and a measured bound on the band takes the band (a principal submatrix's
+2-norm is bounded by the whole's, and measured 1.0003 to 1.0009 times the radius here, but a
+superset's measurement costs more than the band's). The rows' Gershgorin measures would
+bound it per row added, rigorously, but at 1.7x the radius (above) they never certify a band
+under ``rho`` (1.1x the first radius): the check would always fall back on the measurement.
+It (ARPACK, ~2 us a point) is what still grows with the band's size (beside a few
+vectorized passes over the cloud's marks, ~1 ns a point); the rows and the sets grow with the
+points added.
 
 A checkpoint holds the solver's state (psi on the cloud and its ghosts, T, the steps, the
-latent heat, psi's substeps), ``rho``, the index sets and the ids that have stencil and
-Eq. 34 rows (built again in one batch on resume: a row depends on its point alone) and the
-rebuild log.
+latent heat, psi's substeps), ``rho``, the index sets with the interface points they were
+built around (the marks are counted again from them on resume), the ids that have stencil
+and Eq. 34 rows (built again in one batch on resume: a row depends on its point alone) and
+the rebuild log.
 """
 
 from __future__ import annotations
@@ -82,13 +98,14 @@ from sphpf.solvers.band import band_bounds, psi_dt_bound
 from sphpf.solvers.gauss_band import GaussBandSolver
 from sphpf.solvers.sph_pfm import PHASE_RANGE, growth_horizon, step_bounds
 from sphpf.stability import RANDOM_WAY_OUT, spectral_radius
+from sphpf.steppers.band import whole_stages
 from sphpf.steppers.band_keys import band_kernel, check_half_width
 from sphpf.steppers.particles import discretized
 
 log = logging.getLogger(__name__)
 
 #: the sets a checkpoint holds, as ``gauss.<name>``
-SETS = ("active", "coefficient", "watch", "edge_distance", "new")
+SETS = ("active", "coefficient", "watch", "new", "interface")
 #: rho over the first band's spectral radius: a later band's up to this much larger
 #: changes nothing
 BOUND_ALLOWANCE = 1.1
@@ -108,6 +125,7 @@ class GaussBandFields:
     cloud: gc.GaussCloud
     cloud_psi: np.ndarray
     sets: gb.GaussSets
+    marks: gb.BandMarks
     pairs: np.ndarray
     stepper: GaussBandSolver
     rebuilds: int
@@ -133,8 +151,8 @@ class GaussBandStepper:
         width = band.interface_width(params.eps_bar)
         check_half_width(nb, self.kernel.h * cloud.spacing, width)
         self.widths = (nb.half_width * width, nb.rebuild_margin * width)
-        self.set_grid = gb.set_grid(cloud, self.widths[0])
         self.pairs = gb.crossing_pairs(cloud)
+        self.marks = gb.BandMarks(cloud, *self.widths, nb.tol, self.pairs)
         self.ghosts = (cloud.ghost_ids, cloud.ghost_map())  # the same for every band
         spectrum = disc.spectrum(growth_horizon(params, run_time(config, problem.t_end)))
         self.bounds = step_bounds(disc.ops, params, spectrum)
@@ -154,6 +172,8 @@ class GaussBandStepper:
             self.rho = BOUND_ALLOWANCE * self._radius()
             dt_psi, _, substeps = band_bounds(2.0 / self.rho, self.bounds.heat, params,
                                               config.scene.dt_safety, nb.psi_dt_safety)
+            if config.solver.integrator != "euler":  # each SSP stage one whole Euler step
+                dt_psi, substeps = whole_stages(dt_psi, substeps, 1, 0)[:2]
         else:
             self.rho = float(resume["gauss_rho"])
             dt_psi, substeps = float(resume["dt_psi"]), int(resume["substeps"])
@@ -214,20 +234,22 @@ class GaussBandStepper:
         if resume is not None:
             self.rows_for(resume["rows_nodes"])
             self.transfer(resume["transfer_nodes"])
-            return gb.GaussSets(**{key: resume[f"gauss.{key}"] for key in SETS})
-        sets, _ = self._band(psi0, None)
+            sets = gb.GaussSets(**{key: resume[f"gauss.{key}"] for key in SETS})
+            self.marks.restore(sets, self.rows)
+            return sets
+        sets, _ = self._band(psi0)
         return sets
 
     def rows_for(self, ids) -> int:
         return gb.ensure_stencil_rows(self.rows, self.cloud, np.asarray(ids, np.int64),
                                       self.kernel)
 
-    def _band(self, psi, previous) -> tuple[gb.GaussSets, int]:
-        """The sets around ``psi``'s interface with every row they need; rows built."""
-        sets = gb.band_sets(self.cloud, psi, self.nb.tol, self.pairs, *self.widths, previous,
-                            self.set_grid)
+    def _band(self, psi) -> tuple[gb.GaussSets, int]:
+        """The sets around ``psi``'s interface (the marks updated from the last band's) with
+        every row they need; rows built."""
+        sets, left = self.marks.update(psi)
         added = self.rows_for(sets.new)
-        coefficient = gb.coefficient_set(self.cloud, self.rows, sets.active)
+        coefficient = self.marks.coefficient(self.rows, sets, left)
         added += self.rows_for(coefficient)
         self.transfer(sets.active)
         return gb.with_coefficients(sets, coefficient), added
@@ -279,7 +301,8 @@ class GaussBandStepper:
         return self.clock.time(self.solver.steps, self.solver.dt)
 
     def advance(self, t_stop: float = np.inf) -> None:
-        """One Euler step (not past ``t_stop``), then a rebuild if the band is due one."""
+        """One step of the integrator (its stages on the same band; not past ``t_stop``),
+        then a rebuild if the band is due one."""
         start = self.solver.steps
         self.clock.step(self.stages, t_stop)
         self.solver.steps = start + 1
@@ -299,7 +322,7 @@ class GaussBandStepper:
         points, seconds)."""
         began = time.perf_counter()
         rows_before = self.rows.built_seconds + self.transfer_rows.built_seconds
-        self.sets, added = self._band(self.solver.psi, self.sets.active)
+        self.sets, added = self._band(self.solver.psi)
         measured = time.perf_counter()
         self._keep_bound(self._radius())
         self.rebuild_parts["bound"] += time.perf_counter() - measured
@@ -327,6 +350,10 @@ class GaussBandStepper:
         solver.substeps, solver.dt_psi = substeps, solver.dt / substeps
         log.info("step %d: the band's spectral radius %.4g: psi in %d substeps of %.4g",
                  solver.steps, radius, substeps, solver.dt_psi)
+        if substeps > 1 and self.integrator != "euler":
+            log.warning("step %d: psi sub-cycled within each %s stage: the step is first "
+                        "order in time from here (the substeps' error is not the stages')",
+                        solver.steps, self.integrator)
 
     def state(self) -> dict[str, np.ndarray]:
         return {**self.solver.state(), **self.clock.state(), "gauss_rho": np.array(self.rho),
@@ -345,7 +372,7 @@ class GaussBandStepper:
             self._wall_distance = self.disc.domain.distance_to_boundary(self.x)
         return GaussBandFields(self.params, self.x, self.volume, solver.update_domain_psi(),
                                solver.T[:self.n], self.cloud, solver.psi, self.sets,
-                               self.pairs, solver, len(self.rebuild_log["step"]),
+                               self.marks, self.pairs, solver, len(self.rebuild_log["step"]),
                                self.heat_gained, self.disc.domain, self._wall_distance)
 
     def keep(self) -> dict[str, np.ndarray]:
