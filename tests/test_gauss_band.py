@@ -239,12 +239,15 @@ def test_rebuilt_bands_equal_a_search_over_the_whole_cloud(cache_dir):
                            *stepper.widths, previous, CellGrid(cloud.x[:cloud.n], whole))
     for name in ("active", "watch", "new", "interface"):
         assert np.array_equal(getattr(sets, name), getattr(scratch, name)), name
-    # band_margin: the crossing's distance to the nearest inactive point, brute force
+    # band_margin: the crossing's distance to the nearest inactive point, brute force (not
+    # measured beyond half_width + margin: inf)
     x, psi = cloud.x[:cloud.n], stepper.solver.psi
     crossing = gb.interface_points(cloud, psi, 0.0, stepper.pairs, level=0.5)
     inactive = np.setdiff1d(np.arange(cloud.n), sets.active)
     edge = np.linalg.norm(x[crossing, None, :] - x[None, inactive, :], axis=2).min(axis=1)
-    assert gb.band_margin(cloud, psi, stepper.marks, stepper.pairs) == edge.min() > 0.0
+    expected = edge.min() if edge.min() < sum(stepper.widths) else np.inf
+    assert gb.band_margin(cloud, psi, stepper.marks, stepper.pairs) == pytest.approx(
+        expected, rel=1e-12)
     rows = stepper.rows
     built = np.flatnonzero(rows.row_of >= 0)
     assert len(built) > len(sets.active) and len(sets.new) > 0
