@@ -3,6 +3,10 @@ error of tip(0.2) relative to the converged reference, every method a curve over
 resolutions, the Pareto front marked. Where the sweep ran several integrators
 (``solver.integrator``), each (method, integrator) is a curve and every method's best
 integrator is named: the one that reaches the method's finest Euler error cheapest.
+Narrow-band runs (study ``speed_vs_error_bands``) are curves of their own over the band's
+spacing, named by stencil, band and domain ratio (:func:`band_label`), on the same front; for
+|error| 1 %, 0.5 % and 0.25 % the report names the cheapest run of all and FD 9-point's
+factor against it (:func:`cheapest_at_levels`).
 
     python reports/speed_vs_error.py multirun/speed_vs_error/<date> [more sweep dirs]
         [--reference 2.1062] [--target MLS-S4] [--time 0.2]
@@ -17,6 +21,7 @@ import argparse
 import numpy as np
 import xarray as xr
 
+from sphpf.approx import FAMILIES
 from sphpf.report import (
     DENDRITE_COLUMNS,
     REFERENCE_TIP,
@@ -63,27 +68,65 @@ BAND_NAMES = {"lattice": "band", "gauss": "Gauss band"}
 def with_resolution(table):
     """``resolution``: the spacing psi is solved at, the band's (its result's
     ``band_spacing``; a Gauss band's mean) on a narrow band, else the particles' or the FD
-    cells'; ``band``: whether the run had one; ``band name``: which (:data:`BAND_NAMES`)."""
+    cells'; ``band``: whether the run had one; ``band name``: which (:data:`BAND_NAMES`);
+    ``domain ratio``: the domain particles' spacing over the band's; ``config_hash`` and
+    ``compile_s`` (Numba's compile seconds inside the wall time) from the result."""
     table = table.copy()
-    spacings, names = [], []
+    spacings, names, hashes, compiles = [], [], [], []
     for path, spacing in zip(table["result"], table["particles.spacing"], strict=True):
         with xr.open_dataset(path) as ds:
             band = ds.attrs.get("narrow_band", "off") == "on"
             names.append(BAND_NAMES[ds.attrs.get("band_refinement", "lattice")] if band else "")
             spacings.append(float(ds.attrs["band_spacing"]) if band else float(spacing))
+            hashes.append(str(ds.attrs.get("config_hash", path)))
+            compiles.append(float(ds.attrs.get("compile_seconds", np.nan)))
     table["resolution"], table["band name"] = spacings, names
     table["band"] = table["band name"] != ""
+    table["domain ratio"] = table["particles.spacing"].astype(float) / table["resolution"]
+    table["config_hash"], table["compile_s"] = hashes, compiles
     return table
 
 
+def fastest_of_repeats(table):
+    """One row per configuration (its result's ``config_hash``): a configuration run more
+    than once keeps its fastest run. Why: the first run of a fresh checkout also compiles
+    Numba's kernels (``compile_s``), and a run on a shared machine is slowed by the others."""
+    if "config_hash" not in table:
+        return table
+    return table.loc[table.groupby("config_hash", sort=False)["wall_s"].idxmin()]
+
+
+def band_label(run) -> str:
+    """A band run's name after its method's: the stencil (``narrow_band.stencil``: plain or
+    isotropic) of a lattice band, the band's name (:data:`BAND_NAMES`), its family where it
+    is not the method's (``narrow_band.kernel``), and the domain particles' spacing as a
+    multiple of a lattice band's (``domain ratio``: 2x, 3x)."""
+    lattice = run.get("band name", "band") == "band"
+    words = [run.get("band name", "band")]
+    stencil = run.get("narrow_band.stencil")
+    if lattice and isinstance(stencil, str):
+        words.insert(0, stencil)
+    family, own = run.get("narrow_band.kernel"), run.get("kernel.family")
+    if isinstance(family, str) and family != own:
+        words.insert(-1, FAMILIES[family].label if family in FAMILIES else family)
+    label = " ".join(words)
+    ratio = run.get("domain ratio")
+    if lattice and isinstance(ratio, float) and np.isfinite(ratio):
+        label += f", domain {ratio:.2g}x"
+    return label
+
+
 def label_runs(table):
-    """``method`` with its band's name appended for narrow-band runs and its integrator
-    where the runs have several (Euler's runs keep the bare name); ``base method``: the
-    name with the band, without the integrator."""
+    """``method`` with its band's name (:func:`band_label`) appended for narrow-band runs and
+    its integrator where the runs have several (Euler's runs keep the bare name); ``base
+    method``: the name with the band, without the integrator; ``domain method``: the name of
+    the method alone (the full-domain runs' name)."""
     table = table.copy()
-    if "band" in table:
-        names = table["band name"] if "band name" in table else "band"
-        table.loc[table["band"], "method"] = (table["method"] + ", " + names)[table["band"]]
+    table["domain method"] = table["method"]
+    if "band" in table and table["band"].any():
+        bands = table["band"]
+        table.loc[bands, "method"] = [f"{run['method']}, {band_label(run)}"
+                                      for _, run in table[bands].iterrows()]
     table["base method"] = table["method"]
     column = "solver.integrator"
     if column in table and table[column].nunique() > 1:
@@ -123,7 +166,7 @@ def band_against_full(table) -> list[str]:
         full = full[full["solver.integrator"] == "euler"]
     sentences = []
     for name, band in table[table["band"]].groupby("method", sort=False):
-        beside = full[full["method"] == name.rsplit(", ", 1)[0]]
+        beside = full[full["method"] == band["domain method"].iloc[0]]
         if not len(beside):
             continue
         parts = []
@@ -180,16 +223,17 @@ def cheapest_at_levels(table, levels=ERROR_LEVELS, baseline: str = "FD 9-point")
 
 def main(dirs, reference, target, time) -> None:
     table = read_runs(*dirs, reference=reference, ref_time=time)
-    table = with_resolution(table[table["status"] == "completed"])
+    table = fastest_of_repeats(with_resolution(table[table["status"] == "completed"]))
     table = table.sort_values(["method", "resolution"])
     table = label_runs(table[table["error"].notna()])
     report = Report(dirs[0], "Speed against error on the dendrite",
                     f"`error`: tip at t = {time:g} against {reference:g}; wall time = build + "
                     "spectrum + time loop (+ setup); one row per run. Measured on the machine "
                     "that ran the sweep, Numba threads as each result's `numba_threads`.")
-    report.table(shown(table, ["particles.spacing", "resolution", *DENDRITE_COLUMNS]))
+    report.table(shown(table, ["particles.spacing", "resolution", *DENDRITE_COLUMNS,
+                               "compile_s"]))
     front = pareto_front(table["wall_s"], table["error"])
-    figure, axes = subplots(1, 2, size=(6.0, 4.6))
+    figure, axes = subplots(1, 2, size=(7.0, 5.6))
     curves(axes[0, 0], table, "wall_s", "error", front=front)
     axes[0, 0].set_title(f"|tip({time:g}) error| against wall time")
     curves(axes[0, 1], table, "resolution", "loop_s")

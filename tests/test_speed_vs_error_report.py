@@ -88,3 +88,44 @@ def test_the_cheapest_run_within_each_error_level_is_named_with_fds_factor():
     assert f"needs spacing {spacing:.3g} and {16.0 * (0.02 / spacing) ** 4:.3g} s " \
         f"(extrapolated: order {order:.2f} in h" in half
     assert quarter == "No run is within 0.10 %."
+
+
+def band_runs(spacings, errors, walls, domain, stencil="isotropic", kernel=None,
+              band_name="band"):
+    """Lattice band runs of MLS-S4 at band ``spacings`` over domain particles at
+    ``domain`` times them (``narrow_band.kernel`` None: the method's family on the band)."""
+    table = runs("MLS-S4", "euler", spacings, errors, walls)
+    table["particles.spacing"] = [domain * s for s in spacings]
+    table["domain ratio"] = table["particles.spacing"] / table["resolution"]
+    table["band"], table["band name"] = True, band_name
+    table["narrow_band.stencil"], table["narrow_band.kernel"] = stencil, kernel
+    table["kernel.family"] = "mls_s4"
+    return table
+
+
+def test_a_band_is_named_by_its_stencil_its_family_and_its_domain_ratio():
+    full = runs("MLS-S4", "euler", [0.04], [-0.05], [10.0])
+    full["band"], full["kernel.family"] = False, "mls_s4"
+    table = svr.label_runs(pd.concat([
+        full, band_runs([0.02], [-0.01], [15.0], 2.0),
+        band_runs([0.02], [-0.012], [12.0], 3.0, stencil="plain"),
+        band_runs([0.02], [-0.02], [20.0], 2.0, kernel="rbf_ge"),
+        band_runs([0.0151], [0.002], [45.0], 0.04 / 0.0151, stencil="plain",
+                  band_name="Gauss band")], ignore_index=True))
+    assert list(table["method"]) == [
+        "MLS-S4", "MLS-S4, isotropic band, domain 2x", "MLS-S4, plain band, domain 3x",
+        "MLS-S4, isotropic RBF-GE band, domain 2x", "MLS-S4, Gauss band"]
+    assert set(table["domain method"]) == {"MLS-S4"}
+    # each band's runs are set beside the full-domain runs of the method alone
+    sentences = svr.band_against_full(table)
+    assert sentences[0] == ("MLS-S4, isotropic band, domain 2x: at 0.02 |error| 1.00 % in "
+                            "15 s (the full domain at 0.04: 5.00 % in 10 s).")
+
+
+def test_a_configuration_run_twice_keeps_its_fastest_run():
+    table = runs("FD 9-point", "euler", [0.04, 0.03, 0.04], [-0.2, -0.1, -0.2],
+                 [30.0, 9.0, 3.0])
+    table["config_hash"] = ["a", "b", "a"]
+    kept = svr.fastest_of_repeats(table)
+    assert sorted(zip(kept["resolution"], kept["wall_s"], strict=True)) == [(0.03, 9.0),
+                                                                       (0.04, 3.0)]

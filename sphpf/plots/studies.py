@@ -101,7 +101,9 @@ def curves(ax, table: pd.DataFrame, x: str, y: str, by: str = "method", log: boo
     for k, (name, group) in enumerate(groups):
         group = group.sort_values(x)
         family = str(name).split("-")[0]
-        marker = "s" if family.startswith("FD") else "o"
+        # the narrow bands apart from the full-domain runs of their family (speed_vs_error)
+        marker = "s" if family.startswith("FD") else "D" if "Gauss band" in str(name) \
+            else "^" if "band" in str(name) else "o"
         ax.plot(group[x], group[y].abs() if log else group[y], FAMILY_STYLES.get(family, "-"),
                 marker=marker, color=palette[k % len(palette)], label=str(name), ms=4)
     if front is not None and front.any():
