@@ -39,15 +39,15 @@ from sphpf.report import (
 COST_ORDER = 4.0
 
 
-def cost_at(group, error: float) -> tuple[float, float, str]:
+def cost_at(group, error: float, cost: str = "wall_s") -> tuple[float, float, str]:
     """(spacing, wall seconds) at which a method reaches |error|: the cheapest run that does;
     else |error| ~ h^order fitted over its three finest runs and extrapolated to the spacing
     that reaches it, the wall time scaled from its finest run as h^-COST_ORDER (a fit of the
     wall times themselves follows the fixed start-up cost of the coarse runs)."""
     reached = group[group["error"].abs() <= error]
     if len(reached):
-        best = reached.loc[reached["wall_s"].idxmin()]
-        return best["resolution"], best["wall_s"], "measured"
+        best = reached.loc[reached[cost].idxmin()]
+        return best["resolution"], best[cost], "measured"
     finest = group.sort_values("resolution").head(3)
     if len(finest) < 2 or np.ptp(finest["resolution"]) == 0:
         return np.nan, np.nan, "too few runs"
@@ -57,7 +57,7 @@ def cost_at(group, error: float) -> tuple[float, float, str]:
         return np.nan, np.nan, "not converging"
     run = finest.iloc[0]
     spacing = run["resolution"] * (error / abs(run["error"])) ** (1.0 / order)
-    wall = run["wall_s"] * (run["resolution"] / spacing) ** COST_ORDER
+    wall = run[cost] * (run["resolution"] / spacing) ** COST_ORDER
     return float(spacing), float(wall), f"extrapolated: order {order:.2f} in h, cost ~ h^-4"
 
 
@@ -87,13 +87,13 @@ def with_resolution(table):
     return table
 
 
-def fastest_of_repeats(table):
+def fastest_of_repeats(table, cost: str = "wall_s"):
     """One row per configuration (its result's ``config_hash``): a configuration run more
     than once keeps its fastest run. Why: the first run of a fresh checkout also compiles
     Numba's kernels (``compile_s``), and a run on a shared machine is slowed by the others."""
     if "config_hash" not in table:
         return table
-    return table.loc[table.groupby("config_hash", sort=False)["wall_s"].idxmin()]
+    return table.loc[table.groupby("config_hash", sort=False)[cost].idxmin()]
 
 
 def band_label(run) -> str:
@@ -135,7 +135,7 @@ def label_runs(table):
     return table
 
 
-def best_integrators(table) -> list[str]:
+def best_integrators(table, cost: str = "wall_s") -> list[str]:
     """Per method run with several integrators: the wall time each needs (:func:`cost_at`)
     to reach the smallest |error| of the method's Euler runs, the cheapest named."""
     column, sentences = "solver.integrator", []
@@ -146,7 +146,7 @@ def best_integrators(table) -> list[str]:
         if group[column].nunique() < 2 or not len(euler):
             continue
         error = float(euler["error"].abs().min())
-        costs = {name: cost_at(runs, error) for name, runs in group.groupby(column)}
+        costs = {name: cost_at(runs, error, cost) for name, runs in group.groupby(column)}
         best = min(costs, key=lambda name: (np.nan_to_num(costs[name][1], nan=np.inf)))
         sentences.append(
             f"{base}: to reach |error| {percent(error)[1:]} "
@@ -156,7 +156,7 @@ def best_integrators(table) -> list[str]:
     return sentences
 
 
-def band_against_full(table) -> list[str]:
+def band_against_full(table, cost: str = "wall_s") -> list[str]:
     """Per narrow-band method with full-domain runs of its kernel beside it: each band run's
     |error| and wall time against the full-domain Euler run nearest it in wall time."""
     if "band" not in table or not table["band"].any():
@@ -171,10 +171,10 @@ def band_against_full(table) -> list[str]:
             continue
         parts = []
         for _, run in band.sort_values("resolution", ascending=False).iterrows():
-            near = beside.loc[(beside["wall_s"] - run["wall_s"]).abs().idxmin()]
+            near = beside.loc[(beside[cost] - run[cost]).abs().idxmin()]
             parts.append(f"at {run['resolution']:g} |error| {percent(run['error'])[1:]} in "
-                         f"{run['wall_s']:.3g} s (the full domain at {near['resolution']:g}: "
-                         f"{percent(near['error'])[1:]} in {near['wall_s']:.3g} s)")
+                         f"{run[cost]:.3g} s (the full domain at {near['resolution']:g}: "
+                         f"{percent(near['error'])[1:]} in {near[cost]:.3g} s)")
         sentences.append(f"{name}: " + "; ".join(parts) + ".")
     return sentences
 
@@ -198,7 +198,8 @@ def euler_time_error(group) -> str:
 ERROR_LEVELS = (0.01, 0.005, 0.0025)
 
 
-def cheapest_at_levels(table, levels=ERROR_LEVELS, baseline: str = "FD 9-point") -> list[str]:
+def cheapest_at_levels(table, levels=ERROR_LEVELS, baseline: str = "FD 9-point",
+                       cost: str = "wall_s") -> list[str]:
     """Per error level: the cheapest run (wall time) of any method within it, measured, and
     what ``baseline`` needs for it (:func:`cost_at`: measured, or extrapolated with its
     observed order and labelled so), as a factor of the cheapest run's time."""
@@ -209,36 +210,57 @@ def cheapest_at_levels(table, levels=ERROR_LEVELS, baseline: str = "FD 9-point")
         if not len(within):
             sentences.append(f"No run is within {percent(level)[1:]}.")
             continue
-        best = within.loc[within["wall_s"].idxmin()]
+        best = within.loc[within[cost].idxmin()]
         sentence = (f"Within {percent(level)[1:]} the cheapest run is {best['method']} at "
-                    f"{best['resolution']:g} ({best['wall_s']:.3g} s, error "
+                    f"{best['resolution']:g} ({best[cost]:.3g} s, error "
                     f"{percent(best['error'])})")
         if len(fd):
-            spacing, wall, how = cost_at(fd, level)
+            spacing, wall, how = cost_at(fd, level, cost)
             sentence += (f"; {baseline} needs spacing {spacing:.3g} and {wall:.3g} s "
-                         f"({how}: {wall / best['wall_s']:.3g}x)")
+                         f"({how}: {wall / best[cost]:.3g}x)")
         sentences.append(sentence + ".")
     return sentences
 
 
+#: what each cost column is, for the report's intro and axes
+COST_NAMES = {"cpu_s": "CPU seconds", "wall_s": "wall seconds"}
+
+
+def cost_column(table) -> str:
+    """``cpu_s`` where every run recorded its process's CPU seconds (``cpu_seconds``), else
+    ``wall_s``. Why: on a machine that other work shares, a one-thread run's wall time is
+    stretched by the others' share of the cores, by a factor that changes from run to run;
+    its CPU seconds are what the run itself cost (with one Numba thread, about its wall time
+    on an idle machine)."""
+    if "cpu_s" in table and len(table) and table["cpu_s"].notna().all():
+        return "cpu_s"
+    return "wall_s"
+
+
 def main(dirs, reference, target, time) -> None:
     table = read_runs(*dirs, reference=reference, ref_time=time)
-    table = fastest_of_repeats(with_resolution(table[table["status"] == "completed"]))
-    table = table.sort_values(["method", "resolution"])
+    table = with_resolution(table[table["status"] == "completed"])
+    cost = cost_column(table)
+    table = fastest_of_repeats(table, cost).sort_values(["method", "resolution"])
     table = label_runs(table[table["error"].notna()])
     report = Report(dirs[0], "Speed against error on the dendrite",
-                    f"`error`: tip at t = {time:g} against {reference:g}; wall time = build + "
-                    "spectrum + time loop (+ setup); one row per run. Measured on the machine "
-                    "that ran the sweep, Numba threads as each result's `numba_threads`.")
+                    f"`error`: tip at t = {time:g} against {reference:g}; the cost is each "
+                    f"run's {COST_NAMES[cost]} (`{cost}`; `wall_s` = build + spectrum + time "
+                    "loop (+ setup), `cpu_s` its process's CPU time); one row per "
+                    "configuration (a configuration run twice: its cheaper run). Measured on "
+                    "the machine that ran the sweep, Numba threads as each result's "
+                    "`numba_threads`.")
     report.table(shown(table, ["particles.spacing", "resolution", *DENDRITE_COLUMNS,
-                               "compile_s"]))
-    front = pareto_front(table["wall_s"], table["error"])
+                               "cpu_s", "compile_s"]))
+    front = pareto_front(table[cost], table["error"])
     figure, axes = subplots(1, 2, size=(7.0, 5.6))
-    curves(axes[0, 0], table, "wall_s", "error", front=front)
-    axes[0, 0].set_title(f"|tip({time:g}) error| against wall time")
+    curves(axes[0, 0], table, cost, "error", front=front)
+    axes[0, 0].set_title(f"|tip({time:g}) error| against {COST_NAMES[cost]}")
     curves(axes[0, 1], table, "resolution", "loop_s")
     axes[0, 1].set_title("time-loop seconds against spacing")
     goal = table[table["method"] == target]
+    front_names = ", ".join(f"{m} at {s:g}" for m, s in
+                            table[front].sort_values(cost)[["method", "resolution"]].to_numpy())
     if len(goal):
         run = goal.loc[goal["resolution"].idxmin()]
         error = abs(run["error"])
@@ -247,19 +269,18 @@ def main(dirs, reference, target, time) -> None:
             group = table[table["method"] == name]
             if not len(group):
                 continue
-            spacing, wall, how = cost_at(group, error)
-            parts.append(f"{name} needs spacing {spacing:.3g} and {wall:.3g} s ({how}, "
-                         f"{wall / run['wall_s']:.3g}x)")
+            spacing, seconds, how = cost_at(group, error, cost)
+            parts.append(f"{name} needs spacing {spacing:.3g} and {seconds:.3g} s ({how}, "
+                         f"{seconds / run[cost]:.3g}x)")
         sentence = (f"{target} reaches |error| {percent(error)[1:]} at spacing "
-                    f"{run['resolution']:g} in {run['wall_s']:.3g} s; to match it "
-                    + "; ".join(parts) + ". Pareto front: "
-                    + ", ".join(f"{m} at {s:g}" for m, s in
-                                table[front][["method", "resolution"]].to_numpy()) + ".")
+                    f"{run['resolution']:g} in {run[cost]:.3g} s; to match it "
+                    + "; ".join(parts) + ".")
     else:
-        sentence = "Pareto front: " + ", ".join(sorted(set(table[front]["method"]))) + "."
-    report.figure(figure, "speed_vs_error", " ".join([sentence, *cheapest_at_levels(table),
-                                                       *best_integrators(table),
-                                                       *band_against_full(table)]))
+        sentence = ""
+    sentence += f" Pareto front (by cost): {front_names}."
+    report.figure(figure, "speed_vs_error", " ".join([
+        *cheapest_at_levels(table, cost=cost), sentence.strip(),
+        *best_integrators(table, cost), *band_against_full(table, cost)]))
     report.write()
 
 

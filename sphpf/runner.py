@@ -174,7 +174,7 @@ def run(config: Config, out_dir: str | Path) -> Path:
     # events only: the seconds of the run spent compiling (0 with a warm cache), a part of
     # wall_seconds and of the build / spectrum / loop seconds where it happened.
     compile_clock = event.TimingListener()
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     # one BLAS thread while the scene runs: Numba's threads hold the cores, and OpenBLAS
     # threads that spin after a numpy dot or matmul between two parallel kernels take a
     # core from them (the band run's per-step dot over 10,000+ nodes: 27 s against 12 s)
@@ -188,6 +188,9 @@ def run(config: Config, out_dir: str | Path) -> Path:
     finally:
         precompile.stop(worker)
     wall = time.perf_counter() - start
+    # the process's CPU seconds (all its threads): on a machine other work shares, the cost
+    # of a one-thread run that its wall time, stretched by the others, is not
+    cpu = time.process_time() - cpu_start
     dataset.attrs.setdefault("status", "completed")  # scenes without a loop finish or raise
     dataset.attrs.update(
         {
@@ -200,6 +203,7 @@ def run(config: Config, out_dir: str | Path) -> Path:
             "kernel": config.kernel.family,
             "wall_seconds": wall,
             "compile_seconds": compile_clock.duration if compile_clock.done else 0.0,
+            "cpu_seconds": cpu,
             "config": to_yaml(config),
             "config_hash": digest,
             **environment(),

@@ -29,6 +29,8 @@ def test_result_file_contract(tmp_path, overrides, needs):
         assert key in ds.attrs
     # Numba's compile seconds of the run: a part of its wall time (0 with a warm cache)
     assert 0.0 <= ds.attrs["compile_seconds"] <= ds.attrs["wall_seconds"]
+    # the process's CPU seconds over the run: no more than its wall time on every core
+    assert 0.0 < ds.attrs["cpu_seconds"] <= ds.attrs["wall_seconds"] * os.cpu_count()
     assert ds.attrs["scene_needs"] == needs
     assert yaml.safe_load(ds.attrs["config"])["scene"]["name"] == ds.attrs["scene"]
     if ds.attrs["scene"] == "peaks":

@@ -129,3 +129,18 @@ def test_a_configuration_run_twice_keeps_its_fastest_run():
     kept = svr.fastest_of_repeats(table)
     assert sorted(zip(kept["resolution"], kept["wall_s"], strict=True)) == [(0.03, 9.0),
                                                                        (0.04, 3.0)]
+
+
+def test_the_cost_is_cpu_seconds_where_every_run_recorded_them():
+    # on a shared machine the wall times order the runs the other way round
+    table = svr.label_runs(pd.concat([
+        runs("MLS-S4", "euler", [0.03], [-0.004], [90.0]),
+        runs("RBF-GE", "euler", [0.03], [-0.003], [60.0])], ignore_index=True))
+    table["cpu_s"] = [20.0, 50.0]
+    assert svr.cost_column(table) == "cpu_s"
+    (half,) = svr.cheapest_at_levels(table, (0.005,), cost="cpu_s")
+    assert half == "Within 0.50 % the cheapest run is MLS-S4 at 0.03 (20 s, error -0.40 %)."
+    (wall,) = svr.cheapest_at_levels(table, (0.005,))
+    assert wall.startswith("Within 0.50 % the cheapest run is RBF-GE at 0.03 (60 s")
+    table.loc[table.index[0], "cpu_s"] = float("nan")  # a run from before cpu_seconds
+    assert svr.cost_column(table) == "wall_s"

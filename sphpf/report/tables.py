@@ -187,7 +187,8 @@ def read_runs(*sweep_dirs: str | Path, times=(0.1, 0.2), reference: float | None
                 config = yaml.safe_load(ds.attrs["config"])
                 scene = ds.attrs.get("scene", "?")
                 row = {"status": with_slurm_end(run, ds.attrs.get("status", "completed")),
-                       "wall_s": float(ds.attrs["wall_seconds"])}
+                       "wall_s": float(ds.attrs["wall_seconds"]),
+                       "cpu_s": float(ds.attrs.get("cpu_seconds", np.nan))}
                 if scene in DENDRITE_SCENES:
                     row.update(dendrite_numbers(ds, times, reference, ref_time))
                 elif scene == "diffusion_1d":
