@@ -4,9 +4,13 @@
 # 0.025 and 0.02 (so each method is a curve), one seed at the centre of [0, 6]^2, the tanh seed,
 # dt = auto, to t = 0.2. The error is that of tip(0.2) against the converged reference 2.1062
 # (9-point FD refined to 600 per side and extrapolated, benchmarks/results/fd_study.md); the
-# cost is the wall time, split into build, spectrum and time loop. Not in the paper, which
-# times only the interpolant build (Fig. 9, in study approximation). FD is cheap enough to add
-# finer grids to the same report:
+# cost is the run's CPU seconds where every run recorded them (one thread: its wall time on an
+# idle machine), else the wall time, split into build, spectrum and time loop. Not in the
+# paper, which times only the interpolant build (Fig. 9, in study approximation). FD is cheap
+# enough to add finer grids to the same report (0.0075 and 0.005: about 3x and 16x the CPU
+# time of 0.01, about 12 and 60 min on one thread; the report extrapolates FD with its
+# observed order where no run reaches an error, and says so); the narrow bands:
+# experiments/speed_vs_error_bands.yaml, their sweep directories given to the same report:
 #   python -m sphpf.run +experiment=speed_vs_error +method=fd5,fd9 particles.spacing=0.015,0.01
 #   python -m sphpf.run +experiment=speed_vs_error
 #   python reports/speed_vs_error.py multirun/speed_vs_error/<date> [more sweep dirs]

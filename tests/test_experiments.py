@@ -22,6 +22,9 @@ SMOKE = {"peaks": ["particles.n=11"], "diffusion_1d": ["t_end=10"],
 # square shrunk (its first job would take 20 s even at the smoke spacing)
 SMOKE_STUDY = {name: ["geometry.length=1.2"] for name in
                ("speed_vs_error_integrators", "speed_vs_error_bands")}
+# the bands' study puts its band at half the particles' spacing: at the smoke spacing (0.1)
+# that is coarser than 2 nodes a interface width, so the band stays at 0.02
+SMOKE_STUDY["speed_vs_error_bands"].append("narrow_band.spacing=0.02")
 # the Gauss band's points are the mesh's Gauss points: the smoke spacing's mesh (0.1) leaves
 # fewer than two a interface width, so the mesh stays at 0.04 on a disk of radius 1
 SMOKE_STUDY["narrow_band_gauss"] = ["particles.spacing=0.04", "geometry.radius=1.0",
