@@ -21,7 +21,8 @@
 #   python -m sphpf.run +experiment=speed_vs_error_bands narrow_band.stencil=isotropic particles.spacing=0.04,0.03 \
 #       +method=sph_gauss,sph_cubic,sph_wendland,rbf_ge,rbf_imq,mls_s3,rbf_phs   # every family on the band
 #   python -m sphpf.run +experiment=speed_vs_error_bands narrow_band=gauss particles=mesh \
-#       narrow_band.spacing=null narrow_band.stencil=plain narrow_band.gauss_degree=2,4 +method=mls_s4,rbf_ge
+#       narrow_band.spacing=null narrow_band.stencil=plain narrow_band.gauss_degree=2,4 \
+#       +method=mls_s4,rbf_ge particles.spacing=0.04   # (0.03: degree 2's mean spacing 0.0114)
 #   python reports/speed_vs_error.py multirun/speed_vs_error/<date> [...] multirun/speed_vs_error_bands/<date> [...]
 defaults:
   - speed_vs_error

@@ -256,8 +256,8 @@ def main(dirs, reference, target, time) -> None:
     figure, axes = subplots(1, 2, size=(7.0, 5.6))
     curves(axes[0, 0], table, cost, "error", front=front)
     axes[0, 0].set_title(f"|tip({time:g}) error| against {COST_NAMES[cost]}")
-    curves(axes[0, 1], table, "resolution", "loop_s")
-    axes[0, 1].set_title("time-loop seconds against spacing")
+    curves(axes[0, 1], table, "resolution", cost)
+    axes[0, 1].set_title(f"{COST_NAMES[cost]} against psi's spacing")
     goal = table[table["method"] == target]
     front_names = ", ".join(f"{m} at {s:g}" for m, s in
                             table[front].sort_values(cost)[["method", "resolution"]].to_numpy())
