@@ -7,6 +7,7 @@ for bit, a seed next to a cavity runs, and what it does not take is refused nami
 
 import dataclasses
 import os
+import shutil
 import signal
 
 import numpy as np
@@ -19,7 +20,7 @@ from sphpf.discretization import gauss_band as gb
 from sphpf.discretization import gauss_cloud as gc
 from sphpf.geometry import meshing, shapes
 from sphpf.integrators import ORDER, ssp_step
-from sphpf.io import load
+from sphpf.io import checkpoints, load, load_checkpoint, save_checkpoint
 from sphpf.neighbors import CellGrid
 from sphpf.particles import gauss_points
 from sphpf.runner import RunInterrupted, run, validate
@@ -503,6 +504,14 @@ def test_a_stopped_gauss_band_run_resumes_bit_for_bit(tmp_path, monkeypatch, cac
         patch.setattr(cls, "advance", advance_then_stop)
         with pytest.raises(RunInterrupted, match=f"interrupted at step {STOP_AT} "):
             run(composed(*overrides), tmp_path / "stopped")
+    # a checkpoint of the sets as an older sphpf kept them (no interface points) is refused
+    shutil.copytree(tmp_path / "stopped", tmp_path / "older")
+    newest = checkpoints(tmp_path / "older")[-1]
+    arrays, attrs = load_checkpoint(newest)
+    save_checkpoint(newest, {k: v for k, v in arrays.items() if k != "gauss.interface"}, attrs)
+    with pytest.raises(ConfigError, match=r"holds no gauss.interface \(a Gauss band "
+                                          r"checkpoint of an older sphpf\)"):
+        run(composed(*overrides, "resume=true"), tmp_path / "older")
     resumed = load(run(composed(*overrides, "resume=true"), tmp_path / "stopped"))
     assert resumed.attrs["resumed_from_step"] == STOP_AT
     rebuilds = reference.rebuild_step.values

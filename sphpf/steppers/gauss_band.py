@@ -232,6 +232,11 @@ class GaussBandStepper:
     def _first_sets(self, psi0, resume) -> gb.GaussSets:
         """The first band (psi0's) or the checkpoint's, with their rows."""
         if resume is not None:
+            missing = [f"gauss.{key}" for key in SETS if f"gauss.{key}" not in resume]
+            if missing:  # the sets' fields of a checkpoint written before the marks
+                raise ConfigError(f"resume = True is not allowed: the checkpoint holds no "
+                                  f"{', '.join(missing)} (a Gauss band checkpoint of an older "
+                                  "sphpf); start the run afresh (resume=false)")
             self.rows_for(resume["rows_nodes"])
             self.transfer(resume["transfer_nodes"])
             sets = gb.GaussSets(**{key: resume[f"gauss.{key}"] for key in SETS})
