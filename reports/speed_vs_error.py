@@ -21,12 +21,12 @@ import argparse
 import numpy as np
 import xarray as xr
 
-from sphpf.approx import FAMILIES
 from sphpf.report import (
     DENDRITE_COLUMNS,
     REFERENCE_TIP,
     Report,
     curves,
+    family_label,
     latest,
     pareto_front,
     percent,
@@ -108,7 +108,7 @@ def band_label(run) -> str:
         words.insert(0, stencil)
     family, own = run.get("narrow_band.kernel"), run.get("kernel.family")
     if isinstance(family, str) and family != own:
-        words.insert(-1, FAMILIES[family].label if family in FAMILIES else family)
+        words.insert(-1, family_label(family))
     label = " ".join(words)
     ratio = run.get("domain ratio")
     if lattice and isinstance(ratio, float) and np.isfinite(ratio):

@@ -13,6 +13,7 @@ from sphpf.report.tables import (
     DENDRITE_COLUMNS,
     REFERENCE_TIP,
     at,
+    family_label,
     latest,
     method_label,
     observed_order,
@@ -27,7 +28,7 @@ from sphpf.report.tables import (
 )
 
 __all__ = ["DENDRITE_COLUMNS", "REFERENCE_TIP", "Report", "agrees", "at",
-           "axis_tip_curvature_radius", "contour_overlay", "curves", "draw_crystal", "fields",
-           "isocontour", "latest", "method_label", "observed_order", "pareto_front",
-           "percent", "read_runs", "result_files", "run_dirs", "scalar_table", "series", "shown",
-           "spread", "subplots", "swept_keys", "tip_parabola"]
+           "axis_tip_curvature_radius", "contour_overlay", "curves", "draw_crystal",
+           "family_label", "fields", "isocontour", "latest", "method_label", "observed_order",
+           "pareto_front", "percent", "read_runs", "result_files", "run_dirs", "scalar_table",
+           "series", "shown", "spread", "subplots", "swept_keys", "tip_parabola"]

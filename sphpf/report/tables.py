@@ -75,6 +75,12 @@ def observed_order(spacing, error) -> float:
     return float(np.polyfit(np.log(spacing), np.log(error), 1)[0])
 
 
+def family_label(family: str) -> str:
+    """The paper's name of a kernel family (the name itself if it is not registered)."""
+    spec = FAMILIES.get(family)
+    return family if spec is None else spec.label
+
+
 def method_label(family: str, gamma: float) -> str:
     """The paper's name of a kernel family, with its shape parameter where it has one."""
     spec = FAMILIES.get(family)
