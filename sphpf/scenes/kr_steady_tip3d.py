@@ -230,7 +230,24 @@ class PlaneZ0:
         return plane, x, y
 
 
-class TipRadius(P.Probe):
+class OnPlaneZ0(P.Probe):
+    """A probe of phi on the plane z = 0 (:class:`PlaneZ0`) on the grid, the lattice
+    particles and the band, through its one ``measure(kind, f)``."""
+
+    def measure(self, kind: str, f) -> float:
+        raise NotImplementedError
+
+    def grid3d(self, f):
+        return self.measure("grid3d", f)
+
+    def particles(self, f):
+        return self.measure("particles", f)
+
+    def band3d(self, f):
+        return self.measure("band3d", f)
+
+
+class TipRadius(OnPlaneZ0):
     """The tip's radius: the parabola ``x = x0 - y^2 / (2 rho)`` fitted
     (:func:`sphpf.diagnostics.tip_parabola`, as in 2D) to the phi = 0 contour of the
     symmetry plane z = 0 (:class:`PlaneZ0`) within ``depth`` W0 of the tip, mirrored across
@@ -247,7 +264,7 @@ class TipRadius(P.Probe):
         self._tip = AxisTip("tip_phi0", 0.0, math.inf)  # the tip on the x axis, as recorded
         self._plane = PlaneZ0()
 
-    def _fit(self, kind: str, f) -> float:
+    def measure(self, kind: str, f) -> float:
         tip = getattr(self._tip, kind)(f)
         if not math.isfinite(tip):
             return math.nan
@@ -257,17 +274,8 @@ class TipRadius(P.Probe):
         lines = isocontour(np.vstack([image, plane]), x, np.concatenate([image_y, y]), 0.0)
         return tip_parabola(lines, 0.0, tip, self.depth)[0]
 
-    def grid3d(self, f):
-        return self._fit("grid3d", f)
 
-    def particles(self, f):
-        return self._fit("particles", f)
-
-    def band3d(self, f):
-        return self._fit("band3d", f)
-
-
-class TipCurvature(P.Probe):
+class TipCurvature(OnPlaneZ0):
     """The tip's own radius of curvature on the plane z = 0 (:class:`PlaneZ0`), from its
     three rows nearest the axis (:func:`sphpf.diagnostics.axis_tip_curvature_radius`: the
     contour's bend over its last tenth of a W0). A fourfold axis's two principal curvatures
@@ -279,18 +287,9 @@ class TipCurvature(P.Probe):
     def __init__(self):
         self._plane = PlaneZ0()
 
-    def _radius(self, kind: str, f) -> float:
+    def measure(self, kind: str, f) -> float:
         plane, x, y = getattr(self._plane, kind)(f)
         return axis_tip_curvature_radius(list(plane[:3]), x, tuple(y[:3]))
-
-    def grid3d(self, f):
-        return self._radius("grid3d", f)
-
-    def particles(self, f):
-        return self._radius("particles", f)
-
-    def band3d(self, f):
-        return self._radius("band3d", f)
 
 
 def probes(config) -> list:

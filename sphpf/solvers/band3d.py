@@ -177,6 +177,27 @@ def copy_mirrors(field, ghosts, sources):
         field[ghosts[k]] = field[sources[k]]
 
 
+@njit(cache=True)
+def _pair_sums(field, g, offsets, dNdx, dNdy, dNdz, lap, coef):
+    """At node ``g``, over the half stencil's pairs g +- o: the diffusion's sum
+    ``sum_p lap_p ((c_g + c_{g+o}) (f_{g+o} - f_g) + (c_g + c_{g-o}) (f_{g-o} - f_g))``
+    (twice the divergence of ``c grad f``: the caller halves it) and ``div A = sum_p dN_p .
+    (A_{g+o} - A_{g-o})``, with ``coef[:, 0]`` the diffusion's coefficient and
+    ``coef[:, 1:4]`` the flux A."""
+    f_g = field[g]
+    c_g = coef[g, 0]
+    diffusion = 0.0
+    div_A = 0.0
+    for p in range(offsets.shape[0]):
+        j = g + offsets[p]
+        i = g - offsets[p]
+        diffusion += lap[p] * ((c_g + coef[j, 0]) * (field[j] - f_g)
+                               + (c_g + coef[i, 0]) * (field[i] - f_g))
+        div_A += ((coef[j, 1] - coef[i, 1]) * dNdx[p] + (coef[j, 2] - coef[i, 2]) * dNdy[p]
+                  + (coef[j, 3] - coef[i, 3]) * dNdz[p])
+    return diffusion, div_A
+
+
 @njit(cache=True, parallel=True)
 def band_advance3d(phi, U_band, nodes, offsets, dNdx, dNdy, dNdz, lap, coef, dt, tau0, W0,
                    coupling, phi_out, dphi):
@@ -189,15 +210,7 @@ def band_advance3d(phi, U_band, nodes, offsets, dNdx, dNdy, dNdz, lap, coef, dt,
         g = nodes[k]
         phi_g = phi[g]
         c_g = coef[g, 0]
-        diffusion = 0.0
-        div_A = 0.0
-        for p in range(offsets.shape[0]):  # the pairs g +- o (the half stencil)
-            j = g + offsets[p]
-            i = g - offsets[p]
-            diffusion += lap[p] * ((c_g + coef[j, 0]) * (phi[j] - phi_g)
-                                   + (c_g + coef[i, 0]) * (phi[i] - phi_g))
-            div_A += ((coef[j, 1] - coef[i, 1]) * dNdx[p] + (coef[j, 2] - coef[i, 2]) * dNdy[p]
-                      + (coef[j, 3] - coef[i, 3]) * dNdz[p])
+        diffusion, div_A = _pair_sums(phi, g, offsets, dNdx, dNdy, dNdz, lap, coef)
         increment = karma_rappel.phase_field_increment(0.5 * diffusion, div_A, phi_g,
                                                        U_band[k], c_g, dt, tau0, W0, coupling)
         phi_out[k] = phi_g + increment
@@ -214,16 +227,7 @@ def band_advance3d_kobayashi(psi, T_band, nodes, offsets, dNdx, dNdy, dNdz, lap,
     for k in prange(nodes.shape[0]):
         g = nodes[k]
         psi_g = psi[g]
-        c_g = coef[g, 0]
-        diffusion = 0.0
-        div_A = 0.0
-        for p in range(offsets.shape[0]):  # the pairs g +- o (the half stencil)
-            j = g + offsets[p]
-            i = g - offsets[p]
-            diffusion += lap[p] * ((c_g + coef[j, 0]) * (psi[j] - psi_g)
-                                   + (c_g + coef[i, 0]) * (psi[i] - psi_g))
-            div_A += ((coef[j, 1] - coef[i, 1]) * dNdx[p] + (coef[j, 2] - coef[i, 2]) * dNdy[p]
-                      + (coef[j, 3] - coef[i, 3]) * dNdz[p])
+        diffusion, div_A = _pair_sums(psi, g, offsets, dNdx, dNdy, dNdz, lap, coef)
         increment = kobayashi.phase_field_increment(0.5 * diffusion, div_A, psi_g, T_band[k],
                                                     dt, tau, alpha, gamma0, T_eq)
         psi_out[k] = psi_g + increment
