@@ -232,10 +232,7 @@ class PlaneZ0:
 
 class OnPlaneZ0(P.Probe):
     """A probe of phi on the plane z = 0 (:class:`PlaneZ0`) on the grid, the lattice
-    particles and the band, through its one ``measure(kind, f)``."""
-
-    def measure(self, kind: str, f) -> float:
-        raise NotImplementedError
+    particles and the band, through the ``measure(kind, f)`` its subclass defines."""
 
     def grid3d(self, f):
         return self.measure("grid3d", f)
