@@ -1,6 +1,6 @@
 """A Gauss band rebuild's sets (issue 28): the search from scratch
 (:func:`sphpf.discretization.gauss_band.band_sets` and ``coefficient_set``, the rebuild's
-sets before the marks) against the marks' update (:class:`sphpf.discretization.gauss_band.
+sets before the marks) against the marks' update (:class:`sphpf.discretization.band_marks.
 BandMarks`, the stepper's), in one process on the same bands, CPU time (``time.
 process_time``: a loaded machine's waits left out). The bands are those of
 ``gauss_band_rebuild_scaling.py``: psi a tanh circle of radius R on the shared band at 0.02

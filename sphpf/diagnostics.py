@@ -432,18 +432,12 @@ def axis_tip_curvature_radius(rows: list[np.ndarray], x: np.ndarray,
                               level: float = 0.0) -> float:
     """Radius of curvature at the tip of the ``level`` set of a field symmetric about the x
     axis, from three rows of it along ``x`` at the distances ``offsets`` from the axis in a
-    plane through it (a lattice's rows on the axis and one and two spacings off it, or a
-    cell grid's half a spacing, one and a half and two and a half off it).
-
-    Each row's last crossing ``s_j`` (on the cubic through the four nodes around it) samples
-    the contour ``s(y) = s_0 - y^2 / (2 rho) + c y^4`` at ``y_j``, even in y by the symmetry;
-    the three are solved for ``s_0``, ``1 / rho`` and ``c``. For rows at 0, h, 2h the
-    contour read spans a depth of ``2 h^2 / rho`` only (0.09 W0 for rho = 14 W0 at
-    h = 0.8 W0): the tip's own curvature, where a parabola fitted over a depth reads the
-    shape behind the tip too (a 3D dendrite's tip is no paraboloid, so the fitted radius
-    depends on the depth). Returns nan when a crossing is missing or the contour does not
-    bend back from the axis.
-    """
+    plane through it: each row's last crossing ``s_j`` (on the cubic through the four nodes
+    around it) samples the contour ``s(y) = s_0 - y^2 / (2 rho) + c y^4`` at ``y_j``, and
+    the three are solved for ``1 / rho``. Rows at 0, h, 2h read a depth of ``2 h^2 / rho``
+    only (0.09 W0 for rho = 14 W0 at h = 0.8 W0): the tip's own curvature, where a parabola
+    fitted over a depth reads the shape behind the tip too (a 3D dendrite's tip is no
+    paraboloid). nan when a crossing is missing or the contour does not bend back."""
     # phi = tanh(d / sqrt 2) across an interface: the crossings are read on artanh(phi), about
     # linear through the interface where phi itself bends over a node or two
     s = [_cubic_crossing(x, np.arctanh(np.clip(np.asarray(row, dtype=float), -1.0 + 1e-15,

@@ -18,6 +18,7 @@ from sphpf import ConfigError
 from sphpf.discretization import band_rows
 from sphpf.discretization import gauss_band as gb
 from sphpf.discretization import gauss_cloud as gc
+from sphpf.discretization.band_marks import BandMarks, band_margin
 from sphpf.geometry import meshing, shapes
 from sphpf.integrators import ORDER, ssp_step
 from sphpf.io import checkpoints, load, load_checkpoint, save_checkpoint
@@ -214,7 +215,7 @@ def test_band_sets_match_a_brute_force_search():
     inactive = np.setdiff1d(np.arange(cloud.n), active)
     edge = np.linalg.norm(x[active, None, :] - x[None, inactive, :], axis=2).min(axis=1)
     edge[edge > 0.06 + 0.03] = np.inf  # beyond half_width + margin: not measured
-    marks = gb.BandMarks(cloud, 0.06, 0.03, 1e-3, pairs)
+    marks = BandMarks(cloud, 0.06, 0.03, 1e-3, pairs)
     for sets in (gb.band_sets(cloud, psi, 1e-3, pairs, 0.06, 0.03), marks.update(psi)[0]):
         assert np.array_equal(sets.active, active)
         assert np.array_equal(sets.watch, active[edge <= 0.03]) and len(sets.watch) > 10
@@ -247,7 +248,7 @@ def test_rebuilt_bands_equal_a_search_over_the_whole_cloud(cache_dir):
     inactive = np.setdiff1d(np.arange(cloud.n), sets.active)
     edge = np.linalg.norm(x[crossing, None, :] - x[None, inactive, :], axis=2).min(axis=1)
     expected = edge.min() if edge.min() < sum(stepper.widths) else np.inf
-    assert gb.band_margin(cloud, psi, stepper.marks, stepper.pairs) == pytest.approx(
+    assert band_margin(cloud, psi, stepper.marks, stepper.pairs) == pytest.approx(
         expected, rel=1e-12)
     rows = stepper.rows
     built = np.flatnonzero(rows.row_of >= 0)

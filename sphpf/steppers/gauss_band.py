@@ -91,6 +91,7 @@ from sphpf.approx import build_interpolants
 from sphpf.discretization import band, band_rows
 from sphpf.discretization import gauss_band as gb
 from sphpf.discretization import gauss_cloud as gc
+from sphpf.discretization.band_marks import BandMarks
 from sphpf.driver.schedule import run_time
 from sphpf.integrators import Stages, run_clock
 from sphpf.io import pack, unpack
@@ -125,7 +126,7 @@ class GaussBandFields:
     cloud: gc.GaussCloud
     cloud_psi: np.ndarray
     sets: gb.GaussSets
-    marks: gb.BandMarks
+    marks: BandMarks
     pairs: np.ndarray
     stepper: GaussBandSolver
     rebuilds: int
@@ -152,7 +153,7 @@ class GaussBandStepper:
         check_half_width(nb, self.kernel.h * cloud.spacing, width)
         self.widths = (nb.half_width * width, nb.rebuild_margin * width)
         self.pairs = gb.crossing_pairs(cloud)
-        self.marks = gb.BandMarks(cloud, *self.widths, nb.tol, self.pairs)
+        self.marks = BandMarks(cloud, *self.widths, nb.tol, self.pairs)
         self.ghosts = (cloud.ghost_ids, cloud.ghost_map())  # the same for every band
         spectrum = disc.spectrum(growth_horizon(params, run_time(config, problem.t_end)))
         self.bounds = step_bounds(disc.ops, params, spectrum)
