@@ -210,6 +210,9 @@ PAST_ITS_LIMIT = ["hydra.launcher.timeout_min=2", "hydra.launcher.signal_delay_s
                   "output.plot=false", "cache.enabled=false"]
 
 
+# slow: 90 s of the default suite (a member must outlive its one-minute limit), and on a
+# loaded machine SLURM's kill can come later than the launcher's 300 s wait
+@pytest.mark.slow
 def test_a_member_past_its_time_limit_is_reported_as_killed_by_slurm(slurm, tmp_path):
     from sphpf.report.tables import read_runs
 
