@@ -484,10 +484,41 @@ def test_ssp_steps_on_the_gauss_band_are_of_their_order(shared_stepper):
         stepper.stages.set_dt(dt)
 
 
+def test_u_on_the_gauss_band_steps_the_heat_equation_on_the_rows(cache_dir):
+    """narrow_band.fine_heat on the Gauss band: U starts from the domain particles' T by
+    Eq. 34 on the active points and the ring, its substeps are under the band's heat bound
+    2 / (rho D), and one substep is Eq. 38 by each point's own Laplacian row (exact on a
+    quadratic) with the psi step's latent heat at the point itself."""
+    from sphpf.scenes.dendrite import problem
+
+    config = validate(composed(*SMALL, *GAUSS, "narrow_band.coupling=shared",
+                               "narrow_band.fine_heat=true", "cache.enabled=true",
+                               f"cache.dir={cache_dir}"))
+    stepper = GaussBandStepper(config, problem(config))
+    solver, cloud = stepper.solver, stepper.cloud
+    assert stepper.attrs()["fine_heat"] == "on" and solver.fine_substeps >= 1
+    assert solver.dt_psi / solver.fine_substeps <= 0.9 * 2.0 / stepper.rho * (1 + 1e-12)
+    assert np.abs(solver.U_fine[stepper.sets.coefficient] - stepper.T0).max() < 1e-12
+    active = stepper.sets.active
+    U = quadratic(cloud.x)
+    solver.U_fine[:] = U
+    dpsi = np.random.default_rng(1).uniform(0.0, 0.1, len(active))
+    substeps, solver.fine_substeps = solver.fine_substeps, 1
+    try:
+        solver._step_fine_heat(dpsi)
+    finally:
+        solver.fine_substeps = substeps
+    laplacian = 2.0 * 0.5 - 2.0 * 0.7
+    expected = U[active] + solver.dt_psi * laplacian + 1.8 * dpsi
+    assert np.abs(solver.U_fine[active] - expected).max() < 1e-8
+
+
 STOP_AT = 33  # between the rebuilds at steps 25 and 49, and between checkpoints
 
 
-@pytest.mark.parametrize("coupling", [[], ["narrow_band.coupling=shared"]])
+@pytest.mark.parametrize("coupling", [[], ["narrow_band.coupling=shared"],
+                                      ["narrow_band.coupling=shared",
+                                       "narrow_band.fine_heat=true"]])
 def test_a_stopped_gauss_band_run_resumes_bit_for_bit(tmp_path, monkeypatch, cache_dir,
                                                       coupling):
     overrides = [*SMALL, *GAUSS, *coupling, "steps=70", "output.every=10",
@@ -544,7 +575,7 @@ def test_a_seed_next_to_the_cavity_runs(tmp_path):
 
 
 @pytest.mark.parametrize("override,key", [
-    ("narrow_band.fine_heat=true", "narrow_band.fine_heat"),
+    ("narrow_band.fine_heat=true narrow_band.fine_heat_rkl2=true", "narrow_band.fine_heat_rkl2"),
     ("narrow_band.stencil=isotropic", "narrow_band.stencil"),
     ("dt=0.0001", "dt"),
     ("solver.integrator=ssprk2 dt=adaptive", "dt"),

@@ -15,6 +15,14 @@ parent's (as the domain particles' ghost maps copy them); then
 
 on the active points, and the ghosts take their parents' psi (zero flux). Kobayashi's model
 only (the Karma-Rappel scenes run the lattice band).
+
+U on the band (``narrow_band.fine_heat``, one conductivity D; the lattice band's, section
+"U on the band" of docs/narrow_band.md): T is stepped on the active points too, Eq. 38
+``U_i += dt D sum_j L_ij (U_j - U_i) + K dpsi_i`` with each point's own Laplacian row (psi's)
+and the latent heat of the psi step at the point itself, ``fine_substeps`` substeps per psi
+step; the points the active rows read but do not step (the ring) take T from the domain
+particles by Eq. 34 at each heat step, a ghost its parent's U (zero flux). The domain
+particles step as without it (one-way coupling, as the lattice band's).
 """
 
 from __future__ import annotations
@@ -24,6 +32,7 @@ from numba import njit, prange
 
 from sphpf.models.kobayashi import T_EQ, phase_field_increment
 from sphpf.solvers.band import BandStepper
+from sphpf.solvers.band_kernels import fill_wall_ghosts, scatter
 from sphpf.solvers.sph_pfm_kernels import _coefficient_row
 
 
@@ -94,6 +103,22 @@ def row_advance(psi, T_band, nodes, row_of, index, length, dNdx, dNdy, lap, coef
         dpsi[k] += increment
 
 
+@njit(cache=True, parallel=True)
+def row_heat_advance(U, nodes, row_of, index, length, lap, dt, diffusivity, source, share,
+                     out):
+    """U on the band at the active points (Eq. 38, one conductivity ``diffusivity``):
+    ``out[k] = U_g + dt D sum_j L_gj (U_j - U_g) + share source_k``, each point's own
+    Laplacian row (difference form) and ``source`` the psi change at point k."""
+    for k in prange(nodes.shape[0]):
+        g = nodes[k]
+        r = row_of[g]
+        U_g = U[g]
+        heat = 0.0
+        for m in range(length[r]):
+            heat += lap[r, m] * (U[index[r, m]] - U_g)
+        out[k] = U_g + dt * diffusivity * heat + share * source[k]
+
+
 class EmptyStencil:
     """The lattice stencil's fields, empty: the Gauss band's rows are per point."""
 
@@ -110,9 +135,10 @@ class GaussBandSolver(BandStepper):
     """
 
     def __init__(self, ops, params, psi, theta0, T0, volume, cloud, dt_psi, substeps,
-                 psi_to_domain, tol, heat_substeps=1, shared=False):
+                 psi_to_domain, tol, heat_substeps=1, shared=False, fine_substeps=0):
         super().__init__(ops, params, psi, theta0, T0, volume, EmptyStencil(), cloud.volume,
-                         dt_psi, substeps, psi_to_domain, tol, heat_substeps)
+                         dt_psi, substeps, psi_to_domain, tol, heat_substeps,
+                         fine_substeps=fine_substeps)
         self.ghost_parent = np.ascontiguousarray(cloud.ghost_parent, dtype=np.int64)
         self.all_ghosts = cloud.ghost_ids
         self.ghost_reflection = wall_reflection(cloud)
@@ -156,6 +182,18 @@ class GaussBandSolver(BandStepper):
         # copy: a rebuild's cost follows the rows it adds, not all the rows built so far
         self.stencil_rows = (rows.row_of, rows.index, rows.length, rows.dNdx, rows.dNdy,
                              rows.lap)
+
+    def _step_fine_heat(self, dpsi) -> None:
+        """U on the band over one psi step (module docstring): ``fine_substeps`` explicit
+        substeps by the points' own Laplacian rows, each with its share of ``K dpsi``."""
+        row_of, index, length, _, _, lap = self.stencil_rows
+        share = self.latent / self.fine_substeps
+        dt = self.dt_psi / self.fine_substeps
+        for _ in range(self.fine_substeps):
+            row_heat_advance(self.U_fine, self.active, row_of, index, length, lap, dt,
+                             self.k_liquid, dpsi, share, self._U_out)
+            scatter(self._U_out, self.active, self.U_fine)
+            fill_wall_ghosts(self.U_fine, *self.fine_ghosts)
 
     def advance_psi(self) -> None:
         """Eq. 37's coefficients on the coefficient set (ghosts: their parents', the flux

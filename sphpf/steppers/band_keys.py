@@ -83,8 +83,9 @@ def check_band_keys(config, spacing_unit: str = "") -> None:
 def check_gauss_keys(config) -> None:
     """What the Gauss band (``narrow_band.refinement=gauss``) does not take, each refused in
     one line naming its key: it steps Kobayashi's psi (by any ``solver.integrator``) at its
-    own bound on the Gauss points of ``particles=mesh``, T on the domain particles only (a
-    given ``dt`` and ``dt=adaptive`` are refused: the step is the band operator's bound)."""
+    own bound on the Gauss points of ``particles=mesh``, T on the domain particles (and with
+    ``narrow_band.fine_heat`` on the band; a given ``dt`` and ``dt=adaptive`` are refused: the
+    step is the band operator's bound)."""
     nb = config.narrow_band
     refused = [
         (config.model.name != "kobayashi", "model", config.model.name, "kobayashi (the "
@@ -94,8 +95,8 @@ def check_gauss_keys(config) -> None:
         (isinstance(nb.gauss_degree, bool) or nb.gauss_degree not in GAUSS_DEGREES,
          "narrow_band.gauss_degree", nb.gauss_degree,
          ", ".join(map(str, GAUSS_DEGREES)) + " (degree 3's rule has a negative weight)"),
-        (nb.fine_heat, "narrow_band.fine_heat", nb.fine_heat, "false with "
-         "narrow_band.refinement=gauss (U on the band is the lattice band's)"),
+        (nb.fine_heat_rkl2, "narrow_band.fine_heat_rkl2", nb.fine_heat_rkl2, "false with "
+         "narrow_band.refinement=gauss (U on the Gauss band takes Euler substeps)"),
         (nb.stencil != "plain", "narrow_band.stencil", nb.stencil, "plain with "
          "narrow_band.refinement=gauss (the isotropic correction is a lattice stencil's)"),
         (_dt(config) not in ("auto", None), "dt", _dt(config), "auto or null with "

@@ -169,22 +169,26 @@ class GaussBandStepper:
         psi0, theta0 = self._initial(problem)
         self.sets = self._first_sets(psi0, resume)
         self.safety = config.scene.dt_safety if nb.psi_dt_safety is None else nb.psi_dt_safety
+        self.heat_safety = config.scene.dt_safety
         if resume is None:
             self.rho = BOUND_ALLOWANCE * self._radius()
             dt_psi, _, substeps = band_bounds(2.0 / self.rho, self.bounds.heat, params,
                                               config.scene.dt_safety, nb.psi_dt_safety)
+            fine_substeps = self._fine_substeps(dt_psi)
             if config.solver.integrator != "euler":  # each SSP stage one whole Euler step
-                dt_psi, substeps = whole_stages(dt_psi, substeps, 1, 0)[:2]
+                dt_psi, substeps, _, fine_substeps = whole_stages(dt_psi, substeps, 1,
+                                                                  fine_substeps)
         else:
             self.rho = float(resume["gauss_rho"])
             dt_psi, substeps = float(resume["dt_psi"]), int(resume["substeps"])
-        self._start(disc, psi0, theta0, dt_psi, substeps, resume)
+            fine_substeps = int(resume.get("fine_substeps", 0))
+        self._start(disc, psi0, theta0, dt_psi, substeps, fine_substeps, resume)
         self.integrator = config.solver.integrator
         self.clock = run_clock(config, self.solver.dt, resume)
         solver = self.solver
-        self.stages = Stages(solver.step, lambda: [solver.psi, solver.T], solver.refill,
-                             self._set_dt, lambda: [solver.latent_released],
-                             self._set_latent, lambda arrays: arrays)
+        self.stages = Stages(solver.step, self._stage_arrays, solver.refill, self._set_dt,
+                             lambda: [solver.latent_released], self._set_latent,
+                             lambda arrays: arrays)
         self.attrs_built = {
             "dt_bound": float(min(psi_dt_bound(2.0 / self.rho, params), self.bounds.heat)),
             "heat_dt_bound": float(self.bounds.heat), "solver": "sph_pfm",
@@ -194,6 +198,7 @@ class GaussBandStepper:
             "refinement_ghosts": int(cloud.size - cloud.n),
             "particle_spacing": float(disc.particles.spacing), "particles": int(self.n),
             "band_kernel": self.kernel.family, "band_stencil": "gauss",
+            "fine_heat": "on" if nb.fine_heat else "off",
             "build_seconds": build_seconds, "spectrum_seconds": time.perf_counter() - clock,
             "growth_screen": float(spectrum.resolution), "integrator": self.integrator,
             **disc.refit_attrs(config.kernel.gamma)}
@@ -203,6 +208,20 @@ class GaussBandStepper:
                  cloud.degree, cloud.vertices, cloud.spacing, cloud.size - cloud.n,
                  self.kernel.family, self.rho, solver.dt_psi, solver.substeps,
                  self.bounds.heat)
+
+    def _fine_substeps(self, dt_psi: float) -> int:
+        """U on the band's heat substeps per psi step (0: off), at ``scene.dt_safety`` of
+        the heat equation's explicit bound ``2 / (rho D)`` on the band (rho: the active
+        operator's, psi's own)."""
+        if not self.nb.fine_heat:
+            return 0
+        bound = self.heat_safety * 2.0 / (self.rho * self.params.conductivity_max)
+        return max(1, math.ceil(dt_psi / bound - 1e-12))
+
+    def _stage_arrays(self) -> list[np.ndarray]:
+        """What an SSP stage blends: psi and T, and U on the band where it is stepped."""
+        solver = self.solver
+        return [solver.psi, solver.T, *([solver.U_fine] if solver.U_fine is not None else [])]
 
     def _cloud(self, config, disc) -> gc.GaussCloud:
         """The Gauss points of the domain particles' mesh, at ``narrow_band.gauss_degree`` or
@@ -256,10 +275,11 @@ class GaussBandStepper:
         added = self.rows_for(sets.new)
         coefficient = self.marks.coefficient(self.rows, sets, left)
         added += self.rows_for(coefficient)
-        self.transfer(sets.active)
+        # with U on the band, the ring (read, not stepped) takes T by Eq. 34 too
+        self.transfer(coefficient if self.nb.fine_heat else sets.active)
         return gb.with_coefficients(sets, coefficient), added
 
-    def _start(self, disc, psi0, theta0, dt_psi, substeps, resume) -> None:
+    def _start(self, disc, psi0, theta0, dt_psi, substeps, fine_substeps, resume) -> None:
         """psi on the domain particles' rows, the solver on the first band."""
         cloud = self.cloud
         if cloud.vertices:  # the shared particles' own psi (paper section 3: no re-interpolation)
@@ -273,7 +293,7 @@ class GaussBandStepper:
         solver = self.solver = GaussBandSolver(
             disc.ops, self.params, psi0, theta0, np.full(self.n, self.T0),
             disc.particles.volume, cloud, dt_psi, substeps, to_domain, self.nb.tol,
-            shared=self.nb.coupling == "shared")
+            shared=self.nb.coupling == "shared", fine_substeps=fine_substeps)
         self.heat0 = float(disc.particles.volume @ solver.T[:self.n])
         self.rebuild_log = {"step": [], "added": [], "size": [], "seconds": []}
         # this process's rebuild seconds in the rows (stencil and Eq. 34) and the bound
@@ -282,6 +302,8 @@ class GaussBandStepper:
             solver.restore(resume)
             self.rebuild_log.update(unpack("rebuild", resume))
         self._set_band()
+        if fine_substeps and resume is None:  # U on the band starts from the particles' T
+            solver.seed_fine(self.sets.coefficient)
         solver.update_domain_psi()
         self.volume = disc.particles.volume
         self.lattice_x = cloud.x[:cloud.n]  # the band's node positions (snapshots)
@@ -289,8 +311,11 @@ class GaussBandStepper:
 
     def _set_band(self) -> None:
         sets = self.sets
+        fine = band.FineHeatSets(np.setdiff1d(sets.coefficient, sets.active,
+                                              assume_unique=True), *self.ghosts) \
+            if self.nb.fine_heat else None
         self.solver.set_band(sets.active, sets.coefficient, sets.watch, self.transfer_rows,
-                             self.ghosts)
+                             self.ghosts, fine)
         self.solver.set_stencil_rows(self.rows)
 
     @property
@@ -334,6 +359,8 @@ class GaussBandStepper:
         self.rebuild_parts["rows"] += self.rows.built_seconds + \
             self.transfer_rows.built_seconds - rows_before
         self._set_band()
+        if self.solver.U_fine is not None:  # U at the points new to the band: Eq. 34's T
+            self.solver.seed_fine(self.sets.new)
         for key, value in zip(self.rebuild_log, (self.solver.steps, added,
                                                  len(self.sets.active),
                                                  time.perf_counter() - began), strict=True):
@@ -353,6 +380,9 @@ class GaussBandStepper:
         solver = self.solver
         substeps = max(solver.substeps, math.ceil(solver.dt / bound - 1e-12))
         solver.substeps, solver.dt_psi = substeps, solver.dt / substeps
+        if solver.U_fine is not None:  # U's substeps under the raised bound too
+            solver.fine_substeps = max(solver.fine_substeps,
+                                       self._fine_substeps(solver.dt_psi))
         log.info("step %d: the band's spectral radius %.4g: psi in %d substeps of %.4g",
                  solver.steps, radius, substeps, solver.dt_psi)
         if substeps > 1 and self.integrator != "euler":
@@ -362,6 +392,7 @@ class GaussBandStepper:
 
     def state(self) -> dict[str, np.ndarray]:
         return {**self.solver.state(), **self.clock.state(), "gauss_rho": np.array(self.rho),
+                "fine_substeps": np.array(self.solver.fine_substeps),
                 "rows_nodes": np.flatnonzero(self.rows.row_of >= 0),
                 "transfer_nodes": np.flatnonzero(self.transfer_rows.row_of >= 0),
                 **{f"gauss.{key}": getattr(self.sets, key) for key in SETS},
@@ -402,6 +433,7 @@ class GaussBandStepper:
                 "band_gershgorin_rho": float(self.rows.gershgorin[:self.rows.count].max()),
                 "band_dt_psi": float(self.solver.dt_psi),
                 "band_substeps": int(self.solver.substeps),
+                "fine_heat_substeps": int(self.solver.fine_substeps),
                 "heat_substeps": int(self.solver.heat_substeps),
                 "band_rebuild_seconds": float(sum(self.rebuild_log["seconds"])),
                 **{f"band_rebuild_{part}_seconds": float(seconds)
