@@ -5,6 +5,7 @@
 #   python -m sphpf.run narrow_band=gauss
 #   python -m sphpf.run narrow_band=gauss narrow_band.gauss_degree=1 narrow_band.kernel=rbf_ge
 #   python -m sphpf.run narrow_band=gauss narrow_band.coupling=shared narrow_band.spacing=0.02  # degree 1 and the vertices: 0.0214
+#   python -m sphpf.run narrow_band=gauss narrow_band.coupling=shared narrow_band.spacing=0.02 narrow_band.fine_heat=true  # U on the band too
 defaults:
   - "on"
   - _self_

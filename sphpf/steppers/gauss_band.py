@@ -170,19 +170,7 @@ class GaussBandStepper:
         self.sets = self._first_sets(psi0, resume)
         self.safety = config.scene.dt_safety if nb.psi_dt_safety is None else nb.psi_dt_safety
         self.heat_safety = config.scene.dt_safety
-        if resume is None:
-            self.rho = BOUND_ALLOWANCE * self._radius()
-            dt_psi, _, substeps = band_bounds(2.0 / self.rho, self.bounds.heat, params,
-                                              config.scene.dt_safety, nb.psi_dt_safety)
-            fine_substeps = self._fine_substeps(dt_psi)
-            if config.solver.integrator != "euler":  # each SSP stage one whole Euler step
-                dt_psi, substeps, _, fine_substeps = whole_stages(dt_psi, substeps, 1,
-                                                                  fine_substeps)
-        else:
-            self.rho = float(resume["gauss_rho"])
-            dt_psi, substeps = float(resume["dt_psi"]), int(resume["substeps"])
-            fine_substeps = int(resume.get("fine_substeps", 0))
-        self._start(disc, psi0, theta0, dt_psi, substeps, fine_substeps, resume)
+        self._start(disc, psi0, theta0, *self._steps(config, resume), resume)
         self.integrator = config.solver.integrator
         self.clock = run_clock(config, self.solver.dt, resume)
         solver = self.solver
@@ -208,6 +196,23 @@ class GaussBandStepper:
                  cloud.degree, cloud.vertices, cloud.spacing, cloud.size - cloud.n,
                  self.kernel.family, self.rho, solver.dt_psi, solver.substeps,
                  self.bounds.heat)
+
+    def _steps(self, config, resume) -> tuple[float, int, int]:
+        """``(dt_psi, substeps, fine_substeps)`` under ``rho`` (the first band's radius, or
+        the checkpoint's as it was): psi at its bound, T at the domain particles', U on the
+        band at the band's heat bound; an SSP run takes whole stages."""
+        if resume is not None:
+            self.rho = float(resume["gauss_rho"])
+            return (float(resume["dt_psi"]), int(resume["substeps"]),
+                    int(resume.get("fine_substeps", 0)))
+        self.rho = BOUND_ALLOWANCE * self._radius()
+        dt_psi, _, substeps = band_bounds(2.0 / self.rho, self.bounds.heat, self.params,
+                                          config.scene.dt_safety, self.nb.psi_dt_safety)
+        fine_substeps = self._fine_substeps(dt_psi)
+        if config.solver.integrator != "euler":  # each SSP stage one whole Euler step
+            dt_psi, substeps, _, fine_substeps = whole_stages(dt_psi, substeps, 1,
+                                                              fine_substeps)
+        return dt_psi, substeps, fine_substeps
 
     def _fine_substeps(self, dt_psi: float) -> int:
         """U on the band's heat substeps per psi step (0: off), at ``scene.dt_safety`` of
