@@ -22,7 +22,9 @@ both), activated by the same rules; a vertex's T is its domain particle's (an id
 Eq. 34 row), its psi is the domain particle's, and each domain particle takes Eq. 38's
 latent heat ``K (psi_d^{n+1} - psi_d^n)`` from its own psi. That does not conserve the
 band's ``K sum_b V_b dpsi_b`` by construction (the Gauss points' change reaches T only
-through the vertices' psi).
+through the vertices' psi). With ``narrow_band.fine_heat`` T is stepped on the active points
+too (U on the band, :mod:`sphpf.solvers.gauss_band`), ``fine_heat_substeps`` a psi step under
+the band's heat bound ``2 / (rho D)``, a point new to the band starting from Eq. 34's T.
 
 The time step is the active operator's own bound, kept a guarantee at every rebuild: the
 unit Laplacian psi's step applies on the active points (:func:`sphpf.discretization.
