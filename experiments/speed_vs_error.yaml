@@ -7,11 +7,11 @@
 # cost is the run's CPU seconds where every run recorded them (one thread: its wall time on an
 # idle machine), else the wall time, split into build, spectrum and time loop. Not in the
 # paper, which times only the interpolant build (Fig. 9, in study approximation). FD is cheap
-# enough to add finer grids to the same report (0.0075 and 0.005: about 3x and 16x the CPU
-# time of 0.01, about 12 and 60 min on one thread; the report extrapolates FD with its
+# enough to add finer grids to the same report (0.0075 and 0.005: FD 9-point took 356 and
+# 1,645 CPU s, FD 5-point 2,453 s at 0.005, one thread; the report extrapolates FD with its
 # observed order where no run reaches an error, and says so); the narrow bands:
 # experiments/speed_vs_error_bands.yaml, their sweep directories given to the same report:
-#   python -m sphpf.run +experiment=speed_vs_error +method=fd5,fd9 particles.spacing=0.015,0.01
+#   python -m sphpf.run +experiment=speed_vs_error +method=fd5,fd9 particles.spacing=0.015,0.01,0.0075,0.005
 #   python -m sphpf.run +experiment=speed_vs_error
 #   python reports/speed_vs_error.py multirun/speed_vs_error/<date> [more sweep dirs]
 defaults:
