@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from scipy.ndimage import maximum_filter1d
 from scipy.spatial import cKDTree
@@ -25,7 +26,11 @@ def radius_neighbors(
 
     Uses scipy's cKDTree as a k-nearest query capped at ``radius`` (vectorized and
     parallel, unlike ``query_ball_point``'s Python lists); ``k`` starts from the largest
-    count in a sample of centers and doubles until no row is full.
+    count in a sample of centers and doubles until no row is full. The query runs on the
+    run's threads (``numba.get_num_threads()``, as the builders' chunks do), on one below
+    ``PARALLEL_QUERY`` centers: a Gauss band rebuild's few hundred rows searched in
+    3.8 ms of CPU and 5.6 ms of wall time on one thread, 5.9 and 21 ms on two of a loaded
+    2-core machine (issue 28); the neighbours do not depend on the threads.
 
     Parameters
     ----------
@@ -60,8 +65,10 @@ def radius_neighbors(
     index_type = np.int32 if len(points) < 2**31 else np.int64
     indptr = np.zeros(len(centers) + 1, dtype=np.int64)
     rows = []
+    workers = numba.get_num_threads() if len(centers) >= PARALLEL_QUERY else 1
     for start in range(0, len(centers), CHUNK):
-        row, k = _chunk_neighbors(tree, centers[start:start + CHUNK], cap, k, len(points))
+        row, k = _chunk_neighbors(tree, centers[start:start + CHUNK], cap, k, len(points),
+                                  workers)
         indptr[start + 1:start + 1 + len(row[0])] = row[0]
         rows.append(row[1].astype(index_type))
     np.cumsum(indptr, out=indptr)
@@ -69,14 +76,15 @@ def radius_neighbors(
 
 
 CHUNK = 8192  # centers per k-nearest query (scratch: CHUNK x k distances and indices)
+PARALLEL_QUERY = 4096  # fewer centers are searched on one thread (radius_neighbors)
 
 
-def _chunk_neighbors(tree, centers, cap, k, n_points):
+def _chunk_neighbors(tree, centers, cap, k, n_points, workers):
     """Counts per center and the sorted neighbours of ``centers``; ``k`` doubles until no
     row is full (and is returned, so the next chunk starts from it)."""
     while True:
         k = min(k, n_points)
-        distance, index = tree.query(centers, k=k, distance_upper_bound=cap, workers=-1)
+        distance, index = tree.query(centers, k=k, distance_upper_bound=cap, workers=workers)
         distance = distance.reshape(len(centers), -1)
         index = index.reshape(len(centers), -1)
         if k == n_points or not np.isfinite(distance[:, -1]).any():

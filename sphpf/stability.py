@@ -63,7 +63,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numba import njit
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 #: the way out named wherever an operator with growing modes is refused: uniform random
 #: points are the usual cause (near-coincident pairs), relaxing them the cure
@@ -79,6 +79,19 @@ RIGHTMOST_K = 4  # rightmost eigenvalues the screen converges (3 let a mode hide
 SCREEN_DTYPE = np.float32  # the screen's matrix and Krylov basis (part 2)
 SCREEN_FLOOR = 1e-5  # screen values below this times rho are float32 rounding: neutral
 KRYLOV = 20  # Krylov basis size of each search (larger: fewer products, more orthogonalizing)
+#: a warm-started radius (:func:`dominant_ritz` from a start vector): its Ritz values and basis
+WARM_K, WARM_KRYLOV = 2, 16
+_BLAS: list = []  # the process's threadpoolctl controller, made at the first call
+
+
+def _one_blas_thread():
+    """``threadpool_limits(limits=1, user_api="blas")`` from one controller made once: a
+    controller scans the process's libraries (~5 ms, a sixth of a rebuilt Gauss band's
+    bound when each call made its own); the BLAS libraries are loaded by then (numpy's and
+    scipy's, imported above)."""
+    if not _BLAS:
+        _BLAS.append(ThreadpoolController())
+    return _BLAS[0].limit(limits=1, user_api="blas")
 
 
 @dataclass(frozen=True)
@@ -193,11 +206,12 @@ def gershgorin_dt(matrix: sp.spmatrix) -> float:
     return 2.0 / worst if worst > 0 else np.inf
 
 
-def _arpack(op, which: str, tol: float, v0: np.ndarray, k: int = 1, vectors: bool = False):
+def _arpack(op, which: str, tol: float, v0: np.ndarray, k: int = 1, vectors: bool = False,
+            ncv: int = KRYLOV):
     """``eigs`` with a fixed start vector (deterministic); the converged part if it stops."""
     n = op.shape[0]
     try:
-        return spla.eigs(op, k=k, which=which, tol=tol, v0=v0, ncv=min(n - 1, KRYLOV),
+        return spla.eigs(op, k=k, which=which, tol=tol, v0=v0, ncv=min(n - 1, ncv),
                          maxiter=20 * n, return_eigenvectors=vectors)
     except spla.ArpackNoConvergence as err:
         return (err.eigenvalues, err.eigenvectors) if vectors else err.eigenvalues
@@ -257,15 +271,35 @@ def spectral_radius(matrix: sp.spmatrix) -> float:
     (within ~0.05 % of the converged ones, from inside: callers keep a safety factor), as
     :func:`forward_euler_report` takes them, without the growth screen (~30 ms at 30,000
     unknowns, where a dense spectrum of 3,000 takes seconds)."""
+    return dominant_ritz(matrix)[0]
+
+
+def dominant_ritz(matrix: sp.spmatrix, start: np.ndarray | None = None
+                  ) -> tuple[float, np.ndarray | None]:
+    """:func:`spectral_radius` and the Ritz vector of its largest ``|lambda|`` (real and
+    imaginary parts summed: a real vector in a complex pair's plane; None from a dense
+    spectrum). ``start=None``: the radius is :func:`spectral_radius`'s, bit for bit (the same
+    Ritz values from the same random vector). With ``start`` (a previous operator's vector
+    mapped onto this one's unknowns, with a random part where it is new: the Gauss band's
+    rebuilds, :mod:`sphpf.steppers.gauss_band`) ARPACK starts from it and converges
+    ``WARM_K`` Ritz values in a basis of ``WARM_KRYLOV`` at ``LARGEST_TOL``: ~40 products
+    against ~56, and from the band before's top mode the radius lies closer to the
+    converged one (issue 28: 1e-4 below it against 6e-4 from the random vector)."""
     n = matrix.shape[0]
     if n <= RADIUS_DENSE_LIMIT:
         dense = matrix.toarray() if sp.issparse(matrix) else np.asarray(matrix)
-        return float(np.abs(np.linalg.eigvals(dense)).max()) if n else 0.0
-    with threadpool_limits(limits=1, user_api="blas"):
-        v0 = np.random.default_rng(0).standard_normal(n)
-        largest = _arpack(sp.csr_matrix(matrix, dtype=float), "LM", LARGEST_TOL, v0,
-                          k=LARGEST_K)
-    return float(np.max(np.abs(largest)))
+        return (float(np.abs(np.linalg.eigvals(dense)).max()) if n else 0.0), None
+    m = sp.csr_matrix(matrix, dtype=float)
+    with _one_blas_thread():
+        if start is None:
+            v0, k, ncv = np.random.default_rng(0).standard_normal(n), LARGEST_K, KRYLOV
+        else:
+            v0, k, ncv = np.asarray(start, dtype=float), WARM_K, WARM_KRYLOV
+        values, vectors = _arpack(m, "LM", LARGEST_TOL, v0, k=k, vectors=True, ncv=ncv)
+    if not values.size:
+        raise ValueError("ARPACK converged no Ritz value of the operator")
+    top = int(np.argmax(np.abs(values)))
+    return float(np.abs(values[top])), vectors[:, top].real + vectors[:, top].imag
 
 
 def forward_euler_report(matrix: sp.spmatrix, growth_tolerance: float = 1e-9,
@@ -299,7 +333,7 @@ def forward_euler_report(matrix: sp.spmatrix, growth_tolerance: float = 1e-9,
         # one BLAS thread: ARPACK's dense work is memory-bound gemv on (n, ncv) blocks, and
         # OpenBLAS threads that spin on a busy core (a parallel sweep, a loaded machine) made
         # the check 6-7x slower (37,159 unknowns at load 6: 33-40 s against 5.4 s)
-        with threadpool_limits(limits=1, user_api="blas"):
+        with _one_blas_thread():
             eig, radius, relative = _sparse_spectrum(sp.csr_matrix(matrix, dtype=float),
                                                      growth_tolerance, horizon)
         method, resolution = "arpack", relative * radius

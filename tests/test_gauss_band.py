@@ -320,6 +320,35 @@ def test_the_step_bound_holds_on_the_active_operator(stepper):
         (1 + 1e-12)
 
 
+def test_a_rebuilt_band_s_warm_started_radius_is_its_cold_one(cache_dir):
+    """A rebuilt band's radius as the rebuild measures it (ARPACK from the band before's
+    dominant Ritz vector, a random part on the new points) against ARPACK's cold start
+    (spectral_radius: random vector, LARGEST_K Ritz values) and the dense spectrum: within
+    1e-3 of each, and no further below the dense radius than the cold one is, plus 1e-4."""
+    from sphpf.scenes.dendrite import problem
+    from sphpf.stability import spectral_radius
+
+    config = validate(composed(*SMALL, *GAUSS, "cache.enabled=true", f"cache.dir={cache_dir}"))
+    stepper = GaussBandStepper(config, problem(config))
+    while len(stepper.rebuild_log["step"]) < 2:
+        before = stepper.ritz
+        stepper.advance()
+    sets, operator = stepper.sets, gb.active_operator(stepper.cloud, stepper.rows,
+                                                      stepper.sets.active)
+    stepper.ritz = before  # the start the second rebuild's measurement took
+    start = stepper._ritz_start()
+    new = np.isin(sets.active, sets.new)
+    kept = np.isin(sets.active, before[0])
+    assert new.any() and np.array_equal(new, ~kept)
+    warm = stepper._radius()
+    assert np.array_equal(stepper.ritz[0], sets.active) and np.all(np.isfinite(stepper.ritz[1]))
+    cold = spectral_radius(operator)
+    dense = np.abs(np.linalg.eigvals(operator.toarray())).max()
+    assert abs(warm / cold - 1) < 1e-3 and abs(warm / dense - 1) < 1e-3
+    assert warm >= cold - 1e-4 * dense
+    assert np.abs(start[~new]).max() > 0  # the vector before lives on the kept points
+
+
 def test_a_larger_radius_sub_cycles_psi_within_the_same_step(stepper):
     solver = stepper.solver
     saved = stepper.rho, solver.substeps, solver.dt_psi, solver.dt

@@ -4,9 +4,14 @@ import scipy.sparse as sp
 
 from sphpf.stability import (
     COARSEST_RESOLUTION,
+    LARGEST_K,
+    LARGEST_TOL,
     RESOLUTION,
+    _arpack,
+    dominant_ritz,
     forward_euler_report,
     screen_resolution,
+    spectral_radius,
 )
 
 
@@ -138,3 +143,26 @@ def test_a_runs_horizon_sizes_the_growth_screen():
     # a stored report serves a run whose screen may be as coarse or coarser, not finer
     assert report.resolves(horizon) and report.resolves(horizon / 2)
     assert not report.resolves(2 * horizon) and long.resolves(2 * horizon)
+
+
+def test_a_warm_started_radius_is_the_cold_one_and_the_cold_one_unchanged():
+    """dominant_ritz from no start is spectral_radius's radius bit for bit, and the Ritz
+    values ARPACK gives without vectors; from the vector of a perturbed operator (its
+    diagonal scaled, one row's by 1.3: a mode of its own) the radius is within 1e-3 of
+    the dense one, as the cold one is."""
+    rng = np.random.default_rng(3)
+    n = 600
+    lower = rng.uniform(0.5, 1.5, n - 1)
+    upper = rng.uniform(0.5, 1.5, n - 1)
+    matrix = sp.diags([lower, -(np.r_[lower, 0] + np.r_[0, upper]), upper], [-1, 0, 1]).tocsr()
+    v0 = np.random.default_rng(0).standard_normal(n)
+    values = _arpack(matrix, "LM", LARGEST_TOL, v0, k=LARGEST_K)
+    radius, vector = dominant_ritz(matrix)
+    assert radius == spectral_radius(matrix) == float(np.abs(values).max())
+    scale = np.ones(n)
+    scale[n // 3] = 1.3
+    perturbed = (sp.diags(scale) @ matrix).tocsr()
+    warm, _ = dominant_ritz(perturbed, vector + 0.1 * rng.standard_normal(n) / np.sqrt(n))
+    dense = np.abs(np.linalg.eigvals(perturbed.toarray())).max()
+    assert warm == pytest.approx(dense, rel=1e-3)
+    assert spectral_radius(perturbed) == pytest.approx(dense, rel=1e-3)

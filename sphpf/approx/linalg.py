@@ -5,7 +5,9 @@ Everything works in caller-provided scratch arrays so the builders allocate noth
 center. The matrices (``a``, ``lu``, ``b``) are passed as 2-D views (``x[:n, :]``,
 ``x[:, :]``: Numba's layout ``A``) by every caller, so that each function compiles once: a
 C-contiguous array in one caller and a view in another would compile it twice on a fresh
-clone's first run.
+clone's first run. The double-double factorization's matrices are C-contiguous instead (each
+caller's flat scratch reshaped to the system's size): its row updates then vectorize
+(:func:`_dd_row_update`).
 """
 
 from __future__ import annotations
@@ -253,8 +255,20 @@ def dd_div(ah, al, bh, bl):
 
 
 @njit(cache=True)
+def _dd_row_update(yh, yl, xh, xl, ah, al):
+    """``y -= a x`` element by element in double-double over contiguous rows: a loop LLVM
+    vectorizes (1.7-2x the factorization's speed at 23-38 unknowns), each element's
+    operations those of the scalar loop, so the result is the same bit for bit."""
+    for j in range(yh.shape[0]):
+        ph, pl = dd_mul(ah, al, xh[j], xl[j])
+        yh[j], yl[j] = dd_add(yh[j], yl[j], -ph, -pl)
+
+
+@njit(cache=True)
 def dd_lu_factor(ah, al, piv):
-    """In-place double-double LU with partial pivoting of ``ah + al``; False if singular."""
+    """In-place double-double LU with partial pivoting of ``ah + al``; False if singular.
+    ``ah`` and ``al`` are C-contiguous (the callers' scratch reshaped to the system's size):
+    their rows' updates are contiguous slices (:func:`_dd_row_update`)."""
     n = ah.shape[0]
     for k in range(n):
         p = k
@@ -275,15 +289,18 @@ def dd_lu_factor(ah, al, piv):
             ah[i, k] = lh
             al[i, k] = ll
             if lh != 0.0:
-                for j in range(k + 1, n):
-                    ph, pl = dd_mul(lh, ll, ah[k, j], al[k, j])
-                    ah[i, j], al[i, j] = dd_add(ah[i, j], al[i, j], -ph, -pl)
+                _dd_row_update(ah[i, k + 1:], al[i, k + 1:], ah[k, k + 1:], al[k, k + 1:],
+                               lh, ll)
     return True
 
 
 @njit(cache=True)
 def dd_lu_solve(ah, al, piv, bh, bl):
-    """Solve in place for the columns of ``bh + bl`` (n, k) from ``dd_lu_factor``."""
+    """Solve in place for the columns of ``bh + bl`` (n, k) from ``dd_lu_factor``. The
+    columns' sums run side by side (the column innermost, each row's entry its own
+    accumulator): three independent chains of dependent double-double operations where one
+    column after the other was one; each column's operations and their order are the same,
+    so the solution is too, bit for bit."""
     n = ah.shape[0]
     ncol = bh.shape[1]
     for k in range(n):
@@ -292,16 +309,15 @@ def dd_lu_solve(ah, al, piv, bh, bl):
             for c in range(ncol):
                 bh[k, c], bh[p, c] = bh[p, c], bh[k, c]
                 bl[k, c], bl[p, c] = bl[p, c], bl[k, c]
-    for c in range(ncol):
-        for i in range(1, n):
-            sh, sl = bh[i, c], bl[i, c]
-            for j in range(i):
+    for i in range(1, n):
+        for j in range(i):
+            for c in range(ncol):
                 ph, pl = dd_mul(ah[i, j], al[i, j], bh[j, c], bl[j, c])
-                sh, sl = dd_add(sh, sl, -ph, -pl)
-            bh[i, c], bl[i, c] = sh, sl
-        for i in range(n - 1, -1, -1):
-            sh, sl = bh[i, c], bl[i, c]
-            for j in range(i + 1, n):
+                bh[i, c], bl[i, c] = dd_add(bh[i, c], bl[i, c], -ph, -pl)
+    for i in range(n - 1, -1, -1):
+        for j in range(i + 1, n):
+            for c in range(ncol):
                 ph, pl = dd_mul(ah[i, j], al[i, j], bh[j, c], bl[j, c])
-                sh, sl = dd_add(sh, sl, -ph, -pl)
-            bh[i, c], bl[i, c] = dd_div(sh, sl, ah[i, i], al[i, i])
+                bh[i, c], bl[i, c] = dd_add(bh[i, c], bl[i, c], -ph, -pl)
+        for c in range(ncol):
+            bh[i, c], bl[i, c] = dd_div(bh[i, c], bl[i, c], ah[i, i], al[i, i])

@@ -75,8 +75,8 @@ def _build(centers, points, indptr, indices, h, power, degree, max_n, extended_a
     for chunk in prange(n_chunks):
         big = max_n + m
         g_full = np.empty((big, big))
-        g_copy_full = np.empty((big, big))
-        g_lo_full = np.empty((big, big))
+        g_copy_full = np.empty(big * big)  # flat: reshaped, C-contiguous (linalg)
+        g_lo_full = np.empty(big * big)
         rhs_lo_full = np.empty((big, 1 + dim))
         rhs_full = np.empty((big, 1 + dim))
         piv_full = np.empty(big, dtype=np.int64)
@@ -126,7 +126,7 @@ def _build(centers, points, indptr, indices, h, power, degree, max_n, extended_a
                 for q in range(m):
                     rhs[n + q, 1 + k] = dp[k, q]
             g_norm = norm1(g)
-            g_copy = g_copy_full[:size, :size]
+            g_copy = g_copy_full[:size * size].reshape((size, size))
             g_copy[:, :] = g
             if not lu_factor(g, piv):
                 condition[i] = np.inf
@@ -139,7 +139,7 @@ def _build(centers, points, indptr, indices, h, power, degree, max_n, extended_a
             if condition[i] > extended_above:
                 # Too ill-conditioned for double elimination (a near-degenerate stencil):
                 # redo it in double-double, as rbf.py does.
-                g_lo = g_lo_full[:size, :size]
+                g_lo = g_lo_full[:size * size].reshape((size, size))
                 rhs_lo = rhs_lo_full[:size]
                 g_lo[:, :] = 0.0
                 rhs_lo[:, :] = 0.0

@@ -136,8 +136,8 @@ def _build_rows(first, last, centers, points, indptr, indices, h, kind, gamma, d
     m = poly_size(dim, degree)
     big = max_n + m
     g_full = np.empty((big, big))
-    g_copy_full = np.empty((big, big))
-    g_lo_full = np.empty((big, big))
+    g_copy_full = np.empty(big * big)  # flat: reshaped, C-contiguous (linalg)
+    g_lo_full = np.empty(big * big)
     rhs_lo_full = np.empty((big, 1 + dim))
     rhs_full = np.empty((big, 1 + dim))
     piv_full = np.empty(big, dtype=np.int64)
@@ -187,7 +187,7 @@ def _build_rows(first, last, centers, points, indptr, indices, h, kind, gamma, d
             for q in range(m):
                 rhs[n + q, 1 + k] = dp[k, q]
         g_norm = norm1(g)
-        g_copy = g_copy_full[:size, :size]
+        g_copy = g_copy_full[:size * size].reshape((size, size))
         # element by element: an array assignment's shape check compiles Numba's
         # string formatting for its error message (2 s of a fresh clone's first run)
         for a in range(size):
@@ -203,7 +203,7 @@ def _build_rows(first, last, centers, points, indptr, indices, h, kind, gamma, d
         condition[i] = g_norm * inverse_norm1_estimate(g, piv, work)
         if condition[i] > extended_above:
             # Too ill-conditioned for double elimination: redo it in double-double.
-            g_lo = g_lo_full[:size, :size]
+            g_lo = g_lo_full[:size * size].reshape((size, size))
             rhs_lo = rhs_lo_full[:size, :]
             g_lo[:, :] = 0.0
             rhs_lo[:, :] = 0.0

@@ -98,7 +98,7 @@ from sphpf.io import pack, unpack
 from sphpf.solvers.band import band_bounds, psi_dt_bound
 from sphpf.solvers.gauss_band import GaussBandSolver
 from sphpf.solvers.sph_pfm import PHASE_RANGE, growth_horizon, step_bounds
-from sphpf.stability import RANDOM_WAY_OUT, spectral_radius
+from sphpf.stability import RANDOM_WAY_OUT, dominant_ritz
 from sphpf.steppers.band import whole_stages
 from sphpf.steppers.band_keys import band_kernel, check_half_width
 from sphpf.steppers.particles import discretized
@@ -112,6 +112,10 @@ SETS = ("active", "coefficient", "watch", "new", "interface")
 BOUND_ALLOWANCE = 1.1
 #: psi on the domain particles from the cloud: MLS-S4 within this many mean spacings
 DOMAIN_PSI_H = 2.5
+#: a rebuilt band's ARPACK start: the band before's dominant Ritz vector plus a random part
+#: on the points new to the band, this many times its norm (a mode the new rows bring gets a
+#: start of its own: module docstring)
+FRESH_WEIGHT = 3.0
 
 
 @dataclass
@@ -169,6 +173,10 @@ class GaussBandStepper:
         psi0, theta0 = self._initial(problem)
         self.sets = self._first_sets(psi0, resume)
         self.safety = config.scene.dt_safety if nb.psi_dt_safety is None else nb.psi_dt_safety
+        # the last measured band's active ids and dominant Ritz vector (the next one's start)
+        self.ritz = (np.zeros(0, np.int64), np.zeros(0)) if resume is None else (
+            np.asarray(resume.get("gauss_ritz_ids", np.zeros(0, np.int64)), np.int64),
+            np.asarray(resume.get("gauss_ritz", np.zeros(0)), float))
         if resume is None:
             self.rho = BOUND_ALLOWANCE * self._radius()
             dt_psi, _, substeps = band_bounds(2.0 / self.rho, self.bounds.heat, params,
@@ -340,8 +348,33 @@ class GaussBandStepper:
             self.rebuild_log[key].append(value)
 
     def _radius(self) -> float:
-        """The spectral radius of the active points' unit Laplacian (module docstring)."""
-        return spectral_radius(gb.active_operator(self.cloud, self.rows, self.sets.active))
+        """The spectral radius of the active points' unit Laplacian (module docstring): the
+        first band's from ARPACK's random start, a rebuilt one's from :meth:`_ritz_start`."""
+        active = self.sets.active
+        radius, vector = dominant_ritz(gb.active_operator(self.cloud, self.rows, active),
+                                       self._ritz_start())
+        self.ritz = (active, np.zeros(0)) if vector is None else (active, vector)
+        return radius
+
+    def _ritz_start(self) -> np.ndarray | None:
+        """The last measured band's dominant Ritz vector on the active points (zero where a
+        point is new), plus a random part on the new points (on all of them if none is new)
+        ``FRESH_WEIGHT`` times its norm; None (ARPACK's random start) without one."""
+        ids, vector = self.ritz
+        active = self.sets.active
+        if not len(vector):
+            return None
+        kept = np.isin(ids, active, assume_unique=True)
+        start = np.zeros(len(active))
+        start[np.searchsorted(active, ids[kept])] = vector[kept]
+        norm = float(np.linalg.norm(start))
+        if norm == 0.0:
+            return None
+        fresh = ~np.isin(active, ids, assume_unique=True)
+        noise = np.random.default_rng(0).standard_normal(len(active))
+        if fresh.any():
+            noise[~fresh] = 0.0
+        return start + FRESH_WEIGHT * norm / np.linalg.norm(noise) * noise
 
     def _keep_bound(self, radius: float) -> None:
         """A band's radius above ``rho``: ``rho`` raised, psi sub-cycled under it (module
@@ -362,6 +395,7 @@ class GaussBandStepper:
 
     def state(self) -> dict[str, np.ndarray]:
         return {**self.solver.state(), **self.clock.state(), "gauss_rho": np.array(self.rho),
+                "gauss_ritz_ids": self.ritz[0], "gauss_ritz": self.ritz[1],
                 "rows_nodes": np.flatnonzero(self.rows.row_of >= 0),
                 "transfer_nodes": np.flatnonzero(self.transfer_rows.row_of >= 0),
                 **{f"gauss.{key}": getattr(self.sets, key) for key in SETS},
