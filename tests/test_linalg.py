@@ -3,13 +3,58 @@
 import numpy as np
 import pytest
 
-from sphpf.approx.linalg import dd_add, dd_div, dd_lu_factor, dd_mul
+from sphpf.approx.linalg import dd_lu_factor, dd_lu_solve
+
+# double-double in Python floats (IEEE doubles) with Dekker's split product, no FMA: the
+# arithmetic the kernels' fused product and vectorized loops must give bit for bit
+
+
+def two_sum(a, b):
+    s = a + b
+    bb = s - a
+    return s, (a - (s - bb)) + (b - bb)
+
+
+def quick_two_sum(a, b):
+    s = a + b
+    return s, b - (s - a)
+
+
+def two_prod(a, b):
+    p = a * b
+    c = 134217729.0 * a
+    a_hi = c - (c - a)
+    a_lo = a - a_hi
+    c = 134217729.0 * b
+    b_hi = c - (c - b)
+    b_lo = b - b_hi
+    return p, ((a_hi * b_hi - p) + a_hi * b_lo + a_lo * b_hi) + a_lo * b_lo
+
+
+def add(ah, al, bh, bl):
+    s, e = two_sum(ah, bh)
+    t, f = two_sum(al, bl)
+    s, e = quick_two_sum(s, e + t)
+    return quick_two_sum(s, e + f)
+
+
+def mul(ah, al, bh, bl):
+    p, e = two_prod(ah, bh)
+    return quick_two_sum(p, e + (ah * bl + al * bh))
+
+
+def div(ah, al, bh, bl):
+    q1 = ah / bh
+    rh, rl = add(ah, al, *(-v for v in mul(q1, 0.0, bh, bl)))
+    q2 = rh / bh
+    rh, rl = add(rh, rl, *(-v for v in mul(q2, 0.0, bh, bl)))
+    q3 = rh / bh
+    q1, q2 = quick_two_sum(q1, q2)
+    return add(q1, q2, q3, 0.0)
 
 
 def scalar_dd_lu_factor(ah, al, piv):
-    """The double-double elimination element by element in Python floats (IEEE doubles,
-    the compiled kernels' operations without their vectorized loop)."""
-    div, mul, add = dd_div.py_func, dd_mul.py_func, dd_add.py_func
+    """The double-double elimination element by element, one column of b after another."""
     n = ah.shape[0]
     for k in range(n):
         p = k + int(np.argmax(np.abs(ah[k:, k])))  # the first largest, as the kernel's
@@ -24,11 +69,33 @@ def scalar_dd_lu_factor(ah, al, piv):
                     ah[i, j], al[i, j] = add(ah[i, j], al[i, j], -ph, -pl)
 
 
+def scalar_dd_lu_solve(ah, al, piv, bh, bl):
+    n = ah.shape[0]
+    for k in range(n):
+        bh[[k, piv[k]]], bl[[k, piv[k]]] = bh[[piv[k], k]], bl[[piv[k], k]]
+    for c in range(bh.shape[1]):
+        for i in range(1, n):
+            sh, sl = bh[i, c], bl[i, c]
+            for j in range(i):
+                sh, sl = add(sh, sl, *(-v for v in mul(ah[i, j], al[i, j], bh[j, c], bl[j, c])))
+            bh[i, c], bl[i, c] = sh, sl
+        for i in range(n - 1, -1, -1):
+            sh, sl = bh[i, c], bl[i, c]
+            for j in range(i + 1, n):
+                sh, sl = add(sh, sl, *(-v for v in mul(ah[i, j], al[i, j], bh[j, c], bl[j, c])))
+            bh[i, c], bl[i, c] = div(sh, sl, ah[i, i], al[i, i])
+
+
+def same_bits(a, b):
+    return np.array_equal(a.view(np.int64), b.view(np.int64))
+
+
 @pytest.mark.parametrize("size", [5, 23, 38])
-def test_the_vectorized_double_double_lu_is_the_scalar_one_bit_for_bit(size):
-    """dd_lu_factor's row updates run as contiguous (vectorized) loops: the factors and
-    pivots equal the scalar elimination's bit for bit, on a near-flat Gaussian system as
-    RBF-GE's (entries 1 - 0.01 r^2 + ...: what double-double is for) and a random one."""
+def test_the_double_double_lu_is_the_scalar_one_bit_for_bit(size):
+    """dd_lu_factor's fused products and vectorized row updates, dd_lu_solve's columns side
+    by side: the factors, pivots and solutions equal the scalar elimination's with Dekker's
+    split product bit for bit, on a near-flat Gaussian system as RBF-GE's (entries
+    1 - 0.01 r^2 + ...: what double-double is for) and a random one."""
     rng = np.random.default_rng(size)
     s = rng.uniform(-1, 1, (size, 2))
     flat = np.exp(-0.01 * ((s[:, None, :] - s[None, :, :]) ** 2).sum(axis=2))
@@ -39,5 +106,9 @@ def test_the_vectorized_double_double_lu_is_the_scalar_one_bit_for_bit(size):
         assert dd_lu_factor(ah, al, piv)
         scalar_dd_lu_factor(bh, bl, piv_ref)
         assert np.array_equal(piv, piv_ref)
-        assert np.array_equal(ah.view(np.int64), bh.view(np.int64))
-        assert np.array_equal(al.view(np.int64), bl.view(np.int64))
+        assert same_bits(ah, bh) and same_bits(al, bl)
+        rh, rl = rng.standard_normal((size, 3)), np.zeros((size, 3))
+        sh, sl = rh.copy(), rl.copy()
+        dd_lu_solve(ah, al, piv, rh, rl)
+        scalar_dd_lu_solve(bh, bl, piv_ref, sh, sl)
+        assert same_bits(rh, sh) and same_bits(rl, sl)

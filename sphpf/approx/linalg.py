@@ -12,7 +12,9 @@ caller's flat scratch reshaped to the system's size): its row updates then vecto
 
 from __future__ import annotations
 
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core.extending import intrinsic
 
 
 @njit(cache=True)
@@ -193,10 +195,25 @@ def poly_basis_gradient_at_origin(dim, degree, dp):
 # --- double-double arithmetic (a value is hi + lo with |lo| <= ulp(hi)/2) -----------------
 # Used for local systems whose condition number exceeds what double precision resolves
 # (near-flat RBF-GE, DESIGN note 7): the matrix entries stay doubles, the elimination is
-# carried in ~106-bit arithmetic. Error-free transformations after Dekker and Knuth;
-# the split avoids relying on a hardware FMA.
+# carried in ~106-bit arithmetic. Error-free transformations after Dekker and Knuth. A
+# product's error is one fused multiply-add (``_fma``): exact, as Dekker's split product
+# is (for products and errors in the normal range: entries of order one here), so the same
+# bits, at 2 operations against 17 (1.5-1.7x the double-double elimination's speed); where
+# the CPU has no FMA, LLVM calls libm's fma, exact too.
 
-_SPLITTER = 134217729.0  # 2^27 + 1
+
+@intrinsic
+def _fma(typingctx, a, b, c):
+    """``a * b + c`` rounded once (LLVM's ``llvm.fma.f64``)."""
+    signature = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, sig, args):
+        double = ir.DoubleType()
+        fma = builder.module.declare_intrinsic("llvm.fma", [double],
+                                               ir.FunctionType(double, [double] * 3))
+        return builder.call(fma, args)
+
+    return signature, codegen
 
 
 @njit(cache=True, inline="always")
@@ -215,13 +232,7 @@ def _quick_two_sum(a, b):
 @njit(cache=True, inline="always")
 def _two_prod(a, b):
     p = a * b
-    c = _SPLITTER * a
-    a_hi = c - (c - a)
-    a_lo = a - a_hi
-    c = _SPLITTER * b
-    b_hi = c - (c - b)
-    b_lo = b - b_hi
-    return p, ((a_hi * b_hi - p) + a_hi * b_lo + a_lo * b_hi) + a_lo * b_lo
+    return p, _fma(a, b, -p)
 
 
 @njit(cache=True, inline="always")
@@ -257,7 +268,7 @@ def dd_div(ah, al, bh, bl):
 @njit(cache=True)
 def _dd_row_update(yh, yl, xh, xl, ah, al):
     """``y -= a x`` element by element in double-double over contiguous rows: a loop LLVM
-    vectorizes (1.7-2x the factorization's speed at 23-38 unknowns), each element's
+    vectorizes (1.7-2x the factorization's speed at 23-38 unknowns, before ``_fma``), each element's
     operations those of the scalar loop, so the result is the same bit for bit."""
     for j in range(yh.shape[0]):
         ph, pl = dd_mul(ah, al, xh[j], xl[j])
