@@ -79,8 +79,11 @@ RIGHTMOST_K = 4  # rightmost eigenvalues the screen converges (3 let a mode hide
 SCREEN_DTYPE = np.float32  # the screen's matrix and Krylov basis (part 2)
 SCREEN_FLOOR = 1e-5  # screen values below this times rho are float32 rounding: neutral
 KRYLOV = 20  # Krylov basis size of each search (larger: fewer products, more orthogonalizing)
-#: a warm-started radius (:func:`dominant_ritz` from a start vector): its Ritz values and basis
-WARM_K, WARM_KRYLOV = 2, 16
+#: a warm-started radius (:func:`dominant_ritz` from a start vector): its Ritz values and
+#: basis, and its matrix's precision (float32 rounding moves the radius by ~4e-7 of it, well
+#: within LARGEST_TOL's ~1e-4; the products and the basis at half the bytes: 0.8-0.9x the
+#: time on issue 28's bands)
+WARM_K, WARM_KRYLOV, WARM_DTYPE = 2, 16, np.float32
 _BLAS: list = []  # the process's threadpoolctl controller, made at the first call
 
 
@@ -282,9 +285,10 @@ def dominant_ritz(matrix: sp.spmatrix, start: np.ndarray | None = None
     Ritz values from the same random vector). With ``start`` (a previous operator's vector
     mapped onto this one's unknowns, with a random part where it is new: the Gauss band's
     rebuilds, :mod:`sphpf.steppers.gauss_band`) ARPACK starts from it and converges
-    ``WARM_K`` Ritz values in a basis of ``WARM_KRYLOV`` at ``LARGEST_TOL``: ~40 products
-    against ~56, and from the band before's top mode the radius lies closer to the
-    converged one (issue 28: 1e-4 below it against 6e-4 from the random vector)."""
+    ``WARM_K`` Ritz values in a basis of ``WARM_KRYLOV`` at ``LARGEST_TOL``, in
+    ``WARM_DTYPE``: ~40 products against ~56, and from the band before's top mode the
+    radius lies closer to the converged one (issue 28: 1e-4 below it against 6e-4 from
+    the random vector)."""
     n = matrix.shape[0]
     if n <= RADIUS_DENSE_LIMIT:
         dense = matrix.toarray() if sp.issparse(matrix) else np.asarray(matrix)
@@ -294,12 +298,14 @@ def dominant_ritz(matrix: sp.spmatrix, start: np.ndarray | None = None
         if start is None:
             v0, k, ncv = np.random.default_rng(0).standard_normal(n), LARGEST_K, KRYLOV
         else:
-            v0, k, ncv = np.asarray(start, dtype=float), WARM_K, WARM_KRYLOV
+            m = m.astype(WARM_DTYPE)
+            v0, k, ncv = np.asarray(start, dtype=WARM_DTYPE), WARM_K, WARM_KRYLOV
         values, vectors = _arpack(m, "LM", LARGEST_TOL, v0, k=k, vectors=True, ncv=ncv)
     if not values.size:
         raise ValueError("ARPACK converged no Ritz value of the operator")
     top = int(np.argmax(np.abs(values)))
-    return float(np.abs(values[top])), vectors[:, top].real + vectors[:, top].imag
+    vector = vectors[:, top].real + vectors[:, top].imag
+    return float(np.abs(values[top])), vector.astype(float)
 
 
 def forward_euler_report(matrix: sp.spmatrix, growth_tolerance: float = 1e-9,
