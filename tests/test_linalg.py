@@ -112,3 +112,61 @@ def test_the_double_double_lu_is_the_scalar_one_bit_for_bit(size):
         dd_lu_solve(ah, al, piv, rh, rl)
         scalar_dd_lu_solve(bh, bl, piv_ref, sh, sl)
         assert same_bits(rh, sh) and same_bits(rl, sl)
+
+
+def reproduction_error_by_digits(centers, points, indptr, indices, N, dN, h, degree):
+    """The reproduction check as it spelled each tuple's factors out of its code's digits at
+    every neighbour (before issue 28's rebuilds listed them once), in Python floats."""
+    dim = centers.shape[1]
+    out = np.empty(len(centers))
+    for i in range(len(centers)):
+        value0, value, grad = 0.0, [], []
+        for p in range(indptr[i], indptr[i + 1]):
+            s = [(points[indices[p], k] - centers[i, k]) / h for k in range(dim)]
+            value0 += N[p] * 1.0
+            q = 0
+            for d in range(1, degree + 1):
+                for code in range(dim**d):
+                    term, gterm = N[p], [h * dN[c, p] for c in range(dim)]
+                    place = dim ** (d - 1)
+                    for _ in range(d):
+                        k = (code // place) % dim
+                        term *= s[k]
+                        gterm = [g * s[k] for g in gterm]
+                        place //= dim
+                    if q == len(value):
+                        value.append(0.0)
+                        grad.append([0.0] * dim)
+                    value[q] += term
+                    grad[q] = [a + b for a, b in zip(grad[q], gterm, strict=True)]
+                    q += 1
+        worst, q = abs(value0 - 1.0), 0
+        for d in range(1, degree + 1):
+            for code in range(dim**d):
+                worst = max(worst, abs(value[q]))
+                for c in range(dim):
+                    worst = max(worst, abs(grad[q][c] - (1.0 if d == 1 and code == c else 0.0)))
+                q += 1
+        out[i] = worst
+    return out
+
+
+@pytest.mark.parametrize("family, degree", [("mls_s4", 2), ("rbf_phs", 3), ("rbf_phs", 4)])
+def test_the_reproduction_check_is_the_one_that_spelled_out_its_tuples(family, degree):
+    """polynomial_reproduction_error with its tuples' factors listed once gives the values
+    of the check that spelled them out of each code's digits, bit for bit."""
+    from sphpf.approx import build_interpolants, polynomial_reproduction_error
+
+    rng = np.random.default_rng(degree)
+    points = np.stack(np.meshgrid(np.arange(12.0), np.arange(12.0)), -1).reshape(-1, 2)
+    points += 0.2 * rng.standard_normal(points.shape)
+    centers = points[(np.abs(points - 5.5) < 3).all(axis=1)]
+    h = 3.5
+    interp = build_interpolants(family, centers, points, h, degree=degree, power=7 if
+                                degree == 4 else 3)
+    out = np.empty(len(centers))
+    polynomial_reproduction_error(centers, points, interp.indptr, interp.indices, interp.N,
+                                  interp.dN, h, degree, out)
+    expected = reproduction_error_by_digits(centers, points, interp.indptr, interp.indices,
+                                            interp.N, interp.dN, h, degree)
+    assert same_bits(out, expected)

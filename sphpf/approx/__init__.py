@@ -128,34 +128,45 @@ def polynomial_reproduction_error(centers, points, indptr, indices, N, dN, h, de
     n_tuples = 0
     for d in range(1, degree + 1):
         n_tuples += dim**d
+    # each tuple's degree and factors (most significant digit first), listed once: the
+    # integer divisions that spell them out were most of the check's time at degree 3
+    # (RBF-PHS: ~10 us a center of 28 neighbours)
+    tuple_degree = np.empty(n_tuples, np.int64)
+    factor = np.zeros((n_tuples, max(degree, 1)), np.int64)
+    q = 0
+    for d in range(1, degree + 1):
+        for code in range(dim**d):
+            tuple_degree[q] = d
+            place = dim ** (d - 1)
+            for t in range(d):
+                factor[q, t] = (code // place) % dim
+                place //= dim
+            q += 1
+    s = np.empty(dim)
+    gterm = np.empty(dim)
+    value = np.empty(n_tuples)  # sum N_a s_k1 ... s_kd, tuple by tuple
+    grad = np.empty((dim, n_tuples))  # sum h dN_a,c s_k1 ... s_kd
     for i in range(n_centers):
-        s = np.empty(dim)
-        gterm = np.empty(dim)
         value0 = 0.0
-        value = np.zeros(n_tuples)  # sum N_a s_k1 ... s_kd, tuple by tuple
-        grad = np.zeros((dim, n_tuples))  # sum h dN_a,c s_k1 ... s_kd
+        value[:] = 0.0
+        grad[:, :] = 0.0
         for p in range(indptr[i], indptr[i + 1]):
             j = indices[p]
             for k in range(dim):
                 s[k] = (points[j, k] - centers[i, k]) / h
             value0 += N[p] * 1.0
-            q = 0
-            for d in range(1, degree + 1):
-                for code in range(dim**d):
-                    term = N[p]
+            for q in range(n_tuples):
+                term = N[p]
+                for c in range(dim):
+                    gterm[c] = h * dN[c, p]
+                for t in range(tuple_degree[q]):
+                    k = factor[q, t]
+                    term *= s[k]
                     for c in range(dim):
-                        gterm[c] = h * dN[c, p]
-                    place = dim ** (d - 1)
-                    for _ in range(d):  # factors from the most significant digit
-                        k = (code // place) % dim
-                        term *= s[k]
-                        for c in range(dim):
-                            gterm[c] *= s[k]
-                        place //= dim
-                    value[q] += term
-                    for c in range(dim):
-                        grad[c, q] += gterm[c]
-                    q += 1
+                        gterm[c] *= s[k]
+                value[q] += term
+                for c in range(dim):
+                    grad[c, q] += gterm[c]
         worst = abs(value0 - 1.0)
         q = 0
         for d in range(1, degree + 1):
