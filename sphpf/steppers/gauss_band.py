@@ -73,12 +73,13 @@ the band before, and a measured bound on the band takes the band (a principal su
 superset's measurement costs more than the band's). The rows' Gershgorin measures would
 bound it per row added, rigorously, but at 1.7x the radius (above) they never certify a band
 under ``rho`` (1.1x the first radius): the check would always fall back on the measurement.
-It (ARPACK with the operator's assembly: 2.7-3.4 us a point from ARPACK's random start,
-1.5-2.4 us warm-started, CPU time on issue 28's shared band at 0.02) is what still grows
-with the band's size (beside a few vectorized passes over the cloud's marks, ~1 ns a point);
-the rows and the sets grow with the points added (RBF-GE's 61 us a row added, MLS-S4's 29,
-RBF-PHS's 70, the Eq. 34 rows included). Issue 28's bound on the rebuilds, 20 % of the loop,
-holds for the three families there (docs: The narrow band, "The Gauss band").
+It (ARPACK with the operator's assembly: 2.2-3.5 us an active point from ARPACK's random
+start, 1.1-1.7 us warm-started; CPU time on issue 28's shared band at 0.02) is what still
+grows with the band's size (beside a few vectorized passes over the cloud's marks, ~1 ns a
+point); the rows and the sets grow with the points added (a row added, the Eq. 34 rows
+included: RBF-GE 57 us, RBF-PHS 55-60, MLS-S4 21-23). Rebuilds are 13 % of the loop there
+with MLS-S4 rows and 18-24 % with RBF-GE's or RBF-PHS's, the share higher on a quieter
+machine (docs: The narrow band, "The Gauss band").
 
 A checkpoint holds the solver's state (psi on the cloud and its ghosts, T, the steps, the
 latent heat, psi's substeps), ``rho``, the index sets with the interface points they were
