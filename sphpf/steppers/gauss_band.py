@@ -33,10 +33,11 @@ particles' bound takes them) for the first band and again for each rebuilt one. 
 band's measurement starts from the band before's (:func:`sphpf.stability.dominant_ritz`):
 its dominant Ritz vector on the points still active, plus a random part on the points new
 to the band ``FRESH_WEIGHT`` times its norm, two Ritz values in a basis of 16 at the same
-tolerance: ~36-40 operator products against ~56 from the random vector, and closer to the
-converged radius (issue 28's shared band, RBF-GE rows, its 30 bands: within 1.0e-4 below
-it, against 5.6e-4 cold); a mode of one new row (the row scaled by 1.3) is found to within
-2.4e-4 (cold 3.7e-4), where the vector alone, without the random part, missed it by 0.8 %.
+tolerance, in float32: ~36-40 operator products against ~56 from the random vector, and
+closer to the converged radius (issue 28's shared band, RBF-GE rows, its 30 bands: within
+1.0e-4 below it, against 5.6e-4 cold); a mode of one new row (the row scaled by 1.3) is
+found to within 1.9e-4 (cold 3.7e-4), where the vector alone, without the random part,
+missed it by 0.8 %.
 The first band's measurement is unchanged (rho, and so every step, bit for bit). The bound
 psi's step is chosen under (``rho``) is ``BOUND_ALLOWANCE`` times the first band's radius;
 a rebuilt band whose radius exceeds it raises ``rho`` and sub-cycles psi within the
