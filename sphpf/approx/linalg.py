@@ -5,12 +5,16 @@ Everything works in caller-provided scratch arrays so the builders allocate noth
 center. The matrices (``a``, ``lu``, ``b``) are passed as 2-D views (``x[:n, :]``,
 ``x[:, :]``: Numba's layout ``A``) by every caller, so that each function compiles once: a
 C-contiguous array in one caller and a view in another would compile it twice on a fresh
-clone's first run.
+clone's first run. The double-double factorization's matrices are C-contiguous instead (each
+caller's flat scratch reshaped to the system's size): its row updates then vectorize
+(:func:`_dd_row_update`).
 """
 
 from __future__ import annotations
 
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core.extending import intrinsic
 
 
 @njit(cache=True)
@@ -191,10 +195,25 @@ def poly_basis_gradient_at_origin(dim, degree, dp):
 # --- double-double arithmetic (a value is hi + lo with |lo| <= ulp(hi)/2) -----------------
 # Used for local systems whose condition number exceeds what double precision resolves
 # (near-flat RBF-GE, DESIGN note 7): the matrix entries stay doubles, the elimination is
-# carried in ~106-bit arithmetic. Error-free transformations after Dekker and Knuth;
-# the split avoids relying on a hardware FMA.
+# carried in ~106-bit arithmetic. Error-free transformations after Dekker and Knuth. A
+# product's error is one fused multiply-add (``_fma``): exact, as Dekker's split product
+# is (for products and errors in the normal range: entries of order one here), so the same
+# bits, at 2 operations against 17 (1.5-1.7x the double-double elimination's speed); where
+# the CPU has no FMA, LLVM calls libm's fma, exact too.
 
-_SPLITTER = 134217729.0  # 2^27 + 1
+
+@intrinsic
+def _fma(typingctx, a, b, c):
+    """``a * b + c`` rounded once (LLVM's ``llvm.fma.f64``)."""
+    signature = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, sig, args):
+        double = ir.DoubleType()
+        fma = builder.module.declare_intrinsic("llvm.fma", [double],
+                                               ir.FunctionType(double, [double] * 3))
+        return builder.call(fma, args)
+
+    return signature, codegen
 
 
 @njit(cache=True, inline="always")
@@ -213,13 +232,7 @@ def _quick_two_sum(a, b):
 @njit(cache=True, inline="always")
 def _two_prod(a, b):
     p = a * b
-    c = _SPLITTER * a
-    a_hi = c - (c - a)
-    a_lo = a - a_hi
-    c = _SPLITTER * b
-    b_hi = c - (c - b)
-    b_lo = b - b_hi
-    return p, ((a_hi * b_hi - p) + a_hi * b_lo + a_lo * b_hi) + a_lo * b_lo
+    return p, _fma(a, b, -p)
 
 
 @njit(cache=True, inline="always")
@@ -253,8 +266,20 @@ def dd_div(ah, al, bh, bl):
 
 
 @njit(cache=True)
+def _dd_row_update(yh, yl, xh, xl, ah, al):
+    """``y -= a x`` element by element in double-double over contiguous rows: a loop LLVM
+    vectorizes (1.7-2x the factorization's speed at 23-38 unknowns, before ``_fma``), each element's
+    operations those of the scalar loop, so the result is the same bit for bit."""
+    for j in range(yh.shape[0]):
+        ph, pl = dd_mul(ah, al, xh[j], xl[j])
+        yh[j], yl[j] = dd_add(yh[j], yl[j], -ph, -pl)
+
+
+@njit(cache=True)
 def dd_lu_factor(ah, al, piv):
-    """In-place double-double LU with partial pivoting of ``ah + al``; False if singular."""
+    """In-place double-double LU with partial pivoting of ``ah + al``; False if singular.
+    ``ah`` and ``al`` are C-contiguous (the callers' scratch reshaped to the system's size):
+    their rows' updates are contiguous slices (:func:`_dd_row_update`)."""
     n = ah.shape[0]
     for k in range(n):
         p = k
@@ -275,15 +300,18 @@ def dd_lu_factor(ah, al, piv):
             ah[i, k] = lh
             al[i, k] = ll
             if lh != 0.0:
-                for j in range(k + 1, n):
-                    ph, pl = dd_mul(lh, ll, ah[k, j], al[k, j])
-                    ah[i, j], al[i, j] = dd_add(ah[i, j], al[i, j], -ph, -pl)
+                _dd_row_update(ah[i, k + 1:], al[i, k + 1:], ah[k, k + 1:], al[k, k + 1:],
+                               lh, ll)
     return True
 
 
 @njit(cache=True)
 def dd_lu_solve(ah, al, piv, bh, bl):
-    """Solve in place for the columns of ``bh + bl`` (n, k) from ``dd_lu_factor``."""
+    """Solve in place for the columns of ``bh + bl`` (n, k) from ``dd_lu_factor``. The
+    columns' sums run side by side (the column innermost, each row's entry its own
+    accumulator): three independent chains of dependent double-double operations where one
+    column after the other was one; each column's operations and their order are the same,
+    so the solution is too, bit for bit."""
     n = ah.shape[0]
     ncol = bh.shape[1]
     for k in range(n):
@@ -292,16 +320,15 @@ def dd_lu_solve(ah, al, piv, bh, bl):
             for c in range(ncol):
                 bh[k, c], bh[p, c] = bh[p, c], bh[k, c]
                 bl[k, c], bl[p, c] = bl[p, c], bl[k, c]
-    for c in range(ncol):
-        for i in range(1, n):
-            sh, sl = bh[i, c], bl[i, c]
-            for j in range(i):
+    for i in range(1, n):
+        for j in range(i):
+            for c in range(ncol):
                 ph, pl = dd_mul(ah[i, j], al[i, j], bh[j, c], bl[j, c])
-                sh, sl = dd_add(sh, sl, -ph, -pl)
-            bh[i, c], bl[i, c] = sh, sl
-        for i in range(n - 1, -1, -1):
-            sh, sl = bh[i, c], bl[i, c]
-            for j in range(i + 1, n):
+                bh[i, c], bl[i, c] = dd_add(bh[i, c], bl[i, c], -ph, -pl)
+    for i in range(n - 1, -1, -1):
+        for j in range(i + 1, n):
+            for c in range(ncol):
                 ph, pl = dd_mul(ah[i, j], al[i, j], bh[j, c], bl[j, c])
-                sh, sl = dd_add(sh, sl, -ph, -pl)
-            bh[i, c], bl[i, c] = dd_div(sh, sl, ah[i, i], al[i, i])
+                bh[i, c], bl[i, c] = dd_add(bh[i, c], bl[i, c], -ph, -pl)
+        for c in range(ncol):
+            bh[i, c], bl[i, c] = dd_div(bh[i, c], bl[i, c], ah[i, i], al[i, i])

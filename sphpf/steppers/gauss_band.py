@@ -31,7 +31,16 @@ unit Laplacian psi's step applies on the active points (:func:`sphpf.discretizat
 gauss_band.active_operator`, assembled from the cached rows) has its spectral
 radius measured by the existing stability code (:func:`sphpf.stability.spectral_radius`:
 ARPACK's largest-magnitude Ritz values, ~30 ms at 30,000 active points, as the domain
-particles' bound takes them) for the first band and again for each rebuilt one. The bound
+particles' bound takes them) for the first band and again for each rebuilt one. A rebuilt
+band's measurement starts from the band before's (:func:`sphpf.stability.dominant_ritz`):
+its dominant Ritz vector on the points still active, plus a random part on the points new
+to the band ``FRESH_WEIGHT`` times its norm, two Ritz values in a basis of 16 at the same
+tolerance, in float32: ~36-40 operator products against ~56 from the random vector, and
+closer to the converged radius (issue 28's shared band, RBF-GE rows, its 30 bands: within
+1.0e-4 below it, against 5.6e-4 cold); a mode of one new row (the row scaled by 1.3) is
+found to within 1.9e-4 (cold 3.7e-4), where the vector alone, without the random part,
+missed it by 0.8 %.
+The first band's measurement is unchanged (rho, and so every step, bit for bit). The bound
 psi's step is chosen under (``rho``) is ``BOUND_ALLOWANCE`` times the first band's radius;
 a rebuilt band whose radius exceeds it raises ``rho`` and sub-cycles psi within the
 unchanged heat step (``substeps``), so the clock and the records keep their times and the
@@ -67,9 +76,13 @@ the band before, and a measured bound on the band takes the band (a principal su
 superset's measurement costs more than the band's). The rows' Gershgorin measures would
 bound it per row added, rigorously, but at 1.7x the radius (above) they never certify a band
 under ``rho`` (1.1x the first radius): the check would always fall back on the measurement.
-It (ARPACK, ~2 us a point) is what still grows with the band's size (beside a few
-vectorized passes over the cloud's marks, ~1 ns a point); the rows and the sets grow with the
-points added.
+It (ARPACK with the operator's assembly: 2.2-3.5 us an active point from ARPACK's random
+start, 1.1-1.7 us warm-started; CPU time on issue 28's shared band at 0.02) is what still
+grows with the band's size (beside a few vectorized passes over the cloud's marks, ~1 ns a
+point); the rows and the sets grow with the points added (a row added, the Eq. 34 rows
+included: RBF-GE 57 us, RBF-PHS 55-60, MLS-S4 21-23). Rebuilds are 13 % of the loop there
+with MLS-S4 rows and 18-24 % with RBF-GE's or RBF-PHS's, the share higher on a quieter
+machine (docs: The narrow band, "The Gauss band").
 
 A checkpoint holds the solver's state (psi on the cloud and its ghosts, T, the steps, the
 latent heat, psi's substeps), ``rho``, the index sets with the interface points they were
@@ -100,7 +113,7 @@ from sphpf.io import pack, unpack
 from sphpf.solvers.band import band_bounds, psi_dt_bound
 from sphpf.solvers.gauss_band import GaussBandSolver
 from sphpf.solvers.sph_pfm import PHASE_RANGE, growth_horizon, step_bounds
-from sphpf.stability import RANDOM_WAY_OUT, spectral_radius
+from sphpf.stability import RANDOM_WAY_OUT, dominant_ritz
 from sphpf.steppers.band import whole_stages
 from sphpf.steppers.band_keys import band_kernel, check_half_width
 from sphpf.steppers.particles import discretized
@@ -114,6 +127,10 @@ SETS = ("active", "coefficient", "watch", "new", "interface")
 BOUND_ALLOWANCE = 1.1
 #: psi on the domain particles from the cloud: MLS-S4 within this many mean spacings
 DOMAIN_PSI_H = 2.5
+#: a rebuilt band's ARPACK start: the band before's dominant Ritz vector plus a random part
+#: on the points new to the band, this many times its norm (a mode the new rows bring gets a
+#: start of its own: module docstring)
+FRESH_WEIGHT = 3.0
 
 
 @dataclass
@@ -172,6 +189,10 @@ class GaussBandStepper:
         self.sets = self._first_sets(psi0, resume)
         self.safety = config.scene.dt_safety if nb.psi_dt_safety is None else nb.psi_dt_safety
         self.heat_safety = config.scene.dt_safety
+        # the last measured band's active ids and dominant Ritz vector (the next one's start)
+        self.ritz = (np.zeros(0, np.int64), np.zeros(0)) if resume is None else (
+            np.asarray(resume.get("gauss_ritz_ids", np.zeros(0, np.int64)), np.int64),
+            np.asarray(resume.get("gauss_ritz", np.zeros(0)), float))
         self._start(disc, psi0, theta0, *self._steps(config, resume), resume)
         self.integrator = config.solver.integrator
         self.clock = run_clock(config, self.solver.dt, resume)
@@ -374,8 +395,33 @@ class GaussBandStepper:
             self.rebuild_log[key].append(value)
 
     def _radius(self) -> float:
-        """The spectral radius of the active points' unit Laplacian (module docstring)."""
-        return spectral_radius(gb.active_operator(self.cloud, self.rows, self.sets.active))
+        """The spectral radius of the active points' unit Laplacian (module docstring): the
+        first band's from ARPACK's random start, a rebuilt one's from :meth:`_ritz_start`."""
+        active = self.sets.active
+        radius, vector = dominant_ritz(gb.active_operator(self.cloud, self.rows, active),
+                                       self._ritz_start())
+        self.ritz = (active, np.zeros(0)) if vector is None else (active, vector)
+        return radius
+
+    def _ritz_start(self) -> np.ndarray | None:
+        """The last measured band's dominant Ritz vector on the active points (zero where a
+        point is new), plus a random part on the new points (on all of them if none is new)
+        ``FRESH_WEIGHT`` times its norm; None (ARPACK's random start) without one."""
+        ids, vector = self.ritz
+        active = self.sets.active
+        if not len(vector):
+            return None
+        kept = np.isin(ids, active, assume_unique=True)
+        start = np.zeros(len(active))
+        start[np.searchsorted(active, ids[kept])] = vector[kept]
+        norm = float(np.linalg.norm(start))
+        if norm == 0.0:
+            return None
+        fresh = ~np.isin(active, ids, assume_unique=True)
+        noise = np.random.default_rng(0).standard_normal(len(active))
+        if fresh.any():
+            noise[~fresh] = 0.0
+        return start + FRESH_WEIGHT * norm / np.linalg.norm(noise) * noise
 
     def _keep_bound(self, radius: float) -> None:
         """A band's radius above ``rho``: ``rho`` raised, psi sub-cycled under it (module
@@ -400,6 +446,7 @@ class GaussBandStepper:
     def state(self) -> dict[str, np.ndarray]:
         return {**self.solver.state(), **self.clock.state(), "gauss_rho": np.array(self.rho),
                 "fine_substeps": np.array(self.solver.fine_substeps),
+                "gauss_ritz_ids": self.ritz[0], "gauss_ritz": self.ritz[1],
                 "rows_nodes": np.flatnonzero(self.rows.row_of >= 0),
                 "transfer_nodes": np.flatnonzero(self.transfer_rows.row_of >= 0),
                 **{f"gauss.{key}": getattr(self.sets, key) for key in SETS},
