@@ -18,7 +18,9 @@
 #   python -m sphpf.run +experiment=narrow_band_gauss narrow_band.coupling=shared narrow_band.spacing=0.02 narrow_band.half_width=1.6 narrow_band.fine_heat=true solver.integrator=ssprk3 scene.width=0.0282843
 #     (issue 28's criterion A: the shared band at 0.02 with U on the band, psi's time error
 #     taken out by ssprk3; MLS-S4, RBF-GE and RBF-PHS within 1.5 % of 2.1062 at 0 and 45 deg,
-#     45 vs 0 below 0.25 %; 6 runs, 40-100 s each; docs: The narrow band, "U on the Gauss band")
+#     45 vs 0 below 0.25 %; 6 runs, 40-100 s each; docs: The narrow band, "U on the Gauss band";
+#     its own report, committed in reports/results/narrow_band_gauss:
+#     python reports/narrow_band.py multirun/narrow_band_gauss/<date> --out reports/results/narrow_band_gauss)
 #   python reports/narrow_band.py multirun/narrow_band/<date> multirun/narrow_band_gauss/<date> multirun/narrow_band_gauss/<date of the mode-6 run> [--full DIR ...]
 defaults:
   - override /scene: seed

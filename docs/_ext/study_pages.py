@@ -49,10 +49,14 @@ def page(study: str) -> str:
     lines += ["```", ""]
     report = report_file(study)
     if other is not None:
-        lines += [f"No report of this study is committed under its own name: "
-                  f"`reports/{other}.py` reads its runs beside the {other} study's, and "
-                  f"the {other} study's page shows the report ({{doc}}`{other}`)."]
-    elif report is None:
+        lines += [f"`reports/{other}.py` reads this study's runs beside the {other} "
+                  f"study's, and the {other} study's page shows that report "
+                  f"({{doc}}`{other}`)."]
+        if report is None:
+            return "\n".join(lines) + "\n"
+        lines += ["", "A sweep of this study reported on its own (the experiment file's "
+                  "header gives its command):", ""]
+    if report is None:
         lines += ["No report of this study is committed (it has not been rerun since its "
                   "report script changed)."]
     else:
