@@ -308,6 +308,52 @@ def dominant_ritz(matrix: sp.spmatrix, start: np.ndarray | None = None
     return float(np.abs(values[top])), vector.astype(float)
 
 
+#: :class:`CarriedRadius`'s random part on the unknowns new to an operator, this many times
+#: the carried vector's norm (a mode the new unknowns bring gets a start of its own: without
+#: it the Gauss band's measurement missed one by 0.8 %, issue 28)
+FRESH_WEIGHT = 3.0
+
+
+class CarriedRadius:
+    """Spectral radii of a sequence of operators on changing sets of unknowns (the Gauss
+    band's rebuilt bands), each measured by :func:`dominant_ritz` from the last one's
+    dominant Ritz vector (:meth:`start`); the first from ARPACK's random start. ``ids``: the
+    sorted unknowns of the last measured operator, ``vector`` its Ritz vector (empty: none
+    yet); ``fresh_weight``: the random part's norm on new unknowns over the vector's."""
+
+    def __init__(self, ids=None, vector=None, fresh_weight: float = FRESH_WEIGHT):
+        self.fresh_weight = fresh_weight
+        self.ids = np.zeros(0, np.int64) if ids is None else np.asarray(ids, np.int64)
+        self.vector = np.zeros(0) if vector is None else np.asarray(vector, float)
+
+    def measure(self, matrix: sp.spmatrix, active: np.ndarray) -> float:
+        """The radius of ``matrix`` on the sorted unknowns ``active``; its Ritz vector kept
+        for the next measurement."""
+        radius, vector = dominant_ritz(matrix, self.start(active))
+        self.ids, self.vector = active, (np.zeros(0) if vector is None else vector)
+        return radius
+
+    def start(self, active: np.ndarray) -> np.ndarray | None:
+        """The last Ritz vector on the unknowns of ``active`` still there (zero where one is
+        new), plus a random part on the new ones (on all of them if none is new)
+        ``fresh_weight`` times its norm, so that a mode that lives on the new unknowns is
+        not missed; None (the random start) without a vector or when none of its unknowns
+        is left."""
+        if not len(self.vector):
+            return None
+        kept = np.isin(self.ids, active, assume_unique=True)
+        start = np.zeros(len(active))
+        start[np.searchsorted(active, self.ids[kept])] = self.vector[kept]
+        norm = float(np.linalg.norm(start))
+        if norm == 0.0:
+            return None
+        fresh = ~np.isin(active, self.ids, assume_unique=True)
+        noise = np.random.default_rng(0).standard_normal(len(active))
+        if fresh.any():
+            noise[~fresh] = 0.0
+        return start + self.fresh_weight * norm / np.linalg.norm(noise) * noise
+
+
 def forward_euler_report(matrix: sp.spmatrix, growth_tolerance: float = 1e-9,
                          horizon: float | None = None) -> StabilityReport:
     """Stability of forward Euler for ``df/dt = matrix @ f``.

@@ -331,17 +331,18 @@ def test_a_rebuilt_band_s_warm_started_radius_is_its_cold_one(cache_dir):
     config = validate(composed(*SMALL, *GAUSS, "cache.enabled=true", f"cache.dir={cache_dir}"))
     stepper = GaussBandStepper(config, problem(config))
     while len(stepper.rebuild_log["step"]) < 2:
-        before = stepper.ritz
+        before = (stepper.radii.ids, stepper.radii.vector)
         stepper.advance()
     sets, operator = stepper.sets, gb.active_operator(stepper.cloud, stepper.rows,
                                                       stepper.sets.active)
-    stepper.ritz = before  # the start the second rebuild's measurement took
-    start = stepper._ritz_start()
+    stepper.radii.ids, stepper.radii.vector = before  # the second rebuild's start
+    start = stepper.radii.start(sets.active)
     new = np.isin(sets.active, sets.new)
     kept = np.isin(sets.active, before[0])
     assert new.any() and np.array_equal(new, ~kept)
     warm = stepper._radius()
-    assert np.array_equal(stepper.ritz[0], sets.active) and np.all(np.isfinite(stepper.ritz[1]))
+    assert np.array_equal(stepper.radii.ids, sets.active)
+    assert np.all(np.isfinite(stepper.radii.vector))
     cold = spectral_radius(operator)
     dense = np.abs(np.linalg.eigvals(operator.toarray())).max()
     assert abs(warm / cold - 1) < 1e-3 and abs(warm / dense - 1) < 1e-3

@@ -4,53 +4,40 @@ refinement particles at the Gauss points of the triangles of ``particles=mesh``
 everywhere, by :class:`sphpf.solvers.gauss_band.GaussBandSolver`.
 
 The five steps of section 3 as the lattice band takes them (:mod:`sphpf.steppers.band`):
-(1) the index sets around the diffuse interface and (2) the active points, activated and
-retired by the same rules (``half_width``, ``tol``, ``rebuild_margin``); (3) T at the
-active points by Eq. 34 from the domain particles (MLS-S4 rows, ghosts folded in, each row
-summing to 1: :mod:`sphpf.discretization.band_rows`, cached by point id); (4) psi stepped on
-the active points with the band kernel family's interpolants (``narrow_band.kernel``, any
-registered family), built at a rebuild for the points new to the band only and cached by
-point id; (5) T stepped on the domain particles with the band's latent heat brought back
-through the transposed Eq. 34 rows, so that the heat the domain gains equals
-``K sum_b V_b dpsi_b`` (V_b: the Gauss weights) to round-off (``narrow_band.coupling=
-transfer``); psi on the domain particles (Eq. 32's conductivity, the snapshots) is read from
-the band by MLS-S4 rows built once. ``coupling=shared`` is the paper's (section 3: "the
-domain particles that end up within the narrow band are considered as shared particles",
-their psi used directly, not re-interpolated): the mesh vertices are band points beside the
-Gauss points (:func:`sphpf.discretization.gauss_cloud.make_cloud`, one quadrature rule over
-both), activated by the same rules; a vertex's T is its domain particle's (an identity
-Eq. 34 row), its psi is the domain particle's, and each domain particle takes Eq. 38's
-latent heat ``K (psi_d^{n+1} - psi_d^n)`` from its own psi. That does not conserve the
-band's ``K sum_b V_b dpsi_b`` by construction (the Gauss points' change reaches T only
-through the vertices' psi). With ``narrow_band.fine_heat`` T is stepped on the active points
-too (U on the band, :mod:`sphpf.solvers.gauss_band`), ``fine_heat_substeps`` a psi step under
-the band's heat bound ``2 / (rho D)``, a point new to the band starting from Eq. 34's T.
+(1) the index sets around the diffuse interface and (2) the active points, by the same rules
+(``half_width``, ``tol``, ``rebuild_margin``); (3) T at the active points by Eq. 34 from the
+domain particles (:mod:`sphpf.discretization.band_rows`, cached by point id); (4) psi
+stepped on the active points with the band kernel family's interpolants
+(``narrow_band.kernel``), built at a rebuild for the points new to the band only and cached
+by point id; (5) T stepped on the domain particles with the band's latent heat brought back
+through the transposed Eq. 34 rows, so that the heat gained equals ``K sum_b V_b dpsi_b``
+(V_b: the Gauss weights) to round-off (``narrow_band.coupling=transfer``; psi on the domain
+particles read from the band by MLS-S4 rows built once). ``coupling=shared`` is the
+paper's ("the domain particles that end up within the narrow band are considered as shared
+particles"): the mesh vertices are band points beside the Gauss points
+(:func:`sphpf.discretization.gauss_cloud.make_cloud`), a vertex's T and psi are its domain
+particle's, and each domain particle takes Eq. 38's latent heat from its own psi (not the
+band's ``K sum_b V_b dpsi_b`` by construction). With ``narrow_band.fine_heat`` T is stepped
+on the active points too (U on the band, :mod:`sphpf.solvers.gauss_band`) under the band's
+heat bound ``2 / (rho D)``, a point new to the band starting from Eq. 34's T.
 
 The time step is the active operator's own bound, kept a guarantee at every rebuild: the
 unit Laplacian psi's step applies on the active points (:func:`sphpf.discretization.
-gauss_band.active_operator`, assembled from the cached rows) has its spectral
-radius measured by the existing stability code (:func:`sphpf.stability.spectral_radius`:
-ARPACK's largest-magnitude Ritz values, ~30 ms at 30,000 active points, as the domain
-particles' bound takes them) for the first band and again for each rebuilt one. A rebuilt
-band's measurement starts from the band before's (:func:`sphpf.stability.dominant_ritz`):
-its dominant Ritz vector on the points still active, plus a random part on the points new
-to the band ``FRESH_WEIGHT`` times its norm, two Ritz values in a basis of 16 at the same
-tolerance, in float32: ~36-40 operator products against ~56 from the random vector, and
-closer to the converged radius (issue 28's shared band, RBF-GE rows, its 30 bands: within
-1.0e-4 below it, against 5.6e-4 cold); a mode of one new row (the row scaled by 1.3) is
-found to within 1.9e-4 (cold 3.7e-4), where the vector alone, without the random part,
-missed it by 0.8 %.
-The first band's measurement is unchanged (rho, and so every step, bit for bit). The bound
-psi's step is chosen under (``rho``) is ``BOUND_ALLOWANCE`` times the first band's radius;
-a rebuilt band whose radius exceeds it raises ``rho`` and sub-cycles psi within the
-unchanged heat step (``substeps``), so the clock and the records keep their times and the
-step is under the bound of every band it is applied on. Eq. 37's bound from ``rho`` is
+gauss_band.active_operator`, assembled from the cached rows) has its spectral radius
+measured by the existing stability code (ARPACK's largest-magnitude Ritz values, as the
+domain particles' bound takes them) for the first band and again for each rebuilt one. A
+rebuilt band's measurement starts from the band before's dominant Ritz vector, with a
+random part on the points new to the band (:class:`sphpf.stability.CarriedRadius`); the
+first band's is ARPACK's from its random start. ``rho``, the bound psi's step is chosen
+under, is ``BOUND_ALLOWANCE`` times the first band's radius; a rebuilt band whose radius
+exceeds it raises ``rho`` and sub-cycles psi within the unchanged heat step, so the step is
+under the bound of every band it is applied on. Eq. 37's bound from ``rho`` is
 :func:`sphpf.solvers.band.psi_dt_bound` (the lattice band's formula); the heat step is the
-domain particles' bound, as the lattice band's. Each row also stores its Gershgorin measure
-``|L_ii| + sum_j |L_ij|``, a bound on any such radius that needs no eigensolve but is 1.7x
-the measured radius for MLS-S4 (1.9x for RBF-GE) on the Gauss points of degree 2: the
-largest is reported (``band_gershgorin_rho``). Not screened: modes of the band operator
-that grow at any dt (the domain particles' spectrum is screened as always).
+domain particles' bound. Each row also stores its Gershgorin measure ``|L_ii| + sum_j
+|L_ij|``, a bound that needs no eigensolve but is 1.7-1.9x the measured radius, so it never
+certifies a band under ``rho``; the largest is reported (``band_gershgorin_rho``). Not
+screened: modes of the band operator that grow at any dt (the domain particles' spectrum is
+screened as always).
 
 ``solver.integrator``: Euler, or an SSP Runge-Kutta method (:mod:`sphpf.integrators`) whose
 stages are this stepper's Euler step on one band (a rebuild follows the whole step). Each
@@ -62,33 +49,19 @@ a blend re-reads the shared particles' psi that Eq. 38's next latent heat counts
 the issue-28 runs on the disk never raise it.
 
 A rebuild's cost (issue 28; ``benchmarks/gauss_band_rebuild.py``,
-``benchmarks/gauss_band_rebuild_scaling.py``): the stencil and Eq. 34 rows of the points new
-to the band, their neighbour searches over the cells near them
-(:class:`sphpf.neighbors.CellGrid`), not over the cloud or the domain; the sets and the
-coefficient set as updates of the last band's (:class:`sphpf.discretization.gauss_band.
-BandMarks`: the balls of the interface points that changed and of the points that entered
-or left, the rows of those); and the bound's measurement above; the step then reads the
-rows' own arrays (no copy of all rows built so far). The measurement stays one per band,
-over the whole active operator (assembled by a Numba kernel, ~3 ms at 45,000 points): the
-operator is not normal, so a band's radius is not bounded by the radii of its parts or of
-the band before, and a measured bound on the band takes the band (a principal submatrix's
-2-norm is bounded by the whole's, and measured 1.0003 to 1.0009 times the radius here, but a
-superset's measurement costs more than the band's). The rows' Gershgorin measures would
-bound it per row added, rigorously, but at 1.7x the radius (above) they never certify a band
-under ``rho`` (1.1x the first radius): the check would always fall back on the measurement.
-It (ARPACK with the operator's assembly: 2.2-3.5 us an active point from ARPACK's random
-start, 1.1-1.7 us warm-started; CPU time on issue 28's shared band at 0.02) is what still
-grows with the band's size (beside a few vectorized passes over the cloud's marks, ~1 ns a
-point); the rows and the sets grow with the points added (a row added, the Eq. 34 rows
-included: RBF-GE 57 us, RBF-PHS 55-60, MLS-S4 21-23). Rebuilds are 13 % of the loop there
-with MLS-S4 rows and 18-24 % with RBF-GE's or RBF-PHS's, the share higher on a quieter
-machine (docs: The narrow band, "The Gauss band").
+``benchmarks/gauss_band_rebuild_scaling.py``; measured in docs: The narrow band, "The Gauss
+band"): the stencil and Eq. 34 rows of the points new to the band, their neighbour searches
+over the cells near them (:class:`sphpf.neighbors.CellGrid`); the sets as updates of the
+last band's (:class:`sphpf.discretization.band_marks.BandMarks`); and the bound's
+measurement, one per band over the whole active operator: the operator is not normal, so a
+band's radius is not bounded by the radii of its parts or of the band before. The
+measurement is what grows with the band's size; the rows and the sets grow with the points
+added.
 
-A checkpoint holds the solver's state (psi on the cloud and its ghosts, T, the steps, the
-latent heat, psi's substeps), ``rho``, the index sets with the interface points they were
-built around (the marks are counted again from them on resume), the ids that have stencil
-and Eq. 34 rows (built again in one batch on resume: a row depends on its point alone) and
-the rebuild log.
+A checkpoint holds the solver's state, ``rho`` and the last Ritz vector, the index sets
+with their interface points (the marks are counted again from them on resume), the ids that
+have rows (built again in one batch on resume: a row depends on its point alone) and the
+rebuild log.
 """
 
 from __future__ import annotations
@@ -113,7 +86,7 @@ from sphpf.io import pack, unpack
 from sphpf.solvers.band import band_bounds, psi_dt_bound
 from sphpf.solvers.gauss_band import GaussBandSolver
 from sphpf.solvers.sph_pfm import PHASE_RANGE, growth_horizon, step_bounds
-from sphpf.stability import RANDOM_WAY_OUT, dominant_ritz
+from sphpf.stability import RANDOM_WAY_OUT, CarriedRadius
 from sphpf.steppers.band import whole_stages
 from sphpf.steppers.band_keys import band_kernel, check_half_width
 from sphpf.steppers.particles import discretized
@@ -127,10 +100,6 @@ SETS = ("active", "coefficient", "watch", "new", "interface")
 BOUND_ALLOWANCE = 1.1
 #: psi on the domain particles from the cloud: MLS-S4 within this many mean spacings
 DOMAIN_PSI_H = 2.5
-#: a rebuilt band's ARPACK start: the band before's dominant Ritz vector plus a random part
-#: on the points new to the band, this many times its norm (a mode the new rows bring gets a
-#: start of its own: module docstring)
-FRESH_WEIGHT = 3.0
 
 
 @dataclass
@@ -189,10 +158,8 @@ class GaussBandStepper:
         self.sets = self._first_sets(psi0, resume)
         self.safety = config.scene.dt_safety if nb.psi_dt_safety is None else nb.psi_dt_safety
         self.heat_safety = config.scene.dt_safety
-        # the last measured band's active ids and dominant Ritz vector (the next one's start)
-        self.ritz = (np.zeros(0, np.int64), np.zeros(0)) if resume is None else (
-            np.asarray(resume.get("gauss_ritz_ids", np.zeros(0, np.int64)), np.int64),
-            np.asarray(resume.get("gauss_ritz", np.zeros(0)), float))
+        self.radii = CarriedRadius() if resume is None else CarriedRadius(
+            resume.get("gauss_ritz_ids"), resume.get("gauss_ritz"))
         self._start(disc, psi0, theta0, *self._steps(config, resume), resume)
         self.integrator = config.solver.integrator
         self.clock = run_clock(config, self.solver.dt, resume)
@@ -368,8 +335,7 @@ class GaussBandStepper:
             self.rebuild()
 
     def _set_dt(self, dt: float) -> None:
-        solver = self.solver
-        solver.dt, solver.dt_psi = dt, dt / solver.substeps
+        self.solver.dt, self.solver.dt_psi = dt, dt / self.solver.substeps
 
     def _set_latent(self, values) -> None:
         self.solver.latent_released = values[0]
@@ -395,33 +361,9 @@ class GaussBandStepper:
             self.rebuild_log[key].append(value)
 
     def _radius(self) -> float:
-        """The spectral radius of the active points' unit Laplacian (module docstring): the
-        first band's from ARPACK's random start, a rebuilt one's from :meth:`_ritz_start`."""
+        """The spectral radius of the active points' unit Laplacian (module docstring)."""
         active = self.sets.active
-        radius, vector = dominant_ritz(gb.active_operator(self.cloud, self.rows, active),
-                                       self._ritz_start())
-        self.ritz = (active, np.zeros(0)) if vector is None else (active, vector)
-        return radius
-
-    def _ritz_start(self) -> np.ndarray | None:
-        """The last measured band's dominant Ritz vector on the active points (zero where a
-        point is new), plus a random part on the new points (on all of them if none is new)
-        ``FRESH_WEIGHT`` times its norm; None (ARPACK's random start) without one."""
-        ids, vector = self.ritz
-        active = self.sets.active
-        if not len(vector):
-            return None
-        kept = np.isin(ids, active, assume_unique=True)
-        start = np.zeros(len(active))
-        start[np.searchsorted(active, ids[kept])] = vector[kept]
-        norm = float(np.linalg.norm(start))
-        if norm == 0.0:
-            return None
-        fresh = ~np.isin(active, ids, assume_unique=True)
-        noise = np.random.default_rng(0).standard_normal(len(active))
-        if fresh.any():
-            noise[~fresh] = 0.0
-        return start + FRESH_WEIGHT * norm / np.linalg.norm(noise) * noise
+        return self.radii.measure(gb.active_operator(self.cloud, self.rows, active), active)
 
     def _keep_bound(self, radius: float) -> None:
         """A band's radius above ``rho``: ``rho`` raised, psi sub-cycled under it (module
@@ -446,7 +388,7 @@ class GaussBandStepper:
     def state(self) -> dict[str, np.ndarray]:
         return {**self.solver.state(), **self.clock.state(), "gauss_rho": np.array(self.rho),
                 "fine_substeps": np.array(self.solver.fine_substeps),
-                "gauss_ritz_ids": self.ritz[0], "gauss_ritz": self.ritz[1],
+                "gauss_ritz_ids": self.radii.ids, "gauss_ritz": self.radii.vector,
                 "rows_nodes": np.flatnonzero(self.rows.row_of >= 0),
                 "transfer_nodes": np.flatnonzero(self.transfer_rows.row_of >= 0),
                 **{f"gauss.{key}": getattr(self.sets, key) for key in SETS},
