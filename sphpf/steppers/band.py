@@ -104,6 +104,14 @@ def whole_stages(dt_psi: float, substeps: int, heat_substeps: int,
     return stage, 1, 1, 1 if fine_substeps else 0
 
 
+def fine_heat_substeps(dt_psi: float, diffusivity: float, unit_dt_max: float,
+                       safety: float) -> int:
+    """U on the band's explicit heat substeps per psi step: each at most ``safety`` times
+    the band Laplacian's bound ``unit_dt_max / diffusivity`` (``unit_dt_max``: the bound at
+    unit diffusivity); at least one."""
+    return max(1, math.ceil(dt_psi * diffusivity / (safety * unit_dt_max) - 1e-12))
+
+
 #: each model's band time steps; the models whose domain heat sweep may run as a stencil
 SCHEDULES = {"kobayashi": kobayashi_schedule, "karma_rappel": karma_rappel_schedule}
 HEAT_STENCIL_MODELS = ("karma_rappel",)
@@ -220,9 +228,8 @@ class LatticeBandStepper:
         """U on the band's heat substeps per psi step at the band Laplacian's bound (0: off)."""
         if not self.nb.fine_heat:
             return 0
-        diffusivity = FINE_DIFFUSIVITY[self.params.name](self.params)
-        return max(1, math.ceil(dt_psi * diffusivity /
-                                (config.scene.dt_safety * report.dt_max) - 1e-12))
+        return fine_heat_substeps(dt_psi, FINE_DIFFUSIVITY[self.params.name](self.params),
+                                  report.dt_max, config.scene.dt_safety)
 
     def _start(self, config, problem, resume, dt_psi, substeps, heat_substeps, heat_stencil,
                fine_substeps, fine_rkl2) -> None:

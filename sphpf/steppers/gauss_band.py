@@ -87,7 +87,7 @@ from sphpf.solvers.band import band_bounds, psi_dt_bound
 from sphpf.solvers.gauss_band import GaussBandSolver
 from sphpf.solvers.sph_pfm import PHASE_RANGE, growth_horizon, step_bounds
 from sphpf.stability import RANDOM_WAY_OUT, CarriedRadius
-from sphpf.steppers.band import whole_stages
+from sphpf.steppers.band import FINE_DIFFUSIVITY, fine_heat_substeps, whole_stages
 from sphpf.steppers.band_keys import band_kernel, check_half_width
 from sphpf.steppers.particles import discretized
 
@@ -210,8 +210,8 @@ class GaussBandStepper:
         operator's, psi's own)."""
         if not self.nb.fine_heat:
             return 0
-        bound = self.heat_safety * 2.0 / (self.rho * self.params.conductivity_max)
-        return max(1, math.ceil(dt_psi / bound - 1e-12))
+        return fine_heat_substeps(dt_psi, FINE_DIFFUSIVITY["kobayashi"](self.params),
+                                  2.0 / self.rho, self.heat_safety)
 
     def _stage_arrays(self) -> list[np.ndarray]:
         """What an SSP stage blends: psi and T, and U on the band where it is stepped."""
