@@ -530,6 +530,12 @@ def test_u_on_the_gauss_band_steps_the_heat_equation_on_the_rows(cache_dir):
     assert solver.dt_psi / solver.fine_substeps <= 0.9 * 2.0 / stepper.rho * (1 + 1e-12)
     assert np.abs(solver.U_fine[stepper.sets.coefficient] - stepper.T0).max() < 1e-12
     active = stepper.sets.active
+    # a point new to the band: Eq. 34's rows (MLS-S4, shared vertices their own T) carry a
+    # linear T on the domain particles to the Gauss points exactly
+    solver.T[:stepper.n] = 0.3 + 0.5 * stepper.x[:, 0] - 0.2 * stepper.x[:, 1]
+    solver.seed_fine(active)
+    linear = 0.3 + 0.5 * cloud.x[active, 0] - 0.2 * cloud.x[active, 1]
+    assert np.abs(solver.U_fine[active] - linear).max() < 1e-10
     U = quadratic(cloud.x)
     solver.U_fine[:] = U
     dpsi = np.random.default_rng(1).uniform(0.0, 0.1, len(active))
