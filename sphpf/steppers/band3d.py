@@ -53,7 +53,7 @@ from sphpf.solvers.fd3d import DT_LIMITS, crystal_rotation
 from sphpf.solvers.sph_pfm import PHASE_RANGE, growth_horizon
 from sphpf.solvers.sph_pfm3d import ANISOTROPY, step_bounds3d
 from sphpf.stability import RANDOM_WAY_OUT
-from sphpf.steppers.band import INTERFACE_WIDTH
+from sphpf.steppers.band import INTERFACE_WIDTH, fine_heat_substeps
 from sphpf.steppers.band_keys import band_kernel
 from sphpf.steppers.particles import check_3d, discretized
 
@@ -166,9 +166,8 @@ class LatticeBand3Stepper:
         safety = config.scene.dt_safety
         dt_psi, substeps, heat_substeps = band_schedule(psi_bound, bounds.heat,
                                                         bounds.feedback, safety)
-        fine_substeps = max(1, math.ceil(dt_psi * HEAT_COEFFICIENT[params.name](params) /
-                                         (safety * report.dt_max) - 1e-12)) \
-            if nb.fine_heat else 0
+        fine_substeps = fine_heat_substeps(dt_psi, HEAT_COEFFICIENT[params.name](params),
+                                           report.dt_max, safety) if nb.fine_heat else 0
         if resume is not None:  # the steps as they were (the spectra may differ in last bits)
             dt_psi, substeps = float(resume["dt_psi"]), int(resume["substeps"])
             heat_substeps = int(resume["heat_substeps"])
