@@ -96,10 +96,11 @@ class NarrowBandConfig:
     half_width: float = 1.5
     spacing: float | None = None  # band node spacing; null: particles.spacing / 2
     # band particles: lattice (a local lattice of `spacing`) or gauss (the Gauss points of
-    # the triangles of particles=mesh, paper section 3)
+    # the triangles, in 3D tetrahedra, of particles=mesh, paper section 3)
     refinement: str = "lattice"
     # refinement=gauss: the degree of the triangles' Gauss rule, hence points per triangle:
-    # 1 (1), 2 (3), 4 (6), 5 (7), 6 (12); a non-null `spacing` picks it instead
+    # 1 (1), 2 (3), 4 (6), 5 (7), 6 (12); in 3D the tetrahedra's 1 (1), 2 (4), 5 (14),
+    # 6 (24); a non-null `spacing` picks it instead
     gauss_degree: int = 2
     # refinement=gauss: the latent heat's way to the domain particles: transfer (the band's
     # K V_b dpsi_b through the transposed Eq. 34 rows, conservative) or shared (the paper's

@@ -107,13 +107,13 @@ class CellGrid:
 
     def __init__(self, points: np.ndarray, size: float):
         points = np.asarray(points, dtype=np.float64)
-        if points.ndim != 2 or points.shape[1] != 2:
-            raise ValueError("a cell grid bins (n, 2) points")
+        if points.ndim != 2 or points.shape[1] not in (2, 3):
+            raise ValueError("a cell grid bins (n, 2) or (n, 3) points")
         self.size = float(size)
         self.origin = points.min(axis=0)
         cell = np.floor((points - self.origin) / self.size).astype(np.int64)
         self.shape = cell.max(axis=0) + 1
-        key = cell[:, 0] * self.shape[1] + cell[:, 1]
+        key = np.ravel_multi_index(tuple(cell.T), tuple(self.shape))
         self.order = np.argsort(key, kind="stable")  # point ids cell by cell
         self.start = np.searchsorted(key[self.order], np.arange(self.shape.prod() + 1))
 
@@ -129,8 +129,8 @@ class CellGrid:
         outside = np.any((cell < -reach) | (cell >= self.shape + reach), axis=1)
         cell = np.clip(cell[~outside], 0, self.shape - 1)
         marked = np.zeros(tuple(self.shape), np.uint8)
-        marked[cell[:, 0], cell[:, 1]] = 1
-        for axis in (0, 1):
+        marked[tuple(cell.T)] = 1
+        for axis in range(cell.shape[1]):
             marked = maximum_filter1d(marked, 2 * reach + 1, axis=axis, mode="constant")
         keys = np.flatnonzero(marked)
         first, last = self.start[keys], self.start[keys + 1]

@@ -273,8 +273,9 @@ def lumped_volume(mesh: Mesh) -> np.ndarray:
 def gauss_points(mesh: Mesh, order: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Physical Gauss points of the mesh cells (refinement particles, paper section 3).
 
-    Uses gmsh's rule ``"Gauss<order>"`` on the reference triangle (segment in 1D), exact for
-    polynomials of total degree ``order``, mapped affinely onto each cell: ``x = x0 + J u``,
+    Uses gmsh's rule ``"Gauss<order>"`` on the reference triangle (segment in 1D, tetrahedron
+    in 3D), exact for polynomials of total degree ``order``, mapped affinely onto each cell:
+    ``x = x0 + J u``,
     weight ``= w det J`` (what ``getJacobians`` gives for straight-sided cells).
 
     Parameters
@@ -287,20 +288,17 @@ def gauss_points(mesh: Mesh, order: int) -> tuple[np.ndarray, np.ndarray, np.nda
     -------
     points : (q, d) float64
     weights : (q,) float64
-        Sum to the mesh area.
+        Sum to the mesh area (volume in 3D).
     cell : (q,) int64
-        The triangle (segment) each point belongs to.
+        The triangle (segment, tetrahedron) each point belongs to.
     """
     if int(order) != order or order < 1:
         raise ConfigError(f"order must be an integer >= 1, got {order}")
-    if mesh.dim == 3:
-        raise ConfigError("refinement particles (the narrow band's Gauss points) are 2D only: "
-                          "the 3D band is the next issue")
     gmsh = meshing.import_gmsh()
     gmsh.initialize(readConfigFiles=False, interruptible=False)
     try:
         gmsh.option.setNumber("General.Terminal", 0)
-        element_type = 2 if mesh.dim == 2 else 1
+        element_type = {1: 1, 2: 2, 3: 4}[mesh.dim]  # gmsh's segment, triangle, tetrahedron
         local, reference_weights = gmsh.model.mesh.getIntegrationPoints(
             element_type, f"Gauss{int(order)}"
         )
@@ -308,9 +306,15 @@ def gauss_points(mesh: Mesh, order: int) -> tuple[np.ndarray, np.ndarray, np.nda
         gmsh.finalize()
     local = np.asarray(local).reshape(-1, 3)
     reference_weights = np.asarray(reference_weights)
-    cells = mesh.triangles if mesh.dim == 2 else mesh.segments
+    cells = {1: mesh.segments, 2: mesh.triangles, 3: mesh.tetrahedra}[mesh.dim]
     origin = mesh.nodes[cells[:, 0]]
-    if mesh.dim == 2:
+    if mesh.dim == 3:
+        # Reference tetrahedron (0,0,0), (1,0,0), (0,1,0), (0,0,1): J's columns the edges
+        # from node 0 (the mesh's tetrahedra are positively oriented, det J > 0)
+        edges = np.stack([mesh.nodes[cells[:, k]] - origin for k in (1, 2, 3)], axis=2)
+        points = origin[:, None, :] + np.einsum("mij,qj->mqi", edges, local)
+        det = np.linalg.det(edges)
+    elif mesh.dim == 2:
         # Reference triangle (0,0), (1,0), (0,1): columns of J are the two edges from node 0.
         edges = np.stack(
             [mesh.nodes[cells[:, 1]] - origin, mesh.nodes[cells[:, 2]] - origin], axis=2
@@ -330,8 +334,8 @@ def gauss_points(mesh: Mesh, order: int) -> tuple[np.ndarray, np.ndarray, np.nda
 def refinement_particles(mesh: Mesh, order: int) -> ParticleSet:
     """The Gauss points of the mesh as refinement particles (kind :data:`REFINEMENT`).
 
-    Volume is the Gauss weight; ``spacing`` is the square root (the value in 1D) of the mean
-    weight. The points stay in cell order (they are activated in sets, not streamed).
+    Volume is the Gauss weight; ``spacing`` is the mean weight's d-th root (d the mesh's
+    dimension). The points stay in cell order (they are activated in sets, not streamed).
 
     Parameters
     ----------

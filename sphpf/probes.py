@@ -11,6 +11,9 @@ import scipy.sparse as sp
 from sphpf.approx import build_interpolants
 from sphpf.diagnostics import isocontour, last_crossing, scattered_on_grid
 
+#: the rays' MLS-S4 support radius, in the points' spacings
+RAY_H = 2.5
+
 
 class RayProbe:
     """psi along the preferred growth directions of one seed, by meshfree interpolation
@@ -29,7 +32,7 @@ class RayProbe:
             self.lengths.append(n_inside)
             rays.append(ray[:n_inside])
         points = np.vstack(rays)
-        interp = build_interpolants("mls_s4", points, x, 2.5 * spacing)
+        interp = build_interpolants("mls_s4", points, x, RAY_H * spacing)
         self.matrix = sp.csr_matrix((interp.N, interp.indices, interp.indptr),
                                     shape=(len(points), len(x)))
         self.offsets = np.r_[0, np.cumsum(self.lengths)]

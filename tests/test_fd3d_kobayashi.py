@@ -53,7 +53,7 @@ def test_a_field_uniform_along_z_steps_as_the_2d_baseline(points_2d, points_3d,
 def test_the_ray_sampler_is_exact_on_triquadratics_and_reads_the_wall_value_on_a_mirror():
     """3-point Lagrange per axis reproduces any polynomial of degree 2 in each coordinate;
     on a mirrored face it is the even wall formula, exact for ``a + b y^2``."""
-    from sphpf.scenes.seed3d import padded_grid_sampler
+    from sphpf.scenes.samplers3d import padded_grid_sampler
 
     grid = fd3d.Grid3(6, 5, 4, 0.1, (0.2, -0.1, 0.3))
     padded_axes = [np.concatenate([[a[0] - grid.dx], a, [a[-1] + grid.dx]])

@@ -11,7 +11,7 @@ half_width: 1.5      # interface widths (6.21 eps_bar each) beyond psi in (tol, 
 spacing: null        # band node spacing; null: particles.spacing / 2 (gauss: null takes gauss_degree)
 refinement: lattice  # band particles: lattice (a local lattice) | gauss (the Gauss points of particles=mesh's triangles; narrow_band=gauss)
 coupling: transfer   # refinement=gauss: transfer (psi on the Gauss points, the latent heat back by the transposed Eq. 34 rows: conservative) | shared (the paper's shared domain particles: the mesh vertices are band points too, each its own psi and K dpsi_d)
-gauss_degree: 2      # refinement=gauss: the triangles' Gauss rule degree: 1, 2, 4, 5, 6 (1, 3, 6, 7, 12 points a triangle); a non-null spacing picks it (spacing 0.02 on the mesh at 0.04: degree 1 with coupling=shared)
+gauss_degree: 2      # refinement=gauss: the triangles' Gauss rule degree: 1, 2, 4, 5, 6 (1, 3, 6, 7, 12 points a triangle; in 3D the tetrahedra's 1, 2, 5, 6: 1, 4, 14, 24 points); a non-null spacing picks it (spacing 0.02 on the mesh at 0.04: degree 1 with coupling=shared)
 tol: 0.001           # psi in (tol, 1 - tol) is the diffuse interface
 rebuild_margin: 0.5  # rebuild when the diffuse interface comes this many widths near the edge
 fine_heat: false     # U on the band's nodes too (Karma-Rappel scenes): docs: The narrow band, "U on the band"

@@ -205,6 +205,46 @@ def _active_csr(active, row_of, index, length, lap, position, ghost_parent, n):
     return indptr, indices, data
 
 
+class SearchedMarks:
+    """The band's sets searched afresh at each rebuild by :func:`band_sets` and
+    :func:`coefficient_set` (the definition), with :class:`~sphpf.discretization.
+    band_marks.BandMarks`' interface: the 3D cloud's (the marks' cell-list loops are
+    2D; a 3D rebuild's cost follows the band's size)."""
+
+    def __init__(self, cloud: GaussCloud, half_width: float, margin: float, tol: float,
+                 pairs: np.ndarray):
+        self.cloud, self.tol, self.pairs = cloud, float(tol), pairs
+        self.half_width, self.margin = float(half_width), float(margin)
+        self.grid = set_grid(cloud, half_width)
+        self.active = np.zeros(cloud.n, bool)
+
+    def update(self, psi: np.ndarray) -> tuple[GaussSets, np.ndarray]:
+        before = np.flatnonzero(self.active)
+        sets = band_sets(self.cloud, psi, self.tol, self.pairs, self.half_width,
+                         self.margin, before, self.grid)
+        self.active = np.zeros(self.cloud.n, bool)
+        self.active[sets.active] = True
+        return sets, np.setdiff1d(before, sets.active, assume_unique=True)
+
+    def coefficient(self, rows: StencilRows, sets: GaussSets, left: np.ndarray) -> np.ndarray:
+        return coefficient_set(self.cloud, rows, sets.active)
+
+    def restore(self, sets: GaussSets, rows: StencilRows) -> None:
+        self.active = np.zeros(self.cloud.n, bool)
+        self.active[sets.active] = True
+
+    def edge_distances(self, ids: np.ndarray) -> np.ndarray:
+        """Each point's distance to the nearest inactive point (inf beyond half_width +
+        margin)."""
+        far = self.half_width + self.margin
+        x = self.cloud.x[:self.cloud.n]
+        around = self.grid.near(x[ids], far)
+        outside = around[~self.active[around]]
+        if not len(outside):
+            return np.full(len(ids), np.inf)
+        return cKDTree(x[outside]).query(x[ids], distance_upper_bound=far)[0]
+
+
 def with_coefficients(sets: GaussSets, coefficient: np.ndarray) -> GaussSets:
     return GaussSets(sets.active, coefficient, sets.watch, sets.new, sets.interface)
 
@@ -216,7 +256,8 @@ def with_coefficients(sets: GaussSets, coefficient: np.ndarray) -> GaussSets:
 class StencilRows:
     """psi's stencil rows, cached by cloud id: ``row_of[i]`` is point i's row (-1: none);
     row r reads ``index[r, :length[r]]`` (cloud ids, ghosts included, self pair excluded)
-    with weights ``dNdx``, ``dNdy`` (Eq. 19) and ``lap`` (Laplacian, difference form);
+    with weights ``dNdx``, ``dNdy`` (and in 3D ``dNdz``; Eq. 19) and ``lap`` (Laplacian,
+    difference form);
     ``gershgorin[r] = |L_ii| + sum_j |L_ij|``; ``gamma[r]`` its RBF shape parameter."""
 
     row_of: np.ndarray
@@ -226,6 +267,7 @@ class StencilRows:
     dNdx: np.ndarray = field(default_factory=lambda: np.zeros((0, 1)))
     dNdy: np.ndarray = field(default_factory=lambda: np.zeros((0, 1)))
     lap: np.ndarray = field(default_factory=lambda: np.zeros((0, 1)))
+    dNdz: np.ndarray = field(default_factory=lambda: np.zeros((0, 1)))  # 3D only
     length: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     gershgorin: np.ndarray = field(default_factory=lambda: np.zeros(0))
     gamma: np.ndarray = field(default_factory=lambda: np.zeros(0))
@@ -304,25 +346,26 @@ def _store(rows: StencilRows, points: np.ndarray, indptr, columns, dN, lap, boun
     fresh = rows.row_of[points] < 0
     need = rows.count + int(fresh.sum())
     width = int(kept.max())
+    # the padded arrays and what each row writes into them (dNdz in 3D only)
+    names = ("index", "dNdx", "dNdy", "lap", *(("dNdz",) if len(dN) == 3 else ()))
+    values = (columns, dN[0], dN[1], lap, *dN[2:])
     if width > rows.index.shape[1]:
         pad = ((0, 0), (0, width - rows.index.shape[1]))
-        rows.index, rows.dNdx, rows.dNdy, rows.lap = (np.pad(a, pad) for a in (
-            rows.index, rows.dNdx, rows.dNdy, rows.lap))
+        for name in names:
+            setattr(rows, name, np.pad(getattr(rows, name), pad))
     if need > rows.index.shape[0]:
         extra = max(need, 2 * rows.index.shape[0], 1024) - rows.index.shape[0]
-        rows.index, rows.dNdx, rows.dNdy, rows.lap = (
-            np.pad(a, ((0, extra), (0, 0))) for a in (rows.index, rows.dNdx, rows.dNdy,
-                                                      rows.lap))
+        for name in names:
+            setattr(rows, name, np.pad(getattr(rows, name), ((0, extra), (0, 0))))
         rows.length, rows.gershgorin, rows.gamma = (np.pad(a, (0, extra)) for a in (
             rows.length, rows.gershgorin, rows.gamma))
     rows.row_of[points[fresh]] = np.arange(rows.count, need)
     rows.count = need
     r = rows.row_of[points]
-    rows.index[r], rows.dNdx[r], rows.dNdy[r], rows.lap[r] = 0, 0.0, 0.0, 0.0
     slot = np.repeat(r, kept)
     column = np.arange(int(kept.sum())) - np.repeat(np.cumsum(kept) - kept, kept)
-    rows.index[slot, column] = columns[keep]
-    rows.dNdx[slot, column] = dN[0][keep]
-    rows.dNdy[slot, column] = dN[1][keep]
-    rows.lap[slot, column] = lap[keep]
+    for name, value in zip(names, values, strict=True):
+        array = getattr(rows, name)
+        array[r] = 0
+        array[slot, column] = value[keep]
     rows.length[r], rows.gershgorin[r], rows.gamma[r] = kept, bound, gamma

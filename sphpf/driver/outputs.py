@@ -63,8 +63,8 @@ def dataset(outcome: Outcome, probes, x: np.ndarray, volume: np.ndarray, dt: flo
 
 def band_snapshots(snapshots: dict, lattice_x: np.ndarray) -> dict:
     """The band's active nodes and their psi at each snapshot, ragged: ``band_x``,
-    ``band_y``, ``band_psi`` over ``band_node``, and per ``band_snapshot`` its
-    ``band_start``, ``band_count``, ``band_t``."""
+    ``band_y`` (and ``band_z`` in 3D), ``band_psi`` over ``band_node``, and per
+    ``band_snapshot`` its ``band_start``, ``band_count``, ``band_t``."""
     counts = np.array([len(ids) for ids in snapshots["band_ids"]], dtype=np.int64)
     ids = np.concatenate(snapshots["band_ids"]) if len(counts) else np.zeros(0, np.int64)
     return {
@@ -75,6 +75,8 @@ def band_snapshots(snapshots: dict, lattice_x: np.ndarray) -> dict:
                    {"long_name": "time of each band snapshot", **UNIT}),
         "band_x": ("band_node", lattice_x[ids, 0], {"long_name": "band node x", **UNIT}),
         "band_y": ("band_node", lattice_x[ids, 1], {"long_name": "band node y", **UNIT}),
+        **({"band_z": ("band_node", lattice_x[ids, 2], {"long_name": "band node z", **UNIT})}
+           if lattice_x.shape[1] == 3 else {}),
         "band_psi": ("band_node", np.concatenate(snapshots["band_psi"]) if len(counts) else
                      np.zeros(0), {"long_name": "psi at the band nodes", **UNIT}),
     }

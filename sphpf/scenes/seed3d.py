@@ -6,7 +6,9 @@ particles=lattice narrow_band=off``: :mod:`sphpf.solvers.sph_pfm3d` through
 :mod:`sphpf.steppers.particles`) or on the 3D band (``narrow_band=fine_heat`` or ``on``:
 psi, and with ``fine_heat`` T too, on band nodes of ``narrow_band.spacing`` (null: half
 ``particles.spacing``), T on the lattice particles of ``particles.spacing`` (null: 2 x 2
-eps_bar), :mod:`sphpf.steppers.band3d`; the conductivities equal): at the corner of
+eps_bar), :mod:`sphpf.steppers.band3d`; the conductivities equal) or on the Gauss points of
+the tetrahedra of ``particles=mesh`` (``narrow_band=gauss``: :mod:`sphpf.steppers.
+gauss_band3d`, T on the mesh's vertices): at the corner of
 ``geometry=octant`` (its three faces at the origin are symmetry planes: an eighth of the
 crystal) or in ``geometry=box`` (at its centre, or ``scene.centre``). The 2D scene
 (:mod:`sphpf.scenes.dendrite`) runs on a 2D geometry; :func:`validate_any` and
@@ -22,9 +24,11 @@ faces are mirror planes of the cubic crystal ({100} at 0, {110} and (001) at 45)
 
 Recorded every ``output.every`` steps: the tips along rays from the seed's centre, each the
 last psi = 0.5 crossing of the cells' triquadratic interpolation
-(:func:`padded_grid_sampler`: on a symmetry plane the even wall value, as
-``kr_steady_tip`` in 3D reads its axis; the particles' and the band's nodes, which lie on
-the walls, by :func:`node_grid_sampler`) sampled every spacing / 4: ``tip_x``, ``tip_y``,
+(:func:`sphpf.scenes.samplers3d.padded_grid_sampler`: on a symmetry plane the even wall
+value, as ``kr_steady_tip`` in 3D reads its axis; the particles' and the band's nodes, which
+lie on the walls, by :func:`~sphpf.scenes.samplers3d.node_grid_sampler`; the Gauss band's
+cloud by MLS-S4 rows over its points and mirror ghosts,
+:func:`~sphpf.scenes.samplers3d.cloud_ray`) sampled every spacing / 4: ``tip_x``, ``tip_y``,
 ``tip_z`` along the lab axes, ``tip_100``, ``tip_110``, ``tip_111`` along the crystal's
 [100], [110] and [111] (in the lab: the rotation's transpose of them; at theta0 = 45 in the
 octant [110] is the lab's y axis); ``solid_fraction`` and ``solid_volume`` (psi clipped to
@@ -45,13 +49,21 @@ import xarray as xr
 
 from sphpf import ConfigError
 from sphpf.config import check_particle_count, fail, keyed
-from sphpf.diagnostics import Sampler, last_crossing
+from sphpf.diagnostics import last_crossing
 from sphpf.discretization.components import build_domain
 from sphpf.driver import probes as P
 from sphpf.driver.run import run_scene
 from sphpf.geometry import dimension
 from sphpf.geometry.domain import check_size
 from sphpf.scenes import dendrite
+from sphpf.scenes.samplers3d import (
+    band_sampler,
+    cloud_on_grid,
+    cloud_ray,
+    lattice_sampler,
+    padded_grid_sampler,
+    ray_tip_3d,
+)
 from sphpf.scenes.seeding import phase_profile
 from sphpf.solvers import fd3d
 from sphpf.steppers import Problem, build
@@ -60,6 +72,8 @@ from sphpf.steppers.band_keys import check_band_keys
 from sphpf.steppers.particles import check_3d
 
 GEOMETRIES = ("octant", "box")
+#: the Gauss band's final psi on a grid of this many of the cloud's mean spacings
+FINE_STRIDE = 2.0
 #: the 3D solvers of the scene: the FD grid's cells, every lattice particle stepped
 SOLVERS = ("fd", "sph_pfm")
 #: the crystal turns about z (degrees) for which the octant's faces are its mirror planes
@@ -78,76 +92,6 @@ RAYS = (("tip_x", "along the x axis", "lab", (1.0, 0.0, 0.0)),
         ("tip_111", "along the crystal's [111]", "crystal", (1.0, 1.0, 1.0)))
 
 
-
-def padded_grid_sampler(padded: np.ndarray, lower: np.ndarray, dx: float) -> Sampler:
-    """Triquadratic (3-point Lagrange per axis) interpolation of a 3D cell field with one
-    mirrored ghost layer, ``padded[k, j, i]`` at ``lower + (i - 1/2, j - 1/2, k - 1/2) dx``.
-
-    Each point takes the three nodes nearest along each axis, so on a mirror face (a
-    symmetry plane, half a cell from the first cells) it reads the even wall value
-    ``(9 f_1 - f_2) / 8`` (second order: exact for ``a + b s^2``), as the octant's tips do.
-    Points must lie in the cells' box (the ghosts' centres are its outer limit).
-    """
-    lower = np.asarray(lower, dtype=float)
-    limits = np.array(padded.shape[::-1]) - 3  # the largest first node per axis (x, y, z)
-
-    def sample(points: np.ndarray) -> np.ndarray:
-        s = (np.asarray(points, dtype=float) - lower) / dx + 0.5  # padded index coordinate
-        first = np.clip(np.floor(s - 0.5).astype(int), 0, limits)
-        t = s - first  # in [0.5, 1.5] inside: the nodes sit at 0, 1, 2
-        weights = np.stack([0.5 * (t - 1.0) * (t - 2.0), -t * (t - 2.0), 0.5 * t * (t - 1.0)])
-        values = np.zeros(len(s))
-        for c in range(3):
-            for b in range(3):
-                for a in range(3):
-                    values += (weights[a, :, 0] * weights[b, :, 1] * weights[c, :, 2]
-                               * padded[first[:, 2] + c, first[:, 1] + b, first[:, 0] + a])
-        return values
-
-    return sample
-
-
-def node_grid_sampler(grid: np.ndarray, lower: np.ndarray, spacing: float) -> Sampler:
-    """:func:`padded_grid_sampler` of a field on lattice nodes ``grid[k, j, i]`` at ``lower +
-    (i, j, k) spacing`` (a node on every wall): its ghost layer the even mirror across each
-    wall (``f_{-1} = f_1``, as the particles' and the band's mirror ghosts), so that a point
-    on a wall reads its node's value and between nodes the triquadratic of the nearest
-    three per axis (the cells' sampler, half a spacing shifted)."""
-    return padded_grid_sampler(np.pad(grid, 1, mode="reflect"), lower - 0.5 * spacing,
-                               spacing)
-
-
-def lattice_sampler(x: np.ndarray, values: np.ndarray, lower: np.ndarray,
-                    spacing: float) -> Sampler:
-    """:func:`node_grid_sampler` of the lattice particles' ``values`` at ``x``."""
-    keys = np.rint((x - lower) / spacing).astype(np.int64)
-    grid = np.full(tuple(keys.max(axis=0)[::-1] + 1), np.nan)
-    grid[keys[:, 2], keys[:, 1], keys[:, 0]] = values
-    return node_grid_sampler(grid, lower, spacing)
-
-
-def band_sampler(lattice, psi: np.ndarray) -> tuple[Sampler, np.ndarray]:
-    """:func:`node_grid_sampler` of the 3D band's key grid (its inside nodes, the last
-    values of those the band has left) and the box ``[lower, upper]``."""
-    pad, (cx, cy, cz) = lattice.pad, lattice.cells
-    grid = psi.reshape(lattice.shape)[pad:pad + cz + 1, pad:pad + cy + 1, pad:pad + cx + 1]
-    lower = lattice.origin + pad * lattice.spacing
-    return (node_grid_sampler(grid, lower, lattice.spacing),
-            np.array([lower, lower + lattice.cells * lattice.spacing]))
-
-
-def ray_tip_3d(sampler: Sampler, centre: np.ndarray, direction: np.ndarray,
-               bounds: np.ndarray, dr: float, level: float = 0.5) -> float:
-    """The last ``level`` crossing (:func:`last_crossing`) along ``centre + r direction``
-    (a unit vector) sampled every ``dr`` to the edge of the box ``bounds = [lower, upper]``."""
-    centre = np.asarray(centre, dtype=float)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        reach = np.where(direction > 1e-15, (bounds[1] - centre) / direction,
-                         np.where(direction < -1e-15, (bounds[0] - centre) / direction,
-                                  np.inf))
-    length = float(max(reach.min(), 0.0))
-    r = np.linspace(0.0, length, max(int(np.ceil(length / dr)), 1) + 1)
-    return last_crossing(r, sampler(centre + r[:, None] * direction), level)
 
 def validate_any(config) -> None:
     """The 2D scene's checks on a 2D geometry, this module's on a 3D one."""
@@ -176,15 +120,17 @@ def validate(config) -> None:
         fail("model", config.model.name, "kobayashi for scene=seed")
     params = dendrite.model_params(config)
     band = config.narrow_band.enabled
+    gauss = band and config.narrow_band.refinement == "gauss"
     if band:  # the 3D band's own refusals before the 2D band's keys (as kr_steady_tip's)
         check_band_keys(config)
         check_band3d(config, params)
         dendrite.validate_band(config)
     particles = config.solver.name == "sph_pfm"
-    if particles and config.particles.distribution != "lattice":
-        fail("particles", config.particles.distribution, "lattice for scene=seed on 3D "
+    if particles and config.particles.distribution != ("mesh" if gauss else "lattice"):
+        fail("particles", config.particles.distribution, "mesh for the Gauss band (its "
+             "tetrahedra hold the Gauss points)" if gauss else "lattice for scene=seed on 3D "
              "particles (the tips read the particles as a node lattice)")
-    if particles:
+    if particles and not gauss:  # the Gauss band's particles carry T only
         check_3d(config, params, build_domain(config))
     if params.mode != 4:
         fail("model.mode", config.model.mode, "4 in 3D (the cubic anisotropy, Eq. 26 in 3D)")
@@ -212,11 +158,11 @@ def validate(config) -> None:
     if not 0 < scene.radius < reach:
         fail("scene.radius", scene.radius, f"in (0, {reach:g}): the seed's distance to the "
              "nearest wall")
-    if particles:
+    if particles and not gauss:
         check_lattice(config)
         if band:
             check_band_lattice(config)
-    else:
+    elif not particles:
         check_cells(config)  # solver.laplacian: the generic 3D check (7 or 19, 5 and 9 so)
 
 
@@ -316,6 +262,7 @@ class RayTip(P.Probe):
     def __init__(self, name: str, long_name: str, centre: np.ndarray, direction: np.ndarray):
         self.name, self.centre, self.direction = name, centre, direction
         self.long_name = f"tip distance from the seed's centre {long_name}"
+        self._cloud_rows = None  # the Gauss band's ray rows (gauss_band)
 
     def particles(self, f):
         if "sampler" not in f.cache:  # one node grid a record, shared by the rays
@@ -330,6 +277,15 @@ class RayTip(P.Probe):
             f.cache["sampler"], f.cache["box"] = band_sampler(f.lattice, f.lattice_psi)
         return ray_tip_3d(f.cache["sampler"], self.centre, self.direction, f.cache["box"],
                           0.25 * f.lattice.spacing)
+
+    def gauss_band(self, f):
+        """MLS-S4 along the ray from the cloud and its mirror ghosts (Eq. 34; the rows
+        built at the first record: the cloud's points do not move)."""
+        if self._cloud_rows is None:
+            box = np.array([np.asarray(corner, dtype=float) for corner in f.domain.bbox])
+            self._cloud_rows = cloud_ray(f.cloud, self.centre, self.direction, box)
+        r, rows = self._cloud_rows
+        return last_crossing(r, rows @ f.cloud_psi) if len(r) > 1 else math.nan
 
     def grid3d(self, f):
         if "sampler" not in f.cache:  # one padded copy a record, shared by the rays
@@ -397,11 +353,15 @@ def probes(config) -> list:
                      grid3d=lambda f: float(np.clip(f.field, 0.0, 1.0).sum() * f.grid.dx**3),
                      particles=lambda f: float(np.clip(f.psi, 0.0, 1.0) @ f.volume),
                      band3d=lambda f: float(np.clip(f.lattice_psi, 0.0, 1.0)
-                                            @ f.lattice.volume)),
+                                            @ f.lattice.volume),
+                     gauss_band=lambda f: float(np.clip(f.cloud_psi[:f.cloud.n], 0.0, 1.0)
+                                                @ f.cloud.volume[:f.cloud.n])),
             P.Series("wall_gap", "smallest distance of a psi >= 0.5 cell centre (or node) to "
                      "a wall" + (" (the octant's far faces)" if octant else ""),
                      grid3d=wall_gap(octant), particles=particle_wall_gap(octant),
-                     band3d=band_wall_gap(octant)),
+                     band3d=band_wall_gap(octant), gauss_band=lambda f: points_wall_gap(
+                         f.cloud.x[:f.cloud.n][f.cloud_psi[:f.cloud.n] >= 0.5], f.domain,
+                         octant)),
             P.PhaseExtreme("psi_min", low=True), P.PhaseExtreme("psi_max", low=False),
             *(P.band_probes("K sum_b V_b dpsi_b (the band's latent heat released)",
                             "sum_d V_d (T_d - T_d^0) on the domain particles",
@@ -425,5 +385,27 @@ def run(config, checkpoints=None) -> xr.Dataset:
     for probe in chosen[:len(RAYS)]:
         ds[probe.name].attrs["direction"] = probe.direction.tolist()
     ds.attrs["seed_centre"] = seed_centre(config).tolist()
+    if stepper.kind == "gauss_band":  # the figure's and the VTI's grid: the cloud is none
+        ds = ds.assign(gauss_fine_psi(stepper.fields(), config))
     return ds
+
+
+def gauss_fine_psi(f, config) -> dict:
+    """The Gauss band's last psi on a grid of :data:`FINE_STRIDE` mean spacings of the cloud
+    (nodes on the box's lower walls), cropped to the crystal and three nodes around it, as
+    the 3D band's ``phi_fine`` (:func:`sphpf.scenes.kr_steady_tip3d.fine_phi`)."""
+    lower, upper = bounds(config)
+    spacing = FINE_STRIDE * f.cloud.spacing
+    n = f.cloud.n
+    solid = f.cloud.x[:n][f.cloud_psi[:n] >= 0.5]
+    top = solid.max(axis=0) if len(solid) else lower
+    field = cloud_on_grid(f.cloud, f.cloud_psi, lower,
+                          np.minimum(upper, top + 3.0 * spacing), spacing)
+    coords = {f"fine_{a}": (f"fine_{a}", lower[k] + spacing * np.arange(field.shape[k]),
+                            {"units": "1"}) for k, a in enumerate("xyz")}
+    return {"phi_fine": xr.DataArray(field, dims=("fine_x", "fine_y", "fine_z"),
+                                     coords=coords,
+                                     attrs={"long_name": "psi at the end from the Gauss band "
+                                            "(MLS-S4 on a grid, cropped to the crystal)",
+                                            "units": "1"})}
 

@@ -99,14 +99,15 @@ def psi_dt_bound(band_laplacian_dt: float, params: KobayashiParams | KarmaRappel
 
 
 def band_bounds(band_laplacian_dt: float, heat_dt: float, params: KobayashiParams,
-                safety: float, psi_safety: float | None = None) -> tuple[float, float, int]:
+                safety: float, psi_safety: float | None = None,
+                psi_bound=psi_dt_bound) -> tuple[float, float, int]:
     """``(dt_psi, dt_heat, substeps)``: psi at ``psi_safety`` (default ``safety``) of the band
-    operator's bound (the phase-field formula of :func:`sphpf.solvers.sph_pfm.step_bounds`
-    with the band's spectral radius), T at ``safety`` of the domain's heat bound, the tighter
-    one sub-cycled: ``dt_heat = substeps dt_psi``.
+    operator's bound (``psi_bound``: the phase-field formula of :func:`sphpf.solvers.sph_pfm.
+    step_bounds` with the band's spectral radius, :func:`psi_dt_bound`), T at ``safety`` of
+    the domain's heat bound, the tighter one sub-cycled: ``dt_heat = substeps dt_psi``.
     """
     psi_dt = (safety if psi_safety is None else psi_safety) * \
-        psi_dt_bound(band_laplacian_dt, params)
+        psi_bound(band_laplacian_dt, params)
     heat = safety * heat_dt
     substeps = max(1, int(math.floor(heat / psi_dt * (1.0 + 1e-12))))
     if substeps == 1:

@@ -55,6 +55,7 @@ from sphpf.solvers.sph_pfm3d import ANISOTROPY, step_bounds3d
 from sphpf.stability import RANDOM_WAY_OUT
 from sphpf.steppers.band import INTERFACE_WIDTH, fine_heat_substeps
 from sphpf.steppers.band_keys import band_kernel
+from sphpf.steppers.gauss_band3d import check_gauss3d
 from sphpf.steppers.particles import check_3d, discretized
 
 log = logging.getLogger(__name__)
@@ -74,10 +75,15 @@ BAND_SETS = tuple(f.name for f in dataclasses.fields(band.BandSets))
 
 def check_band3d(config, params) -> None:
     """What the 3D band takes besides the 3D particles' keys, each refusal naming its key:
-    a model of the 3D particles (Kobayashi's with equal conductivities), the lattice
-    refinement, a stencil kind of :data:`sphpf.discretization.band_stencil3d.
-    KINDS`, explicit Euler at ``dt=auto``, U on the band by substeps (no RKL2)."""
+    a model of the 3D particles (Kobayashi's with equal conductivities), a stencil kind of
+    :data:`sphpf.discretization.band_stencil3d.KINDS`, explicit Euler at ``dt=auto``, U on
+    the band by substeps (no RKL2); the Gauss band of a 3D mesh
+    (``narrow_band.refinement=gauss``) its own (:func:`sphpf.steppers.gauss_band3d.
+    check_gauss3d`)."""
     nb = config.narrow_band
+    if nb.refinement == "gauss":  # the Gauss band of a 3D mesh: its own keys
+        check_gauss3d(config, params, config.geometry.name)
+        return
     uneven = params.name == "kobayashi" and \
         params.conductivity_liquid != params.conductivity_solid
     refused = [
@@ -86,8 +92,6 @@ def check_band3d(config, params) -> None:
         (uneven, "model.conductivity_solid", getattr(params, "conductivity_solid", None),
          f"model.conductivity_liquid = {getattr(params, 'conductivity_liquid', None)} on "
          "the 3D band (its domain heat sweep and U on the band step one conductivity)"),
-        (nb.refinement != "lattice", "narrow_band.refinement", nb.refinement, "lattice in 3D "
-         "(the Gauss band of a 3D mesh is not built)"),
         (config.particles.distribution != "lattice", "particles",
          config.particles.distribution, "lattice for the 3D band (its U reaches the band by "
          "trilinear rows over the particles' lattice)"),

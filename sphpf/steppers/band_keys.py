@@ -11,7 +11,7 @@ import dataclasses
 from sphpf.approx import FAMILIES
 from sphpf.config import SolverConfig, fail
 from sphpf.discretization import band_stencil
-from sphpf.discretization.gauss_cloud import GAUSS_DEGREES
+from sphpf.discretization.gauss_cloud import degrees
 from sphpf.geometry import dimension
 
 #: the band's refinement particles: a local lattice, or the mesh's Gauss points
@@ -87,14 +87,15 @@ def check_gauss_keys(config) -> None:
     ``narrow_band.fine_heat`` on the band; a given ``dt`` and ``dt=adaptive`` are refused: the
     step is the band operator's bound)."""
     nb = config.narrow_band
+    rules = degrees(dimension(config.geometry.name))
     refused = [
         (config.model.name != "kobayashi", "model", config.model.name, "kobayashi (the "
          "Karma-Rappel scenes run the lattice band: narrow_band.refinement=lattice)"),
         (config.particles.distribution != "mesh", "particles",
-         config.particles.distribution, "mesh (its triangles hold the Gauss points)"),
-        (isinstance(nb.gauss_degree, bool) or nb.gauss_degree not in GAUSS_DEGREES,
+         config.particles.distribution, "mesh (its cells hold the Gauss points)"),
+        (isinstance(nb.gauss_degree, bool) or nb.gauss_degree not in rules,
          "narrow_band.gauss_degree", nb.gauss_degree,
-         ", ".join(map(str, GAUSS_DEGREES)) + " (degree 3's rule has a negative weight)"),
+         ", ".join(map(str, rules)) + " (the other rules have a negative weight)"),
         (nb.fine_heat_rkl2, "narrow_band.fine_heat_rkl2", nb.fine_heat_rkl2, "false with "
          "narrow_band.refinement=gauss (U on the Gauss band takes Euler substeps)"),
         (nb.stencil != "plain", "narrow_band.stencil", nb.stencil, "plain with "

@@ -48,15 +48,13 @@ a blend re-reads the shared particles' psi that Eq. 38's next latent heat counts
 ``rho`` sub-cycles psi within the stages and leaves the step first order in time (logged);
 the issue-28 runs on the disk never raise it.
 
-A rebuild's cost (issue 28; ``benchmarks/gauss_band_rebuild.py``,
-``benchmarks/gauss_band_rebuild_scaling.py``; measured in docs: The narrow band, "The Gauss
-band"): the stencil and Eq. 34 rows of the points new to the band, their neighbour searches
-over the cells near them (:class:`sphpf.neighbors.CellGrid`); the sets as updates of the
-last band's (:class:`sphpf.discretization.band_marks.BandMarks`); and the bound's
-measurement, one per band over the whole active operator: the operator is not normal, so a
-band's radius is not bounded by the radii of its parts or of the band before. The
-measurement is what grows with the band's size; the rows and the sets grow with the points
-added.
+A rebuild's cost (issue 28; ``benchmarks/gauss_band_rebuild*.py``; docs: The narrow band,
+"The Gauss band"): the stencil and Eq. 34 rows of the points new to the band (their
+searches over the cells near them, :class:`sphpf.neighbors.CellGrid`), the sets as updates
+of the last band's (:class:`sphpf.discretization.band_marks.BandMarks`) and the bound's
+measurement over the whole active operator (not normal: a band's radius is not bounded by
+its parts' or the last band's), the part that grows with the band's size. In 3D
+(:mod:`sphpf.steppers.gauss_band3d`) the cloud, the sets and the step are the 3D ones.
 
 A checkpoint holds the solver's state, ``rho`` and the last Ritz vector, the index sets
 with their interface points (the marks are counted again from them on resume), the ids that
@@ -95,8 +93,7 @@ log = logging.getLogger(__name__)
 
 #: the sets a checkpoint holds, as ``gauss.<name>``
 SETS = ("active", "coefficient", "watch", "new", "interface")
-#: rho over the first band's spectral radius: a later band's up to this much larger
-#: changes nothing
+#: rho over the first band's radius: a later band's up to this much larger changes nothing
 BOUND_ALLOWANCE = 1.1
 #: psi on the domain particles from the cloud: MLS-S4 within this many mean spacings
 DOMAIN_PSI_H = 2.5
@@ -126,25 +123,28 @@ class GaussBandFields:
 
 
 class GaussBandStepper:
-    """psi on the mesh's Gauss points, T on its vertices (module docstring)."""
+    """psi on the Gauss points, T on the vertices (module docstring); the class attributes:
+    the 2D pieces that :class:`sphpf.steppers.gauss_band3d.GaussBand3Stepper` replaces."""
 
     kind = "gauss_band"
     step_errors = (NumericalError,)
+    marks_class, solver_class = BandMarks, GaussBandSolver
+    step_bounds, psi_bound = staticmethod(step_bounds), staticmethod(psi_dt_bound)
 
     def __init__(self, config, problem, resume: dict | None = None):
         params = self.params = problem.params
         nb = self.nb = config.narrow_band
-        disc, build_seconds = discretized(self, config, problem)
+        disc, build_seconds = discretized(self, config, problem, "plain")
         clock = time.perf_counter()
         cloud = self.cloud = self._cloud(config, disc)
         width = band.interface_width(params.eps_bar)
         check_half_width(nb, self.kernel.h * cloud.spacing, width)
         self.widths = (nb.half_width * width, nb.rebuild_margin * width)
         self.pairs = gb.crossing_pairs(cloud)
-        self.marks = BandMarks(cloud, *self.widths, nb.tol, self.pairs)
+        self.marks = self.marks_class(cloud, *self.widths, nb.tol, self.pairs)
         self.ghosts = (cloud.ghost_ids, cloud.ghost_map())  # the same for every band
         spectrum = disc.spectrum(growth_horizon(params, run_time(config, problem.t_end)))
-        self.bounds = step_bounds(disc.ops, params, spectrum)
+        self.bounds = self.step_bounds(disc.ops, params, spectrum)
         if self.bounds.growing:
             raise NumericalError(f"the domain particles' Laplacian (max Re(lambda) = "
                                  f"{self.bounds.max_real:.3g}) has modes that grow at any dt: "
@@ -168,7 +168,7 @@ class GaussBandStepper:
                              lambda: [solver.latent_released], self._set_latent,
                              lambda arrays: arrays)
         self.attrs_built = {
-            "dt_bound": float(min(psi_dt_bound(2.0 / self.rho, params), self.bounds.heat)),
+            "dt_bound": float(min(self.psi_bound(2.0 / self.rho, params), self.bounds.heat)),
             "heat_dt_bound": float(self.bounds.heat), "solver": "sph_pfm",
             "narrow_band": "on", "band_refinement": "gauss", "gauss_degree": cloud.degree,
             "band_coupling": nb.coupling, "band_spacing": cloud.spacing,
@@ -197,7 +197,8 @@ class GaussBandStepper:
                     int(resume.get("fine_substeps", 0)))
         self.rho = BOUND_ALLOWANCE * self._radius()
         dt_psi, _, substeps = band_bounds(2.0 / self.rho, self.bounds.heat, self.params,
-                                          config.scene.dt_safety, self.nb.psi_dt_safety)
+                                          config.scene.dt_safety, self.nb.psi_dt_safety,
+                                          self.psi_bound)
         fine_substeps = self._fine_substeps(dt_psi)
         if config.solver.integrator != "euler":  # each SSP stage one whole Euler step
             dt_psi, substeps, _, fine_substeps = whole_stages(dt_psi, substeps, 1,
@@ -206,8 +207,7 @@ class GaussBandStepper:
 
     def _fine_substeps(self, dt_psi: float) -> int:
         """U on the band's heat substeps per psi step (0: off), at ``scene.dt_safety`` of
-        the heat equation's explicit bound ``2 / (rho D)`` on the band (rho: the active
-        operator's, psi's own)."""
+        the explicit bound ``2 / (rho D)`` on the band (rho: psi's active operator's)."""
         if not self.nb.fine_heat:
             return 0
         return fine_heat_substeps(dt_psi, FINE_DIFFUSIVITY["kobayashi"](self.params),
@@ -225,7 +225,7 @@ class GaussBandStepper:
         if mesh is None:
             raise ConfigError(f"particles = {config.particles.distribution!r} is not allowed "
                               "with narrow_band.refinement=gauss: particles=mesh (its "
-                              "triangles hold the Gauss points)")
+                              "cells hold the Gauss points)")
         self.kernel = band_kernel(config)
         # the paper's shared domain particles are band particles too (section 3): with
         # coupling=shared the cloud holds the mesh vertices beside the Gauss points
@@ -285,7 +285,7 @@ class GaussBandStepper:
                                         DOMAIN_PSI_H * cloud.spacing)
             to_domain = sp.csr_matrix((interp.N, interp.indices, interp.indptr),
                                       shape=(self.n, cloud.size))
-        solver = self.solver = GaussBandSolver(
+        solver = self.solver = self.solver_class(
             disc.ops, self.params, psi0, theta0, np.full(self.n, self.T0),
             disc.particles.volume, cloud, dt_psi, substeps, to_domain, self.nb.tol,
             shared=self.nb.coupling == "shared", fine_substeps=fine_substeps)
@@ -371,7 +371,7 @@ class GaussBandStepper:
         if radius <= self.rho:
             return
         self.rho = BOUND_ALLOWANCE * radius
-        bound = self.safety * psi_dt_bound(2.0 / self.rho, self.params)
+        bound = self.safety * self.psi_bound(2.0 / self.rho, self.params)
         solver = self.solver
         substeps = max(solver.substeps, math.ceil(solver.dt / bound - 1e-12))
         solver.substeps, solver.dt_psi = substeps, solver.dt / substeps
@@ -424,7 +424,7 @@ class GaussBandStepper:
 
     def attrs(self) -> dict:
         return {**self.attrs_built, **self.clock.attrs(),
-                "band_psi_dt_bound": float(psi_dt_bound(2.0 / self.rho, self.params)),
+                "band_psi_dt_bound": float(self.psi_bound(2.0 / self.rho, self.params)),
                 "band_rho": float(self.rho),
                 "band_gershgorin_rho": float(self.rows.gershgorin[:self.rows.count].max()),
                 "band_dt_psi": float(self.solver.dt_psi),

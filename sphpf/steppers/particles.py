@@ -54,12 +54,14 @@ def time_step(config, bounds) -> tuple[float, int]:
     return choose_dt(dt, bounds, config.scene.dt_safety, substeps), substeps
 
 
-def discretized(stepper, config, problem):
+def discretized(stepper, config, problem, stencil: str | None = None):
     """The domain particles' discretization (its ``x``, count ``n`` and ``domain`` set on
-    the stepper) and its build seconds."""
+    the stepper) and its build seconds; ``stencil``: their weights' moment correction (None:
+    ``solver.stencil`` in 3D, plain in 2D)."""
     clock = time.perf_counter()
     three_d = dimension(config.geometry.name) == 3  # the 3D phase field's corrected stencil
-    stencil = moments3d.resolved(config.solver.stencil) if three_d else "plain"
+    if stencil is None:
+        stencil = moments3d.resolved(config.solver.stencil) if three_d else "plain"
     disc = stepper.disc = discretize(config, problem.spacing, stencil)
     stepper.x, stepper.n, stepper.domain = disc.particles.x, len(disc.particles), disc.domain
     return disc, time.perf_counter() - clock

@@ -1,0 +1,70 @@
+"""The Gauss band of a 3D mesh (``narrow_band.refinement=gauss`` on a 3D geometry, issue 30):
+psi on the Gauss points of the tetrahedra of ``particles=mesh``, T on their vertices, by the
+2D Gauss band's stepper (:mod:`sphpf.steppers.gauss_band`: the five steps of section 3, the
+bound measured on each band's active operator, the rows built for the points new to the band
+and cached, U on the band, the shared or transferred latent heat, SSP stages, checkpoints)
+with the 3D pieces:
+
+- the cloud: the tetrahedra's Gauss points (:data:`sphpf.discretization.gauss_cloud.
+  GAUSS_DEGREES_3D`), with the vertices under ``coupling=shared``, and the box's mirror
+  ghosts (:func:`sphpf.discretization.gauss_cloud.mirror_ghosts`);
+- the sets searched afresh at each rebuild (:class:`sphpf.discretization.gauss_band.
+  SearchedMarks`: the definition; the 2D marks' updates are 2D loops);
+- the step: Kobayashi's Eq. 29 in divergence form with Eq. 26's cubic anisotropy on each
+  point's row (:class:`sphpf.solvers.gauss_band3d.GaussBand3Solver`), under the cubic
+  form's explicit bounds (:data:`sphpf.solvers.fd3d.DT_LIMITS`, as the 3D particles and the
+  lattice band take them).
+"""
+
+from __future__ import annotations
+
+import math
+
+from sphpf.config import fail
+from sphpf.discretization import gauss_band as gb
+from sphpf.discretization.gauss_cloud import AXIS_PLANE_DOMAINS
+from sphpf.solvers.fd3d import DT_LIMITS
+from sphpf.solvers.gauss_band3d import GaussBand3Solver
+from sphpf.solvers.sph_pfm3d import step_bounds3d
+from sphpf.steppers.gauss_band import GaussBandStepper
+
+
+def cubic_psi_dt_bound(band_laplacian_dt: float, params) -> float:
+    """Eq. 29's explicit bound with the cubic flux (:func:`sphpf.models.kobayashi.
+    explicit_dt_limits_cubic`) from the band operator's spectral radius ``2 / dt``."""
+    rho = 2.0 / band_laplacian_dt if math.isfinite(band_laplacian_dt) else 0.0
+    return DT_LIMITS[params.name](params, rho, math.sqrt(0.5 * rho))["phase_field"]
+
+
+def check_gauss3d(config, params, domain_name: str) -> None:
+    """What the 3D Gauss band takes besides the 2D one's keys, each refusal naming its key:
+    Kobayashi's cubic anisotropy (mode 4), walls on axis planes, the 3D band's lattice-only
+    coupling keys at their defaults."""
+    nb = config.narrow_band
+    refused = [
+        (params.mode != 4, "model.mode", params.mode, "4 on the 3D Gauss band (the cubic "
+         "anisotropy, Eq. 26 in 3D)"),
+        (domain_name not in AXIS_PLANE_DOMAINS, "geometry", domain_name,
+         f"one of {list(AXIS_PLANE_DOMAINS)} for the 3D Gauss band (its ghosts are mirror "
+         "images across axis planes)"),
+        (nb.fine_heat_feedback != "none", "narrow_band.fine_heat_feedback",
+         nb.fine_heat_feedback, "none with narrow_band.refinement=gauss (the lattice band's)"),
+        (nb.fine_heat_ring != "trilinear", "narrow_band.fine_heat_ring", nb.fine_heat_ring,
+         "trilinear (unused) with narrow_band.refinement=gauss: its ring takes T by Eq. 34"),
+        (config.solver.heat_substeps != 1, "solver.heat_substeps",
+         config.solver.heat_substeps, "1 on the 3D Gauss band")]
+    for bad, key, value, allowed in refused:
+        if bad:
+            fail(key, value, allowed)
+
+
+class GaussBand3Stepper(GaussBandStepper):
+    """The Gauss band on a 3D mesh (module docstring)."""
+
+    marks_class = gb.SearchedMarks
+    step_bounds = staticmethod(lambda ops, params, spectrum: step_bounds3d(params, spectrum))
+    psi_bound = staticmethod(cubic_psi_dt_bound)
+
+    def solver_class(self, *args, **kwargs) -> GaussBand3Solver:
+        """The 3D solver, its mirror planes the domain's box."""
+        return GaussBand3Solver(*args, bbox=self.disc.domain.bbox, **kwargs)
