@@ -387,6 +387,9 @@ def run(config, checkpoints=None) -> xr.Dataset:
     ds.attrs["seed_centre"] = seed_centre(config).tolist()
     if stepper.kind == "gauss_band":  # the figure's and the VTI's grid: the cloud is none
         ds = ds.assign(gauss_fine_psi(stepper.fields(), config))
+        ds["tetrahedra"] = (("cell", "corner"), stepper.disc.particles.mesh.tetrahedra,
+                            {"long_name": "tetrahedra of the domain nodes (the export's "
+                             "cells)", "units": "1"})
     return ds
 
 
