@@ -95,4 +95,7 @@ def test_every_method_has_the_stepper_protocol(name):
     # the grid's dt is set when it is built; the others read their solver's
     missing = [key for key in PROTOCOL if key != "dt" and not hasattr(method, key)]
     assert not missing, missing
-    assert method.kind == name
+    # its kind (how probes read its fields) is its own name, or the name of the method it
+    # extends and whose fields it shares (the 3D Gauss band: the Gauss band's)
+    assert method.kind == name or (method.kind in METHODS and
+                                   issubclass(method, METHODS[method.kind]))

@@ -34,9 +34,8 @@ from scipy import ndimage
 from sphpf import ConfigError, NumericalError
 from sphpf.discretization.band import BandSets, interface_mask
 from sphpf.discretization.band_rows import TransferRows, store_rows
+from sphpf.geometry.solids import AXIS_PLANE_DOMAINS
 
-#: the 3D domains whose walls are axis planes (the band's mirror index maps)
-AXIS_PLANE_DOMAINS = ("box", "octant")
 # a box edge within this many band spacings of a whole number of them is one
 WHOLE = 1e-9
 

@@ -7,10 +7,11 @@ quadrature rule over both; plus wall ghosts, the image ``2 p - x`` of every poin
 two stencil radii of a wall (``p`` its foot point on the wall), valued as its parent (the
 even extension across the wall's tangent: zero flux, as the domain particles' image
 ghosts). At a convex corner the quadrant beyond it gets no ghost. In 3D the walls are the
-axis planes of a box or the octant (:data:`AXIS_PLANE_DOMAINS`) and the ghosts are the whole
-mirror group's: a point near walls of several axes has its image across each of them and
-across each pair and triple (the corner's images, so that a seed at the octant's corner sees
-its eight mirror copies, as the domain particles' mirror ghosts do). ``narrow_band.spacing``
+axis planes of a box or the octant (:data:`sphpf.geometry.solids.AXIS_PLANE_DOMAINS`) and
+the ghosts are the whole mirror group's: a point near walls of several axes has its image
+across each of them and across each pair and triple (the corner's images, so that a seed at
+the octant's corner sees its eight mirror copies, as the domain particles' mirror ghosts
+do). ``narrow_band.spacing``
 picks the degree by the mean spacings (:func:`mean_spacings`, :func:`pick_degree`). The
 band's index sets and stencil rows over the cloud: :mod:`sphpf.discretization.gauss_band`.
 """
@@ -25,6 +26,7 @@ import scipy.sparse as sp
 
 from sphpf import ConfigError
 from sphpf.geometry.curves import closest_on_polylines
+from sphpf.geometry.solids import AXIS_PLANE_DOMAINS
 from sphpf.particles import lumped_volume, refinement_particles
 
 #: gmsh's triangle rules "Gauss<degree>" with positive weights, and their points per
@@ -32,8 +34,6 @@ from sphpf.particles import lumped_volume, refinement_particles
 GAUSS_DEGREES = {1: 1, 2: 3, 4: 6, 5: 7, 6: 12}
 #: the same for gmsh's tetrahedron rules (degrees 3, 4, 7 and 8 have a negative weight)
 GAUSS_DEGREES_3D = {1: 1, 2: 4, 5: 14, 6: 24}
-#: the 3D domains whose walls are axis planes: their ghosts are mirror images
-AXIS_PLANE_DOMAINS = ("box", "octant")
 #: ``narrow_band.spacing`` picks the degree whose mean spacing is within this fraction of it
 SPACING_MATCH = 0.1
 

@@ -226,6 +226,9 @@ class OctantGeometry:
     mesh_size: float | None = None
 
 
+#: the solids whose walls are all axis planes: their ghosts can be exact mirror images (the 3D
+#: particles' flux signs, the lattice band's mirror nodes, the Gauss band's cloud)
+AXIS_PLANE_DOMAINS = ("box", "octant")
 SOLIDS = {"box": box, "sphere": sphere, "box_with_sphere_hole": box_with_sphere_hole,
           "octant": octant}
 SOLID_SCHEMAS = {"box": BoxGeometry, "sphere": SphereGeometry,

@@ -56,8 +56,6 @@ from sphpf.solvers.sph_pfm import WELLS, GhostedFields, StepBounds
 from sphpf.solvers.sph_pfm_kernels import _snapped_increment
 from sphpf.stability import StabilityReport
 
-#: The domains whose walls are axis planes (a ghost's flux signs from its box, flux_signs).
-AXIS_PLANE_DOMAINS = ("box", "octant")
 #: Each model's ``(eps4, W0)`` of (KR1c) by its name: Karma-Rappel's own, Kobayashi's cubic
 #: Eq. 26 with ``eps4 = delta``, ``W0 = eps_bar`` (module docstring)
 ANISOTROPY = {"karma_rappel": lambda p: (p.eps4, p.W0),

@@ -22,7 +22,7 @@ import math
 
 from sphpf.config import fail
 from sphpf.discretization import gauss_band as gb
-from sphpf.discretization.gauss_cloud import AXIS_PLANE_DOMAINS
+from sphpf.geometry.solids import AXIS_PLANE_DOMAINS
 from sphpf.solvers.fd3d import DT_LIMITS
 from sphpf.solvers.gauss_band3d import GaussBand3Solver
 from sphpf.solvers.sph_pfm3d import step_bounds3d
@@ -59,7 +59,9 @@ def check_gauss3d(config, params, domain_name: str) -> None:
 
 
 class GaussBand3Stepper(GaussBandStepper):
-    """The Gauss band on a 3D mesh (module docstring)."""
+    """The Gauss band on a 3D mesh (module docstring); its ``kind`` is the Gauss band's:
+    probes read its fields as the 2D band's (:class:`sphpf.steppers.gauss_band.
+    GaussBandFields`)."""
 
     marks_class = gb.SearchedMarks
     step_bounds = staticmethod(lambda ops, params, spectrum: step_bounds3d(params, spectrum))

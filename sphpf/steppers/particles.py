@@ -20,6 +20,7 @@ from sphpf.discretization import moments3d
 from sphpf.discretization.build import discretize
 from sphpf.driver.schedule import run_time
 from sphpf.geometry import dimension
+from sphpf.geometry.solids import AXIS_PLANE_DOMAINS
 from sphpf.integrators import Stages, fixed_dt, run_clock
 from sphpf.solvers.fd3d import crystal_rotation
 from sphpf.solvers.sph_pfm import (
@@ -32,7 +33,6 @@ from sphpf.solvers.sph_pfm import (
 )
 from sphpf.solvers.sph_pfm3d import (
     ANISOTROPY,
-    AXIS_PLANE_DOMAINS,
     Stepper3D,
     flux_signs,
     step_bounds3d,
