@@ -196,6 +196,17 @@ def test_a_stopped_run_resumes_bit_for_bit(tmp_path, monkeypatch):
                          "heat_gained", "psi", "T"])
 
 
+def test_a_cloud_that_would_not_fit_is_refused_before_it_is_built(monkeypatch):
+    import sphpf.config
+    from sphpf.scenes.seed3d import problem
+
+    config = validate(composed(*CASE, base=()))
+    monkeypatch.setattr(sphpf.config, "memory_limit", lambda: 2**20)  # 1 MiB
+    with pytest.raises(ConfigError, match=r"narrow_band.gauss_degree = 1 is not allowed: it "
+                                          r"makes about 6.\d+e\+03 particles"):
+        build(config, problem(config), True)
+
+
 def test_the_gauss_band_is_the_method_of_a_3d_gauss_run():
     config = composed(*CASE, base=())
     assert method_of(config, True) == "gauss_band3d"

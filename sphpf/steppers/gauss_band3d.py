@@ -20,13 +20,20 @@ from __future__ import annotations
 
 import math
 
-from sphpf.config import fail
+from sphpf.config import check_particle_count, fail
 from sphpf.discretization import gauss_band as gb
+from sphpf.discretization import gauss_cloud as gc
 from sphpf.geometry.solids import AXIS_PLANE_DOMAINS
 from sphpf.solvers.fd3d import DT_LIMITS
 from sphpf.solvers.gauss_band3d import GaussBand3Solver
 from sphpf.solvers.sph_pfm3d import step_bounds3d
 from sphpf.steppers.gauss_band import GaussBandStepper
+
+#: a 3D cloud point's share of a run's peak memory (the rows, ghosts, sets and scratch of the
+#: Gauss band; measured on the Kobayashi octants: 2.33, 5.35 and 8.68 GiB peak at 0.34, 1.15
+#: and 2.2 million points, 3.9 KiB a point beyond 1.06 GiB), so that a cloud that cannot fit
+#: is refused before it is built
+BYTES_PER_POINT = 4096
 
 
 def cubic_psi_dt_bound(band_laplacian_dt: float, params) -> float:
@@ -66,6 +73,18 @@ class GaussBand3Stepper(GaussBandStepper):
     marks_class = gb.SearchedMarks
     step_bounds = staticmethod(lambda ops, params, spectrum: step_bounds3d(params, spectrum))
     psi_bound = staticmethod(cubic_psi_dt_bound)
+
+    def _cloud(self, config, disc) -> gc.GaussCloud:
+        """The 2D stepper's cloud, refused (naming ``narrow_band.gauss_degree``) if its
+        points would not fit in memory (:data:`BYTES_PER_POINT`)."""
+        mesh, nb = disc.particles.mesh, self.nb
+        if mesh is not None:
+            shared = nb.coupling == "shared"
+            degree = gc.pick_degree(mesh, nb.spacing, nb.gauss_degree, shared)
+            count = len(mesh.tetrahedra) * gc.GAUSS_DEGREES_3D[degree] + \
+                (len(mesh.nodes) if shared else 0)
+            check_particle_count(count, "narrow_band.gauss_degree", degree, BYTES_PER_POINT)
+        return super()._cloud(config, disc)
 
     def solver_class(self, *args, **kwargs) -> GaussBand3Solver:
         """The 3D solver, its mirror planes the domain's box."""
