@@ -2,8 +2,8 @@
 the tetrahedra's Gauss points integrate exactly to their degree, the shared rule (centroids
 and vertices) to degree 2, the ghosts are the box's whole mirror group, the 3D cell grid
 returns a superset of every ball, the 3D rows are exact on quadratics, a small crystal grows
-to the 19-point grid's converged tip with three equal arms, the transferred latent heat comes
-back exactly, a stopped run resumes bit for bit, and what the 3D band does not take is
+to the 19-point grid's converged tip with three equal arms, Karma and Rappel's crystal to
+the fine particles' tip, the transferred latent heat comes back exactly, a stopped run resumes bit for bit, and what the 3D band does not take is
 refused naming its key."""
 
 import numpy as np
@@ -161,6 +161,29 @@ def test_a_small_crystal_reaches_the_grids_converged_tip(shared_run):
     assert 0 < int(ds.band_particles[-1]) < ds.attrs["refinement_particles"]
     assert int(ds.band_rebuilds[-1]) >= 1
     assert 0.0 <= float(ds.psi_min[-1]) and float(ds.psi_max[-1]) <= 1.0 + 1e-6
+
+
+def test_karma_rappel_on_the_gauss_band_follows_the_fine_particles(tmp_path):
+    """Karma and Rappel's model on the 3D Gauss band (test_kr_particles_3d's case: a 5 W0
+    seed in a 16 W0 octant to t = 10, psi on the centroids and vertices of a mesh at 1.0 W0,
+    mean spacing 0.56 W0, U on the band): the tip and its velocity within 0.5 % and 1 % of
+    every lattice particle at 0.4 W0 (measured -0.18 % and -0.24 %; the lattice band at
+    0.4 / 0.8 W0: +0.011 % and +0.08 %)."""
+    ds = load(run(composed("scene=kr_steady_tip", "geometry=octant", "geometry.length=16",
+                           "scene.radius=5", "t_end=10", "scene.record_interval=1",
+                           "scene.velocity_window=4", "output.plot=false", "solver=sph_pfm",
+                           "particles=mesh", "particles.spacing=1.0", "kernel=mls_s4",
+                           "narrow_band=gauss", "narrow_band.coupling=shared",
+                           "narrow_band.gauss_degree=1", "narrow_band.fine_heat=true",
+                           base=()), tmp_path / "run"))
+    t, tip = ds.t.values, ds.tip_phi0.values
+    assert ds.attrs["band_refinement"] == "gauss" and "coupling_lambda" in ds.attrs
+    assert np.interp(10.0, t, tip) == pytest.approx(11.9436, rel=5e-3)
+    velocity = (np.interp(10.0, t, tip) - np.interp(6.0, t, tip)) / 4.0
+    assert velocity == pytest.approx(0.5338, rel=1e-2)
+    assert float(ds.tip_phi0[0]) == pytest.approx(5.0, abs=0.05)  # the seed's radius
+    assert -1.0 - 1e-4 < float(ds.phi_min[-1]) and float(ds.phi_max[-1]) < 1.0 + 1e-4
+    assert np.isfinite(ds.tip_radius.values[-1]) and "phi_fine" in ds
 
 
 def test_the_transferred_latent_heat_comes_back_exactly():

@@ -48,6 +48,7 @@ from sphpf.discretization import band3d, band_marks
 from sphpf.discretization.band import band_margin
 from sphpf.driver.outputs import UNIT, contour_lines
 from sphpf.probes import RayProbe, final_contour
+from sphpf.solvers.band import phase_of
 
 
 class Probe:
@@ -243,8 +244,8 @@ def band_probes(latent_name: str, heat_name: str, phase_name: str = "psi = 0.5 i
                band=rebuilds, gauss_band=rebuilds, band3d=rebuilds),
         Series("band_margin", f"smallest distance from the {phase_name} to the band's edge",
                band=lambda f: band_margin(f.lattice, f.phase, f.sets),
-               gauss_band=lambda f: band_marks.band_margin(f.cloud, f.cloud_psi, f.marks,
-                                                           f.pairs),
+               gauss_band=lambda f: band_marks.band_margin(
+                   f.cloud, phase_of(f.cloud_psi, f.params.name), f.marks, f.pairs),
                band3d=lambda f: band3d.band_margin3(f.lattice, f.phase, f.sets)),
         Series("latent_released", latent_name, band=released, gauss_band=released,
                band3d=released),

@@ -50,9 +50,10 @@ from sphpf.driver import probes as P
 from sphpf.driver.run import run_scene
 from sphpf.geometry import dimension
 from sphpf.geometry.domain import check_size
-from sphpf.scenes import kr_steady_tip
+from sphpf.scenes import kr_steady_tip, seed3d
 from sphpf.scenes.kr_steady_tip import DEFAULT_T_END, window_velocity
 from sphpf.scenes.pfhub_bm3 import NAMES, AxisTip, SolidArea, model_params
+from sphpf.scenes.samplers3d import cloud_grid_rows
 from sphpf.steppers import Problem, build
 from sphpf.steppers.band3d import check_band3d
 from sphpf.steppers.band_keys import band_kernel, check_band_keys, check_half_width
@@ -96,9 +97,13 @@ def validate(config) -> None:
     if config.geometry.name != "octant":
         fail("geometry", config.geometry.name, "octant for scene=kr_steady_tip in 3D (the "
              "seed sits on the corner of its three symmetry planes)")
-    if config.solver.name == "sph_pfm" and config.particles.distribution != "lattice":
-        fail("particles", config.particles.distribution, "lattice for scene=kr_steady_tip "
-             "on 3D particles (the tip's radius reads the plane z = 0's particles as a grid)")
+    gauss = config.narrow_band.enabled and config.narrow_band.refinement == "gauss"
+    wanted = "mesh" if gauss else "lattice"
+    if config.solver.name == "sph_pfm" and config.particles.distribution != wanted:
+        fail("particles", config.particles.distribution, "mesh for the Gauss band (its "
+             "tetrahedra hold the Gauss points)" if gauss else "lattice for scene="
+             "kr_steady_tip on 3D particles (the tip's radius reads the plane z = 0's "
+             "particles as a grid)")
     if config.model.name != "karma_rappel":
         fail("model", config.model.name, "karma_rappel (model=karma_rappel_1998)")
     model_params(config)
@@ -110,9 +115,9 @@ def validate(config) -> None:
     if config.model.theta0 != 0.0:
         fail("model.theta0", config.model.theta0, "0 in the octant (its faces at the origin "
              "are the crystal's mirror planes only then)")
-    if config.solver.name == "sph_pfm":
+    if config.solver.name == "sph_pfm" and not gauss:  # the Gauss band's particles: U only
         check_3d(config, model_params(config), build_domain(config))
-    if config.narrow_band.enabled:
+    if config.narrow_band.enabled and not gauss:
         check_band_spacings(config)
     scene = config.scene
     if not 0 < scene.dt_safety <= 1:
@@ -202,7 +207,8 @@ class PlaneZ0:
     grid's from their nodes on it (its first row on y = 0)."""
 
     def __init__(self):
-        self._particles = None  # the plane z = 0's particles and their grid indices
+        # the plane z = 0's particles and their grid indices (the Gauss band: its rows)
+        self._particles = None
 
     def grid3d(self, f):
         phi = f.field  # [z, y, x]
@@ -220,6 +226,18 @@ class PlaneZ0:
         plane = np.full((len(y), len(x)), np.nan)
         plane[j, i] = f.psi[on_plane]
         return plane, x, y
+
+    def gauss_band(self, f):
+        """The Gauss band's cloud on the plane's grid of its mean spacing (MLS-S4 rows over
+        its points and mirror ghosts, built once: :func:`sphpf.scenes.samplers3d.
+        cloud_grid_rows`)."""
+        if self._particles is None:
+            lower, upper = (np.asarray(corner, dtype=float) for corner in f.domain.bbox)
+            x, y = (lower[k] + f.cloud.spacing * np.arange(int(
+                (upper[k] - lower[k]) / f.cloud.spacing * (1 + 1e-9)) + 1) for k in (0, 1))
+            self._particles = (cloud_grid_rows(f.cloud, [x, y, np.array([lower[2]])]), x, y)
+        rows, x, y = self._particles
+        return (rows @ f.cloud_psi).reshape(len(x), len(y)).T, x, y
 
     def band3d(self, f):
         lattice, pad = f.lattice, f.lattice.pad
@@ -242,6 +260,9 @@ class OnPlaneZ0(P.Probe):
 
     def band3d(self, f):
         return self.measure("band3d", f)
+
+    def gauss_band(self, f):
+        return self.measure("gauss_band", f)
 
 
 class TipRadius(OnPlaneZ0):
@@ -370,7 +391,9 @@ def run(config, checkpoints=None) -> xr.Dataset:
                                                        scene.velocity_window,
                                                        stepper.params).items():
         ds[name] = ((), value, {"long_name": long_name, "units": units})
-    if config.narrow_band.enabled:
+    if stepper.kind == "gauss_band":
+        ds = seed3d.gauss_band_extras(ds, stepper, config, "W0")
+    elif config.narrow_band.enabled:
         ds = ds.assign(fine_phi(stepper))
     ds.attrs.update({"coupling_lambda": float(stepper.params.coupling),
                      "capillary_length": float(stepper.params.capillary_length)})

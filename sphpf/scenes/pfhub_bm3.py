@@ -51,6 +51,7 @@ from sphpf.driver.run import run_scene
 from sphpf.io import Checkpoints
 from sphpf.models import karma_rappel
 from sphpf.models.karma_rappel import KarmaRappelParams
+from sphpf.scenes.samplers3d import cloud_ray
 from sphpf.solvers.band import interpolate_rows
 from sphpf.steppers import Problem, build
 from sphpf.steppers.band_keys import band_kernel, check_band_keys, check_half_width
@@ -216,6 +217,10 @@ class SolidArea(P.Probe):
         phi_in = f.lattice_psi[f.inside]
         return self._value(float(f.lattice.volume[f.inside] @ (0.5 * (phi_in + 1.0))))
 
+    def gauss_band(self, f):  # every Gauss point, by its Gauss weight
+        n = f.cloud.n
+        return self._value(float(f.cloud.volume[:n] @ (0.5 * (f.cloud_psi[:n] + 1.0))))
+
 
 class FreeEnergy(P.Probe):
     """F (KR5), ``int [W(n)^2 |grad phi|^2 / 2 + f_chem] dV``, with each method's gradient:
@@ -284,6 +289,17 @@ class AxisTip(P.Probe):
             self._axis = lattice.flat(pad + np.arange(lattice.cells[0] + 1), pad, pad)
         return last_crossing(f.lattice.points(self._axis)[:, 0], f.lattice_psi[self._axis],
                              self.level)
+
+    def gauss_band(self, f):
+        """The Gauss band's cloud along the x axis from the domain's lower corner (MLS-S4
+        rows over its points and mirror ghosts, built once: :func:`sphpf.scenes.samplers3d.
+        cloud_ray`)."""
+        if self._axis is None:
+            box = np.array([np.asarray(corner, dtype=float) for corner in f.domain.bbox])
+            r, rows = cloud_ray(f.cloud, box[0], np.eye(box.shape[1])[0], box)
+            self._axis = (box[0, 0] + r, rows)
+        x, rows = self._axis
+        return last_crossing(x, rows @ f.cloud_psi, self.level)
 
     def grid3d(self, f):
         """The octant's x axis (y = z = 0): the wall formula in y and in z."""

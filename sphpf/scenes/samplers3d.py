@@ -103,6 +103,15 @@ def cloud_ray(cloud, centre: np.ndarray, direction: np.ndarray,
                             shape=(len(points), cloud.size))
 
 
+def cloud_grid_rows(cloud, axes: list[np.ndarray]) -> sp.csr_matrix:
+    """MLS-S4 rows over the cloud and its ghosts at the nodes of the grid ``axes`` (one
+    coordinate array per axis, ``ij`` order, flattened C-wise)."""
+    nodes = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(axes))
+    interp = build_interpolants("mls_s4", nodes, cloud.x, RAY_H * cloud.spacing)
+    return sp.csr_matrix((interp.N, interp.indices, interp.indptr),
+                         shape=(len(nodes), cloud.size))
+
+
 def cloud_on_grid(cloud, psi: np.ndarray, lower: np.ndarray, upper: np.ndarray,
                   spacing: float) -> np.ndarray:
     """The cloud's ``psi`` (its points and mirror ghosts) by MLS-S4 rows on the nodes
@@ -111,8 +120,5 @@ def cloud_on_grid(cloud, psi: np.ndarray, lower: np.ndarray, upper: np.ndarray,
     axes = [lower[k] + spacing * np.arange(int(np.floor((upper[k] - lower[k]) / spacing
                                                         * (1 + 1e-9))) + 1)
             for k in range(3)]
-    nodes = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-    interp = build_interpolants("mls_s4", nodes, cloud.x, RAY_H * cloud.spacing)
-    rows = sp.csr_matrix((interp.N, interp.indices, interp.indptr),
-                         shape=(len(nodes), cloud.size))
-    return (rows @ psi).reshape([len(a) for a in axes]).astype(np.float32)
+    return (cloud_grid_rows(cloud, axes) @ psi).reshape([len(a) for a in axes]) \
+        .astype(np.float32)

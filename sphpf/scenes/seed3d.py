@@ -66,6 +66,7 @@ from sphpf.scenes.samplers3d import (
 )
 from sphpf.scenes.seeding import phase_profile
 from sphpf.solvers import fd3d
+from sphpf.solvers.band import phase_of
 from sphpf.steppers import Problem, build
 from sphpf.steppers.band3d import check_band3d
 from sphpf.steppers.band_keys import check_band_keys
@@ -385,30 +386,39 @@ def run(config, checkpoints=None) -> xr.Dataset:
     for probe in chosen[:len(RAYS)]:
         ds[probe.name].attrs["direction"] = probe.direction.tolist()
     ds.attrs["seed_centre"] = seed_centre(config).tolist()
-    if stepper.kind == "gauss_band":  # the figure's and the VTI's grid: the cloud is none
-        ds = ds.assign(gauss_fine_psi(stepper.fields(), config))
-        ds["tetrahedra"] = (("cell", "corner"), stepper.disc.particles.mesh.tetrahedra,
-                            {"long_name": "tetrahedra of the domain nodes (the export's "
-                             "cells)", "units": "1"})
+    if stepper.kind == "gauss_band":
+        ds = gauss_band_extras(ds, stepper, config)
     return ds
 
 
-def gauss_fine_psi(f, config) -> dict:
-    """The Gauss band's last psi on a grid of :data:`FINE_STRIDE` mean spacings of the cloud
-    (nodes on the box's lower walls), cropped to the crystal and three nodes around it, as
-    the 3D band's ``phi_fine`` (:func:`sphpf.scenes.kr_steady_tip3d.fine_phi`)."""
+def gauss_fine_psi(f, config, units: str = "1") -> dict:
+    """The Gauss band's last psi (Karma-Rappel's phi) on a grid of :data:`FINE_STRIDE` mean
+    spacings of the cloud (nodes on the box's lower walls), cropped to the crystal and three
+    nodes around it, as the 3D band's ``phi_fine`` (:func:`sphpf.scenes.kr_steady_tip3d.
+    fine_phi`); ``units``: the coordinates'."""
     lower, upper = bounds(config)
     spacing = FINE_STRIDE * f.cloud.spacing
     n = f.cloud.n
-    solid = f.cloud.x[:n][f.cloud_psi[:n] >= 0.5]
+    solid = f.cloud.x[:n][phase_of(f.cloud_psi[:n], f.params.name) >= 0.5]
     top = solid.max(axis=0) if len(solid) else lower
     field = cloud_on_grid(f.cloud, f.cloud_psi, lower,
                           np.minimum(upper, top + 3.0 * spacing), spacing)
     coords = {f"fine_{a}": (f"fine_{a}", lower[k] + spacing * np.arange(field.shape[k]),
-                            {"units": "1"}) for k, a in enumerate("xyz")}
+                            {"units": units}) for k, a in enumerate("xyz")}
     return {"phi_fine": xr.DataArray(field, dims=("fine_x", "fine_y", "fine_z"),
                                      coords=coords,
-                                     attrs={"long_name": "psi at the end from the Gauss band "
-                                            "(MLS-S4 on a grid, cropped to the crystal)",
-                                            "units": "1"})}
+                                     attrs={"long_name": "the phase field at the end from the "
+                                            "Gauss band (MLS-S4 on a grid, cropped to the "
+                                            "crystal)", "units": "1"})}
+
+
+def gauss_band_extras(ds: xr.Dataset, stepper, config, units: str = "1") -> xr.Dataset:
+    """A 3D Gauss band result's final phase field on a grid (:func:`gauss_fine_psi`: the
+    figure's and the VTI's, the cloud being no grid) and the mesh's tetrahedra (the VTU's
+    cells)."""
+    ds = ds.assign(gauss_fine_psi(stepper.fields(), config, units))
+    ds["tetrahedra"] = (("cell", "corner"), stepper.disc.particles.mesh.tetrahedra,
+                        {"long_name": "tetrahedra of the domain nodes (the export's cells)",
+                         "units": "1"})
+    return ds
 

@@ -15,7 +15,9 @@ its flux with the components along the mirrored axes negated (zero flux: psi eve
 the wall, the flux's normal component odd, as the 3D particles' ghosts,
 :func:`sphpf.solvers.sph_pfm3d.flux_signs`). A point on a wall (a shared vertex) has its
 gradient's wall-normal components set to 0, as the 3D particles' do
-(:func:`sphpf.solvers.sph_pfm3d.wall_tangential`). Kobayashi's model only, as in 2D.
+(:func:`sphpf.solvers.sph_pfm3d.wall_tangential`). Karma and Rappel's model takes the same
+coefficient pass with ``W0``, ``eps4`` (KR1c) and (KR3) for Eq. 29 (:func:`row_advance3d_kr`),
+phi and U in psi's and T's places, as the lattice band's.
 """
 
 from __future__ import annotations
@@ -23,10 +25,17 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from sphpf.models import karma_rappel
 from sphpf.models.kobayashi import T_EQ, phase_field_increment
 from sphpf.solvers.fd3d import crystal_rotation
 from sphpf.solvers.gauss_band import GaussBandSolver
-from sphpf.solvers.sph_pfm3d import crystal_flux, flux_signs, wall_bits, wall_tangential
+from sphpf.solvers.sph_pfm3d import (
+    ANISOTROPY,
+    crystal_flux,
+    flux_signs,
+    wall_bits,
+    wall_tangential,
+)
 
 
 @njit(cache=True, parallel=True)
@@ -84,6 +93,29 @@ def row_advance3d(psi, T_band, nodes, row_of, index, length, dNdx, dNdy, dNdz, l
         dpsi[k] += increment
 
 
+@njit(cache=True, parallel=True)
+def row_advance3d_kr(phi, U_band, nodes, row_of, index, length, dNdx, dNdy, dNdz, lap, coef,
+                     dt, tau0, W0, coupling, phi_out, dphi):
+    """One Euler step of (KR3) at the active points (the 3D particles' :func:`sphpf.solvers.
+    sph_pfm3d.advance3d` sums on each point's row): ``phi_out[k]``, ``dphi[k] +=``."""
+    for k in prange(nodes.shape[0]):
+        g = nodes[k]
+        r = row_of[g]
+        phi_g = phi[g]
+        c_g, A0, A1, A2 = coef[g, 0], coef[g, 1], coef[g, 2], coef[g, 3]
+        diffusion = 0.0
+        div_A = 0.0
+        for m in range(length[r]):
+            j = index[r, m]
+            diffusion += (c_g + coef[j, 0]) * lap[r, m] * (phi[j] - phi_g)
+            div_A += ((coef[j, 1] - A0) * dNdx[r, m] + (coef[j, 2] - A1) * dNdy[r, m]
+                      + (coef[j, 3] - A2) * dNdz[r, m])
+        increment = karma_rappel.phase_field_increment(0.5 * diffusion, div_A, phi_g,
+                                                       U_band[k], c_g, dt, tau0, W0, coupling)
+        phi_out[k] = phi_g + increment
+        dphi[k] += increment
+
+
 class GaussBand3Solver(GaussBandSolver):
     """The 2D Gauss band's solver with the 3D psi step (module docstring); ``bbox``: the
     domain's box (its walls the mirror planes)."""
@@ -99,18 +131,24 @@ class GaussBand3Solver(GaussBandSolver):
         self.walls[:cloud.n] = wall_bits(cloud.x[:cloud.n], bbox)
 
     def advance_psi(self) -> None:
-        """Eq. 29's coefficients on the coefficient set (ghosts: their parents', the flux
-        mirrored), then one psi step on the active points."""
+        """The model's coefficients on the coefficient set (ghosts: their parents', the flux
+        mirrored), then one psi step on the active points: Eq. 29, or (KR3) with ``W0``,
+        ``eps4`` for ``eps_bar``, ``delta`` (:data:`sphpf.solvers.sph_pfm3d.ANISOTROPY`)."""
         p = self.params
         row_of, index, length, dNdx, dNdy, lap = self.stencil_rows
         dNdz = self.stencil_dNdz
+        eps4, W0 = ANISOTROPY[p.name](p)
         row_coefficients3d(self.psi, self.coefficient, row_of, index, length, dNdx, dNdy,
-                           dNdz, self.walls, float(p.delta), float(p.eps_bar), self.crystal,
-                           self._coef)
+                           dNdz, self.walls, float(eps4), float(W0), self.crystal, self._coef)
         mirror_parent_rows(self._coef, self.all_ghosts, self.ghost_parent, self.ghost_signs)
-        row_advance3d(self.psi, self.T_band, self.active, row_of, index, length, dNdx, dNdy,
-                      dNdz, lap, self._coef, self.dt_psi, float(p.tau), float(p.alpha),
-                      float(p.gamma0), self._psi_out, self.dpsi)
+        rows = (self.psi, self.T_band, self.active, row_of, index, length, dNdx, dNdy, dNdz,
+                lap, self._coef, self.dt_psi)
+        if p.name == "karma_rappel":
+            row_advance3d_kr(*rows, float(p.tau0), float(p.W0), float(p.coupling),
+                             self._psi_out, self.dpsi)
+            return
+        row_advance3d(*rows, float(p.tau), float(p.alpha), float(p.gamma0), self._psi_out,
+                      self.dpsi)
 
     def set_stencil_rows(self, rows) -> None:
         super().set_stencil_rows(rows)

@@ -82,15 +82,16 @@ def check_band_keys(config, spacing_unit: str = "") -> None:
 
 def check_gauss_keys(config) -> None:
     """What the Gauss band (``narrow_band.refinement=gauss``) does not take, each refused in
-    one line naming its key: it steps Kobayashi's psi (by any ``solver.integrator``) at its
-    own bound on the Gauss points of ``particles=mesh``, T on the domain particles (and with
-    ``narrow_band.fine_heat`` on the band; a given ``dt`` and ``dt=adaptive`` are refused: the
-    step is the band operator's bound)."""
+    one line naming its key: it steps Kobayashi's psi (Karma-Rappel's phi too in 3D; by any
+    ``solver.integrator``) at its own bound on the Gauss points of ``particles=mesh``, T on
+    the domain particles (and with ``narrow_band.fine_heat`` on the band; a given ``dt`` and
+    ``dt=adaptive`` are refused: the step is the band operator's bound)."""
     nb = config.narrow_band
     rules = degrees(dimension(config.geometry.name))
     refused = [
-        (config.model.name != "kobayashi", "model", config.model.name, "kobayashi (the "
-         "Karma-Rappel scenes run the lattice band: narrow_band.refinement=lattice)"),
+        (config.model.name != "kobayashi" and dimension(config.geometry.name) == 2, "model",
+         config.model.name, "kobayashi in 2D (the 2D Karma-Rappel scenes run the lattice "
+         "band: narrow_band.refinement=lattice)"),
         (config.particles.distribution != "mesh", "particles",
          config.particles.distribution, "mesh (its cells hold the Gauss points)"),
         (isinstance(nb.gauss_degree, bool) or nb.gauss_degree not in rules,

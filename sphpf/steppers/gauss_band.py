@@ -85,7 +85,7 @@ from sphpf.solvers.band import band_bounds, psi_dt_bound
 from sphpf.solvers.gauss_band import GaussBandSolver
 from sphpf.solvers.sph_pfm import PHASE_RANGE, growth_horizon, step_bounds
 from sphpf.stability import RANDOM_WAY_OUT, CarriedRadius
-from sphpf.steppers.band import FINE_DIFFUSIVITY, fine_heat_substeps, whole_stages
+from sphpf.steppers.band import FINE_DIFFUSIVITY, INTERFACE_WIDTH, fine_heat_substeps, whole_stages
 from sphpf.steppers.band_keys import band_kernel, check_half_width
 from sphpf.steppers.particles import discretized
 
@@ -137,7 +137,7 @@ class GaussBandStepper:
         disc, build_seconds = discretized(self, config, problem, "plain")
         clock = time.perf_counter()
         cloud = self.cloud = self._cloud(config, disc)
-        width = band.interface_width(params.eps_bar)
+        width = INTERFACE_WIDTH[params.name](params)
         check_half_width(nb, self.kernel.h * cloud.spacing, width)
         self.widths = (nb.half_width * width, nb.rebuild_margin * width)
         self.pairs = gb.crossing_pairs(cloud)
@@ -210,7 +210,7 @@ class GaussBandStepper:
         the explicit bound ``2 / (rho D)`` on the band (rho: psi's active operator's)."""
         if not self.nb.fine_heat:
             return 0
-        return fine_heat_substeps(dt_psi, FINE_DIFFUSIVITY["kobayashi"](self.params),
+        return fine_heat_substeps(dt_psi, FINE_DIFFUSIVITY[self.params.name](self.params),
                                   2.0 / self.rho, self.heat_safety)
 
     def _stage_arrays(self) -> list[np.ndarray]:

@@ -10,10 +10,11 @@ with the 3D pieces:
   ghosts (:func:`sphpf.discretization.gauss_cloud.mirror_ghosts`);
 - the sets searched afresh at each rebuild (:class:`sphpf.discretization.gauss_band.
   SearchedMarks`: the definition; the 2D marks' updates are 2D loops);
-- the step: Kobayashi's Eq. 29 in divergence form with Eq. 26's cubic anisotropy on each
-  point's row (:class:`sphpf.solvers.gauss_band3d.GaussBand3Solver`), under the cubic
-  form's explicit bounds (:data:`sphpf.solvers.fd3d.DT_LIMITS`, as the 3D particles and the
-  lattice band take them).
+- the step: Kobayashi's Eq. 29 in divergence form with Eq. 26's cubic anisotropy, or Karma
+  and Rappel's (KR3) with (KR1c), on each point's row (:class:`sphpf.solvers.gauss_band3d.
+  GaussBand3Solver`), under the cubic form's explicit bounds (:data:`sphpf.solvers.fd3d.
+  DT_LIMITS`, as the 3D particles and the lattice band take them); the sets read the phase
+  on [0, 1] (:func:`sphpf.solvers.band.phase_of`).
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from sphpf.config import check_particle_count, fail
 from sphpf.discretization import gauss_band as gb
 from sphpf.discretization import gauss_cloud as gc
 from sphpf.geometry.solids import AXIS_PLANE_DOMAINS
+from sphpf.solvers.band import phase_of
 from sphpf.solvers.fd3d import DT_LIMITS
 from sphpf.solvers.gauss_band3d import GaussBand3Solver
 from sphpf.solvers.sph_pfm3d import step_bounds3d
@@ -45,8 +47,8 @@ def cubic_psi_dt_bound(band_laplacian_dt: float, params) -> float:
 
 def check_gauss3d(config, params, domain_name: str) -> None:
     """What the 3D Gauss band takes besides the 2D one's keys, each refusal naming its key:
-    Kobayashi's cubic anisotropy (mode 4), walls on axis planes, the 3D band's lattice-only
-    coupling keys at their defaults."""
+    the cubic anisotropy (mode 4), walls on axis planes, the 3D band's lattice-only coupling
+    keys at their defaults."""
     nb = config.narrow_band
     refused = [
         (params.mode != 4, "model.mode", params.mode, "4 on the 3D Gauss band (the cubic "
@@ -85,6 +87,11 @@ class GaussBand3Stepper(GaussBandStepper):
                 (len(mesh.nodes) if shared else 0)
             check_particle_count(count, "narrow_band.gauss_degree", degree, BYTES_PER_POINT)
         return super()._cloud(config, disc)
+
+    def _band(self, psi):
+        """The 2D stepper's sets, on the phase mapped onto [0, 1] (Karma-Rappel's phi: its
+        ``(phi + 1) / 2``, as the lattice band's sets read it; Kobayashi's psi as it is)."""
+        return super()._band(phase_of(psi, self.params.name))
 
     def solver_class(self, *args, **kwargs) -> GaussBand3Solver:
         """The 3D solver, its mirror planes the domain's box."""
