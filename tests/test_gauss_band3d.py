@@ -3,8 +3,8 @@ the tetrahedra's Gauss points integrate exactly to their degree, the shared rule
 and vertices) to degree 2, the ghosts are the box's whole mirror group, the 3D cell grid
 returns a superset of every ball, the 3D rows are exact on quadratics, a small crystal grows
 to the 19-point grid's converged tip with three equal arms, Karma and Rappel's crystal to
-the fine particles' tip, the transferred latent heat comes back exactly, a stopped run resumes bit for bit, and what the 3D band does not take is
-refused naming its key."""
+the fine particles' tip, the transferred latent heat comes back exactly, a stopped run
+resumes bit for bit, and what the 3D band does not take is refused naming its key."""
 
 import numpy as np
 import pytest
