@@ -275,8 +275,7 @@ def gauss_points(mesh: Mesh, order: int) -> tuple[np.ndarray, np.ndarray, np.nda
 
     Uses gmsh's rule ``"Gauss<order>"`` on the reference triangle (segment in 1D, tetrahedron
     in 3D), exact for polynomials of total degree ``order``, mapped affinely onto each cell:
-    ``x = x0 + J u``,
-    weight ``= w det J`` (what ``getJacobians`` gives for straight-sided cells).
+    ``x = x0 + J u``, weight ``= w det J`` (what ``getJacobians`` gives for straight cells).
 
     Parameters
     ----------
@@ -308,19 +307,14 @@ def gauss_points(mesh: Mesh, order: int) -> tuple[np.ndarray, np.ndarray, np.nda
     reference_weights = np.asarray(reference_weights)
     cells = {1: mesh.segments, 2: mesh.triangles, 3: mesh.tetrahedra}[mesh.dim]
     origin = mesh.nodes[cells[:, 0]]
-    if mesh.dim == 3:
-        # Reference tetrahedron (0,0,0), (1,0,0), (0,1,0), (0,0,1): J's columns the edges
-        # from node 0 (the mesh's tetrahedra are positively oriented, det J > 0)
-        edges = np.stack([mesh.nodes[cells[:, k]] - origin for k in (1, 2, 3)], axis=2)
-        points = origin[:, None, :] + np.einsum("mij,qj->mqi", edges, local)
-        det = np.linalg.det(edges)
-    elif mesh.dim == 2:
-        # Reference triangle (0,0), (1,0), (0,1): columns of J are the two edges from node 0.
-        edges = np.stack(
-            [mesh.nodes[cells[:, 1]] - origin, mesh.nodes[cells[:, 2]] - origin], axis=2
-        )
-        points = origin[:, None, :] + np.einsum("mij,qj->mqi", edges, local[:, :2])
-        det = edges[:, 0, 0] * edges[:, 1, 1] - edges[:, 0, 1] * edges[:, 1, 0]
+    if mesh.dim > 1:
+        # Reference triangle (0,0), (1,0), (0,1) (tetrahedron: and (0,0,1)): the columns of J
+        # are the edges from node 0
+        dim = mesh.dim
+        edges = np.stack([mesh.nodes[cells[:, k]] - origin for k in range(1, dim + 1)], axis=2)
+        points = origin[:, None, :] + np.einsum("mij,qj->mqi", edges, local[:, :dim])
+        det = np.linalg.det(edges) if dim == 3 else \
+            edges[:, 0, 0] * edges[:, 1, 1] - edges[:, 0, 1] * edges[:, 1, 0]
     else:
         # Reference segment [-1, 1].
         half = 0.5 * (mesh.nodes[cells[:, 1]] - origin)

@@ -70,26 +70,34 @@ def mirror_parent_rows(coef, ghosts, parent, signs):
             coef[g, 1 + axis] = signs[k, axis] * coef[p, 1 + axis]
 
 
+@njit(cache=True, inline="always")
+def _row_sums(psi, g, r, index, length, dNdx, dNdy, dNdz, lap, coef):
+    """Point g's ``sum_j (c_g + c_j) L_gj (psi_j - psi_g)`` and ``sum_j (A_j - A_g) . grad
+    N_gj`` over its row r (both models' step)."""
+    psi_g = psi[g]
+    c_g, A0, A1, A2 = coef[g, 0], coef[g, 1], coef[g, 2], coef[g, 3]
+    diffusion = 0.0
+    div_A = 0.0
+    for m in range(length[r]):
+        j = index[r, m]
+        diffusion += (c_g + coef[j, 0]) * lap[r, m] * (psi[j] - psi_g)
+        div_A += ((coef[j, 1] - A0) * dNdx[r, m] + (coef[j, 2] - A1) * dNdy[r, m]
+                  + (coef[j, 3] - A2) * dNdz[r, m])
+    return diffusion, div_A
+
+
 @njit(cache=True, parallel=True)
 def row_advance3d(psi, T_band, nodes, row_of, index, length, dNdx, dNdy, dNdz, lap, coef, dt,
                   tau, alpha, gamma0, psi_out, dpsi):
     """One Euler step of Eq. 29 at the active points: ``psi_out[k]``, ``dpsi[k] +=``."""
     for k in prange(nodes.shape[0]):
         g = nodes[k]
-        r = row_of[g]
-        psi_g = psi[g]
-        c_g, A0, A1, A2 = coef[g, 0], coef[g, 1], coef[g, 2], coef[g, 3]
-        diffusion = 0.0
-        div_A = 0.0
-        for m in range(length[r]):
-            j = index[r, m]
-            diffusion += (c_g + coef[j, 0]) * lap[r, m] * (psi[j] - psi_g)
-            div_A += ((coef[j, 1] - A0) * dNdx[r, m] + (coef[j, 2] - A1) * dNdy[r, m]
-                      + (coef[j, 3] - A2) * dNdz[r, m])
+        diffusion, div_A = _row_sums(psi, g, row_of[g], index, length, dNdx, dNdy, dNdz, lap,
+                                     coef)
         # the pairs' common 1/2 of (c_g + c_j)/2 after the sum, as the 3D particles'
-        increment = phase_field_increment(0.5 * diffusion, div_A, psi_g, T_band[k], dt, tau,
+        increment = phase_field_increment(0.5 * diffusion, div_A, psi[g], T_band[k], dt, tau,
                                           alpha, gamma0, T_EQ)
-        psi_out[k] = psi_g + increment
+        psi_out[k] = psi[g] + increment
         dpsi[k] += increment
 
 
@@ -100,19 +108,12 @@ def row_advance3d_kr(phi, U_band, nodes, row_of, index, length, dNdx, dNdy, dNdz
     sph_pfm3d.advance3d` sums on each point's row): ``phi_out[k]``, ``dphi[k] +=``."""
     for k in prange(nodes.shape[0]):
         g = nodes[k]
-        r = row_of[g]
-        phi_g = phi[g]
-        c_g, A0, A1, A2 = coef[g, 0], coef[g, 1], coef[g, 2], coef[g, 3]
-        diffusion = 0.0
-        div_A = 0.0
-        for m in range(length[r]):
-            j = index[r, m]
-            diffusion += (c_g + coef[j, 0]) * lap[r, m] * (phi[j] - phi_g)
-            div_A += ((coef[j, 1] - A0) * dNdx[r, m] + (coef[j, 2] - A1) * dNdy[r, m]
-                      + (coef[j, 3] - A2) * dNdz[r, m])
-        increment = karma_rappel.phase_field_increment(0.5 * diffusion, div_A, phi_g,
-                                                       U_band[k], c_g, dt, tau0, W0, coupling)
-        phi_out[k] = phi_g + increment
+        diffusion, div_A = _row_sums(phi, g, row_of[g], index, length, dNdx, dNdy, dNdz, lap,
+                                     coef)
+        increment = karma_rappel.phase_field_increment(0.5 * diffusion, div_A, phi[g],
+                                                       U_band[k], coef[g, 0], dt, tau0, W0,
+                                                       coupling)
+        phi_out[k] = phi[g] + increment
         dphi[k] += increment
 
 
