@@ -250,8 +250,8 @@ def test_the_band_is_the_method_of_a_3d_band_run():
 @pytest.mark.parametrize("overrides, message", [
     (["narrow_band.stencil=hexagonal"], r"narrow_band.stencil = 'hexagonal' is not allowed: "
                                         r"plain or isotropic"),
-    (["narrow_band.refinement=gauss"], r"particles = 'lattice' is not allowed: mesh for the Gauss "
-                                        r"band"),
+    (["narrow_band.refinement=gauss"], r"particles = 'lattice' is not allowed: mesh \(its "
+                                        r"cells hold the Gauss points\)"),
     (["particles=random"], r"particles = 'random' is not allowed: lattice"),
     (["solver.integrator=ssprk2"], r"solver.integrator = 'ssprk2' is not allowed: euler"),
     (["dt=0.05"], r"dt = 0.05 is not allowed: auto or null"),

@@ -53,7 +53,7 @@ from sphpf.geometry.domain import check_size
 from sphpf.scenes import kr_steady_tip, seed3d
 from sphpf.scenes.kr_steady_tip import DEFAULT_T_END, window_velocity
 from sphpf.scenes.pfhub_bm3 import NAMES, AxisTip, SolidArea, model_params
-from sphpf.scenes.samplers3d import cloud_grid_rows
+from sphpf.scenes.samplers3d import cloud_grid_rows, grid_axis
 from sphpf.steppers import Problem, build
 from sphpf.steppers.band3d import check_band3d
 from sphpf.steppers.band_keys import band_kernel, check_band_keys, check_half_width
@@ -98,12 +98,11 @@ def validate(config) -> None:
         fail("geometry", config.geometry.name, "octant for scene=kr_steady_tip in 3D (the "
              "seed sits on the corner of its three symmetry planes)")
     gauss = config.narrow_band.enabled and config.narrow_band.refinement == "gauss"
-    wanted = "mesh" if gauss else "lattice"
-    if config.solver.name == "sph_pfm" and config.particles.distribution != wanted:
-        fail("particles", config.particles.distribution, "mesh for the Gauss band (its "
-             "tetrahedra hold the Gauss points)" if gauss else "lattice for scene="
-             "kr_steady_tip on 3D particles (the tip's radius reads the plane z = 0's "
-             "particles as a grid)")
+    # the Gauss band's particles=mesh is its own key's check (check_band_keys)
+    if config.solver.name == "sph_pfm" and not gauss and \
+            config.particles.distribution != "lattice":
+        fail("particles", config.particles.distribution, "lattice for scene=kr_steady_tip "
+             "on 3D particles (the tip's radius reads the plane z = 0's particles as a grid)")
     if config.model.name != "karma_rappel":
         fail("model", config.model.name, "karma_rappel (model=karma_rappel_1998)")
     model_params(config)
@@ -207,8 +206,8 @@ class PlaneZ0:
     grid's from their nodes on it (its first row on y = 0)."""
 
     def __init__(self):
-        # the plane z = 0's particles and their grid indices (the Gauss band: its rows)
-        self._particles = None
+        self._particles = None  # the plane z = 0's particles and their grid indices
+        self._cloud_rows = None  # the Gauss band's rows at the plane's grid
 
     def grid3d(self, f):
         phi = f.field  # [z, y, x]
@@ -231,12 +230,11 @@ class PlaneZ0:
         """The Gauss band's cloud on the plane's grid of its mean spacing (MLS-S4 rows over
         its points and mirror ghosts, built once: :func:`sphpf.scenes.samplers3d.
         cloud_grid_rows`)."""
-        if self._particles is None:
+        if self._cloud_rows is None:
             lower, upper = (np.asarray(corner, dtype=float) for corner in f.domain.bbox)
-            x, y = (lower[k] + f.cloud.spacing * np.arange(int(
-                (upper[k] - lower[k]) / f.cloud.spacing * (1 + 1e-9)) + 1) for k in (0, 1))
-            self._particles = (cloud_grid_rows(f.cloud, [x, y, np.array([lower[2]])]), x, y)
-        rows, x, y = self._particles
+            x, y = (grid_axis(lower[k], upper[k], f.cloud.spacing) for k in (0, 1))
+            self._cloud_rows = (cloud_grid_rows(f.cloud, [x, y, lower[2:]]), x, y)
+        rows, x, y = self._cloud_rows
         return (rows @ f.cloud_psi).reshape(len(x), len(y)).T, x, y
 
     def band3d(self, f):

@@ -91,25 +91,33 @@ def ray_samples(centre: np.ndarray, direction: np.ndarray, bounds: np.ndarray,
     return np.linspace(0.0, length, max(int(np.ceil(length / dr)), 1) + 1)
 
 
+def cloud_rows(cloud, points: np.ndarray) -> sp.csr_matrix:
+    """MLS-S4 rows at ``points`` over the cloud and its mirror ghosts (:data:`sphpf.probes.
+    RAY_H` mean spacings): ``rows @ psi`` reads the Gauss band's field there."""
+    interp = build_interpolants("mls_s4", points, cloud.x, RAY_H * cloud.spacing)
+    return sp.csr_matrix((interp.N, interp.indices, interp.indptr),
+                         shape=(len(points), cloud.size))
+
+
 def cloud_ray(cloud, centre: np.ndarray, direction: np.ndarray,
               bounds: np.ndarray) -> tuple[np.ndarray, sp.csr_matrix]:
     """``(r, rows)``: the samples ``centre + r direction`` every quarter of the cloud's mean
-    spacing to the edge of the box ``bounds``, and their MLS-S4 rows over the cloud with
-    its ghosts (:data:`sphpf.probes.RAY_H` mean spacings)."""
+    spacing to the edge of the box ``bounds``, and their :func:`cloud_rows`."""
     r = ray_samples(centre, direction, bounds, 0.25 * cloud.spacing)
-    points = centre + r[:, None] * direction
-    interp = build_interpolants("mls_s4", points, cloud.x, RAY_H * cloud.spacing)
-    return r, sp.csr_matrix((interp.N, interp.indices, interp.indptr),
-                            shape=(len(points), cloud.size))
+    return r, cloud_rows(cloud, centre + r[:, None] * direction)
+
+
+def grid_axis(lower: float, upper: float, spacing: float) -> np.ndarray:
+    """The nodes ``lower + spacing i`` up to ``upper``."""
+    return lower + spacing * np.arange(int(np.floor((upper - lower) / spacing
+                                                    * (1 + 1e-9))) + 1)
 
 
 def cloud_grid_rows(cloud, axes: list[np.ndarray]) -> sp.csr_matrix:
-    """MLS-S4 rows over the cloud and its ghosts at the nodes of the grid ``axes`` (one
-    coordinate array per axis, ``ij`` order, flattened C-wise)."""
-    nodes = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(axes))
-    interp = build_interpolants("mls_s4", nodes, cloud.x, RAY_H * cloud.spacing)
-    return sp.csr_matrix((interp.N, interp.indices, interp.indptr),
-                         shape=(len(nodes), cloud.size))
+    """:func:`cloud_rows` at the nodes of the grid ``axes`` (one coordinate array per axis,
+    ``ij`` order, flattened C-wise)."""
+    return cloud_rows(cloud, np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
+                      .reshape(-1, len(axes)))
 
 
 def cloud_on_grid(cloud, psi: np.ndarray, lower: np.ndarray, upper: np.ndarray,
@@ -117,8 +125,6 @@ def cloud_on_grid(cloud, psi: np.ndarray, lower: np.ndarray, upper: np.ndarray,
     """The cloud's ``psi`` (its points and mirror ghosts) by MLS-S4 rows on the nodes
     ``lower + spacing (i, j, k)`` up to ``upper``, as ``[ix, iy, iz]`` (float32): the Gauss
     band's last psi on a grid, for the figure and the VTI export (its points are not one)."""
-    axes = [lower[k] + spacing * np.arange(int(np.floor((upper[k] - lower[k]) / spacing
-                                                        * (1 + 1e-9))) + 1)
-            for k in range(3)]
+    axes = [grid_axis(lower[k], upper[k], spacing) for k in range(3)]
     return (cloud_grid_rows(cloud, axes) @ psi).reshape([len(a) for a in axes]) \
         .astype(np.float32)

@@ -127,9 +127,9 @@ def validate(config) -> None:
         check_band3d(config, params)
         dendrite.validate_band(config)
     particles = config.solver.name == "sph_pfm"
-    if particles and config.particles.distribution != ("mesh" if gauss else "lattice"):
-        fail("particles", config.particles.distribution, "mesh for the Gauss band (its "
-             "tetrahedra hold the Gauss points)" if gauss else "lattice for scene=seed on 3D "
+    # the Gauss band's particles=mesh is its own key's check (check_band_keys)
+    if particles and not gauss and config.particles.distribution != "lattice":
+        fail("particles", config.particles.distribution, "lattice for scene=seed on 3D "
              "particles (the tips read the particles as a node lattice)")
     if particles and not gauss:  # the Gauss band's particles carry T only
         check_3d(config, params, build_domain(config))
